@@ -17,10 +17,10 @@ import time
 import numpy as np
 from scipy.optimize import least_squares
 
-from workbench.fitting import _Objective, fore_aft_problem
-from workbench.identification import default_settings, identify
-from workbench.parameters import MASS_SYMBOLS
-from workbench.targets import paper_targets
+from workbench.fitting.fit import _Objective, fore_aft_problem
+from workbench.fitting.identification import default_settings, identify
+from workbench.human.parameters import MASS_SYMBOLS
+from workbench.fitting.targets import paper_targets
 
 BUDGET_S = 20.0
 

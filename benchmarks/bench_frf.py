@@ -17,10 +17,10 @@ import time
 import control
 import numpy as np
 
-from workbench.human_vertical import vertical_matrices, vertical_response, vertical_state_space
-from workbench.parameter_files import resolve_parameter_file
-from workbench.parameters import VerticalParameters
-from workbench.targets import paper_targets
+from workbench.human.vertical import vertical_matrices, vertical_response, vertical_state_space
+from workbench.human.parameter_files import resolve_parameter_file
+from workbench.human.parameters import VerticalParameters
+from workbench.fitting.targets import paper_targets
 
 
 def _best_of(fn, repeats=3):

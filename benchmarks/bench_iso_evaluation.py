@@ -1,6 +1,6 @@
 """Benchmark: ISO 2631-1 evaluation of one hour of 1 kHz data (3.6 M samples, Wk).
 
-Prints the wall time of :func:`workbench.iso_evaluation.evaluate_acceleration`,
+Prints the wall time of :func:`workbench.iso.evaluation.evaluate_acceleration`,
 its real-time ratio, and ratios against two peers run in the same process:
 
 * "plain scipy": bilinear Wk (``scipy.signal.bilinear_zpk`` + ``sosfilt``) and a
@@ -22,8 +22,8 @@ import numpy as np
 import scipy.signal as sg
 from scipy.ndimage import uniform_filter1d
 
-from workbench.iso_evaluation import evaluate_acceleration
-from workbench.iso_weighting import weighting_sections
+from workbench.iso.evaluation import evaluate_acceleration
+from workbench.iso.weighting import weighting_sections
 
 FS = 1000.0
 SECONDS = 3600.0

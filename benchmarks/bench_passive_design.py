@@ -13,11 +13,11 @@ import control
 import numpy as np
 from scipy.integrate import trapezoid
 
-from workbench.coupling import coupled_vertical_plant
-from workbench.iso_weighting import weighting_magnitude
-from workbench.parameter_files import resolve_parameter_file
-from workbench.passive_design import DEFAULT_FREQUENCY_HZ, em_floor_psd, passive_metrics
-from workbench.seat import VerticalSeatParameters
+from workbench.seat.coupling import coupled_vertical_plant
+from workbench.iso.weighting import weighting_magnitude
+from workbench.human.parameter_files import resolve_parameter_file
+from workbench.seat.passive_design import DEFAULT_FREQUENCY_HZ, em_floor_psd, passive_metrics
+from workbench.seat.suspension import VerticalSeatParameters
 
 
 def main() -> None:

@@ -27,9 +27,9 @@ import numpy as np
 import scipy.signal
 
 from controllers import Controller, StateFeedback
-from workbench.coupling import coupled_vertical_plant
-from workbench.nonlinear_elements import EndStop
-from workbench.simulation import SimulationSettings, Simulator
+from workbench.seat.coupling import coupled_vertical_plant
+from workbench.simulation.elements import EndStop
+from workbench.simulation.simulator import SimulationSettings, Simulator
 
 DURATION_S = 60.0
 RATE_HZ = 1000.0

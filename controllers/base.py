@@ -15,6 +15,7 @@ from typing import Sequence
 import numpy as np
 
 from workbench.errors import InputError
+from workbench.simulation.interface import STATE
 
 __all__ = [
     "STATE",
@@ -22,9 +23,6 @@ __all__ = [
     "validate_measurement_names",
 ]
 
-#: Special measurement name: the full plant state vector, in the plant's
-#: ``state_labels`` order.
-STATE = "state"
 
 
 def validate_measurement_names(names: Sequence[str], owner: str) -> tuple[str, ...]:

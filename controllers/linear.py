@@ -20,7 +20,9 @@ import numpy as np
 
 from workbench.errors import InputError
 
-from .base import STATE, Controller, validate_measurement_names
+from workbench.simulation.interface import STATE, LinearLaw
+
+from .base import Controller, validate_measurement_names
 
 __all__ = [
     "LinearController",
@@ -164,6 +166,20 @@ class LinearController(Controller):
     def n_measurements(self) -> int:
         """Length ``nm`` of the measurement vector the controller expects."""
         return self.d.shape[1]
+
+    def linear_law(self) -> LinearLaw | None:
+        """The exact law for the simulator's fast path.
+
+        Returns
+        -------
+        LinearLaw or None
+            The ``(a, b, c, d)`` matrices and initial state, or ``None`` when a
+            subclass overrides :meth:`step` with something else (for example a
+            saturation) without declaring ``step_is_linear_law``.
+        """
+        if not self.step_is_linear_law:
+            return None
+        return LinearLaw(self.a, self.b, self.c, self.d, self.initial_state)
 
     def reset(self) -> None:
         """Set the controller state back to :attr:`initial_state`."""

@@ -6,7 +6,7 @@ Run from the repository root::
 
 It fits the vertical model (masses held to 55.2 kg), then the fore-and-aft
 model and the extended fore-and-aft model with the fitted vertical masses,
-all with the default settings of :func:`workbench.identification.default_settings`
+all with the default settings of :func:`workbench.fitting.identification.default_settings`
 (seeded, so the file is reproducible), and records the GOFs, the wall times,
 versions and the git commit in the file.
 """
@@ -16,9 +16,9 @@ from __future__ import annotations
 import json
 import sys
 
-from workbench.identification import SECTION_OF_AXIS, identify
-from workbench.parameter_files import DEFAULT_PARAMETER_FILE, write_parameter_file
-from workbench.parameters import MASS_SYMBOLS
+from workbench.fitting.identification import SECTION_OF_AXIS, identify
+from workbench.human.parameter_files import DEFAULT_PARAMETER_FILE, write_parameter_file
+from workbench.human.parameters import MASS_SYMBOLS
 from workbench.provenance import provenance
 
 

@@ -21,8 +21,8 @@ settings.register_profile("workbench", max_examples=60, deadline=None, derandomi
 settings.register_profile("stress", max_examples=400, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "workbench"))
 
-from workbench.parameter_files import resolve_parameter_file  # noqa: E402
-from workbench.parameters import P_V, VerticalParameters, ForeAftParameters, MASS_SYMBOLS  # noqa: E402
+from workbench.human.parameter_files import resolve_parameter_file  # noqa: E402
+from workbench.human.parameters import P_V, VerticalParameters, ForeAftParameters, MASS_SYMBOLS  # noqa: E402
 
 
 @pytest.fixture(scope="session")
@@ -71,7 +71,7 @@ def fore_aft_parameters(draw) -> ForeAftParameters:
 @st.composite
 def extended_parameters(draw):
     """Random extended fore-and-aft sets whose head stands."""
-    from workbench.human_fore_aft_extended import ExtendedForeAftParameters
+    from workbench.human.fore_aft_extended import ExtendedForeAftParameters
 
     masses = {m: draw(log_uniform(1.0, 30.0)) for m in MASS_SYMBOLS}
     ln = draw(st.floats(0.1, 0.3))

@@ -4,7 +4,7 @@ A seat frame (mass ``m_s``) on a suspension spring and damper to the floor and
 an occupant lumped into one mass ``m_h`` on the cushion, in coordinates
 relative to the floor (the floor acceleration enters as an inertial force).
 Small enough for closed-form checks of the simulation engine; the project's
-real plant is :func:`workbench.coupling.coupled_vertical_plant`.
+real plant is :func:`workbench.seat.coupling.coupled_vertical_plant`.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Actuator models (workbench.actuator)."""
+"""Actuator models (workbench.seat.actuator)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import control
 import numpy as np
 import pytest
 
-from workbench.actuator import MAX_PADE_ORDER, DelayedActuator, FirstOrderActuator, IdealActuator
+from workbench.seat.actuator import MAX_PADE_ORDER, DelayedActuator, FirstOrderActuator, IdealActuator
 from workbench.errors import InputError
 
 F_HZ = np.geomspace(0.01, 200.0, 200)

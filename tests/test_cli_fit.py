@@ -9,10 +9,10 @@ import sys
 import pytest
 
 from workbench.cli.main import main
-from workbench.goodness_of_fit import CURVES
-from workbench.identification import evaluate
-from workbench.parameter_files import PAPER_PARAMETER_FILE, load_parameter_file
-from workbench.targets import DATA_DIR
+from workbench.fitting.goodness_of_fit import CURVES
+from workbench.fitting.identification import evaluate
+from workbench.human.parameter_files import PAPER_PARAMETER_FILE, load_parameter_file
+from workbench.data_files import DATA_DIR
 
 
 def test_evaluate_paper_json(tmp_path, paper_file):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from workbench.cli.main import main
-from workbench.iso_weighting import weighting_magnitude
+from workbench.iso.weighting import weighting_magnitude
 
 FS = 500.0
 

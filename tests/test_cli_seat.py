@@ -7,7 +7,7 @@ import json
 import pytest
 
 from workbench.cli.main import main
-from workbench.passive_design import design_passive_seat_for_class
+from workbench.seat.passive_design import design_passive_seat_for_class
 
 
 def test_design_json_matches_the_library(tmp_path):

@@ -14,15 +14,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from workbench.actuator import DelayedActuator, FirstOrderActuator
-from workbench.coupling import (FORE_AFT_OUTPUTS, VERTICAL_OUTPUTS, coupled_fore_aft_plant,
+from workbench.seat.actuator import DelayedActuator, FirstOrderActuator
+from workbench.seat.coupling import (FORE_AFT_OUTPUTS, VERTICAL_OUTPUTS, coupled_fore_aft_plant,
                                 coupled_vertical_plant, rigid_fore_aft_plant, rigid_vertical_plant)
 from workbench.errors import InputError
-from workbench.human_fore_aft import fore_aft_matrices
-from workbench.human_vertical import vertical_matrices
-from workbench.parameter_files import resolve_parameter_file
-from workbench.parameters import ForeAftParameters, VerticalParameters
-from workbench.seat import CushionParameters, ForeAftSeatParameters, VerticalSeatParameters
+from workbench.human.fore_aft import fore_aft_matrices
+from workbench.human.vertical import vertical_matrices
+from workbench.human.parameter_files import resolve_parameter_file
+from workbench.human.parameters import ForeAftParameters, VerticalParameters
+from workbench.seat.suspension import CushionParameters, ForeAftSeatParameters, VerticalSeatParameters
 
 PAPER = resolve_parameter_file("paper")
 HUMAN_V = PAPER.vertical
@@ -189,7 +189,7 @@ def test_rigid_plant_reference():
     assert np.max(np.abs(H["floor_acc", "stroke"])) == 0.0
     assert np.max(np.abs(H["force", "head_acc"])) == 0.0
     # And head_acc / floor_acc is the human's STHT (closed form, human_vertical).
-    from workbench.human_vertical import vertical_response
+    from workbench.human.vertical import vertical_response
     stht = vertical_response(HUMAN_V, F_HZ).stht
     assert _max_rel_err(H["floor_acc", "head_acc"], stht) < 1e-9
 

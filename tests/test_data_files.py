@@ -6,13 +6,14 @@ import numpy as np
 import pytest
 
 from workbench.errors import InputError
-from workbench.parameter_files import (
+from workbench.human.parameter_files import (
     DEFAULT_PARAMETER_FILE,
     PAPER_PARAMETER_FILE,
     format_parameter_file,
     load_parameter_file,
 )
-from workbench.targets import DATA_DIR, load_targets, paper_targets
+from workbench.data_files import DATA_DIR
+from workbench.fitting.targets import load_targets, paper_targets
 
 TABLE1 = DATA_DIR / "gan2013_vertical_targets.csv"
 

@@ -10,7 +10,7 @@ import scipy.signal as sg
 from scipy.integrate import trapezoid
 
 from workbench.errors import InputError
-from workbench.excitation import (
+from workbench.iso.excitation import (
     ISO7096_CLASSES,
     ISO8608_CLASSES_M3,
     QuarterCarParameters,

@@ -7,11 +7,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from workbench.fit_bounds import BOUNDS, TOTAL_MASS_KG
-from workbench.fitting import FitSettings, fit, fore_aft_problem
-from workbench.goodness_of_fit import CURVES
-from workbench.identification import PAPER_REPORTED_GOF, default_settings, evaluate, identify, shared_masses
-from workbench.targets import paper_targets
+from workbench.fitting.bounds import BOUNDS, TOTAL_MASS_KG
+from workbench.fitting.fit import FitSettings, fit, fore_aft_problem
+from workbench.fitting.goodness_of_fit import CURVES
+from workbench.fitting.identification import PAPER_REPORTED_GOF, default_settings, evaluate, identify, shared_masses
+from workbench.fitting.targets import paper_targets
 
 # The two phase curves cannot both gain 3 points (test_goodness_of_fit's limit);
 # the fit reaches at least this much above the paper on each.

@@ -7,11 +7,11 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from workbench.fit_limits import phase_consistency
-from workbench.goodness_of_fit import CURVES, gof, goodness_of_fit
-from workbench.human_vertical import vertical_response
-from workbench.identification import PAPER_REPORTED_GOF, evaluate
-from workbench.targets import paper_targets
+from workbench.fitting.limits import phase_consistency
+from workbench.fitting.goodness_of_fit import CURVES, gof, goodness_of_fit
+from workbench.human.vertical import vertical_response
+from workbench.fitting.identification import PAPER_REPORTED_GOF, evaluate
+from workbench.fitting.targets import paper_targets
 
 
 def test_table3_reproduces_the_reported_vertical_gofs(paper_file):

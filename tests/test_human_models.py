@@ -8,9 +8,9 @@ import pytest
 from hypothesis import given
 
 from conftest import extended_parameters, fore_aft_parameters, vertical_parameters
-from workbench.human_fore_aft import fore_aft_matrices, fore_aft_response, fore_aft_state_space
-from workbench.human_fore_aft_extended import extended_response, extended_state_space
-from workbench.human_vertical import solve_matrix_form, vertical_matrices, vertical_response, vertical_state_space
+from workbench.human.fore_aft import fore_aft_matrices, fore_aft_response, fore_aft_state_space
+from workbench.human.fore_aft_extended import extended_response, extended_state_space
+from workbench.human.vertical import solve_matrix_form, vertical_matrices, vertical_response, vertical_state_space
 
 FREQ = np.geomspace(0.1, 100.0, 60)
 
@@ -135,7 +135,7 @@ def test_gravity_sign_options(paper_file):
 
 def test_extended_model_reduces_to_the_paper_model(paper_file):
     """Pelvis locked to the upper body (ku huge) and no pan contact: the 2-DOF model."""
-    from workbench.human_fore_aft_extended import ExtendedForeAftParameters
+    from workbench.human.fore_aft_extended import ExtendedForeAftParameters
 
     p = paper_file.fore_aft
     ext = ExtendedForeAftParameters(cp=1e-9, kp=1e-9, cu=1e-3, ku=1e12, cb=p.cb, kb=p.kb, ct=p.ct, kt=p.kt,
@@ -166,8 +166,8 @@ def test_extended_model_physics(p):
 
 def test_wan_schimmels_model(paper_file):
     """The comparison model: its total mass at low frequency, DPMI = jw APM, passive."""
-    from workbench.human_wan_schimmels import wan_schimmels_response
-    from workbench.parameter_files import WAN_SCHIMMELS_PARAMETER_FILE, load_parameter_file
+    from workbench.human.wan_schimmels import wan_schimmels_response
+    from workbench.human.parameter_files import WAN_SCHIMMELS_PARAMETER_FILE, load_parameter_file
 
     p = load_parameter_file(WAN_SCHIMMELS_PARAMETER_FILE).require("wan_schimmels")
     assert p.total_mass_kg == pytest.approx(60.67)

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from workbench.errors import InputError
-from workbench.iso_evaluation import (
+from workbench.iso.evaluation import (
     COMFORT_RANGES_MPS2,
     comfort_category,
     comfort_labels,
@@ -28,7 +28,7 @@ from workbench.iso_evaluation import (
     vector_sum,
     vibration_dose_value,
 )
-from workbench.iso_weighting import apply_weighting, weighting_magnitude
+from workbench.iso.weighting import apply_weighting, weighting_magnitude
 
 FS = 1000.0
 # The slowest pole of Wk decays at 1.78 1/s: after 12 s the start-up transient is

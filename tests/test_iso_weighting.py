@@ -19,7 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from workbench.errors import InputError
-from workbench.iso_weighting import (
+from workbench.iso.weighting import (
     WEIGHTING_NAMES,
     WEIGHTINGS,
     apply_weighting,

@@ -10,9 +10,9 @@ from scipy.integrate import solve_ivp
 from controllers import StateFeedback, ZeroForce
 from stand_in_plant import seat_plant
 from workbench.errors import InputError
-from workbench.nonlinear_elements import CoulombFriction, CubicStiffness, EndStop, NonlinearElement
-from workbench.simulation import SimulationSettings, Simulator, simulate
-from workbench.simulation_result import NonFiniteChannelError
+from workbench.simulation.elements import CoulombFriction, CubicStiffness, EndStop, NonlinearElement
+from workbench.simulation.simulator import SimulationSettings, Simulator, simulate
+from workbench.simulation.result import NonFiniteChannelError
 
 GAIN = np.array([200.0, 80.0, 0.0, 0.0])
 

@@ -1,4 +1,4 @@
-"""Passive-seat design (workbench.passive_design) against independent computations."""
+"""Passive-seat design (workbench.seat.passive_design) against independent computations."""
 
 from __future__ import annotations
 
@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 from scipy.integrate import trapezoid
 
-from workbench.coupling import coupled_vertical_plant
+from workbench.seat.coupling import coupled_vertical_plant
 from workbench.errors import InputError
-from workbench.human_vertical import vertical_matrices
-from workbench.iso_weighting import weighting_response
-from workbench.parameter_files import resolve_parameter_file
-from workbench.passive_design import (design_passive_seat,
+from workbench.human.vertical import vertical_matrices
+from workbench.iso.weighting import weighting_response
+from workbench.human.parameter_files import resolve_parameter_file
+from workbench.seat.passive_design import (design_passive_seat,
                                       design_passive_seat_for_class, em_floor_psd, passive_metrics)
-from workbench.seat import CushionParameters, VerticalSeatParameters
+from workbench.seat.suspension import CushionParameters, VerticalSeatParameters
 
 HUMAN = resolve_parameter_file("paper").vertical
 F = np.geomspace(0.1, 100.0, 2000)

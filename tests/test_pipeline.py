@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 
 from controllers import ZeroForce
-from workbench.coupling import coupled_vertical_plant
-from workbench.excitation import iso7096_excitation
-from workbench.iso_evaluation import evaluate_acceleration
-from workbench.passive_design import DEFAULT_FREQUENCY_HZ, em_floor_psd, passive_metrics
-from workbench.seat import VerticalSeatParameters
-from workbench.simulation import simulate
+from workbench.seat.coupling import coupled_vertical_plant
+from workbench.iso.excitation import iso7096_excitation
+from workbench.iso.evaluation import evaluate_acceleration
+from workbench.seat.passive_design import DEFAULT_FREQUENCY_HZ, em_floor_psd, passive_metrics
+from workbench.seat.suspension import VerticalSeatParameters
+from workbench.simulation.simulator import simulate
 
 FS_HZ = 1000.0
 PERIOD_S = 60.0

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.actuator import DelayedActuator
-from workbench.coupling import coupled_vertical_plant
+from workbench.seat.actuator import DelayedActuator
+from workbench.seat.coupling import coupled_vertical_plant
 from workbench.errors import InputError
-from workbench.rig import load_rig
-from workbench.seat import RIGID, VerticalSeatParameters
-from workbench.targets import DATA_DIR
+from workbench.rig.description import load_rig
+from workbench.seat.suspension import RIGID, VerticalSeatParameters
+from workbench.data_files import DATA_DIR
 
 EXAMPLE = DATA_DIR / "rigs" / "example_vertical_rig.toml"
 W = 2 * np.pi * np.geomspace(0.5, 30, 25)

@@ -1,4 +1,4 @@
-"""Seat parameter sets and seat systems (workbench.seat)."""
+"""Seat parameter sets and seat systems (workbench.seat.suspension)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from workbench.errors import InputError
-from workbench.seat import (OCCUPANT_MASS_KG, SEAT_OUTPUTS, CushionParameters, ForeAftSeatParameters,
+from workbench.seat.suspension import (OCCUPANT_MASS_KG, SEAT_OUTPUTS, CushionParameters, ForeAftSeatParameters,
                             VerticalSeatParameters, fore_aft_seat_system, rigid_seat_system,
                             vertical_seat_system)
 

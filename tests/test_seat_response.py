@@ -1,4 +1,4 @@
-"""Frequency responses and Bode plots (workbench.seat_response)."""
+"""Frequency responses and Bode plots (workbench.seat.response)."""
 
 from __future__ import annotations
 
@@ -10,12 +10,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from workbench.coupling import coupled_vertical_plant  # noqa: E402
+from workbench.seat.coupling import coupled_vertical_plant  # noqa: E402
 from workbench.errors import InputError  # noqa: E402
-from workbench.human_vertical import vertical_response  # noqa: E402
-from workbench.parameter_files import resolve_parameter_file  # noqa: E402
-from workbench.seat import VerticalSeatParameters  # noqa: E402
-from workbench.seat_response import (TRANSFER_FUNCTIONS, plot_bode, reference_responses,  # noqa: E402
+from workbench.human.vertical import vertical_response  # noqa: E402
+from workbench.human.parameter_files import resolve_parameter_file  # noqa: E402
+from workbench.seat.suspension import VerticalSeatParameters  # noqa: E402
+from workbench.seat.response import (TRANSFER_FUNCTIONS, plot_bode, reference_responses,  # noqa: E402
                                      seat_frequency_response)
 
 PAPER = resolve_parameter_file("paper")

@@ -1,4 +1,4 @@
-"""Tests of the time-domain simulation engine (workbench.simulation).
+"""Tests of the time-domain simulation engine (workbench.simulation.simulator).
 
 Most tests run on the small stand-in plant of ``tests/stand_in_plant.py``
 (closed forms are easy there); the FRF criterion is also checked on the
@@ -17,16 +17,16 @@ import scipy.signal
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from controllers import Controller, LinearController, StateFeedback, ZeroForce
-from workbench.discretisation import discretise_held, propagate, split_delay
+from workbench.simulation.discretisation import discretise_held, propagate, split_delay
 from workbench.errors import InputError
-from workbench.simulation import (
+from workbench.simulation.simulator import (
     ControllerOutputError,
     SimulationSettings,
     Simulator,
     controller_grid,
     simulate,
 )
-from workbench.simulation_result import NonFiniteChannelError
+from workbench.simulation.result import NonFiniteChannelError
 
 from stand_in_plant import SEAT_PARAMS, seat_plant
 
@@ -157,7 +157,7 @@ def test_sine_settles_to_frf_on_the_coupled_plant(freq):
     Slowest mode Re = -1.03/s: 16 s of settling leaves < 1e-7 of transient;
     error as predicted to 2e-5.
     """
-    from workbench.coupling import coupled_vertical_plant
+    from workbench.seat.coupling import coupled_vertical_plant
 
     plant = coupled_vertical_plant()
     n = last_cycles(freq, 4)

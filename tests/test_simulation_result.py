@@ -8,8 +8,8 @@ import pytest
 from controllers import StateFeedback
 from stand_in_plant import seat_plant
 from workbench.errors import InputError
-from workbench.simulation import SimulationSettings, simulate
-from workbench.simulation_result import (
+from workbench.simulation.simulator import SimulationSettings, simulate
+from workbench.simulation.result import (
     NonFiniteChannelError,
     SimulationResult,
     csv_column_name,

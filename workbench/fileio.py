@@ -17,7 +17,7 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
-from .errors import InputError
+from workbench.errors import InputError
 
 __all__ = [
     "atomic_write_text",

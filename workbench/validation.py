@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .errors import InputError
+from workbench.errors import InputError
 
 __all__ = ["positive_number"]
 

@@ -11,11 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
-from ..fileio import atomic_write_text, atomic_write_with
-from ..fit_bounds import parameters_on_bounds
-from ..goodness_of_fit import CURVES
-from ..identification import (
+from workbench.errors import InputError
+from workbench.fileio import atomic_write_text, atomic_write_with
+from workbench.fitting.bounds import parameters_on_bounds
+from workbench.fitting.goodness_of_fit import CURVES
+from workbench.fitting.identification import (
     AXES,
     SECTION_OF_AXIS,
     comparison_rows,
@@ -24,9 +24,9 @@ from ..identification import (
     identify,
     model_response,
 )
-from ..parameter_files import format_parameter_file, resolve_parameter_file
-from ..parameters import MASS_SYMBOLS
-from ..targets import load_targets, paper_targets
+from workbench.human.parameter_files import format_parameter_file, resolve_parameter_file
+from workbench.human.parameters import MASS_SYMBOLS
+from workbench.fitting.targets import load_targets, paper_targets
 
 __all__ = ["add_parser", "run"]
 
@@ -138,7 +138,7 @@ def _parse_weights(items: list[str]) -> dict[str, float]:
 
 
 def _table_text(rows, params, on_bounds, seconds) -> str:
-    from ..fit_report import format_gof_table
+    from workbench.fitting.report import format_gof_table
 
     lines = [format_gof_table(rows), ""]
     if hasattr(params, "total_mass_kg"):
@@ -154,7 +154,7 @@ def _write_figure(path: Path, axis: str, targets, params, label: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..fit_report import plot_fit
+    from workbench.fitting.report import plot_fit
 
     f = np.geomspace(targets.frequency_hz[0], targets.frequency_hz[-1], 200)
     paper = resolve_parameter_file("paper")

@@ -17,15 +17,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
-from ..fileio import atomic_write_text, read_numeric_csv
-from ..iso_evaluation import (
+from workbench.errors import InputError
+from workbench.fileio import atomic_write_text, read_numeric_csv
+from workbench.iso.evaluation import (
     MTVV_RATIO_THRESHOLD,
     VDV_RATIO_THRESHOLD,
     evaluate_acceleration,
     seat_effective_amplitude_transmissibility,
 )
-from ..iso_weighting import get_weighting
+from workbench.iso.weighting import get_weighting
 
 __all__ = ["add_parser", "run", "run_evaluate", "uniform_sample_rate_hz"]
 

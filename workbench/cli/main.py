@@ -12,7 +12,8 @@ import argparse
 import importlib
 import sys
 
-from ..errors import InputError
+from workbench.errors import InputError
+from workbench.plugins import command_modules
 
 __all__ = ["main", "build_parser"]
 
@@ -42,6 +43,8 @@ def build_parser() -> argparse.ArgumentParser:
             if exc.name == f"{__package__}.{name}":
                 continue  # subcommand not built yet
             raise
+        module.add_parser(sub)
+    for module in command_modules():  # subcommands of packages built on the workbench
         module.add_parser(sub)
     return parser
 

@@ -2,9 +2,9 @@
 
 ``workbench seat design --em EM6`` chooses ``ks, cs`` to minimise the
 Wk-weighted seat acceleration on an ISO 7096 class under an r.m.s. stroke
-budget (:func:`workbench.passive_design.design_passive_seat_for_class`);
+budget (:func:`workbench.seat.passive_design.design_passive_seat_for_class`);
 ``workbench seat bode --out FILE.png`` draws the rigid and passive seats'
-frequency responses (:func:`workbench.seat_response.plot_bode`).
+frequency responses (:func:`workbench.seat.response.plot_bode`).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..fileio import atomic_write_text, atomic_write_with
+from workbench.fileio import atomic_write_text, atomic_write_with
 
 __all__ = ["add_parser", "run_design", "run_bode"]
 
@@ -45,7 +45,7 @@ def add_parser(subparsers) -> None:
 
 def run_design(args: argparse.Namespace) -> int:
     """Design the passive seat, print it, optionally write JSON."""
-    from ..passive_design import design_passive_seat_for_class
+    from workbench.seat.passive_design import design_passive_seat_for_class
 
     r = design_passive_seat_for_class(args.em, human=args.human, stroke_budget_m=args.stroke_budget_m)
     payload = {
@@ -82,7 +82,7 @@ def run_bode(args: argparse.Namespace) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..seat_response import plot_bode, reference_responses
+    from workbench.seat.response import plot_bode, reference_responses
 
     axis = "vertical" if args.axis == "vertical" else "fore_aft"
     f = np.geomspace(0.3, 30.0, 400)

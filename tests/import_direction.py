@@ -1,0 +1,98 @@
+"""Which stage of ``workbench`` may import which: the rule and its checker.
+
+The stages are the subpackages of ``workbench``; the top-level modules
+(``errors``, ``validation``, ``fileio``, ``provenance``, ``data_files``,
+``plugins``) are the shared base every stage may use.  :data:`ALLOWED` lists,
+for each stage, the stages it may import besides itself and the base.  No
+module under ``workbench/`` may import ``controllers``: the controllers build
+on the workbench, and the workbench reaches them only through entry points.
+The checker reads ``import`` statements with :mod:`ast`, so it sees imports
+inside functions too, and runs on any tree laid out the same way (the tests run
+it on a fixture tree with a reversed import).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+BASE = "base"
+
+#: Stage -> stages it may import (besides itself and the base).
+ALLOWED: dict[str, frozenset[str]] = {
+    BASE: frozenset(),
+    "iso": frozenset(),
+    "human": frozenset(),
+    "fitting": frozenset({"human"}),
+    "seat": frozenset({"human", "iso"}),
+    "simulation": frozenset({"seat", "human", "iso"}),
+    "rig": frozenset({"simulation", "seat", "human", "iso", "fitting"}),
+    "study": frozenset({"rig", "simulation", "seat", "human", "iso", "fitting"}),
+    "report": frozenset({"study", "rig", "simulation", "seat", "human", "iso", "fitting"}),
+    "cli": frozenset({"report", "study", "rig", "simulation", "seat", "human", "iso", "fitting"}),
+}
+
+FORBIDDEN_TOP = ("controllers",)
+
+
+def _stage_of_module(parts: tuple[str, ...]) -> str:
+    """Stage of a module given its dotted path under the package (``('seat', 'coupling')``)."""
+    return parts[0] if len(parts) > 1 else BASE
+
+
+def _imported(tree: ast.AST, module_parts: tuple[str, ...], package: str) -> list[tuple[int, str]]:
+    """Every absolute module name a module imports, with its line."""
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out.extend((node.lineno, alias.name) for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                here = [package, *module_parts[:-1]]
+                base = here[: len(here) - (node.level - 1)] if node.level > 1 else here
+                name = ".".join(base + ([node.module] if node.module else []))
+            else:
+                name = node.module or ""
+            out.append((node.lineno, name))
+    return out
+
+
+def import_violations(package_dir: Path) -> list[str]:
+    """Every import in ``package_dir`` that breaks the stage rule.
+
+    Parameters
+    ----------
+    package_dir : Path
+        The ``workbench`` folder (or a fixture laid out like it).
+
+    Returns
+    -------
+    list of str
+        ``"FILE:LINE: STAGE imports NAME"`` for each violation; empty when the
+        tree follows the rule.
+    """
+    package = package_dir.name
+    problems = []
+    for path in sorted(package_dir.rglob("*.py")):
+        parts = path.relative_to(package_dir).with_suffix("").parts
+        if parts[-1] == "__init__":
+            parts = parts[:-1] + ("__init__",)
+        stage = _stage_of_module(parts)
+        if stage not in ALLOWED:
+            problems.append(f"{path}: stage '{stage}' is not in the layout rule")
+            continue
+        tree = ast.parse(path.read_text(), filename=str(path))
+        for line, name in _imported(tree, parts, package):
+            top = name.split(".")[0]
+            where = f"{path.relative_to(package_dir.parent)}:{line}"
+            if top in FORBIDDEN_TOP:
+                problems.append(f"{where}: {stage} imports {name} (the workbench never imports the controllers)")
+                continue
+            if top != package:
+                continue
+            target = name.split(".")[1:]
+            target_stage = target[0] if target and (package_dir / target[0]).is_dir() else BASE
+            if target_stage in (stage, BASE) or target_stage in ALLOWED[stage]:
+                continue
+            problems.append(f"{where}: {stage} imports {name} (a stage above it)")
+    return problems

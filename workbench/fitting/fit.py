@@ -1,0 +1,313 @@
+"""Identify model parameters from STHT, DPMI and APM targets (paper section 4).
+
+Method.  Each of the six curves (magnitude and phase of the three functions)
+contributes residuals scaled so that their norm is exactly ``1 - GOF`` of Eq. 13
+(see :mod:`workbench.fitting.goodness_of_fit`).  The objective is a weighted p-norm over
+the curves, ``sum_i w_i (1 - GOF_i)^p``: with ``p = 2`` it is the plain weighted
+sum of squares; the default ``p = 8`` approaches the minimax objective, so the
+fit lifts the worst curve instead of trading it for the others.  The p-norm is
+cast as least squares by scaling curve i's residuals with
+``(1 - GOF_i)^((p - 2) / 2)``.
+
+Search.  Parameters are fitted in log space (positive, scale-free) inside the
+physiological bounds of :mod:`workbench.fitting.bounds`.  A seeded random screen of
+many candidates is evaluated in one batched call; the best few start bounded
+trust-region least squares (``scipy.optimize.least_squares``, method 'trf')
+with a p = 2 objective, whose best results are then refined with the p-norm.
+Jacobians are central differences evaluated as one batch.
+
+The vertical masses are held to the paper's 55.2 kg total exactly: m2..m5 are
+free and m1 is what the total leaves, kept inside its bounds by a penalty.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
+
+import numpy as np
+from scipy.optimize import least_squares
+from tqdm.auto import tqdm
+
+from workbench.human.biodynamics import BiodynamicResponse
+from workbench.fitting.bounds import BOUNDS, MASS_BOUNDS_KG, TOTAL_MASS_KG, parameters_on_bounds
+from workbench.fitting.goodness_of_fit import CURVES, GoodnessOfFit, model_curves, target_curves
+from workbench.human.fore_aft import fore_aft_response
+from workbench.human.vertical import vertical_response
+from workbench.human.parameters import MASS_SYMBOLS, P_F, P_V, ForeAftParameters, VerticalParameters
+from workbench.fitting.targets import BiodynamicTargets
+
+__all__ = [
+    "FitSettings",
+    "FitProblem",
+    "FitResult",
+    "fit",
+    "vertical_problem",
+    "fore_aft_problem",
+    "fit_vertical",
+    "fit_fore_aft",
+    "fore_aft_extended_problem",
+]
+
+
+@dataclass(frozen=True)
+class FitSettings:
+    """Settings of the multi-start fit."""
+
+    n_candidates: int = 4000
+    """Random parameter sets screened in one batched evaluation."""
+    n_starts: int = 16
+    """Best screened candidates that start a local least-squares run."""
+    n_refine: int = 4
+    """Best local results refined with the p-norm objective."""
+    norm_order: float = 8.0
+    """p of the objective sum_i w_i (1 - GOF_i)^p; 2 is the plain sum of squares."""
+    weights: Mapping[str, float] = field(default_factory=lambda: {c: 1.0 for c in CURVES})
+    """Weight of each curve (keys as in ``CURVES``); missing curves weigh 1."""
+    reference_gof: Mapping[str, float] | None = None
+    """Optional GOF per curve to measure progress against: each curve's error
+    ``1 - GOF`` is divided by ``1 - reference``, so the p-norm lifts the curve
+    that is furthest behind its reference (e.g. a published model's figures)."""
+    seed: int = 2013
+    """Seed of the random screen: the same seed gives the same fit."""
+    max_nfev: int = 300
+    """Iteration limit of each local least-squares run."""
+    progress: bool = True
+    """Show a progress bar over the local runs (on stderr, only on a terminal)."""
+
+    def weight_vector(self) -> np.ndarray:
+        """Weights in ``CURVES`` order, validated."""
+        unknown = set(self.weights) - set(CURVES)
+        if unknown:
+            raise ValueError(f"unknown curve weight '{sorted(unknown)[0]}' (curves: {', '.join(CURVES)})")
+        w = np.array([float(self.weights.get(c, 1.0)) for c in CURVES])
+        if np.any(~np.isfinite(w)) or np.any(w < 0) or not np.any(w > 0):
+            raise ValueError("curve weights must be finite, non-negative and not all zero")
+        return w
+
+    def error_scale(self) -> np.ndarray:
+        """``1 - reference_gof`` per curve (ones without a reference)."""
+        if self.reference_gof is None:
+            return np.ones(len(CURVES))
+        unknown = set(self.reference_gof) - set(CURVES)
+        if unknown:
+            raise ValueError(f"unknown reference curve '{sorted(unknown)[0]}' (curves: {', '.join(CURVES)})")
+        ref = np.array([float(self.reference_gof.get(c, 0.0)) for c in CURVES])
+        if np.any(~np.isfinite(ref)) or np.any(ref >= 1.0):
+            raise ValueError("reference GOFs must be finite and below 1")
+        return 1.0 - ref
+
+
+@dataclass(frozen=True)
+class FitProblem:
+    """What to fit: free parameters, their bounds, and the batched model."""
+
+    axis: str
+    """Name of the model (``vertical``, ``fore-aft``, ...)."""
+    free: tuple[str, ...]
+    """Names of the fitted parameters."""
+    lower: np.ndarray
+    """Lower bounds of the free parameters, SI."""
+    upper: np.ndarray
+    """Upper bounds of the free parameters, SI."""
+    expand: Callable[[np.ndarray], np.ndarray]
+    """Free values (..., n_free) -> the model's full parameter array."""
+    response: Callable[[np.ndarray], BiodynamicResponse]
+    """Full parameter array (..., n_full) at the targets' frequencies -> response."""
+    penalty: Callable[[np.ndarray], np.ndarray]
+    """Free values (..., n_free) -> penalty residuals (..., k); zero when feasible."""
+    build: Callable[[np.ndarray], object]
+    """Free values (n_free,) -> the validated parameter object."""
+    targets: BiodynamicTargets
+    """The data fitted to."""
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """Outcome of :func:`fit`."""
+
+    axis: str
+    """Model fitted."""
+    parameters: object
+    """Fitted parameter object (SI)."""
+    gof: GoodnessOfFit
+    """GOF of the six curves."""
+    objective: float
+    """Final p-norm objective."""
+    on_bounds: tuple[str, ...]
+    """Parameters within 0.5 % of a bound (m1 included, though it is derived)."""
+    seconds: float
+    """Wall time of the whole fit, s."""
+    settings: FitSettings
+    """Settings used."""
+
+
+def _curve_data(targets: BiodynamicTargets):
+    ym = target_curves(targets)
+    scale = np.mean(np.abs(ym), axis=1) * np.sqrt(ym.shape[1] - 2)
+    return ym, scale
+
+
+class _Objective:
+    """Batched residuals of a problem in log space."""
+
+    def __init__(self, problem: FitProblem, weights: np.ndarray, error_scale: np.ndarray):
+        self.problem = problem
+        self.ym, self.scale = _curve_data(problem.targets)
+        self.sqrt_w = np.sqrt(weights)
+        self.error_scale = error_scale
+
+    def curve_errors(self, log_x: np.ndarray):
+        """Scaled residuals (..., 6, N) and 1 - GOF per curve (..., 6)."""
+        values = np.exp(log_x)
+        full = self.problem.expand(values)
+        with np.errstate(all="ignore"):
+            yc = model_curves(self.problem.response(full), self.problem.targets)
+        r = (self.ym - yc) / self.scale[:, None]
+        r = np.where(np.isfinite(r), r, 1e3)
+        return r, np.sqrt(np.sum(r**2, axis=-1))
+
+    def residuals(self, log_x: np.ndarray, p: float) -> np.ndarray:
+        r, e = self.curve_errors(log_x)
+        r = r / self.error_scale[:, None]
+        e = e / self.error_scale
+        factor = self.sqrt_w * e ** ((p - 2.0) / 2.0)
+        res = (r * factor[..., None]).reshape(r.shape[:-2] + (-1,))
+        return np.concatenate([res, self.problem.penalty(np.exp(log_x))], axis=-1)
+
+    def cost(self, log_x: np.ndarray, p: float) -> np.ndarray:
+        return np.sum(self.residuals(log_x, p) ** 2, axis=-1)
+
+    def jacobian(self, log_x: np.ndarray, p: float, step: float = 1e-6) -> np.ndarray:
+        n = log_x.size
+        pert = step * np.eye(n)
+        both = np.concatenate([log_x + pert, log_x - pert])
+        r = self.residuals(both, p)
+        return ((r[:n] - r[n:]) / (2 * step)).T
+
+
+def _local(obj: _Objective, x0, lo, hi, p, max_nfev):
+    sol = least_squares(
+        lambda x: obj.residuals(x, p), x0, jac=lambda x: obj.jacobian(x, p),
+        bounds=(lo, hi), method="trf", x_scale=1.0, max_nfev=max_nfev, xtol=1e-10, ftol=1e-10, gtol=1e-10,
+    )
+    return sol.x, float(obj.cost(sol.x, p))
+
+
+def fit(problem: FitProblem, settings: FitSettings = FitSettings()) -> FitResult:
+    """Multi-start bounded least-squares fit of ``problem``; see the module docstring.
+
+    Parameters
+    ----------
+    problem : FitProblem
+        From :func:`vertical_problem`, :func:`fore_aft_problem` or an extended model.
+    settings : FitSettings
+
+    Returns
+    -------
+    FitResult
+    """
+    t0 = time.perf_counter()
+    obj = _Objective(problem, settings.weight_vector(), settings.error_scale())
+    lo, hi = np.log(problem.lower), np.log(problem.upper)
+    rng = np.random.default_rng(settings.seed)
+    candidates = lo + (hi - lo) * rng.random((settings.n_candidates, lo.size))
+    screen = obj.cost(candidates, 2.0)
+    starts = candidates[np.argsort(screen)[: settings.n_starts]]
+    local = []
+    for x0 in tqdm(starts, desc=f"fit {problem.axis}", unit="start", disable=None if settings.progress else True,
+                   leave=False):
+        local.append(_local(obj, x0, lo, hi, 2.0, settings.max_nfev))
+    local.sort(key=lambda item: item[1])
+    p = float(settings.norm_order)
+    refined = [_local(obj, x, lo, hi, p, settings.max_nfev) for x, _ in local[: settings.n_refine]]
+    best_x, best_cost = min(refined, key=lambda item: item[1])
+    values = np.exp(best_x)
+    _, errors = obj.curve_errors(best_x)
+    gof = GoodnessOfFit(**{c: float(1.0 - errors[i]) for i, c in enumerate(CURVES)})
+    parameters = problem.build(values)
+    return FitResult(
+        axis=problem.axis,
+        parameters=parameters,
+        gof=gof,
+        objective=best_cost,
+        on_bounds=parameters_on_bounds(parameters),
+        seconds=time.perf_counter() - t0,
+        settings=settings,
+    )
+
+
+def _bounds(names) -> tuple[np.ndarray, np.ndarray]:
+    return np.array([BOUNDS[n][0] for n in names]), np.array([BOUNDS[n][1] for n in names])
+
+
+def vertical_problem(targets: BiodynamicTargets, total_mass_kg: float = TOTAL_MASS_KG) -> FitProblem:
+    """The vertical p_v fit with the masses summing to ``total_mass_kg`` exactly."""
+    free = tuple(s for s in P_V if s != "m1")
+    lower, upper = _bounds(free)
+    i_m1 = P_V.index("m1")
+    others = [free.index(m) for m in MASS_SYMBOLS if m != "m1"]
+    m1_lo, m1_hi = MASS_BOUNDS_KG["m1"]
+
+    def m1_of(values):
+        return total_mass_kg - values[..., others].sum(axis=-1)
+
+    def expand(values):
+        m1 = np.maximum(m1_of(values), 0.5 * m1_lo)  # evaluated inside, penalised outside
+        return np.insert(values, i_m1, m1, axis=-1)
+
+    def penalty(values):
+        m1 = m1_of(values)
+        return (10.0 * (np.maximum(m1_lo - m1, 0.0) + np.maximum(m1 - m1_hi, 0.0)) / m1_lo)[..., None]
+
+    def build(values):
+        return VerticalParameters.from_vector(expand(values))
+
+    f = targets.frequency_hz
+    return FitProblem("vertical", free, lower, upper, expand, lambda full: vertical_response(full, f),
+                      penalty, build, targets)
+
+
+def fore_aft_problem(targets: BiodynamicTargets, masses_kg, *, gravity: str = "inverted") -> FitProblem:
+    """The fore-and-aft p_f fit with the masses ``m1..m5`` held at ``masses_kg``."""
+    masses = np.asarray(masses_kg, dtype=float)
+    lower, upper = _bounds(P_F)
+
+    def expand(values):
+        return np.concatenate([values, np.broadcast_to(masses, values.shape[:-1] + (5,))], axis=-1)
+
+    def build(values):
+        return ForeAftParameters.from_vector(values, masses)
+
+    f = targets.frequency_hz
+    return FitProblem("fore-aft", P_F, lower, upper, expand,
+                      lambda full: fore_aft_response(full, f, gravity=gravity),
+                      lambda values: np.zeros(values.shape[:-1] + (0,)), build, targets)
+
+
+def fit_vertical(targets: BiodynamicTargets, settings: FitSettings = FitSettings(),
+                 total_mass_kg: float = TOTAL_MASS_KG) -> FitResult:
+    """Fit the 5-DOF vertical model (17 parameters, masses summing to the total)."""
+    return fit(vertical_problem(targets, total_mass_kg), settings)
+
+
+def fit_fore_aft(targets: BiodynamicTargets, masses_kg, settings: FitSettings = FitSettings()) -> FitResult:
+    """Fit the fore-and-aft model's p_f with the given masses."""
+    return fit(fore_aft_problem(targets, masses_kg), settings)
+
+
+def fore_aft_extended_problem(targets: BiodynamicTargets, masses_kg) -> FitProblem:
+    """The extended fore-and-aft model's fit with the masses held at ``masses_kg``."""
+    from workbench.human.fore_aft_extended import P_FX, ExtendedForeAftParameters, extended_response
+
+    masses = np.asarray(masses_kg, dtype=float)
+    lower, upper = _bounds(P_FX)
+
+    def expand(values):
+        return np.concatenate([values, np.broadcast_to(masses, values.shape[:-1] + (5,))], axis=-1)
+
+    f = targets.frequency_hz
+    return FitProblem("fore-aft-extended", P_FX, lower, upper, expand, lambda full: extended_response(full, f),
+                      lambda values: np.zeros(values.shape[:-1] + (0,)),
+                      lambda values: ExtendedForeAftParameters.from_vector(values, masses), targets)

@@ -1,0 +1,201 @@
+"""A rig's own description, and the nominal model it rebuilds.
+
+The sim-to-real work compares a rig's measurements with the model of that rig.
+A rig description is a small TOML file that names everything the nominal
+plant is built from, so the same file rebuilds the same plant anywhere::
+
+    [rig]
+    name = "shaker-1"
+    axis = "vertical"            # or "fore-aft"
+    human = "default"            # "paper", "default", or a parameter file (relative to this file)
+    controller_rate_hz = 1000
+
+    [seat]                       # omit the table for a rigid frame on the floor
+    ms = { value = 20.0, unit = "kg" }
+    ks = { value = 6662.0, unit = "N/m" }
+    cs = { value = 424.1, unit = "N*s/m" }
+    stroke_limit_m = { value = 0.05, unit = "m" }
+
+    [cushion]                    # optional, vertical only
+    mp = { value = 2.0, unit = "kg" }
+    kc = { value = 36004.3, unit = "N/m" }
+    cc = { value = 573.0, unit = "N*s/m" }
+
+    [actuator]
+    model = "delayed"            # "ideal", "first_order" or "delayed"
+    bandwidth_hz = { value = 20.0, unit = "Hz" }
+    delay_s = { value = 0.005, unit = "s" }
+    pade_order = 3
+
+Seat fields left out take the defaults of :mod:`workbench.seat.suspension`.  The plant is
+:func:`workbench.seat.coupling.coupled_vertical_plant` (or the fore-and-aft one);
+:meth:`RigDescription.simulation_settings` gives the simulator the rig's
+controller rate and, for a plant built without the Padé approximant, the exact
+actuator delay.
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import control
+
+from workbench.seat.actuator import Actuator, DelayedActuator, FirstOrderActuator, IdealActuator
+from workbench.seat.coupling import coupled_fore_aft_plant, coupled_vertical_plant
+from workbench.errors import InputError
+from workbench.fileio import read_text
+from workbench.human.parameter_files import read_quantity, resolve_parameter_file
+from workbench.seat.suspension import RIGID, SEAT_UNITS, CushionParameters, ForeAftSeatParameters, VerticalSeatParameters
+
+__all__ = ["RigDescription", "load_rig"]
+
+_AXES = ("vertical", "fore-aft")
+_ACTUATORS = {"ideal": IdealActuator, "first_order": FirstOrderActuator, "delayed": DelayedActuator}
+_ACTUATOR_UNITS = {"bandwidth_hz": "Hz", "delay_s": "s"}
+_RIG_KEYS = {"name", "axis", "human", "controller_rate_hz"}
+
+
+@dataclass(frozen=True)
+class RigDescription:
+    """Everything the nominal plant of a rig is built from."""
+
+    name: str
+    """The rig's name."""
+    axis: str
+    """``'vertical'`` or ``'fore-aft'``."""
+    human: object
+    """The human parameter set (VerticalParameters or ForeAftParameters)."""
+    human_source: str
+    """Where the human set came from (``paper``, ``default`` or a file path)."""
+    seat: object
+    """Seat parameters, or ``"rigid"``."""
+    cushion: CushionParameters | None
+    """Optional cushion (vertical only)."""
+    actuator: Actuator
+    """The actuator model."""
+    controller_rate_hz: float
+    """Rate the rig's controller runs at, Hz."""
+    source: str
+    """The description file."""
+
+    def nominal_plant(self, *, pade: bool = True, input: str = "acceleration") -> control.LinearICSystem:
+        """The coupled seat-actuator-human plant this rig's description defines.
+
+        Parameters
+        ----------
+        pade : bool
+            Approximate the actuator delay by its Padé form (for frequency
+            responses and controller design); ``False`` leaves the delay to the
+            simulator (see :meth:`simulation_settings`).
+        input : {'acceleration', 'displacement'}
+            Floor input form.
+        """
+        name = f"{self.name}_nominal"
+        if self.axis == "vertical":
+            return coupled_vertical_plant(self.human, self.seat, self.actuator, input,
+                                          cushion=self.cushion, pade=pade, name=name)
+        return coupled_fore_aft_plant(self.human, self.seat, self.actuator, input, pade=pade, name=name)
+
+    def simulation_settings(self, *, exact_delay: bool = True):
+        """Simulator settings: the rig's controller rate and, if asked, the exact actuator delay.
+
+        Use ``exact_delay=True`` with ``nominal_plant(pade=False)``.
+        """
+        from workbench.simulation.simulator import SimulationSettings
+
+        delay = getattr(self.actuator, "delay_s", 0.0) if exact_delay else 0.0
+        return SimulationSettings(controller_rate_hz=self.controller_rate_hz, actuator_delay_s=delay,
+                                  plant_description=f"{self.name} ({self.source})")
+
+
+def _table(doc: dict, path: Path, name: str) -> dict | None:
+    table = doc.get(name)
+    if table is not None and not isinstance(table, dict):
+        raise InputError(f"{path}: '{name}' must be a table")
+    return table
+
+
+def _params(path: Path, section: str, table: dict, cls, units: dict[str, str]):
+    known = [f.name for f in fields(cls)]
+    unknown = [k for k in table if k not in known]
+    if unknown:
+        raise InputError(f"{path}: [{section}] unknown key '{unknown[0]}' (expected: {', '.join(known)})")
+    values = {k: read_quantity(path, section, k, v, units.get(k)) for k, v in table.items()}
+    return _build(path, section, cls, values)
+
+
+def _build(path: Path, section: str, cls, values: dict):
+    """``cls(**values)`` with its validation errors prefixed by the file and section."""
+    try:
+        return cls(**values)
+    except InputError as exc:
+        raise InputError(f"{path}: [{section}] {exc}") from None
+
+
+def load_rig(path: str | os.PathLike) -> RigDescription:
+    """Read and validate a rig description (format in the module docstring).
+
+    Raises
+    ------
+    InputError
+        Bad TOML, an unknown section, key, axis or actuator model, a value that is
+        not a finite positive number or has the wrong unit, a cushion on a
+        fore-and-aft rig, or a human parameter file that cannot be read.
+    """
+    path = Path(path)
+    try:
+        doc = tomllib.loads(read_text(path))
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: not valid TOML ({exc})") from None
+    unknown = [s for s in doc if s not in ("rig", "seat", "cushion", "actuator")]
+    if unknown:
+        raise InputError(f"{path}: unknown section '[{unknown[0]}]' (expected: rig, seat, cushion, actuator)")
+    rig = _table(doc, path, "rig")
+    if rig is None:
+        raise InputError(f"{path}: missing section [rig]")
+    extra = set(rig) - _RIG_KEYS
+    if extra:
+        raise InputError(f"{path}: [rig] unknown key '{sorted(extra)[0]}' (expected: {', '.join(sorted(_RIG_KEYS))})")
+    axis = rig.get("axis", "vertical")
+    if axis not in _AXES:
+        raise InputError(f"{path}: [rig] axis must be one of {', '.join(_AXES)}, got {axis!r}")
+    human_spec = str(rig.get("human", "default"))
+    if human_spec not in ("paper", "default") and not Path(human_spec).is_absolute():
+        human_spec = str(path.parent / human_spec)
+    human = resolve_parameter_file(human_spec).require("vertical" if axis == "vertical" else "fore_aft")
+    rate = read_quantity(path, "rig", "controller_rate_hz", rig.get("controller_rate_hz", 1000.0), "Hz")
+
+    seat_cls = VerticalSeatParameters if axis == "vertical" else ForeAftSeatParameters
+    seat_table = _table(doc, path, "seat")
+    seat = RIGID if seat_table is None else _params(path, "seat", seat_table, seat_cls, SEAT_UNITS)
+
+    cushion_table = _table(doc, path, "cushion")
+    cushion = None
+    if cushion_table is not None:
+        if axis != "vertical":
+            raise InputError(f"{path}: [cushion] applies to a vertical rig only")
+        cushion = _params(path, "cushion", cushion_table, CushionParameters, SEAT_UNITS)
+
+    act_table = dict(_table(doc, path, "actuator") or {"model": "ideal"})
+    model = act_table.pop("model", "ideal")
+    if model not in _ACTUATORS:
+        raise InputError(f"{path}: [actuator] model must be one of {', '.join(_ACTUATORS)}, got {model!r}")
+    cls = _ACTUATORS[model]
+    known = [f.name for f in fields(cls)]
+    unknown = [k for k in act_table if k not in known]
+    if unknown:
+        raise InputError(f"{path}: [actuator] unknown key '{unknown[0]}' for model '{model}'"
+                         + (f" (expected: {', '.join(known)})" if known else " (it takes none)"))
+    values = {}
+    for k, v in act_table.items():
+        if k == "pade_order":
+            values[k] = v  # validated (integer 1..10) by DelayedActuator
+        else:
+            values[k] = read_quantity(path, "actuator", k, v, _ACTUATOR_UNITS.get(k), allow_zero=k == "delay_s")
+    actuator = _build(path, "actuator", cls, values)
+    return RigDescription(name=str(rig.get("name", path.stem)), axis=axis, human=human, human_source=human_spec,
+                          seat=seat, cushion=cushion, actuator=actuator, controller_rate_hz=rate,
+                          source=str(path))

@@ -1,0 +1,315 @@
+"""The result of a time-domain simulation: named channels with units.
+
+A :class:`SimulationResult` is immutable: a time vector, an ordered mapping of
+channel name to array, the unit of every channel and a little metadata.  On
+CSV every column name carries its unit as a suffix (``head_acc_mps2``,
+``stroke_m``, ``force_n``); metadata goes in ``# key: value`` comment lines at
+the top, so :meth:`SimulationResult.from_csv` restores the same object.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+from typing import Mapping
+
+import numpy as np
+
+from workbench.errors import InputError
+from workbench.fileio import atomic_write_text, read_numeric_csv, read_text
+
+__all__ = [
+    "UNIT_SUFFIXES",
+    "NonFiniteChannelError",
+    "SimulationResult",
+    "csv_column_name",
+    "split_csv_column_name",
+]
+
+#: Unit -> CSV column suffix.  Only these units can be stored (SI throughout).
+UNIT_SUFFIXES: Mapping[str, str] = MappingProxyType({
+    "s": "s",
+    "m": "m",
+    "m/s": "mps",
+    "m/s^2": "mps2",
+    "N": "n",
+    "rad": "rad",
+    "rad/s": "radps",
+})
+_SUFFIX_UNITS = {v: k for k, v in UNIT_SUFFIXES.items()}
+
+_CSV_MAGIC = "# workbench simulation result v1"
+_META_KEYS = ("controller_name", "plant_description", "sample_time_s", "path")
+
+
+class NonFiniteChannelError(InputError):
+    """A channel holds NaN or infinity (e.g. a diverging closed loop).
+
+    The message names the channel and the first time it is not finite.
+    Subclasses :class:`~workbench.errors.InputError` because the cause is the
+    model or controller the user supplied.
+    """
+
+
+def csv_column_name(name: str, unit: str) -> str:
+    """Return the CSV column name ``<name>_<suffix>`` for a channel.
+
+    Parameters
+    ----------
+    name : str
+        Channel name, e.g. ``"head_acc"``.
+    unit : str
+        One of :data:`UNIT_SUFFIXES`, e.g. ``"m/s^2"``.
+
+    Returns
+    -------
+    str
+        E.g. ``"head_acc_mps2"``.
+    """
+    try:
+        return f"{name}_{UNIT_SUFFIXES[unit]}"
+    except KeyError:
+        raise InputError(f"channel '{name}': unit '{unit}' is not one of {', '.join(UNIT_SUFFIXES)}") from None
+
+
+def split_csv_column_name(column: str) -> tuple[str, str]:
+    """Split ``"stroke_vel_mps"`` into ``("stroke_vel", "m/s")``.
+
+    Parameters
+    ----------
+    column : str
+        A column name written by :meth:`SimulationResult.to_csv`.
+
+    Returns
+    -------
+    tuple of str
+        Channel name and unit.
+
+    Raises
+    ------
+    InputError
+        If the name has no known unit suffix.
+    """
+    name, sep, suffix = column.rpartition("_")
+    if not sep or not name or suffix not in _SUFFIX_UNITS:
+        raise InputError(f"column '{column}' has no unit suffix (expected one of: "
+                         f"{', '.join('_' + s for s in _SUFFIX_UNITS)})")
+    return name, _SUFFIX_UNITS[suffix]
+
+
+def _frozen(arr: np.ndarray) -> np.ndarray:
+    out = np.array(arr, dtype=float, copy=True)
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """Sampled channels of one simulation run.
+
+    Parameters
+    ----------
+    time_s : ndarray, shape (n,)
+        Sample instants, s (the controller grid).
+    channels : mapping of str to ndarray
+        Channel name (no unit suffix) -> array of shape ``(n,)``, in order.
+    channel_units : mapping of str to str
+        Unit of every channel, a key of :data:`UNIT_SUFFIXES`.
+    controller_name : str
+        Name of the controller that ran.
+    plant_description : str
+        One line describing the plant.
+    sample_time_s : float
+        Controller period, s.
+    path : str
+        Which engine path produced it (``"fast"`` or ``"per_sample"``), or
+        ``""`` when unknown.
+
+    Raises
+    ------
+    InputError
+        If shapes or units are inconsistent.
+    NonFiniteChannelError
+        If a channel (or the time) holds NaN or infinity; a result with NaN
+        channels is never returned silently.
+    """
+
+    time_s: np.ndarray
+    channels: Mapping[str, np.ndarray]
+    channel_units: Mapping[str, str]
+    controller_name: str = ""
+    plant_description: str = ""
+    sample_time_s: float = float("nan")
+    path: str = ""
+
+    def __post_init__(self):
+        time = _frozen(self.time_s)
+        if time.ndim != 1 or time.size < 1:
+            raise InputError(f"time_s must be a non-empty 1-D array, got shape {time.shape}")
+        chans: dict[str, np.ndarray] = {}
+        for name, values in self.channels.items():
+            arr = _frozen(values)
+            if arr.shape != time.shape:
+                raise InputError(f"channel '{name}' has shape {arr.shape}, time_s has {time.shape}")
+            chans[name] = arr
+        units = dict(self.channel_units)
+        for name in chans:
+            if name not in units:
+                raise InputError(f"channel '{name}' has no unit")
+            csv_column_name(name, units[name])  # raises for an unknown unit
+        extra = set(units) - set(chans)
+        if extra:
+            raise InputError(f"unit given for unknown channel '{sorted(extra)[0]}'")
+        for key in ("controller_name", "plant_description", "path"):
+            object.__setattr__(self, key, " ".join(str(getattr(self, key)).split()))
+        object.__setattr__(self, "time_s", time)
+        object.__setattr__(self, "channels", MappingProxyType(chans))
+        object.__setattr__(self, "channel_units", MappingProxyType({n: units[n] for n in chans}))
+        object.__setattr__(self, "sample_time_s", float(self.sample_time_s))
+        self._check_finite()
+
+    def _check_finite(self) -> None:
+        """Raise naming the channel that goes non-finite first (earliest time)."""
+        if not np.all(np.isfinite(self.time_s)):
+            raise NonFiniteChannelError("time_s holds a non-finite value")
+        first: tuple[int, str] | None = None
+        for name, arr in self.channels.items():
+            bad = ~np.isfinite(arr)
+            if bad.any():
+                idx = int(np.argmax(bad))
+                if first is None or idx < first[0]:
+                    first = (idx, name)
+        if first is not None:
+            idx, name = first
+            raise NonFiniteChannelError(
+                f"simulation result: channel '{name}' is not finite ({self.channels[name][idx]}) "
+                f"from t = {self.time_s[idx]:.6g} s (sample {idx}); the simulation diverged"
+            )
+
+    # ------------------------------------------------------------------ access
+    def channel(self, name: str) -> np.ndarray:
+        """Return one channel by name, with or without its unit suffix.
+
+        Parameters
+        ----------
+        name : str
+            ``"head_acc"`` or ``"head_acc_mps2"``; ``"time_s"`` gives the time.
+
+        Returns
+        -------
+        ndarray
+            Read-only array.
+
+        Raises
+        ------
+        KeyError
+            If there is no such channel (the message lists the channels).
+        """
+        if name in ("time_s", "time"):
+            return self.time_s
+        if name in self.channels:
+            return self.channels[name]
+        for chan, unit in self.channel_units.items():
+            if csv_column_name(chan, unit) == name:
+                return self.channels[chan]
+        raise KeyError(f"no channel '{name}'; channels are: {', '.join(self.channels)}")
+
+    @property
+    def column_names(self) -> tuple[str, ...]:
+        """CSV column names, ``time_s`` first, each with its unit suffix."""
+        return ("time_s",) + tuple(csv_column_name(n, u) for n, u in self.channel_units.items())
+
+    def __len__(self) -> int:
+        return self.time_s.size
+
+    # --------------------------------------------------------------------- CSV
+    def to_csv_text(self) -> str:
+        """Return the CSV text written by :meth:`to_csv`."""
+        buf = io.StringIO()
+        buf.write(_CSV_MAGIC + "\n")
+        for key in _META_KEYS:
+            buf.write(f"# {key}: {getattr(self, key)}\n")
+        buf.write(",".join(self.column_names) + "\n")
+        table = np.column_stack([self.time_s, *self.channels.values()])
+        # %.17g round-trips every float64 exactly.
+        np.savetxt(buf, table, fmt="%.17g", delimiter=",")
+        return buf.getvalue()
+
+    def to_csv(self, path: str | os.PathLike) -> Path:
+        """Write the result as CSV, atomically.
+
+        Parameters
+        ----------
+        path : path-like
+            Destination file (its folder is created).
+
+        Returns
+        -------
+        pathlib.Path
+            The path written.
+        """
+        return atomic_write_text(path, self.to_csv_text())
+
+    @classmethod
+    def from_csv(cls, path: str | os.PathLike) -> "SimulationResult":
+        """Read a file written by :meth:`to_csv`.
+
+        Parameters
+        ----------
+        path : path-like
+            The CSV file.
+
+        Returns
+        -------
+        SimulationResult
+
+        Raises
+        ------
+        InputError
+            If the file is missing, has no ``time_s`` column, a column without
+            a unit suffix, or a bad cell (named by row and column).
+        """
+        path = Path(path)
+        text = read_text(path)
+        meta: dict[str, str] = {}
+        header: list[str] | None = None
+        for line in text.splitlines():
+            stripped = line.strip()
+            if not stripped:
+                continue
+            if stripped.startswith("#"):
+                key, sep, value = stripped.lstrip("#").partition(":")
+                if sep and key.strip() in _META_KEYS:
+                    meta[key.strip()] = value.strip()
+                continue
+            header = [h.strip() for h in stripped.split(",")]
+            break
+        if header is None:
+            raise InputError(f"{path}: no header row")
+        if "time_s" not in header:
+            raise InputError(f"{path}: missing column 'time_s' (header has: {', '.join(header)})")
+        names_units = []
+        for col in header:
+            if col == "time_s":
+                continue
+            try:
+                names_units.append((col, *split_csv_column_name(col)))
+            except InputError as exc:
+                raise InputError(f"{path}: {exc}") from None
+        data = read_numeric_csv(path, header)
+        try:
+            dt = float(meta.get("sample_time_s", "nan"))
+        except ValueError:
+            raise InputError(f"{path}: sample_time_s '{meta['sample_time_s']}' is not a number") from None
+        return cls(
+            time_s=data["time_s"],
+            channels={name: data[col] for col, name, _ in names_units},
+            channel_units={name: unit for _, name, unit in names_units},
+            controller_name=meta.get("controller_name", ""),
+            plant_description=meta.get("plant_description", ""),
+            sample_time_s=dt,
+            path=meta.get("path", ""),
+        )
