@@ -5,6 +5,7 @@ from .base import Controller
 from .linear import LinearController
 from .linear import StateFeedback
 from .passive import ZeroForce
+from .passive import design_passive
 
 __all__ = [
     "STATE",
@@ -12,4 +13,5 @@ __all__ = [
     "LinearController",
     "StateFeedback",
     "ZeroForce",
+    "design_passive",
 ]

@@ -4,9 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from workbench.errors import InputError
+
 from .linear import LinearController
 
-__all__ = ["ZeroForce"]
+__all__ = [
+    "ZeroForce",
+    "design_passive",
+]
 
 
 class ZeroForce(LinearController):
@@ -29,3 +34,27 @@ class ZeroForce(LinearController):
     def step(self, measurement: np.ndarray) -> float:
         """Return 0.0 N whatever the measurement."""
         return 0.0
+
+
+def design_passive(context, **options) -> ZeroForce:
+    """Factory for the ``passive`` entry point: the seat with no actuator force.
+
+    Parameters
+    ----------
+    context : workbench.seat.design_context.DesignContext
+        Used for the controller rate only.
+    **options
+        None are accepted.
+
+    Returns
+    -------
+    ZeroForce
+
+    Raises
+    ------
+    InputError
+        If any option is given.
+    """
+    if options:
+        raise InputError(f"controller 'passive' takes no options, got {', '.join(sorted(options))}")
+    return ZeroForce(1.0 / context.controller_rate_hz)

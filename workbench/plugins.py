@@ -9,7 +9,17 @@ no module under ``workbench/`` imports them:
   ``add_parser(subparsers)`` (which sets ``run`` as the parser default), like
   the modules of :mod:`workbench.cli`;
 * ``seat_workbench.controllers``: each entry is a controller family's factory,
-  looked up by the name a study file uses.
+  looked up by the name a study file uses.  A factory is called as
+  ``factory(context, **options)`` with a
+  :class:`~workbench.seat.design_context.DesignContext` and the design
+  options a study file gives (unknown options raise ``InputError``), and
+  returns an object the simulator accepts (``reset``, ``step``,
+  ``measurement_names``, ``sample_time_s``; optionally ``linear_law()``);
+* ``seat_workbench.analyses``: named analyses of a design context that the
+  controllers provide, e.g. ``front``: ``front(context, n_points=...)`` returns
+  the full-information LQR front as a list of points
+  ``{"stroke_rms_m", "head_aw_mps2", "seat_value", "force_rms_n"}`` in order of
+  growing stroke.
 """
 
 from __future__ import annotations
@@ -19,8 +29,10 @@ from importlib import metadata
 from workbench.errors import InputError
 
 __all__ = [
+    "ANALYSES_GROUP",
     "COMMANDS_GROUP",
     "CONTROLLERS_GROUP",
+    "analysis",
     "command_modules",
     "controller_factory",
     "controller_names",
@@ -28,6 +40,7 @@ __all__ = [
 
 COMMANDS_GROUP = "seat_workbench.commands"
 CONTROLLERS_GROUP = "seat_workbench.controllers"
+ANALYSES_GROUP = "seat_workbench.analyses"
 
 
 def _entries(group: str) -> dict[str, metadata.EntryPoint]:
@@ -77,4 +90,27 @@ def controller_factory(name: str):
     if name not in entries:
         known = ", ".join(sorted(entries)) or "none installed"
         raise InputError(f"unknown controller '{name}' (known: {known})")
+    return entries[name].load()
+
+
+def analysis(name: str):
+    """The analysis registered under ``name`` (e.g. ``"front"``).
+
+    Parameters
+    ----------
+    name : str
+
+    Returns
+    -------
+    callable
+
+    Raises
+    ------
+    InputError
+        If no installed package registers it.
+    """
+    entries = _entries(ANALYSES_GROUP)
+    if name not in entries:
+        raise InputError(f"no installed package provides the '{name}' analysis "
+                         f"(is the controllers package installed? pip install -e .)")
     return entries[name].load()
