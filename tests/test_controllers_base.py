@@ -13,7 +13,7 @@ from workbench.errors import InputError
 
 
 def test_public_names():
-    assert set(controllers.__all__) == {"STATE", "Controller", "LinearController", "StateFeedback", "ZeroForce"}
+    assert set(controllers.__all__) == {"STATE", "Controller", "LinearController", "StateFeedback", "ZeroForce", "design_passive"}
     assert STATE == "state"
 
 
