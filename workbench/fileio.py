@@ -2,7 +2,9 @@
 
 Results are written to a temporary file in the destination folder and moved
 into place with :func:`os.replace`, so a failure never leaves a half-written
-file behind.
+file behind.  A command with several outputs stages them all in an
+:class:`OutputSet` and moves them into place only once every one of them has
+been written: all or none.
 """
 
 from __future__ import annotations
@@ -20,12 +22,168 @@ import numpy as np
 from workbench.errors import InputError
 
 __all__ = [
+    "OutputSet",
     "atomic_write_text",
     "atomic_write_bytes",
     "atomic_write_with",
     "read_numeric_csv",
     "read_text",
 ]
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _write_error(path: Path, exc: OSError) -> InputError:
+    reason = exc.strerror or exc.__class__.__name__
+    return InputError(f"{path}: cannot write ({reason})")
+
+
+class OutputSet:
+    """The outputs of one command, moved into place all together or not at all.
+
+    Each ``write_*`` call writes a temporary file beside its destination (so
+    the final rename is atomic on the same file system), with the mode a plain
+    ``open()`` would give under the current umask, flushed to disk.  On
+    :meth:`commit` every staged file is renamed onto its destination; on
+    :meth:`discard` (or an exception inside the ``with`` block) the temporary
+    files, and any folder created for them, are removed.
+
+    Examples
+    --------
+    >>> with OutputSet() as out:                       # doctest: +SKIP
+    ...     out.write_text("report/metrics.json", text)
+    ...     out.write_with("report/fig.png", lambda tmp: fig.savefig(tmp, format="png"))
+
+    A path that cannot be written raises :class:`~workbench.errors.InputError`
+    naming the path and the reason, and nothing is left behind.
+    """
+
+    def __init__(self):
+        self._staged: list[tuple[Path, Path]] = []
+        self._created_dirs: list[Path] = []
+
+    def __enter__(self) -> "OutputSet":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            self.commit()
+        else:
+            self.discard()
+
+    @property
+    def paths(self) -> list[Path]:
+        """Destinations staged so far, in order."""
+        return [dest for dest, _ in self._staged]
+
+    def _make_parent(self, dest: Path) -> None:
+        missing = []
+        parent = dest.parent
+        while not parent.exists():
+            missing.append(parent)
+            if parent.parent == parent:
+                break
+            parent = parent.parent
+        for folder in reversed(missing):
+            try:
+                folder.mkdir()
+            except OSError as exc:
+                raise _write_error(dest, exc) from None
+            self._created_dirs.append(folder)
+        if not dest.parent.is_dir():
+            raise InputError(f"{dest}: cannot write ({dest.parent} is not a folder)")
+
+    def write_with(self, path: str | os.PathLike, writer: Callable[[Path], None]) -> Path:
+        """Stage ``path``: ``writer(tmp_path)`` writes the content to a temporary file.
+
+        Parameters
+        ----------
+        path : path-like
+            Final destination; missing folders are created (and removed again
+            if the set is discarded).
+        writer : callable
+            Receives the temporary path and writes the whole content.
+
+        Returns
+        -------
+        pathlib.Path
+            The destination.
+
+        Raises
+        ------
+        InputError
+            If the destination is already staged, is a folder, or cannot be
+            written; the set is discarded first.
+        """
+        dest = Path(path)
+        try:
+            if dest in self.paths:
+                raise InputError(f"{dest}: named twice among the outputs")
+            if dest.is_dir():
+                raise InputError(f"{dest}: cannot write (it is a folder)")
+            self._make_parent(dest)
+            try:
+                fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
+            except OSError as exc:
+                raise _write_error(dest, exc) from None
+            os.close(fd)
+            tmp_path = Path(tmp)
+            self._staged.append((dest, tmp_path))
+            try:
+                writer(tmp_path)
+                os.chmod(tmp_path, 0o666 & ~_umask())
+                with open(tmp_path, "rb+") as fh:  # a crash after the rename must not leave an empty file
+                    os.fsync(fh.fileno())
+            except OSError as exc:
+                raise _write_error(dest, exc) from None
+        except BaseException:
+            self.discard()
+            raise
+        return dest
+
+    def write_text(self, path: str | os.PathLike, text: str) -> Path:
+        """Stage ``text`` (UTF-8) for ``path``; see :meth:`write_with`."""
+        return self.write_with(path, lambda p: p.write_text(text, encoding="utf-8"))
+
+    def write_bytes(self, path: str | os.PathLike, data: bytes) -> Path:
+        """Stage ``data`` for ``path``; see :meth:`write_with`."""
+        return self.write_with(path, lambda p: p.write_bytes(data))
+
+    def commit(self) -> list[Path]:
+        """Move every staged file onto its destination.
+
+        Returns
+        -------
+        list of pathlib.Path
+            The destinations written.
+        """
+        done = []
+        try:
+            for dest, tmp in self._staged:
+                os.replace(tmp, dest)
+                done.append(dest)
+        except OSError as exc:
+            self.discard()
+            raise _write_error(dest, exc) from None
+        self._staged = []
+        self._created_dirs = []
+        return done
+
+    def discard(self) -> None:
+        """Remove every staged temporary file and the folders created for them."""
+        for _, tmp in self._staged:
+            tmp.unlink(missing_ok=True)
+        for folder in reversed(self._created_dirs):
+            try:
+                folder.rmdir()
+            except OSError:
+                pass
+        self._staged = []
+        self._created_dirs = []
 
 
 def atomic_write_with(path: str | os.PathLike, writer: Callable[[Path], None]) -> Path:
