@@ -14,7 +14,10 @@ import numpy as np
 
 from workbench.errors import InputError
 
-__all__ = ["positive_number"]
+__all__ = [
+    "check_frequency_vector",
+    "positive_number",
+]
 
 
 def positive_number(owner: str, name: str, value, unit: str = "", *, allow_zero: bool = False) -> float:
@@ -51,3 +54,29 @@ def positive_number(owner: str, name: str, value, unit: str = "", *, allow_zero:
         word = "non-negative" if allow_zero else "positive"
         raise InputError(f"{owner}: '{name}' must be {word}, got {value:g} {unit}".rstrip())
     return value
+
+
+def check_frequency_vector(frequency_hz, owner: str) -> np.ndarray:
+    """``frequency_hz`` as a 1-D float array of finite, positive frequencies.
+
+    Parameters
+    ----------
+    frequency_hz : array_like
+        Frequencies, Hz.
+    owner : str
+        Who asks, for the error message.
+
+    Returns
+    -------
+    ndarray
+
+    Raises
+    ------
+    InputError
+        If the array is not 1-D and non-empty, or a value is not finite and
+        positive.
+    """
+    f = np.asarray(frequency_hz, dtype=float)
+    if f.ndim != 1 or f.size == 0 or not np.all(np.isfinite(f)) or np.any(f <= 0):
+        raise InputError(f"{owner}: frequency_hz must be a 1-D array of finite positive frequencies")
+    return f

@@ -1,0 +1,69 @@
+"""The sampled closed loop's frequency response against independent computations."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+from controllers import StateFeedback, ZeroForce
+from workbench.errors import InputError
+from workbench.seat.coupling import coupled_vertical_plant
+from workbench.simulation import SimulationSettings, simulate
+from workbench.simulation.frequency import SmallSignal, closed_loop_frequency_response
+from workbench.simulation.interface import LinearLaw
+
+
+@pytest.fixture(scope="module")
+def plant():
+    return coupled_vertical_plant()
+
+
+def test_passive_loop_is_the_plant_with_the_triangle_hold(plant):
+    # With no force, sampling the plant's response to a triangle-held floor
+    # signal is the continuous response times the hold's gain sinc^2(f T).
+    f = np.geomspace(0.5, 20.0, 40)
+    rate = 1000.0
+    h = closed_loop_frequency_response(plant, ZeroForce(), f, SimulationSettings(controller_rate_hz=rate))
+    resp = control.frequency_response(plant, 2 * np.pi * f)
+    for name in ("head_acc", "stroke", "seat_acc"):
+        i = plant.output_labels.index(name)
+        expected = resp.complex[i, 0] * np.sinc(f / rate) ** 2
+        np.testing.assert_allclose(h[name], expected, rtol=1e-5)  # beyond sinc^2: terms of order (f T)^4, 2e-6 at 20 Hz and 1 kHz
+    np.testing.assert_allclose(h["force"], 0.0)
+
+
+def test_feedback_loop_matches_a_simulated_sine(plant):
+    # An arbitrary stabilising state feedback: the FRF's gain and phase at 5 Hz
+    # must be what a 20 s simulation of a 5 Hz sine shows in steady state.
+    rate = 200.0
+    gain = np.zeros(plant.nstates)
+    gain[plant.state_labels.index("seat_frame_vel")] = 300.0  # a damper to the sky
+    ctrl = StateFeedback(gain, sample_time_s=1 / rate)
+    freq = 5.0
+    h = closed_loop_frequency_response(plant, ctrl, [freq], SimulationSettings(controller_rate_hz=rate))
+    t = np.arange(0, 20.0, 1 / rate)
+    res = simulate(plant, ctrl, t, np.sin(2 * np.pi * freq * t), SimulationSettings(controller_rate_hz=rate))
+    y = res.channel("head_acc")
+    tail = t > 10.0
+    basis = np.column_stack([np.sin(2 * np.pi * freq * t[tail]), np.cos(2 * np.pi * freq * t[tail])])
+    a, b = np.linalg.lstsq(basis, y[tail], rcond=None)[0]
+    # sin response of gain H: Im(H e^{jwt}) = |H| sin(wt + phase) = Re H sin + Im H cos
+    np.testing.assert_allclose([a, b], [h["head_acc"][0].real, h["head_acc"][0].imag], rtol=1e-6, atol=1e-9)
+
+
+def test_small_signal_wrapper_and_errors(plant):
+    law = LinearLaw(np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((1, 0)), np.zeros((1, 0)), np.zeros(0))
+
+    class NotLinear:
+        measurement_names = ()
+        sample_time_s = None
+        def reset(self): pass
+        def step(self, m): return 0.0
+
+    with pytest.raises(InputError, match="has no linear law"):
+        closed_loop_frequency_response(plant, NotLinear(), [1.0])
+    h = closed_loop_frequency_response(plant, SmallSignal(NotLinear(), law), [1.0, 2.0])
+    assert h["head_acc"].shape == (2,)
+    with pytest.raises(InputError, match="at or above half the controller rate"):
+        closed_loop_frequency_response(plant, ZeroForce(), [600.0])
