@@ -17,7 +17,7 @@ import time
 import numpy as np
 from scipy.optimize import least_squares
 
-from workbench.fitting.fit import _Objective, fore_aft_problem
+from workbench.fitting.fit import _objective, fore_aft_problem
 from workbench.fitting.identification import default_settings, identify
 from workbench.human.parameters import MASS_SYMBOLS
 from workbench.fitting.targets import paper_targets
@@ -42,7 +42,7 @@ def main() -> None:
     # Peer: the same local fits with scipy's serial finite-difference Jacobian.
     settings = default_settings("fore-aft")
     problem = fore_aft_problem(paper_targets("fore-aft"), masses)
-    obj = _Objective(problem, settings.weight_vector(), settings.error_scale())
+    obj = _objective(problem, settings)
     lo, hi = np.log(problem.lower), np.log(problem.upper)
     starts = lo + (hi - lo) * np.random.default_rng(0).random((8, lo.size))
 

@@ -2,16 +2,26 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
+from workbench.errors import InputError
 from workbench.fitting.bounds import BOUNDS, TOTAL_MASS_KG
 from workbench.fitting.fit import FitSettings, fit, fore_aft_problem
 from workbench.fitting.goodness_of_fit import CURVES
-from workbench.fitting.identification import PAPER_REPORTED_GOF, default_settings, evaluate, identify, shared_masses
+from workbench.fitting.identification import (
+    FORE_AFT_MIN_GOF,
+    PAPER_REPORTED_GOF,
+    default_settings,
+    evaluate,
+    identify,
+    shared_masses,
+)
 from workbench.fitting.targets import paper_targets
+from workbench.human.parameters import MASS_SYMBOLS
 
 # The two phase curves cannot both gain 3 points (test_goodness_of_fit's limit);
 # the fit reaches at least this much above the paper on each.
@@ -35,13 +45,34 @@ def test_default_vertical_beats_the_paper(default_file):
 
 
 def test_default_fore_aft_at_least_table3(default_file, paper_file):
-    mine = evaluate("fore-aft", default_file.fore_aft).as_dict()
+    """Issue 7's bar: mean >= 0.78, every curve >= Table 3's, worst >= the old set's 0.5814."""
+    g = evaluate("fore-aft", default_file.fore_aft)
+    mine = g.as_dict()
     table3 = evaluate("fore-aft", paper_file.fore_aft).as_dict()
     for curve in CURVES:
         assert mine[curve] >= table3[curve], curve
+    assert g.mean >= 0.78
+    assert g.worst >= 0.5814
     _within_bounds(default_file.fore_aft)
     # The fore-and-aft sets share the vertical masses.
-    assert default_file.fore_aft.m4 == default_file.vertical.m4
+    assert [getattr(default_file.fore_aft, m) for m in MASS_SYMBOLS] == \
+        [getattr(default_file.vertical, m) for m in MASS_SYMBOLS]
+
+
+def test_measuring_against_table3_sacrifices_the_stht(default_file, paper_file):
+    """Why the previous default stopped short: each curve's error measured against Table 3's (p = 8).
+
+    That objective maximises the smallest improvement over Table 3, whose STHT
+    is poor (43 %), so it gave the STHT magnitude away (65.6 %); the default
+    objective (the mean, with Table 3's GOFs as floors) keeps it above 90 % and
+    gains over 3 points of mean.
+    """
+    problem = fore_aft_problem(paper_targets("fore-aft"), shared_masses(default_file))
+    table3 = evaluate("fore-aft", paper_file.fore_aft).as_dict()
+    old = fit(problem, FitSettings(norm_order=8.0, reference_gof=table3, progress=False)).gof
+    new = fit(problem, replace(default_settings("fore-aft"), progress=False)).gof
+    assert old.stht_mag < 0.70 and new.stht_mag > 0.90
+    assert new.mean > old.mean + 0.03
 
 
 def test_default_extended_mean_at_least_085(default_file):
@@ -52,11 +83,15 @@ def test_default_extended_mean_at_least_085(default_file):
 
 def test_vertical_fit_reproduces_the_committed_set(default_file):
     """Rerunning the default fit (seeded) lands on the committed GOFs."""
+    t0 = time.perf_counter()
     result = identify("vertical", progress=False)
+    elapsed = time.perf_counter() - t0
     committed = evaluate("vertical", default_file.vertical).as_array()
     assert np.allclose(result.gof.as_array(), committed, atol=2e-3)
     assert abs(result.parameters.total_mass_kg - TOTAL_MASS_KG) < 1e-6
-    assert result.seconds > 0
+    # The reported time is the fit's own, in seconds: inside the call's wall
+    # time and most of it (the rest is loading the targets).
+    assert 0.5 * elapsed <= result.seconds <= elapsed
 
 
 def test_fore_aft_fit_is_seeded_and_reproducible(default_file):
@@ -65,9 +100,37 @@ def test_fore_aft_fit_is_seeded_and_reproducible(default_file):
     assert a.parameters == b.parameters
     committed = evaluate("fore-aft", default_file.fore_aft).as_array()
     assert np.allclose(a.gof.as_array(), committed, atol=2e-3)
-    assert shared_masses(default_file) == [default_file.vertical.m1, default_file.vertical.m2,
-                                           default_file.vertical.m3, default_file.vertical.m4,
-                                           default_file.vertical.m5]
+    # A different seed starts elsewhere and still finds the same optimum.
+    c = identify("fore-aft", settings=replace(default_settings("fore-aft"), seed=7), progress=False)
+    assert np.allclose(c.gof.as_array(), committed, atol=2e-3)
+
+
+def test_shared_masses_are_the_vertical_sets(paper_file):
+    """From Table 3 they are its printed masses; by default the ones the fore-and-aft fit uses."""
+    assert shared_masses(paper_file) == [10.0, 9.2, 8.0, 20.3, 5.6]  # m1..m5, paper's Table 3
+    default = shared_masses()
+    assert sum(default) == pytest.approx(TOTAL_MASS_KG, abs=1e-9)
+    fitted = identify("fore-aft", progress=False).parameters
+    assert [getattr(fitted, m) for m in MASS_SYMBOLS] == default
+
+
+def test_floors_hold_a_curve_up():
+    """The plain sum of squares leaves the APM magnitude at 81 %; a floor of 84 % lifts it there."""
+    problem = fore_aft_problem(paper_targets("fore-aft"), shared_masses())
+    base = FitSettings(norm_order=2.0, progress=False, n_candidates=1500, n_starts=8, n_refine=3)
+    free = fit(problem, base).gof
+    held = fit(problem, replace(base, floor_gof={"apm_mag": 0.84})).gof
+    assert free.apm_mag < 0.82
+    assert held.apm_mag >= 0.84 - 2e-4  # the quadratic penalty meets a floor to ~1e-4
+    # The floor costs the objective (the sum of squared errors) on the other curves.
+    assert np.sum((1 - held.as_array()) ** 2) > np.sum((1 - free.as_array()) ** 2)
+
+
+def test_default_fore_aft_floors():
+    floors = default_settings("fore-aft").floor_gof
+    assert set(floors) == set(CURVES)
+    assert min(floors.values()) == FORE_AFT_MIN_GOF == 0.585
+    assert floors["apm_mag"] == pytest.approx(0.8322 + 0.001, abs=1e-4)  # Table 3's 83.22 + 0.1 point
 
 
 def test_high_norm_order_lifts_the_worst_curve(default_file):
@@ -79,13 +142,26 @@ def test_high_norm_order_lifts_the_worst_curve(default_file):
     assert worst_p8 > worst_p2 + 0.01
 
 
-def test_weights_are_validated():
-    with pytest.raises(ValueError, match="unknown curve weight"):
-        FitSettings(weights={"stht": 1.0}).weight_vector()
-    with pytest.raises(ValueError, match="not all zero"):
-        FitSettings(weights={c: 0.0 for c in CURVES}).weight_vector()
-    with pytest.raises(ValueError, match="below 1"):
-        FitSettings(reference_gof={"stht_mag": 1.0}).error_scale()
+@pytest.mark.parametrize("options, message", [
+    ({"weights": {"stht": 1.0}}, "unknown curve weight 'stht'"),
+    ({"weights": {c: 0.0 for c in CURVES}}, "not all zero"),
+    ({"weights": {"stht_mag": float("nan")}}, "finite, non-negative"),
+    ({"weights": {"stht_mag": "heavy"}}, "'weights' values must be numbers"),
+    ({"reference_gof": {"stht_mag": 1.0}}, "'reference_gof' values .* below 1"),
+    ({"reference_gof": {"stht": 0.5}}, "unknown reference curve 'stht'"),
+    ({"floor_gof": {"apm_mag": 1.2}}, "'floor_gof' values .* below 1"),
+    ({"floor_gof": {"apm": 0.5}}, "unknown floor curve 'apm'"),
+    ({"floor_penalty": 0.0}, "'floor_penalty' must be finite and positive"),
+    ({"norm_order": 0.5}, "'norm_order' must be a finite number >= 1"),
+    ({"n_starts": 0}, "'n_starts' must be a positive integer"),
+    ({"max_nfev": 2.5}, "'max_nfev' must be a positive integer"),
+    ({"n_candidates": 10, "n_starts": 20}, "n_refine <= n_starts <= n_candidates"),
+])
+def test_settings_are_validated_with_input_errors(options, message):
+    """Bad settings are InputErrors (one line, naming FitSettings and the field), raised on construction."""
+    with pytest.raises(InputError, match=message) as info:
+        FitSettings(**options)
+    assert str(info.value).startswith("FitSettings: ") and "\n" not in str(info.value)
 
 
 def test_default_settings_reference_the_paper():

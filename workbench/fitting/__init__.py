@@ -26,8 +26,6 @@ from workbench.fitting.fit import FitResult
 from workbench.fitting.fit import fit
 from workbench.fitting.fit import vertical_problem
 from workbench.fitting.fit import fore_aft_problem
-from workbench.fitting.fit import fit_vertical
-from workbench.fitting.fit import fit_fore_aft
 from workbench.fitting.fit import fore_aft_extended_problem
 from workbench.fitting.identification import AXES
 from workbench.fitting.identification import SECTION_OF_AXIS
@@ -66,8 +64,6 @@ __all__ = [
     "fit",
     "vertical_problem",
     "fore_aft_problem",
-    "fit_vertical",
-    "fit_fore_aft",
     "fore_aft_extended_problem",
     "AXES",
     "SECTION_OF_AXIS",

@@ -3,11 +3,16 @@
 Method.  Each of the six curves (magnitude and phase of the three functions)
 contributes residuals scaled so that their norm is exactly ``1 - GOF`` of Eq. 13
 (see :mod:`workbench.fitting.goodness_of_fit`).  The objective is a weighted p-norm over
-the curves, ``sum_i w_i (1 - GOF_i)^p``: with ``p = 2`` it is the plain weighted
-sum of squares; the default ``p = 8`` approaches the minimax objective, so the
-fit lifts the worst curve instead of trading it for the others.  The p-norm is
-cast as least squares by scaling curve i's residuals with
-``(1 - GOF_i)^((p - 2) / 2)``.
+the curves, ``sum_i w_i (1 - GOF_i)^p``: ``p = 1`` is the (weighted) sum of the
+errors, so it maximises the mean GOF; ``p = 2`` is the plain sum of squares; a
+high ``p`` approaches the minimax objective, so the fit lifts the worst curve
+instead of trading it for the others.  The p-norm is cast as least squares by
+scaling curve i's residuals with ``(1 - GOF_i)^((p - 2) / 2)``.
+
+Floors.  ``FitSettings.floor_gof`` holds chosen curves at or above a GOF: a
+curve below its floor adds the residual ``sqrt(floor_penalty) * (floor - GOF)``,
+a quadratic penalty, so the floors act as constraints (met to about
+``1 / floor_penalty``; give a floor that must hold exactly a small margin).
 
 Search.  Parameters are fitted in log space (positive, scale-free) inside the
 physiological bounds of :mod:`workbench.fitting.bounds`.  A seeded random screen of
@@ -30,6 +35,7 @@ import numpy as np
 from scipy.optimize import least_squares
 from tqdm.auto import tqdm
 
+from workbench.errors import InputError
 from workbench.human.biodynamics import BiodynamicResponse
 from workbench.fitting.bounds import BOUNDS, MASS_BOUNDS_KG, TOTAL_MASS_KG, parameters_on_bounds
 from workbench.fitting.goodness_of_fit import CURVES, GoodnessOfFit, model_curves, target_curves
@@ -45,15 +51,13 @@ __all__ = [
     "fit",
     "vertical_problem",
     "fore_aft_problem",
-    "fit_vertical",
-    "fit_fore_aft",
     "fore_aft_extended_problem",
 ]
 
 
 @dataclass(frozen=True)
 class FitSettings:
-    """Settings of the multi-start fit."""
+    """Settings of the multi-start fit, validated on construction (InputError)."""
 
     n_candidates: int = 4000
     """Random parameter sets screened in one batched evaluation."""
@@ -62,13 +66,19 @@ class FitSettings:
     n_refine: int = 4
     """Best local results refined with the p-norm objective."""
     norm_order: float = 8.0
-    """p of the objective sum_i w_i (1 - GOF_i)^p; 2 is the plain sum of squares."""
+    """p >= 1 of the objective sum_i w_i (1 - GOF_i)^p: 1 maximises the mean GOF,
+    2 is the plain sum of squares, a high p lifts the worst curve."""
     weights: Mapping[str, float] = field(default_factory=lambda: {c: 1.0 for c in CURVES})
     """Weight of each curve (keys as in ``CURVES``); missing curves weigh 1."""
     reference_gof: Mapping[str, float] | None = None
     """Optional GOF per curve to measure progress against: each curve's error
     ``1 - GOF`` is divided by ``1 - reference``, so the p-norm lifts the curve
     that is furthest behind its reference (e.g. a published model's figures)."""
+    floor_gof: Mapping[str, float] | None = None
+    """Optional GOF per curve that the fit holds the curve at or above (keys as
+    in ``CURVES``; a missing curve has no floor); see the module docstring."""
+    floor_penalty: float = 1.0e4
+    """Weight of the floors' quadratic penalty: a floor is met to about its inverse."""
     seed: int = 2013
     """Seed of the random screen: the same seed gives the same fit."""
     max_nfev: int = 300
@@ -76,27 +86,55 @@ class FitSettings:
     progress: bool = True
     """Show a progress bar over the local runs (on stderr, only on a terminal)."""
 
-    def weight_vector(self) -> np.ndarray:
-        """Weights in ``CURVES`` order, validated."""
-        unknown = set(self.weights) - set(CURVES)
-        if unknown:
-            raise ValueError(f"unknown curve weight '{sorted(unknown)[0]}' (curves: {', '.join(CURVES)})")
-        w = np.array([float(self.weights.get(c, 1.0)) for c in CURVES])
+    def __post_init__(self):
+        for name in ("n_candidates", "n_starts", "n_refine", "max_nfev"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise InputError(f"FitSettings: '{name}' must be a positive integer, got {value!r}")
+        if self.n_starts > self.n_candidates or self.n_refine > self.n_starts:
+            raise InputError(f"FitSettings: need n_refine <= n_starts <= n_candidates, got {self.n_refine}, "
+                             f"{self.n_starts}, {self.n_candidates}")
+        if not _number_at_least(self.norm_order, 1.0):
+            raise InputError(f"FitSettings: 'norm_order' must be a finite number >= 1, got {self.norm_order!r}")
+        if not _number_at_least(self.floor_penalty, 0.0) or self.floor_penalty == 0.0:
+            raise InputError(f"FitSettings: 'floor_penalty' must be finite and positive, got {self.floor_penalty!r}")
+        w = _per_curve(self.weights, "weights", 1.0)
         if np.any(~np.isfinite(w)) or np.any(w < 0) or not np.any(w > 0):
-            raise ValueError("curve weights must be finite, non-negative and not all zero")
-        return w
+            raise InputError("FitSettings: curve weights must be finite, non-negative and not all zero")
+        for name in ("reference_gof", "floor_gof"):
+            values = _per_curve(getattr(self, name), name, 0.0)
+            if np.any(~np.isfinite(values)) or np.any(values >= 1.0):
+                raise InputError(f"FitSettings: '{name}' values (GOFs) must be finite and below 1")
+
+    def weight_vector(self) -> np.ndarray:
+        """Weights in ``CURVES`` order (missing curves weigh 1)."""
+        return _per_curve(self.weights, "weights", 1.0)
 
     def error_scale(self) -> np.ndarray:
         """``1 - reference_gof`` per curve (ones without a reference)."""
-        if self.reference_gof is None:
-            return np.ones(len(CURVES))
-        unknown = set(self.reference_gof) - set(CURVES)
-        if unknown:
-            raise ValueError(f"unknown reference curve '{sorted(unknown)[0]}' (curves: {', '.join(CURVES)})")
-        ref = np.array([float(self.reference_gof.get(c, 0.0)) for c in CURVES])
-        if np.any(~np.isfinite(ref)) or np.any(ref >= 1.0):
-            raise ValueError("reference GOFs must be finite and below 1")
-        return 1.0 - ref
+        return 1.0 - _per_curve(self.reference_gof, "reference_gof", 0.0)
+
+    def floor_vector(self) -> np.ndarray:
+        """``floor_gof`` in ``CURVES`` order; ``-inf`` where a curve has no floor."""
+        return _per_curve(self.floor_gof, "floor_gof", -np.inf)
+
+
+def _number_at_least(value, lowest: float) -> bool:
+    return (isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+            and bool(np.isfinite(value)) and value >= lowest)
+
+
+def _per_curve(values: Mapping[str, float] | None, name: str, missing: float) -> np.ndarray:
+    """A per-curve mapping as an array in ``CURVES`` order, unknown keys refused."""
+    values = values or {}
+    unknown = set(values) - set(CURVES)
+    if unknown:
+        what = {"weights": "curve weight", "reference_gof": "reference curve", "floor_gof": "floor curve"}[name]
+        raise InputError(f"FitSettings: unknown {what} '{sorted(unknown)[0]}' (curves: {', '.join(CURVES)})")
+    try:
+        return np.array([float(values.get(c, missing)) for c in CURVES])
+    except (TypeError, ValueError):
+        raise InputError(f"FitSettings: '{name}' values must be numbers") from None
 
 
 @dataclass(frozen=True)
@@ -152,11 +190,15 @@ def _curve_data(targets: BiodynamicTargets):
 class _Objective:
     """Batched residuals of a problem in log space."""
 
-    def __init__(self, problem: FitProblem, weights: np.ndarray, error_scale: np.ndarray):
+    def __init__(self, problem: FitProblem, weights: np.ndarray, error_scale: np.ndarray,
+                 floor: np.ndarray | None = None, floor_penalty: float = 1.0e4):
         self.problem = problem
         self.ym, self.scale = _curve_data(problem.targets)
         self.sqrt_w = np.sqrt(weights)
         self.error_scale = error_scale
+        # Largest error 1 - GOF each curve may have (inf: no floor).
+        self.max_error = None if floor is None or not np.any(np.isfinite(floor)) else 1.0 - floor
+        self.sqrt_penalty = np.sqrt(floor_penalty)
 
     def curve_errors(self, log_x: np.ndarray):
         """Scaled residuals (..., 6, N) and 1 - GOF per curve (..., 6)."""
@@ -170,11 +212,15 @@ class _Objective:
 
     def residuals(self, log_x: np.ndarray, p: float) -> np.ndarray:
         r, e = self.curve_errors(log_x)
+        parts = [self.problem.penalty(np.exp(log_x))]
+        if self.max_error is not None:
+            parts.append(self.sqrt_penalty * np.maximum(e - self.max_error, 0.0))
         r = r / self.error_scale[:, None]
         e = e / self.error_scale
-        factor = self.sqrt_w * e ** ((p - 2.0) / 2.0)
+        # p < 2 divides by a power of e: keep it away from an exact zero.
+        factor = self.sqrt_w * np.maximum(e, 1e-12) ** ((p - 2.0) / 2.0)
         res = (r * factor[..., None]).reshape(r.shape[:-2] + (-1,))
-        return np.concatenate([res, self.problem.penalty(np.exp(log_x))], axis=-1)
+        return np.concatenate([res, *parts], axis=-1)
 
     def cost(self, log_x: np.ndarray, p: float) -> np.ndarray:
         return np.sum(self.residuals(log_x, p) ** 2, axis=-1)
@@ -185,6 +231,11 @@ class _Objective:
         both = np.concatenate([log_x + pert, log_x - pert])
         r = self.residuals(both, p)
         return ((r[:n] - r[n:]) / (2 * step)).T
+
+
+def _objective(problem: FitProblem, settings: FitSettings) -> _Objective:
+    return _Objective(problem, settings.weight_vector(), settings.error_scale(), settings.floor_vector(),
+                      settings.floor_penalty)
 
 
 def _local(obj: _Objective, x0, lo, hi, p, max_nfev):
@@ -209,7 +260,7 @@ def fit(problem: FitProblem, settings: FitSettings = FitSettings()) -> FitResult
     FitResult
     """
     t0 = time.perf_counter()
-    obj = _Objective(problem, settings.weight_vector(), settings.error_scale())
+    obj = _objective(problem, settings)
     lo, hi = np.log(problem.lower), np.log(problem.upper)
     rng = np.random.default_rng(settings.seed)
     candidates = lo + (hi - lo) * rng.random((settings.n_candidates, lo.size))
@@ -284,17 +335,6 @@ def fore_aft_problem(targets: BiodynamicTargets, masses_kg, *, gravity: str = "i
     return FitProblem("fore-aft", P_F, lower, upper, expand,
                       lambda full: fore_aft_response(full, f, gravity=gravity),
                       lambda values: np.zeros(values.shape[:-1] + (0,)), build, targets)
-
-
-def fit_vertical(targets: BiodynamicTargets, settings: FitSettings = FitSettings(),
-                 total_mass_kg: float = TOTAL_MASS_KG) -> FitResult:
-    """Fit the 5-DOF vertical model (17 parameters, masses summing to the total)."""
-    return fit(vertical_problem(targets, total_mass_kg), settings)
-
-
-def fit_fore_aft(targets: BiodynamicTargets, masses_kg, settings: FitSettings = FitSettings()) -> FitResult:
-    """Fit the fore-and-aft model's p_f with the given masses."""
-    return fit(fore_aft_problem(targets, masses_kg), settings)
 
 
 def fore_aft_extended_problem(targets: BiodynamicTargets, masses_kg) -> FitProblem:

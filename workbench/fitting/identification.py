@@ -39,6 +39,8 @@ __all__ = [
     "AXES",
     "SECTION_OF_AXIS",
     "PAPER_REPORTED_GOF",
+    "FORE_AFT_TABLE3_MARGIN",
+    "FORE_AFT_MIN_GOF",
     "default_settings",
     "model_response",
     "evaluate",
@@ -67,6 +69,16 @@ PAPER_REPORTED_GOF: dict[str, dict[str, float]] = {
 
 #: Points the default vertical fit aims above each reported figure.
 VERTICAL_MARGIN = 0.03
+
+#: Points the default fore-and-aft fit holds each curve above Table 3's GOF:
+#: room for the floors' penalty, which meets a floor to about 1e-4.
+FORE_AFT_TABLE3_MARGIN = 0.001
+
+#: No curve of the default fore-and-aft fit below this GOF: the previous
+#: default set's worst curve (DPMI phase, 0.5814) rounded up, so that raising
+#: the mean does not sink Table 2's hardest curve (its DPMI phase contradicts
+#: its APM phase; see ``workbench.fitting.limits``).
+FORE_AFT_MIN_GOF = 0.585
 
 
 def _check_axis(axis: str) -> str:
@@ -97,8 +109,13 @@ def default_settings(axis: str) -> FitSettings:
     - vertical: the p = 16 norm, each curve's error measured against the paper's
       reported figure plus 3 points, so the fit lifts whichever curve is furthest
       behind that mark;
-    - fore-aft: the p = 8 norm against the GOFs of the paper's own Table 3 model
-      on Table 2 (the paper's reported fore-and-aft figures are not reproducible);
+    - fore-aft: the mean of the six GOFs (p = 1), with every curve held above
+      the GOF of the paper's own Table 3 model on Table 2 (the paper's reported
+      fore-and-aft figures are not reproducible) and above
+      :data:`FORE_AFT_MIN_GOF`.  Measuring each curve's error against Table 3's
+      instead (the previous default, p = 8) maximises the smallest improvement
+      over Table 3; Table 3's STHT is so poor (43 %) that its errors came cheap,
+      and that fit gave away 26 points of STHT magnitude for a few on the APM;
     - fore-aft-extended: the plain sum of squares (p = 2).  Table 2's DPMI and APM
       phases contradict each other (a model has DPMI = jw APM, the data do not),
       so the two phase curves cannot both be lifted; the mean of the six GOFs is
@@ -111,7 +128,9 @@ def default_settings(axis: str) -> FitSettings:
                            reference_gof={c: reported[c] + VERTICAL_MARGIN for c in CURVES})
     if axis == "fore-aft":
         table3 = resolve_parameter_file("paper").fore_aft
-        return FitSettings(norm_order=8.0, reference_gof=evaluate("fore-aft", table3).as_dict())
+        floor = {c: max(g + FORE_AFT_TABLE3_MARGIN, FORE_AFT_MIN_GOF)
+                 for c, g in evaluate("fore-aft", table3).as_dict().items()}
+        return FitSettings(norm_order=1.0, floor_gof=floor)
     return FitSettings(norm_order=2.0, n_candidates=6000, n_starts=16)
 
 

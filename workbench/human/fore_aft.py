@@ -33,6 +33,7 @@ from workbench.human.biodynamics import BiodynamicResponse
 from workbench.errors import InputError
 from workbench.human.mechanical import base_driven_state_space
 from workbench.human.parameters import MASS_SYMBOLS, P_F, ForeAftParameters
+from workbench.validation import check_frequency_vector
 
 __all__ = [
     "GRAVITY_MPS2",
@@ -117,9 +118,7 @@ def fore_aft_response(params, frequency_hz, *, gravity: str = "inverted") -> Bio
     BiodynamicResponse
     """
     g, total = _unpack(as_parameter_array(params))
-    f = np.asarray(frequency_hz, dtype=float)
-    if f.ndim != 1 or np.any(~np.isfinite(f)) or np.any(f <= 0):
-        raise ValueError("frequency_hz must be a 1-D array of finite positive frequencies")
+    f = check_frequency_vector(frequency_hz, "fore-and-aft model")
     w = 2.0 * np.pi * f
     w2 = w**2
     x = {k: v[..., None] for k, v in g.items()}

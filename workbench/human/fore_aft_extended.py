@@ -39,6 +39,7 @@ from workbench.human.biodynamics import BiodynamicResponse
 from workbench.human.fore_aft import GRAVITY_MPS2
 from workbench.human.mechanical import base_driven_state_space
 from workbench.human.parameters import MASS_SYMBOLS, UNITS, SharedMassParameters
+from workbench.validation import check_frequency_vector
 
 __all__ = [
     "P_FX",
@@ -126,9 +127,7 @@ def extended_response(params, frequency_hz) -> BiodynamicResponse:
     BiodynamicResponse
     """
     p = ExtendedForeAftParameters.batch_array(params)
-    f = np.asarray(frequency_hz, dtype=float)
-    if f.ndim != 1 or np.any(~np.isfinite(f)) or np.any(f <= 0):
-        raise ValueError("frequency_hz must be a 1-D array of finite positive frequencies")
+    f = check_frequency_vector(frequency_hz, "extended fore-and-aft model")
     w = 2.0 * np.pi * f
     M, C, K, kb_vec, cb_vec, ln = _matrices(p)
     A = K[..., None, :, :] + 1j * w[:, None, None] * C[..., None, :, :] - (w**2)[:, None, None] * M[..., None, :, :]

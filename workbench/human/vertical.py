@@ -19,6 +19,7 @@ import numpy as np
 from workbench.human.biodynamics import BiodynamicResponse
 from workbench.human.mechanical import base_driven_state_space
 from workbench.human.parameters import P_V, VerticalParameters
+from workbench.validation import check_frequency_vector
 
 __all__ = [
     "vertical_matrices",
@@ -76,10 +77,7 @@ def vertical_matrices(params) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _omega(frequency_hz) -> np.ndarray:
-    f = np.asarray(frequency_hz, dtype=float)
-    if f.ndim != 1 or np.any(~np.isfinite(f)) or np.any(f <= 0):
-        raise ValueError("frequency_hz must be a 1-D array of finite positive frequencies")
-    return 2.0 * np.pi * f
+    return 2.0 * np.pi * check_frequency_vector(frequency_hz, "vertical model")
 
 
 def _response_from_z1(p, w, z1, z5) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
