@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -14,6 +16,11 @@ from workbench.human.parameter_files import (
 )
 from workbench.data_files import DATA_DIR
 from workbench.fitting.targets import load_targets, paper_targets
+from workbench.provenance import git_commit
+
+#: What ``provenance.git_commit`` documents: a 40-hex commit, ``-dirty`` if the
+#: checkout had uncommitted changes, or ``unknown`` outside a git checkout.
+COMMIT_FORM = re.compile(r"[0-9a-f]{40}(-dirty)?|unknown")
 
 TABLE1 = DATA_DIR / "gan2013_vertical_targets.csv"
 
@@ -24,6 +31,7 @@ def test_tables_transcribed():
     # Spot checks against the paper's Tables 1 and 2.
     assert t1.magnitude["stht"][7] == 1.45 and t1.phase_deg["dpmi"][4] == 82
     assert t2.magnitude["apm"][6] == 70.2 and t2.phase_deg["stht"][-1] == -252
+    assert np.all(np.diff(t1.frequency_hz) > 0) and np.all(np.diff(t2.frequency_hz) > 0)
 
 
 def test_table3_transcribed(paper_file):
@@ -38,7 +46,18 @@ def test_parameter_file_round_trip(tmp_path, default_file):
     path.write_text(format_parameter_file(default_file.sets, {"name": "x"}))
     again = load_parameter_file(path)
     assert again.sets == default_file.sets
-    assert load_parameter_file(DEFAULT_PARAMETER_FILE).meta["git_commit"]
+
+
+def test_default_file_records_a_commit():
+    """The shipped default set names the commit it was fitted at: a clean one."""
+    commit = load_parameter_file(DEFAULT_PARAMETER_FILE).meta["git_commit"]
+    assert COMMIT_FORM.fullmatch(commit), commit
+    assert not commit.endswith("-dirty"), "refit the default set from a clean checkout"
+
+
+def test_git_commit_forms(tmp_path):
+    assert COMMIT_FORM.fullmatch(git_commit()), git_commit()
+    assert git_commit(tmp_path) == "unknown"  # not a git checkout
 
 
 def _table_with(tmp_path, edit):
@@ -102,6 +121,6 @@ def test_fore_aft_without_masses_needs_a_vertical_section(tmp_path):
 
 
 def test_missing_file():
-    with pytest.raises(InputError, match="file not found"):
+    with pytest.raises(InputError, match="file not found") as info:
         load_parameter_file("/nonexistent/p.toml")
-    assert np.all(np.diff(paper_targets("vertical").frequency_hz) > 0)
+    assert "/nonexistent/p.toml" in str(info.value)

@@ -2,8 +2,14 @@
 
 from __future__ import annotations
 
+import hashlib
+import importlib.util
+import os
+import subprocess
+import sys
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,12 +21,14 @@ from workbench.fitting.goodness_of_fit import CURVES
 from workbench.fitting.identification import (
     FORE_AFT_MIN_GOF,
     PAPER_REPORTED_GOF,
+    SECTION_OF_AXIS,
     default_settings,
     evaluate,
     identify,
     shared_masses,
 )
 from workbench.fitting.targets import paper_targets
+from workbench.human.parameter_files import DEFAULT_PARAMETER_FILE, load_parameter_file
 from workbench.human.parameters import MASS_SYMBOLS
 
 # The two phase curves cannot both gain 3 points (test_goodness_of_fit's limit);
@@ -168,3 +176,49 @@ def test_default_settings_reference_the_paper():
     s = default_settings("vertical")
     assert s.reference_gof["stht_mag"] == pytest.approx(0.9384)
     assert default_settings("fore-aft-extended").norm_order == 2.0
+
+
+STUDY = Path(__file__).resolve().parents[1] / "studies" / "fit_default_parameters.py"
+
+
+def _load_study():
+    spec = importlib.util.spec_from_file_location("fit_default_parameters", STUDY)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_study_writes_the_default_sets_to_out(tmp_path, default_file):
+    """``studies/fit_default_parameters.py --out`` reproduces the committed sets and leaves data/ alone."""
+    before = hashlib.sha256(DEFAULT_PARAMETER_FILE.read_bytes()).hexdigest()
+    out = tmp_path / "fitted.toml"
+    run = subprocess.run([sys.executable, str(STUDY), "--out", str(out)], capture_output=True, text=True,
+                         timeout=300, env={**os.environ, "MPLBACKEND": "Agg"})
+    assert run.returncode == 0, run.stderr
+    assert hashlib.sha256(DEFAULT_PARAMETER_FILE.read_bytes()).hexdigest() == before
+    assert f"wrote {out}" in run.stdout
+    written = load_parameter_file(out)
+    for axis, section in SECTION_OF_AXIS.items():
+        mine = evaluate(axis, written.sets[section]).as_array()
+        committed = evaluate(axis, default_file.sets[section]).as_array()
+        assert np.allclose(mine, committed, atol=2e-3), axis
+    assert written.meta["name"] == "default" and written.meta["version_scipy"]
+
+
+def test_study_write_failure_is_one_line_and_leaves_nothing(tmp_path, monkeypatch, capsys):
+    """An --out that cannot be written: exit 2, one ``error:`` line naming the path, no file.
+
+    The fits run with a tiny screen here (the same code, a few evaluations) so the
+    test checks the write path without paying for the full fit.
+    """
+    study = _load_study()
+    tiny = FitSettings(n_candidates=4, n_starts=1, n_refine=1, max_nfev=2, progress=False)
+    monkeypatch.setattr(study, "identify", lambda axis, **kw: identify(axis, settings=tiny, **kw))
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    out = blocker / "fitted.toml"  # a folder that is a file
+    before = sorted(p.name for p in tmp_path.iterdir())
+    assert study.main(["--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and str(out) in err and "\n" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == before

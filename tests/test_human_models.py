@@ -8,6 +8,7 @@ import pytest
 from hypothesis import given
 
 from conftest import extended_parameters, fore_aft_parameters, vertical_parameters
+from workbench.errors import InputError
 from workbench.human.fore_aft import fore_aft_matrices, fore_aft_response, fore_aft_state_space
 from workbench.human.fore_aft_extended import extended_response, extended_state_space
 from workbench.human.vertical import solve_matrix_form, vertical_matrices, vertical_response, vertical_state_space
@@ -175,3 +176,20 @@ def test_wan_schimmels_model(paper_file):
     assert abs(r.apm[0]) == pytest.approx(60.67, rel=1e-4)  # w c / k < 3e-4 at 1 mHz
     assert _rel(r.dpmi, 1j * 2 * np.pi * r.frequency_hz * r.apm) < 1e-12
     assert np.all(r.dpmi.real >= -1e-9 * np.abs(r.dpmi))
+
+
+@pytest.mark.parametrize("frequency_hz", [[], [[1.0, 2.0]], [1.0, 0.0], [1.0, -2.0], [1.0, np.nan], [np.inf]])
+@pytest.mark.parametrize("model, which", [
+    ("vertical", "vertical model"),
+    ("fore_aft", "fore-and-aft model"),
+    ("extended", "extended fore-and-aft model"),
+])
+def test_bad_frequency_vectors_are_input_errors(paper_file, default_file, frequency_hz, model, which):
+    """Each response refuses an empty, 2-D, non-positive or non-finite grid, naming the model."""
+    call = {
+        "vertical": lambda f: vertical_response(paper_file.vertical, f),
+        "fore_aft": lambda f: fore_aft_response(paper_file.fore_aft, f),
+        "extended": lambda f: extended_response(default_file.sets["fore_aft_extended"], f),
+    }[model]
+    with pytest.raises(InputError, match=f"^{which}: frequency_hz must be a 1-D array of finite positive"):
+        call(frequency_hz)

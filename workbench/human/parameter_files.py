@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from workbench.errors import InputError
-from workbench.fileio import atomic_write_text, read_text
+from workbench.fileio import OutputSet, read_text
 from workbench.validation import positive_number
 from workbench.human.fore_aft_extended import ExtendedForeAftParameters
 from workbench.human.wan_schimmels import WanSchimmelsParameters
@@ -204,5 +204,14 @@ def format_parameter_file(sets: Mapping[str, Any], meta: Mapping[str, Any] | Non
 
 def write_parameter_file(path: str | os.PathLike, sets: Mapping[str, Any],
                          meta: Mapping[str, Any] | None = None, comments: list[str] | None = None) -> Path:
-    """Write a parameter file atomically (temporary name, then moved into place)."""
-    return atomic_write_text(path, format_parameter_file(sets, meta, comments))
+    """Write a parameter file atomically (staged beside ``path``, then moved into place).
+
+    Raises
+    ------
+    InputError
+        If ``path`` cannot be written (naming it and the reason); nothing is left behind.
+    """
+    text = format_parameter_file(sets, meta, comments)
+    with OutputSet() as out:
+        out.write_text(path, text)
+    return Path(path)
