@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import control
 import numpy as np
 import pytest
 from hypothesis import given
+from hypothesis import strategies as st
 
 from conftest import extended_parameters, fore_aft_parameters, vertical_parameters
 from workbench.errors import InputError
@@ -193,3 +196,17 @@ def test_bad_frequency_vectors_are_input_errors(paper_file, default_file, freque
     }[model]
     with pytest.raises(InputError, match=f"^{which}: frequency_hz must be a 1-D array of finite positive"):
         call(frequency_hz)
+
+
+@given(fore_aft_parameters(), st.floats(0.5, 2.0))
+def test_fore_aft_depends_on_the_neck_only_through_two_combinations(p, a):
+    """With phi = ln theta (the head's translation), Eqs. 5-6 involve kt, ct and ln only as
+    kt/ln^2 - m5 g/ln and ct/ln^2: scaling ln by ``a`` with those two held gives the same
+    STHT, DPMI and APM, so the fit cannot identify ln (README, fore-and-aft fit)."""
+    g = 9.80665
+    ln = a * p.ln
+    k_head = p.kt / p.ln**2 - p.m5 * g / p.ln
+    q = replace(p, ln=ln, kt=(k_head + p.m5 * g / ln) * ln**2, ct=p.ct * a**2)
+    r, s = fore_aft_response(p, FREQ), fore_aft_response(q, FREQ)
+    for fn in ("stht", "dpmi", "apm"):
+        assert _rel(s.function(fn), r.function(fn)) < 1e-9
