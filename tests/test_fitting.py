@@ -19,7 +19,7 @@ from workbench.fitting.bounds import BOUNDS, TOTAL_MASS_KG
 from workbench.fitting.fit import FitSettings, fit, fore_aft_problem
 from workbench.fitting.goodness_of_fit import CURVES
 from workbench.fitting.identification import (
-    FORE_AFT_MIN_GOF,
+    FORE_AFT_FLOOR_GAIN,
     PAPER_REPORTED_GOF,
     SECTION_OF_AXIS,
     default_settings,
@@ -53,7 +53,7 @@ def test_default_vertical_beats_the_paper(default_file):
 
 
 def test_default_fore_aft_at_least_table3(default_file, paper_file):
-    """Issue 7's bar: mean >= 0.78, every curve >= Table 3's, worst >= the old set's 0.5814."""
+    """Issue 7's bar: mean >= 0.78, every curve >= Table 3's, worst >= the old default's 0.5814."""
     g = evaluate("fore-aft", default_file.fore_aft)
     mine = g.as_dict()
     table3 = evaluate("fore-aft", paper_file.fore_aft).as_dict()
@@ -134,11 +134,27 @@ def test_floors_hold_a_curve_up():
     assert np.sum((1 - held.as_array()) ** 2) > np.sum((1 - free.as_array()) ** 2)
 
 
-def test_default_fore_aft_floors():
-    floors = default_settings("fore-aft").floor_gof
-    assert set(floors) == set(CURVES)
-    assert min(floors.values()) == FORE_AFT_MIN_GOF == 0.585
-    assert floors["apm_mag"] == pytest.approx(0.8322 + 0.001, abs=1e-4)  # Table 3's 83.22 + 0.1 point
+def test_fore_aft_floors_come_from_table3_on_the_fitted_targets(paper_file):
+    """Each floor is Table 3's GOF on the targets being fitted, 5 % of its error above it.
+
+    Checked on Table 2 and on a copy with a 10 % heavier APM (custom targets):
+    the floors follow the data rather than staying Table 2's numbers.
+    """
+    table2 = paper_targets("fore-aft")
+    heavier = replace(table2, magnitude={**table2.magnitude, "apm": 1.1 * table2.magnitude["apm"]})
+    problem = fore_aft_problem(table2, shared_masses())
+    settings = default_settings("fore-aft")
+    assert settings.floor_gain == FORE_AFT_FLOOR_GAIN == 0.05
+    for targets in (table2, heavier):
+        table3 = evaluate("fore-aft", paper_file.fore_aft, targets).as_array()
+        floors = settings.floor_vector(replace(problem, targets=targets))
+        assert np.allclose(floors, table3 + 0.05 * (1 - table3), atol=1e-12)
+    assert settings.floor_vector(replace(problem, targets=heavier))[4] != pytest.approx(
+        settings.floor_vector(problem)[4], abs=1e-3)  # the APM magnitude's floor moved
+    # The committed fit holds every floor (to the penalty's 1e-4).
+    result = identify("fore-aft", progress=False)
+    assert list(result.floors) == list(CURVES)
+    assert all(result.gof.as_dict()[c] >= f - 2e-4 for c, f in result.floors.items())
 
 
 def test_high_norm_order_lifts_the_worst_curve(default_file):

@@ -9,7 +9,9 @@ high ``p`` approaches the minimax objective, so the fit lifts the worst curve
 instead of trading it for the others.  The p-norm is cast as least squares by
 scaling curve i's residuals with ``(1 - GOF_i)^((p - 2) / 2)``.
 
-Floors.  ``FitSettings.floor_gof`` holds chosen curves at or above a GOF: a
+Floors.  ``FitSettings.floor_gof`` holds chosen curves at or above a GOF, and
+``floor_reference`` each curve above a reference parameter set's GOF on the
+targets being fitted (moved ``floor_gain`` of the way to a perfect fit): a
 curve below its floor adds the residual ``sqrt(floor_penalty) * (floor - GOF)``,
 a quadratic penalty, so the floors act as constraints (met to about
 ``1 / floor_penalty``; give a floor that must hold exactly a small margin).
@@ -38,7 +40,7 @@ from tqdm.auto import tqdm
 from workbench.errors import InputError
 from workbench.human.biodynamics import BiodynamicResponse
 from workbench.fitting.bounds import BOUNDS, MASS_BOUNDS_KG, TOTAL_MASS_KG, parameters_on_bounds
-from workbench.fitting.goodness_of_fit import CURVES, GoodnessOfFit, model_curves, target_curves
+from workbench.fitting.goodness_of_fit import CURVES, GoodnessOfFit, goodness_of_fit, model_curves, target_curves
 from workbench.human.fore_aft import fore_aft_response
 from workbench.human.vertical import vertical_response
 from workbench.human.parameters import MASS_SYMBOLS, P_F, P_V, ForeAftParameters, VerticalParameters
@@ -77,6 +79,13 @@ class FitSettings:
     floor_gof: Mapping[str, float] | None = None
     """Optional GOF per curve that the fit holds the curve at or above (keys as
     in ``CURVES``; a missing curve has no floor); see the module docstring."""
+    floor_reference: object | None = None
+    """Optional parameter set of the fitted model (one the problem's response
+    accepts, e.g. the paper's Table 3): each curve is held at or above this
+    set's GOF on the targets being fitted, raised by ``floor_gain``."""
+    floor_gain: float = 0.0
+    """Fraction of the reference's error ``1 - GOF`` the fit must remove on every
+    curve: the reference floor is ``GOF_ref + floor_gain (1 - GOF_ref)``."""
     floor_penalty: float = 1.0e4
     """Weight of the floors' quadratic penalty: a floor is met to about its inverse."""
     seed: int = 2013
@@ -96,6 +105,8 @@ class FitSettings:
                              f"{self.n_starts}, {self.n_candidates}")
         if not _number_at_least(self.norm_order, 1.0):
             raise InputError(f"FitSettings: 'norm_order' must be a finite number >= 1, got {self.norm_order!r}")
+        if not _number_at_least(self.floor_gain, 0.0) or self.floor_gain >= 1.0:
+            raise InputError(f"FitSettings: 'floor_gain' must be in [0, 1), got {self.floor_gain!r}")
         if not _number_at_least(self.floor_penalty, 0.0) or self.floor_penalty == 0.0:
             raise InputError(f"FitSettings: 'floor_penalty' must be finite and positive, got {self.floor_penalty!r}")
         w = _per_curve(self.weights, "weights", 1.0)
@@ -114,9 +125,20 @@ class FitSettings:
         """``1 - reference_gof`` per curve (ones without a reference)."""
         return 1.0 - _per_curve(self.reference_gof, "reference_gof", 0.0)
 
-    def floor_vector(self) -> np.ndarray:
-        """``floor_gof`` in ``CURVES`` order; ``-inf`` where a curve has no floor."""
-        return _per_curve(self.floor_gof, "floor_gof", -np.inf)
+    def floor_vector(self, problem: "FitProblem | None" = None) -> np.ndarray:
+        """Each curve's floor in ``CURVES`` order; ``-inf`` where a curve has none.
+
+        Parameters
+        ----------
+        problem : FitProblem, optional
+            Needed for the floors of ``floor_reference``, which are its GOFs on
+            the problem's targets; without it only ``floor_gof`` counts.
+        """
+        floor = _per_curve(self.floor_gof, "floor_gof", -np.inf)
+        if self.floor_reference is not None and problem is not None:
+            ref = goodness_of_fit(problem.response(self.floor_reference), problem.targets).as_array()
+            floor = np.maximum(floor, ref + self.floor_gain * (1.0 - ref))
+        return floor
 
 
 def _number_at_least(value, lowest: float) -> bool:
@@ -175,6 +197,8 @@ class FitResult:
     """Final p-norm objective."""
     on_bounds: tuple[str, ...]
     """Parameters within 0.5 % of a bound (m1 included, though it is derived)."""
+    floors: dict[str, float]
+    """The GOF floors the fit held (curve -> floor; curves without one left out)."""
     seconds: float
     """Wall time of the whole fit, s."""
     settings: FitSettings
@@ -234,7 +258,7 @@ class _Objective:
 
 
 def _objective(problem: FitProblem, settings: FitSettings) -> _Objective:
-    return _Objective(problem, settings.weight_vector(), settings.error_scale(), settings.floor_vector(),
+    return _Objective(problem, settings.weight_vector(), settings.error_scale(), settings.floor_vector(problem),
                       settings.floor_penalty)
 
 
@@ -284,6 +308,7 @@ def fit(problem: FitProblem, settings: FitSettings = FitSettings()) -> FitResult
         gof=gof,
         objective=best_cost,
         on_bounds=parameters_on_bounds(parameters),
+        floors={c: float(v) for c, v in zip(CURVES, settings.floor_vector(problem)) if np.isfinite(v)},
         seconds=time.perf_counter() - t0,
         settings=settings,
     )

@@ -39,8 +39,7 @@ __all__ = [
     "AXES",
     "SECTION_OF_AXIS",
     "PAPER_REPORTED_GOF",
-    "FORE_AFT_TABLE3_MARGIN",
-    "FORE_AFT_MIN_GOF",
+    "FORE_AFT_FLOOR_GAIN",
     "default_settings",
     "model_response",
     "evaluate",
@@ -70,15 +69,13 @@ PAPER_REPORTED_GOF: dict[str, dict[str, float]] = {
 #: Points the default vertical fit aims above each reported figure.
 VERTICAL_MARGIN = 0.03
 
-#: Points the default fore-and-aft fit holds each curve above Table 3's GOF:
-#: room for the floors' penalty, which meets a floor to about 1e-4.
-FORE_AFT_TABLE3_MARGIN = 0.001
-
-#: No curve of the default fore-and-aft fit below this GOF: the previous
-#: default set's worst curve (DPMI phase, 0.5814) rounded up, so that raising
-#: the mean does not sink Table 2's hardest curve (its DPMI phase contradicts
-#: its APM phase; see ``workbench.fitting.limits``).
-FORE_AFT_MIN_GOF = 0.585
+#: Share of Table 3's error ``1 - GOF`` that the default fore-and-aft fit must
+#: remove on every curve (the floors of ``FitSettings.floor_reference``): the
+#: fit maximises the mean, and this keeps it from buying the mean with a curve
+#: barely above Table 3's (on Table 2 the DPMI phase, whose data contradict the
+#: APM phase; see ``workbench.fitting.limits``).  5 % keeps every curve of the
+#: paper's Table 2 fit above the previous default's worst, 0.5814.
+FORE_AFT_FLOOR_GAIN = 0.05
 
 
 def _check_axis(axis: str) -> str:
@@ -110,12 +107,13 @@ def default_settings(axis: str) -> FitSettings:
       reported figure plus 3 points, so the fit lifts whichever curve is furthest
       behind that mark;
     - fore-aft: the mean of the six GOFs (p = 1), with every curve held above
-      the GOF of the paper's own Table 3 model on Table 2 (the paper's reported
-      fore-and-aft figures are not reproducible) and above
-      :data:`FORE_AFT_MIN_GOF`.  Measuring each curve's error against Table 3's
-      instead (the previous default, p = 8) maximises the smallest improvement
-      over Table 3; Table 3's STHT is so poor (43 %) that its errors came cheap,
-      and that fit gave away 26 points of STHT magnitude for a few on the APM;
+      the GOF of the paper's own Table 3 model on the fitted targets (the
+      paper's reported fore-and-aft figures are not reproducible), by
+      :data:`FORE_AFT_FLOOR_GAIN` of Table 3's error.  Measuring each curve's
+      error against Table 3's instead (the previous default, p = 8) maximises
+      the smallest improvement over Table 3; Table 3's STHT is so poor (43 %)
+      that its errors came cheap, and that fit gave away 26 points of STHT
+      magnitude for a few on the APM;
     - fore-aft-extended: the plain sum of squares (p = 2).  Table 2's DPMI and APM
       phases contradict each other (a model has DPMI = jw APM, the data do not),
       so the two phase curves cannot both be lifted; the mean of the six GOFs is
@@ -128,9 +126,7 @@ def default_settings(axis: str) -> FitSettings:
                            reference_gof={c: reported[c] + VERTICAL_MARGIN for c in CURVES})
     if axis == "fore-aft":
         table3 = resolve_parameter_file("paper").fore_aft
-        floor = {c: max(g + FORE_AFT_TABLE3_MARGIN, FORE_AFT_MIN_GOF)
-                 for c, g in evaluate("fore-aft", table3).as_dict().items()}
-        return FitSettings(norm_order=1.0, floor_gof=floor)
+        return FitSettings(norm_order=1.0, floor_reference=table3, floor_gain=FORE_AFT_FLOOR_GAIN)
     return FitSettings(norm_order=2.0, n_candidates=6000, n_starts=16)
 
 
