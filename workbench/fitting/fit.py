@@ -20,7 +20,8 @@ Search.  Parameters are fitted in log space (positive, scale-free) inside the
 physiological bounds of :mod:`workbench.fitting.bounds`.  A seeded random screen of
 many candidates is evaluated in one batched call; the best few start bounded
 trust-region least squares (``scipy.optimize.least_squares``, method 'trf')
-with a p = 2 objective, whose best results are then refined with the p-norm.
+with a p = 2 objective (and a softer floor penalty), whose best results are
+then refined with the p-norm and the full penalty.
 Jacobians are central differences evaluated as one batch.
 
 The vertical masses are held to the paper's 55.2 kg total exactly: m2..m5 are
@@ -257,9 +258,15 @@ class _Objective:
         return ((r[:n] - r[n:]) / (2 * step)).T
 
 
-def _objective(problem: FitProblem, settings: FitSettings) -> _Objective:
+#: Share of ``floor_penalty`` used while the p = 2 runs look for basins: a stiff
+#: penalty there only slows them (its kink makes trust-region steps zigzag; runs
+#: hit ``max_nfev``), and the refinement applies the full one.
+_BASIN_PENALTY_SHARE = 1.0e-2
+
+
+def _objective(problem: FitProblem, settings: FitSettings, penalty_share: float = 1.0) -> _Objective:
     return _Objective(problem, settings.weight_vector(), settings.error_scale(), settings.floor_vector(problem),
-                      settings.floor_penalty)
+                      penalty_share * settings.floor_penalty)
 
 
 def _local(obj: _Objective, x0, lo, hi, p, max_nfev):
@@ -285,15 +292,16 @@ def fit(problem: FitProblem, settings: FitSettings = FitSettings()) -> FitResult
     """
     t0 = time.perf_counter()
     obj = _objective(problem, settings)
+    basin = _objective(problem, settings, _BASIN_PENALTY_SHARE)
     lo, hi = np.log(problem.lower), np.log(problem.upper)
     rng = np.random.default_rng(settings.seed)
     candidates = lo + (hi - lo) * rng.random((settings.n_candidates, lo.size))
-    screen = obj.cost(candidates, 2.0)
+    screen = basin.cost(candidates, 2.0)
     starts = candidates[np.argsort(screen)[: settings.n_starts]]
     local = []
     for x0 in tqdm(starts, desc=f"fit {problem.axis}", unit="start", disable=None if settings.progress else True,
                    leave=False):
-        local.append(_local(obj, x0, lo, hi, 2.0, settings.max_nfev))
+        local.append(_local(basin, x0, lo, hi, 2.0, settings.max_nfev))
     local.sort(key=lambda item: item[1])
     p = float(settings.norm_order)
     refined = [_local(obj, x, lo, hi, p, settings.max_nfev) for x, _ in local[: settings.n_refine]]
