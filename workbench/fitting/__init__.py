@@ -30,6 +30,7 @@ from workbench.fitting.fit import fore_aft_extended_problem
 from workbench.fitting.identification import AXES
 from workbench.fitting.identification import SECTION_OF_AXIS
 from workbench.fitting.identification import PAPER_REPORTED_GOF
+from workbench.fitting.identification import FORE_AFT_FLOOR_GAIN
 from workbench.fitting.identification import default_settings
 from workbench.fitting.identification import model_response
 from workbench.fitting.identification import evaluate
@@ -68,6 +69,7 @@ __all__ = [
     "AXES",
     "SECTION_OF_AXIS",
     "PAPER_REPORTED_GOF",
+    "FORE_AFT_FLOOR_GAIN",
     "default_settings",
     "model_response",
     "evaluate",
