@@ -26,12 +26,11 @@ from workbench.fitting.fit import FitResult
 from workbench.fitting.fit import fit
 from workbench.fitting.fit import vertical_problem
 from workbench.fitting.fit import fore_aft_problem
-from workbench.fitting.fit import fit_vertical
-from workbench.fitting.fit import fit_fore_aft
 from workbench.fitting.fit import fore_aft_extended_problem
 from workbench.fitting.identification import AXES
 from workbench.fitting.identification import SECTION_OF_AXIS
 from workbench.fitting.identification import PAPER_REPORTED_GOF
+from workbench.fitting.identification import FORE_AFT_FLOOR_GAIN
 from workbench.fitting.identification import default_settings
 from workbench.fitting.identification import model_response
 from workbench.fitting.identification import evaluate
@@ -66,12 +65,11 @@ __all__ = [
     "fit",
     "vertical_problem",
     "fore_aft_problem",
-    "fit_vertical",
-    "fit_fore_aft",
     "fore_aft_extended_problem",
     "AXES",
     "SECTION_OF_AXIS",
     "PAPER_REPORTED_GOF",
+    "FORE_AFT_FLOOR_GAIN",
     "default_settings",
     "model_response",
     "evaluate",
