@@ -90,8 +90,9 @@ def measurement_map(plant: PlantMatrices, names: tuple[str, ...], controller_nam
     ----------
     plant : PlantMatrices
     names : tuple of str
-        The controller's ``measurement_names``: plant outputs, state labels or
-        ``"state"`` (the whole state vector).
+        The controller's ``measurement_names``: plant outputs, state labels,
+        ``"floor_acc"`` (the floor input, as a seat-base accelerometer reads
+        it) or ``"state"`` (the whole state vector).
     controller_name : str
         For the error message.
 
@@ -120,6 +121,11 @@ def measurement_map(plant: PlantMatrices, names: tuple[str, ...], controller_nam
             rows_c.append(p.c[i:i + 1])
             rows_dw.append(p.d_floor[i:i + 1])
             rows_du.append(p.d_force[i:i + 1])
+        elif name == "floor_acc":
+            # The floor (seat-base) accelerometer: the plant's input, measured.
+            rows_c.append(np.zeros((1, nx)))
+            rows_dw.append(np.ones(1))
+            rows_du.append(np.zeros(1))
         elif name in p.state_labels:
             i = p.state_labels.index(name)
             rows_c.append(np.eye(nx)[i:i + 1])

@@ -1,0 +1,524 @@
+"""The design model every model-based controller is designed from.
+
+One continuous-time linear system, built from a
+:class:`workbench.seat.design_context.DesignContext`::
+
+    xi (white, one-sided PSD 1)  ->  shaping filter  ->  floor_acc w
+    w, force u                   ->  coupled seat + occupant + actuator plant
+    head_acc                     ->  ISO 2631-1 weighting (Wk vertical, Wd fore-aft) -> head_aw
+
+State ``X = [x_filter, x_plant, x_weight (, x_monitor)]``.  The filters are
+built as cascades of second-order sections, each realised with states of the
+size of its output (``x1 = w0^2/(s^2 + 2 zeta w0 s + w0^2) u``, ``x2 = x1'/w0``),
+so no entry grows like ``w0^n`` as in a companion form; the whole state is then
+diagonally balanced (:func:`scipy.linalg.matrix_balance`) because the occupant
+model's ``c1 ~ 1e4 N s/m`` already spreads ``A`` over five decades.  Riccati
+and Lyapunov solves on this realisation agree with frequency-domain integrals
+of the exact PSD and weighting (tests/test_controllers_design_model.py).
+
+The cost is ``E[head_aw^2 + stroke_weight (stroke / s_ref)^2 + force_weight
+(force / F_ref)^2]`` with ``s_ref = stroke_limit / 3`` and ``F_ref =
+force_limit / 3``: a weight of 1 prices a stroke r.m.s. of a third of the limit
+(a Gaussian stroke then stays inside the stops 99.7 % of the time) like
+1 m/s^2 of weighted head acceleration r.m.s.
+
+Noise convention: ``xi`` has intensity ``q = 1/2`` (two-sided PSD 1/2 per Hz),
+so a filter ``H`` gives a one-sided output PSD ``|H(j 2 pi f)|^2``, and the
+covariance solves ``A P + P A' + q B B' = 0``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+import scipy.linalg as sla
+from scipy.optimize import least_squares
+
+from workbench.errors import InputError
+from workbench.iso.excitation import ISO7096_CLASSES
+from workbench.iso.weighting import weighting_sections
+from workbench.validation import positive_number
+
+__all__ = [
+    "NOISE_INTENSITY",
+    "CostWeights",
+    "DesignModel",
+    "DiscreteDesignModel",
+    "butterworth_sections",
+    "cascade_sections",
+    "iso7096_shaping_filter",
+    "fit_shaping_filter",
+    "weighting_filter",
+    "design_model",
+]
+
+#: Intensity of the driving white noise: a one-sided PSD of 1 per Hz.
+NOISE_INTENSITY = 0.5
+
+
+# ---------------------------------------------------------------------------
+# Well-scaled filter realisations
+# ---------------------------------------------------------------------------
+
+def _section(num, den):
+    """Scaled realisation (a, b, c, d) of one section of degree <= 2.
+
+    Parameters
+    ----------
+    num, den : array_like
+        Polynomials in ``s``, descending powers, ``len(num) <= len(den) <= 3``.
+    """
+    num = np.atleast_1d(np.asarray(num, dtype=float))
+    den = np.atleast_1d(np.asarray(den, dtype=float))
+    num = np.trim_zeros(num, "f") if np.any(num) else np.zeros(1)
+    den = np.trim_zeros(den, "f")
+    num, den = num / den[0], den / den[0]
+    order = len(den) - 1
+    if len(num) > len(den) or order > 2:
+        raise InputError(f"filter section num={num} den={den}: improper or above second order")
+    b = np.zeros(order + 1)
+    b[order + 1 - len(num):] = num
+    if order == 0:
+        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[b[0]]])
+    if order == 1:
+        w = den[1]
+        # x = w/(s + w) u ; y = b0 s/(s+w) u + b1/(s+w) u = b0 (u - x) + (b1 / w) x
+        return (np.array([[-w]]), np.array([[w]]), np.array([[b[1] / w - b[0]]]), np.array([[b[0]]]))
+    w = math.sqrt(den[2])
+    z2 = den[1] / w  # 2 zeta
+    a = np.array([[0.0, w], [-w, -z2 * w]])
+    bb = np.array([[0.0], [w]])
+    # y = (b0 s^2 + b1 s + b2)/w^2 x1 with s x1 = w x2 and s^2 x1 = w (-w x1 - 2 zeta w x2 + w u)
+    c = np.array([[b[2] / w ** 2 - b[0], b[1] / w - b[0] * z2]])
+    d = np.array([[b[0]]])
+    return a, bb, c, d
+
+
+def cascade_sections(sections) -> control.StateSpace:
+    """Series connection of sections, each in the scaled realisation.
+
+    Parameters
+    ----------
+    sections : sequence of (num, den)
+        Polynomials in ``s`` (descending powers), each of degree <= 2, applied
+        in order (the first acts on the input).
+
+    Returns
+    -------
+    control.StateSpace
+        SISO; states are the sections' states in order.
+    """
+    a = np.zeros((0, 0))
+    b = np.zeros((0, 1))
+    c = np.zeros((1, 0))
+    d = np.ones((1, 1))
+    for num, den in sections:
+        sa, sb, sc, sd = _section(num, den)
+        # previous (a, b, c, d) feeds the new section
+        n0, n1 = a.shape[0], sa.shape[0]
+        na = np.zeros((n0 + n1, n0 + n1))
+        na[:n0, :n0] = a
+        na[n0:, :n0] = sb @ c
+        na[n0:, n0:] = sa
+        nb = np.vstack([b, sb @ d])
+        nc = np.hstack([sd @ c, sc])
+        a, b, c, d = na, nb, nc, sd @ d
+    return control.ss(a, b, c, d)
+
+
+def butterworth_sections(cutoff_hz: float, order: int, kind: str) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Analog Butterworth filter as second-order (and one first-order) sections.
+
+    Parameters
+    ----------
+    cutoff_hz : float
+        -3 dB frequency, Hz.
+    order : int
+        Filter order (>= 1).
+    kind : {'low', 'high'}
+
+    Returns
+    -------
+    list of (num, den)
+        ``|prod H|^2 = 1/(1 + (f/fc)^(2 n))`` (low) or ``(f/fc)^(2n)/(1 + (f/fc)^(2n))`` (high).
+    """
+    if kind not in ("low", "high"):
+        raise InputError(f"Butterworth sections: kind must be 'low' or 'high', got {kind!r}")
+    if int(order) != order or order < 1:
+        raise InputError(f"Butterworth sections: order must be an integer >= 1, got {order!r}")
+    w = 2.0 * math.pi * positive_number("Butterworth sections", "cutoff_hz", cutoff_hz)
+    out = []
+    for k in range(1, order // 2 + 1):
+        two_zeta = 2.0 * math.sin(math.pi * (2 * k - 1) / (2 * order))
+        den = np.array([1.0, two_zeta * w, w * w])
+        out.append((np.array([1.0, 0.0, 0.0]) if kind == "high" else np.array([w * w]), den))
+    if order % 2:
+        out.append((np.array([1.0, 0.0]) if kind == "high" else np.array([w]), np.array([1.0, w])))
+    return out
+
+
+def iso7096_shaping_filter(input_name: str, input_level: float = 1.0) -> control.StateSpace:
+    """Exact shaping filter of an ISO 7096 class: ``|H|^2`` equals the class PSD.
+
+    Parameters
+    ----------
+    input_name : str
+        ``"EM1"`` ... ``"EM9"``.
+    input_level : float
+        Scale on the acceleration.
+
+    Returns
+    -------
+    control.StateSpace
+        Input: white noise of one-sided PSD 1; output: floor acceleration, m/s^2.
+    """
+    if input_name not in ISO7096_CLASSES:
+        raise InputError(f"shaping filter: unknown ISO 7096 class {input_name!r} "
+                         f"(known: {', '.join(ISO7096_CLASSES)})")
+    c = ISO7096_CLASSES[input_name]
+    sections = (butterworth_sections(c.highpass_hz, c.highpass_order, "high")
+                + butterworth_sections(c.lowpass_hz, c.lowpass_order, "low"))
+    gain = float(input_level) * math.sqrt(c.c_m2ps4_per_hz)
+    sections[0] = (sections[0][0] * gain, sections[0][1])
+    return cascade_sections(sections)
+
+
+def fit_shaping_filter(frequency_hz, psd_m2ps4_per_hz, *, highpass_order: int = 2,
+                       lowpass_order: int = 2) -> control.StateSpace:
+    """Low-order shaping filter fitted to a measured floor PSD (e.g. a Welch estimate).
+
+    The model is the ISO 7096 form ``C |HP_n(f/fh)|^2 |LP_m(f/fl)|^2``
+    (Butterworth magnitudes), fitted by least squares on ``log PSD`` over the
+    given frequencies; the result is then an exact shaping filter of the fit.
+
+    Parameters
+    ----------
+    frequency_hz, psd_m2ps4_per_hz : array_like
+        Positive frequencies and the one-sided PSD there ((m/s^2)^2/Hz, > 0).
+    highpass_order, lowpass_order : int
+        Butterworth orders of the fit.
+
+    Returns
+    -------
+    control.StateSpace
+        As :func:`iso7096_shaping_filter`; ``fit_params`` attribute holds
+        ``(C, fh, fl)``.
+    """
+    f = np.asarray(frequency_hz, dtype=float).ravel()
+    g = np.asarray(psd_m2ps4_per_hz, dtype=float).ravel()
+    if f.shape != g.shape or f.size < 4:
+        raise InputError("fit_shaping_filter: need >= 4 frequencies and as many PSD values")
+    if not (np.all(np.isfinite(f)) and np.all(f > 0) and np.all(np.isfinite(g)) and np.all(g > 0)):
+        raise InputError("fit_shaping_filter: frequencies and PSD values must be positive and finite")
+    n, m = int(highpass_order), int(lowpass_order)
+
+    def model(p):
+        logc, logfh, logfl = p
+        rh, rl = (f / np.exp(logfh)) ** (2 * n), (f / np.exp(logfl)) ** (2 * m)
+        return logc + np.log(rh / (1 + rh)) - np.log1p(rl)
+
+    fpk = f[np.argmax(g)]
+    p0 = np.array([np.log(g.max() * 4), np.log(fpk / 1.5), np.log(fpk * 1.5)])
+    sol = least_squares(lambda p: model(p) - np.log(g), p0)
+    cc, fh, fl = np.exp(sol.x)
+    sections = butterworth_sections(fh, n, "high") + butterworth_sections(fl, m, "low")
+    sections[0] = (sections[0][0] * math.sqrt(cc), sections[0][1])
+    sys = cascade_sections(sections)
+    sys.fit_params = (float(cc), float(fh), float(fl))
+    return sys
+
+
+def weighting_filter(name: str) -> control.StateSpace:
+    """ISO 2631-1 weighting (``"Wk"``, ``"Wd"``, ...) as scaled second-order sections.
+
+    Parameters
+    ----------
+    name : str
+
+    Returns
+    -------
+    control.StateSpace
+        Acceleration in, weighted acceleration out.
+    """
+    return cascade_sections([(num, den) for _, num, den in weighting_sections(name)])
+
+
+# ---------------------------------------------------------------------------
+# The model
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class CostWeights:
+    """Weights of the quadratic cost (see the module docstring for the normalisation)."""
+
+    stroke_weight: float = 1.0
+    """Price of (stroke / (stroke_limit/3))^2 against head_aw^2 in (m/s^2)^2 (>= 0)."""
+    force_weight: float = 0.01
+    """Price of (force / (force_limit/3))^2 against head_aw^2 in (m/s^2)^2 (> 0)."""
+
+    def __post_init__(self):
+        for name in ("stroke_weight", "force_weight"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) or not math.isfinite(v):
+                raise InputError(f"cost weights: {name} must be a finite number, got {v!r}")
+            if v < 0:
+                raise InputError(f"cost weights: {name} = {v:g} is negative: the cost would not be "
+                                 f"positive semidefinite")
+        if self.force_weight <= 0:
+            raise InputError("cost weights: force_weight must be > 0 (the force cost must be positive definite)")
+
+
+@dataclass(frozen=True)
+class DiscreteDesignModel:
+    """The design model sampled at the controller rate (zero-order hold on the force).
+
+    Attributes are exact: ``ad = expm(A T)``, ``bd`` the held-force integral,
+    ``noise_cov`` the covariance of the sampled process noise (Van Loan) and
+    ``cost_q, cost_n, cost_r`` the sampled integral cost with its cross term.
+    """
+
+    model: "DesignModel"
+    """The continuous model."""
+    period_s: float
+    """Sample time T, s."""
+    ad: np.ndarray
+    """State transition over one period."""
+    bd: np.ndarray
+    """Force (N, held) to state, shape (n, 1)."""
+    noise_cov: np.ndarray
+    """Covariance of the process noise over one period."""
+    cost_q: np.ndarray = field(repr=False)
+    """State weight of the sampled cost."""
+    cost_n: np.ndarray = field(repr=False)
+    """Cross weight (state, force) of the sampled cost, shape (n, 1)."""
+    cost_r: np.ndarray = field(repr=False)
+    """Force weight of the sampled cost, shape (1, 1)."""
+
+
+@dataclass(frozen=True)
+class DesignModel:
+    """Continuous augmented model ``X' = A X + B_u u + B_xi xi`` with output rows.
+
+    Build it with :func:`design_model`.  States are scaled (balanced); the
+    rows below already include the scaling, so they act on the scaled ``X``.
+    """
+
+    context: object
+    """The :class:`~workbench.seat.design_context.DesignContext`."""
+    a: np.ndarray = field(repr=False)
+    """State matrix."""
+    b_force: np.ndarray = field(repr=False)
+    """Force input (N) column, shape (n, 1)."""
+    b_noise: np.ndarray = field(repr=False)
+    """White-noise input column, shape (n, 1), intensity :data:`NOISE_INTENSITY`."""
+    rows: dict = field(repr=False)
+    """Name -> (c row (n,), force feedthrough d) for head_aw, stroke, force, floor_acc,
+    every plant output, and monitor outputs (e.g. seat_aw)."""
+    plant_state_rows: np.ndarray = field(repr=False)
+    """Rows giving the (unscaled) plant state from X, shape (n_plant, n)."""
+    blocks: dict = field(repr=False)
+    """Block name ('filter', 'plant', 'weight', 'monitor') -> slice of X."""
+    weighting: str = "Wk"
+    """The ISO 2631-1 weighting on head acceleration."""
+
+    @property
+    def n_states(self) -> int:
+        """Number of states of X."""
+        return self.a.shape[0]
+
+    @property
+    def stroke_limit_m(self) -> float:
+        """|stroke| <= this, m."""
+        return float(self.context.stroke_limit_m)
+
+    @property
+    def force_limit_n(self) -> float:
+        """|force| <= this, N."""
+        return float(self.context.force_limit_n)
+
+    def row(self, name: str) -> tuple[np.ndarray, float]:
+        """(c, d) of an output ``c X + d u``.
+
+        Raises
+        ------
+        InputError
+            For an unknown name.
+        """
+        if name not in self.rows:
+            raise InputError(f"design model: no output '{name}' (outputs: {', '.join(self.rows)})")
+        return self.rows[name]
+
+    def performance(self, weights: CostWeights) -> tuple[np.ndarray, np.ndarray]:
+        """Performance output ``z = Cz X + Dz u`` whose ``E[z'z]`` is the cost.
+
+        Returns
+        -------
+        cz : ndarray, shape (3, n)
+        dz : ndarray, shape (3, 1)
+        """
+        s_ref = self.stroke_limit_m / 3.0
+        f_ref = self.force_limit_n / 3.0
+        rows = [(self.rows["head_aw"], 1.0),
+                (self.rows["stroke"], math.sqrt(weights.stroke_weight) / s_ref),
+                (self.rows["force"], math.sqrt(weights.force_weight) / f_ref)]
+        cz = np.vstack([r[0] * g for r, g in rows])
+        dz = np.array([[r[1] * g] for r, g in rows])
+        return cz, dz
+
+    def continuous_cost(self, weights: CostWeights) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(Q, N, R)`` of the continuous cost ``E[X'QX + 2X'Nu + u'Ru]``."""
+        cz, dz = self.performance(weights)
+        return cz.T @ cz, cz.T @ dz, dz.T @ dz
+
+    def discretise(self, rate_hz: float, weights: CostWeights) -> DiscreteDesignModel:
+        """Exact sampled model and cost at ``rate_hz`` (force held over each period).
+
+        Parameters
+        ----------
+        rate_hz : float
+            Controller rate, Hz.
+        weights : CostWeights
+
+        Returns
+        -------
+        DiscreteDesignModel
+        """
+        rate = positive_number("design model", "controller rate_hz", rate_hz)
+        t = 1.0 / rate
+        n = self.n_states
+        if t * np.max(np.abs(np.linalg.eigvals(self.a))) < 1e-6 or rate > 1e5:
+            raise InputError(f"design model: controller rate {rate:g} Hz is nonsense for this plant")
+        # Force hold: expm of [[A, B], [0, 0]].
+        m = np.zeros((n + 1, n + 1))
+        m[:n, :n], m[:n, n:] = self.a, self.b_force
+        e = sla.expm(m * t)
+        ad, bd = e[:n, :n], e[:n, n:]
+        # Process noise (Van Loan): expm([[-A, q G G'], [0, A']] T).
+        g = self.b_noise
+        vl = np.zeros((2 * n, 2 * n))
+        vl[:n, :n] = -self.a
+        vl[:n, n:] = NOISE_INTENSITY * (g @ g.T)
+        vl[n:, n:] = self.a.T
+        ev = sla.expm(vl * t)
+        qd = ev[n:, n:].T @ ev[:n, n:]
+        qd = 0.5 * (qd + qd.T)
+        # Sampled cost (Van Loan): integral of [X;u]' Qc [X;u] over the period with u held.
+        cz, dz = self.performance(weights)
+        czu = np.hstack([cz, dz])
+        qc = czu.T @ czu
+        f = m
+        vc = np.zeros((2 * (n + 1), 2 * (n + 1)))
+        vc[:n + 1, :n + 1] = -f.T
+        vc[:n + 1, n + 1:] = qc
+        vc[n + 1:, n + 1:] = f
+        ec = sla.expm(vc * t)
+        w = ec[n + 1:, n + 1:].T @ ec[:n + 1, n + 1:]
+        w = 0.5 * (w + w.T)
+        return DiscreteDesignModel(self, t, ad, bd, qd, w[:n, :n], w[:n, n:], w[n:, n:])
+
+
+def _series_rows(sys: control.StateSpace):
+    return (np.asarray(sys.A, float), np.asarray(sys.B, float), np.asarray(sys.C, float),
+            np.asarray(sys.D, float))
+
+
+def design_model(context, *, shaping: control.StateSpace | None = None, human=None,
+                 monitor: tuple[str, ...] = ()) -> DesignModel:
+    """Build the design model of a design context.
+
+    Parameters
+    ----------
+    context : workbench.seat.design_context.DesignContext
+        Axis, occupant, seat, actuator, input class and level, limits.
+    shaping : control.StateSpace, optional
+        Floor shaping filter (white noise of one-sided PSD 1 -> floor acc);
+        default: the exact filter of the context's ISO 7096 class and level.
+        Give :func:`fit_shaping_filter` of a recorded floor signal here.
+    human : optional
+        Occupant that replaces the context's (for robustness studies).
+    monitor : tuple of str
+        Plant outputs to weight and carry as extra states for analysis only
+        (``"seat_acc"`` gives ``seat_aw`` for the SEAT value).
+
+    Returns
+    -------
+    DesignModel
+    """
+    if shaping is None:
+        shaping = iso7096_shaping_filter(context.input_name, context.input_level)
+    if human is not None:
+        import dataclasses
+        context = dataclasses.replace(context, human=human)
+    plant = context.plant(pade=True)
+    weighting = "Wk" if context.axis == "vertical" else "Wd"
+    outs = list(plant.output_labels)
+    ins = list(plant.input_labels)
+    iw, iu = ins.index("floor_acc"), ins.index("force")
+    ap, bp, cp, dp = (np.asarray(getattr(plant, k), float) for k in "ABCD")
+    af, bf, cf, df = _series_rows(shaping)
+    if np.any(df != 0):
+        raise InputError("design model: the shaping filter must be strictly proper (white noise has no finite r.m.s.)")
+    wf = weighting_filter(weighting)
+    aw, bw, cw, dw = _series_rows(wf)
+    nf, npl, nw = af.shape[0], ap.shape[0], aw.shape[0]
+    ih = outs.index("head_acc")
+    mon = []
+    for name in monitor:
+        if name not in outs:
+            raise InputError(f"design model: monitor output '{name}' is not a plant output")
+        mon.append(outs.index(name))
+    nm = nw * len(mon)
+    n = nf + npl + nw + nm
+    a = np.zeros((n, n))
+    bu = np.zeros((n, 1))
+    bx = np.zeros((n, 1))
+    sf, sp, sw = slice(0, nf), slice(nf, nf + npl), slice(nf + npl, nf + npl + nw)
+    a[sf, sf] = af
+    bx[sf] = bf
+    a[sp, sp] = ap
+    a[sp, sf] = np.outer(bp[:, iw], cf[0])
+    bu[sp, 0] = bp[:, iu]
+
+    def plant_row(i):
+        c = np.zeros(n)
+        c[sp] = cp[i]
+        c[sf] += dp[i, iw] * cf[0]
+        return c, float(dp[i, iu])
+
+    def attach_weight(sl, i):
+        c, d = plant_row(i)
+        a[sl, sl] = aw
+        a[sl] += np.outer(bw[:, 0], c)
+        bu[sl, 0] += bw[:, 0] * d
+        crow = np.zeros(n)
+        crow[sl] = cw[0]
+        crow += dw[0, 0] * c
+        return crow, float(dw[0, 0] * d)
+
+    rows = {}
+    rows["head_aw"] = attach_weight(sw, ih)
+    blocks = {"filter": sf, "plant": sp, "weight": sw}
+    for j, i in enumerate(mon):
+        sl = slice(nf + npl + nw * (j + 1), nf + npl + nw * (j + 2))
+        rows[outs[i].replace("_acc", "") + "_aw"] = attach_weight(sl, i)
+        blocks["monitor" if j == 0 else f"monitor{j}"] = sl
+    floor = np.zeros(n)
+    floor[sf] = cf[0]
+    rows["floor_acc"] = (floor, 0.0)
+    for i, name in enumerate(outs):
+        rows[name] = plant_row(i)
+    force = np.zeros(n)
+    rows["force"] = (force, 1.0)
+    psel = np.zeros((npl, n))
+    psel[:, sp] = np.eye(npl)
+    # Diagonal balancing (a similarity X = D Xs) so rows and columns of A have
+    # comparable norms; everything is expressed on the scaled state.
+    _, (scale, _) = sla.matrix_balance(a, permute=False, separate=True)
+    dinv = 1.0 / scale
+    a_s = (a * dinv[:, None]) * scale[None, :]
+    rows = {k: (c * scale, d) for k, (c, d) in rows.items()}
+    return DesignModel(context=context, a=a_s, b_force=bu * dinv[:, None], b_noise=bx * dinv[:, None],
+                       rows=rows, plant_state_rows=psel * scale[None, :], blocks=blocks, weighting=weighting)

@@ -1,0 +1,223 @@
+"""Kalman filter on the sampled design model, and the observer-based compensator.
+
+Measurements are taken at the controller instant just before the force update
+(the simulator's convention), so a sensor with force feedthrough (the seat
+frame accelerometer) reads the previous command:
+``y[k] = Cm X[k] + Dm u[k-1] + v[k]``, ``E[v v'] = diag(sigma^2)``.
+The filter is the steady-state one in filtered form,
+``X+ = X- + L (y - Cm X- - Dm u[k-1])``, with ``L`` from the dual DARE of the
+sampled process noise (Van Loan) and the stated sensor noise.  Measurements are
+scaled by their noise levels before the solve, so a near-perfect sensor (1e-9)
+and an accelerometer (1e-2) sit in one well-posed problem.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+
+from workbench.errors import InputError
+from workbench.simulation.interface import LinearLaw
+
+from .lqr import check_detectable
+
+__all__ = [
+    "dare_doubling",
+    "measurement_rows",
+    "kalman_gain",
+    "observer_law",
+    "closed_loop_covariance",
+]
+
+
+def dare_doubling(a, b, q, r, *, tol: float = 1e-13, max_iter: int = 200) -> np.ndarray:
+    """Stabilising solution of the DARE by the structured doubling algorithm.
+
+    ``P = A'PA - A'PB (R + B'PB)^-1 B'PA + Q``.  Unlike the Schur method of
+    :func:`scipy.linalg.solve_discrete_are` it needs no generalised Schur
+    reordering, which fails when ``A`` has eigenvalues ~1e-8 (the occupant's
+    fast modes sampled at 100 Hz) next to ones near 1.
+
+    Parameters
+    ----------
+    a, b, q, r : ndarray
+    tol : float
+        Relative change of ``P`` at which the iteration stops.
+    max_iter : int
+
+    Returns
+    -------
+    ndarray
+
+    Raises
+    ------
+    InputError
+        If it does not converge (no stabilising solution).
+    """
+    n = a.shape[0]
+    ak = a.copy()
+    gk = b @ np.linalg.solve(r, b.T)
+    hk = q.copy()
+    eye = np.eye(n)
+    for _ in range(max_iter):
+        w = eye + gk @ hk
+        wa = np.linalg.solve(w, ak)
+        wg = np.linalg.solve(w, gk)
+        h_new = hk + ak.T @ hk @ wa
+        gk = gk + ak @ wg @ ak.T
+        ak = ak @ wa
+        h_new = 0.5 * (h_new + h_new.T)
+        if not np.all(np.isfinite(h_new)):
+            break
+        done = np.abs(h_new - hk).max() <= tol * max(np.abs(h_new).max(), 1e-300)
+        hk = h_new
+        if done:
+            return hk
+    raise InputError("Riccati equation (doubling): no convergence to a stabilising solution")
+
+
+def measurement_rows(model, names, noise: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows of the measurement vector on the design model's state.
+
+    Parameters
+    ----------
+    model : DesignModel
+    names : sequence of str
+        ``"state"`` (the plant state, as the simulator gives it), ``"floor_acc"``
+        or plant outputs.
+    noise : dict
+        Name -> noise standard deviation (SI units of the measurement, > 0).
+
+    Returns
+    -------
+    cm : ndarray, shape (m, n)
+    dm : ndarray, shape (m, 1)
+        Feedthrough of the previous force command.
+    sigma : ndarray, shape (m,)
+    """
+    rows, ds, sig = [], [], []
+    for name in names:
+        s = noise.get(name)
+        if s is None or not (np.isfinite(s) and s > 0):
+            raise InputError(f"Kalman filter: the noise level of measurement '{name}' must be positive, got {s!r}")
+        if name == "state":
+            r = model.plant_state_rows
+            rows.append(r)
+            ds.append(np.zeros(r.shape[0]))
+            sig.append(np.full(r.shape[0], s))
+        else:
+            c, d = model.row(name)
+            if name in ("head_aw", "force"):
+                raise InputError(f"Kalman filter: '{name}' is not a measurement")
+            rows.append(c[None, :])
+            ds.append(np.array([d]))
+            sig.append(np.array([s]))
+    return np.vstack(rows), np.concatenate(ds)[:, None], np.concatenate(sig)
+
+
+def kalman_gain(ad, cm, noise_cov, sigma, owner: str = "Kalman filter") -> np.ndarray:
+    """Steady-state filtered Kalman gain ``L`` (measurement update).
+
+    Parameters
+    ----------
+    ad : ndarray
+        Sampled state matrix.
+    cm : ndarray
+        Measurement rows.
+    noise_cov : ndarray
+        Process noise covariance per period.
+    sigma : ndarray
+        Measurement noise standard deviations.
+    owner : str
+
+    Returns
+    -------
+    ndarray, shape (n, m)
+
+    Raises
+    ------
+    InputError
+        When an unstable mode is not detectable from the measurements.
+    """
+    cs = cm / sigma[:, None]
+    check_detectable(ad, cs, True, owner, what="the measurements")
+    try:
+        p = dare_doubling(ad.T, cs.T, noise_cov, np.eye(cs.shape[0]))
+    except InputError as exc:
+        raise InputError(f"{owner}: the filter {exc}") from None
+    ls = p @ cs.T @ np.linalg.inv(cs @ p @ cs.T + np.eye(cs.shape[0]))
+    return ls / sigma[None, :]
+
+
+def observer_law(ad, bd, k, l, cm, dm) -> LinearLaw:
+    """The compensator ``u = -K X^+`` around the filter, as a discrete linear law.
+
+    Controller state ``[X^- (predicted), u[k-1]]`` (the last entry only when a
+    measurement has force feedthrough).
+
+    Returns
+    -------
+    LinearLaw
+        Measurement vector in, force (N) out.
+    """
+    n = ad.shape[0]
+    g = ad - bd @ k
+    ilc = np.eye(n) - l @ cm
+    if np.any(dm != 0):
+        ld = l @ dm
+        a = np.block([[g @ ilc, -g @ ld], [-k @ ilc, k @ ld]])
+        b = np.vstack([g @ l, -k @ l])
+        c = np.hstack([-k @ ilc, k @ ld])
+        x0 = np.zeros(n + 1)
+    else:
+        a, b, c, x0 = g @ ilc, g @ l, -k @ ilc, np.zeros(n)
+    return LinearLaw(a, b, c, -k @ l, x0)
+
+
+def closed_loop_covariance(dm_model, law: LinearLaw, cm, dm, sigma, outputs=("head_aw", "stroke")):
+    """Steady-state r.m.s. of outputs under a linear law, from a discrete Lyapunov solve.
+
+    Parameters
+    ----------
+    dm_model : DiscreteDesignModel
+    law : LinearLaw
+    cm, dm, sigma : ndarray
+        Measurement rows, force feedthrough and noise levels the law reads.
+    outputs : sequence of str
+        Design-model outputs; ``"force"`` is the command.
+
+    Returns
+    -------
+    dict of str to float
+        r.m.s. at the sampling instants; ``"stable"``: spectral radius < 1.
+    """
+    model = dm_model.model
+    n, nc = dm_model.ad.shape[0], law.n_states
+    nz = n + nc + 1
+    d = law.d
+    m = np.zeros((nz, nz))
+    # u = d Cm X + c xc + d Dm up
+    urow = np.hstack([d @ cm, law.c, d @ dm])
+    m[:n] = np.hstack([dm_model.ad, np.zeros((n, nc + 1))]) + dm_model.bd @ urow
+    m[n:n + nc] = np.hstack([law.b @ cm, law.a, law.b @ dm])
+    m[-1] = urow
+    g = np.zeros((nz, nz))
+    g[:n, :n] = dm_model.noise_cov
+    # Sensor noise enters through d (force) and b (controller state).
+    bv = np.vstack([dm_model.bd @ d, law.b, d]) * sigma[None, :]
+    g += bv @ bv.T
+    rho = float(np.max(np.abs(np.linalg.eigvals(m))))
+    out = {"stable": rho < 1.0, "spectral_radius": rho}
+    if rho >= 1.0:
+        return out
+    p = sla.solve_discrete_lyapunov(m, g)
+    for name in outputs:
+        if name == "force":
+            row = urow[0]
+            cov = row @ p @ row + float(np.sum((d[0] * sigma) ** 2))
+        else:
+            c, dd = model.row(name)
+            row = np.concatenate([c, np.zeros(nc), [dd]])
+            cov = row @ p @ row
+        out[name] = float(np.sqrt(max(cov, 0.0)))
+    return out

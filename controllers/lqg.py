@@ -1,0 +1,219 @@
+"""LQG: the discrete LQR on a Kalman filter that reads what a real seat can measure.
+
+Sensors (entry point ``lqg``): the floor (seat-base) accelerometer
+``floor_acc``, the seat-frame accelerometer ``seat_acc`` and the stroke sensor
+``stroke``; never the head.  Default noise levels (standard deviations at the
+controller rate): 0.02 m/s^2 for each accelerometer (a MEMS accelerometer
+band-limited to 50 Hz) and 0.1 mm for the stroke (a 12-bit encoder over 100 mm
+gives 0.024 mm quantisation; 0.1 mm leaves room for mounting play).  The
+disturbance (shaping-filter) and weighting-filter states are estimated with the
+rest.  The law is linear: ``linear_law()`` gives it to the simulator's fast
+path and to the closed-loop frequency response.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench.errors import InputError
+
+from .design_model import CostWeights, design_model
+from .kalman import closed_loop_covariance, kalman_gain, measurement_rows, observer_law
+from .linear import LinearController
+from .lqr import discrete_lqr
+
+__all__ = [
+    "DEFAULT_SENSORS",
+    "DEFAULT_NOISE",
+    "CommonOptions",
+    "ObserverDesign",
+    "pop_common_options",
+    "observer_design",
+    "build_observer_controller",
+    "design_lqg",
+]
+
+#: What the LQG reads.
+DEFAULT_SENSORS = ("floor_acc", "seat_acc", "stroke")
+#: Noise standard deviations of those sensors (m/s^2, m/s^2, m).
+DEFAULT_NOISE = {"floor_acc": 0.02, "seat_acc": 0.02, "stroke": 1e-4}
+
+
+@dataclass(frozen=True)
+class CommonOptions:
+    """Options shared by lqr, lqg and the MPCs."""
+
+    stroke_weight: float = 1.0
+    """Price of (stroke / (stroke_limit/3))^2 against head_aw^2 in (m/s^2)^2."""
+    force_weight: float = 0.01
+    """Price of (force / (force_limit/3))^2 against head_aw^2 in (m/s^2)^2."""
+    stroke_rms_target_m: float | None = None
+    """When set, ``stroke_weight`` is tuned so the predicted stroke r.m.s. equals it."""
+
+    @property
+    def weights(self) -> CostWeights:
+        """The cost weights."""
+        return CostWeights(self.stroke_weight, self.force_weight)
+
+
+def pop_common_options(opts: dict, owner: str) -> CommonOptions:
+    """Take the common options out of ``opts`` (validated).
+
+    Raises
+    ------
+    InputError
+        For a weight that is not a finite non-negative number (force: positive),
+        or a non-positive stroke target.
+    """
+    sw = opts.pop("stroke_weight", 1.0)
+    fw = opts.pop("force_weight", 0.01)
+    target = opts.pop("stroke_rms_target_m", None)
+    for name, v in (("stroke_weight", sw), ("force_weight", fw)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise InputError(f"controller '{owner}': option {name} must be a finite number, got {v!r}")
+    try:
+        CostWeights(float(sw), float(fw))
+    except InputError as exc:
+        raise InputError(f"controller '{owner}': {exc}") from None
+    if target is not None:
+        if isinstance(target, bool) or not isinstance(target, (int, float)) or not math.isfinite(target) \
+                or target <= 0:
+            raise InputError(f"controller '{owner}': option stroke_rms_target_m must be a positive number, "
+                             f"got {target!r}")
+        target = float(target)
+    return CommonOptions(float(sw), float(fw), target)
+
+
+@dataclass(frozen=True)
+class ObserverDesign:
+    """Everything of an observer-based design (LQR gain, filter, law, predictions)."""
+
+    model: object
+    """The continuous DesignModel."""
+    sampled: object
+    """The DiscreteDesignModel."""
+    gain: np.ndarray
+    """LQR gain K (force in N = -K X)."""
+    riccati: np.ndarray
+    """DARE solution (terminal cost of an MPC)."""
+    filter_gain: np.ndarray
+    """Kalman gain L."""
+    measurements: tuple
+    """Measurement names."""
+    cm: np.ndarray
+    """Measurement rows."""
+    dm: np.ndarray
+    """Previous-force feedthrough of the measurements."""
+    sigma: np.ndarray
+    """Measurement noise levels."""
+    law: object
+    """The compensator's LinearLaw."""
+    weights: CostWeights
+    """The weights used (after any tuning)."""
+    predicted: dict
+    """Closed-loop r.m.s. from the covariance: head_aw, stroke, force."""
+
+
+def observer_design(model, measurements, noise, weights: CostWeights, rate_hz: float,
+                    owner: str = "LQG") -> ObserverDesign:
+    """LQR + Kalman filter + compensator for one set of weights.
+
+    Returns
+    -------
+    ObserverDesign
+    """
+    dm_model = model.discretise(rate_hz, weights)
+    k, p = discrete_lqr(dm_model, owner)
+    cm, dm, sigma = measurement_rows(model, measurements, noise)
+    l = kalman_gain(dm_model.ad, cm, dm_model.noise_cov, sigma, owner)
+    law = observer_law(dm_model.ad, dm_model.bd, k, l, cm, dm)
+    pred = closed_loop_covariance(dm_model, law, cm, dm, sigma, ("head_aw", "stroke", "force"))
+    if not pred["stable"]:
+        raise InputError(f"{owner}: the designed closed loop is unstable (spectral radius "
+                         f"{pred['spectral_radius']:.6f})")
+    return ObserverDesign(model, dm_model, k, p, l, tuple(measurements), cm, dm, sigma, law, weights, pred)
+
+
+def tuned_design(model, measurements, noise, common: CommonOptions, rate_hz: float,
+                 owner: str) -> ObserverDesign:
+    """:func:`observer_design`, with ``stroke_weight`` bisected (in log) to a stroke target if one is set."""
+    if common.stroke_rms_target_m is None:
+        return observer_design(model, measurements, noise, common.weights, rate_hz, owner)
+    target = common.stroke_rms_target_m
+    lo, hi = -6.0, 6.0
+
+    def at(log_w):
+        return observer_design(model, measurements, noise, CostWeights(10 ** log_w, common.force_weight),
+                               rate_hz, owner)
+
+    d_lo, d_hi = at(lo), at(hi)
+    if not (d_hi.predicted["stroke"] <= target <= d_lo.predicted["stroke"]):
+        raise InputError(f"controller '{owner}': stroke_rms_target_m = {target:g} m is outside what the weights "
+                         f"reach ({d_hi.predicted['stroke']:.3g} .. {d_lo.predicted['stroke']:.3g} m)")
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        d = at(mid)
+        if d.predicted["stroke"] > target:
+            lo = mid
+        else:
+            hi = mid
+        if abs(d.predicted["stroke"] / target - 1.0) < 1e-4:
+            break
+    return d
+
+
+def build_observer_controller(model, measurements, noise, common: CommonOptions, *, name: str,
+                              n_plant_states: int | None = None) -> LinearController:
+    """A :class:`LinearController` running the compensator of :func:`tuned_design`.
+
+    The returned controller carries the design as ``design`` and the predicted
+    closed-loop r.m.s. values as ``predicted``.
+    """
+    rate = model.context.controller_rate_hz
+    design = tuned_design(model, measurements, noise, common, rate, name)
+    law = design.law
+    ctrl = LinearController(law.a, law.b, law.c, law.d, measurements, 1.0 / rate, name=name)
+    ctrl.design = design
+    ctrl.predicted = design.predicted
+    return ctrl
+
+
+def design_lqg(context, **options) -> LinearController:
+    """Factory of the ``lqg`` entry point.
+
+    Parameters
+    ----------
+    context : workbench.seat.design_context.DesignContext
+    **options
+        ``stroke_weight``, ``force_weight``, ``stroke_rms_target_m`` (see
+        :class:`CommonOptions`), and ``floor_noise_mps2``, ``seat_noise_mps2``,
+        ``stroke_noise_m`` (sensor noise levels, defaults :data:`DEFAULT_NOISE`).
+
+    Returns
+    -------
+    LinearController
+        Measures ``("floor_acc", "seat_acc", "stroke")``.
+
+    Raises
+    ------
+    InputError
+        For an unknown or invalid option, or a plant the design rejects.
+    """
+    opts = dict(options)
+    common = pop_common_options(opts, "lqg")
+    noise = dict(DEFAULT_NOISE)
+    for key, name in (("floor_noise_mps2", "floor_acc"), ("seat_noise_mps2", "seat_acc"),
+                      ("stroke_noise_m", "stroke")):
+        if key in opts:
+            v = opts.pop(key)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise InputError(f"controller 'lqg': option {key} must be a positive number, got {v!r}")
+            noise[name] = float(v)
+    if opts:
+        raise InputError(f"controller 'lqg': unknown option(s) {', '.join(sorted(opts))} (known: stroke_weight, "
+                         f"force_weight, stroke_rms_target_m, floor_noise_mps2, seat_noise_mps2, stroke_noise_m)")
+    model = design_model(context)
+    return build_observer_controller(model, DEFAULT_SENSORS, noise, common, name="lqg")
