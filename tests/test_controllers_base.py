@@ -13,7 +13,9 @@ from workbench.errors import InputError
 
 
 def test_public_names():
-    assert set(controllers.__all__) == {"STATE", "Controller", "LinearController", "StateFeedback", "ZeroForce", "design_passive"}
+    assert set(controllers.__all__) == {"STATE", "Controller", "LinearController", "StateFeedback", "ZeroForce",
+                                        "design_passive", "CostWeights", "DesignModel", "design_model", "front",
+                                        "design_lqg", "design_lqr", "Skyhook", "design_skyhook"}
     assert STATE == "state"
 
 

@@ -1,0 +1,84 @@
+"""Skyhook damping, the classic baseline: ``F = -c_sky v_frame``.
+
+The absolute vertical velocity of the seat frame is not measured by anything
+on a seat; it is estimated from the seat-frame accelerometer (``seat_acc``)
+with a leaky integrator ``1/(s + 2 pi f_c)``, discretised exactly for a held
+acceleration: ``v[k] = alpha v[k-1] + beta a[k]``, ``alpha = exp(-w_c T)``,
+``beta = (1 - alpha)/w_c``.  The leak removes the accelerometer's offset
+(a pure integrator would drift without bound); at the seat's 1.5 Hz the
+default 0.15 Hz corner costs about 6 degrees of phase.  The law is linear, so
+the simulator's fast path and the frequency response apply.
+"""
+
+from __future__ import annotations
+
+import math
+
+from workbench.errors import InputError
+
+from .linear import LinearController
+
+__all__ = [
+    "Skyhook",
+    "design_skyhook",
+]
+
+
+class Skyhook(LinearController):
+    """``F[k] = -c_sky v[k]`` with ``v`` the leaky integral of the seat-frame acceleration.
+
+    Parameters
+    ----------
+    damping_n_s_per_m : float
+        Skyhook damping c_sky, N s/m (> 0).
+    cutoff_hz : float
+        Leak corner f_c of the integrator, Hz (> 0, below half the rate).
+    sample_time_s : float
+        Controller period T, s.
+    """
+
+    def __init__(self, damping_n_s_per_m: float, cutoff_hz: float, sample_time_s: float):
+        for name, v in (("damping_n_s_per_m", damping_n_s_per_m), ("cutoff_hz", cutoff_hz),
+                        ("sample_time_s", sample_time_s)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise InputError(f"controller 'skyhook': {name} must be a positive number, got {v!r}")
+        if cutoff_hz * sample_time_s >= 0.5:
+            raise InputError(f"controller 'skyhook': cutoff_hz = {cutoff_hz:g} Hz is not below half the "
+                             f"controller rate")
+        wc = 2.0 * math.pi * cutoff_hz
+        alpha = math.exp(-wc * sample_time_s)
+        beta = (1.0 - alpha) / wc
+        c = float(damping_n_s_per_m)
+        # state xc = v[k-1]; v[k] = alpha xc + beta a[k]; u = -c v[k]; xc+ = v[k]
+        super().__init__([[alpha]], [[beta]], [[-c * alpha]], [[-c * beta]], ("seat_acc",), sample_time_s,
+                         name="skyhook")
+        self.damping_n_s_per_m = c
+        self.cutoff_hz = float(cutoff_hz)
+
+
+def design_skyhook(context, **options) -> Skyhook:
+    """Factory of the ``skyhook`` entry point.
+
+    Parameters
+    ----------
+    context : workbench.seat.design_context.DesignContext
+        Gives the controller rate.
+    **options
+        ``damping_n_s_per_m`` (default 1500 N s/m), ``cutoff_hz`` (default 0.15 Hz).
+
+    Returns
+    -------
+    Skyhook
+
+    Raises
+    ------
+    InputError
+        For an unknown or non-positive option.
+    """
+    opts = dict(options)
+    c = opts.pop("damping_n_s_per_m", 1500.0)
+    fc = opts.pop("cutoff_hz", 0.15)
+    if opts:
+        raise InputError(f"controller 'skyhook': unknown option(s) {', '.join(sorted(opts))} "
+                         f"(known: damping_n_s_per_m, cutoff_hz)")
+    return Skyhook(c, fc, 1.0 / context.controller_rate_hz)
