@@ -15,7 +15,9 @@ from workbench.errors import InputError
 def test_public_names():
     assert set(controllers.__all__) == {"STATE", "Controller", "LinearController", "StateFeedback", "ZeroForce",
                                         "design_passive", "CostWeights", "DesignModel", "design_model", "front",
-                                        "design_lqg", "design_lqr", "Skyhook", "design_skyhook"}
+                                        "design_lqg", "design_lqr", "Skyhook", "design_skyhook",
+                                        "MpcController", "CasadiNlpMpc", "CasadiQpMpc", "design_mpc_casadi",
+                                        "design_mpc_casadi_nlp", "OsqpMpc", "design_mpc_osqp"}
     assert STATE == "state"
 
 

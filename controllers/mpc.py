@@ -1,0 +1,326 @@
+"""What every MPC family shares: the condensed QP, the Kalman state, the fallback.
+
+The problem at each step, from the filtered state ``X0`` (the LQG's Kalman
+filter on floor_acc, seat_acc and stroke) and the force applied last ``u_-1``::
+
+    min   sum_{k<N} X_k'Q X_k + 2 X_k'N u_k + u_k'R u_k  +  X_N' P X_N  +  rho e
+    s.t.  X_{k+1} = Ad X_k + Bd u_k                           (prediction)
+          |u_k| <= F_max                                     (simple bounds)
+          |u_k - u_{k-1}| <= slew T                          (optional)
+          |stroke_k| <= s_max (1 + e),  k = 1..N,   e >= 0    (softened)
+
+``Q, N, R`` are the LQR's sampled cost and ``P`` its DARE solution, so with no
+constraint active the first move equals the LQR's (the tests check 1e-6).
+The force is a decision variable in kN (``R`` in N would be ~1e-8 against
+``Q`` ~ 1, cond(H) ~1e12; in kN cond(H) ~ 1e4), the cost is divided by its
+largest Hessian entry, and the stroke rows by ``s_max``.  One slack ``e`` for
+the worst stroke violation keeps the QP at ``N + 1`` variables and never
+infeasible; its linear price ``rho`` (default 100 on a Hessian of unit scale)
+is an exact penalty: any constraint multiplier below it is met exactly.
+The slack enters as ``e' = kappa e`` with ``kappa = 10`` (price ``rho/kappa``,
+quadratic ``0.5 e'^2``, coefficient ``1/kappa`` in the stroke rows): the same
+exact penalty, scaled so that OSQP's ADMM converges.  Measured on 1000 closed-loop
+states at 3x EM1: ``kappa = 1`` (``e`` itself, price 100) needs thousands of
+iterations, ``kappa = 1000`` fails on 13 % of the states, ``kappa = 10`` on
+none, with a median of 50 iterations.
+
+The condensed matrices: ``X = Sx X0 + Su U``; ``0.5 z'Hz + (Fx X0)' z`` with
+``z = [U, e']``; stroke rows ``G U + Gx X0``.
+
+Fallback: when the solver reports failure, or returns a non-finite plan, the
+previous plan shifted by one step (its last move repeated) is applied and
+``fallback_count`` is incremented.  The force is always finite and clipped to
+``|u| <= F_max`` (and the slew limit).
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench.errors import InputError
+from workbench.simulation.interface import LinearLaw
+
+from .base import Controller
+from .design_model import design_model
+from .kalman import observer_law
+from .lqg import DEFAULT_NOISE, DEFAULT_SENSORS, CommonOptions, ObserverDesign, pop_common_options, tuned_design
+
+__all__ = [
+    "MIN_HORIZON_S",
+    "MpcOptions",
+    "CondensedQp",
+    "condense",
+    "MpcController",
+    "pop_mpc_options",
+    "mpc_design",
+]
+
+#: The prediction horizon must see at least this much time (the seat's
+#: 1.5 Hz mode has a 0.1 s quarter period; the occupant's 4-6 Hz modes are
+#: settled by then).
+MIN_HORIZON_S = 0.25
+_KN = 1000.0
+#: The slack variable is e' = kappa e (e: worst stroke violation as a fraction of the limit).
+_SLACK_SCALE = 10.0
+
+
+@dataclass(frozen=True)
+class MpcOptions:
+    """Options of the MPC families beyond :class:`~controllers.lqg.CommonOptions`."""
+
+    horizon: int = 25
+    """Prediction horizon N, steps (N / rate >= 0.25 s)."""
+    slew_limit_n_per_s: float | None = None
+    """|du/dt| <= this, N/s; ``None``: no slew limit."""
+    stroke_penalty: float = 100.0
+    """Exact-penalty price rho of the stroke slack (on the normalised cost)."""
+
+
+@dataclass(frozen=True)
+class CondensedQp:
+    """Condensed QP matrices (see the module docstring)."""
+
+    h: np.ndarray
+    """Hessian of 0.5 z'Hz, z = [U (kN), e'], shape (N+1, N+1)."""
+    fx: np.ndarray
+    """Linear term g = fx @ X0 + g0, shape (N+1, n)."""
+    g0: np.ndarray
+    """Constant linear term (the slack price)."""
+    g: np.ndarray
+    """Stroke rows on U (divided by s_max), shape (N, N)."""
+    gx: np.ndarray
+    """Stroke rows on X0 (divided by s_max), shape (N, n)."""
+    sx: np.ndarray
+    """State prediction from X0, shape ((N+1) n, n)."""
+    su: np.ndarray
+    """State prediction from U (kN), shape ((N+1) n, N)."""
+    u_max: float
+    """Force bound, kN."""
+    slew_max: float | None
+    """Bound on |u_k - u_{k-1}|, kN per step, or None."""
+    cost_scale: float
+    """The cost was divided by this."""
+    slack_coef: float
+    """Coefficient 1/kappa of the scaled slack in the stroke rows: ``|G U + Gx X0| <= 1 + slack_coef e'``."""
+
+
+def condense(design: ObserverDesign, horizon: int, force_limit_n: float, stroke_limit_m: float,
+             slew_limit_n_per_s: float | None, stroke_penalty: float) -> CondensedQp:
+    """Build the condensed QP of the sampled design model.
+
+    Returns
+    -------
+    CondensedQp
+    """
+    d = design.sampled
+    ad, bd = d.ad, d.bd * _KN
+    q, nn, r = d.cost_q, d.cost_n * _KN, d.cost_r * _KN * _KN
+    n, N = ad.shape[0], int(horizon)
+    sx = np.zeros(((N + 1) * n, n))
+    su = np.zeros(((N + 1) * n, N))
+    sx[:n] = np.eye(n)
+    for k in range(1, N + 1):
+        sx[k * n:(k + 1) * n] = ad @ sx[(k - 1) * n:k * n]
+        su[k * n:(k + 1) * n] = ad @ su[(k - 1) * n:k * n]
+        su[k * n:(k + 1) * n, k - 1] = bd[:, 0]
+    qbar = np.zeros(((N + 1) * n, (N + 1) * n))
+    nbar = np.zeros(((N + 1) * n, N))
+    for k in range(N):
+        qbar[k * n:(k + 1) * n, k * n:(k + 1) * n] = q
+        nbar[k * n:(k + 1) * n, k] = nn[:, 0]
+    qbar[N * n:, N * n:] = design.riccati
+    huu = su.T @ qbar @ su + su.T @ nbar + nbar.T @ su + np.kron(np.eye(N), r)
+    huu = huu + huu.T  # 2 x symmetric part: the Hessian of the quadratic form
+    fux = 2.0 * (su.T @ qbar @ sx + nbar.T @ sx)
+    scale = float(np.abs(huu).max())
+    h = np.zeros((N + 1, N + 1))
+    h[:N, :N] = huu / scale
+    h[N, N] = 1.0  # keeps H positive definite (dense active-set solvers need it)
+    fx = np.zeros((N + 1, n))
+    fx[:N] = fux / scale
+    g0 = np.zeros(N + 1)
+    g0[N] = float(stroke_penalty) / _SLACK_SCALE
+    crow, _ = design.model.row("stroke")
+    cs = np.kron(np.eye(N + 1), crow[None, :])[1:]  # stroke at k = 1..N
+    g = cs @ su / stroke_limit_m
+    gx = cs @ sx / stroke_limit_m
+    slew = None if slew_limit_n_per_s is None else slew_limit_n_per_s * d.period_s / _KN
+    return CondensedQp(h, fx, g0, g, gx, sx, su, force_limit_n / _KN, slew, scale, 1.0 / _SLACK_SCALE)
+
+
+def pop_mpc_options(opts: dict, owner: str, rate_hz: float) -> MpcOptions:
+    """Take ``horizon``, ``slew_limit_n_per_s`` and ``stroke_penalty`` out of ``opts``.
+
+    Raises
+    ------
+    InputError
+        A horizon that is not an integer, shorter than 0.25 s or longer than
+        500 steps; a non-positive slew limit or penalty.
+    """
+    default_h = max(25, int(math.ceil(MIN_HORIZON_S * rate_hz - 1e-9)))
+    h = opts.pop("horizon", default_h)
+    if isinstance(h, bool) or not isinstance(h, (int, np.integer)) or h < 1:
+        raise InputError(f"controller '{owner}': option horizon must be a positive integer (steps), got {h!r}")
+    if h / rate_hz < MIN_HORIZON_S - 1e-12:
+        raise InputError(f"controller '{owner}': horizon {h} steps at {rate_hz:g} Hz sees {h / rate_hz:g} s; "
+                         f"it must cover at least {MIN_HORIZON_S} s ({int(math.ceil(MIN_HORIZON_S * rate_hz))} steps)")
+    if h > 500:
+        raise InputError(f"controller '{owner}': horizon {h} steps is more than 500: the condensed QP would be "
+                         f"too large to solve in real time")
+    slew = opts.pop("slew_limit_n_per_s", None)
+    if slew is not None:
+        if isinstance(slew, bool) or not isinstance(slew, (int, float)) or not math.isfinite(slew) or slew <= 0:
+            raise InputError(f"controller '{owner}': option slew_limit_n_per_s must be a positive number or "
+                             f"None, got {slew!r}")
+        slew = float(slew)
+    rho = opts.pop("stroke_penalty", 100.0)
+    if isinstance(rho, bool) or not isinstance(rho, (int, float)) or not math.isfinite(rho) or rho <= 0:
+        raise InputError(f"controller '{owner}': option stroke_penalty must be a positive number, got {rho!r}")
+    return MpcOptions(int(h), slew, float(rho))
+
+
+def mpc_design(context, options: dict, owner: str, extra: tuple[str, ...] = ()):
+    """Validate the options and build the LQG design and condensed QP an MPC needs.
+
+    Parameters
+    ----------
+    context : DesignContext
+    options : dict
+        All factory options; unknown ones raise.
+    owner : str
+    extra : tuple of str
+        Option names the family handles itself (left in the returned dict).
+
+    Returns
+    -------
+    design : ObserverDesign
+    qp : CondensedQp
+    mpc_options : MpcOptions
+    rest : dict
+        The family's own options.
+    """
+    opts = dict(options)
+    common: CommonOptions = pop_common_options(opts, owner)
+    rate = float(context.controller_rate_hz)
+    mo = pop_mpc_options(opts, owner, rate)
+    noise = dict(DEFAULT_NOISE)
+    for key, name in (("floor_noise_mps2", "floor_acc"), ("seat_noise_mps2", "seat_acc"),
+                      ("stroke_noise_m", "stroke")):
+        if key in opts:
+            v = opts.pop(key)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise InputError(f"controller '{owner}': option {key} must be a positive number, got {v!r}")
+            noise[name] = float(v)
+    rest = {k: opts.pop(k) for k in extra if k in opts}
+    if opts:
+        raise InputError(f"controller '{owner}': unknown option(s) {', '.join(sorted(opts))} (known: "
+                         f"stroke_weight, force_weight, stroke_rms_target_m, horizon, slew_limit_n_per_s, "
+                         f"stroke_penalty, floor_noise_mps2, seat_noise_mps2, stroke_noise_m"
+                         + "".join(f", {e}" for e in extra) + ")")
+    model = design_model(context)
+    design = tuned_design(model, DEFAULT_SENSORS, noise, common, rate, owner)
+    qp = condense(design, mo.horizon, context.force_limit_n, context.stroke_limit_m, mo.slew_limit_n_per_s,
+                  mo.stroke_penalty)
+    return design, qp, mo, rest
+
+
+class MpcController(Controller):
+    """Kalman filter + receding-horizon QP; subclasses provide :meth:`_solve`.
+
+    Attributes
+    ----------
+    fallback_count : int
+        Steps since :meth:`reset` on which the solver failed and the shifted
+        previous plan was applied.
+    solve_times_s : list of float
+        Wall time of each :meth:`_solve` call since :meth:`reset` (for the
+        benchmark; never asserted in tests).
+    """
+
+    def __init__(self, design: ObserverDesign, qp: CondensedQp, options: MpcOptions, name: str):
+        self.design = design
+        self.qp = qp
+        self.options = options
+        self._name = name
+        self.measurement_names = tuple(design.measurements)
+        self.sample_time_s = design.sampled.period_s
+        self.predicted = design.predicted
+        d = design.sampled
+        self._ad, self._bd = d.ad, d.bd[:, 0]
+        self._l, self._cm, self._dm = design.filter_gain, design.cm, design.dm[:, 0]
+        self._u_max_n = qp.u_max * _KN
+        self._slew_n = None if qp.slew_max is None else qp.slew_max * _KN
+        self.reset()
+
+    @property
+    def name(self) -> str:
+        """Name for results and error messages."""
+        return self._name
+
+    @property
+    def horizon(self) -> int:
+        """Prediction horizon N, steps."""
+        return self.options.horizon
+
+    def reset(self) -> None:
+        """Zero the filter state, the last force and the plan; zero the counters."""
+        n = self._ad.shape[0]
+        self._x_pred = np.zeros(n)
+        self._u_prev = 0.0
+        self._plan = np.zeros(self.qp.h.shape[0] - 1)
+        self.fallback_count = 0
+        self.solve_times_s = []
+        self._reset_solver()
+
+    def _reset_solver(self) -> None:
+        """Forget warm-start information (override when the solver keeps some)."""
+
+    @abc.abstractmethod
+    def _solve(self, x0: np.ndarray, u_prev_kn: float) -> tuple[bool, np.ndarray]:
+        """Solve the QP from state ``x0``; return (success, plan U in kN)."""
+
+    def estimate(self, measurement: np.ndarray) -> np.ndarray:
+        """Filtered state from the measurement (measurement update only)."""
+        innov = measurement - self._cm @ self._x_pred - self._dm * self._u_prev
+        return self._x_pred + self._l @ innov
+
+    def first_move(self, x0: np.ndarray, u_prev_n: float = 0.0) -> float:
+        """First force (N) of the plan from a given filtered state (no filter update, no fallback)."""
+        ok, plan = self._solve(np.asarray(x0, dtype=float), u_prev_n / _KN)
+        if not ok:
+            raise InputError(f"{self.name}: the solver failed on this state")
+        return float(plan[0] * _KN)
+
+    def step(self, measurement: np.ndarray) -> float:
+        """Filter, solve, apply the first move (or the shifted plan on failure)."""
+        x0 = self.estimate(np.asarray(measurement, dtype=float))
+        t0 = time.perf_counter()
+        ok, plan = self._solve(x0, self._u_prev / _KN)
+        self.solve_times_s.append(time.perf_counter() - t0)
+        if not ok or not np.all(np.isfinite(plan)):
+            plan = np.concatenate([self._plan[1:], self._plan[-1:]])
+            self.fallback_count += 1
+        self._plan = plan
+        u = float(plan[0]) * _KN
+        if self._slew_n is not None:
+            u = min(max(u, self._u_prev - self._slew_n), self._u_prev + self._slew_n)
+        u = min(max(u, -self._u_max_n), self._u_max_n)
+        self._x_pred = self._ad @ x0 + self._bd * u
+        self._u_prev = u
+        return u
+
+    def small_signal_law(self) -> LinearLaw:
+        """The unconstrained law: the LQR on the same Kalman filter (equal to the LQG).
+
+        Returns
+        -------
+        LinearLaw
+            For :class:`workbench.simulation.frequency.SmallSignal`.
+        """
+        d = self.design
+        return observer_law(d.sampled.ad, d.sampled.bd, d.gain, d.filter_gain, d.cm, d.dm)

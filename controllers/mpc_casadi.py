@@ -1,0 +1,225 @@
+"""MPC built with CasADi: the condensed QP through ``conic``, and an ``nlpsol`` variant.
+
+``mpc-casadi`` solves :mod:`controllers.mpc`'s condensed QP with a dense
+solver through CasADi's ``conic`` interface (DAQP by default; ``qpoases``,
+``osqp``, ``qrqp``, ``hpipm`` ... selectable).  The fixed matrices are baked
+into one CasADi ``Function`` as constants when the controller is built, so a
+step hands CasADi only the filtered state and the last force; the linear term
+and the constraint bounds are computed inside the function.  The solver's own
+success flag is read from ``stats()`` of the conic object; with
+``error_on_fail`` off, a failed solve returns its iterate, which is rejected
+(fallback) when the flag is false or the plan is not finite.
+
+``mpc-casadi-nlp`` predicts with the seat's end-stops (the simulator's
+:class:`~workbench.simulation.elements.EndStop` law, smoothed by a softplus of
+width ``end_stop_smoothing_m``) and solves the single-shooting NLP with
+IPOPT: for offline studies (it is ~100x slower than the QP).  The stop force
+is held over each period in the prediction (first order), which is adequate
+for deciding to stay off the stops, not for simulating an impact.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from workbench.errors import InputError
+
+from .mpc import MpcController, mpc_design
+
+__all__ = [
+    "CasadiQpMpc",
+    "CasadiNlpMpc",
+    "design_mpc_casadi",
+    "design_mpc_casadi_nlp",
+]
+
+_QP_SOLVERS = ("daqp", "qpoases", "osqp", "qrqp", "hpipm", "proxqp", "highs")
+
+
+def _quiet_options(solver: str) -> dict:
+    opts = {"error_on_fail": False}
+    if solver == "qpoases":
+        opts.update(printLevel="none", sparse=False)
+    elif solver == "osqp":
+        opts["osqp"] = {"verbose": False, "eps_abs": 1e-9, "eps_rel": 1e-9, "polishing": True}
+    elif solver == "qrqp":
+        opts["print_iter"] = False
+        opts["print_header"] = False
+    elif solver == "hpipm":
+        opts["hpipm"] = {"warm_start": False}
+    elif solver in ("highs", "proxqp"):
+        pass
+    return opts
+
+
+class CasadiQpMpc(MpcController):
+    """:class:`~controllers.mpc.MpcController` on a CasADi ``conic`` QP solver.
+
+    Parameters
+    ----------
+    design, qp, options
+        From :func:`controllers.mpc.mpc_design`.
+    solver : str
+        CasADi conic plugin (default ``"daqp"``).
+    """
+
+    def __init__(self, design, qp, options, *, solver: str = "daqp", name: str = "mpc-casadi"):
+        if solver not in _QP_SOLVERS or not ca.has_conic(solver):
+            raise InputError(f"controller '{name}': QP solver {solver!r} is not available "
+                             f"(choose one of {', '.join(s for s in _QP_SOLVERS if ca.has_conic(s))})")
+        self.solver = solver
+        nz = qp.h.shape[0]
+        N = nz - 1
+        rows = [np.hstack([qp.g, -qp.slack_coef * np.ones((N, 1))]),
+                np.hstack([-qp.g, -qp.slack_coef * np.ones((N, 1))])]
+        if qp.slew_max is not None:
+            rows.append(np.hstack([np.eye(N) - np.eye(N, k=-1), np.zeros((N, 1))]))
+        amat = np.vstack(rows)
+        h_dm, a_dm = ca.DM(qp.h), ca.DM(amat)
+        self._conic = ca.conic("mpc_qp", solver, {"h": h_dm.sparsity(), "a": a_dm.sparsity()},
+                               _quiet_options(solver))
+        n = qp.fx.shape[1]
+        x0 = ca.MX.sym("x0", n)
+        up = ca.MX.sym("u_prev", 1)
+        g = ca.mtimes(ca.DM(qp.fx), x0) + ca.DM(qp.g0)
+        gx0 = ca.mtimes(ca.DM(qp.gx), x0)
+        lba = [-ca.inf * ca.DM.ones(2 * N)]
+        uba = [1.0 - gx0, 1.0 + gx0]
+        if qp.slew_max is not None:
+            first = ca.vertcat(up, ca.DM.zeros(N - 1))
+            lba.append(first - qp.slew_max)
+            uba.append(first + qp.slew_max)
+        lbx = ca.DM([-qp.u_max] * N + [0.0])
+        ubx = ca.DM([qp.u_max] * N + [ca.inf])
+        lba, uba = ca.vertcat(*lba), ca.vertcat(*uba)
+        sol = self._conic(h=h_dm, a=a_dm, g=g, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
+        # A conic called inside a Function keeps no stats, so the step also
+        # returns what a KKT check needs: the duals, the linear term and the bounds.
+        self._function = ca.Function("mpc_step", [x0, up], [sol["x"], sol["lam_a"], sol["lam_x"], g, lba, uba])
+        self._h, self._amat = qp.h, amat
+        self._lbx, self._ubx = np.asarray(lbx).ravel(), np.asarray(ubx).ravel()
+        super().__init__(design, qp, options, name)
+
+    def _solve(self, x0, u_prev_kn):
+        z, lam_a, lam_x, g, lba, uba = (np.asarray(v, dtype=float).ravel() for v in self._function(x0, u_prev_kn))
+        return self._kkt_ok(z, lam_a, lam_x, g, lba, uba), z[:-1]
+
+    def _kkt_ok(self, z, lam_a, lam_x, g, lba, uba, tol: float = 1e-6, feas_tol: float = 1e-5) -> bool:
+        """Stationarity (``tol``, relative) and primal feasibility (``feas_tol``) of the returned point.
+
+        The rows are in kN and in fractions of the stroke limit, so 1e-5 is
+        0.01 N and 0.5 um; DAQP's own primal tolerance acts on its internally
+        scaled rows and lands a few 1e-6 outside on a stroke row now and then."""
+        if not (np.all(np.isfinite(z)) and np.all(np.isfinite(lam_a)) and np.all(np.isfinite(lam_x))):
+            return False
+        scale = 1.0 + np.abs(g).max()
+        resid = self._h @ z + g + self._amat.T @ lam_a + lam_x
+        if np.abs(resid).max() > tol * scale:
+            return False
+        az = self._amat @ z
+        return bool(np.all(az <= uba + feas_tol) and np.all(az >= lba - feas_tol)
+                    and np.all(z <= self._ubx + feas_tol) and np.all(z >= self._lbx - feas_tol))
+
+
+class CasadiNlpMpc(MpcController):
+    """MPC whose prediction includes the end-stops; single-shooting NLP solved by IPOPT.
+
+    Parameters
+    ----------
+    design, qp, options
+        From :func:`controllers.mpc.mpc_design`.
+    stiffness_n_per_m : float
+        End-stop stiffness in the prediction.
+    smoothing_m : float
+        Softplus width of the stop contact.
+    """
+
+    def __init__(self, design, qp, options, *, stiffness_n_per_m: float, smoothing_m: float,
+                 name: str = "mpc-casadi-nlp"):
+        d = design.sampled
+        model = design.model
+        n, N = d.ad.shape[0], qp.h.shape[0] - 1
+        s_max = model.stroke_limit_m
+        crow, _ = model.row("stroke")
+        ad, bd = ca.DM(d.ad), ca.DM(d.bd * 1000.0)  # force in kN
+        k_es = stiffness_n_per_m / 1000.0          # kN per m
+        w = smoothing_m
+        u = ca.MX.sym("u", N)
+        e = ca.MX.sym("e", 1)
+        x0 = ca.MX.sym("x0", n)
+        x = x0
+        strokes = []
+        for k in range(N):
+            s = ca.dot(ca.DM(crow), x)
+            pen = w * (ca.log1p(ca.exp((s - s_max) / w)) - ca.log1p(ca.exp((-s - s_max) / w)))
+            x = ca.mtimes(ad, x) + bd * (u[k] - k_es * pen)
+            strokes.append(ca.dot(ca.DM(crow), x) / s_max)
+        # Same cost as the QP on the linear part (exact for U when no stop is touched).
+        z = ca.vertcat(u, e)
+        cost = 0.5 * ca.dot(z, ca.mtimes(ca.DM(qp.h), z)) + ca.dot(ca.mtimes(ca.DM(qp.fx), x0) + ca.DM(qp.g0), z)
+        st = ca.vertcat(*strokes)
+        cons = ca.vertcat(st - qp.slack_coef * e, -st - qp.slack_coef * e)
+        nlp = {"x": z, "p": x0, "f": cost, "g": cons}
+        self._nlp = ca.nlpsol("mpc_nlp", "ipopt", nlp, {"ipopt.print_level": 0, "print_time": False,
+                                                       "ipopt.sb": "yes", "ipopt.tol": 1e-8,
+                                                       "error_on_fail": False})
+        self._lbx = np.array([-qp.u_max] * N + [0.0])
+        self._ubx = np.array([qp.u_max] * N + [np.inf])
+        self._ubg = np.ones(2 * N)
+        super().__init__(design, qp, options, name)
+
+    def _reset_solver(self) -> None:
+        self._z0 = np.zeros(self.qp.h.shape[0])
+
+    def _solve(self, x0, u_prev_kn):
+        sol = self._nlp(x0=self._z0, p=x0, lbx=self._lbx, ubx=self._ubx, lbg=-np.inf, ubg=self._ubg)
+        ok = bool(self._nlp.stats().get("success", False))
+        z = np.asarray(sol["x"], dtype=float).ravel()
+        if ok and np.all(np.isfinite(z)):
+            self._z0 = np.concatenate([z[1:-1], z[-2:-1], z[-1:]])  # shifted warm start
+        return ok, z[:-1]
+
+
+def design_mpc_casadi(context, **options) -> CasadiQpMpc:
+    """Factory of the ``mpc-casadi`` entry point.
+
+    Parameters
+    ----------
+    context : workbench.seat.design_context.DesignContext
+    **options
+        The MPC options (see :func:`controllers.mpc.mpc_design`) and
+        ``solver`` (CasADi conic plugin, default ``"daqp"``).
+
+    Returns
+    -------
+    CasadiQpMpc
+    """
+    design, qp, mo, rest = mpc_design(context, options, "mpc-casadi", extra=("solver",))
+    return CasadiQpMpc(design, qp, mo, solver=rest.get("solver", "daqp"))
+
+
+def design_mpc_casadi_nlp(context, **options) -> CasadiNlpMpc:
+    """Factory of the ``mpc-casadi-nlp`` entry point (offline studies).
+
+    Parameters
+    ----------
+    context : workbench.seat.design_context.DesignContext
+    **options
+        The MPC options and ``end_stop_stiffness_n_per_m`` (default 2e5 N/m),
+        ``end_stop_smoothing_m`` (default 1 mm).
+
+    Returns
+    -------
+    CasadiNlpMpc
+    """
+    design, qp, mo, rest = mpc_design(context, options, "mpc-casadi-nlp",
+                                      extra=("end_stop_stiffness_n_per_m", "end_stop_smoothing_m"))
+    k = rest.get("end_stop_stiffness_n_per_m", 2e5)
+    w = rest.get("end_stop_smoothing_m", 1e-3)
+    for name, v in (("end_stop_stiffness_n_per_m", k), ("end_stop_smoothing_m", w)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            raise InputError(f"controller 'mpc-casadi-nlp': option {name} must be a positive number, got {v!r}")
+    return CasadiNlpMpc(design, qp, mo, stiffness_n_per_m=float(k), smoothing_m=float(w))

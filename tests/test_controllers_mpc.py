@@ -1,0 +1,143 @@
+"""MPC (CasADi QP, CasADi NLP, OSQP): agreement with the LQR, with each other, limits, fallback."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controllers.lqg import design_lqg
+from controllers.mpc_casadi import design_mpc_casadi, design_mpc_casadi_nlp
+from controllers.mpc_osqp import design_mpc_osqp
+from workbench.errors import InputError
+from workbench.iso.excitation import iso7096_excitation
+from workbench.plugins import controller_factory, controller_names
+from workbench.seat.design_context import DesignContext
+from workbench.simulation import SimulationSettings, simulate
+
+OPTS = dict(stroke_weight=0.3)
+
+
+@pytest.fixture(scope="module")
+def ctx():
+    return DesignContext()
+
+
+@pytest.fixture(scope="module")
+def mpcs(ctx):
+    return design_mpc_casadi(ctx, **OPTS), design_mpc_osqp(ctx, **OPTS)
+
+
+def _states(ctl, force_rms_n, count, seed):
+    """Random filter states scaled so the LQR force is about ``force_rms_n``."""
+    rng = np.random.default_rng(seed)
+    k = ctl.design.gain[0]
+    out = []
+    for _ in range(count):
+        x = rng.normal(size=k.size)
+        out.append(x * force_rms_n / abs(k @ x))
+    return out
+
+
+def test_entry_points(ctx):
+    assert {"mpc-casadi", "mpc-casadi-nlp", "mpc-osqp"} <= set(controller_names())
+    assert controller_factory("mpc-osqp") is design_mpc_osqp
+
+
+def test_unconstrained_first_move_equals_lqr(mpcs):
+    """No constraint active: the condensed QP's first move is the LQR's (terminal cost = DARE), 1e-6 relative."""
+    for m in mpcs:
+        for x0 in _states(m, 100.0, 5, 1):
+            u_lqr = float(-(m.design.gain[0] @ x0))
+            assert m.first_move(x0) == pytest.approx(u_lqr, rel=1e-6), m.name
+
+
+def test_constrained_solutions_agree(mpcs):
+    """Force bound and stroke slack active: DAQP (through CasADi) and OSQP agree to their tolerance (1e-5 kN)."""
+    a, b = mpcs
+    n_saturated = 0
+    for x0 in _states(a, 3000.0, 6, 2):
+        ua, ub = a.first_move(x0), b.first_move(x0)
+        assert abs(ua) <= 1000.0 + 1e-6 and abs(ub) <= 1000.0 + 1e-6
+        assert ua == pytest.approx(ub, abs=1e-2)
+        n_saturated += abs(ua) > 999.999
+    assert n_saturated >= 1  # the check did exercise an active force bound
+
+
+def test_small_signal_law_is_the_lqg(ctx, mpcs):
+    lqg = design_lqg(ctx, **OPTS).linear_law()
+    law = mpcs[0].small_signal_law()
+    for name in ("a", "b", "c", "d"):
+        assert np.allclose(getattr(law, name), getattr(lqg, name), rtol=1e-12, atol=1e-12 * np.abs(getattr(lqg, name)).max())
+
+
+def test_closed_loop_runs_match_and_respect_limits(ctx):
+    """3 s of EM1 x3 with a 20 kN/s slew limit: limits hold, no fallback, and on every state of the
+    CasADi run OSQP's first move agrees with DAQP's to 2 N (OSQP polished, refined when polishing fails)."""
+    ex = iso7096_excitation("EM1", duration_s=3.0, fs_hz=100.0, seed=4)
+    qp_mpc = design_mpc_casadi(ctx, slew_limit_n_per_s=2e4, **OPTS)
+    osqp_mpc = design_mpc_osqp(ctx, slew_limit_n_per_s=2e4, **OPTS)
+    seen = []
+    solve = qp_mpc._solve
+
+    def recording(x0, up):
+        ok, plan = solve(x0, up)
+        seen.append((x0.copy(), up, plan[0]))
+        return ok, plan
+
+    qp_mpc._solve = recording
+    r = simulate(ctx.plant(), qp_mpc, ex.time_s, 3.0 * ex.acc_mps2, SimulationSettings(controller_rate_hz=100.0))
+    f = r.channel("force")
+    assert np.all(np.isfinite(f)) and np.abs(f).max() <= 1000.0 + 1e-9
+    assert np.abs(np.diff(f)).max() <= 2e4 * 0.01 + 1e-6
+    assert qp_mpc.fallback_count == 0
+    assert np.abs(f).max() > 300.0  # the run did push
+    dev = [abs(osqp_mpc.first_move(x0, 1000.0 * up) - 1000.0 * u0) for x0, up, u0 in seen]
+    assert max(dev) < 2.0  # OSQP eps 1e-3 on a problem in kN: 1 N; 2 N allows the polished active set to be off
+    n_active = sum(abs(u0) > 0.99 for _, _, u0 in seen) + sum(
+        abs(u0 - up) > 0.199 for _, up, u0 in seen)
+    assert n_active > 0  # constraints were active on some of the compared states
+
+
+def test_fallback_applies_the_shifted_plan(ctx):
+    m = design_mpc_osqp(ctx, **OPTS)
+    m.reset()
+    y = np.array([0.5, 0.3, 0.002])
+    u0 = m.step(y)
+    plan = m._plan.copy()
+    m._solve = lambda x0, up: (False, np.full(plan.size, np.nan))
+    u1 = m.step(y)
+    assert np.isfinite(u1) and u1 == pytest.approx(plan[1] * 1000.0, rel=1e-12)
+    assert m.fallback_count == 1 and np.isfinite(u0)
+    m.step(y)
+    assert m.fallback_count == 2
+    m.reset()
+    assert m.fallback_count == 0
+
+
+def test_nlp_variant_matches_qp_away_from_the_stops(ctx, mpcs):
+    """Off the stops the NLP's prediction is the QP's: first moves agree to IPOPT's tolerance (1e-5)."""
+    nlp = design_mpc_casadi_nlp(ctx, **OPTS)
+    for x0 in _states(nlp, 100.0, 2, 3):
+        assert nlp.first_move(x0) == pytest.approx(mpcs[0].first_move(x0), rel=1e-5)
+
+
+@pytest.mark.parametrize("options, pattern", [
+    (dict(horizon=10), "at least 0.25 s"),
+    (dict(horizon=0), "positive integer"),
+    (dict(horizon=2.5), "positive integer"),
+    (dict(horizon=1000), "more than 500"),
+    (dict(slew_limit_n_per_s=-1.0), "slew_limit_n_per_s"),
+    (dict(stroke_penalty=0.0), "stroke_penalty"),
+    (dict(stroke_weight=-0.1), "positive semidefinite"),
+    (dict(warm=True), "unknown option"),
+])
+def test_bad_mpc_options(ctx, options, pattern):
+    with pytest.raises(InputError, match=pattern):
+        design_mpc_osqp(ctx, **options)
+
+
+def test_bad_solver_and_rate(ctx):
+    with pytest.raises(InputError, match="not available"):
+        design_mpc_casadi(ctx, solver="nosuch")
+    with pytest.raises(InputError, match="controller_rate_hz"):
+        DesignContext(controller_rate_hz=-5.0)
