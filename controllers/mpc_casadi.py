@@ -98,13 +98,19 @@ class CasadiQpMpc(MpcController):
         sol = self._conic(h=h_dm, a=a_dm, g=g, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
         # A conic called inside a Function keeps no stats, so the step also
         # returns what a KKT check needs: the duals, the linear term and the bounds.
-        self._function = ca.Function("mpc_step", [x0, up], [sol["x"], sol["lam_a"], sol["lam_x"], g, lba, uba])
+        # One output vector: converting one DM costs a third of converting six.
+        self._function = ca.Function("mpc_step", [x0, up],
+                                     [ca.vertcat(sol["x"], sol["lam_a"], sol["lam_x"], g, lba, uba)])
+        na = amat.shape[0]
+        cuts = np.cumsum([nz, na, nz, nz, na])
+        self._cuts = [(0, cuts[0])] + [(cuts[i], cuts[i + 1]) for i in range(4)] + [(cuts[4], cuts[4] + na)]
         self._h, self._amat = qp.h, amat
         self._lbx, self._ubx = np.asarray(lbx).ravel(), np.asarray(ubx).ravel()
         super().__init__(design, qp, options, name)
 
     def _solve(self, x0, u_prev_kn):
-        z, lam_a, lam_x, g, lba, uba = (np.asarray(v, dtype=float).ravel() for v in self._function(x0, u_prev_kn))
+        out = self._function(x0, u_prev_kn).full().ravel()
+        z, lam_a, lam_x, g, lba, uba = (out[i:j] for i, j in self._cuts)
         return self._kkt_ok(z, lam_a, lam_x, g, lba, uba), z[:-1]
 
     def _kkt_ok(self, z, lam_a, lam_x, g, lba, uba, tol: float = 1e-6, feas_tol: float = 1e-5) -> bool:

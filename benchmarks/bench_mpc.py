@@ -1,0 +1,214 @@
+"""Real-time benchmark of the MPC controllers: solve time per closed-loop step.
+
+Usage::
+
+    python3 benchmarks/bench_mpc.py [--json PATH] [--steps 1200] [--peer-steps 40] [--optimal-steps 5]
+
+The design model: the default context (fitted occupant, default seat, +-1 kN,
+EM1 shaping filter, Wk on the head: 28 states), 100 Hz, N = 25 (0.25 s).
+Each of ``casadi-qp`` (DAQP through CasADi ``conic``), ``osqp`` and
+``casadi-nlp`` (IPOPT with the end-stop prediction) runs ``--steps``
+closed-loop steps of the simulator on EM1 at twice its level, and the wall
+time of each solve is recorded (``solve_times_s``).  The same problem (same
+prediction model, cost with cross term and DARE terminal cost, force bounds,
+softened stroke limit) is then posed to python-control's ``control.optimal``
+and to do-mpc and solved from states the CasADi QP met in its run, spread
+over the run (do-mpc: ``--peer-steps``, ~150 ms each; control.optimal, whose
+SLSQP shooting takes ~5 s per solve here: ``--optimal-steps``; 1000 steps of
+them would take hours on a shared 2-core machine).  Their first moves are
+compared with the QP's.  control.optimal has no soft constraints, so its
+stroke limit is hard; do-mpc softens each stage with its own linear-price
+slack (same price) where the QP has one slack for the worst stage.
+
+Prints the figures and the ratios against do-mpc, and writes
+``{"horizon", "states", "steps", "solvers": [{"name", "median_ms", "p99_ms", "steps"}]}``.
+Timings depend on the machine's load; the run records ``os.getloadavg()``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+import warnings
+
+import numpy as np
+
+
+def _percentiles(times_s):
+    t = np.asarray(times_s) * 1e3
+    return float(np.median(t)), float(np.percentile(t, 99))
+
+
+def _record_states(controller):
+    """Wrap ``_solve`` so the states it sees are kept (for the peers)."""
+    seen = []
+    solve = controller._solve
+
+    def recording(x0, up):
+        seen.append((np.array(x0), float(up)))
+        return solve(x0, up)
+
+    controller._solve = recording
+    return seen
+
+
+def _peer_problem(design, qp):
+    """Cost matrices of the QP in the units the QP uses (force in kN, cost / cost_scale)."""
+    d = design.sampled
+    s = qp.cost_scale
+    return dict(ad=d.ad, bd=d.bd * 1000.0, q=d.cost_q / s, n=d.cost_n * 1000.0 / s,
+                r=d.cost_r * 1e6 / s, p=design.riccati / s, crow=design.model.row("stroke")[0],
+                s_max=design.model.stroke_limit_m, u_max=qp.u_max)
+
+
+def bench_control_optimal(prob, states, horizon):
+    """python-control's optimal-control problem on the same discrete model; returns (times, first moves)."""
+    import control
+    import control.optimal as opt
+    from scipy.optimize import LinearConstraint
+
+    n = prob["ad"].shape[0]
+    sys = control.ss(prob["ad"], prob["bd"], np.eye(n), np.zeros((n, 1)), 0.01)
+    q, nn, r, p = prob["q"], prob["n"][:, 0], float(prob["r"][0, 0]), prob["p"]
+
+    def cost(x, u):
+        return float(x @ q @ x + 2.0 * (x @ nn) * u[0] + r * u[0] * u[0])
+
+    def terminal(x, u):
+        return float(x @ p @ x)
+
+    c = prob["crow"][None, :]
+    cons = [opt.input_range_constraint(sys, [-prob["u_max"]], [prob["u_max"]]),
+            (LinearConstraint, np.hstack([c, np.zeros((1, 1))]), -prob["s_max"], prob["s_max"])]
+    timepts = np.arange(horizon + 1) * 0.01
+    ocp = opt.OptimalControlProblem(sys, timepts, cost, cons, terminal_cost=terminal)
+    times, moves = [], []
+    for x0, _ in states:
+        t0 = time.perf_counter()
+        res = ocp.compute_trajectory(x0, print_summary=False)
+        times.append(time.perf_counter() - t0)
+        moves.append(float(res.inputs[0, 0]) * 1000.0 if res.success else np.nan)
+    return times, moves
+
+
+def bench_do_mpc(prob, states, horizon, stroke_penalty):
+    """do-mpc (discrete model, IPOPT) on the same problem; returns (times, first moves)."""
+    import casadi as ca
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        import do_mpc
+
+    n = prob["ad"].shape[0]
+    model = do_mpc.model.Model("discrete", "SX")
+    x = model.set_variable("_x", "x", shape=(n, 1))
+    u = model.set_variable("_u", "u", shape=(1, 1))
+    model.set_rhs("x", ca.mtimes(ca.DM(prob["ad"]), x) + ca.DM(prob["bd"]) * u)
+    model.setup()
+    mpc = do_mpc.controller.MPC(model)
+    mpc.settings.n_horizon = horizon
+    mpc.settings.t_step = 0.01
+    mpc.settings.store_full_solution = False
+    mpc.settings.nlpsol_opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"}
+    q, nn, r, p = ca.DM(prob["q"]), ca.DM(prob["n"]), float(prob["r"][0, 0]), ca.DM(prob["p"])
+    lterm = ca.mtimes([x.T, q, x]) + 2.0 * ca.mtimes([x.T, nn]) * u + r * u * u
+    mterm = ca.mtimes([x.T, p, x])
+    mpc.set_objective(mterm=mterm, lterm=lterm)
+    mpc.set_rterm(u=0.0)
+    mpc.bounds["lower", "_u", "u"] = -prob["u_max"]
+    mpc.bounds["upper", "_u", "u"] = prob["u_max"]
+    stroke = ca.mtimes(ca.DM(prob["crow"][None, :]), x) / prob["s_max"]
+    mpc.set_nl_cons("stroke_hi", stroke, ub=1.0, soft_constraint=True, penalty_term_cons=stroke_penalty)
+    mpc.set_nl_cons("stroke_lo", -stroke, ub=1.0, soft_constraint=True, penalty_term_cons=stroke_penalty)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        mpc.setup()
+    times, moves = [], []
+    for i, (x0, _) in enumerate(states):
+        mpc.x0 = x0.reshape(-1, 1)
+        if i == 0:
+            mpc.set_initial_guess()
+        t0 = time.perf_counter()
+        u0 = mpc.make_step(x0.reshape(-1, 1))
+        times.append(time.perf_counter() - t0)
+        moves.append(float(np.asarray(u0).ravel()[0]) * 1000.0)
+    return times, moves
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", metavar="PATH", help="write the figures as JSON")
+    parser.add_argument("--steps", type=int, default=1200, help="closed-loop steps per MPC (>= 1000)")
+    parser.add_argument("--peer-steps", type=int, default=40, help="states solved by do-mpc")
+    parser.add_argument("--optimal-steps", type=int, default=5,
+                        help="states solved by control.optimal (about 5 s each on this machine)")
+    parser.add_argument("--level", type=float, default=2.0, help="EM1 level of the closed-loop runs")
+    args = parser.parse_args(argv)
+
+    from workbench.iso.excitation import iso7096_excitation
+    from workbench.provenance import provenance
+    from workbench.seat.design_context import DesignContext
+    from workbench.simulation import SimulationSettings, simulate
+    from controllers.mpc_casadi import design_mpc_casadi, design_mpc_casadi_nlp
+    from controllers.mpc_osqp import design_mpc_osqp
+
+    ctx = DesignContext()
+    rate = ctx.controller_rate_hz
+    duration = args.steps / rate
+    ex = iso7096_excitation("EM1", duration_s=duration, fs_hz=rate, seed=7)
+    w = args.level * ex.acc_mps2
+    plant = ctx.plant()
+    settings = SimulationSettings(controller_rate_hz=rate)
+
+    results = []
+    seen = None
+    qp_ref = None
+    for name, factory in (("casadi-qp", design_mpc_casadi), ("osqp", design_mpc_osqp),
+                          ("casadi-nlp", design_mpc_casadi_nlp)):
+        ctl = factory(ctx)
+        if name == "casadi-qp":
+            seen = _record_states(ctl)
+            qp_ref = ctl
+        simulate(plant, ctl, ex.time_s, w, settings)
+        med, p99 = _percentiles(ctl.solve_times_s)
+        results.append({"name": name, "median_ms": med, "p99_ms": p99, "steps": len(ctl.solve_times_s),
+                        "fallbacks": ctl.fallback_count})
+        print(f"{name:16s} median {med:8.3f} ms   p99 {p99:8.3f} ms   ({len(ctl.solve_times_s)} steps, "
+              f"{ctl.fallback_count} fallbacks)", flush=True)
+
+    prob = _peer_problem(qp_ref.design, qp_ref.qp)
+    peer_states = seen[:: max(1, len(seen) // args.peer_steps)][: args.peer_steps]
+    ref_moves = np.array([qp_ref.first_move(x0, 1000.0 * up) for x0, up in peer_states])
+    for name, count, run in (
+            ("control.optimal", args.optimal_steps,
+             lambda st: bench_control_optimal(prob, st, qp_ref.horizon)),
+            ("do-mpc", args.peer_steps,
+             lambda st: bench_do_mpc(prob, st, qp_ref.horizon, qp_ref.options.stroke_penalty))):
+        times, moves = run(peer_states[:count])
+        ref = ref_moves[:count]
+        med, p99 = _percentiles(times)
+        dev = float(np.nanmax(np.abs(np.array(moves) - ref)))
+        results.append({"name": name, "median_ms": med, "p99_ms": p99, "steps": len(times),
+                        "max_first_move_difference_n": dev})
+        print(f"{name:16s} median {med:8.3f} ms   p99 {p99:8.3f} ms   ({len(times)} states; first move "
+              f"within {dev:.3g} N of the CasADi QP)", flush=True)
+
+    by = {r["name"]: r for r in results}
+    print("ratios (median time of do-mpc / solver):")
+    for name in ("casadi-qp", "osqp", "casadi-nlp", "control.optimal"):
+        print(f"  do-mpc / {name:16s} {by['do-mpc']['median_ms'] / by[name]['median_ms']:10.1f}x")
+    print(f"  control.optimal / casadi-qp {by['control.optimal']['median_ms'] / by['casadi-qp']['median_ms']:10.1f}x")
+    doc = {"horizon": qp_ref.horizon, "states": int(qp_ref.design.sampled.ad.shape[0]), "steps": args.steps,
+           "solvers": results, "level": args.level, "load_average": list(os.getloadavg()),
+           "provenance": provenance()}
+    if args.json:
+        from workbench.fileio import OutputSet
+        with OutputSet() as out:
+            out.write_text(args.json, json.dumps(doc, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
