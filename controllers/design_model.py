@@ -52,11 +52,15 @@ __all__ = [
     "iso7096_shaping_filter",
     "fit_shaping_filter",
     "weighting_filter",
+    "with_broadband",
     "design_model",
 ]
 
 #: Intensity of the driving white noise: a one-sided PSD of 1 per Hz.
 NOISE_INTENSITY = 0.5
+#: Centre and quality factor of the 4-6 Hz emphasis band-pass on head acceleration.
+EMPHASIS_CENTRE_HZ = 4.9
+EMPHASIS_Q = 2.5
 
 
 # ---------------------------------------------------------------------------
@@ -231,6 +235,41 @@ def fit_shaping_filter(frequency_hz, psd_m2ps4_per_hz, *, highpass_order: int = 
     return sys
 
 
+def with_broadband(shaping: control.StateSpace, psd_m2ps4_per_hz: float, band_hz=(0.5, 30.0)) -> control.StateSpace:
+    """Add an independent broadband floor component to a shaping filter.
+
+    The floor acceleration becomes the class's plus a second-order band-pass
+    (Butterworth high-pass at ``band_hz[0]``, low-pass at ``band_hz[1]``) of
+    flat one-sided PSD ``psd_m2ps4_per_hz``, driven by its own white noise.
+    A design on the class alone knows the floor has no energy above a few Hz
+    and is free to amplify there (+30 dB at 20 Hz on EM1); the broadband part
+    makes it pay for transmissibility over the whole band, most around
+    4-8 Hz where Wk peaks.
+
+    Parameters
+    ----------
+    shaping : control.StateSpace
+        Shaping filter(s), noise inputs -> floor acceleration.
+    psd_m2ps4_per_hz : float
+        Level of the broadband component, (m/s^2)^2/Hz (> 0).
+    band_hz : (float, float)
+        Its corners, Hz.
+
+    Returns
+    -------
+    control.StateSpace
+        One more noise input than ``shaping``.
+    """
+    level = positive_number("broadband floor component", "psd_m2ps4_per_hz", psd_m2ps4_per_hz)
+    sections = butterworth_sections(band_hz[0], 2, "high") + butterworth_sections(band_hz[1], 2, "low")
+    sections[0] = (sections[0][0] * math.sqrt(level), sections[0][1])
+    bb = cascade_sections(sections)
+    a1, b1, c1, d1 = _series_rows(shaping)
+    a2, b2, c2, _ = _series_rows(bb)
+    return control.ss(sla.block_diag(a1, a2), sla.block_diag(b1, b2), np.hstack([c1, c2]),
+                      np.zeros((1, b1.shape[1] + 1)))
+
+
 def weighting_filter(name: str) -> control.StateSpace:
     """ISO 2631-1 weighting (``"Wk"``, ``"Wd"``, ...) as scaled second-order sections.
 
@@ -258,9 +297,12 @@ class CostWeights:
     """Price of (stroke / (stroke_limit/3))^2 against head_aw^2 in (m/s^2)^2 (>= 0)."""
     force_weight: float = 0.01
     """Price of (force / (force_limit/3))^2 against head_aw^2 in (m/s^2)^2 (> 0)."""
+    emphasis_weight: float = 0.0
+    """Price of the 4-6 Hz band-passed head acceleration squared against head_aw^2 (>= 0;
+    needs a model built with ``emphasis=True``)."""
 
     def __post_init__(self):
-        for name in ("stroke_weight", "force_weight"):
+        for name in ("stroke_weight", "force_weight", "emphasis_weight"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) or not math.isfinite(v):
                 raise InputError(f"cost weights: {name} must be a finite number, got {v!r}")
@@ -313,7 +355,7 @@ class DesignModel:
     b_force: np.ndarray = field(repr=False)
     """Force input (N) column, shape (n, 1)."""
     b_noise: np.ndarray = field(repr=False)
-    """White-noise input column, shape (n, 1), intensity :data:`NOISE_INTENSITY`."""
+    """White-noise input columns, shape (n, n_noise), each of intensity :data:`NOISE_INTENSITY`."""
     rows: dict = field(repr=False)
     """Name -> (c row (n,), force feedthrough d) for head_aw, stroke, force, floor_acc,
     every plant output, and monitor outputs (e.g. seat_aw)."""
@@ -356,7 +398,7 @@ class DesignModel:
 
         Returns
         -------
-        cz : ndarray, shape (3, n)
+        cz : ndarray, shape (3, n) (4 with the 4-6 Hz emphasis)
         dz : ndarray, shape (3, 1)
         """
         s_ref = self.stroke_limit_m / 3.0
@@ -364,6 +406,10 @@ class DesignModel:
         rows = [(self.rows["head_aw"], 1.0),
                 (self.rows["stroke"], math.sqrt(weights.stroke_weight) / s_ref),
                 (self.rows["force"], math.sqrt(weights.force_weight) / f_ref)]
+        if weights.emphasis_weight > 0:
+            if "head_emphasis" not in self.rows:
+                raise InputError("design model: emphasis_weight > 0 needs a model built with emphasis=True")
+            rows.append((self.rows["head_emphasis"], math.sqrt(weights.emphasis_weight)))
         cz = np.vstack([r[0] * g for r, g in rows])
         dz = np.array([[r[1] * g] for r, g in rows])
         return cz, dz
@@ -426,7 +472,8 @@ def _series_rows(sys: control.StateSpace):
 
 
 def design_model(context, *, shaping: control.StateSpace | None = None, human=None,
-                 monitor: tuple[str, ...] = ()) -> DesignModel:
+                 monitor: tuple[str, ...] = (), broadband_psd_m2ps4_per_hz: float = 0.0,
+                 emphasis: bool = False) -> DesignModel:
     """Build the design model of a design context.
 
     Parameters
@@ -442,6 +489,13 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
     monitor : tuple of str
         Plant outputs to weight and carry as extra states for analysis only
         (``"seat_acc"`` gives ``seat_aw`` for the SEAT value).
+    broadband_psd_m2ps4_per_hz : float
+        When > 0, add :func:`with_broadband`'s component of this level to the
+        floor model (the controllers' default; the front uses the class alone).
+    emphasis : bool
+        Add the output ``head_emphasis``: head acceleration through a
+        second-order band-pass centred on 4.9 Hz (Q = 2.5, so about 4-6 Hz),
+        priced by ``CostWeights.emphasis_weight``.
 
     Returns
     -------
@@ -449,6 +503,8 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
     """
     if shaping is None:
         shaping = iso7096_shaping_filter(context.input_name, context.input_level)
+    if broadband_psd_m2ps4_per_hz:
+        shaping = with_broadband(shaping, broadband_psd_m2ps4_per_hz)
     if human is not None:
         import dataclasses
         context = dataclasses.replace(context, human=human)
@@ -459,6 +515,7 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
     iw, iu = ins.index("floor_acc"), ins.index("force")
     ap, bp, cp, dp = (np.asarray(getattr(plant, k), float) for k in "ABCD")
     af, bf, cf, df = _series_rows(shaping)
+    n_noise = bf.shape[1]
     if np.any(df != 0):
         raise InputError("design model: the shaping filter must be strictly proper (white noise has no finite r.m.s.)")
     wf = weighting_filter(weighting)
@@ -471,10 +528,11 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
             raise InputError(f"design model: monitor output '{name}' is not a plant output")
         mon.append(outs.index(name))
     nm = nw * len(mon)
-    n = nf + npl + nw + nm
+    ne = 2 if emphasis else 0
+    n = nf + npl + nw + nm + ne
     a = np.zeros((n, n))
     bu = np.zeros((n, 1))
-    bx = np.zeros((n, 1))
+    bx = np.zeros((n, n_noise))
     sf, sp, sw = slice(0, nf), slice(nf, nf + npl), slice(nf + npl, nf + npl + nw)
     a[sf, sf] = af
     bx[sf] = bf
@@ -505,6 +563,19 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
         sl = slice(nf + npl + nw * (j + 1), nf + npl + nw * (j + 2))
         rows[outs[i].replace("_acc", "") + "_aw"] = attach_weight(sl, i)
         blocks["monitor" if j == 0 else f"monitor{j}"] = sl
+    if emphasis:
+        w0, qf = 2.0 * math.pi * EMPHASIS_CENTRE_HZ, EMPHASIS_Q
+        bp = cascade_sections([(np.array([w0 / qf, 0.0]), np.array([1.0, w0 / qf, w0 * w0]))])
+        ae, be, ce, de = _series_rows(bp)
+        se = slice(n - 2, n)
+        c, d = plant_row(ih)
+        a[se, se] = ae
+        a[se] += np.outer(be[:, 0], c)
+        bu[se, 0] += be[:, 0] * d
+        crow = np.zeros(n)
+        crow[se] = ce[0]
+        rows["head_emphasis"] = (crow + de[0, 0] * c, float(de[0, 0] * d))
+        blocks["emphasis"] = se
     floor = np.zeros(n)
     floor[sf] = cf[0]
     rows["floor_acc"] = (floor, 0.0)

@@ -28,6 +28,7 @@ from .lqr import discrete_lqr
 __all__ = [
     "DEFAULT_SENSORS",
     "DEFAULT_NOISE",
+    "DEFAULTS",
     "CommonOptions",
     "ObserverDesign",
     "pop_common_options",
@@ -42,21 +43,35 @@ DEFAULT_SENSORS = ("floor_acc", "seat_acc", "stroke")
 DEFAULT_NOISE = {"floor_acc": 0.02, "seat_acc": 0.02, "stroke": 1e-4}
 
 
+#: Defaults of the common options (see :class:`CommonOptions`).
+DEFAULTS = {"stroke_weight": 0.3, "force_weight": 0.01, "emphasis_weight": 1000.0,
+            "broadband_psd_m2ps4_per_hz": 0.01}
+
+
 @dataclass(frozen=True)
 class CommonOptions:
     """Options shared by lqr, lqg and the MPCs."""
 
-    stroke_weight: float = 1.0
+    stroke_weight: float = DEFAULTS["stroke_weight"]
     """Price of (stroke / (stroke_limit/3))^2 against head_aw^2 in (m/s^2)^2."""
-    force_weight: float = 0.01
+    force_weight: float = DEFAULTS["force_weight"]
     """Price of (force / (force_limit/3))^2 against head_aw^2 in (m/s^2)^2."""
     stroke_rms_target_m: float | None = None
     """When set, ``stroke_weight`` is tuned so the predicted stroke r.m.s. equals it."""
+    emphasis_weight: float = DEFAULTS["emphasis_weight"]
+    """Price of the 4-6 Hz band-passed head acceleration squared (0: pure Wk head aw, the front's cost)."""
+    broadband_psd_m2ps4_per_hz: float = DEFAULTS["broadband_psd_m2ps4_per_hz"]
+    """Level of the broadband floor component added to the class in the design model (0: the class alone)."""
 
     @property
     def weights(self) -> CostWeights:
         """The cost weights."""
-        return CostWeights(self.stroke_weight, self.force_weight)
+        return CostWeights(self.stroke_weight, self.force_weight, self.emphasis_weight)
+
+    def model(self, context, **kwargs):
+        """The design model these options ask for (broadband component, emphasis states)."""
+        return design_model(context, broadband_psd_m2ps4_per_hz=self.broadband_psd_m2ps4_per_hz,
+                            emphasis=self.emphasis_weight > 0, **kwargs)
 
 
 def pop_common_options(opts: dict, owner: str) -> CommonOptions:
@@ -68,14 +83,19 @@ def pop_common_options(opts: dict, owner: str) -> CommonOptions:
         For a weight that is not a finite non-negative number (force: positive),
         or a non-positive stroke target.
     """
-    sw = opts.pop("stroke_weight", 1.0)
-    fw = opts.pop("force_weight", 0.01)
+    sw = opts.pop("stroke_weight", DEFAULTS["stroke_weight"])
+    fw = opts.pop("force_weight", DEFAULTS["force_weight"])
+    ew = opts.pop("emphasis_weight", DEFAULTS["emphasis_weight"])
+    bb = opts.pop("broadband_psd_m2ps4_per_hz", DEFAULTS["broadband_psd_m2ps4_per_hz"])
     target = opts.pop("stroke_rms_target_m", None)
-    for name, v in (("stroke_weight", sw), ("force_weight", fw)):
+    for name, v in (("stroke_weight", sw), ("force_weight", fw), ("emphasis_weight", ew),
+                    ("broadband_psd_m2ps4_per_hz", bb)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise InputError(f"controller '{owner}': option {name} must be a finite number, got {v!r}")
+    if bb < 0:
+        raise InputError(f"controller '{owner}': option broadband_psd_m2ps4_per_hz must be >= 0, got {bb!r}")
     try:
-        CostWeights(float(sw), float(fw))
+        CostWeights(float(sw), float(fw), float(ew))
     except InputError as exc:
         raise InputError(f"controller '{owner}': {exc}") from None
     if target is not None:
@@ -84,7 +104,7 @@ def pop_common_options(opts: dict, owner: str) -> CommonOptions:
             raise InputError(f"controller '{owner}': option stroke_rms_target_m must be a positive number, "
                              f"got {target!r}")
         target = float(target)
-    return CommonOptions(float(sw), float(fw), target)
+    return CommonOptions(float(sw), float(fw), target, float(ew), float(bb))
 
 
 @dataclass(frozen=True)
@@ -146,8 +166,8 @@ def tuned_design(model, measurements, noise, common: CommonOptions, rate_hz: flo
     lo, hi = -6.0, 6.0
 
     def at(log_w):
-        return observer_design(model, measurements, noise, CostWeights(10 ** log_w, common.force_weight),
-                               rate_hz, owner)
+        return observer_design(model, measurements, noise,
+                               CostWeights(10 ** log_w, common.force_weight, common.emphasis_weight), rate_hz, owner)
 
     d_lo, d_hi = at(lo), at(hi)
     if not (d_hi.predicted["stroke"] <= target <= d_lo.predicted["stroke"]):
@@ -188,7 +208,8 @@ def design_lqg(context, **options) -> LinearController:
     ----------
     context : workbench.seat.design_context.DesignContext
     **options
-        ``stroke_weight``, ``force_weight``, ``stroke_rms_target_m`` (see
+        ``stroke_weight``, ``force_weight``, ``stroke_rms_target_m``,
+        ``emphasis_weight``, ``broadband_psd_m2ps4_per_hz`` (see
         :class:`CommonOptions`), and ``floor_noise_mps2``, ``seat_noise_mps2``,
         ``stroke_noise_m`` (sensor noise levels, defaults :data:`DEFAULT_NOISE`).
 
@@ -214,6 +235,7 @@ def design_lqg(context, **options) -> LinearController:
             noise[name] = float(v)
     if opts:
         raise InputError(f"controller 'lqg': unknown option(s) {', '.join(sorted(opts))} (known: stroke_weight, "
-                         f"force_weight, stroke_rms_target_m, floor_noise_mps2, seat_noise_mps2, stroke_noise_m)")
-    model = design_model(context)
+                         f"force_weight, stroke_rms_target_m, emphasis_weight, broadband_psd_m2ps4_per_hz, "
+                         f"floor_noise_mps2, seat_noise_mps2, stroke_noise_m)")
+    model = common.model(context)
     return build_observer_controller(model, DEFAULT_SENSORS, noise, common, name="lqg")

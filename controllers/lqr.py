@@ -23,7 +23,7 @@ import scipy.linalg as sla
 
 from workbench.errors import InputError
 
-from .design_model import CostWeights, DiscreteDesignModel, design_model
+from .design_model import DiscreteDesignModel
 
 __all__ = [
     "FORCE_SCALE_N",
@@ -180,9 +180,10 @@ def design_lqr(context, **options):
     ----------
     context : workbench.seat.design_context.DesignContext
     **options
-        ``stroke_weight`` (default 1.0), ``force_weight`` (default 0.01),
+        ``stroke_weight`` (default 0.3), ``force_weight`` (default 0.01),
         ``stroke_rms_target_m`` (tune ``stroke_weight`` so the predicted
-        stroke r.m.s. equals this), ``floor_noise_mps2`` (default 1e-3:
+        stroke r.m.s. equals this), ``emphasis_weight`` (default 1000),
+        ``broadband_psd_m2ps4_per_hz`` (default 0.01), ``floor_noise_mps2`` (default 1e-3:
         the floor accelerometer's noise, small: "full information").
 
     Returns
@@ -198,8 +199,9 @@ def design_lqr(context, **options):
     floor_noise = _pop_positive(opts, "floor_noise_mps2", 1e-3, "lqr")
     if opts:
         raise InputError(f"controller 'lqr': unknown option(s) {', '.join(sorted(opts))} "
-                         f"(known: stroke_weight, force_weight, stroke_rms_target_m, floor_noise_mps2)")
-    model = design_model(context)
+                         f"(known: stroke_weight, force_weight, stroke_rms_target_m, emphasis_weight, "
+                         f"broadband_psd_m2ps4_per_hz, floor_noise_mps2)")
+    model = common.model(context)
     npl = model.plant_state_rows.shape[0]
     # The plant state is measured exactly in simulation; a tiny noise keeps the
     # filter's Riccati equation regular.

@@ -46,7 +46,6 @@ from workbench.errors import InputError
 from workbench.simulation.interface import LinearLaw
 
 from .base import Controller
-from .design_model import design_model
 from .kalman import observer_law
 from .lqg import DEFAULT_NOISE, DEFAULT_SENSORS, CommonOptions, ObserverDesign, pop_common_options, tuned_design
 
@@ -219,10 +218,11 @@ def mpc_design(context, options: dict, owner: str, extra: tuple[str, ...] = ()):
     rest = {k: opts.pop(k) for k in extra if k in opts}
     if opts:
         raise InputError(f"controller '{owner}': unknown option(s) {', '.join(sorted(opts))} (known: "
-                         f"stroke_weight, force_weight, stroke_rms_target_m, horizon, slew_limit_n_per_s, "
+                         f"stroke_weight, force_weight, stroke_rms_target_m, emphasis_weight, "
+                         f"broadband_psd_m2ps4_per_hz, horizon, slew_limit_n_per_s, "
                          f"stroke_penalty, floor_noise_mps2, seat_noise_mps2, stroke_noise_m"
                          + "".join(f", {e}" for e in extra) + ")")
-    model = design_model(context)
+    model = common.model(context)
     design = tuned_design(model, DEFAULT_SENSORS, noise, common, rate, owner)
     qp = condense(design, mo.horizon, context.force_limit_n, context.stroke_limit_m, mo.slew_limit_n_per_s,
                   mo.stroke_penalty)

@@ -25,6 +25,8 @@ from workbench.simulation.frequency import closed_loop_frequency_response
 from workbench.simulation.settings import SimulationSettings
 
 F = np.geomspace(0.1, 49.9, 3000)
+#: The front's cost (Wk head aw on the class alone), at a stroke weight of 0.3.
+PURE = dict(stroke_weight=0.3, emphasis_weight=0.0, broadband_psd_m2ps4_per_hz=0.0)
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +91,7 @@ def test_lqg_prediction_matches_sampled_frequency_response(ctx):
 
     The two model the floor differently (continuous shaped noise vs the
     simulator's triangle hold of samples), which accounts for the few percent."""
-    ctl = design_lqg(ctx, stroke_weight=0.3)
+    ctl = design_lqg(ctx, **PURE)
     got = _sampled_rms(ctx, ctl)
     for name in ("head_aw", "stroke", "force"):
         assert got[name] == pytest.approx(ctl.predicted[name], rel=0.04), name
@@ -100,12 +102,25 @@ def test_lqg_prediction_matches_sampled_frequency_response(ctx):
 def test_lqg_near_front_and_below_passive(ctx):
     """At the same stroke, the sampled LQG is within 25 % of the continuous full-information front."""
     pts = front(ctx, n_points=25)
-    ctl = design_lqg(ctx, stroke_weight=0.3)
+    ctl = design_lqg(ctx, **PURE)
     r = _sampled_rms(ctx, ctl)
     bound = head_aw_at_stroke(pts, r["stroke"])
     assert bound <= r["head_aw"] * 1.02  # nothing linear beats the front (2 % for the hold model)
     assert r["head_aw"] < 1.25 * bound
     assert r["head_aw"] < 0.2 * 1.066  # far below the passive seat's 1.066 m/s^2
+
+
+def test_default_lqg_transmissibility(ctx):
+    """Default design (broadband floor component, 4-6 Hz emphasis): head transmissibility at least 20 dB
+    below the passive seat's in 4-6 Hz and nowhere in 0.5-20 Hz more than 3 dB above it."""
+    f = np.linspace(0.5, 20.0, 400)
+    s = SimulationSettings(controller_rate_hz=100.0)
+    act = closed_loop_frequency_response(ctx.plant(), design_lqg(ctx), f, s)["head_acc"]
+    pas = closed_loop_frequency_response(ctx.plant(), controller_factory("passive")(ctx), f, s)["head_acc"]
+    db = 20 * np.log10(np.abs(act) / np.abs(pas))
+    band = (f >= 4.0) & (f <= 6.0)
+    assert db[band].max() <= -20.0
+    assert db.max() <= 3.0
 
 
 def test_stroke_target_tuning(ctx):
