@@ -7,7 +7,7 @@ filter on floor_acc, seat_acc and stroke) and the force applied last ``u_-1``::
     s.t.  X_{k+1} = Ad X_k + Bd u_k                           (prediction)
           |u_k| <= F_max                                     (simple bounds)
           |u_k - u_{k-1}| <= slew T                          (optional)
-          |stroke_k| <= s_max (1 + e),  k = 1..N,   e >= 0    (softened)
+          |stroke_k| <= m s_max (1 + e),  k = 1..N,  e >= 0  (softened; margin m = 0.95)
 
 ``Q, N, R`` are the LQR's sampled cost and ``P`` its DARE solution, so with no
 constraint active the first move equals the LQR's (the tests check 1e-6).
@@ -78,6 +78,9 @@ class MpcOptions:
     """|du/dt| <= this, N/s; ``None``: no slew limit."""
     stroke_penalty: float = 100.0
     """Exact-penalty price rho of the stroke slack (on the normalised cost)."""
+    stroke_margin: float = 0.95
+    """The QP keeps |stroke| <= stroke_margin * s_max: room for what the prediction cannot see
+    (the filter's estimate error, an unmodelled bump, the motion between samples)."""
 
 
 @dataclass(frozen=True)
@@ -109,7 +112,7 @@ class CondensedQp:
 
 
 def condense(design: ObserverDesign, horizon: int, force_limit_n: float, stroke_limit_m: float,
-             slew_limit_n_per_s: float | None, stroke_penalty: float) -> CondensedQp:
+             slew_limit_n_per_s: float | None, stroke_penalty: float, stroke_margin: float = 1.0) -> CondensedQp:
     """Build the condensed QP of the sampled design model.
 
     Returns
@@ -146,8 +149,8 @@ def condense(design: ObserverDesign, horizon: int, force_limit_n: float, stroke_
     g0[N] = float(stroke_penalty) / _SLACK_SCALE
     crow, _ = design.model.row("stroke")
     cs = np.kron(np.eye(N + 1), crow[None, :])[1:]  # stroke at k = 1..N
-    g = cs @ su / stroke_limit_m
-    gx = cs @ sx / stroke_limit_m
+    g = cs @ su / (stroke_margin * stroke_limit_m)
+    gx = cs @ sx / (stroke_margin * stroke_limit_m)
     slew = None if slew_limit_n_per_s is None else slew_limit_n_per_s * d.period_s / _KN
     return CondensedQp(h, fx, g0, g, gx, sx, su, force_limit_n / _KN, slew, scale, 1.0 / _SLACK_SCALE)
 
@@ -180,7 +183,10 @@ def pop_mpc_options(opts: dict, owner: str, rate_hz: float) -> MpcOptions:
     rho = opts.pop("stroke_penalty", 100.0)
     if isinstance(rho, bool) or not isinstance(rho, (int, float)) or not math.isfinite(rho) or rho <= 0:
         raise InputError(f"controller '{owner}': option stroke_penalty must be a positive number, got {rho!r}")
-    return MpcOptions(int(h), slew, float(rho))
+    margin = opts.pop("stroke_margin", 0.95)
+    if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not (0 < margin <= 1):
+        raise InputError(f"controller '{owner}': option stroke_margin must be in (0, 1], got {margin!r}")
+    return MpcOptions(int(h), slew, float(rho), float(margin))
 
 
 def mpc_design(context, options: dict, owner: str, extra: tuple[str, ...] = ()):
@@ -220,12 +226,12 @@ def mpc_design(context, options: dict, owner: str, extra: tuple[str, ...] = ()):
         raise InputError(f"controller '{owner}': unknown option(s) {', '.join(sorted(opts))} (known: "
                          f"stroke_weight, force_weight, stroke_rms_target_m, emphasis_weight, "
                          f"broadband_psd_m2ps4_per_hz, horizon, slew_limit_n_per_s, "
-                         f"stroke_penalty, floor_noise_mps2, seat_noise_mps2, stroke_noise_m"
+                         f"stroke_penalty, stroke_margin, floor_noise_mps2, seat_noise_mps2, stroke_noise_m"
                          + "".join(f", {e}" for e in extra) + ")")
     model = common.model(context)
     design = tuned_design(model, DEFAULT_SENSORS, noise, common, rate, owner)
     qp = condense(design, mo.horizon, context.force_limit_n, context.stroke_limit_m, mo.slew_limit_n_per_s,
-                  mo.stroke_penalty)
+                  mo.stroke_penalty, mo.stroke_margin)
     return design, qp, mo, rest
 
 

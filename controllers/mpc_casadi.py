@@ -162,7 +162,7 @@ class CasadiNlpMpc(MpcController):
             s = ca.dot(ca.DM(crow), x)
             pen = w * (ca.log1p(ca.exp((s - s_max) / w)) - ca.log1p(ca.exp((-s - s_max) / w)))
             x = ca.mtimes(ad, x) + bd * (u[k] - k_es * pen)
-            strokes.append(ca.dot(ca.DM(crow), x) / s_max)
+            strokes.append(ca.dot(ca.DM(crow), x) / (options.stroke_margin * s_max))
         # Same cost as the QP on the linear part (exact for U when no stop is touched).
         z = ca.vertcat(u, e)
         cost = 0.5 * ca.dot(z, ca.mtimes(ca.DM(qp.h), z)) + ca.dot(ca.mtimes(ca.DM(qp.fx), x0) + ca.DM(qp.g0), z)
