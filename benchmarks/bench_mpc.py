@@ -22,7 +22,9 @@ slack (same price) where the QP has one slack for the worst stage.
 
 Prints the figures and the ratios against do-mpc, and writes
 ``{"horizon", "states", "steps", "solvers": [{"name", "median_ms", "p99_ms", "steps"}]}``.
-Timings depend on the machine's load; the run records ``os.getloadavg()``.
+Timings depend on the machine's load; the run records ``os.getloadavg()``
+and, beside the wall times, each solve's thread CPU time (``cpu_*_ms``): a
+wall-time tail far above the CPU-time tail is time spent preempted.
 """
 
 from __future__ import annotations
@@ -173,10 +175,11 @@ def main(argv=None) -> int:
             qp_ref = ctl
         simulate(plant, ctl, ex.time_s, w, settings)
         med, p99 = _percentiles(ctl.solve_times_s)
+        cmed, cp99 = _percentiles(ctl.solve_cpu_times_s)
         results.append({"name": name, "median_ms": med, "p99_ms": p99, "steps": len(ctl.solve_times_s),
-                        "fallbacks": ctl.fallback_count})
-        print(f"{name:16s} median {med:8.3f} ms   p99 {p99:8.3f} ms   ({len(ctl.solve_times_s)} steps, "
-              f"{ctl.fallback_count} fallbacks)", flush=True)
+                        "fallbacks": ctl.fallback_count, "cpu_median_ms": cmed, "cpu_p99_ms": cp99})
+        print(f"{name:16s} median {med:8.3f} ms   p99 {p99:8.3f} ms   (thread CPU: {cmed:.3f} / {cp99:.3f} ms; "
+              f"{len(ctl.solve_times_s)} steps, {ctl.fallback_count} fallbacks)", flush=True)
 
     prob = _peer_problem(qp_ref.design, qp_ref.qp)
     peer_states = seen[:: max(1, len(seen) // args.peer_steps)][: args.peer_steps]

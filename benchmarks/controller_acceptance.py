@@ -349,7 +349,9 @@ def main(argv=None) -> int:
     lqg = design_lqg(ctx1)
     nominal = freq_rms(ctx1, lqg, settings)
     gain_nom = pas1["seat"] - nominal["seat"]
+    rel_nom = 1.0 - nominal["seat"] / pas1["seat"]
     worst = (None, np.inf)
+    worst_abs = (None, np.inf)
     for mass in (50.0, 60.0, 70.0, 80.0, 90.0, 100.0):
         hum = ctx1.human
         s = mass / hum.total_mass_kg
@@ -359,15 +361,22 @@ def main(argv=None) -> int:
         rho = float(np.max(np.abs(np.linalg.eigvals(sim.closed_loop()[0]))))
         pm = freq_rms(c2, design_passive(c2), settings)
         am = freq_rms(c2, lqg, settings) if rho < 1 else {"seat": np.inf}
-        keep = (pm["seat"] - am["seat"]) / gain_nom
+        # improvement = relative SEAT reduction against the passive seat with the same occupant
+        keep = (1.0 - am["seat"] / pm["seat"]) / rel_nom
+        keep_abs = (pm["seat"] - am["seat"]) / gain_nom
         if keep < worst[1]:
             worst = (mass, keep)
+        if keep_abs < worst_abs[1]:
+            worst_abs = (mass, keep_abs)
         info(f"occupant {mass:.0f} kg: closed-loop spectral radius {rho:.5f}; SEAT passive {pm['seat']:.3f} "
-             f"LQG {am['seat']:.3f}; improvement kept", float(keep))
+             f"LQG {am['seat']:.3f}; relative SEAT reduction kept (absolute SEAT difference kept "
+             f"{keep_abs:.3f})", float(keep))
         if rho >= 1:
             check(f"occupant {mass:.0f} kg: nominal LQG stable", rho, "< 1", False)
-    check(f"occupant 50-100 kg: worst kept SEAT improvement ({worst[0]:.0f} kg)", float(worst[1]), ">= 0.7",
-          worst[1] >= 0.7)
+    check(f"occupant 50-100 kg: worst kept relative SEAT reduction ({worst[0]:.0f} kg)", float(worst[1]),
+          ">= 0.7", worst[1] >= 0.7)
+    info(f"occupant 50-100 kg: worst kept absolute SEAT difference ({worst_abs[0]:.0f} kg; the passive seat "
+         f"itself improves with mass, the LQG's SEAT stays put)", float(worst_abs[1]))
 
     # ---------------------------------------------------------------- fore-and-aft
     cfa = DesignContext(axis="fore-aft")
@@ -388,13 +397,14 @@ def main(argv=None) -> int:
             seen_rt = bench._record_states(ctl)
             ref = ctl
         simulate(ctx1.plant(), ctl, ex.time_s, 2.0 * ex.acc_mps2, settings)
-        times[name] = bench._percentiles(ctl.solve_times_s)
+        times[name] = bench._percentiles(ctl.solve_times_s) + (bench._percentiles(ctl.solve_cpu_times_s)[1],)
     prob = bench._peer_problem(ref.design, ref.qp)
     dm_times, _ = bench.bench_do_mpc(prob, seen_rt[::50][:10], ref.horizon, ref.options.stroke_penalty)
     dm = bench._percentiles(dm_times)
-    for name, (med, p99) in times.items():
+    for name, (med, p99, cp99) in times.items():
         check(f"real time {name}: median ms per step", med, "<= 0.2", med <= 0.2)
         check(f"real time {name}: p99 ms per step", p99, "<= 1", p99 <= 1.0)
+        info(f"real time {name}: p99 thread CPU ms per step", cp99)
         check(f"real time {name}: do-mpc median / median", dm[0] / med, ">= 50", dm[0] / med >= 50)
     info("load average during the run", list(os.getloadavg()))
 

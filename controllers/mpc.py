@@ -246,6 +246,9 @@ class MpcController(Controller):
     solve_times_s : list of float
         Wall time of each :meth:`_solve` call since :meth:`reset` (for the
         benchmark; never asserted in tests).
+    solve_cpu_times_s : list of float
+        The same calls' CPU time of this thread (tells solver time from time
+        the thread spent preempted on a loaded machine).
     """
 
     def __init__(self, design: ObserverDesign, qp: CondensedQp, options: MpcOptions, name: str):
@@ -281,6 +284,7 @@ class MpcController(Controller):
         self._plan = np.zeros(self.qp.h.shape[0] - 1)
         self.fallback_count = 0
         self.solve_times_s = []
+        self.solve_cpu_times_s = []
         self._reset_solver()
 
     def _reset_solver(self) -> None:
@@ -305,9 +309,10 @@ class MpcController(Controller):
     def step(self, measurement: np.ndarray) -> float:
         """Filter, solve, apply the first move (or the shifted plan on failure)."""
         x0 = self.estimate(np.asarray(measurement, dtype=float))
-        t0 = time.perf_counter()
+        c0, t0 = time.thread_time(), time.perf_counter()
         ok, plan = self._solve(x0, self._u_prev / _KN)
         self.solve_times_s.append(time.perf_counter() - t0)
+        self.solve_cpu_times_s.append(time.thread_time() - c0)
         if not ok or not np.all(np.isfinite(plan)):
             plan = np.concatenate([self._plan[1:], self._plan[-1:]])
             self.fallback_count += 1

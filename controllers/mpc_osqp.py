@@ -72,6 +72,7 @@ class OsqpMpc(MpcController):
         self.refine_count = 0
         self._polish = polish
         self._p = sp.triu(sp.csc_matrix(qp.h), format="csc")
+        self._p_full = qp.h
         super().__init__(design, qp, options, name)
 
     def _bounds(self, x0: np.ndarray, u_prev_kn: float):
@@ -100,9 +101,10 @@ class OsqpMpc(MpcController):
         l, u = self._bounds(x0, u_prev_kn)
         self._solver.update(q=q, l=l, u=u)
         res = self._solver.solve(raise_error=False)
-        if res.info.status_val == osqp.SolverStatus.OSQP_SOLVED and res.info.status_polish != 1:
-            # Polishing guessed the wrong active set: the answer is only ADMM-accurate
-            # (tens of N off). Continue from it at the refine tolerance, then polish again.
+        if res.info.status_val == osqp.SolverStatus.OSQP_SOLVED and (
+                res.info.status_polish != 1 or not self._kkt_ok(res.x, res.y, q, l, u)):
+            # Polishing failed (the answer is only ADMM-accurate, tens of N off) or
+            # settled on a wrong active set: continue at the refine tolerance, polish again.
             self._solver.update_settings(eps_abs=self._eps_refine, eps_rel=self._eps_refine)
             res = self._solver.solve(raise_error=False)
             self._solver.update_settings(eps_abs=self._eps, eps_rel=self._eps)
@@ -112,6 +114,27 @@ class OsqpMpc(MpcController):
         if not ok or x is None:
             return False, np.full(self.qp.h.shape[0] - 1, np.nan)
         return True, np.asarray(x[:-1], dtype=float)
+
+
+    def _kkt_ok(self, z, y, q, l, u, tol: float = 1e-6) -> bool:
+        """Stationarity, feasibility and dual signs of a polished point.
+
+        Warm-started from a different problem, polishing now and then (7 of
+        4000 hard-case states) settles on a wrong active set and still reports
+        success: stationary for that set, but with a multiplier of the wrong
+        sign on an inactive row."""
+        if z is None or y is None or not (np.all(np.isfinite(z)) and np.all(np.isfinite(y))):
+            return False
+        scale = 1.0 + np.abs(q).max()
+        az = self._a @ z
+        if np.abs(self._p_full @ z + q + self._a.T @ y).max() > tol * scale:
+            return False
+        if np.any(az > u + 1e-5) or np.any(az < l - 1e-5):
+            return False
+        ytol = tol * scale
+        upper_ok = np.all((y <= ytol) | (np.abs(az - u) <= 1e-5))
+        lower_ok = np.all((y >= -ytol) | (np.abs(az - l) <= 1e-5))
+        return bool(upper_ok and lower_ok)
 
 
 def design_mpc_osqp(context, **options) -> OsqpMpc:
