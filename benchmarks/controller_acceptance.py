@@ -291,6 +291,15 @@ def main(argv=None) -> int:
             check(f"{em} LQG (front's cost) at half the passive stroke ({1e3 * r['stroke']:.2f} mm): head aw / front",
                   r["head_aw"] / bound, "<= 1.25", r["head_aw"] <= 1.25 * bound)
 
+    # ---------------------------------------------------------------- operating points vs the front
+    from controllers.skyhook import design_skyhook
+    for name, ctl in (("skyhook", design_skyhook(ctx1)), ("lqr", design_lqr(ctx1)), ("lqg", design_lqg(ctx1)),
+                      ("lqr (front's cost)", design_lqr(ctx1, **PURE)), ("lqg (front's cost)", design_lqg(ctx1, **PURE))):
+        r = freq_rms(ctx1, ctl, settings)
+        s_ = min(max(r["stroke"], pts1[0]["stroke_rms_m"]), pts1[-1]["stroke_rms_m"])
+        info(f"EM1 operating point {name}: stroke {1e3 * r['stroke']:.2f} mm, SEAT {r['seat']:.3f}, force rms "
+             f"{r['force']:.0f} N, head aw (front at that stroke {head_aw_at_stroke(pts1, s_):.3f})", r["head_aw"])
+
     # ---------------------------------------------------------------- hard case
     ctx = DesignContext()
     hdur = 40.0 if args.quick else 60.0

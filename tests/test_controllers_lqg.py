@@ -216,3 +216,15 @@ def test_bad_plants_and_costs():
     with pytest.raises(InputError, match="not stabilisable"):
         lqr_gain(np.diag([-1.0, 0.3]), np.array([[1.0], [0.0]]), np.eye(2), np.zeros((2, 1)), np.eye(1),
                  discrete=False)
+
+
+def test_floor_accelerometer_is_measurable(ctx):
+    """The simulator hands 'floor_acc' to a controller: force = 2 N per m/s^2 of floor, sample by sample."""
+    from controllers.linear import LinearController
+    from workbench.simulation import simulate
+    ctl = LinearController(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[2.0]], ("floor_acc",), 0.01)
+    t = np.arange(200) * 0.01
+    w = np.sin(2 * np.pi * 3.0 * t)
+    for path in ("fast", "per_sample"):
+        r = simulate(ctx.plant(), ctl, t, w, SimulationSettings(controller_rate_hz=100.0, path=path))
+        assert np.allclose(r.channel("force"), 2.0 * w, rtol=0, atol=1e-12), path
