@@ -12,7 +12,11 @@ tighter tolerances only add ADMM iterations (1e-5: twice the median time and
 50 of 1000 states at 3x EM1 hitting the iteration limit).  When polishing fails
 (24 % of those states, where it returns the 1e-3 ADMM point, up to 50 N off
 DAQP's exact answer) a second pass continues from the same iterate at 1e-6
-and polishes again.  A step on which
+and polishes again.  That pass is what the p99 solve time pays for: on 1000
+closed-loop states at 2x EM1 (thread CPU time) 9 % of the steps need it and
+the p99 is ~6 ms with ``eps_refine = 1e-6`` (first moves within 0.05 N of
+DAQP), 0.9 ms with 1e-4 (but 18 states more than 2 N off, up to 42 N).
+Correct first: the default is 1e-6.  A step on which
 OSQP does not report "solved" falls back (:mod:`controllers.mpc`).
 """
 
@@ -66,6 +70,7 @@ class OsqpMpc(MpcController):
             dmat = sp.eye(N) - sp.eye(N, k=-1)
             rows.append(sp.hstack([dmat, sp.csc_matrix((N, 1))]))
         self._a = sp.vstack(rows, format="csc")
+        self._a_dense = self._a.toarray()  # dense products are 10x faster than scipy.sparse's at this size
         self._n_fixed = N + 1
         self._eps = eps
         self._eps_refine = eps_refine
@@ -78,16 +83,22 @@ class OsqpMpc(MpcController):
     def _bounds(self, x0: np.ndarray, u_prev_kn: float):
         qp = self.qp
         N = qp.h.shape[0] - 1
+        if not hasattr(self, "_lo0"):
+            # the fixed parts of l and u, built once
+            lo = [-qp.u_max * np.ones(N), [0.0], -_INF * np.ones(2 * N)]
+            hi = [qp.u_max * np.ones(N), [_INF], np.ones(N), np.ones(N)]
+            if qp.slew_max is not None:
+                lo.append(-np.full(N, qp.slew_max))
+                hi.append(np.full(N, qp.slew_max))
+            self._lo0, self._hi0 = np.concatenate(lo), np.concatenate(hi)
         gx0 = qp.gx @ x0
-        lo = [-qp.u_max * np.ones(N), [0.0], -_INF * np.ones(2 * N)]
-        hi = [qp.u_max * np.ones(N), [_INF], 1.0 - gx0, 1.0 + gx0]
+        lo, hi = self._lo0.copy(), self._hi0.copy()
+        hi[N + 1:2 * N + 1] -= gx0
+        hi[2 * N + 1:3 * N + 1] += gx0
         if qp.slew_max is not None:
-            s = np.full(N, qp.slew_max)
-            c = np.zeros(N)
-            c[0] = u_prev_kn
-            lo.append(c - s)
-            hi.append(c + s)
-        return np.concatenate(lo), np.concatenate(hi)
+            lo[3 * N + 1] += u_prev_kn
+            hi[3 * N + 1] += u_prev_kn
+        return lo, hi
 
     def _reset_solver(self) -> None:
         qp = self.qp
@@ -126,8 +137,8 @@ class OsqpMpc(MpcController):
         if z is None or y is None or not (np.all(np.isfinite(z)) and np.all(np.isfinite(y))):
             return False
         scale = 1.0 + np.abs(q).max()
-        az = self._a @ z
-        if np.abs(self._p_full @ z + q + self._a.T @ y).max() > tol * scale:
+        az = self._a_dense @ z
+        if np.abs(self._p_full @ z + q + y @ self._a_dense).max() > tol * scale:
             return False
         if np.any(az > u + 1e-5) or np.any(az < l - 1e-5):
             return False
@@ -146,15 +157,18 @@ def design_mpc_osqp(context, **options) -> OsqpMpc:
     **options
         The MPC options (``stroke_weight``, ``force_weight``,
         ``stroke_rms_target_m``, ``horizon``, ``slew_limit_n_per_s``,
-        ``stroke_penalty``, sensor noise levels) and ``eps`` (OSQP tolerance,
-        default 1e-3).
+        ``stroke_penalty``, ``stroke_margin``, sensor noise levels), ``eps``
+        (OSQP tolerance, default 1e-3) and ``eps_refine`` (tolerance of the
+        second pass, default 1e-6).
 
     Returns
     -------
     OsqpMpc
     """
-    design, qp, mo, rest = mpc_design(context, options, "mpc-osqp", extra=("eps",))
+    design, qp, mo, rest = mpc_design(context, options, "mpc-osqp", extra=("eps", "eps_refine"))
     eps = rest.get("eps", 1e-3)
-    if isinstance(eps, bool) or not isinstance(eps, (int, float)) or not (0 < eps < 1):
-        raise InputError(f"controller 'mpc-osqp': option eps must be in (0, 1), got {eps!r}")
-    return OsqpMpc(design, qp, mo, eps=float(eps))
+    eps_refine = rest.get("eps_refine", 1e-6)
+    for name, v in (("eps", eps), ("eps_refine", eps_refine)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (0 < v < 1):
+            raise InputError(f"controller 'mpc-osqp': option {name} must be in (0, 1), got {v!r}")
+    return OsqpMpc(design, qp, mo, eps=float(eps), eps_refine=float(eps_refine))
