@@ -216,7 +216,6 @@ def main(argv=None) -> int:
     from controllers.mpc_casadi import design_mpc_casadi, design_mpc_casadi_nlp
     from controllers.mpc_osqp import design_mpc_osqp
     from controllers.passive import design_passive
-    from workbench.human.parameters import MASS_SYMBOLS
     from workbench.iso.excitation import bump_excitation, iso7096_excitation
     from workbench.provenance import provenance
     from workbench.seat.design_context import DesignContext

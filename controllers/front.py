@@ -24,7 +24,7 @@ import scipy.linalg as sla
 
 from workbench.errors import InputError
 
-from .design_model import NOISE_INTENSITY, CostWeights, cascade_sections, design_model, \
+from .design_model import NOISE_INTENSITY, CostWeights, design_model, \
     iso7096_shaping_filter, weighting_filter
 from .lqr import lqr_gain
 
@@ -33,6 +33,7 @@ __all__ = [
     "front_point",
     "floor_aw_mps2",
     "front",
+    "head_aw_at_stroke",
 ]
 
 #: Range of stroke weights the front sweeps (log10 bounds).
@@ -149,5 +150,3 @@ def head_aw_at_stroke(points: list[dict], stroke_rms_m: float) -> float:
         raise InputError(f"front: stroke {stroke_rms_m:g} m is outside the front ({s[0]:.3g} .. {s[-1]:.3g} m)")
     return float(math.exp(np.interp(math.log(stroke_rms_m), np.log(s), np.log(a))))
 
-
-__all__.append("head_aw_at_stroke")

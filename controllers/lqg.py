@@ -32,6 +32,7 @@ __all__ = [
     "CommonOptions",
     "ObserverDesign",
     "pop_common_options",
+    "pop_noise_options",
     "observer_design",
     "build_observer_controller",
     "design_lqg",
@@ -105,6 +106,30 @@ def pop_common_options(opts: dict, owner: str) -> CommonOptions:
                              f"got {target!r}")
         target = float(target)
     return CommonOptions(float(sw), float(fw), target, float(ew), float(bb))
+
+
+def pop_noise_options(opts: dict, owner: str) -> dict:
+    """Take ``floor_noise_mps2``, ``seat_noise_mps2``, ``stroke_noise_m`` out of ``opts``.
+
+    Returns
+    -------
+    dict
+        Sensor name -> noise standard deviation (:data:`DEFAULT_NOISE` where not given).
+
+    Raises
+    ------
+    InputError
+        For a level that is not a positive number.
+    """
+    noise = dict(DEFAULT_NOISE)
+    for key, name in (("floor_noise_mps2", "floor_acc"), ("seat_noise_mps2", "seat_acc"),
+                      ("stroke_noise_m", "stroke")):
+        if key in opts:
+            v = opts.pop(key)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise InputError(f"controller '{owner}': option {key} must be a positive number, got {v!r}")
+            noise[name] = float(v)
+    return noise
 
 
 @dataclass(frozen=True)
@@ -225,14 +250,7 @@ def design_lqg(context, **options) -> LinearController:
     """
     opts = dict(options)
     common = pop_common_options(opts, "lqg")
-    noise = dict(DEFAULT_NOISE)
-    for key, name in (("floor_noise_mps2", "floor_acc"), ("seat_noise_mps2", "seat_acc"),
-                      ("stroke_noise_m", "stroke")):
-        if key in opts:
-            v = opts.pop(key)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-                raise InputError(f"controller 'lqg': option {key} must be a positive number, got {v!r}")
-            noise[name] = float(v)
+    noise = pop_noise_options(opts, "lqg")
     if opts:
         raise InputError(f"controller 'lqg': unknown option(s) {', '.join(sorted(opts))} (known: stroke_weight, "
                          f"force_weight, stroke_rms_target_m, emphasis_weight, broadband_psd_m2ps4_per_hz, "

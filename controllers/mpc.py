@@ -47,7 +47,7 @@ from workbench.simulation.interface import LinearLaw
 
 from .base import Controller
 from .kalman import observer_law
-from .lqg import DEFAULT_NOISE, DEFAULT_SENSORS, CommonOptions, ObserverDesign, pop_common_options, tuned_design
+from .lqg import DEFAULT_SENSORS, CommonOptions, ObserverDesign, pop_common_options, pop_noise_options, tuned_design
 
 __all__ = [
     "MIN_HORIZON_S",
@@ -213,14 +213,7 @@ def mpc_design(context, options: dict, owner: str, extra: tuple[str, ...] = ()):
     common: CommonOptions = pop_common_options(opts, owner)
     rate = float(context.controller_rate_hz)
     mo = pop_mpc_options(opts, owner, rate)
-    noise = dict(DEFAULT_NOISE)
-    for key, name in (("floor_noise_mps2", "floor_acc"), ("seat_noise_mps2", "seat_acc"),
-                      ("stroke_noise_m", "stroke")):
-        if key in opts:
-            v = opts.pop(key)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-                raise InputError(f"controller '{owner}': option {key} must be a positive number, got {v!r}")
-            noise[name] = float(v)
+    noise = pop_noise_options(opts, owner)
     rest = {k: opts.pop(k) for k in extra if k in opts}
     if opts:
         raise InputError(f"controller '{owner}': unknown option(s) {', '.join(sorted(opts))} (known: "
