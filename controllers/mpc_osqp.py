@@ -12,11 +12,12 @@ tighter tolerances only add ADMM iterations (1e-5: twice the median time and
 50 of 1000 states at 3x EM1 hitting the iteration limit).  When polishing fails
 (24 % of those states, where it returns the 1e-3 ADMM point, up to 50 N off
 DAQP's exact answer) a second pass continues from the same iterate at 1e-6
-and polishes again.  That pass is what the p99 solve time pays for: on 1000
-closed-loop states at 2x EM1 (thread CPU time) 9 % of the steps need it and
-the p99 is ~6 ms with ``eps_refine = 1e-6`` (first moves within 0.05 N of
-DAQP), 0.9 ms with 1e-4 (but 18 states more than 2 N off, up to 42 N).
-Correct first: the default is 1e-6.  A step on which
+and polishes again (first at 1e-4, then at ``eps_refine`` if the KKT check
+still fails).  That pass is what the p99 solve time pays for: on 1000
+closed-loop states at 2x EM1 (thread CPU time) 9 % of the steps need it; the
+p99 is ~3 ms with the 1e-4 then 1e-6 passes (first moves within 0.06 N of
+DAQP), ~6 ms going straight to 1e-6, 0.9 ms stopping at 1e-4 without the
+check (but 18 states more than 2 N off, up to 42 N).  Correct first.  A step on which
 OSQP does not report "solved" falls back (:mod:`controllers.mpc`).
 """
 
@@ -74,6 +75,7 @@ class OsqpMpc(MpcController):
         self._n_fixed = N + 1
         self._eps = eps
         self._eps_refine = eps_refine
+        self._refine_steps = tuple(t for t in (1e-4,) if eps_refine < t < eps) + (eps_refine,)
         self.refine_count = 0
         self._polish = polish
         self._p = sp.triu(sp.csc_matrix(qp.h), format="csc")
@@ -115,11 +117,17 @@ class OsqpMpc(MpcController):
         if res.info.status_val == osqp.SolverStatus.OSQP_SOLVED and (
                 res.info.status_polish != 1 or not self._kkt_ok(res.x, res.y, q, l, u)):
             # Polishing failed (the answer is only ADMM-accurate, tens of N off) or
-            # settled on a wrong active set: continue at the refine tolerance, polish again.
-            self._solver.update_settings(eps_abs=self._eps_refine, eps_rel=self._eps_refine)
-            res = self._solver.solve(raise_error=False)
-            self._solver.update_settings(eps_abs=self._eps, eps_rel=self._eps)
+            # settled on a wrong active set: continue from the same iterate at a tighter
+            # tolerance and polish again, first at 1e-4 (cheap, usually enough), then
+            # at eps_refine if the KKT check still fails.
             self.refine_count += 1
+            for tol in self._refine_steps:
+                self._solver.update_settings(eps_abs=tol, eps_rel=tol)
+                res = self._solver.solve(raise_error=False)
+                if (res.info.status_val == osqp.SolverStatus.OSQP_SOLVED and res.info.status_polish == 1
+                        and self._kkt_ok(res.x, res.y, q, l, u)):
+                    break
+            self._solver.update_settings(eps_abs=self._eps, eps_rel=self._eps)
         ok = res.info.status_val == osqp.SolverStatus.OSQP_SOLVED
         x = res.x
         if not ok or x is None:
