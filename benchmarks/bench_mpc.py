@@ -57,13 +57,15 @@ def _record_states(controller):
     return seen
 
 
-def _peer_problem(design, qp):
-    """Cost matrices of the QP in the units the QP uses (force in kN, cost / cost_scale)."""
+def _peer_problem(design, qp, margin):
+    """Cost matrices of the QP in the units the QP uses (force in kN, cost / cost_scale).
+
+    ``margin`` is the MPC's stroke margin: the peers get the same bound."""
     d = design.sampled
     s = qp.cost_scale
     return dict(ad=d.ad, bd=d.bd * 1000.0, q=d.cost_q / s, n=d.cost_n * 1000.0 / s,
                 r=d.cost_r * 1e6 / s, p=design.riccati / s, crow=design.model.row("stroke")[0],
-                s_max=design.model.stroke_limit_m, u_max=qp.u_max)
+                s_max=margin * design.model.stroke_limit_m, u_max=qp.u_max)
 
 
 def bench_control_optimal(prob, states, horizon):
@@ -181,7 +183,7 @@ def main(argv=None) -> int:
         print(f"{name:16s} median {med:8.3f} ms   p99 {p99:8.3f} ms   (thread CPU: {cmed:.3f} / {cp99:.3f} ms; "
               f"{len(ctl.solve_times_s)} steps, {ctl.fallback_count} fallbacks)", flush=True)
 
-    prob = _peer_problem(qp_ref.design, qp_ref.qp)
+    prob = _peer_problem(qp_ref.design, qp_ref.qp, qp_ref.options.stroke_margin)
     peer_states = seen[:: max(1, len(seen) // args.peer_steps)][: args.peer_steps]
     ref_moves = np.array([qp_ref.first_move(x0, 1000.0 * up) for x0, up in peer_states])
     for name, count, run in (
@@ -192,11 +194,14 @@ def main(argv=None) -> int:
         times, moves = run(peer_states[:count])
         ref = ref_moves[:count]
         med, p99 = _percentiles(times)
-        dev = float(np.nanmax(np.abs(np.array(moves) - ref)))
+        diff = np.abs(np.array(moves) - ref)
+        dev, dev_med = float(np.nanmax(diff)), float(np.nanmedian(diff))
         results.append({"name": name, "median_ms": med, "p99_ms": p99, "steps": len(times),
-                        "max_first_move_difference_n": dev})
+                        "max_first_move_difference_n": dev, "median_first_move_difference_n": dev_med})
         print(f"{name:16s} median {med:8.3f} ms   p99 {p99:8.3f} ms   ({len(times)} states; first move "
-              f"within {dev:.3g} N of the CasADi QP)", flush=True)
+              f"differs from the CasADi QP's by {dev_med:.3g} N median, {dev:.3g} N max: their stroke "
+              f"limits are per stage (do-mpc, slack per stage; control.optimal, hard) where the QP has one "
+              f"slack over k = 1..N)", flush=True)
 
     by = {r["name"]: r for r in results}
     print("ratios (median time of do-mpc / solver):")

@@ -389,10 +389,11 @@ def main(argv=None) -> int:
     # ---------------------------------------------------------------- fore-and-aft
     cfa = DesignContext(axis="fore-aft")
     pfa = freq_rms(cfa, design_passive(cfa), settings)
-    for name, fac in (("lqr", design_lqr), ("lqg", design_lqg)):
-        r = freq_rms(cfa, fac(cfa, **PURE), settings)
-        info(f"fore-aft {name}: Wd head aw / passive (stroke {1e3 * r['stroke']:.1f} mm vs passive "
-             f"{1e3 * pfa['stroke']:.1f} mm)", r["head_aw"] / pfa["head_aw"])
+    for label, opts in (("front's cost", PURE), ("default options", {})):
+        for name, fac in (("lqr", design_lqr), ("lqg", design_lqg)):
+            r = freq_rms(cfa, fac(cfa, **opts), settings)
+            info(f"fore-aft {name} ({label}): Wd head aw / passive (stroke {1e3 * r['stroke']:.1f} mm vs passive "
+                 f"{1e3 * pfa['stroke']:.1f} mm; passive aw {pfa['head_aw']:.3f} m/s2)", r["head_aw"] / pfa["head_aw"])
 
     # ---------------------------------------------------------------- real time
     bench = load_bench()
@@ -406,7 +407,7 @@ def main(argv=None) -> int:
             ref = ctl
         simulate(ctx1.plant(), ctl, ex.time_s, 2.0 * ex.acc_mps2, settings)
         times[name] = bench._percentiles(ctl.solve_times_s) + (bench._percentiles(ctl.solve_cpu_times_s)[1],)
-    prob = bench._peer_problem(ref.design, ref.qp)
+    prob = bench._peer_problem(ref.design, ref.qp, ref.options.stroke_margin)
     dm_times, _ = bench.bench_do_mpc(prob, seen_rt[::50][:10], ref.horizon, ref.options.stroke_penalty)
     dm = bench._percentiles(dm_times)
     for name, (med, p99, cp99) in times.items():
