@@ -51,6 +51,7 @@ __all__ = [
     "cascade_sections",
     "iso7096_shaping_filter",
     "fit_shaping_filter",
+    "shaping_filter_from_record",
     "weighting_filter",
     "with_broadband",
     "design_model",
@@ -233,6 +234,50 @@ def fit_shaping_filter(frequency_hz, psd_m2ps4_per_hz, *, highpass_order: int = 
     sys = cascade_sections(sections)
     sys.fit_params = (float(cc), float(fh), float(fl))
     return sys
+
+
+def shaping_filter_from_record(acc_mps2, fs_hz: float, *, highpass_order: int = 2, lowpass_order: int = 2,
+                               band_hz=(0.3, 30.0), segment_s: float = 20.0) -> control.StateSpace:
+    """Low-order shaping filter of a recorded floor acceleration.
+
+    Welch PSD (Hann, 50 % overlap, ``segment_s`` segments) over ``band_hz``,
+    then :func:`fit_shaping_filter`.
+
+    Parameters
+    ----------
+    acc_mps2 : array_like
+        Floor acceleration samples, m/s^2.
+    fs_hz : float
+        Sample rate, Hz.
+    highpass_order, lowpass_order : int
+        Butterworth orders of the fit.
+    band_hz : (float, float)
+        Frequencies used for the fit, Hz.
+    segment_s : float
+        Welch segment length, s (at most the record).
+
+    Returns
+    -------
+    control.StateSpace
+        With ``fit_params = (C, fh, fl)``.
+
+    Raises
+    ------
+    InputError
+        For a record shorter than two segments of 2 s, or non-finite samples.
+    """
+    import scipy.signal as sg
+
+    x = np.asarray(acc_mps2, dtype=float).ravel()
+    fs = positive_number("floor record", "fs_hz", fs_hz)
+    if not np.all(np.isfinite(x)):
+        raise InputError("floor record: acceleration has a non-finite sample")
+    seg = int(min(segment_s, x.size / fs / 2) * fs)
+    if seg < 2 * fs:
+        raise InputError(f"floor record: {x.size / fs:g} s is too short for a PSD fit (need >= 4 s)")
+    f, g = sg.welch(x, fs=fs, nperseg=seg)
+    keep = (f >= band_hz[0]) & (f <= min(band_hz[1], fs / 2.5)) & (g > 0)
+    return fit_shaping_filter(f[keep], g[keep], highpass_order=highpass_order, lowpass_order=lowpass_order)
 
 
 def with_broadband(shaping: control.StateSpace, psd_m2ps4_per_hz: float, band_hz=(0.5, 30.0)) -> control.StateSpace:

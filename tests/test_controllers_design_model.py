@@ -67,6 +67,21 @@ def test_fit_shaping_filter_recovers_a_butterworth_psd():
         fit_shaping_filter(f, -g)
 
 
+def test_shaping_filter_from_a_record():
+    """A 600 s EM8 record (HP 4 @ 3 Hz, LP 2 @ 3 Hz): the fitted filter's r.m.s. within 3 % of the class's."""
+    from workbench.iso.excitation import iso7096_excitation
+    from controllers.design_model import shaping_filter_from_record
+    ex = iso7096_excitation("EM8", duration_s=600.0, fs_hz=100.0, seed=5)
+    sys = shaping_filter_from_record(ex.acc_mps2, 100.0, highpass_order=4, lowpass_order=2)
+    c, fh, fl = sys.fit_params
+    assert fh == pytest.approx(3.0, rel=0.05) and fl == pytest.approx(3.0, rel=0.05)
+    f = np.geomspace(0.1, 40, 4000)
+    rms_fit = np.sqrt(trapezoid(np.abs(sys(2j * np.pi * f)) ** 2, f))
+    assert rms_fit == pytest.approx(np.sqrt(trapezoid(iso7096_psd("EM8", f), f)), rel=0.03)
+    with pytest.raises(InputError, match="too short"):
+        shaping_filter_from_record(ex.acc_mps2[:300], 100.0)
+
+
 def _freq_rms(resp, psd, f=F):
     return float(np.sqrt(trapezoid(np.abs(resp) ** 2 * psd, f)))
 
