@@ -22,6 +22,7 @@ SUBCOMMANDS = (
     "fit",
     "iso",
     "seat",
+    "study",
 )
 
 

@@ -1,0 +1,95 @@
+"""``workbench study``: run a design study into a report folder, or list the shipped studies.
+
+``workbench study run FILE --out DIR [--workers N] [--scheduler ADDRESS] [--force]``
+loads the study (:func:`workbench.study.schema.load_study`), refuses an output
+folder that holds another study's report before anything runs, runs the cases
+(:func:`workbench.study.runner.run_study`, a progress bar on stderr), writes
+the report (:func:`workbench.report.document.write_report`, all files or none)
+and prints a summary table.  ``workbench study list`` names the shipped studies.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+__all__ = ["add_parser", "run_list", "run_study_command", "summary_table"]
+
+
+def add_parser(subparsers) -> None:
+    """Register ``study run`` and ``study list``."""
+    p = subparsers.add_parser("study", help="controller design studies and their reports")
+    sub = p.add_subparsers(dest="study_command", required=True)
+    r = sub.add_parser("run", help="run a study file into a report folder",
+                       description="Run every case of a study and write index.html, metrics.json, "
+                                   "figures and time series into --out.")
+    r.add_argument("file", metavar="FILE", help="a study file, or a shipped study's name (see 'study list')")
+    r.add_argument("--out", required=True, metavar="DIR", help="report folder")
+    r.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: the number of CPUs, at most the number of cases)")
+    r.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="run the cases on a Dask distributed scheduler, e.g. tcp://host:8786")
+    r.add_argument("--force", action="store_true", help="replace a report of another study in --out")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.set_defaults(run=run_study_command)
+    ls = sub.add_parser("list", help="the shipped studies")
+    ls.set_defaults(run=run_list)
+
+
+def summary_table(metrics: dict) -> str:
+    """One line per case: controller, input, occupant, SEAT, head aw, stroke and force, or the error."""
+    rows = [("controller", "input", "occupant", "SEAT", "head aw", "stroke rms mm", "force rms N", "over limits")]
+    for c in metrics["cases"]:
+        if "error" in c:
+            rows.append((c["controller"], c["input"], c["occupant"], "FAILED: " + c["error"], "", "", "", ""))
+            continue
+        lv = c["limit_violations"]
+        rows.append((c["controller"], c["input"], c["occupant"], f"{c['seat_value']:.3f}",
+                     f"{c['head']['aw_mps2']:.3f}", f"{1e3 * c['stroke_rms_m']:.2f}", f"{c['force_rms_n']:.1f}",
+                     str(lv["stroke_samples"] + lv["force_samples"])))
+    widths = [max(len(r[i]) for r in rows if not r[3].startswith("FAILED") or i < 3) for i in range(len(rows[0]))]
+    lines = []
+    for r in rows:
+        if r[3].startswith("FAILED"):
+            lines.append("  ".join(v.ljust(w) for v, w in zip(r[:3], widths)) + "  " + r[3])
+        else:
+            lines.append("  ".join(v.ljust(w) for v, w in zip(r, widths)).rstrip())
+    return "\n".join(lines)
+
+
+def run_study_command(args: argparse.Namespace) -> int:
+    """Load, check the folder, run, write, summarise."""
+    import time
+
+    from workbench.report.document import check_output_folder, write_report
+    from workbench.study.runner import run_study
+    from workbench.study.schema import load_study
+    from workbench.study.shipped import resolve_study_path
+
+    t0 = time.perf_counter()
+    spec = load_study(resolve_study_path(args.file))
+    check_output_folder(args.out, spec.name, args.force)  # before anything runs
+    workers = args.workers if args.workers is not None else max(1, min(os.cpu_count() or 1, 2))
+    run = run_study(spec, workers=workers, scheduler=args.scheduler, progress=not args.no_progress)
+    metrics, paths = write_report(run, args.out, force=args.force)
+    failed = sum(1 for c in metrics["cases"] if "error" in c)
+    print(summary_table(metrics))
+    print(f"\n{len(metrics['cases'])} cases ({failed} failed) on {run.executor} in "
+          f"{time.perf_counter() - t0:.1f} s; report: {os.path.join(args.out, 'index.html')} "
+          f"({len(paths)} files)")
+    if run.front_note:
+        print(f"front: {run.front_note}", file=sys.stderr)
+    return 0
+
+
+def run_list(args: argparse.Namespace) -> int:
+    """Print the shipped studies with their titles."""
+    from workbench.study.schema import load_study
+    from workbench.study.shipped import shipped_studies
+
+    for name, path in shipped_studies().items():
+        spec = load_study(path)
+        first = spec.description.splitlines()[0] if spec.description else ""
+        print(f"{name:24s} {spec.title or first}")
+    return 0

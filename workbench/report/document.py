@@ -1,0 +1,253 @@
+"""A study run as a report: metrics.json, figures, time-series CSVs and index.html.
+
+:func:`report_metrics` turns a :class:`~workbench.study.runner.StudyRun` into
+the metrics.json document (schema in ``docs/studies.md``);
+:func:`report_figures` draws its figures; :func:`write_report` writes
+everything through one :class:`~workbench.fileio.OutputSet`, all or none.  A
+report folder belongs to one study: a folder holding another study's report
+(or files that are no report) is refused unless ``force``, and the files of an
+earlier report that the new one does not rewrite are removed after it is in
+place, so two reports are never mixed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+
+from workbench.errors import InputError
+from workbench.fileio import OutputSet, read_text
+from workbench.provenance import provenance
+from workbench.report.figures import (bode_figure, distribution_figure, front_figure, time_history_figure,
+                                      usage_figure)
+from workbench.report.html import render_html
+from workbench.report.metrics import case_metrics
+from workbench.study.cases import _slug
+
+__all__ = [
+    "check_output_folder",
+    "report_figures",
+    "report_metrics",
+    "write_report",
+]
+
+
+def _jsonable(value):
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
+
+
+def _setup_record(setup) -> dict:
+    actuator = {"model": type(setup.actuator).__name__,
+                **{f.name: getattr(setup.actuator, f.name) for f in dataclasses.fields(setup.actuator)}}
+    return {"axis": setup.axis, "seat": setup.seat.as_dict(), "actuator": actuator,
+            "force_limit_n": setup.force_limit_n, "stroke_limit_m": setup.stroke_limit_m,
+            "controller_rate_hz": setup.controller_rate_hz, "rig": setup.rig}
+
+
+def report_metrics(run) -> dict:
+    """The metrics.json document of a study run.
+
+    Parameters
+    ----------
+    run : workbench.study.runner.StudyRun
+
+    Returns
+    -------
+    dict
+        ``{"study", "cases", "fronts", "provenance"}`` (``docs/studies.md``).
+    """
+    spec = run.spec
+    cases = [case_metrics(c, run.setup, run.frequency_hz, spec.daily_exposure_h,
+                          f"timeseries/{c.case.case_id}.csv") for c in run.cases]
+    prov = dict(provenance())
+    prov.update({
+        "seed": spec.seed,
+        "study_file": {"path": spec.path, "sha256": spec.sha256, "text": spec.text},
+        "parameter_sets": [{"occupant": o.name, "model": o.model, "source": o.source, "sha256": o.sha256,
+                            "design_on": o.design_on, "values": o.parameters.as_dict()} for o in run.occupants],
+        "setup": _setup_record(run.setup),
+        "inputs": {name: r.description for name, r in run.records.items()},
+        "duration_s": spec.duration_s,
+        "floor_rate_hz": spec.floor_rate_hz,
+        "daily_exposure_h": spec.daily_exposure_h,
+        "front_note": run.front_note,
+        "executor": run.executor,
+    })
+    study = {"name": spec.name, "title": spec.title, "description": spec.description, "file": spec.path,
+             "sha256": spec.sha256}
+    return _jsonable({"study": study, "cases": cases, "fronts": run.fronts, "provenance": prov})
+
+
+def _label(case_run) -> str:
+    c = case_run.case
+    extra = f" (designed on {c.occupant.design_on})" if c.occupant.design_on != c.occupant.name else ""
+    return c.controller.name + extra
+
+
+def report_figures(run, metrics: dict) -> dict:
+    """Figures of the report, by file stem.
+
+    Parameters
+    ----------
+    run : workbench.study.runner.StudyRun
+    metrics : dict
+        From :func:`report_metrics`.
+
+    Returns
+    -------
+    dict of str to (Figure, str)
+        ``stem -> (figure, caption)``.
+    """
+    figs = {}
+    ok = {m["case_id"]: m for m in metrics["cases"] if "error" not in m}
+    nominal = [o for o in run.occupants if o.nominal]
+    front_occupant = run.occupants[0].design_on
+    for inp in run.spec.inputs:
+        for occ in nominal:
+            runs = [c for c in run.cases if c.case.input.name == inp.name and c.case.occupant.name == occ.name
+                    and c.response is not None]
+            if runs:
+                stem = f"bode_{_slug(inp.name)}_{_slug(occ.name)}"
+                figs[stem] = (bode_figure(run.frequency_hz, {_label(c): c.response for c in runs},
+                                          f"{inp.name}, occupant {occ.name}: sampled closed loop"),
+                              f"Bode plots, input {inp.name}, occupant {occ.name} (4–6 Hz band shaded)")
+        first = [c for c in run.cases if c.case.input.name == inp.name and c.case.occupant.name == nominal[0].name
+                 and c.result is not None]
+        if first:
+            stem = f"time_{_slug(inp.name)}"
+            figs[stem] = (time_history_figure({_label(c): c.result for c in first}, run.setup.stroke_limit_m,
+                                              run.setup.force_limit_n, f"{inp.name}, occupant {nominal[0].name}"),
+                          f"Time histories, input {inp.name}, occupant {nominal[0].name} "
+                          f"(dashed: stroke and force limits)")
+        if inp.kind == "iso7096":
+            points = {_label(c): (ok[c.case.case_id]["stroke_rms_m"], ok[c.case.case_id]["head"]["aw_mps2"])
+                      for c in run.cases if c.case.input.name == inp.name and c.case.case_id in ok
+                      and c.case.occupant.name == front_occupant}
+            stem = f"front_{_slug(inp.name)}"
+            figs[stem] = (front_figure(run.fronts.get(inp.name), points, f"{inp.name}, occupant {front_occupant}",
+                                       run.front_note or "not computed"),
+                          f"Limit-of-linear-control front, input {inp.name}, with each controller's point")
+    good = [m for m in metrics["cases"] if "error" not in m]
+    nominal_cases = [m for m in good if m["nominal_occupant"]]
+    if nominal_cases:
+        figs["usage"] = (usage_figure(nominal_cases, "stroke and force against their limits"),
+                         "Stroke and force use against their limits (nominal occupants)")
+    drawn = [m for m in good if not m["nominal_occupant"]]
+    if drawn:
+        figs["distribution"] = (distribution_figure(drawn, f"{len(drawn)} drawn occupants"),
+                                "Distributions over the occupant population (box: quartiles, triangle: mean)")
+    return figs
+
+
+def _png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    return buf.getvalue()
+
+
+def check_output_folder(out_dir, study_name: str, force: bool = False) -> list[str]:
+    """Refuse a folder that holds another study's report (or other files), unless ``force``.
+
+    Parameters
+    ----------
+    out_dir : path-like
+    study_name : str
+    force : bool
+
+    Returns
+    -------
+    list of str
+        The files of the report already there (relative paths), to be replaced.
+
+    Raises
+    ------
+    InputError
+        The folder is a file, holds another study's report, or holds files
+        that are no report, and ``force`` is not set.
+    """
+    out = Path(out_dir)
+    if not out.exists():
+        return []
+    if not out.is_dir():
+        raise InputError(f"{out}: is not a folder")
+    metrics = out / "metrics.json"
+    if metrics.is_file():
+        try:
+            old = json.loads(read_text(metrics))
+            old_name = old["study"]["name"]
+            files = list(old["provenance"].get("report_files", []))
+        except (ValueError, KeyError, TypeError):
+            if not force:
+                raise InputError(f"{out}: holds a metrics.json that is no study report; "
+                                 f"use --force to replace it") from None
+            return []
+        if old_name != study_name and not force:
+            raise InputError(f"{out}: holds the report of study '{old_name}', not '{study_name}'; "
+                             f"choose another --out or use --force to replace it")
+        return [f for f in files if isinstance(f, str) and ".." not in Path(f).parts and not Path(f).is_absolute()]
+    if any(out.iterdir()) and not force:
+        raise InputError(f"{out}: is not empty and holds no study report; choose another --out or use --force")
+    return []
+
+
+def write_report(run, out_dir, *, force: bool = False) -> tuple[dict, list[Path]]:
+    """Write the report of a study run into ``out_dir``, all or none.
+
+    Parameters
+    ----------
+    run : workbench.study.runner.StudyRun
+    out_dir : path-like
+    force : bool
+        Replace another study's report.
+
+    Returns
+    -------
+    metrics : dict
+        The metrics.json document.
+    paths : list of Path
+        Every file written.
+
+    Raises
+    ------
+    InputError
+        As :func:`check_output_folder`, or a write failure (nothing is left).
+    """
+    import matplotlib.pyplot as plt  # noqa: F401 - figures are Figure objects; pyplot only for backends
+
+    out = Path(out_dir)
+    old_files = check_output_folder(out, run.spec.name, force)
+    metrics = report_metrics(run)
+    figs = report_figures(run, metrics)
+    pngs = {stem: (_png(fig), caption) for stem, (fig, caption) in figs.items()}
+    files = ["index.html", "metrics.json"] + [f"figures/{s}.png" for s in pngs] + \
+            [f"timeseries/{c.case.case_id}.csv" for c in run.cases if c.result is not None]
+    metrics["provenance"]["report_files"] = files
+    html = render_html(metrics, pngs)
+    with OutputSet() as outputs:
+        for stem, (data, _) in pngs.items():
+            outputs.write_bytes(out / "figures" / f"{stem}.png", data)
+        for c in run.cases:
+            if c.result is not None:
+                outputs.write_text(out / "timeseries" / f"{c.case.case_id}.csv", c.result.to_csv_text())
+        outputs.write_text(out / "index.html", html)
+        outputs.write_text(out / "metrics.json", json.dumps(metrics, indent=1, allow_nan=False) + "\n")
+        written = list(outputs.paths)
+    for stale in sorted(set(old_files) - set(files)):
+        (out / stale).unlink(missing_ok=True)
+    for sub in ("figures", "timeseries"):
+        folder = out / sub
+        if folder.is_dir() and not any(folder.iterdir()):
+            folder.rmdir()
+    return metrics, written

@@ -1,0 +1,165 @@
+"""The report's index.html: one self-contained page, figures embedded as base64 PNG.
+
+Every number in the tables is rendered from the metrics.json document itself
+and carries its source in ``data-key`` / ``data-value`` attributes (the exact
+value; the text is that value times ``data-scale`` to 4 significant digits), so
+a test can check that the page and metrics.json agree.  The page loads nothing
+from outside (no scripts, fonts or style sheets), so it opens offline.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+
+__all__ = [
+    "format_number",
+    "render_html",
+]
+
+_CSS = """
+body{font-family:sans-serif;margin:2em;max-width:1200px;color:#222}
+table{border-collapse:collapse;margin:1em 0;font-size:0.85em}
+th,td{border:1px solid #bbb;padding:3px 6px}
+th{background:#eee}
+td.num{text-align:right;font-variant-numeric:tabular-nums}
+td.error{color:#a00}
+tr.bad td{background:#fee}
+img{max-width:100%;border:1px solid #ddd}
+figure{margin:1.5em 0}
+pre{background:#f6f6f6;padding:1em;overflow:auto;font-size:0.8em}
+"""
+
+# (header, key path, scale) of the summary and ISO tables
+_SUMMARY = (("SEAT (aw)", "seat_value", 1.0), ("SEAT (VDV)", "seat_value_vdv", 1.0),
+            ("head aw m/s²", "head.aw_mps2", 1.0), ("|H head| max 4–6 Hz", "head_transmissibility_4_6hz_max", 1.0),
+            ("stroke r.m.s. mm", "stroke_rms_m", 1e3), ("stroke max mm", "stroke_max_m", 1e3),
+            ("force r.m.s. N", "force_rms_n", 1.0), ("force max N", "force_max_n", 1.0),
+            ("samples over stroke limit", "limit_violations.stroke_samples", 1.0),
+            ("samples over force limit", "limit_violations.force_samples", 1.0))
+_ISO = (("aw m/s²", "aw_mps2", 1.0), ("VDV m/s^1.75", "vdv_mps175", 1.0), ("MTVV m/s²", "mtvv_mps2", 1.0),
+        ("crest factor", "crest_factor", 1.0), ("A(8) m/s²", "a8_mps2", 1.0))
+
+
+def format_number(value, scale: float = 1.0) -> str:
+    """The table text of a number: ``value * scale`` to 4 significant digits ("–" for none)."""
+    if value is None:
+        return "–"
+    if isinstance(value, int) and scale == 1.0:
+        return str(value)
+    return f"{value * scale:.4g}"
+
+
+def _get(entry: dict, path: str):
+    value = entry
+    for part in path.split("."):
+        value = value[part]
+    return value
+
+
+def _num(entry: dict, path: str, scale: float) -> str:
+    value = _get(entry, path)
+    attrs = (f'data-case="{html.escape(entry["case_id"])}" data-key="{path}" '
+             f'data-value="{html.escape(json.dumps(value))}" data-scale="{scale!r}"')
+    return f'<td class="num" {attrs}>{format_number(value, scale)}</td>'
+
+
+def _esc(text) -> str:
+    return html.escape(str(text))
+
+
+def _case_head(entry: dict) -> str:
+    return "".join(f"<td>{_esc(entry[k])}</td>" for k in ("controller", "input", "occupant"))
+
+
+def _summary_table(cases: list) -> str:
+    head = "".join(f"<th>{_esc(h)}</th>" for h in ("controller", "input", "occupant", *(c[0] for c in _SUMMARY)))
+    rows = []
+    for e in cases:
+        if "error" in e:
+            rows.append(f'<tr class="bad">{_case_head(e)}<td class="error" colspan="{len(_SUMMARY)}">'
+                        f'failed: {_esc(e["error"])}</td></tr>')
+            continue
+        over = e["limit_violations"]["stroke_samples"] + e["limit_violations"]["force_samples"]
+        cells = "".join(_num(e, key, scale) for _, key, scale in _SUMMARY)
+        rows.append(f'<tr{" class=bad" if over else ""}>{_case_head(e)}{cells}</tr>')
+    return f"<table><tr>{head}</tr>{''.join(rows)}</table>"
+
+
+def _iso_table(cases: list) -> str:
+    head = "<th>controller</th><th>input</th><th>occupant</th><th>where</th>" + \
+           "".join(f"<th>{_esc(h)}</th>" for h, _, _ in _ISO) + "<th>comfort (ISO 2631-1 C)</th><th>A(8) status</th>"
+    rows = []
+    for e in cases:
+        if "error" in e:
+            continue
+        for where in ("seat", "head", "floor"):
+            cells = "".join(_num(e, f"{where}.{key}", scale) for _, key, scale in _ISO)
+            rows.append(f"<tr>{_case_head(e)}<td>{where}</td>{cells}<td>{_esc(e[where]['comfort'])}</td>"
+                        f"<td>{_esc(e[where]['a8_status'])}</td></tr>")
+    return f"<table><tr>{head}</tr>{''.join(rows)}</table>"
+
+
+def _wrap(html_text: str, n_rows: int, what: str) -> str:
+    if n_rows <= 40:
+        return html_text
+    return f"<details><summary>{_esc(what)} ({n_rows} rows)</summary>{html_text}</details>"
+
+
+def render_html(metrics: dict, pngs: dict) -> str:
+    """The index.html text.
+
+    Parameters
+    ----------
+    metrics : dict
+        The metrics.json document.
+    pngs : dict
+        ``stem -> (png bytes, caption)``.
+
+    Returns
+    -------
+    str
+    """
+    study, prov, cases = metrics["study"], metrics["provenance"], metrics["cases"]
+    hours = prov["daily_exposure_h"]
+    failed = [c for c in cases if "error" in c]
+    figures = "".join(
+        f'<figure id="fig-{_esc(stem)}"><img alt="{_esc(caption)}" '
+        f'src="data:image/png;base64,{base64.b64encode(data).decode()}"><figcaption>{_esc(caption)}'
+        f"</figcaption></figure>" for stem, (data, caption) in pngs.items())
+    front = ("<p>The front: " + _esc(prov["front_note"]) + "</p>") if prov.get("front_note") else ""
+    sets = "".join(
+        f"<tr><td>{_esc(p['occupant'])}</td><td>{_esc(p['model'])}</td><td>{_esc(p['source'])}</td>"
+        f"<td><code>{_esc(p['sha256'] or '(drawn)')}</code></td><td><code>"
+        f"{_esc(', '.join(f'{k}={v:.6g}' for k, v in p['values'].items()))}</code></td></tr>"
+        for p in prov["parameter_sets"][:60])
+    more = len(prov["parameter_sets"]) - 60
+    versions = "".join(f"<tr><td>{_esc(k)}</td><td>{_esc(v)}</td></tr>" for k, v in prov.items()
+                       if k.startswith("version_") or k in ("python", "git_commit", "seed", "executor"))
+    inputs = "".join(f"<tr><td>{_esc(k)}</td><td>{_esc(v)}</td></tr>" for k, v in prov["inputs"].items())
+    parts = [
+        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
+        f"<title>{_esc(study['name'])}: seat study report</title><style>{_CSS}</style></head><body>",
+        f"<h1>{_esc(study['title'] or study['name'])}</h1>",
+        f"<p>{_esc(study['description'])}</p>" if study["description"] else "",
+        f"<p>Study <code>{_esc(study['name'])}</code> from <code>{_esc(study['file'])}</code>; "
+        f"{len(cases)} cases, {len(failed)} failed. Weighting {_esc(cases[0].get('weighting', ''))} "
+        f"(ISO 2631-1); daily exposure {hours:g} h for A(8), against the EU action value 0.5 m/s² and "
+        f"limit value 1.15 m/s² (Directive 2002/44/EC).</p>",
+        "<h2>Summary</h2>", _wrap(_summary_table(cases), len(cases), "summary table"),
+        "<h2>ISO 2631-1 evaluation</h2>",
+        f"<p>A(8) = k aw sqrt(T / 8 h) with T = {hours:g} h.</p>",
+        _wrap(_iso_table(cases), 3 * (len(cases) - len(failed)), "ISO 2631-1 table"),
+        "<h2>Figures</h2>", front, figures,
+        "<h2>What was run</h2><h3>Inputs</h3><table><tr><th>input</th><th>record</th></tr>", inputs, "</table>",
+        "<h3>Parameter sets</h3><table><tr><th>occupant</th><th>model</th><th>source</th><th>file SHA-256</th>"
+        "<th>values (SI)</th></tr>", sets, "</table>",
+        f"<p>... and {more} more parameter sets in metrics.json.</p>" if more > 0 else "",
+        "<h3>Seat, actuator and limits</h3><pre>", _esc(json.dumps(prov["setup"], indent=1)), "</pre>",
+        "<h3>Versions</h3><table>", versions, "</table>",
+        f"<h3>Study file</h3><p>SHA-256 <code>{_esc(study['sha256'])}</code></p><pre>",
+        _esc(prov["study_file"]["text"]), "</pre>",
+        "</body></html>\n",
+    ]
+    return "".join(parts)

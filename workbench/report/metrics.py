@@ -1,0 +1,156 @@
+"""The numbers of a study report, one dict per case, from the ISO 2631-1 module.
+
+Every number here is computed from the case's time series (the channels its
+CSV holds) with :mod:`workbench.iso`, except the head transmissibility, which
+comes from the sampled closed loop's frequency response (or, for a controller
+with no linear model, an H1 estimate from the record):
+
+* ``seat``, ``head``, ``floor``: :func:`workbench.iso.evaluate_acceleration`
+  of ``seat_acc``, ``head_acc`` and ``floor_acc`` with Wk (vertical, z) or Wd
+  (fore-and-aft, x), A(8) and the daily VDV for the study's daily exposure
+  against the action and limit values of Directive 2002/44/EC;
+* ``seat_value = aw_seat / aw_floor``, ``seat_value_vdv = VDV_seat / VDV_floor``
+  (ISO 10326-1 SEAT);
+* stroke and force: r.m.s. and largest magnitude of ``stroke`` and of the
+  commanded ``force``; ``limit_violations`` counts the samples beyond the
+  stroke and force limits.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import signal as sg
+
+from workbench.iso.evaluation import (EXPOSURE_ACTION_A8_MPS2, EXPOSURE_LIMIT_A8_MPS2, evaluate_acceleration)
+
+__all__ = [
+    "BAND_HZ",
+    "EVALUATION_KEYS",
+    "case_metrics",
+    "head_transmissibility_max",
+]
+
+#: The band of the seated body's principal resonance, Hz (marked on the Bode plots).
+BAND_HZ = (4.0, 6.0)
+
+#: Keys of each ``seat``/``head``/``floor`` object in metrics.json.
+EVALUATION_KEYS = ("aw_mps2", "vdv_mps175", "mtvv_mps2", "crest_factor", "peak_mps2", "comfort",
+                   "a8_mps2", "a8_status", "vdv_exposure_mps175", "vdv_status")
+
+
+def _evaluation(x, fs, weighting, axis, exposure_s) -> dict:
+    ev = evaluate_acceleration(x, fs, weighting, axis, exposure_duration_s=exposure_s).to_dict()
+    return {k: ev[k] for k in EVALUATION_KEYS}
+
+
+def head_transmissibility_max(frequency_hz, response, band_hz=BAND_HZ) -> float:
+    """Largest ``|H(f)|`` of a floor-to-head response within ``band_hz``.
+
+    Parameters
+    ----------
+    frequency_hz : ndarray
+    response : ndarray of complex
+    band_hz : (float, float)
+
+    Returns
+    -------
+    float
+    """
+    f = np.asarray(frequency_hz)
+    inside = (f >= band_hz[0]) & (f <= band_hz[1])
+    return float(np.max(np.abs(np.asarray(response)[inside])))
+
+
+def _h1_head(result, band_hz=BAND_HZ) -> float:
+    """H1 estimate ``|P_fh / P_ff|`` from the record, largest in the band (4 s Welch segments)."""
+    fs = 1.0 / result.sample_time_s
+    x, y = result.channels["floor_acc"], result.channels["head_acc"]
+    nper = min(len(x), int(4 * fs))
+    f, pxy = sg.csd(x, y, fs=fs, nperseg=nper)
+    _, pxx = sg.welch(x, fs=fs, nperseg=nper)
+    inside = (f >= band_hz[0]) & (f <= band_hz[1]) & (pxx > 0)
+    if not inside.any():
+        return float("nan")
+    return float(np.max(np.abs(pxy[inside] / pxx[inside])))
+
+
+def case_metrics(run, setup, frequency_hz, daily_exposure_h: float, timeseries: str) -> dict:
+    """The metrics.json entry of one case.
+
+    Parameters
+    ----------
+    run : workbench.study.runner.CaseRun
+    setup : workbench.study.setup.StudySetup
+        Weighting, limits.
+    frequency_hz : ndarray
+        Frequencies of ``run.response``.
+    daily_exposure_h : float
+        Daily exposure for A(8), h.
+    timeseries : str
+        The CSV's path relative to the report.
+
+    Returns
+    -------
+    dict
+        The keys of ``docs/studies.md``; a failed case has ``error`` instead of metrics.
+    """
+    c = run.case
+    entry = {
+        "case_id": c.case_id,
+        "controller": c.controller.name,
+        "family": c.controller.family,
+        "options": dict(c.controller.options),
+        "input": c.input.name,
+        "axis": setup.axis,
+        "occupant": c.occupant.name,
+        "design_occupant": c.occupant.design_on,
+        "occupant_mass_kg": c.occupant.total_mass_kg,
+        "nominal_occupant": c.occupant.nominal,
+    }
+    if run.error is not None or run.result is None:
+        entry["error"] = run.error or "no result"
+        return entry
+    res = run.result
+    fs = 1.0 / res.sample_time_s
+    weighting, axis = setup.weighting()
+    exposure_s = daily_exposure_h * 3600.0
+    ch = res.channels
+    seat = _evaluation(ch["seat_acc"], fs, weighting, axis, exposure_s)
+    head = _evaluation(ch["head_acc"], fs, weighting, axis, exposure_s)
+    floor = _evaluation(ch["floor_acc"], fs, weighting, axis, exposure_s)
+    stroke, force = np.asarray(ch["stroke"]), np.asarray(ch["force"])
+    if run.response is not None:
+        ht, source = head_transmissibility_max(frequency_hz, run.response["head_acc"]), run.response_source
+    else:
+        ht, source = _h1_head(res), "H1 estimate from the record"
+    entry.update({
+        "weighting": weighting,
+        "seat_value": seat["aw_mps2"] / floor["aw_mps2"],
+        "seat_value_vdv": seat["vdv_mps175"] / floor["vdv_mps175"],
+        "stroke_rms_m": float(np.sqrt(np.mean(stroke ** 2))),
+        "stroke_max_m": float(np.max(np.abs(stroke))),
+        "force_rms_n": float(np.sqrt(np.mean(force ** 2))),
+        "force_max_n": float(np.max(np.abs(force))),
+        "stroke_limit_m": setup.stroke_limit_m,
+        "force_limit_n": setup.force_limit_n,
+        "limit_violations": {
+            "stroke_samples": int(np.count_nonzero(np.abs(stroke) > setup.stroke_limit_m)),
+            "force_samples": int(np.count_nonzero(np.abs(force) > setup.force_limit_n)),
+            "samples": int(stroke.size),
+        },
+        "head_transmissibility_4_6hz_max": ht,
+        "head_transmissibility_source": source,
+        "daily_exposure_h": daily_exposure_h,
+        "exposure_action_a8_mps2": EXPOSURE_ACTION_A8_MPS2,
+        "exposure_limit_a8_mps2": EXPOSURE_LIMIT_A8_MPS2,
+        "seat": seat,
+        "head": head,
+        "floor": floor,
+        "timeseries": timeseries,
+    })
+    for key, value in entry.items():
+        if isinstance(value, float) and not math.isfinite(value):
+            entry[key] = None  # JSON has no NaN
+    return entry

@@ -1,0 +1,86 @@
+"""Case expansion: controller x input x occupant, and the designs the cases share.
+
+A case is one controller on one input with one occupant.  A design is one
+controller designed on one occupant for one input; every case whose occupant
+is designed on the same occupant (``design_on``, or a Monte Carlo population
+around its base) shares it, so a controller is designed once per occupant and
+input, never once per case run.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+__all__ = [
+    "Case",
+    "Design",
+    "expand_cases",
+]
+
+
+@dataclass(frozen=True)
+class Design:
+    """One controller designed on one occupant for one input."""
+
+    key: tuple[str, str, str]
+    """``(controller, design occupant, input)`` names."""
+    controller: object
+    """The ControllerSpec."""
+    occupant: object
+    """The Occupant designed on."""
+    input: object
+    """The InputSpec designed for."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One controller run on one input with one occupant."""
+
+    case_id: str
+    """Unique, file-name safe identifier (the CSV is ``timeseries/<case_id>.csv``)."""
+    controller: object
+    """The ControllerSpec."""
+    input_index: int
+    """Position of the input in the study."""
+    input: object
+    """The InputSpec."""
+    occupant: object
+    """The Occupant run on."""
+    design_key: tuple[str, str, str]
+    """Key of the :class:`Design` it runs."""
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9.]+", "-", text).strip("-") or "x"
+
+
+def expand_cases(spec, occupants) -> tuple[list[Design], list[Case]]:
+    """Every case of a study, and the designs they need, in a fixed order.
+
+    Parameters
+    ----------
+    spec : StudySpec
+    occupants : sequence of Occupant
+        Resolved occupants (with any Monte Carlo draws).
+
+    Returns
+    -------
+    designs : list of Design
+        Unique, in first-use order.
+    cases : list of Case
+        Ordered by input, then occupant, then controller.
+    """
+    by_name = {o.name: o for o in occupants}
+    designs: dict[tuple[str, str, str], Design] = {}
+    cases = []
+    for i, inp in enumerate(spec.inputs):
+        for occ in occupants:
+            for ctrl in spec.controllers:
+                key = (ctrl.name, occ.design_on, inp.name)
+                if key not in designs:
+                    designs[key] = Design(key, ctrl, by_name[occ.design_on], inp)
+                n = len(cases)
+                cid = f"{n:04d}-{_slug(ctrl.name)}-{_slug(inp.name)}-{_slug(occ.name)}"
+                cases.append(Case(cid, ctrl, i, inp, occ, key))
+    return list(designs.values()), cases

@@ -1,0 +1,99 @@
+"""The study's floor inputs as sampled records.
+
+Each :class:`~workbench.study.schema.InputSpec` becomes a floor acceleration
+record through the generators of :mod:`workbench.iso.excitation` (ISO 7096
+classes, ISO 8608 roads through the quarter-car, sines, half-sine shocks,
+bumps and potholes) or a recorded CSV (columns ``time_s`` and
+``floor_acc_mps2``, or the column the study names).  Random inputs take the
+seed ``study seed + input index``: every controller and occupant of a study
+sees the same record of an input, and two inputs never share one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from workbench.errors import InputError
+from workbench.fileio import read_numeric_csv
+from workbench.iso.excitation import (bump_excitation, half_sine_shock, iso7096_excitation, iso8608_excitation,
+                                      pothole_excitation, sine_excitation)
+
+__all__ = [
+    "FloorRecord",
+    "floor_record",
+]
+
+
+@dataclass(frozen=True)
+class FloorRecord:
+    """A floor acceleration record for one input."""
+
+    name: str
+    """The input's label."""
+    time_s: np.ndarray
+    """Uniform sample times, s."""
+    acc_mps2: np.ndarray
+    """Floor acceleration, m/s^2."""
+    description: str
+    """What it is, with its parameters (and seed for random inputs)."""
+
+
+def floor_record(spec, index: int, *, duration_s: float, fs_hz: float, seed: int, folder: Path) -> FloorRecord:
+    """Generate (or read) the record of one input.
+
+    Parameters
+    ----------
+    spec : InputSpec
+    index : int
+        Position of the input in the study (offsets the seed).
+    duration_s : float
+        The study's duration (the input's own ``duration_s`` wins).
+    fs_hz : float
+        Sample rate of generated records, Hz.
+    seed : int
+        The study's seed.
+    folder : Path
+        Where a relative CSV path starts.
+
+    Returns
+    -------
+    FloorRecord
+
+    Raises
+    ------
+    InputError
+        Bad generator arguments, or a missing or malformed CSV.
+    """
+    v = spec.values
+    T = spec.duration_s or duration_s
+    s = seed + index
+    kind = spec.kind
+    if kind == "csv":
+        path = Path(v["path"])
+        path = path if path.is_absolute() else folder / path
+        column = v.get("column", "floor_acc_mps2")
+        data = read_numeric_csv(path, ["time_s", column])
+        return FloorRecord(spec.name, data["time_s"], spec.level * data[column],
+                           f"recorded {path} column {column}, x{spec.level:g}")
+    if kind == "iso7096":
+        ex = iso7096_excitation(v["class"], T, fs_hz, seed=s)
+    elif kind == "iso8608":
+        ex = iso8608_excitation(v["road"], v["speed_mps"], T, fs_hz, seed=s)
+    elif kind == "sine":
+        ex = sine_excitation(v["frequency_hz"], v["amplitude_mps2"], T, fs_hz)
+    elif kind == "shock":
+        ex = half_sine_shock(v["peak_mps2"], v["pulse_s"], T, fs_hz, start_s=v.get("start_s", 1.0))
+    elif kind in ("bump", "pothole"):
+        size = {"bump": "height_m", "pothole": "depth_m"}[kind]
+        make = bump_excitation if kind == "bump" else pothole_excitation
+        kwargs = {k: v[k] for k in (size, "length_m", "speed_mps", "start_s") if k in v}
+        ex = make(duration_s=T, fs_hz=fs_hz, **kwargs)
+    else:  # pragma: no cover - the schema refuses other kinds
+        raise InputError(f"input '{spec.name}': unknown kind {kind!r}")
+    seeded = f", seed {s}" if kind in ("iso7096", "iso8608") else ""
+    level = f", x{spec.level:g}" if spec.level != 1.0 else ""
+    return FloorRecord(spec.name, np.asarray(ex.time_s), spec.level * np.asarray(ex.acc_mps2),
+                       ex.description + seeded + level)

@@ -1,0 +1,334 @@
+"""Running a study: designs, then cases, mapped over a ``concurrent.futures`` executor.
+
+:func:`run_study` resolves the occupants and the seat, expands the cases
+(:mod:`workbench.study.cases`), designs every controller once per occupant and
+input, and runs the cases: in this process (``workers=1``), on local
+processes (``workers=N``) or on a Dask cluster (``scheduler=ADDRESS``:
+``dask.distributed.Client(ADDRESS).get_executor()``).  Floor records and
+Monte Carlo occupants are made in this process, so every executor runs the
+same numbers.  A design or case that fails is kept with its error; the others
+still run.  A design whose controller cannot be sent back from a worker (an
+object that does not pickle) is run with all its cases in one task instead,
+so it is still designed once.
+
+Each case returns its simulation (the channels of the report's CSV) and the
+frequency response of its sampled closed loop (floor acceleration to head,
+seat, stroke and force), from the controller's linear law, from its
+small-signal law (``small_signal_law()``, MPC), or, when it has neither,
+``None`` (the report then estimates the head transmissibility from the record).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from workbench.errors import InputError
+from workbench import plugins
+from workbench.simulation.frequency import SmallSignal, closed_loop_frequency_response
+from workbench.simulation.interface import linear_law_of
+from workbench.simulation.result import SimulationResult
+from workbench.simulation.simulator import Simulator
+from workbench.study.cases import Case, Design, expand_cases
+from workbench.study.inputs import FloorRecord, floor_record
+from workbench.study.occupants import Occupant, draw_population, resolve_occupants
+from workbench.study.setup import StudySetup, study_setup
+
+__all__ = [
+    "CaseRun",
+    "KEPT_CHANNELS",
+    "RESPONSE_CHANNELS",
+    "StudyRun",
+    "frequency_grid_hz",
+    "run_study",
+]
+
+#: Channels of a case's time series (the CSV), when the plant has them.
+KEPT_CHANNELS = ("floor_acc", "seat_acc", "head_acc", "stroke", "stroke_vel", "force", "actuator_force",
+                 "body_force")
+#: Channels of the closed-loop frequency responses kept for the report.
+RESPONSE_CHANNELS = ("head_acc", "seat_acc", "stroke", "force")
+
+
+def frequency_grid_hz(controller_rate_hz: float) -> np.ndarray:
+    """Frequencies of the Bode plots: 0.5-20 Hz (log), dense in the 4-6 Hz band."""
+    top = min(20.0, 0.45 * controller_rate_hz)
+    f = np.unique(np.concatenate([np.geomspace(0.5, top, 200), np.linspace(4.0, 6.0, 41)]))
+    return f[f <= top]
+
+
+@dataclass
+class CaseRun:
+    """What one case produced."""
+
+    case: Case
+    """The case."""
+    result: SimulationResult | None = None
+    """The simulation (channels of :data:`KEPT_CHANNELS`); ``None`` if it failed."""
+    response: dict | None = None
+    """Channel -> complex floor-to-channel response at the study's frequency grid, or ``None``."""
+    response_source: str = ""
+    """``"linear law"``, ``"small-signal law"`` or ``""`` (no linear model)."""
+    error: str | None = None
+    """Why the case failed, or ``None``."""
+    design_s: float = 0.0
+    """Time spent designing its controller (shared with the design's other cases), s."""
+    run_s: float = 0.0
+    """Time spent simulating it, s."""
+
+    # SimulationResult holds read-only mappings, which do not pickle; a case
+    # travels between processes with its result as plain fields.
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        res = state.pop("result")
+        state["_result_fields"] = None if res is None else dict(
+            time_s=np.asarray(res.time_s), channels=dict(res.channels), channel_units=dict(res.channel_units),
+            controller_name=res.controller_name, plant_description=res.plant_description,
+            sample_time_s=res.sample_time_s, path=res.path)
+        return state
+
+    def __setstate__(self, state):
+        fields_ = state.pop("_result_fields")
+        self.__dict__.update(state)
+        self.result = None if fields_ is None else SimulationResult(**fields_)
+
+
+@dataclass
+class StudyRun:
+    """Everything a study run produced, for the report."""
+
+    spec: object
+    """The StudySpec."""
+    setup: StudySetup
+    """Seat, actuator, limits and rate."""
+    occupants: list[Occupant]
+    """Every occupant, with any Monte Carlo draws."""
+    records: dict[str, FloorRecord]
+    """Input name -> floor record."""
+    cases: list[CaseRun]
+    """One per case, in case order."""
+    frequency_hz: np.ndarray
+    """Frequencies of the responses."""
+    fronts: dict[str, list] = field(default_factory=dict)
+    """Input name -> front points (``workbench control front``)."""
+    front_note: str = ""
+    """Why there is no front, when there is none."""
+    executor: str = "inline"
+    """What ran the cases."""
+
+
+def _error_text(exc: BaseException) -> str:
+    if isinstance(exc, InputError):
+        return str(exc)
+    return " ".join(f"{type(exc).__name__}: {exc}".split())
+
+
+def _design(setup: StudySetup, design: Design):
+    """Design one controller; returns (controller or None, error or None, seconds)."""
+    t0 = time.perf_counter()
+    try:
+        factory = plugins.controller_factory(design.controller.family)
+        ctrl = factory(setup.context(design.occupant, design.input), **design.controller.options)
+        return ctrl, None, time.perf_counter() - t0
+    except Exception as exc:  # a failing design fails its cases, not the study
+        return None, f"design of '{design.controller.name}' on '{design.occupant.name}' for " \
+                     f"'{design.input.name}' failed: {_error_text(exc)}", time.perf_counter() - t0
+
+
+def _response(plant, controller, setup: StudySetup, frequency_hz):
+    if linear_law_of(controller) is not None:
+        target, source = controller, "linear law"
+    elif callable(getattr(controller, "small_signal_law", None)):
+        target, source = SmallSignal(controller, controller.small_signal_law()), "small-signal law"
+    else:
+        return None, ""
+    resp = closed_loop_frequency_response(plant, target, frequency_hz, setup.settings())
+    return {k: resp[k] for k in RESPONSE_CHANNELS if k in resp}, source
+
+
+def _run_case(setup: StudySetup, case: Case, record: FloorRecord, controller, frequency_hz,
+              design_s: float = 0.0) -> CaseRun:
+    """Simulate one case (and its closed-loop response); errors are returned, not raised."""
+    out = CaseRun(case, design_s=design_s)
+    t0 = time.perf_counter()
+    try:
+        plant = setup.plant(case.occupant, case.input)
+        full = Simulator(plant, controller, setup.settings()).run(record.time_s, record.acc_mps2)
+        keep = [c for c in KEPT_CHANNELS if c in full.channels]
+        out.result = SimulationResult(full.time_s, {c: full.channels[c] for c in keep},
+                                      {c: full.channel_units[c] for c in keep},
+                                      controller_name=case.controller.name,
+                                      plant_description=f"{full.plant_description}; occupant {case.occupant.name}",
+                                      sample_time_s=full.sample_time_s, path=full.path)
+        out.response, out.response_source = _response(plant, controller, setup, frequency_hz)
+    except Exception as exc:
+        out.result, out.response = None, None
+        out.error = _error_text(exc)
+    out.run_s = time.perf_counter() - t0
+    return out
+
+
+def _design_task(setup, design):
+    return _design(setup, design)
+
+
+def _group_task(setup, design, cases, records, frequency_hz):
+    """Design once in the worker and run all the design's cases there."""
+    ctrl, error, secs = _design(setup, design)
+    if error:
+        return [CaseRun(c, error=error, design_s=secs) for c in cases]
+    return [_run_case(setup, c, records[c.input.name], ctrl, frequency_hz, secs) for c in cases]
+
+
+class _InlineExecutor(cf.Executor):
+    """Runs each task at submit time, in this process (``workers=1``)."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        future = cf.Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as exc:  # delivered through the future, as other executors do
+            future.set_exception(exc)
+        return future
+
+
+def _executor(workers: int, scheduler: str | None):
+    """(executor, closer, label)."""
+    if scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise InputError("--scheduler needs dask.distributed: pip install 'dask[distributed]'") from None
+        try:
+            client = Client(scheduler, timeout=20)
+        except Exception as exc:
+            raise InputError(f"--scheduler {scheduler}: cannot connect ({_error_text(exc)})") from None
+        return client.get_executor(pure=False), client.close, f"dask scheduler {scheduler}"
+    if workers < 1:
+        raise InputError(f"--workers must be >= 1, got {workers}")
+    if workers == 1:
+        return _InlineExecutor(), lambda: None, "inline (1 process)"
+    pool = cf.ProcessPoolExecutor(max_workers=workers)
+    return pool, lambda: pool.shutdown(wait=True), f"{workers} local processes"
+
+
+def _fronts(spec, setup, occupants) -> tuple[dict, str]:
+    if spec.front_points <= 0:
+        return {}, "the study asks for no front (front_points = 0)"
+    try:
+        front = plugins.analysis("front")
+    except InputError as exc:
+        return {}, str(exc)
+    nominal = {o.name: o for o in occupants}[occupants[0].design_on]
+    fronts, notes = {}, []
+    for inp in spec.inputs:
+        if inp.kind != "iso7096":
+            continue  # the front is a frequency-domain result for an ISO 7096 class
+        try:
+            fronts[inp.name] = [dict(p) for p in front(setup.context(nominal, inp), n_points=spec.front_points)]
+        except Exception as exc:
+            notes.append(f"{inp.name}: {_error_text(exc)}")
+    return fronts, "; ".join(notes)
+
+
+def run_study(spec, *, workers: int = 1, scheduler: str | None = None, progress: bool = True) -> StudyRun:
+    """Run every case of a study.
+
+    Parameters
+    ----------
+    spec : StudySpec
+        A loaded study (:func:`workbench.study.schema.load_study`).
+    workers : int
+        Local worker processes (1: this process).
+    scheduler : str, optional
+        Address of a Dask distributed scheduler; overrides ``workers``.
+    progress : bool
+        Show a progress bar on stderr.
+
+    Returns
+    -------
+    StudyRun
+
+    Raises
+    ------
+    InputError
+        A bad occupant, seat, rig, input or controller name (before anything
+        runs); failures of single designs or cases are kept in their
+        :class:`CaseRun` instead.
+    """
+    from tqdm import tqdm
+
+    known = set(plugins.controller_names())
+    for c in spec.controllers:
+        if c.family not in known:
+            raise InputError(f"{spec.path}: controller '{c.name}': unknown controller family '{c.family}' "
+                             f"(installed: {', '.join(sorted(known)) or 'none'})")
+    setup = study_setup(spec)
+    occupants = resolve_occupants(spec.occupants, spec.axis, spec.folder, spec.path)
+    if spec.monte_carlo is not None:
+        base = {o.name: o for o in occupants}[spec.monte_carlo.base]
+        occupants = occupants + draw_population(base, spec.monte_carlo)
+    floor_fs = spec.floor_rate_hz
+    records = {inp.name: floor_record(inp, i, duration_s=spec.duration_s, fs_hz=floor_fs, seed=spec.seed,
+                                      folder=spec.folder) for i, inp in enumerate(spec.inputs)}
+    designs, cases = expand_cases(spec, occupants)
+    freq = frequency_grid_hz(setup.controller_rate_hz)
+
+    executor, close, label = _executor(workers, scheduler)
+    bar = tqdm(total=len(designs) + len(cases), desc=f"{spec.name}: designs", unit="task", file=sys.stderr,
+               disable=not progress, dynamic_ncols=True)
+    runs: dict[str, CaseRun] = {}
+    try:
+        # 1. designs, once each
+        futures = {executor.submit(_design_task, setup, d): d for d in designs}
+        designed: dict[tuple, tuple] = {}
+        unshippable: list[Design] = []
+        for fut in cf.as_completed(futures):
+            d = futures[fut]
+            try:
+                designed[d.key] = fut.result()
+            except Exception:  # the controller did not survive the trip back (does not pickle)
+                unshippable.append(d)
+            bar.update(1)
+        bar.set_description(f"{spec.name}: cases")
+        # 2. cases
+        case_futures = {}
+        by_key: dict[tuple, list[Case]] = {}
+        for c in cases:
+            by_key.setdefault(c.design_key, []).append(c)
+        for d in unshippable:
+            group = by_key[d.key]
+            fut = executor.submit(_group_task, setup, d, group, {c.input.name: records[c.input.name] for c in group},
+                                  freq)
+            case_futures[fut] = group
+        for c in cases:
+            if c.design_key not in designed:
+                continue
+            ctrl, error, secs = designed[c.design_key]
+            if error:
+                runs[c.case_id] = CaseRun(c, error=error, design_s=secs)
+                bar.update(1)
+                continue
+            fut = executor.submit(_run_case, setup, c, records[c.input.name], ctrl, freq, secs)
+            case_futures[fut] = [c]
+        for fut in cf.as_completed(case_futures):
+            group = case_futures[fut]
+            try:
+                result = fut.result()
+                results = result if isinstance(result, list) else [result]
+            except Exception as exc:  # the worker itself failed (killed, unpicklable result)
+                results = [CaseRun(c, error=f"worker failed: {_error_text(exc)}") for c in group]
+            for r in results:
+                runs[r.case.case_id] = r
+            bar.update(len(group))
+    finally:
+        bar.close()
+        close()
+    fronts, note = _fronts(spec, setup, occupants)
+    return StudyRun(spec=spec, setup=setup, occupants=occupants, records=records,
+                    cases=[runs[c.case_id] for c in cases], frequency_hz=freq, fronts=fronts, front_note=note,
+                    executor=label)

@@ -1,0 +1,466 @@
+"""The study file: a TOML description of one design study, and its loader.
+
+A study names the occupants, the seat (or a rig description), the inputs, the
+controllers with their design settings, the simulation length and the seed.
+Every table and key is checked: an unknown key or a value of the wrong type is
+an :class:`~workbench.errors.InputError` naming the file and the key.  The
+format, with every key, is in ``docs/studies.md``; the shipped studies are in
+``studies/``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from workbench.errors import InputError
+from workbench.fileio import read_text
+
+__all__ = [
+    "INPUT_KINDS",
+    "ControllerSpec",
+    "InputSpec",
+    "MonteCarloSpec",
+    "OccupantSpec",
+    "SeatSpec",
+    "StudySpec",
+    "load_study",
+    "parse_study",
+]
+
+#: Input kinds and the keys each takes (besides ``name``, ``kind``, ``design_class``, ``level``).
+INPUT_KINDS: dict[str, tuple[str, ...]] = {
+    "iso7096": ("class",),
+    "iso8608": ("road", "speed_mps"),
+    "sine": ("frequency_hz", "amplitude_mps2"),
+    "shock": ("peak_mps2", "pulse_s", "start_s"),
+    "bump": ("height_m", "length_m", "speed_mps", "start_s"),
+    "pothole": ("depth_m", "length_m", "speed_mps", "start_s"),
+    "csv": ("path", "column"),
+}
+_INPUT_COMMON = ("name", "kind", "design_class", "level", "duration_s")
+_INPUT_REQUIRED = {"iso7096": ("class",), "iso8608": ("road", "speed_mps"),
+                   "sine": ("frequency_hz", "amplitude_mps2"), "shock": ("peak_mps2", "pulse_s"),
+                   "bump": (), "pothole": (), "csv": ("path",)}
+_STRING_INPUT_KEYS = ("class", "road", "path", "column", "design_class", "name", "kind")
+
+_ACTUATOR_MODELS = ("ideal", "first_order", "delayed")
+
+
+@dataclass(frozen=True)
+class OccupantSpec:
+    """One occupant of the study."""
+
+    name: str
+    """Label used in the cases and the report."""
+    parameters: str = "default"
+    """``"default"`` (the project's fit), ``"paper"`` (Table 3), ``"wan_schimmels"``
+    (the 4-DOF comparison model) or a parameter file (relative to the study file)."""
+    design_on: str | None = None
+    """Name of the occupant the controllers are designed on; ``None``: this one."""
+
+
+@dataclass(frozen=True)
+class MonteCarloSpec:
+    """An occupant population drawn around one occupant (see :mod:`workbench.study.occupants`)."""
+
+    base: str
+    """Name of the occupant the population is drawn around (and designed on)."""
+    count: int = 200
+    """Number of occupants drawn."""
+    mass_range_kg: tuple[float, float] = (50.0, 100.0)
+    """Total body mass, drawn uniformly in this range, kg."""
+    scatter: float = 0.1
+    """Log-normal standard deviation of the factor on every stiffness and damping (0: none)."""
+    seed: int = 0
+    """Seed of the draws."""
+
+
+@dataclass(frozen=True)
+class SeatSpec:
+    """The seat, actuator and limits, or a rig description that names them."""
+
+    rig: str | None = None
+    """A rig description (``data/rigs``); its seat, actuator and controller rate are used."""
+    seat: dict = field(default_factory=dict)
+    """Seat parameters (``ms``, ``ks``, ``cs``, ``stroke_limit_m``); missing ones take the defaults."""
+    actuator: dict = field(default_factory=lambda: {"model": "ideal"})
+    """Actuator: ``model`` (ideal, first_order, delayed) and its ``bandwidth_hz``, ``delay_s``, ``pade_order``."""
+    force_limit_n: float = 1000.0
+    """Actuator force limit, N."""
+    stroke_limit_m: float | None = None
+    """Stroke limit, m; ``None`` takes the seat's own."""
+
+
+@dataclass(frozen=True)
+class InputSpec:
+    """One floor input."""
+
+    name: str
+    """Label used in the cases and the report."""
+    kind: str
+    """One of :data:`INPUT_KINDS`."""
+    values: dict
+    """The kind's own keys (e.g. ``class`` for ``iso7096``)."""
+    design_class: str
+    """ISO 7096 class the controllers are designed for on this input (its own class for ``iso7096``)."""
+    level: float = 1.0
+    """Scale on the input's acceleration (and on the design class's PSD)."""
+    duration_s: float | None = None
+    """Length of this input's record, s; ``None`` takes the study's."""
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """One controller of the study: a registered family and its design options."""
+
+    name: str
+    """Label used in the cases and the report (unique)."""
+    family: str
+    """Entry-point name of the controller family (``passive``, ``lqr``, ...)."""
+    options: dict = field(default_factory=dict)
+    """Design options passed to the family's factory."""
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """A whole study file, validated."""
+
+    name: str
+    """The study's name; a report folder belongs to one study."""
+    path: str
+    """The study file."""
+    text: str
+    """The study file's text (recorded in the report)."""
+    sha256: str
+    """SHA-256 of the study file's bytes."""
+    title: str = ""
+    """One-line title for the report."""
+    description: str = ""
+    """What the study shows."""
+    axis: str = "vertical"
+    """``"vertical"`` (Wk, z) or ``"fore-aft"`` (Wd, x)."""
+    duration_s: float = 60.0
+    """Simulation length, s."""
+    seed: int = 1
+    """Seed of every random input."""
+    controller_rate_hz: float = 500.0
+    """Controller and simulation rate, Hz (a rig's own rate wins)."""
+    floor_rate_hz: float = 250.0
+    """Sample rate of the generated floor signals, Hz (the controller rate must be a multiple)."""
+    daily_exposure_h: float = 8.0
+    """Daily exposure duration for A(8) and the daily VDV, h."""
+    front_points: int = 12
+    """Points of the limit-of-linear-control front per input (0: no front)."""
+    occupants: tuple[OccupantSpec, ...] = (OccupantSpec("fitted"),)
+    """The occupants."""
+    monte_carlo: MonteCarloSpec | None = None
+    """An occupant population, or ``None``."""
+    seat: SeatSpec = field(default_factory=SeatSpec)
+    """Seat, actuator and limits."""
+    inputs: tuple[InputSpec, ...] = ()
+    """The floor inputs."""
+    controllers: tuple[ControllerSpec, ...] = ()
+    """The controllers (after expanding sweeps)."""
+
+    @property
+    def folder(self) -> Path:
+        """Folder of the study file (relative paths in it start here)."""
+        return Path(self.path).resolve().parent
+
+
+# ---------------------------------------------------------------------------
+# checked access to TOML tables
+# ---------------------------------------------------------------------------
+
+class _Table:
+    """A TOML table whose keys are taken one by one and whose leftovers are errors."""
+
+    def __init__(self, path: Path, where: str, raw: Any):
+        self.path, self.where = path, where
+        if not isinstance(raw, dict):
+            raise InputError(f"{path}: '{where}' must be a table")
+        self.raw = dict(raw)
+        self.taken: set[str] = set()
+
+    def _fail(self, key: str, what: str) -> InputError:
+        return InputError(f"{self.path}: [{self.where}] '{key}' {what}")
+
+    def has(self, key: str) -> bool:
+        return key in self.raw
+
+    def string(self, key: str, default: str | None = None, *, required: bool = False) -> str | None:
+        self.taken.add(key)
+        if key not in self.raw:
+            if required:
+                raise self._fail(key, "is missing")
+            return default
+        value = self.raw[key]
+        if not isinstance(value, str) or not value.strip():
+            raise self._fail(key, f"must be a non-empty string, got {value!r}")
+        return value
+
+    def number(self, key: str, default: float | None = None, *, required: bool = False,
+               allow_zero: bool = False, signed: bool = False) -> float | None:
+        self.taken.add(key)
+        if key not in self.raw:
+            if required:
+                raise self._fail(key, "is missing")
+            return default
+        value = self.raw[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise self._fail(key, f"must be a finite number, got {value!r}")
+        if not signed and (value < 0 or (value == 0 and not allow_zero)):
+            raise self._fail(key, f"must be {'non-negative' if allow_zero else 'positive'}, got {value!r}")
+        return float(value)
+
+    def integer(self, key: str, default: int, *, minimum: int = 0) -> int:
+        self.taken.add(key)
+        if key not in self.raw:
+            return default
+        value = self.raw[key]
+        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+            raise self._fail(key, f"must be an integer >= {minimum}, got {value!r}")
+        return int(value)
+
+    def table(self, key: str) -> dict:
+        self.taken.add(key)
+        value = self.raw.get(key, {})
+        if not isinstance(value, dict):
+            raise self._fail(key, f"must be a table, got {value!r}")
+        return dict(value)
+
+    def tables(self, key: str) -> list:
+        self.taken.add(key)
+        value = self.raw.get(key, [])
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            raise InputError(f"{self.path}: '{key}' must be an array of tables ([[{key}]])")
+        return value
+
+    def done(self, expected: tuple[str, ...] | None = None) -> None:
+        """Raise for the first key nobody took."""
+        extra = [k for k in self.raw if k not in self.taken]
+        if extra:
+            known = ", ".join(expected if expected is not None else sorted(self.taken))
+            raise InputError(f"{self.path}: [{self.where}] unknown key '{extra[0]}' (expected: {known})")
+
+
+def _occupants(path: Path, raw: list) -> tuple[OccupantSpec, ...]:
+    out = []
+    for i, item in enumerate(raw):
+        t = _Table(path, f"occupants #{i + 1}", item)
+        name = t.string("name", required=True)
+        spec = OccupantSpec(name=name, parameters=t.string("parameters", "default"),
+                            design_on=t.string("design_on"))
+        t.done(("name", "parameters", "design_on"))
+        out.append(spec)
+    return tuple(out) or (OccupantSpec("fitted"),)
+
+
+def _monte_carlo(path: Path, raw: dict | None, occupants) -> MonteCarloSpec | None:
+    if raw is None:
+        return None
+    t = _Table(path, "monte_carlo", raw)
+    base = t.string("base", occupants[0].name)
+    count = t.integer("count", 200, minimum=1)
+    t.taken.add("mass_range_kg")
+    rng = raw.get("mass_range_kg", [50.0, 100.0])
+    if (not isinstance(rng, list) or len(rng) != 2 or any(isinstance(v, bool) or not isinstance(v, (int, float))
+                                                        for v in rng) or not 0 < rng[0] <= rng[1]):
+        raise InputError(f"{path}: [monte_carlo] 'mass_range_kg' must be [low, high] with 0 < low <= high, "
+                         f"got {rng!r}")
+    spec = MonteCarloSpec(base=base, count=count, mass_range_kg=(float(rng[0]), float(rng[1])),
+                          scatter=t.number("scatter", 0.1, allow_zero=True), seed=t.integer("seed", 0))
+    t.done(("base", "count", "mass_range_kg", "scatter", "seed"))
+    if base not in {o.name for o in occupants}:
+        raise InputError(f"{path}: [monte_carlo] 'base' names no occupant: {base!r}")
+    return spec
+
+
+def _seat(path: Path, raw: dict | None) -> SeatSpec:
+    t = _Table(path, "seat", raw or {})
+    rig = t.string("rig")
+    force = t.number("force_limit_n", 1000.0)
+    stroke = t.number("stroke_limit_m")
+    seat_values = {}
+    for key in ("ms", "ks", "cs"):
+        if t.has(key):
+            seat_values[key] = t.number(key)
+    if stroke is not None:
+        seat_values["stroke_limit_m"] = stroke
+    actuator = t.table("actuator") or {"model": "ideal"}
+    model = actuator.get("model", "ideal")
+    if model not in _ACTUATOR_MODELS:
+        raise InputError(f"{path}: [seat.actuator] 'model' must be one of {', '.join(_ACTUATOR_MODELS)}, "
+                         f"got {model!r}")
+    a = _Table(path, "seat.actuator", actuator)
+    a.string("model")
+    allowed = {"ideal": (), "first_order": ("bandwidth_hz",), "delayed": ("bandwidth_hz", "delay_s", "pade_order")}
+    for key in allowed[model]:
+        if key == "pade_order":
+            a.integer(key, 3, minimum=1)
+        else:
+            a.number(key, allow_zero=key == "delay_s")
+    a.done(("model",) + allowed[model])
+    t.done(("rig", "force_limit_n", "stroke_limit_m", "ms", "ks", "cs", "actuator"))
+    if rig is not None and seat_values.keys() - {"stroke_limit_m"}:
+        raise InputError(f"{path}: [seat] give either 'rig' or the seat parameters, not both")
+    if rig is not None and "actuator" in (raw or {}):
+        raise InputError(f"{path}: [seat] give either 'rig' or an actuator, not both (the rig names its actuator)")
+    return SeatSpec(rig=rig, seat=seat_values, actuator=dict(actuator), force_limit_n=force, stroke_limit_m=stroke)
+
+
+def _inputs(path: Path, raw: list) -> tuple[InputSpec, ...]:
+    out = []
+    for i, item in enumerate(raw):
+        where = f"inputs #{i + 1}"
+        t = _Table(path, where, item)
+        kind = t.string("kind", required=True)
+        if kind not in INPUT_KINDS:
+            raise InputError(f"{path}: [{where}] 'kind' must be one of {', '.join(INPUT_KINDS)}, got {kind!r}")
+        values = {}
+        for key in INPUT_KINDS[kind]:
+            if key in _STRING_INPUT_KEYS:
+                v = t.string(key, required=key in _INPUT_REQUIRED[kind])
+            else:
+                v = t.number(key, required=key in _INPUT_REQUIRED[kind],
+                             signed=key == "peak_mps2", allow_zero=key == "start_s")
+            if v is not None:
+                values[key] = v
+        default_name = values.get("class") if kind == "iso7096" else f"{kind}-{i + 1}"
+        name = t.string("name", default_name)
+        design = t.string("design_class", values.get("class", "EM1") if kind == "iso7096" else "EM1")
+        spec = InputSpec(name=name, kind=kind, values=values, design_class=design.strip().upper(),
+                         level=t.number("level", 1.0), duration_s=t.number("duration_s"))
+        t.done(_INPUT_COMMON + INPUT_KINDS[kind])
+        if kind == "iso7096":
+            values["class"] = values["class"].strip().upper()
+        out.append(spec)
+    return tuple(out)
+
+
+def _controllers(path: Path, raw: list) -> tuple[ControllerSpec, ...]:
+    out = []
+    for i, item in enumerate(raw):
+        where = f"controllers #{i + 1}"
+        t = _Table(path, where, item)
+        family = t.string("family", t.raw.get("name") if isinstance(t.raw.get("name"), str) else None)
+        if family is None:
+            raise InputError(f"{path}: [{where}] 'family' is missing")
+        name = t.string("name", family)
+        options = t.table("options")
+        sweep = t.table("sweep")
+        t.done(("name", "family", "options", "sweep"))
+        if not sweep:
+            out.append(ControllerSpec(name, family, options))
+            continue
+        if len(sweep) != 1:
+            raise InputError(f"{path}: [{where}.sweep] sweeps one option, got {', '.join(sweep)}")
+        (key, values), = sweep.items()
+        if not isinstance(values, list) or not values:
+            raise InputError(f"{path}: [{where}.sweep] '{key}' must be a non-empty array of values")
+        for v in values:
+            out.append(ControllerSpec(f"{name}[{key}={v:g}]" if isinstance(v, (int, float)) else f"{name}[{key}={v}]",
+                                      family, {**options, key: v}))
+    names = [c.name for c in out]
+    dup = [n for n in names if names.count(n) > 1]
+    if dup:
+        raise InputError(f"{path}: controller name '{dup[0]}' is used twice")
+    return tuple(out)
+
+
+_TOP_KEYS = ("study", "occupants", "monte_carlo", "seat", "inputs", "controllers")
+_STUDY_KEYS = ("name", "title", "description", "axis", "duration_s", "seed", "controller_rate_hz",
+               "floor_rate_hz", "daily_exposure_h", "front_points")
+
+
+def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
+    """Validate the TOML text of a study file.
+
+    Parameters
+    ----------
+    text : str
+        The file's text.
+    path : path-like
+        Where it came from (for messages, and relative paths in it).
+
+    Returns
+    -------
+    StudySpec
+
+    Raises
+    ------
+    InputError
+        Bad TOML, an unknown table or key, a value of the wrong type, a
+        missing required key, a reference to an occupant that does not exist.
+    """
+    path = Path(path)
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: not valid TOML ({exc})") from None
+    top = _Table(path, "top level", doc)
+    study = _Table(path, "study", top.table("study"))
+    name = study.string("name", path.stem)
+    axis = study.string("axis", "vertical")
+    if axis not in ("vertical", "fore-aft"):
+        raise InputError(f"{path}: [study] 'axis' must be 'vertical' or 'fore-aft', got {axis!r}")
+    common = dict(
+        title=study.string("title", "") or "", description=study.string("description", "") or "", axis=axis,
+        duration_s=study.number("duration_s", 60.0), seed=study.integer("seed", 1),
+        controller_rate_hz=study.number("controller_rate_hz", 500.0),
+        floor_rate_hz=study.number("floor_rate_hz", 250.0),
+        daily_exposure_h=study.number("daily_exposure_h", 8.0),
+        front_points=study.integer("front_points", 12),
+    )
+    study.done(_STUDY_KEYS)
+    occupants = _occupants(path, top.tables("occupants"))
+    names = [o.name for o in occupants]
+    for o in occupants:
+        if names.count(o.name) > 1:
+            raise InputError(f"{path}: occupant name '{o.name}' is used twice")
+        if o.design_on is not None and o.design_on not in names:
+            raise InputError(f"{path}: occupant '{o.name}': 'design_on' names no occupant: {o.design_on!r}")
+    top.taken.add("monte_carlo")
+    mc = _monte_carlo(path, doc.get("monte_carlo"), occupants)
+    top.taken.add("seat")
+    seat = _seat(path, doc.get("seat"))
+    inputs = _inputs(path, top.tables("inputs"))
+    controllers = _controllers(path, top.tables("controllers"))
+    top.done(_TOP_KEYS)
+    if not inputs:
+        raise InputError(f"{path}: no [[inputs]]")
+    if not controllers:
+        raise InputError(f"{path}: no [[controllers]]")
+    input_names = [i.name for i in inputs]
+    dup = [n for n in input_names if input_names.count(n) > 1]
+    if dup:
+        raise InputError(f"{path}: input name '{dup[0]}' is used twice")
+    return StudySpec(name=name, path=str(path), text=text, sha256=hashlib.sha256(text.encode()).hexdigest(),
+                     occupants=occupants, monte_carlo=mc, seat=seat, inputs=inputs, controllers=controllers,
+                     **common)
+
+
+def load_study(path: str | os.PathLike) -> StudySpec:
+    """Read and validate a study file.
+
+    Parameters
+    ----------
+    path : path-like
+        A TOML study file.
+
+    Returns
+    -------
+    StudySpec
+
+    Raises
+    ------
+    InputError
+        A missing or unreadable file, or anything :func:`parse_study` refuses.
+    """
+    return parse_study(read_text(path), path)
