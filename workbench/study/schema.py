@@ -332,14 +332,14 @@ def _inputs(path: Path, raw: list) -> tuple[InputSpec, ...]:
                              signed=key == "peak_mps2", allow_zero=key == "start_s")
             if v is not None:
                 values[key] = v
+        if kind == "iso7096":
+            values["class"] = values["class"].strip().upper()
         default_name = values.get("class") if kind == "iso7096" else f"{kind}-{i + 1}"
         name = t.string("name", default_name)
         design = t.string("design_class", values.get("class", "EM1") if kind == "iso7096" else "EM1")
         spec = InputSpec(name=name, kind=kind, values=values, design_class=design.strip().upper(),
                          level=t.number("level", 1.0), duration_s=t.number("duration_s"))
         t.done(_INPUT_COMMON + INPUT_KINDS[kind])
-        if kind == "iso7096":
-            values["class"] = values["class"].strip().upper()
         out.append(spec)
     return tuple(out)
 

@@ -1,0 +1,95 @@
+"""Stand-in controller families for the study tests, registered by monkeypatching the plugins.
+
+The real families (skyhook, LQR, ...) come from the controllers helper; these
+are built from controllers.StateFeedback so the studies can be tested now:
+``damper`` adds a sampled damper on the stroke velocity (u = -c v), a linear
+law the simulator runs on its fast path.
+"""
+
+from __future__ import annotations
+
+import textwrap
+
+import numpy as np
+
+from controllers import StateFeedback, design_passive
+from workbench.errors import InputError
+
+CALLS: list = []
+
+
+def design_damper(context, **options):
+    """u = -c stroke_vel at the context's rate; option ``c_ns_per_m`` (default 300)."""
+    unknown = set(options) - {"c_ns_per_m", "fail_on"}
+    if unknown:
+        raise InputError(f"controller 'damper': unknown option {sorted(unknown)[0]}")
+    CALLS.append((context.input_name, float(context.human.m1)))
+    if options.get("fail_on") == context.input_name:
+        raise InputError(f"damper: refusing to design for {context.input_name} (test)")
+    return StateFeedback([options.get("c_ns_per_m", 300.0)], ("stroke_vel",), 1.0 / context.controller_rate_hz,
+                         name="damper")
+
+
+class _NanController(StateFeedback):
+    def step(self, measurement):
+        return float("nan")
+
+
+def design_nan(context, **options):
+    """A controller whose step returns NaN (the case must fail, the others not)."""
+    return _NanController([0.0], ("stroke_vel",), 1.0 / context.controller_rate_hz)
+
+
+FACTORIES = {"passive": design_passive, "damper": design_damper, "nan": design_nan}
+
+
+def install(monkeypatch, front=None):
+    """Register the fake families (and optionally a fake front) in workbench.plugins."""
+    import workbench.plugins as plugins
+
+    def factory(name):
+        if name not in FACTORIES:
+            raise InputError(f"unknown controller '{name}' (known: {', '.join(sorted(FACTORIES))})")
+        return FACTORIES[name]
+
+    monkeypatch.setattr(plugins, "controller_factory", factory)
+    monkeypatch.setattr(plugins, "controller_names", lambda: sorted(FACTORIES))
+    if front is not None:
+        real = plugins.analysis
+
+        def analysis(name):
+            return front if name == "front" else real(name)
+
+        monkeypatch.setattr(plugins, "analysis", analysis)
+    CALLS.clear()
+
+
+def write_study(path, *, extra: str = "", controllers=("passive", "damper"), inputs=None, occupants=None,
+                duration_s: float = 4.0, name: str = "tiny") -> str:
+    """A small study file: short records, the fitted occupant, EM1 (and optionally more)."""
+    inputs = inputs or ['kind = "iso7096"\nclass = "EM1"']
+    occupants = occupants or ['name = "fitted"\nparameters = "default"']
+    text = textwrap.dedent(f"""\
+        [study]
+        name = "{name}"
+        duration_s = {duration_s}
+        seed = 3
+        controller_rate_hz = 500.0
+        floor_rate_hz = 250.0
+        front_points = 5
+        """) + extra
+    for o in occupants:
+        text += f"\n[[occupants]]\n{o}\n"
+    for i in inputs:
+        text += f"\n[[inputs]]\n{i}\n"
+    for c in controllers:
+        text += f'\n[[controllers]]\nname = "{c}"\n'
+    path.write_text(text)
+    return text
+
+
+def fake_front(context, n_points=5):
+    """A made-up front (monotone points) to exercise the report's front path."""
+    s = np.linspace(0.002, 0.02, n_points)
+    return [{"stroke_rms_m": float(x), "head_aw_mps2": float(0.2 + 0.001 / x), "seat_value": 0.5,
+             "force_rms_n": 100.0} for x in s]

@@ -1,0 +1,129 @@
+"""A small study end to end: every reported number against an independent recomputation.
+
+* SEAT and aw from each case's CSV with the ISO module (ISO 10326-1 SEAT via
+  seat_effective_amplitude_transmissibility, a path the report does not use);
+* the passive head transmissibility against python-control's frequency
+  response of the continuous plant (the sampled loop's triangle hold of the
+  floor costs sinc^2(f T) - 1 ~ -5e-4 at 6 Hz and 500 Hz);
+* the sampled damper u = -c v against the continuous seat with cs + c (the
+  zero-order hold's half-period lag: ~1 % here);
+* the numbers in index.html against metrics.json.
+"""
+
+from __future__ import annotations
+
+import json
+from html.parser import HTMLParser
+
+import numpy as np
+import pytest
+
+import study_fakes
+from workbench.iso import evaluate_acceleration, seat_effective_amplitude_transmissibility
+from workbench.report import format_number, write_report
+from workbench.seat.design_context import DesignContext
+from workbench.seat.suspension import VerticalSeatParameters
+from workbench.simulation.result import SimulationResult
+from workbench.study import load_study, run_study
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("study")
+    with pytest.MonkeyPatch.context() as mp:
+        study_fakes.install(mp, front=study_fakes.fake_front)
+        study_fakes.write_study(folder / "s.toml", inputs=['kind = "iso7096"\nclass = "EM1"',
+                                                            'kind = "bump"\nduration_s = 3.0'],
+                                occupants=['name = "fitted"', 'name = "paper"\nparameters = "paper"\ndesign_on = "fitted"'])
+        run = run_study(load_study(folder / "s.toml"), progress=False)
+        calls = list(study_fakes.CALLS)
+        metrics, paths = write_report(run, folder / "out")
+    return folder / "out", metrics, paths, run, calls
+
+
+def test_every_case_ran_and_designs_were_shared(report):
+    out, metrics, _, run, calls = report
+    assert [("error" in c) for c in metrics["cases"]] == [False] * 8
+    # damper designed once per input on 'fitted' (not once per case: 4 damper cases)
+    assert len(calls) == 2
+    assert set(metrics) == {"study", "cases", "fronts", "provenance"}
+    assert list(metrics["fronts"]) == ["EM1"]      # fronts only for ISO 7096 inputs
+    assert metrics["provenance"]["seed"] == 3
+    assert metrics["provenance"]["parameter_sets"][0]["sha256"]
+
+
+def test_seat_and_aw_recomputed_from_csv(report):
+    out, metrics, *_ = report
+    for case in metrics["cases"]:
+        res = SimulationResult.from_csv(out / case["timeseries"])
+        assert res.column_names[:6] == ("time_s", "floor_acc_mps2", "seat_acc_mps2", "head_acc_mps2",
+                                        "stroke_m", "stroke_vel_mps")
+        fs = 1.0 / res.sample_time_s
+        seat = seat_effective_amplitude_transmissibility(res.channel("seat_acc"), res.channel("floor_acc"), fs, "Wk")
+        assert seat.seat_rms == pytest.approx(case["seat_value"], rel=1e-12)
+        assert seat.seat_vdv == pytest.approx(case["seat_value_vdv"], rel=1e-12)
+        head = evaluate_acceleration(res.channel("head_acc"), fs, "Wk", "z", exposure_duration_s=8 * 3600)
+        assert head.aw_mps2 == pytest.approx(case["head"]["aw_mps2"], rel=1e-12)
+        assert head.a8_mps2 == pytest.approx(case["head"]["a8_mps2"], rel=1e-12)
+        assert np.sqrt(np.mean(res.channel("stroke") ** 2)) == pytest.approx(case["stroke_rms_m"], rel=1e-12)
+        assert np.max(np.abs(res.channel("force"))) == pytest.approx(case["force_max_n"], rel=1e-12, abs=1e-12)
+
+
+def _continuous_head_max(seat, human="default"):
+    f = np.linspace(4.0, 6.0, 41)
+    plant = DesignContext(human=human, seat=seat).plant()
+    h = plant(2j * np.pi * f)[list(plant.output_labels).index("head_acc"), 0]
+    return float(np.max(np.abs(h)))
+
+
+def test_head_transmissibility_against_continuous_plant(report):
+    _, metrics, *_ = report
+    by = {(c["controller"], c["input"], c["occupant"]): c for c in metrics["cases"]}
+    passive = by[("passive", "EM1", "fitted")]["head_transmissibility_4_6hz_max"]
+    assert passive == pytest.approx(_continuous_head_max(VerticalSeatParameters()), rel=1e-3)
+    assert by[("passive", "EM1", "paper")]["head_transmissibility_4_6hz_max"] == pytest.approx(
+        _continuous_head_max(VerticalSeatParameters(), "paper"), rel=1e-3)
+    seat = VerticalSeatParameters()
+    damped = _continuous_head_max(seat.replace(cs=seat.cs + 300.0))
+    assert by[("damper", "EM1", "fitted")]["head_transmissibility_4_6hz_max"] == pytest.approx(damped, rel=2e-2)
+
+
+class _Cells(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.cells, self._open, self.imgs = [], None, 0
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "img":
+            self.imgs += 1
+            assert a["src"].startswith("data:image/png;base64,")
+        if tag == "td" and "data-key" in a:
+            self._open = [a, ""]
+
+    def handle_data(self, data):
+        if self._open is not None:
+            self._open[1] += data
+
+    def handle_endtag(self, tag):
+        if tag == "td" and self._open is not None:
+            self.cells.append(tuple(self._open))
+            self._open = None
+
+
+def test_html_numbers_equal_metrics_json(report):
+    out, metrics, paths, *_ = report
+    on_disk = json.loads((out / "metrics.json").read_text())
+    assert on_disk["cases"] == metrics["cases"]
+    parser = _Cells()
+    parser.feed((out / "index.html").read_text())
+    by_id = {c["case_id"]: c for c in on_disk["cases"]}
+    assert len(parser.cells) >= 8 * (10 + 15)
+    for attrs, text in parser.cells:
+        value = by_id[attrs["data-case"]]
+        for part in attrs["data-key"].split("."):
+            value = value[part]
+        assert json.loads(attrs["data-value"]) == value
+        assert text == format_number(value, float(attrs["data-scale"]))
+    figures = [p for p in paths if p.suffix == ".png"]
+    assert parser.imgs == len(figures) >= 5

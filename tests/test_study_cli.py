@@ -1,0 +1,121 @@
+"""``workbench study``: bad input gives exit 2 and one line, nothing written; failures of single cases do not stop a study."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import study_fakes
+from workbench.cli.main import main
+from workbench.study import resolve_study_path
+
+
+@pytest.fixture
+def fakes(monkeypatch):
+    study_fakes.install(monkeypatch)
+
+
+def _run(capsys, *argv):
+    status = main(["study", "run", *map(str, argv), "--workers", "1", "--no-progress"])
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def _assert_refused(status, err, *words):
+    assert status == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), err
+    for w in words:
+        assert w in lines[0]
+
+
+def test_unknown_key(tmp_path, capsys, fakes):
+    study_fakes.write_study(tmp_path / "s.toml", extra="gravity = 9.81\n")
+    status, _, err = _run(capsys, tmp_path / "s.toml", "--out", tmp_path / "out")
+    _assert_refused(status, err, "s.toml", "unknown key 'gravity'")
+    assert not (tmp_path / "out").exists()
+
+
+def test_missing_parameter_file(tmp_path, capsys, fakes):
+    study_fakes.write_study(tmp_path / "s.toml", occupants=['name = "me"\nparameters = "no_such_fit.toml"'])
+    status, _, err = _run(capsys, tmp_path / "s.toml", "--out", tmp_path / "out")
+    _assert_refused(status, err, "occupant 'me'", "no_such_fit.toml", "not found")
+    assert not (tmp_path / "out").exists()
+
+
+def test_unknown_controller(tmp_path, capsys, fakes):
+    study_fakes.write_study(tmp_path / "s.toml", controllers=("passive", "warp-drive"))
+    status, _, err = _run(capsys, tmp_path / "s.toml", "--out", tmp_path / "out")
+    _assert_refused(status, err, "warp-drive", "damper")
+    assert not (tmp_path / "out").exists()
+
+
+def test_unknown_controller_without_fakes_names_installed(tmp_path, capsys):
+    study_fakes.write_study(tmp_path / "s.toml", controllers=("no-such-family",))
+    status, _, err = _run(capsys, tmp_path / "s.toml", "--out", tmp_path / "out")
+    _assert_refused(status, err, "no-such-family", "passive")
+
+
+def test_other_studys_report_is_refused_then_replaced_with_force(tmp_path, capsys, fakes):
+    out = tmp_path / "out"
+    study_fakes.write_study(tmp_path / "a.toml", name="first", inputs=['kind = "iso7096"\nclass = "EM1"',
+                                                                       'kind = "bump"\nduration_s = 3.0'],
+                            controllers=("passive",))
+    assert _run(capsys, tmp_path / "a.toml", "--out", out)[0] == 0
+    before = sorted(p.relative_to(out) for p in out.rglob("*"))
+    old_csvs = sorted((out / "timeseries").iterdir())
+    assert len(old_csvs) == 2
+    study_fakes.write_study(tmp_path / "b.toml", name="second", controllers=("passive",))
+    status, _, err = _run(capsys, tmp_path / "b.toml", "--out", out)
+    _assert_refused(status, err, "study 'first'", "--force")
+    assert sorted(p.relative_to(out) for p in out.rglob("*")) == before
+    # with --force: the old report is replaced wholly (its bump CSV and figures go)
+    status = main(["study", "run", str(tmp_path / "b.toml"), "--out", str(out), "--workers", "1",
+                   "--no-progress", "--force"])
+    assert status == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["study"]["name"] == "second"
+    on_disk = sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file())
+    assert on_disk == sorted(metrics["provenance"]["report_files"])
+    assert not any("bump" in f for f in on_disk)
+    # the same study again needs no --force
+    assert _run(capsys, tmp_path / "b.toml", "--out", out)[0] == 0
+
+
+def test_folder_with_other_files_is_refused(tmp_path, capsys, fakes):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    study_fakes.write_study(tmp_path / "s.toml", controllers=("passive",))
+    status, _, err = _run(capsys, tmp_path / "s.toml", "--out", out)
+    _assert_refused(status, err, "not empty")
+    assert [p.name for p in out.iterdir()] == ["notes.txt"]
+
+
+def test_failed_cases_are_reported_and_the_rest_written(tmp_path, capsys, monkeypatch, fakes):
+    text = study_fakes.write_study(tmp_path / "s.toml", controllers=("passive", "nan"),
+                                   inputs=['kind = "iso7096"\nclass = "EM1"', 'kind = "iso7096"\nclass = "EM6"'])
+    text += '\n[[controllers]]\nname = "picky"\nfamily = "damper"\noptions = { fail_on = "EM6" }\n'
+    (tmp_path / "s.toml").write_text(text)
+    status, out, _ = _run(capsys, tmp_path / "s.toml", "--out", tmp_path / "out")
+    assert status == 0
+    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    errors = {(c["controller"], c["input"]): c.get("error") for c in metrics["cases"]}
+    assert errors[("passive", "EM1")] is None and errors[("picky", "EM1")] is None
+    assert "returned nan" in errors[("nan", "EM1")]
+    assert "refusing to design for EM6" in errors[("picky", "EM6")]
+    assert out.count("FAILED") == 3
+    written = {p.name for p in (tmp_path / "out" / "timeseries").iterdir()}
+    assert written == {c["timeseries"].split("/")[1] for c in metrics["cases"] if "error" not in c}
+    assert "failed: " in (tmp_path / "out" / "index.html").read_text()
+
+
+def test_list_and_shipped_names(capsys):
+    assert main(["study", "list"]) == 0
+    out = capsys.readouterr().out
+    assert "passive_vs_active" in out and "occupant_variation" in out
+    assert resolve_study_path("passive_vs_active").name == "passive_vs_active.toml"
+    assert resolve_study_path("passive_vs_active.toml").name == "passive_vs_active.toml"
+    with pytest.raises(Exception, match="unknown study 'nope'"):
+        resolve_study_path("nope")
