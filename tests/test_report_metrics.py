@@ -57,7 +57,7 @@ def test_seat_and_aw_recomputed_from_csv(report):
     for case in metrics["cases"]:
         res = SimulationResult.from_csv(out / case["timeseries"])
         assert res.column_names[:6] == ("time_s", "floor_acc_mps2", "seat_acc_mps2", "head_acc_mps2",
-                                        "stroke_m", "stroke_vel_mps")
+                                        "stroke_m", "force_n")
         fs = 1.0 / res.sample_time_s
         seat = seat_effective_amplitude_transmissibility(res.channel("seat_acc"), res.channel("floor_acc"), fs, "Wk")
         assert seat.seat_rms == pytest.approx(case["seat_value"], rel=1e-12)

@@ -48,8 +48,7 @@ __all__ = [
 ]
 
 #: Channels of a case's time series (the CSV), when the plant has them.
-KEPT_CHANNELS = ("floor_acc", "seat_acc", "head_acc", "stroke", "stroke_vel", "force", "actuator_force",
-                 "body_force")
+KEPT_CHANNELS = ("floor_acc", "seat_acc", "head_acc", "stroke", "force", "actuator_force")
 #: Channels of the closed-loop frequency responses kept for the report.
 RESPONSE_CHANNELS = ("head_acc", "seat_acc", "stroke", "force")
 
