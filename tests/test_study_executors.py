@@ -36,7 +36,7 @@ def study(tmp_path, monkeypatch):
 def test_processes_equal_inline(study):
     inline = run_study(study, progress=False)
     assert len(study_fakes.CALLS) == 1          # damper designed once for 4 occupants
-    pooled = run_study(study, workers=2, progress=False)
+    pooled = run_study(study, workers=2, progress=False, start_method="fork")  # fork: the fakes reach the workers
     assert pooled.executor == "2 local processes"
     assert _cases(pooled) == _cases(inline)
     assert all("error" not in c for c in _cases(inline))
@@ -59,7 +59,7 @@ class _Unpicklable:
 def test_unpicklable_controller_runs_in_one_task(study, monkeypatch):
     real = study_fakes.FACTORIES["damper"]
     monkeypatch.setitem(study_fakes.FACTORIES, "damper", lambda ctx, **o: _Unpicklable(real(ctx, **o)))
-    pooled = _cases(run_study(study, workers=2, progress=False))
+    pooled = _cases(run_study(study, workers=2, progress=False, start_method="fork"))
     assert all("error" not in c for c in pooled)
     inline = _cases(run_study(study, progress=False))
     # per-sample path (no linear law): same record, the H1 estimate for the head
@@ -88,3 +88,10 @@ def test_dask_worker_processes_equal_inline(tmp_path):
                                   dashboard_address=None) as cluster:
         on_dask = _cases(run_study(spec, scheduler=cluster.scheduler_address, progress=False))
     assert on_dask == inline and all("error" not in c for c in on_dask)
+
+
+def test_spawned_processes_equal_inline(tmp_path):
+    """The default start method: clean interpreters (installed families only: passive)."""
+    study_fakes.write_study(tmp_path / "p.toml", duration_s=3.0, controllers=("passive",))
+    spec = load_study(tmp_path / "p.toml")
+    assert _cases(run_study(spec, workers=2, progress=False)) == _cases(run_study(spec, progress=False))

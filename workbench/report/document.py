@@ -131,7 +131,7 @@ def report_figures(run, metrics: dict) -> dict:
                                               run.setup.force_limit_n, f"{inp.name}, occupant {nominal[0].name}"),
                           f"Time histories, input {inp.name}, occupant {nominal[0].name} "
                           f"(dashed: stroke and force limits)")
-        if inp.kind == "iso7096":
+        if inp.kind == "iso7096" and run.spec.front_points > 0:
             points = {_label(c): (ok[c.case.case_id]["stroke_rms_m"], ok[c.case.case_id]["head"]["aw_mps2"])
                       for c in run.cases if c.case.input.name == inp.name and c.case.case_id in ok
                       and c.case.occupant.name == front_occupant}

@@ -21,6 +21,8 @@ small-signal law (``small_signal_law()``, MPC), or, when it has neither,
 from __future__ import annotations
 
 import concurrent.futures as cf
+import multiprocessing
+import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -195,7 +197,32 @@ class _InlineExecutor(cf.Executor):
         return future
 
 
-def _executor(workers: int, scheduler: str | None):
+# Worker processes each run one case at a time on small matrices: a BLAS
+# thread pool per process only oversubscribes the cores (measured: 4x slower
+# on 2 cores).  Dask's nanny sets the same for its workers.
+_SINGLE_THREAD_ENV = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
+
+
+def _process_pool(workers: int, start_method: str):
+    """A process pool whose children start with one BLAS thread; the parent's environment is restored on close."""
+    ctx = multiprocessing.get_context(start_method)
+    saved = {k: os.environ.get(k) for k in _SINGLE_THREAD_ENV}
+    for k, v in _SINGLE_THREAD_ENV.items():
+        os.environ.setdefault(k, v)  # a user's own setting wins
+    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+
+    def close():
+        pool.shutdown(wait=True)
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+    return pool, close
+
+
+def _executor(workers: int, scheduler: str | None, start_method: str = "spawn"):
     """(executor, closer, label)."""
     if scheduler:
         try:
@@ -211,8 +238,11 @@ def _executor(workers: int, scheduler: str | None):
         raise InputError(f"--workers must be >= 1, got {workers}")
     if workers == 1:
         return _InlineExecutor(), lambda: None, "inline (1 process)"
-    pool = cf.ProcessPoolExecutor(max_workers=workers)
-    return pool, lambda: pool.shutdown(wait=True), f"{workers} local processes"
+    if start_method not in multiprocessing.get_all_start_methods():
+        raise InputError(f"start method must be one of {', '.join(multiprocessing.get_all_start_methods())}, "
+                         f"got {start_method!r}")
+    pool, close = _process_pool(workers, start_method)
+    return pool, close, f"{workers} local processes"
 
 
 def _fronts(spec, setup, occupants) -> tuple[dict, str]:
@@ -234,7 +264,8 @@ def _fronts(spec, setup, occupants) -> tuple[dict, str]:
     return fronts, "; ".join(notes)
 
 
-def run_study(spec, *, workers: int = 1, scheduler: str | None = None, progress: bool = True) -> StudyRun:
+def run_study(spec, *, workers: int = 1, scheduler: str | None = None, progress: bool = True,
+              start_method: str = "spawn") -> StudyRun:
     """Run every case of a study.
 
     Parameters
@@ -247,6 +278,11 @@ def run_study(spec, *, workers: int = 1, scheduler: str | None = None, progress:
         Address of a Dask distributed scheduler; overrides ``workers``.
     progress : bool
         Show a progress bar on stderr.
+    start_method : {'spawn', 'forkserver', 'fork'}
+        How local worker processes start.  ``"spawn"`` (default) starts clean
+        interpreters with one BLAS thread each; ``"fork"`` starts faster and
+        sees this process's in-memory state (e.g. factories registered at run
+        time), but inherits its BLAS thread pool.
 
     Returns
     -------
@@ -277,7 +313,7 @@ def run_study(spec, *, workers: int = 1, scheduler: str | None = None, progress:
     designs, cases = expand_cases(spec, occupants)
     freq = frequency_grid_hz(setup.controller_rate_hz)
 
-    executor, close, label = _executor(workers, scheduler)
+    executor, close, label = _executor(workers, scheduler, start_method)
     bar = tqdm(total=len(designs) + len(cases), desc=f"{spec.name}: designs", unit="task", file=sys.stderr,
                disable=not progress, dynamic_ncols=True)
     runs: dict[str, CaseRun] = {}
