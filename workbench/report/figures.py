@@ -95,9 +95,11 @@ def front_figure(front: list | None, points: dict, title: str = "", note: str = 
         ax.text(0.02, 0.02, f"no front: {note}", transform=ax.transAxes, fontsize=8, wrap=True)
     for label, (stroke, aw) in points.items():
         ax.plot(1e3 * stroke, aw, "o", ms=7, label=label)
+    if front or points:
+        ax.set_xscale("log")  # fronts span decades of stroke, and a poor design may sit far off
     ax.set_xlabel("stroke r.m.s. (mm)")
     ax.set_ylabel("head aw (m/s²)")
-    ax.grid(True, alpha=0.3)
+    ax.grid(True, which="both", alpha=0.3)
     if front or points:
         ax.legend(fontsize=8)
     if title:
