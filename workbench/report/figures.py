@@ -129,18 +129,30 @@ def time_history_figure(results: dict, stroke_limit_m: float, force_limit_n: flo
     axes = fig.subplots(4, 1, sharex=True)
     rows = (("head_acc", "head acc (m/s²)", 1.0), ("seat_acc", "seat acc (m/s²)", 1.0),
             ("stroke", "stroke (mm)", 1e3), ("force", "force (N)", 1.0))
-    for label, res in results.items():
-        t = np.asarray(res.time_s)
-        keep = t <= t[0] + window_s
-        for ax, (chan, _, scale) in zip(axes, rows):
-            ax.plot(t[keep], scale * np.asarray(res.channels[chan])[keep], lw=0.9, label=label)
-    for ax, (chan, name, _) in zip(axes, rows):
+    limits = {"stroke": 1e3 * stroke_limit_m, "force": force_limit_n}
+    for ax, (chan, name, scale) in zip(axes, rows):
+        peaks = {}
+        for label, res in results.items():
+            t = np.asarray(res.time_s)
+            keep = t <= t[0] + window_s
+            y = scale * np.asarray(res.channels[chan])[keep]
+            peaks[label] = float(np.max(np.abs(y))) if y.size else 0.0
+            ax.plot(t[keep], y, lw=0.9, label=label)
+        # Scale to the typical line, not to one that runs away: a diverging
+        # design is marked as clipped instead of flattening all the others.
+        top = 1.3 * max(limits.get(chan, 0.0), float(np.median(list(peaks.values()))) if peaks else 0.0)
+        if top > 0:
+            ax.set_ylim(-top, top)
+        clipped = [label for label, peak in peaks.items() if peak > top]
+        if clipped:
+            ax.text(0.01, 0.97, "clipped: " + ", ".join(clipped), transform=ax.transAxes, va="top", fontsize=8,
+                    color="r")
+        if chan in limits:
+            ax.axhline(limits[chan], color="r", ls="--", lw=0.8)
+            ax.axhline(-limits[chan], color="r", ls="--", lw=0.8)
         ax.set_ylabel(name)
         ax.grid(True, alpha=0.3)
-    for ax, lim in ((axes[2], 1e3 * stroke_limit_m), (axes[3], force_limit_n)):
-        ax.axhline(lim, color="r", ls="--", lw=0.8)
-        ax.axhline(-lim, color="r", ls="--", lw=0.8)
-    axes[0].legend(fontsize=8, ncol=4)
+    axes[0].legend(fontsize=8, ncol=4, loc="upper right")
     axes[-1].set_xlabel("time (s)")
     if title:
         fig.suptitle(title)
