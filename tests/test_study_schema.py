@@ -111,3 +111,22 @@ def test_shipped_studies_load():
         assert spec.name == name
     mc = load_study(shipped["occupant_variation"]).monte_carlo
     assert mc.count == 200 and mc.mass_range_kg == (50.0, 100.0)
+
+
+def test_fade_in_ramps_random_inputs_only(tmp_path):
+    import numpy as np
+
+    from workbench.study.inputs import floor_record
+
+    spec = parse_study(BASE + "\n[[inputs]]\nkind='bump'\n", tmp_path / "s.toml")
+    em, bump = spec.inputs
+    raw = floor_record(em, 0, duration_s=4.0, fs_hz=200.0, seed=1, folder=tmp_path)
+    faded = floor_record(em, 0, duration_s=4.0, fs_hz=200.0, seed=1, folder=tmp_path, fade_in_s=1.0)
+    t = raw.time_s
+    np.testing.assert_array_equal(faded.acc_mps2[t >= 1.0], raw.acc_mps2[t >= 1.0])
+    assert faded.acc_mps2[0] == 0.0 and raw.acc_mps2[0] != 0.0
+    i = int(np.searchsorted(t, 0.5))
+    assert faded.acc_mps2[i] == pytest.approx(0.5 * raw.acc_mps2[i], rel=1e-12)   # (1 - cos(pi/2)) / 2
+    b0 = floor_record(bump, 1, duration_s=4.0, fs_hz=200.0, seed=1, folder=tmp_path)
+    b1 = floor_record(bump, 1, duration_s=4.0, fs_hz=200.0, seed=1, folder=tmp_path, fade_in_s=1.0)
+    np.testing.assert_array_equal(b0.acc_mps2, b1.acc_mps2)

@@ -22,7 +22,9 @@ from workbench.iso.excitation import (bump_excitation, half_sine_shock, iso7096_
                                       pothole_excitation, sine_excitation)
 
 __all__ = [
+    "FADED_KINDS",
     "FloorRecord",
+    "fade_in",
     "floor_record",
 ]
 
@@ -41,7 +43,21 @@ class FloorRecord:
     """What it is, with its parameters (and seed for random inputs)."""
 
 
-def floor_record(spec, index: int, *, duration_s: float, fs_hz: float, seed: int, folder: Path) -> FloorRecord:
+#: Kinds whose records start at a non-zero acceleration and are faded in.
+FADED_KINDS = ("iso7096", "iso8608", "sine")
+
+
+def fade_in(time_s, acc_mps2, fade_s: float) -> np.ndarray:
+    """``acc`` times ``(1 - cos(pi t / T)) / 2`` for ``t < T`` (``t`` from the first sample), 1 after."""
+    t = np.asarray(time_s) - time_s[0]
+    if fade_s <= 0:
+        return np.asarray(acc_mps2)
+    ramp = np.where(t < fade_s, 0.5 * (1.0 - np.cos(np.pi * np.clip(t, 0.0, fade_s) / fade_s)), 1.0)
+    return ramp * np.asarray(acc_mps2)
+
+
+def floor_record(spec, index: int, *, duration_s: float, fs_hz: float, seed: int, folder: Path,
+                 fade_in_s: float = 0.0) -> FloorRecord:
     """Generate (or read) the record of one input.
 
     Parameters
@@ -57,6 +73,8 @@ def floor_record(spec, index: int, *, duration_s: float, fs_hz: float, seed: int
         The study's seed.
     folder : Path
         Where a relative CSV path starts.
+    fade_in_s : float
+        Fade-in of :data:`FADED_KINDS` records, s (:func:`fade_in`).
 
     Returns
     -------
@@ -95,5 +113,9 @@ def floor_record(spec, index: int, *, duration_s: float, fs_hz: float, seed: int
         raise InputError(f"input '{spec.name}': unknown kind {kind!r}")
     seeded = f", seed {s}" if kind in ("iso7096", "iso8608") else ""
     level = f", x{spec.level:g}" if spec.level != 1.0 else ""
-    return FloorRecord(spec.name, np.asarray(ex.time_s), spec.level * np.asarray(ex.acc_mps2),
-                       ex.description + seeded + level)
+    acc = spec.level * np.asarray(ex.acc_mps2)
+    faded = ""
+    if kind in FADED_KINDS and fade_in_s > 0:
+        acc = fade_in(ex.time_s, acc, fade_in_s)
+        faded = f", faded in over {fade_in_s:g} s"
+    return FloorRecord(spec.name, np.asarray(ex.time_s), acc, ex.description + seeded + level + faded)

@@ -309,7 +309,8 @@ def run_study(spec, *, workers: int = 1, scheduler: str | None = None, progress:
         occupants = occupants + draw_population(base, spec.monte_carlo)
     floor_fs = spec.floor_rate_hz
     records = {inp.name: floor_record(inp, i, duration_s=spec.duration_s, fs_hz=floor_fs, seed=spec.seed,
-                                      folder=spec.folder) for i, inp in enumerate(spec.inputs)}
+                                      folder=spec.folder, fade_in_s=spec.fade_in_s)
+               for i, inp in enumerate(spec.inputs)}
     designs, cases = expand_cases(spec, occupants)
     freq = frequency_grid_hz(setup.controller_rate_hz)
 

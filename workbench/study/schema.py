@@ -155,6 +155,9 @@ class StudySpec:
     """Sample rate of the generated floor signals, Hz (the controller rate must be a multiple)."""
     daily_exposure_h: float = 8.0
     """Daily exposure duration for A(8) and the daily VDV, h."""
+    fade_in_s: float = 1.0
+    """Raised-cosine fade-in of random and sine inputs, s (0: none): a record that starts
+    at a non-zero acceleration would otherwise kick the seat at rest."""
     front_points: int = 12
     """Points of the limit-of-linear-control front per input (0: no front)."""
     occupants: tuple[OccupantSpec, ...] = (OccupantSpec("fitted"),)
@@ -376,7 +379,7 @@ def _controllers(path: Path, raw: list) -> tuple[ControllerSpec, ...]:
 
 _TOP_KEYS = ("study", "occupants", "monte_carlo", "seat", "inputs", "controllers")
 _STUDY_KEYS = ("name", "title", "description", "axis", "duration_s", "seed", "controller_rate_hz",
-               "floor_rate_hz", "daily_exposure_h", "front_points")
+               "floor_rate_hz", "daily_exposure_h", "fade_in_s", "front_points")
 
 
 def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
@@ -416,6 +419,7 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
         controller_rate_hz=study.number("controller_rate_hz", 500.0),
         floor_rate_hz=study.number("floor_rate_hz", 250.0),
         daily_exposure_h=study.number("daily_exposure_h", 8.0),
+        fade_in_s=study.number("fade_in_s", 1.0, allow_zero=True),
         front_points=study.integer("front_points", 12),
     )
     study.done(_STUDY_KEYS)
