@@ -27,7 +27,7 @@ def add_parser(subparsers) -> None:
     r.add_argument("file", metavar="FILE", help="a study file, or a shipped study's name (see 'study list')")
     r.add_argument("--out", required=True, metavar="DIR", help="report folder")
     r.add_argument("--workers", type=int, default=None,
-                   help="local worker processes (default: the number of CPUs, at most the number of cases)")
+                   help="local worker processes (default: the number of CPUs; 1 runs in this process)")
     r.add_argument("--scheduler", metavar="ADDRESS", default=None,
                    help="run the cases on a Dask distributed scheduler, e.g. tcp://host:8786")
     r.add_argument("--force", action="store_true", help="replace a report of another study in --out")
@@ -70,7 +70,7 @@ def run_study_command(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     spec = load_study(resolve_study_path(args.file))
     check_output_folder(args.out, spec.name, args.force)  # before anything runs
-    workers = args.workers if args.workers is not None else max(1, min(os.cpu_count() or 1, 2))
+    workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     run = run_study(spec, workers=workers, scheduler=args.scheduler, progress=not args.no_progress)
     metrics, paths = write_report(run, args.out, force=args.force)
     failed = sum(1 for c in metrics["cases"] if "error" in c)
