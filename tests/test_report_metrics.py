@@ -62,11 +62,22 @@ def test_seat_and_aw_recomputed_from_csv(report):
         seat = seat_effective_amplitude_transmissibility(res.channel("seat_acc"), res.channel("floor_acc"), fs, "Wk")
         assert seat.seat_rms == pytest.approx(case["seat_value"], rel=1e-12)
         assert seat.seat_vdv == pytest.approx(case["seat_value_vdv"], rel=1e-12)
-        head = evaluate_acceleration(res.channel("head_acc"), fs, "Wk", "z", exposure_duration_s=8 * 3600)
-        assert head.aw_mps2 == pytest.approx(case["head"]["aw_mps2"], rel=1e-12)
-        assert head.a8_mps2 == pytest.approx(case["head"]["a8_mps2"], rel=1e-12)
-        assert np.sqrt(np.mean(res.channel("stroke") ** 2)) == pytest.approx(case["stroke_rms_m"], rel=1e-12)
-        assert np.max(np.abs(res.channel("force"))) == pytest.approx(case["force_max_n"], rel=1e-12, abs=1e-12)
+        for where in ("seat", "head", "floor"):
+            ev = evaluate_acceleration(res.channel(f"{where}_acc"), fs, "Wk", "z",
+                                       exposure_duration_s=8 * 3600).to_dict()
+            for key, value in case[where].items():
+                if isinstance(value, str):
+                    assert ev[key] == value, (where, key)
+                else:
+                    assert ev[key] == pytest.approx(value, rel=1e-12), (where, key)
+        stroke, force = res.channel("stroke"), res.channel("force")
+        assert np.sqrt(np.mean(stroke ** 2)) == pytest.approx(case["stroke_rms_m"], rel=1e-12)
+        assert np.max(np.abs(stroke)) == pytest.approx(case["stroke_max_m"], rel=1e-12)
+        assert np.sqrt(np.mean(force ** 2)) == pytest.approx(case["force_rms_n"], rel=1e-12, abs=1e-12)
+        assert np.max(np.abs(force)) == pytest.approx(case["force_max_n"], rel=1e-12, abs=1e-12)
+        assert case["limit_violations"] == {"stroke_samples": int(np.sum(np.abs(stroke) > case["stroke_limit_m"])),
+                                            "force_samples": int(np.sum(np.abs(force) > case["force_limit_n"])),
+                                            "samples": len(res)}
 
 
 def _continuous_head_max(seat, human="default"):
