@@ -138,3 +138,20 @@ def test_html_numbers_equal_metrics_json(report):
         assert text == format_number(value, float(attrs["data-scale"]))
     figures = [p for p in paths if p.suffix == ".png"]
     assert parser.imgs == len(figures) >= 5
+
+
+def test_finite_but_diverged_record_is_a_failed_case(report):
+    """Values near 1e200 are finite, their squares are not: no metrics, an error naming the stroke."""
+    from workbench.report import case_metrics
+    from workbench.study.runner import CaseRun
+
+    _, _, _, run, _ = report
+    good = run.cases[0]
+    res = good.result
+    huge = SimulationResult(res.time_s, {k: v * 1e200 if k == "stroke" else v for k, v in res.channels.items()},
+                            res.channel_units, sample_time_s=res.sample_time_s)
+    entry = case_metrics(CaseRun(good.case, result=huge, response=good.response, response_source="linear law"),
+                         run.setup, run.frequency_hz, 8.0, "timeseries/x.csv")
+    assert entry["error"].startswith("simulation diverged: stroke_rms_m is not finite")
+    assert "seat_value" not in entry and entry["timeseries"] == "timeseries/x.csv"
+    json.dumps(entry, allow_nan=False)

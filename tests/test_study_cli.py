@@ -107,7 +107,8 @@ def test_failed_cases_are_reported_and_the_rest_written(tmp_path, capsys, monkey
     assert "refusing to design for EM6" in errors[("picky", "EM6")]
     assert out.count("FAILED") == 3
     written = {p.name for p in (tmp_path / "out" / "timeseries").iterdir()}
-    assert written == {c["timeseries"].split("/")[1] for c in metrics["cases"] if "error" not in c}
+    assert written == {c["timeseries"].split("/")[1] for c in metrics["cases"] if "timeseries" in c}
+    assert all("timeseries" not in c for c in metrics["cases"] if "error" in c)   # these never ran
     assert "failed: " in (tmp_path / "out" / "index.html").read_text()
 
 

@@ -217,7 +217,8 @@ def distribution_figure(cases: list, title: str = "") -> Figure:
     for ax, (key, label) in zip(axes, (("seat_value", "SEAT (aw ratio)"),
                                        (("head", "aw_mps2"), "head aw (m/s²)"),
                                        ("stroke_rms_m", "stroke r.m.s. (m)"))):
-        data = [[c[key[0]][key[1]] if isinstance(key, tuple) else c[key] for c in groups[n]] for n in names]
+        data = [[v for v in (c[key[0]][key[1]] if isinstance(key, tuple) else c[key] for c in groups[n])
+                 if v is not None] for n in names]
         ax.boxplot(data, showmeans=True)
         ax.set_xticks(np.arange(1, len(names) + 1), names, fontsize=7, rotation=30, ha="right")
         ax.set_ylabel(label)

@@ -23,6 +23,7 @@ import math
 import numpy as np
 from scipy import signal as sg
 
+from workbench.errors import InputError
 from workbench.iso.evaluation import (EXPOSURE_ACTION_A8_MPS2, EXPOSURE_LIMIT_A8_MPS2, evaluate_acceleration)
 
 __all__ = [
@@ -112,6 +113,42 @@ def case_metrics(run, setup, frequency_hz, daily_exposure_h: float, timeseries: 
     if run.error is not None or run.result is None:
         entry["error"] = run.error or "no result"
         return entry
+    # A closed loop that diverges slowly stays finite in the record but its
+    # squares overflow: the case failed, it has no metrics (its CSV is kept).
+    peak = float(np.max(np.abs(run.result.channels["stroke"])))
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):
+            values = _values(run, setup, frequency_hz, daily_exposure_h)
+        bad = _first_non_finite(values)
+    except InputError as exc:
+        bad = f"a metric ({exc})"
+    if bad is not None:
+        entry["error"] = f"simulation diverged: {bad} is not finite (|stroke| reaches {peak:.3g} m in the record)"
+        entry["timeseries"] = timeseries
+        return entry
+    entry.update(values)
+    entry["timeseries"] = timeseries
+    if entry["head_transmissibility_4_6hz_max"] is not None and \
+            not math.isfinite(entry["head_transmissibility_4_6hz_max"]):
+        entry["head_transmissibility_4_6hz_max"] = None  # no band in a short record's H1 estimate
+    return entry
+
+
+def _first_non_finite(values: dict, prefix: str = "") -> str | None:
+    for key, value in values.items():
+        if key == "head_transmissibility_4_6hz_max":
+            continue
+        if isinstance(value, dict):
+            inner = _first_non_finite(value, f"{prefix}{key}.")
+            if inner:
+                return inner
+        elif isinstance(value, float) and not math.isfinite(value):
+            return prefix + key
+    return None
+
+
+def _values(run, setup, frequency_hz, daily_exposure_h: float) -> dict:
+    """The numbers of a case that ran (see :func:`case_metrics`)."""
     res = run.result
     fs = 1.0 / res.sample_time_s
     weighting, axis = setup.weighting()
@@ -125,7 +162,7 @@ def case_metrics(run, setup, frequency_hz, daily_exposure_h: float, timeseries: 
         ht, source = head_transmissibility_max(frequency_hz, run.response["head_acc"]), run.response_source
     else:
         ht, source = _h1_head(res), "H1 estimate from the record"
-    entry.update({
+    return {
         "weighting": weighting,
         "seat_value": seat["aw_mps2"] / floor["aw_mps2"],
         "seat_value_vdv": seat["vdv_mps175"] / floor["vdv_mps175"],
@@ -148,9 +185,4 @@ def case_metrics(run, setup, frequency_hz, daily_exposure_h: float, timeseries: 
         "seat": seat,
         "head": head,
         "floor": floor,
-        "timeseries": timeseries,
-    })
-    for key, value in entry.items():
-        if isinstance(value, float) and not math.isfinite(value):
-            entry[key] = None  # JSON has no NaN
-    return entry
+    }
