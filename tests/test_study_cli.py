@@ -97,6 +97,8 @@ def test_failed_cases_are_reported_and_the_rest_written(tmp_path, capsys, monkey
     text = study_fakes.write_study(tmp_path / "s.toml", controllers=("passive", "nan"),
                                    inputs=['kind = "iso7096"\nclass = "EM1"', 'kind = "iso7096"\nclass = "EM6"'])
     text += '\n[[controllers]]\nname = "picky"\nfamily = "damper"\noptions = { fail_on = "EM6" }\n'
+    # negative damping beyond the seat's own: a stable-looking record (finite for 4 s), an unstable loop
+    text += '\n[[controllers]]\nname = "pusher"\nfamily = "damper"\noptions = { c_ns_per_m = -3000.0 }\n'
     (tmp_path / "s.toml").write_text(text)
     status, out, _ = _run(capsys, tmp_path / "s.toml", "--out", tmp_path / "out")
     assert status == 0
@@ -105,10 +107,15 @@ def test_failed_cases_are_reported_and_the_rest_written(tmp_path, capsys, monkey
     assert errors[("passive", "EM1")] is None and errors[("picky", "EM1")] is None
     assert "returned nan" in errors[("nan", "EM1")]
     assert "refusing to design for EM6" in errors[("picky", "EM6")]
-    assert out.count("FAILED") == 3
+    for inp in ("EM1", "EM6"):
+        assert errors[("pusher", inp)].startswith("closed loop unstable: the sampled loop's spectral radius is 1.0")
+    radius = {(c["controller"], c["input"]): c.get("closed_loop_spectral_radius") for c in metrics["cases"]}
+    assert radius[("passive", "EM1")] < 1.0 and radius[("picky", "EM1")] < 1.0
+    assert out.count("FAILED") == 5
     written = {p.name for p in (tmp_path / "out" / "timeseries").iterdir()}
     assert written == {c["timeseries"].split("/")[1] for c in metrics["cases"] if "timeseries" in c}
-    assert all("timeseries" not in c for c in metrics["cases"] if "error" in c)   # these never ran
+    never_ran = [c for c in metrics["cases"] if "error" in c and "closed loop unstable" not in c["error"]]
+    assert never_ran and all("timeseries" not in c for c in never_ran)
     assert "failed: " in (tmp_path / "out" / "index.html").read_text()
 
 

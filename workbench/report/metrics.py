@@ -113,6 +113,12 @@ def case_metrics(run, setup, frequency_hz, daily_exposure_h: float, timeseries: 
     if run.error is not None or run.result is None:
         entry["error"] = run.error or "no result"
         return entry
+    entry["closed_loop_spectral_radius"] = run.spectral_radius
+    if run.spectral_radius is not None and run.spectral_radius >= 1.0 and run.response_source == "linear law":
+        entry["error"] = (f"closed loop unstable: the sampled loop's spectral radius is {run.spectral_radius:.6f} "
+                          f"(controller designed on '{c.occupant.design_on}', run on '{c.occupant.name}')")
+        entry["timeseries"] = timeseries
+        return entry
     # A closed loop that diverges slowly stays finite in the record but its
     # squares overflow: the case failed, it has no metrics (its CSV is kept).
     peak = float(np.max(np.abs(run.result.channels["stroke"])))

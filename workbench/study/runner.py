@@ -74,6 +74,8 @@ class CaseRun:
     """Channel -> complex floor-to-channel response at the study's frequency grid, or ``None``."""
     response_source: str = ""
     """``"linear law"``, ``"small-signal law"`` or ``""`` (no linear model)."""
+    spectral_radius: float | None = None
+    """Largest |eigenvalue| of the sampled closed loop of that law (>= 1: unstable), or ``None``."""
     error: str | None = None
     """Why the case failed, or ``None``."""
     design_s: float = 0.0
@@ -141,14 +143,19 @@ def _design(setup: StudySetup, design: Design):
 
 
 def _response(plant, controller, setup: StudySetup, frequency_hz):
+    """(responses, source, spectral radius) of the controller's linear or small-signal law."""
     if linear_law_of(controller) is not None:
         target, source = controller, "linear law"
     elif callable(getattr(controller, "small_signal_law", None)):
         target, source = SmallSignal(controller, controller.small_signal_law()), "small-signal law"
     else:
-        return None, ""
+        return None, "", None
     resp = closed_loop_frequency_response(plant, target, frequency_hz, setup.settings())
-    return {k: resp[k] for k in RESPONSE_CHANNELS if k in resp}, source
+    # The exact discrete loop the fast path runs: its eigenvalues say whether
+    # the case is stable at all (a design run on another occupant may not be).
+    loop = Simulator(plant, target, setup.settings()).closed_loop()[0]
+    radius = float(np.max(np.abs(np.linalg.eigvals(loop)))) if loop.size else 0.0
+    return {k: resp[k] for k in RESPONSE_CHANNELS if k in resp}, source, radius
 
 
 def _run_case(setup: StudySetup, case: Case, record: FloorRecord, controller, frequency_hz,
@@ -165,7 +172,8 @@ def _run_case(setup: StudySetup, case: Case, record: FloorRecord, controller, fr
                                       controller_name=case.controller.name,
                                       plant_description=f"{full.plant_description}; occupant {case.occupant.name}",
                                       sample_time_s=full.sample_time_s, path=full.path)
-        out.response, out.response_source = _response(plant, controller, setup, frequency_hz)
+        out.response, out.response_source, out.spectral_radius = _response(plant, controller, setup,
+                                                                           frequency_hz)
     except Exception as exc:
         out.result, out.response = None, None
         out.error = _error_text(exc)
