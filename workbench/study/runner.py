@@ -165,6 +165,10 @@ def _run_case(setup: StudySetup, case: Case, record: FloorRecord, controller, fr
     t0 = time.perf_counter()
     try:
         plant = setup.plant(case.occupant, case.input)
+        # The loop's response and stability first: a simulation that diverges
+        # is then reported with the spectral radius that explains it.
+        out.response, out.response_source, out.spectral_radius = _response(plant, controller, setup,
+                                                                           frequency_hz)
         full = Simulator(plant, controller, setup.settings()).run(record.time_s, record.acc_mps2)
         keep = [c for c in KEPT_CHANNELS if c in full.channels]
         out.result = SimulationResult(full.time_s, {c: full.channels[c] for c in keep},
@@ -172,11 +176,13 @@ def _run_case(setup: StudySetup, case: Case, record: FloorRecord, controller, fr
                                       controller_name=case.controller.name,
                                       plant_description=f"{full.plant_description}; occupant {case.occupant.name}",
                                       sample_time_s=full.sample_time_s, path=full.path)
-        out.response, out.response_source, out.spectral_radius = _response(plant, controller, setup,
-                                                                           frequency_hz)
     except Exception as exc:
         out.result, out.response = None, None
         out.error = _error_text(exc)
+        if out.spectral_radius is not None and out.spectral_radius >= 1.0:
+            out.error = (f"closed loop unstable: the sampled loop's spectral radius is {out.spectral_radius:.6f} "
+                         f"(controller designed on '{case.occupant.design_on}', run on '{case.occupant.name}'); "
+                         f"{out.error}")
     out.run_s = time.perf_counter() - t0
     return out
 
