@@ -140,9 +140,11 @@ def time_history_figure(results: dict, stroke_limit_m: float, force_limit_n: flo
             ax.plot(t[keep], y, lw=0.9, label=label)
         # Scale to the typical line, not to one that runs away: a diverging
         # design is marked as clipped instead of flattening all the others.
-        # A line is a runaway when its peak is over 10x the median peak.
-        median = float(np.median(list(peaks.values()))) if peaks else 0.0
-        tame = [p for p in peaks.values() if p <= 10.0 * median]
+        # A line is a runaway when its peak is over 10x the reference: the
+        # passive seat's peak when it is drawn, else the median peak.
+        passive = [p for label, p in peaks.items() if label.startswith("passive")]
+        reference = max(passive) if passive else (float(np.median(list(peaks.values()))) if peaks else 0.0)
+        tame = [p for p in peaks.values() if p <= 10.0 * reference]
         top = 1.1 * max([limits.get(chan, 0.0)] + tame)
         if top > 0:
             ax.set_ylim(-top, top)
