@@ -48,3 +48,30 @@ def test_rig_on_the_other_axis_is_refused(tmp_path):
                             extra=f'axis = "fore-aft"\n\n[seat]\nrig = "{rig}"\n')
     with pytest.raises(InputError, match="is a vertical rig, the study is fore-aft"):
         run_study(load_study(tmp_path / "s.toml"), progress=False)
+
+
+def test_every_input_kind_and_a_fitted_parameter_file(tmp_path):
+    """ISO 7096, ISO 8608, sine, shock, bump, pothole and a recorded CSV; an occupant from a fit's file."""
+    from workbench.human.parameter_files import resolve_parameter_file, write_parameter_file
+    from workbench.simulation.result import SimulationResult
+
+    t = np.arange(500) / 250.0
+    acc = 0.5 * np.sin(2 * np.pi * 3.0 * t)
+    rows = "".join(f"{a:.17g},{b:.17g}\n" for a, b in zip(t, acc))
+    (tmp_path / "rec.csv").write_text("time_s,floor_acc_mps2\n" + rows)
+    fit = resolve_parameter_file("default")
+    write_parameter_file(tmp_path / "my_fit.toml", fit.sets, {"name": "mine"})
+    kinds = ['kind = "iso7096"\nclass = "EM3"', 'kind = "iso8608"\nroad = "C"\nspeed_mps = 15.0',
+             'kind = "sine"\nfrequency_hz = 5.0\namplitude_mps2 = 1.0', 'kind = "shock"\npeak_mps2 = -8.0\npulse_s = 0.1',
+             'kind = "bump"\nheight_m = 0.03', 'kind = "pothole"\ndepth_m = 0.03', 'name = "rec"\nkind = "csv"\npath = "rec.csv"']
+    study_fakes.write_study(tmp_path / "s.toml", controllers=("passive",), duration_s=2.0, inputs=kinds,
+                            occupants=['name = "mine"\nparameters = "my_fit.toml"'])
+    spec = load_study(tmp_path / "s.toml")
+    run = run_study(spec, progress=False)
+    cases = report_metrics(run)["cases"]
+    assert [c.get("error") for c in cases] == [None] * 7
+    assert run.occupants[0].parameters == fit.vertical
+    rec = next(c for c in run.cases if c.case.input.name == "rec").result
+    # the 250 Hz record on the 500 Hz grid: every other sample is the record itself
+    np.testing.assert_array_equal(rec.channels["floor_acc"][::2], acc)
+    assert isinstance(rec, SimulationResult)
