@@ -48,6 +48,8 @@ def test_every_case_ran_and_designs_were_shared(report):
     assert len(calls) == 2
     assert set(metrics) == {"study", "cases", "fronts", "provenance"}
     assert list(metrics["fronts"]) == ["EM1"]      # fronts only for ISO 7096 inputs
+    assert metrics["fronts"]["EM1"] == study_fakes.fake_front(None, 5)
+    assert (out / "figures" / "front_EM1.png").is_file()
     assert metrics["provenance"]["seed"] == 3
     assert metrics["provenance"]["parameter_sets"][0]["sha256"]
 

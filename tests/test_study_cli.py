@@ -127,3 +127,22 @@ def test_list_and_shipped_names(capsys):
     assert resolve_study_path("passive_vs_active.toml").name == "passive_vs_active.toml"
     with pytest.raises(Exception, match="unknown study 'nope'"):
         resolve_study_path("nope")
+
+
+def test_without_the_front_analysis_the_report_says_so(tmp_path, capsys, monkeypatch, fakes):
+    import workbench.plugins as plugins
+    from workbench.errors import InputError
+
+    def analysis(name):
+        raise InputError(f"no installed package provides the '{name}' analysis (test)")
+
+    monkeypatch.setattr(plugins, "analysis", analysis)
+    study_fakes.write_study(tmp_path / "s.toml", controllers=("passive",), duration_s=2.0)
+    status, _, err = _run(capsys, tmp_path / "s.toml", "--out", tmp_path / "out")
+    assert status == 0 and "front: no installed package provides the 'front' analysis" in err
+    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    assert metrics["fronts"] == {}
+    assert "no installed package provides the 'front' analysis" in metrics["provenance"]["front_note"]
+    html = (tmp_path / "out" / "index.html").read_text()
+    assert "The front: no installed package provides" in html
+    assert (tmp_path / "out" / "figures" / "front_EM1.png").is_file()   # the points, with the note
