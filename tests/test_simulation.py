@@ -517,7 +517,7 @@ def test_nan_floor_is_named():
 def test_non_uniform_time_is_named():
     t = np.arange(20) * T
     t[10:] += 0.3 * T
-    with pytest.raises(InputError, match="time steps are not uniform: step 10"):
+    with pytest.raises(InputError, match="non-uniform time step at sample 10 "):
         _run(t=t)
 
 

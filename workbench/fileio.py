@@ -14,6 +14,7 @@ import io
 import math
 import os
 import tempfile
+import warnings
 from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
@@ -24,7 +25,6 @@ from workbench.errors import InputError
 __all__ = [
     "OutputSet",
     "atomic_write_text",
-    "atomic_write_bytes",
     "atomic_write_with",
     "read_numeric_csv",
     "read_text",
@@ -187,7 +187,7 @@ class OutputSet:
 
 
 def atomic_write_with(path: str | os.PathLike, writer: Callable[[Path], None]) -> Path:
-    """Call ``writer(tmp_path)`` then move the temporary file onto ``path``.
+    """Write one file through a one-member :class:`OutputSet`.
 
     Parameters
     ----------
@@ -200,40 +200,88 @@ def atomic_write_with(path: str | os.PathLike, writer: Callable[[Path], None]) -
     -------
     pathlib.Path
         The destination path.
+
+    Raises
+    ------
+    InputError
+        If the path cannot be written; nothing is left behind.
     """
-    dest = Path(path)
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
-    os.close(fd)
-    tmp_path = Path(tmp)
-    try:
-        writer(tmp_path)
-        os.replace(tmp_path, dest)
-    except BaseException:
-        tmp_path.unlink(missing_ok=True)
-        raise
+    with OutputSet() as out:
+        dest = out.write_with(path, writer)
     return dest
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` atomically."""
+    """Write ``text`` (UTF-8) to ``path`` atomically; see :func:`atomic_write_with`."""
     return atomic_write_with(path, lambda p: p.write_text(text, encoding="utf-8"))
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically."""
-    return atomic_write_with(path, lambda p: p.write_bytes(data))
-
-
 def read_text(path: str | os.PathLike) -> str:
-    """The UTF-8 text of ``path``; a missing or unreadable file is an InputError naming it."""
+    """The UTF-8 text of ``path`` (a leading byte-order mark dropped).
+
+    A missing or unreadable file is an InputError naming it.  Spreadsheet
+    programs write a UTF-8 BOM; decoding with ``utf-8-sig`` removes it so a
+    header's first name reads as written.
+    """
     path = Path(path)
     try:
-        return path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise InputError(f"{path}: file not found") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a folder, not a file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: cannot read file ({exc.__class__.__name__})") from None
+
+
+def _is_skipped(line: str) -> bool:
+    stripped = line.strip()
+    return not stripped or stripped.startswith("#")
+
+
+def _header(path: Path, raw: str) -> tuple[list[str], int, int]:
+    """The header names, the header's line number and the offset just past it."""
+    pos, line_no = 0, 0
+    while pos < len(raw):
+        end = raw.find("\n", pos)
+        end = len(raw) if end < 0 else end
+        line_no += 1
+        line = raw[pos:end]
+        pos = end + 1
+        if not _is_skipped(line):
+            header = [h.strip() for h in next(csv.reader(io.StringIO(line)))]
+            seen = set()
+            for name in header:
+                if name in seen:
+                    raise InputError(f"{path}: column '{name}' appears twice in the header")
+                seen.add(name)
+            return header, line_no, pos
+    raise InputError(f"{path}: no header row")
+
+
+def _scan_rows(path: Path, raw: str, header: list[str], header_line: int,
+               wanted: list[str]) -> dict[str, np.ndarray]:
+    """Row-by-row parse: slow, but names the first bad row and column."""
+    index = {c: header.index(c) for c in wanted}
+    values: dict[str, list[float]] = {c: [] for c in wanted}
+    for line_no, text in enumerate(raw.splitlines()[header_line:], start=header_line + 1):
+        if _is_skipped(text):
+            continue
+        cells = [c.strip() for c in next(csv.reader(io.StringIO(text)))]
+        if len(cells) != len(header):
+            raise InputError(f"{path}: row {line_no}: expected {len(header)} cells, found {len(cells)}")
+        for col in wanted:
+            cell = cells[index[col]]
+            try:
+                value = float(cell)
+            except ValueError:
+                raise InputError(f"{path}: row {line_no}, column '{col}': '{cell}' is not a number") from None
+            if not math.isfinite(value):
+                raise InputError(f"{path}: row {line_no}, column '{col}': value '{cell}' is not finite")
+            values[col].append(value)
+    if not values[wanted[0]]:
+        raise InputError(f"{path}: no data rows")
+    return {c: np.asarray(v, dtype=float) for c, v in values.items()}
 
 
 def read_numeric_csv(
@@ -243,6 +291,11 @@ def read_numeric_csv(
     optional: Iterable[str] = (),
 ) -> dict[str, np.ndarray]:
     """Read a CSV of numbers with a header row; ``#`` lines are comments.
+
+    The body is parsed in one vectorised call (:func:`numpy.loadtxt`); only
+    when that fails, or a value read is not finite, is the file scanned row by
+    row to name the first bad row and column.  A UTF-8 byte-order mark is
+    accepted.
 
     Parameters
     ----------
@@ -261,38 +314,28 @@ def read_numeric_csv(
     Raises
     ------
     InputError
-        If the file is missing or unreadable, a required column is missing, or
-        a cell is empty, non-numeric or not finite.  The message names the file,
-        the row (1-based line number in the file) and the column.
+        If the file is missing or unreadable, a column name appears twice, a
+        required column is missing, or a cell is empty, non-numeric or not
+        finite.  The message names the file, the row (1-based line number in
+        the file) and the column.
     """
     path = Path(path)
     raw = read_text(path)
-
-    lines = [(n, line) for n, line in enumerate(raw.splitlines(), start=1)
-             if line.strip() and not line.lstrip().startswith("#")]
-    if not lines:
-        raise InputError(f"{path}: no header row")
-    header_line, header_text = lines[0]
-    header = [h.strip() for h in next(csv.reader(io.StringIO(header_text)))]
-    wanted = list(required) + [c for c in optional if c in header]
+    header, header_line, body_start = _header(path, raw)
     missing = [c for c in required if c not in header]
     if missing:
         raise InputError(f"{path}: missing column '{missing[0]}' (header has: {', '.join(header)})")
-    index = {c: header.index(c) for c in wanted}
-    values: dict[str, list[float]] = {c: [] for c in wanted}
-    for line_no, text in lines[1:]:
-        cells = [c.strip() for c in next(csv.reader(io.StringIO(text)))]
-        if len(cells) != len(header):
-            raise InputError(f"{path}: row {line_no}: expected {len(header)} cells, found {len(cells)}")
-        for col in wanted:
-            cell = cells[index[col]]
-            try:
-                value = float(cell)
-            except ValueError:
-                raise InputError(f"{path}: row {line_no}, column '{col}': '{cell}' is not a number") from None
-            if not math.isfinite(value):
-                raise InputError(f"{path}: row {line_no}, column '{col}': value '{cell}' is not finite")
-            values[col].append(value)
-    if not values[wanted[0]]:
-        raise InputError(f"{path}: no data rows")
-    return {c: np.asarray(v, dtype=float) for c, v in values.items()}
+    wanted = list(dict.fromkeys(list(required) + [c for c in optional if c in header]))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # "input contained no data": reported below
+            table = np.loadtxt(io.StringIO(raw[body_start:]), delimiter=",", comments="#",
+                               dtype=float, ndmin=2)
+    except ValueError:
+        table = None
+    if table is None or table.shape[0] == 0 or table.shape[1] != len(header):
+        return _scan_rows(path, raw, header, header_line, wanted)
+    columns = {c: table[:, header.index(c)] for c in wanted}
+    if not all(np.isfinite(v).all() for v in columns.values()):
+        return _scan_rows(path, raw, header, header_line, wanted)
+    return {c: np.ascontiguousarray(v) for c, v in columns.items()}

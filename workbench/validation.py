@@ -16,7 +16,9 @@ from workbench.errors import InputError
 
 __all__ = [
     "check_frequency_vector",
+    "TIME_STEP_TOLERANCE",
     "positive_number",
+    "uniform_sample_rate_hz",
 ]
 
 
@@ -80,3 +82,74 @@ def check_frequency_vector(frequency_hz, owner: str) -> np.ndarray:
     if f.ndim != 1 or f.size == 0 or not np.all(np.isfinite(f)) or np.any(f <= 0):
         raise InputError(f"{owner}: frequency_hz must be a 1-D array of finite positive frequencies")
     return f
+
+
+#: Largest timing error accepted in a "uniform" time vector, as a fraction of
+#: the mean step, both step to step and against the uniform grid
+#: ``t0 + k * dt``.  The evaluation and the simulator place sample ``k`` at
+#: ``t0 + k * dt``; an error of 1 % of a step shifts the phase of an 80 Hz
+#: component sampled at 1 kHz by 2π·80·1e-5 s = 0.29° and changes no r.m.s.
+#: value measurably, while a dropped or doubled sample (a whole step) is
+#: refused.  It accepts times written with microsecond resolution at rates up
+#: to 10 kHz (rounding moves a step by at most 1 µs), which a tolerance near
+#: float precision (the simulator's former 1e-6) refused for ordinary files.
+TIME_STEP_TOLERANCE = 0.01
+
+
+def uniform_sample_rate_hz(time_s, where: str, *, row_name: str = "sample", first_row: int = 0) -> float:
+    """Sample rate of a strictly increasing, uniformly sampled time vector.
+
+    The one uniform-time check of the workbench (ISO evaluation of a CSV, the
+    simulator's floor signal).
+
+    Parameters
+    ----------
+    time_s : array_like
+        Sample times, s.
+    where : str
+        Prefix for error messages (a file and column, or "floor signal").
+    row_name : str
+        What a sample is called in messages ("sample", "data row").
+    first_row : int
+        Number given to the first sample in messages (0 for an array index,
+        1 for a 1-based data row).
+
+    Returns
+    -------
+    float
+        ``(n - 1) / (t[-1] - t[0])``, Hz.
+
+    Raises
+    ------
+    InputError
+        Fewer than two samples, a time that is not finite, a step that is not
+        positive, or a step or a time off the uniform grid by more than
+        :data:`TIME_STEP_TOLERANCE` of the mean step.  The message names the
+        sample (``row_name`` and its number counted from ``first_row``).
+    """
+    t = np.asarray(time_s, dtype=float)
+    if t.ndim != 1 or t.size < 2:
+        raise InputError(f"{where}: need a 1-D time vector of at least two samples, got shape {t.shape}")
+    bad = np.flatnonzero(~np.isfinite(t))
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(f"{where}: time of {row_name} {i + first_row} is {t[i]} (not finite)")
+    steps = np.diff(t)
+    bad = np.flatnonzero(steps <= 0)
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(f"{where}: time is not increasing at {row_name} {i + 1 + first_row} "
+                         f"({t[i]:.9g} s then {t[i + 1]:.9g} s)")
+    dt = (t[-1] - t[0]) / (t.size - 1)
+    # Name the worst step: with one bad step every other one is off the mean a little.
+    dev = np.abs(steps - dt)
+    i = int(np.argmax(dev))
+    if dev[i] > TIME_STEP_TOLERANCE * dt:
+        raise InputError(f"{where}: non-uniform time step at {row_name} {i + 1 + first_row} "
+                         f"({steps[i]:.9g} s against a mean step of {dt:.9g} s)")
+    drift = np.abs(t - (t[0] + dt * np.arange(t.size)))
+    i = int(np.argmax(drift))
+    if drift[i] > TIME_STEP_TOLERANCE * dt:
+        raise InputError(f"{where}: time of {row_name} {i + first_row} drifts {drift[i]:.3g} s off the uniform grid "
+                         f"of step {dt:.9g} s")
+    return 1.0 / dt

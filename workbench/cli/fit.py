@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.fileio import atomic_write_text, atomic_write_with
+from workbench.fileio import OutputSet
 from workbench.fitting.bounds import parameters_on_bounds
 from workbench.fitting.goodness_of_fit import CURVES
 from workbench.fitting.identification import (
@@ -46,11 +46,11 @@ def add_parser(subparsers) -> None:
                         "gan2013_vertical_targets.csv) instead of the paper's")
     p.add_argument("--json", metavar="PATH|-", help="write the result as JSON to PATH, or '-' for stdout")
     p.add_argument("--out", metavar="DIR", help="write parameters.toml and fit.png into DIR")
-    p.add_argument("--seed", type=int, help="seed of the multi-start (default: the project's)")
+    p.add_argument("--seed", type=int, help="seed of the multi-start (default: the project's); fit only")
     p.add_argument("--weight", action="append", default=[], metavar="CURVE=W",
                    help="weight of one curve in the objective (repeatable; curves: "
-                        "stht_mag, stht_phase, dpmi_mag, dpmi_phase, apm_mag, apm_phase; default 1)")
-    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+                        "stht_mag, stht_phase, dpmi_mag, dpmi_phase, apm_mag, apm_phase; default 1); fit only")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar; fit only")
     p.set_defaults(run=run)
 
 
@@ -63,9 +63,28 @@ def _parameters_json(axis: str, params) -> dict[str, float]:
     return {**own, **{m: values[m] for m in MASS_SYMBOLS}}
 
 
+#: Flags that only apply to a fit (not to ``--params``), with their "not given" values.
+FIT_ONLY_FLAGS = {"--seed": ("seed", None), "--weight": ("weight", []), "--no-progress": ("no_progress", False)}
+
+
+def _check_flags(args: argparse.Namespace) -> dict[str, float] | None:
+    """Parse every value first, then refuse flags that do not apply to the mode."""
+    weights = _parse_weights(args.weight) if args.weight else None
+    if args.params is not None:
+        given = [flag for flag, (attr, unset) in FIT_ONLY_FLAGS.items() if getattr(args, attr) != unset]
+        if given:
+            raise InputError(f"{', '.join(given)}: only applies to a fit; --params {args.params} "
+                             f"evaluates a given parameter set")
+    return weights
+
+
 def run(args: argparse.Namespace) -> int:
     """Fit or evaluate; print the GOF table; write --json and --out outputs."""
     t0 = time.perf_counter()
+    weights = _check_flags(args)
+    if args.out and Path(args.out).exists() and not Path(args.out).is_dir():
+        # Found before a fit that may take minutes; OutputSet would refuse it too.
+        raise InputError(f"{args.out}: --out must be a folder, and this is a file")
     axis = args.axis
     section = SECTION_OF_AXIS[axis]
     custom_targets = load_targets(args.targets) if args.targets else None
@@ -80,8 +99,8 @@ def run(args: argparse.Namespace) -> int:
         settings = default_settings(axis)
         if args.seed is not None:
             settings = replace(settings, seed=args.seed)
-        if args.weight:
-            settings = replace(settings, weights=_parse_weights(args.weight))
+        if weights is not None:
+            settings = replace(settings, weights=weights)
         result = identify(axis, settings=settings, targets=targets, progress=not args.no_progress)
         params, gof, on_bounds, label = result.parameters, result.gof, result.on_bounds, "this fit"
         provenance = {"fitted": f"workbench fit --axis {axis}", "seed": result.settings.seed}
@@ -96,19 +115,16 @@ def run(args: argparse.Namespace) -> int:
         "seconds": seconds,
         "on_bounds": list(on_bounds),
     }
-    # Build every output before writing any, so bad input leaves nothing behind.
-    outputs = {}
-    if args.out:
-        out = Path(args.out)
-        text = format_parameter_file({section: params}, {"name": label, **provenance},
-                                     comments=[f"workbench fit --axis {axis}: GOF {json.dumps(gof.as_dict())}"])
-        outputs[out / "parameters.toml"] = text
-    if args.json and args.json != "-":
-        outputs[Path(args.json)] = json.dumps(payload, indent=2) + "\n"
-    for path, text in outputs.items():
-        atomic_write_text(path, text)
-    if args.out:
-        _write_figure(Path(args.out) / "fit.png", axis, targets, params, label)
+    # Every output is staged and moved into place together: all or none.
+    with OutputSet() as out:
+        if args.out:
+            folder = Path(args.out)
+            text = format_parameter_file({section: params}, {"name": label, **provenance},
+                                         comments=[f"workbench fit --axis {axis}: GOF {json.dumps(gof.as_dict())}"])
+            out.write_text(folder / "parameters.toml", text)
+            _stage_figure(out, folder / "fit.png", axis, targets, params, label)
+        if args.json and args.json != "-":
+            out.write_text(args.json, json.dumps(payload, indent=2) + "\n")
     if args.json == "-":
         json.dump(payload, sys.stdout, indent=2)
         sys.stdout.write("\n")
@@ -148,12 +164,8 @@ def _table_text(rows, params, on_bounds, seconds) -> str:
     return "\n".join(lines)
 
 
-def _write_figure(path: Path, axis: str, targets, params, label: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+def _stage_figure(out: OutputSet, path: Path, axis: str, targets, params, label: str) -> None:
+    from workbench.cli.figures import stage_figure
     from workbench.fitting.report import plot_fit
 
     f = np.geomspace(targets.frequency_hz[0], targets.frequency_hz[-1], 200)
@@ -164,10 +176,7 @@ def _write_figure(path: Path, axis: str, targets, params, label: str) -> None:
         label: model_response(axis, params, f),
     }
     fig, _ = plot_fit(targets, models, title=f"{axis}: targets, paper Table 3 and {label}")
-    try:
-        atomic_write_with(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110))
-    finally:
-        plt.close(fig)
+    stage_figure(out, path, fig)
 
 
 if __name__ == "__main__":  # pragma: no cover

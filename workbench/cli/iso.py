@@ -3,6 +3,8 @@
 The CSV has a header row, a time column (``time_s`` by default, uniform and
 strictly increasing) and one or more acceleration columns in m/s².  Prints a
 table, or JSON with ``--json -``; ``--json PATH`` writes the JSON atomically.
+A(8) and the daily VDV use an 8 h daily exposure unless ``--exposure-hours``
+gives another.
 With ``--floor-column`` the SEAT value (ISO 10326-1) of the seat column over
 the floor column is added.
 """
@@ -18,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.fileio import atomic_write_text, read_numeric_csv
+from workbench.fileio import OutputSet, read_numeric_csv
 from workbench.iso.evaluation import (
     MTVV_RATIO_THRESHOLD,
     VDV_RATIO_THRESHOLD,
@@ -26,13 +28,13 @@ from workbench.iso.evaluation import (
     seat_effective_amplitude_transmissibility,
 )
 from workbench.iso.weighting import get_weighting
+from workbench.validation import positive_number, uniform_sample_rate_hz
 
-__all__ = ["add_parser", "run", "run_evaluate", "uniform_sample_rate_hz"]
+__all__ = ["add_parser", "format_table", "run", "run_evaluate"]
 
-# Sample-time jitter tolerated, relative to the mean step: 1 % shifts the phase of an
-# 80 Hz component by < 0.3°, far below anything the evaluation can see, and accepts
-# times written with a few significant digits.
-TIME_STEP_TOLERANCE = 0.01
+#: Daily exposure assumed for A(8) and the daily VDV unless --exposure-hours says otherwise:
+#: A(8) is defined on an 8 h working day; the record's own length is not an exposure.
+DEFAULT_EXPOSURE_HOURS = 8.0
 
 DEFAULT_WEIGHTING = {"x": "Wd", "y": "Wd", "z": "Wk"}
 
@@ -45,7 +47,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     actions = parser.add_subparsers(dest="iso_command", required=True)
     ev = actions.add_parser(
         "evaluate", help="weighted r.m.s., VDV, MTVV, crest factor, comfort, SEAT from a CSV",
-        description=__doc__.splitlines()[0])
+        description="ISO 2631-1 evaluation of a measured acceleration CSV: weighted r.m.s., VDV, MTVV, "
+                    "crest factor, comfort, A(8) and daily VDV, and with --floor-column the SEAT value. "
+                    "The CSV has a header row, a uniform time column and acceleration columns in m/s².")
     ev.add_argument("file", help="CSV with a header row")
     ev.add_argument("--column", required=True, help="acceleration column (m/s²), seat pan")
     ev.add_argument("--time-column", default="time_s", help="time column in s (default: time_s)")
@@ -54,51 +58,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     ev.add_argument("--axis", choices=("x", "y", "z"), default="z",
                     help="axis, selects the health factor 1.4/1.4/1 (default: z)")
     ev.add_argument("--floor-column", default=None, help="floor acceleration column: adds SEAT")
-    ev.add_argument("--exposure-hours", type=float, default=None,
-                    help="daily exposure duration for A(8) and daily VDV (default: the record length)")
+    ev.add_argument("--exposure-hours", type=float, default=None, metavar="H",
+                    help=f"daily exposure duration in hours for A(8) and the daily VDV "
+                         f"(default: {DEFAULT_EXPOSURE_HOURS:g} h)")
     ev.add_argument("--json", dest="json_path", default=None, metavar="PATH|-",
-                    help="write JSON to PATH (atomically), or to stdout with '-'")
+                    help="write the result as JSON to PATH, or to stdout with '-'")
     ev.set_defaults(run=run)
     return parser
-
-
-def uniform_sample_rate_hz(time_s: np.ndarray, where: str) -> float:
-    """Sample rate of a strictly increasing, uniform time vector.
-
-    Parameters
-    ----------
-    time_s : ndarray
-        Sample times.
-    where : str
-        Prefix for error messages (file and column).
-
-    Returns
-    -------
-    float
-        ``(n - 1) / (t[-1] - t[0])``.
-
-    Raises
-    ------
-    InputError
-        Fewer than two samples, a step that is not positive, or a step off
-        the mean by more than 1 %.  The message names the data row (1-based,
-        header excluded).
-    """
-    if len(time_s) < 2:
-        raise InputError(f"{where}: need at least two samples")
-    dt = np.diff(time_s)
-    bad = np.flatnonzero(dt <= 0)
-    if bad.size:
-        i = int(bad[0])
-        raise InputError(f"{where}: time is not increasing at data row {i + 2} "
-                         f"({time_s[i]:g} s then {time_s[i + 1]:g} s)")
-    mean_dt = (time_s[-1] - time_s[0]) / (len(time_s) - 1)
-    off = np.flatnonzero(np.abs(dt - mean_dt) > TIME_STEP_TOLERANCE * mean_dt)
-    if off.size:
-        i = int(off[0])
-        raise InputError(f"{where}: non-uniform time step at data row {i + 2} "
-                         f"({dt[i]:g} s against a mean of {mean_dt:g} s)")
-    return 1.0 / mean_dt
 
 
 def _clean(value):
@@ -121,12 +87,14 @@ def run_evaluate(args) -> dict:
     if args.floor_column:
         required.append(args.floor_column)
     data = read_numeric_csv(path, required=list(dict.fromkeys(required)))
-    fs = uniform_sample_rate_hz(data[args.time_column], f"{path}: column '{args.time_column}'")
-    exposure_s = None
-    if args.exposure_hours is not None:
-        if not (math.isfinite(args.exposure_hours) and args.exposure_hours > 0):
-            raise InputError(f"--exposure-hours: {args.exposure_hours!r} must be positive")
-        exposure_s = 3600.0 * args.exposure_hours
+    fs = uniform_sample_rate_hz(data[args.time_column], f"{path}: column '{args.time_column}'",
+                                row_name="data row", first_row=1)
+    if args.exposure_hours is None:
+        exposure_hours, exposure_from = DEFAULT_EXPOSURE_HOURS, "default"
+    else:
+        exposure_hours = positive_number("--exposure-hours", "exposure", args.exposure_hours, "h")
+        exposure_from = "--exposure-hours"
+    exposure_s = 3600.0 * exposure_hours
     try:
         ev = evaluate_acceleration(data[args.column], fs, weighting, args.axis,
                                    exposure_duration_s=exposure_s)
@@ -155,6 +123,7 @@ def run_evaluate(args) -> dict:
         "comfort_labels": list(ev.comfort_labels),
         "health_aw_mps2": ev.health_aw_mps2,
         "exposure_duration_s": ev.exposure_duration_s,
+        "exposure_from": exposure_from,
         "a8_mps2": ev.a8_mps2,
         "a8_status": ev.a8_status,
         "vdv_exposure_mps175": ev.vdv_exposure_mps175,
@@ -189,7 +158,7 @@ def format_table(r: dict) -> str:
         f"  additional methods {'needed' if r['additional_methods_needed'] else 'not needed'}",
         f"  comfort            {r['comfort']}  (ranges: {', '.join(r['comfort_labels'])})",
         f"  A(8)               {_fmt(r['a8_mps2'])} m/s²  {r['a8_status']}  "
-        f"(exposure {_fmt(r['exposure_duration_s'] / 3600.0, '.4g')} h, k = "
+        f"(exposure {_fmt(r['exposure_duration_s'] / 3600.0, '.4g')} h, {r['exposure_from']}; k = "
         f"{_fmt(r['health_aw_mps2'] / r['aw_mps2'] if r['aw_mps2'] else None, '.2g')})",
         f"  daily VDV          {_fmt(r['vdv_exposure_mps175'])} m/s^1.75  {r['vdv_status']}",
     ]
@@ -205,10 +174,13 @@ def format_table(r: dict) -> str:
 def run(args) -> int:
     """Entry point for ``workbench iso evaluate``; returns the exit status."""
     result = run_evaluate(args)
+    text = json.dumps(result, indent=2) + "\n"
+    if args.json_path and args.json_path != "-":
+        with OutputSet() as out:
+            out.write_text(args.json_path, text)
     if args.json_path == "-":
-        sys.stdout.write(json.dumps(result, indent=2) + "\n")
-        return 0
-    if args.json_path:
-        atomic_write_text(args.json_path, json.dumps(result, indent=2) + "\n")
-    print(format_table(result))
+        sys.stdout.write(text)
+        print(format_table(result), file=sys.stderr)
+    else:
+        print(format_table(result))
     return 0

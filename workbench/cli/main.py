@@ -3,7 +3,8 @@
 Each subcommand lives in its own module with two functions: ``add_parser(subparsers)``
 registers its arguments and ``run(args) -> int`` does the work by calling library
 functions.  Bad input raises :class:`workbench.errors.InputError`, which becomes
-a one-line ``error:`` message and exit status 2.
+a one-line ``error:`` message and exit status 2; so does any file-system error
+(``OSError``) that escapes a command.
 """
 
 from __future__ import annotations
@@ -34,7 +35,8 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """Build the top-level parser with every available subcommand."""
-    parser = _Parser(prog="workbench", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="workbench", description="Active seat-suspension control design workbench: "
+                     "seated-human models, ISO 2631-1 evaluation, seat design and simulation.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in SUBCOMMANDS:
         try:
@@ -61,6 +63,11 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into e.g. `head`: not an error of ours
         sys.stderr.close()
         return 0
+    except OSError as exc:
+        # A write or read the file layer did not turn into an InputError: still one line, no traceback.
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"error: {where}{exc.strerror or exc.__class__.__name__}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -12,18 +12,18 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from workbench.fileio import atomic_write_text, atomic_write_with
+from workbench.fileio import OutputSet
 
 __all__ = ["add_parser", "run_design", "run_bode"]
 
 
 def add_parser(subparsers) -> None:
     """Register ``seat design`` and ``seat bode``."""
-    p = subparsers.add_parser("seat", help="passive-seat baseline and reference Bode plots")
+    p = subparsers.add_parser("seat", help="passive-seat baseline and reference Bode plots",
+                              description="The passive-seat baseline and the reference Bode plots.")
     sub = p.add_subparsers(dest="seat_command", required=True)
 
     d = sub.add_parser("design", help="optimal passive seat (ks, cs) on an ISO 7096 class",
@@ -36,10 +36,13 @@ def add_parser(subparsers) -> None:
     d.add_argument("--json", metavar="PATH|-", help="write the result as JSON to PATH, or '-' for stdout")
     d.set_defaults(run=run_design)
 
-    b = sub.add_parser("bode", help="Bode plots of the rigid and the passive seat")
+    b = sub.add_parser("bode", help="Bode plots of the rigid and the passive seat",
+                       description="Draw the floor-to-seat and floor-to-head frequency responses of the rigid "
+                                   "and the passive seat with a seated human.")
     b.add_argument("--human", default="default", metavar="paper|default|FILE", help="human parameter set")
     b.add_argument("--axis", choices=["vertical", "fore-aft"], default="vertical")
-    b.add_argument("--out", required=True, metavar="FILE.png", help="where to write the figure")
+    b.add_argument("--out", required=True, metavar="FILE",
+                   help="where to write the figure; the suffix chooses the format (.png, .pdf, .svg, .jpg ...)")
     b.set_defaults(run=run_bode)
 
 
@@ -64,34 +67,30 @@ def run_design(args: argparse.Namespace) -> int:
         f"(constraint {'active' if r.constraint_active else 'inactive'}); at bounds: "
         f"{', '.join(r.at_bounds) or 'none'}",
     ])
+    if args.json and args.json != "-":
+        with OutputSet() as out:
+            out.write_text(args.json, json.dumps(payload, indent=2) + "\n")
     if args.json == "-":
         json.dump(payload, sys.stdout, indent=2)
         sys.stdout.write("\n")
         print(text, file=sys.stderr)
-        return 0
-    if args.json:
-        atomic_write_text(args.json, json.dumps(payload, indent=2) + "\n")
-    print(text)
+    else:
+        print(text)
     return 0
 
 
 def run_bode(args: argparse.Namespace) -> int:
     """Compute the rigid and passive responses, then plot them to ``--out``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    from workbench.cli.figures import figure_format, stage_figure
     from workbench.seat.response import plot_bode, reference_responses
 
+    figure_format(args.out)  # refuse a suffix matplotlib cannot write before any work
     axis = "vertical" if args.axis == "vertical" else "fore_aft"
     f = np.geomspace(0.3, 30.0, 400)
     responses = reference_responses(f, args.human, axis=axis)
     fig, _ = plot_bode(responses, ("floor_to_seat", "floor_to_head"),
                        title=f"{args.axis}: rigid and passive seat, human '{args.human}'")
-    try:
-        atomic_write_with(Path(args.out), lambda tmp: fig.savefig(tmp, format="png", dpi=110))
-    finally:
-        plt.close(fig)
+    with OutputSet() as out:
+        stage_figure(out, args.out, fig)
     print(f"wrote {args.out}")
     return 0

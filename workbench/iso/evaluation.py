@@ -478,19 +478,19 @@ def evaluate_weighted(weighted_mps2, fs_hz: float, weighting: str = "Wk", axis: 
     if not (math.isfinite(t_exp) and t_exp > 0):
         raise InputError(f"exposure duration: {exposure_duration_s!r} s must be positive")
 
-    sq = aw_sig * aw_sig
-    aw = np.sqrt(np.mean(sq, axis=-1))
-    vdv = (np.sum(sq * sq, axis=-1) / fs) ** 0.25
+    # The tested helpers are the code that runs (each returns a float for 1-D input).
+    aw = np.asarray(rms(aw_sig))
+    vdv = np.asarray(vibration_dose_value(aw_sig, fs))
     peak = np.max(np.abs(aw_sig), axis=-1)
-    mt = np.max(running_rms(aw_sig, fs, tau_s, "linear"), axis=-1)
-    mt_exp = np.max(running_rms(aw_sig, fs, tau_s, "exponential"), axis=-1)
+    mt = np.asarray(mtvv(aw_sig, fs, tau_s, "linear"))
+    mt_exp = np.asarray(mtvv(aw_sig, fs, tau_s, "exponential"))
+    cf = np.asarray(crest_factor(aw_sig))
     with np.errstate(invalid="ignore", divide="ignore"):
         safe = np.where(aw > 0, aw, np.nan)
-        cf = peak / safe
         mratio = mt / safe
         vratio = vdv / (safe * duration ** 0.25)
-    a8 = k * aw * math.sqrt(t_exp / REFERENCE_DURATION_S)
-    vdv_exp = k * vdv * (t_exp / duration) ** 0.25
+    a8 = np.asarray(daily_exposure_a8(aw, t_exp, k))
+    vdv_exp = np.asarray(daily_exposure_vdv(vdv, duration, t_exp, k))
     name = get_weighting(weighting).name
 
     def one(i) -> VibrationEvaluation:

@@ -22,6 +22,7 @@ import numpy as np
 from workbench.simulation.discretisation import MAX_BLOCK_LENGTH
 from workbench.errors import InputError
 from workbench.simulation.result import UNIT_SUFFIXES
+from workbench.validation import uniform_sample_rate_hz
 
 __all__ = [
     "PATHS",
@@ -33,10 +34,10 @@ __all__ = [
 #: Accepted values of :attr:`SimulationSettings.path`.
 PATHS = ("auto", "fast", "per_sample")
 
-# Relative tolerances on user-given times: float noise of np.arange/linspace or
-# of times printed with ~9 significant digits stays far below these, while a
-# real irregularity (a dropped sample) is a whole step.
-_UNIFORM_RTOL = 1e-6
+# Relative tolerance on the controller-rate / signal-rate ratio: the mean step
+# of a whole record is known to float precision even when single steps jitter
+# (workbench.validation.TIME_STEP_TOLERANCE), so a ratio off an integer by more
+# than this is a wrong rate, not noise.
 _RATIO_RTOL = 1e-6
 
 # Units of the plant outputs named in the contract; others by name pattern.
@@ -193,26 +194,13 @@ def controller_grid(time_s, floor_acc_mps2, controller_rate_hz: float) -> tuple[
         raise InputError(f"floor signal: time_s has {t.size} samples but floor_acc has {w.size}")
     if t.size < 2:
         raise InputError(f"floor signal: need at least 2 samples, got {t.size}")
-    bad = ~np.isfinite(t)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise InputError(f"floor signal: time_s[{i}] is {t[i]} (not finite)")
+    # The one uniform-time check, shared with the ISO evaluation of a CSV.
+    signal_rate = uniform_sample_rate_hz(t, "floor signal: time_s")
     bad = ~np.isfinite(w)
     if bad.any():
         i = int(np.argmax(bad))
         raise InputError(f"floor signal: floor_acc[{i}] at t = {t[i]:.6g} s is {w[i]} (not finite)")
-    steps = np.diff(t)
-    if np.any(steps <= 0):
-        i = int(np.argmax(steps <= 0))
-        raise InputError(f"floor signal: time_s is not increasing at sample {i + 1} "
-                         f"(t = {t[i]:.9g} s then {t[i + 1]:.9g} s)")
     dt = (t[-1] - t[0]) / (t.size - 1)
-    dev = np.abs(steps - dt)
-    if np.any(dev > _UNIFORM_RTOL * dt):
-        i = int(np.argmax(dev))
-        raise InputError(f"floor signal: time steps are not uniform: step {i + 1} is {steps[i]:.9g} s, "
-                         f"mean step is {dt:.9g} s")
-    signal_rate = 1.0 / dt
     ratio = controller_rate_hz * dt
     n = int(round(ratio))
     if n < 1 or abs(ratio - n) > _RATIO_RTOL * ratio:
