@@ -3,15 +3,34 @@
 One home for the folder of tables, parameter sets and rig descriptions, so the
 human models (parameter files) and the fit (target tables) both take it from
 here instead of one stage importing the other for a path.
+
+The files live once, in the checkout's top-level ``data/`` folder, which the
+packaging (setup.py, ``[tool.setuptools.package-dir]``) installs as the package
+``workbench.data``: a wheel carries them inside ``workbench/data/`` and an
+editable install maps the name onto the checkout's folder.  Both are found
+with :mod:`importlib.resources`.
 """
 
 from __future__ import annotations
 
+from importlib import resources
 from pathlib import Path
 
 __all__ = [
     "DATA_DIR",
 ]
 
+
+def _data_dir() -> Path:
+    try:
+        folder = resources.files("workbench.data")
+    except ModuleNotFoundError:
+        # A bare checkout on sys.path (no install): the folder beside the package.
+        return Path(__file__).resolve().parent.parent / "data"
+    # Installed from a wheel or editable, the package is a real folder on disk
+    # (the wheel is unpacked by pip), so its Traversable is a pathlib.Path.
+    return Path(str(folder))
+
+
 #: Folder of the data files shipped with the project.
-DATA_DIR = Path(__file__).resolve().parent.parent / "data"
+DATA_DIR = _data_dir()

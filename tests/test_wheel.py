@@ -1,0 +1,83 @@
+"""The wheel as a user installs it: data files inside the package, commands working outside the checkout.
+
+Builds a wheel of this checkout, installs it (without dependencies, which the
+test interpreter's site-packages already provide) into a fresh venv in a
+temporary folder, and runs from a folder outside the checkout.  Skipped, with
+the reason, when the ``build`` package is missing.  .ci/run does the same
+with a venv that installs the dependencies too.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+
+pytestmark = pytest.mark.skipif(
+    importlib.util.find_spec("build") is None,
+    reason="the 'build' package is not installed: pip install build to test the wheel install")
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory):
+    """(venv python, workbench script, run folder) of a fresh venv holding only the wheel."""
+    root = tmp_path_factory.mktemp("wheel")
+    dist = root / "dist"
+    proc = subprocess.run([sys.executable, "-m", "build", "--wheel", "--outdir", str(dist), str(REPO)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    wheels = list(dist.glob("*.whl"))
+    assert len(wheels) == 1
+    venv = root / "venv"
+    # The dependencies come from the interpreter's own site-packages (no download);
+    # the package itself only from the wheel.
+    subprocess.run([sys._base_executable, "-m", "venv", "--system-site-packages", str(venv)], check=True)
+    py = venv / "bin" / "python"
+    subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", str(wheels[0])], check=True)
+    run = root / "run"
+    run.mkdir()
+    return py, venv / "bin" / "workbench", run
+
+
+def _env():
+    env = dict(os.environ, MPLBACKEND="Agg")
+    env.pop("PYTHONPATH", None)
+    return env
+
+
+def test_data_files_come_from_the_installed_package(installed):
+    py, _, run = installed
+    code = ("import json, workbench.data_files as d, workbench.human.parameter_files as p; "
+            "print(json.dumps([str(d.DATA_DIR), sorted(f.name for f in d.DATA_DIR.iterdir() if f.name != '__pycache__'), "
+            "str(p.PAPER_PARAMETER_FILE)]))")
+    proc = subprocess.run([str(py), "-c", code], capture_output=True, text=True, cwd=run, env=_env())
+    assert proc.returncode == 0, proc.stderr
+    data_dir, names, paper = json.loads(proc.stdout)
+    venv = str(py.parent.parent)
+    assert data_dir.startswith(venv) and not data_dir.startswith(str(REPO))
+    assert data_dir.endswith(os.path.join("site-packages", "workbench", "data"))
+    # Every file of the checkout's data/ folder (the one copy) is in the wheel.
+    expected = sorted(f.name for f in (REPO / "data").iterdir() if f.name != "__pycache__")
+    assert names == expected
+    assert Path(paper).read_bytes() == (REPO / "data" / "gan2013_table3.toml").read_bytes()
+
+
+def test_fit_with_the_paper_parameters_runs_outside_the_checkout(installed, paper_file):
+    _, workbench, run = installed
+    proc = subprocess.run([str(workbench), "fit", "--axis", "vertical", "--params", "paper", "--json", "-"],
+                          capture_output=True, text=True, cwd=run, env=_env())
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    # The installed copy evaluates the same Table 3 set as the checkout.
+    from workbench.fitting.identification import evaluate
+
+    expected = evaluate("vertical", paper_file.vertical).as_dict()
+    assert data["gof"]["stht_mag"] == pytest.approx(expected["stht_mag"], abs=1e-12)
+    assert data["parameters"]["k41"] == 128198.6
