@@ -111,8 +111,30 @@ def test_sine_settles_to_frf_passive(freq):
 
 
 def test_zero_order_hold_on_floor_would_fail_phase():
-    """Why the floor uses a triangle hold: a ZOH on the floor lags by T/2 = 1.8 deg at 10 Hz."""
-    assert math.degrees(2 * np.pi * 10.0 * T / 2) > 1.0
+    """Why the floor uses a triangle hold: a ZOH on the floor lags by T/2 = 1.8 deg at 10 Hz.
+
+    The simulator's steady 10 Hz response has the FRF's phase (to 1e-3 deg);
+    the same plant driven through a zero-order hold on the floor (an
+    independent scipy recursion) lags by omega T / 2, so a simulator that held
+    the floor like the force would fail here.
+    """
+    freq = 10.0
+    plant = seat_plant()
+    n = last_cycles(freq, 40)
+    t = np.arange(int(8 * RATE) + n + 1) * T
+    w = np.sin(2 * np.pi * freq * t)
+    res = simulate(plant, ZeroForce(), t, w)
+    a, b = np.asarray(plant.A), np.asarray(plant.B)[:, :1]
+    c, d = np.asarray(plant.C), np.asarray(plant.D)[:, :1]
+    sys_zoh = scipy.signal.cont2discrete((a, b, c, d), T, method="zoh")
+    _, y_zoh, _ = scipy.signal.dlsim(sys_zoh[:4] + (T,), w)
+    frf = plant(2j * np.pi * freq)
+    i = plant.output_labels.index("stroke")
+    h = frf[i, 0]
+    sim_phase = math.degrees(np.angle(fit_sine(t[-n:], res.channel("stroke")[-n:], freq) / h))
+    zoh_phase = math.degrees(np.angle(fit_sine(t[-n:], y_zoh[-n:, i], freq) / h))
+    assert abs(sim_phase) < 1e-3
+    assert zoh_phase == pytest.approx(-math.degrees(2 * np.pi * freq * T / 2), abs=0.02)
 
 
 @pytest.mark.parametrize("freq", [0.5, 2.0, 5.0, 10.0])
@@ -455,9 +477,17 @@ def test_measurement_names_select_outputs():
 
 
 def test_measurement_sampled_before_force_update():
-    """A controller measuring seat_acc (force feedthrough) sees the force of the previous period."""
+    """A controller measuring seat_acc (force feedthrough) sees the force of the previous period.
+
+    The commands differ from period to period, so the test can tell which
+    period's force each measurement holds: seat_acc = C x + D u with
+    D = 1/m_s, measured before the update (u of period k-1) and recorded
+    after it (u of period k); the state after one period is checked against
+    scipy's zero-order-hold discretisation of the force column.
+    """
     plant = seat_plant()
     seen = []
+    forces = [100.0, -250.0, 40.0]
 
     class Probe(Controller):
         measurement_names = ("seat_acc",)
@@ -468,16 +498,25 @@ def test_measurement_sampled_before_force_update():
 
         def step(self, m):
             seen.append(float(m[0]))
-            return 100.0
+            return forces[len(seen) - 1]
 
     t = np.arange(3) * T
     res = simulate(plant, Probe(), t, np.zeros_like(t))
     m_s = SEAT_PARAMS["m_s"]
+    rec = res.channel("seat_acc")
     assert seen[0] == 0.0  # at rest, no force before t0
     # Recorded seat_acc at t0 is just after the update: 100 N on the frame mass.
-    assert abs(res.channel("seat_acc")[0] - 100.0 / m_s) < 1e-12
-    # The second measurement includes the first period's force.
-    assert abs(seen[1] - res.channel("seat_acc")[1]) < 1e-12
+    assert abs(rec[0] - forces[0] / m_s) < 1e-12
+    # Measured (before the update) and recorded (after) differ by the change of force only.
+    for k in (1, 2):
+        assert seen[k] - rec[k] == pytest.approx((forces[k - 1] - forces[k]) / m_s, rel=1e-9)
+    # Independently: x1 = Bd u0 (ZOH on the force), measured through C with u0 held.
+    a, b = np.asarray(plant.A), np.asarray(plant.B)
+    c, d = np.asarray(plant.C), np.asarray(plant.D)
+    ad, bd, *_ = scipy.signal.cont2discrete((a, b, c, d), T, method="zoh")
+    x1 = bd[:, 1] * forces[0]
+    i = plant.output_labels.index("seat_acc")
+    assert seen[1] == pytest.approx(c[i] @ x1 + d[i, 1] * forces[0], rel=1e-9)
 
 
 def test_controller_reset_each_run():
