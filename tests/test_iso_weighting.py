@@ -122,25 +122,27 @@ def test_tf_is_python_control():
 
 @pytest.mark.parametrize("fs", [200.0, 400.0, 1000.0, 2000.0])
 @pytest.mark.parametrize("name", ["Wk", "Wd", "Wj", "Wb", "Wm"])
-def test_fft_filter_within_one_percent(name, fs):
-    # The requirement: <= 1 % at every third-octave 0.5 Hz .. fs/5.
-    # Measured ~1e-5 % (module docstring); 1e-3 relative keeps margin for platforms.
-    err = digital_weighting_error(name, fs, "fft", duration_s=20.0)
-    assert err < 1e-3
+def test_fft_filter_within_claimed_error(name, fs):
+    # Requirement <= 1 % at every third-octave 0.5 Hz .. fs/5; docs/iso.md claims 0.005 %.
+    # Measured worst on the default 40 s sines: 4.6e-5 (Wj at 200 Hz), others <= 2.3e-5.
+    # The FFT weighting is deterministic to ~1e-15, so the bound sits just above the worst.
+    err = digital_weighting_error(name, fs, "fft")
+    assert err < 5e-5
 
 
 @pytest.mark.parametrize("fs", [200.0, 400.0, 1000.0, 2000.0])
 @pytest.mark.parametrize("name", WEIGHTING_NAMES)
-def test_iir_filter_within_one_percent(name, fs):
-    # Exact frequency response of the sections; requirement 1 %, measured < 0.17 %.
-    assert digital_weighting_error(name, fs, "iir") < 0.01
+def test_iir_filter_within_claimed_error(name, fs):
+    # Exact frequency response of the sections; requirement 1 %, claimed 0.17 % (docs/iso.md);
+    # measured worst 0.1679 % (We at 2 kHz).
+    assert digital_weighting_error(name, fs, "iir") < 0.0017
 
 
 def test_wf_fft_accuracy_low_band():
     # Wf lives below 1 Hz: check 0.05 Hz .. 2 Hz at a low sample rate.
     err = digital_weighting_error("Wf", 20.0, "fft", f_low_hz=0.05, f_high_hz=2.0,
                                   duration_s=400.0)
-    assert err < 1e-3
+    assert err < 1e-7  # measured 2.3e-8
 
 
 def test_discrete_state_space_matches_sos():
