@@ -6,11 +6,16 @@ import json
 import subprocess
 import sys
 
+import matplotlib.image
+import numpy as np
 import pytest
 
+from workbench.cli.figures import FIGURE_DPI
 from workbench.cli.main import main
 from workbench.fitting.goodness_of_fit import CURVES
 from workbench.fitting.identification import evaluate
+from workbench.fitting.targets import load_targets
+from workbench.human.parameter_files import resolve_parameter_file
 from workbench.human.parameter_files import PAPER_PARAMETER_FILE, load_parameter_file
 from workbench.data_files import DATA_DIR
 
@@ -42,8 +47,11 @@ def test_fit_writes_parameters_and_figure(tmp_path, capsys):
     written = load_parameter_file(out_dir / "parameters.toml")
     data = json.loads(js.read_text())
     assert written.fore_aft.kb == pytest.approx(data["parameters"]["kb"], rel=1e-12)
-    assert (out_dir / "fit.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert data["seconds"] > 0
+    image = matplotlib.image.imread(out_dir / "fit.png")
+    assert image.shape[:2] == (round(7 * FIGURE_DPI), round(13 * FIGURE_DPI))  # plot_fit: 13 x 7 in
+    assert image[..., :3].std() > 0.05 and np.mean(image[..., :3].mean(axis=-1) < 0.5) > 0.005  # drawn
+    # The printed table and the JSON report the same duration.
+    assert f"seconds: {data['seconds']:.2f}" in printed
     assert sorted(p.name for p in out_dir.iterdir()) == ["fit.png", "parameters.toml"]  # no temp files left
 
 
@@ -126,3 +134,66 @@ def test_curve_weights_change_the_fit(tmp_path):
 def test_bad_weights(tmp_path, capsys, weight, message):
     err = _run_bad(tmp_path, capsys, ["--axis", "fore-aft", "--no-progress", "--weight", weight])
     assert message in err
+
+
+def _fit_json(tmp_path, name, *args):
+    path = tmp_path / name
+    assert main(["fit", "--no-progress", *args, "--json", str(path)]) == 0
+    return json.loads(path.read_text())
+
+
+def test_seed_reproducibility_and_custom_targets(tmp_path, capsys):
+    """Same seed, same fit; a --targets copy of the paper's table fits exactly like the paper's."""
+    copy = tmp_path / "targets.csv"
+    copy.write_text((DATA_DIR / "gan2013_fore_aft_targets.csv").read_text())
+    a = _fit_json(tmp_path, "a.json", "--axis", "fore-aft", "--seed", "7")
+    b = _fit_json(tmp_path, "b.json", "--axis", "fore-aft", "--seed", "7")
+    c = _fit_json(tmp_path, "c.json", "--axis", "fore-aft", "--seed", "7", "--targets", str(copy))
+    for key, value in a["parameters"].items():
+        assert b["parameters"][key] == value
+        assert c["parameters"][key] == pytest.approx(value, rel=1e-12)
+    assert c["gof"] == pytest.approx(a["gof"], rel=1e-12)
+    capsys.readouterr()
+
+
+def test_seed_is_recorded_in_the_parameter_file(tmp_path, capsys):
+    out_dir = tmp_path / "out"
+    assert main(["fit", "--axis", "fore-aft", "--no-progress", "--seed", "11", "--out", str(out_dir)]) == 0
+    assert "seed = 11" in (out_dir / "parameters.toml").read_text()
+
+
+def test_evaluate_against_custom_targets(tmp_path, capsys, paper_file):
+    """--params with --targets: the GOF is against the given table, not the paper's."""
+    lines = (DATA_DIR / "gan2013_fore_aft_targets.csv").read_text().splitlines()
+    head = [i for i, line in enumerate(lines) if line.startswith("frequency_hz")][0]
+    scaled = lines[:head + 1]
+    for row in lines[head + 1:]:
+        cells = row.split(",")
+        cells[5] = f"{1.2 * float(cells[5]):g}"  # apparent mass magnitude x 1.2
+        scaled.append(",".join(cells))
+    path = tmp_path / "scaled.csv"
+    path.write_text("\n".join(scaled) + "\n")
+    data = _fit_json_eval(tmp_path, ["--axis", "fore-aft", "--params", "paper", "--targets", str(path)])
+    expected = evaluate("fore-aft", paper_file.fore_aft, load_targets(path)).as_dict()
+    paper = evaluate("fore-aft", paper_file.fore_aft).as_dict()
+    assert data["gof"]["apm_mag"] == pytest.approx(expected["apm_mag"], abs=1e-12)
+    assert abs(expected["apm_mag"] - paper["apm_mag"]) > 0.01  # the scaled table is a different target
+    assert data["gof"]["stht_mag"] == pytest.approx(paper["stht_mag"], abs=1e-12)  # unscaled curve
+
+
+def _fit_json_eval(tmp_path, args):
+    path = tmp_path / "eval.json"
+    assert main(["fit", *args, "--json", str(path)]) == 0
+    return json.loads(path.read_text())
+
+
+def test_fore_aft_extended_through_the_cli(tmp_path, capsys):
+    """Evaluate the committed extended set, then fit it: both agree with the library."""
+    default = resolve_parameter_file("default").require("fore_aft_extended")
+    data = _fit_json_eval(tmp_path, ["--axis", "fore-aft-extended", "--params", "default"])
+    expected = evaluate("fore-aft-extended", default).as_dict()
+    assert data["gof"] == pytest.approx(expected, abs=1e-12)
+    out_dir = tmp_path / "out"
+    fitted = _fit_json(tmp_path, "x.json", "--axis", "fore-aft-extended", "--out", str(out_dir))
+    written = load_parameter_file(out_dir / "parameters.toml").require("fore_aft_extended")
+    assert evaluate("fore-aft-extended", written).as_dict() == pytest.approx(fitted["gof"], abs=1e-9)

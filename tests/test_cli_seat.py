@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import json
 
+import matplotlib.image
+import numpy as np
 import pytest
 
+from workbench.cli.figures import FIGURE_DPI
 from workbench.cli.main import main
 from workbench.seat.passive_design import design_passive_seat_for_class
 
@@ -25,7 +28,11 @@ def test_design_json_matches_the_library(tmp_path):
 def test_bode_writes_a_png(tmp_path):
     out = tmp_path / "bode.png"
     assert main(["seat", "bode", "--human", "paper", "--out", str(out)]) == 0
-    assert out.read_bytes()[:4] == b"\x89PNG"
+    image = matplotlib.image.imread(out)
+    assert image.shape[:2] == (round(6.0 * FIGURE_DPI), round(8.4 * FIGURE_DPI))  # two 4.2 x 6 in panels
+    rgb = image[..., :3]
+    assert rgb.std() > 0.05
+    assert np.mean(rgb.max(axis=-1) - rgb.min(axis=-1) > 0.3) > 0.001  # coloured curves drawn
 
 
 @pytest.mark.parametrize("args, message", [
