@@ -22,7 +22,7 @@ import numpy as np
 from workbench.simulation.discretisation import MAX_BLOCK_LENGTH
 from workbench.errors import InputError
 from workbench.simulation.result import UNIT_SUFFIXES
-from workbench.validation import uniform_sample_rate_hz
+from workbench.validation import TIME_STEP_TOLERANCE, uniform_sample_rate_hz
 
 __all__ = [
     "PATHS",
@@ -34,11 +34,10 @@ __all__ = [
 #: Accepted values of :attr:`SimulationSettings.path`.
 PATHS = ("auto", "fast", "per_sample")
 
-# Relative tolerance on the controller-rate / signal-rate ratio: the mean step
-# of a whole record is known to float precision even when single steps jitter
-# (workbench.validation.TIME_STEP_TOLERANCE), so a ratio off an integer by more
-# than this is a wrong rate, not noise.
-_RATIO_RTOL = 1e-6
+# The controller grid t0 + k / rate must stay on the floor signal's times to the
+# same tolerance as the times themselves (workbench.validation.TIME_STEP_TOLERANCE
+# of a step) over the whole record: a rate ratio off an integer by eps drifts
+# (N - 1) eps steps by the last sample, so eps may be at most that tolerance / (N - 1).
 
 # Units of the plant outputs named in the contract; others by name pattern.
 _KNOWN_UNITS = {
@@ -203,7 +202,7 @@ def controller_grid(time_s, floor_acc_mps2, controller_rate_hz: float) -> tuple[
     dt = (t[-1] - t[0]) / (t.size - 1)
     ratio = controller_rate_hz * dt
     n = int(round(ratio))
-    if n < 1 or abs(ratio - n) > _RATIO_RTOL * ratio:
+    if n < 1 or abs(ratio - n) > TIME_STEP_TOLERANCE * ratio / (t.size - 1):
         raise InputError(
             f"controller rate {controller_rate_hz:g} Hz is not an integer multiple of the floor signal rate "
             f"{signal_rate:.9g} Hz (ratio {ratio:.6g}); resample the floor signal to {controller_rate_hz:g} Hz / n "
