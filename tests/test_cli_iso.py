@@ -174,3 +174,37 @@ def test_existing_output_untouched_on_error(tmp_path, capsys):
     rc = main(["iso", "evaluate", str(src), "--column", "acc_z", "--json", str(out)])
     assert rc == 2 and out.read_text() == "old"
     assert capsys.readouterr().err.startswith("error: ")
+
+
+def test_exposure_hours_scale_a8_and_daily_vdv(tmp_path, capsys):
+    """A(8) = k aw sqrt(T/8 h), daily VDV = k VDV (T/T_meas)^1/4, on the CLI path; default T = 8 h."""
+    src = _sine_csv(tmp_path)  # 30 s record
+    assert main(["iso", "evaluate", str(src), "--column", "acc_z", "--json", "-"]) == 0
+    default = json.loads(capsys.readouterr().out)
+    assert default["exposure_duration_s"] == 8 * 3600.0 and default["exposure_from"] == "default"
+    assert default["a8_mps2"] == pytest.approx(default["aw_mps2"], rel=1e-12)
+    assert main(["iso", "evaluate", str(src), "--column", "acc_z", "--exposure-hours", "2"]) == 0
+    table = capsys.readouterr().out
+    assert "(exposure 2 h, --exposure-hours; k = 1)" in table
+    assert main(["iso", "evaluate", str(src), "--column", "acc_z", "--exposure-hours", "2", "--json", "-"]) == 0
+    two = json.loads(capsys.readouterr().out)
+    assert two["exposure_duration_s"] == 7200.0
+    assert two["a8_mps2"] == pytest.approx(0.5 * default["aw_mps2"], rel=1e-12)
+    assert two["vdv_exposure_mps175"] == pytest.approx(two["vdv_mps175"] * (7200.0 / 30.0) ** 0.25, rel=1e-12)
+    # 30 s of 0.73 m/s^2 is below the action value only if one pretends the day lasts 30 s.
+    assert default["a8_status"] == "above action value"
+
+
+def test_bom_and_duplicate_columns_on_the_cli(tmp_path, capsys):
+    src = _sine_csv(tmp_path)
+    bom = tmp_path / "bom.csv"
+    bom.write_bytes(b"\xef\xbb\xbf" + src.read_bytes())
+    assert main(["iso", "evaluate", str(bom), "--column", "acc_z", "--json", "-"]) == 0
+    with_bom = json.loads(capsys.readouterr().out)
+    assert main(["iso", "evaluate", str(src), "--column", "acc_z", "--json", "-"]) == 0
+    assert with_bom["aw_mps2"] == json.loads(capsys.readouterr().out)["aw_mps2"]
+    dup = tmp_path / "dup.csv"
+    dup.write_text(src.read_text().replace("floor_z", "acc_z", 1))
+    o = tmp_path / "o.json"
+    _assert_bad(capsys, ["iso", "evaluate", str(dup), "--column", "acc_z", "--json", str(o)], o,
+                "column 'acc_z' appears twice", str(dup))
