@@ -94,11 +94,14 @@ def test_optimum_feasible_and_unbeaten_by_a_coarse_grid(em, active):
     assert r.stroke_rms_m <= r.stroke_budget_m * (1 + 1e-6)
     assert r.stroke_budget_m == pytest.approx(VerticalSeatParameters().stroke_limit_m / 3)
     assert r.seat_ratio == pytest.approx(r.aw_mps2 / r.aw_floor_mps2, rel=1e-12)
-    # Independent coarse grid over the same box (log-spaced, offset from the design grid).
+    # Independent coarse grid over the same box, natural frequency x damping ratio
+    # (log-spaced, offset from the design grid).
+    mass = VerticalSeatParameters().ms + HUMAN.total_mass_kg
     ks = np.geomspace(*r.ks_bounds, 9)
-    cs = np.geomspace(*r.cs_bounds, 11)
+    zeta = np.geomspace(0.05, 1.5, 11)
+    cs = 2 * zeta[None, :] * np.sqrt(ks[:, None] * mass)
     psd = em_floor_psd(em, F)
-    aw, st = direct_metrics(ks[:, None], cs[None, :], F, psd)
+    aw, st = direct_metrics(ks[:, None], cs, F, psd)
     feasible = st <= r.stroke_budget_m
     assert feasible.any()
     # No feasible grid point is better (1e-9: the two evaluations agree to that).
@@ -128,3 +131,30 @@ def test_bad_inputs():
         design_passive_seat(F, psd, human=HUMAN, ks_bounds=(5000.0, 1000.0))
     with pytest.raises(InputError, match="increasing"):
         passive_metrics(1.0, 1.0, F[::-1], psd[::-1], human=HUMAN)
+
+
+def test_search_box_is_the_documented_damping_ratio_range():
+    """Every searched seat has 0.05 <= zeta <= 1.5 and 1.2 <= f_n <= 4 Hz with the occupant."""
+    r = design_passive_seat_for_class("EM6", human=HUMAN, frequency_hz=F)
+    mass = VerticalSeatParameters().ms + HUMAN.total_mass_kg
+    ks, cs = r.grid["ks"][:, None], r.grid["cs"]
+    zeta = cs / (2 * np.sqrt(ks * mass))
+    f_n = np.sqrt(ks / mass) / (2 * np.pi)
+    assert zeta.min() == pytest.approx(0.05, rel=1e-12) and zeta.max() == pytest.approx(1.5, rel=1e-12)
+    assert f_n.min() == pytest.approx(1.2, rel=1e-12) and f_n.max() == pytest.approx(4.0, rel=1e-12)
+    np.testing.assert_allclose(r.grid["damping_ratio"], zeta, rtol=1e-12)
+    assert r.damping_ratio_bounds == (0.05, 1.5)
+    assert 0.05 * (1 - 1e-9) <= r.damping_ratio <= 1.5 * (1 + 1e-9)
+
+
+def test_a_damping_ratio_bound_is_reported_and_cs_box_still_works():
+    psd = em_floor_psd("EM6", F)
+    r = design_passive_seat(F, psd, human=HUMAN, damping_ratio_bounds=(0.5, 1.0))
+    assert r.damping_ratio == pytest.approx(0.5, rel=1e-6) and "zeta_min" in r.at_bounds
+    box = design_passive_seat(F, psd, human=HUMAN, cs_bounds=(300.0, 900.0))
+    assert box.damping_ratio_bounds is None and 300.0 * (1 - 1e-9) <= box.cs <= 900.0 * (1 + 1e-9)
+    assert box.cs_bounds == pytest.approx((300.0, 900.0), rel=1e-12)
+    with pytest.raises(InputError, match="not both"):
+        design_passive_seat(F, psd, human=HUMAN, cs_bounds=(300.0, 900.0), damping_ratio_bounds=(0.1, 1.0))
+    with pytest.raises(InputError, match="damping_ratio_bounds"):
+        design_passive_seat(F, psd, human=HUMAN, damping_ratio_bounds=(1.0, 0.1))

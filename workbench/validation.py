@@ -9,6 +9,8 @@ whose one line names the owner, the field, what is wrong and the value.
 from __future__ import annotations
 
 import math
+from dataclasses import fields
+from typing import ClassVar, Mapping
 
 import numpy as np
 
@@ -153,3 +155,61 @@ def uniform_sample_rate_hz(time_s, where: str, *, row_name: str = "sample", firs
         raise InputError(f"{where}: time of {row_name} {i + first_row} drifts {drift[i]:.3g} s off the uniform grid "
                          f"of step {dt:.9g} s")
     return 1.0 / dt
+
+
+class ValidatedParameters:
+    """Base of the frozen parameter dataclasses: every field a finite positive number.
+
+    Serves the seated-human parameter sets (:mod:`workbench.human.parameters`)
+    and the seat, cushion and backrest parameters (:mod:`workbench.seat.suspension`):
+    one validation, one ``as_dict``/``replace``/``from_mapping``.  A subclass
+    sets :attr:`UNITS` (field -> SI unit, shown in error messages).
+    """
+
+    UNITS: ClassVar[Mapping[str, str]] = {}
+
+    def __post_init__(self):
+        owner = type(self).__name__
+        for f in fields(self):
+            object.__setattr__(self, f.name, positive_number(owner, f.name, getattr(self, f.name),
+                                                             self.UNITS.get(f.name, "")))
+
+    def as_dict(self) -> dict[str, float]:
+        """Field name -> value (SI), in the dataclass field order."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    def replace(self, **changes):
+        """A copy with some values changed (validated again)."""
+        return type(self)(**{**self.as_dict(), **changes})
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, float], *, source: str | None = None):
+        """Build from a field -> value mapping; unknown or missing keys are errors.
+
+        Parameters
+        ----------
+        values : mapping
+            Field -> value in SI units.
+        source : str, optional
+            Name used in error messages (a file name and section).
+
+        Returns
+        -------
+        ValidatedParameters
+            An instance of ``cls``.
+
+        Raises
+        ------
+        InputError
+            Naming the source and the first unknown, missing or invalid key.
+        """
+        owner = source or cls.__name__
+        expected = [f.name for f in fields(cls)]
+        unknown = [k for k in values if k not in expected]
+        if unknown:
+            raise InputError(f"{owner}: unknown key '{unknown[0]}' (expected: {', '.join(expected)})")
+        missing = [k for k in expected if k not in values]
+        if missing:
+            raise InputError(f"{owner}: missing key '{missing[0]}'")
+        checked = {k: positive_number(owner, k, values[k], cls.UNITS.get(k, "")) for k in expected}
+        return cls(**checked)

@@ -9,13 +9,12 @@ array operation.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import ClassVar, Mapping
 
 import numpy as np
 
-from workbench.errors import InputError
-from workbench.validation import positive_number
+from workbench.validation import ValidatedParameters
 
 __all__ = [
     "P_V",
@@ -51,22 +50,11 @@ UNITS: dict[str, str] = {
 }
 
 
-def _check_positive(owner: str, name: str, value) -> float:
-    return positive_number(owner, name, value, UNITS.get(name, ""))
-
-
-class _ParameterSet:
-    """Shared behaviour: validation, dict and vector conversion."""
+class _ParameterSet(ValidatedParameters):
+    """Shared behaviour of the human parameter sets: the validated base plus the paper's vector order."""
 
     ORDER: ClassVar[tuple[str, ...]]
-
-    def __post_init__(self):
-        for f in fields(self):
-            object.__setattr__(self, f.name, _check_positive(type(self).__name__, f.name, getattr(self, f.name)))
-
-    def as_dict(self) -> dict[str, float]:
-        """Symbol -> value (SI), in the dataclass field order."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+    UNITS: ClassVar[Mapping[str, str]] = UNITS
 
     def as_vector(self) -> np.ndarray:
         """Values in the paper's vector order (``ORDER``)."""
@@ -89,32 +77,6 @@ class _ParameterSet:
             raise ValueError(f"{cls.__name__} array must end in {len(cls.ORDER)} ({', '.join(cls.ORDER)}), "
                              f"got shape {arr.shape}")
         return arr
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, float], *, source: str | None = None):
-        """Build from a symbol -> value mapping; unknown or missing keys are errors.
-
-        Parameters
-        ----------
-        values : mapping
-            Symbol -> value in SI units.
-        source : str, optional
-            Name used in error messages (a file name and section).
-        """
-        owner = source or cls.__name__
-        expected = [f.name for f in fields(cls)]
-        unknown = [k for k in values if k not in expected]
-        if unknown:
-            raise InputError(f"{owner}: unknown key '{unknown[0]}' (expected: {', '.join(expected)})")
-        missing = [k for k in expected if k not in values]
-        if missing:
-            raise InputError(f"{owner}: missing key '{missing[0]}'")
-        checked = {k: _check_positive(owner, k, values[k]) for k in expected}
-        return cls(**checked)
-
-    def replace(self, **changes):
-        """A copy with some values changed (validated again)."""
-        return type(self)(**{**self.as_dict(), **changes})
 
 
 @dataclass(frozen=True)

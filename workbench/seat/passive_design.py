@@ -93,11 +93,14 @@ class PassiveDesignResult:
     damping_ratio: float
     """cs / (2 sqrt(ks (ms + occupant mass))) at the optimum."""
     at_bounds: tuple[str, ...]
-    """Bounds the optimum lies on (``"ks_min"``, ``"ks_max"``, ``"cs_min"``, ``"cs_max"``)."""
+    """Bounds the optimum lies on: ``"ks_min"``, ``"ks_max"`` and ``"zeta_min"``,
+    ``"zeta_max"`` (box in damping ratio, the default) or ``"cs_min"``, ``"cs_max"``
+    (box in cs, when ``cs_bounds`` was given)."""
     ks_bounds: tuple[float, float]
     """Search range of ks, N/m."""
     cs_bounds: tuple[float, float]
-    """Search range of cs, N*s/m."""
+    """Smallest and largest cs in the search box, N*s/m (with a damping-ratio box
+    the cs range depends on ks, so not every pair in this range was searched)."""
     weighting: str
     """Frequency weighting used (``"Wk"``)."""
     output: str
@@ -108,8 +111,11 @@ class PassiveDesignResult:
     """(ks, cs, aw) of the best feasible grid point before refinement."""
     optimizer_message: str = ""
     """What scipy.optimize reported."""
+    damping_ratio_bounds: tuple[float, float] | None = None
+    """Search range of the damping ratio with the occupant; ``None`` when the box was given in cs."""
     grid: dict = field(default_factory=dict, repr=False)
-    """The grid evaluation: ``ks``, ``cs`` (1-D), ``aw``, ``stroke_rms`` (2-D, ks x cs)."""
+    """The grid evaluation: ``ks`` (1-D); ``cs``, ``damping_ratio``, ``aw``, ``stroke_rms``
+    (2-D, one row per ks, one column per point of the second coordinate)."""
 
 
 def em_floor_psd(em_class: str, frequency_hz) -> np.ndarray:
@@ -257,6 +263,7 @@ def passive_metrics(ks, cs, frequency_hz, psd_m2ps4_per_hz, *, human=None, seat=
 def design_passive_seat(frequency_hz, psd_m2ps4_per_hz, *, human=None, seat=None, cushion=None,
                         stroke_budget_m: float | None = None, weighting: str = "Wk", output: str = "seat_acc",
                         ks_bounds: tuple[float, float] | None = None, cs_bounds: tuple[float, float] | None = None,
+                        damping_ratio_bounds: tuple[float, float] | None = None,
                         grid_shape: tuple[int, int] = (41, 41)) -> PassiveDesignResult:
     """Choose ks, cs minimising the weighted seat acceleration under an r.m.s. stroke budget.
 
@@ -274,9 +281,16 @@ def design_passive_seat(frequency_hz, psd_m2ps4_per_hz, *, human=None, seat=None
     weighting : str
         Default ``"Wk"``.
     output : {'seat_acc', 'pan_acc'}
-    ks_bounds, cs_bounds : (float, float), optional
-        Search box.  Default: natural frequency 1.2-4 Hz and damping ratio
-        0.05-1.5 with the occupant (:data:`DEFAULT_NATURAL_FREQUENCY_BOUNDS_HZ`).
+    ks_bounds : (float, float), optional
+        Stiffness range, N/m.  Default: natural frequency 1.2-4 Hz with the
+        occupant (:data:`DEFAULT_NATURAL_FREQUENCY_BOUNDS_HZ`).
+    cs_bounds : (float, float), optional
+        Damping range, N*s/m: a rectangular box in (ks, cs).  Exclusive with
+        ``damping_ratio_bounds``.
+    damping_ratio_bounds : (float, float), optional
+        Damping-ratio range with the occupant, cs = 2 zeta sqrt(ks m), the
+        search box being rectangular in (ks, zeta).  Default (when neither is
+        given): :data:`DEFAULT_DAMPING_RATIO_BOUNDS`, 0.05-1.5.
     grid_shape : (int, int)
         Log-spaced grid in (ks, cs) evaluated before refinement.
 
@@ -299,12 +313,21 @@ def design_passive_seat(frequency_hz, psd_m2ps4_per_hz, *, human=None, seat=None
     if ks_bounds is None:
         lo, hi = DEFAULT_NATURAL_FREQUENCY_BOUNDS_HZ
         ks_bounds = (mass * (2 * math.pi * lo) ** 2, mass * (2 * math.pi * hi) ** 2)
-    if cs_bounds is None:
-        zlo, zhi = DEFAULT_DAMPING_RATIO_BOUNDS
-        cs_bounds = (2 * zlo * math.sqrt(ks_bounds[0] * mass), 2 * zhi * math.sqrt(ks_bounds[1] * mass))
-    for label, (a, b) in (("ks_bounds", ks_bounds), ("cs_bounds", cs_bounds)):
+    if cs_bounds is not None and damping_ratio_bounds is not None:
+        raise InputError("passive design: give cs_bounds or damping_ratio_bounds, not both")
+    # The second search coordinate: the damping ratio (default; a box in cs built from
+    # the ks extremes would admit zeta = 0.05 sqrt(1.2/4) .. 1.5 sqrt(4/1.2), i.e.
+    # 0.015-5 instead of 0.05-1.5), or cs itself when the caller gives cs bounds.
+    by_ratio = cs_bounds is None
+    y_bounds = (DEFAULT_DAMPING_RATIO_BOUNDS if damping_ratio_bounds is None else damping_ratio_bounds) \
+        if by_ratio else cs_bounds
+    y_label = "damping_ratio_bounds" if by_ratio else "cs_bounds"
+    for label, (a, b) in (("ks_bounds", ks_bounds), (y_label, y_bounds)):
         if not (math.isfinite(a) and math.isfinite(b) and 0 < a < b):
             raise InputError(f"passive design: {label} must be 0 < low < high, got ({a!r}, {b!r})")
+
+    def damping(k, y):
+        return 2.0 * y * np.sqrt(k * mass) if by_ratio else y + 0.0 * k
     nk, nc = grid_shape
     m_load, pan = load_apparent_mass(params, f, cushion)
     q = _trapezoid_weights(f) * g
@@ -315,21 +338,23 @@ def design_passive_seat(frequency_hz, psd_m2ps4_per_hz, *, human=None, seat=None
         return passive_metrics(k, c, f, g, seat=seat, output=output, _cache=cache)
 
     ks_grid = np.geomspace(*ks_bounds, nk)
-    cs_grid = np.geomspace(*cs_bounds, nc)
-    aw, st = metrics(ks_grid[:, None], cs_grid[None, :])
+    y_grid = np.geomspace(*y_bounds, nc)
+    cs_grid = damping(ks_grid[:, None], y_grid[None, :])
+    aw, st = metrics(ks_grid[:, None], cs_grid)
     feasible = st <= budget
     if not feasible.any():
         raise InputError(f"passive design: no seat in the search box meets the stroke budget {budget:g} m "
                          f"(smallest r.m.s. stroke {st.min():g} m); raise the budget or the bounds")
     i, j = np.unravel_index(np.argmin(np.where(feasible, aw, np.inf)), aw.shape)
-    best = (float(ks_grid[i]), float(cs_grid[j]), float(aw[i, j]))
+    best = (float(ks_grid[i]), float(cs_grid[i, j]), float(aw[i, j]))
 
     # Refine in normalised log coordinates u in [0, 1]^2 (well scaled for SLSQP).
     lk = np.log(ks_bounds)
-    lc = np.log(cs_bounds)
+    ly = np.log(y_bounds)
 
     def point(u):
-        return math.exp(lk[0] + u[0] * (lk[1] - lk[0])), math.exp(lc[0] + u[1] * (lc[1] - lc[0]))
+        k = math.exp(lk[0] + u[0] * (lk[1] - lk[0]))
+        return k, float(damping(k, math.exp(ly[0] + u[1] * (ly[1] - ly[0]))))
 
     def objective(u):
         return float(metrics(*point(u))[0]) / aw_floor
@@ -337,7 +362,7 @@ def design_passive_seat(frequency_hz, psd_m2ps4_per_hz, *, human=None, seat=None
     def constraint(u):
         return 1.0 - float(metrics(*point(u))[1]) / budget
 
-    u0 = np.array([(math.log(best[0]) - lk[0]) / (lk[1] - lk[0]), (math.log(best[1]) - lc[0]) / (lc[1] - lc[0])])
+    u0 = np.array([i / (nk - 1), j / (nc - 1)])
     res = minimize(objective, u0, method="SLSQP", bounds=[(0.0, 1.0), (0.0, 1.0)],
                    constraints=[{"type": "ineq", "fun": constraint}],
                    options={"ftol": 1e-14, "maxiter": 300, "eps": 1e-7})
@@ -347,18 +372,25 @@ def design_passive_seat(frequency_hz, psd_m2ps4_per_hz, *, human=None, seat=None
     if not (st_opt <= budget * (1 + 1e-9) and aw_opt <= best[2]):
         k_opt, c_opt = best[0], best[1]
         aw_opt, st_opt = (float(v) for v in metrics(k_opt, c_opt))
+    y_opt = c_opt / (2 * math.sqrt(k_opt * mass)) if by_ratio else c_opt
+    y_name = "zeta" if by_ratio else "cs"
     at_bounds = tuple(name for name, hit in (
         ("ks_min", k_opt <= ks_bounds[0] * (1 + 1e-6)), ("ks_max", k_opt >= ks_bounds[1] * (1 - 1e-6)),
-        ("cs_min", c_opt <= cs_bounds[0] * (1 + 1e-6)), ("cs_max", c_opt >= cs_bounds[1] * (1 - 1e-6))) if hit)
+        (f"{y_name}_min", y_opt <= y_bounds[0] * (1 + 1e-6)),
+        (f"{y_name}_max", y_opt >= y_bounds[1] * (1 - 1e-6))) if hit)
     return PassiveDesignResult(
         ks=k_opt, cs=c_opt, aw_mps2=aw_opt, stroke_rms_m=st_opt, stroke_budget_m=budget,
         aw_floor_mps2=aw_floor, seat_ratio=aw_opt / aw_floor,
         constraint_active=bool(st_opt >= budget * (1 - 1e-4)),
         natural_frequency_hz=math.sqrt(k_opt / mass) / (2 * math.pi),
         damping_ratio=c_opt / (2 * math.sqrt(k_opt * mass)), at_bounds=at_bounds,
-        ks_bounds=(float(ks_bounds[0]), float(ks_bounds[1])), cs_bounds=(float(cs_bounds[0]), float(cs_bounds[1])),
+        ks_bounds=(float(ks_bounds[0]), float(ks_bounds[1])),
+        cs_bounds=(float(cs_grid.min()), float(cs_grid.max())),
+        damping_ratio_bounds=(float(y_bounds[0]), float(y_bounds[1])) if by_ratio else None,
         weighting=weighting, output=output, seat=seat.replace(ks=k_opt, cs=c_opt), grid_best=best,
-        optimizer_message=str(res.message), grid={"ks": ks_grid, "cs": cs_grid, "aw": aw, "stroke_rms": st})
+        optimizer_message=str(res.message),
+        grid={"ks": ks_grid, "cs": cs_grid, "damping_ratio": cs_grid / (2 * np.sqrt(ks_grid[:, None] * mass)),
+              "aw": aw, "stroke_rms": st})
 
 
 def design_passive_seat_for_class(em_class: str = "EM6", *, frequency_hz=None, **kwargs) -> PassiveDesignResult:

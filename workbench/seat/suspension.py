@@ -47,13 +47,14 @@ docstring gives its source or reasoning (see also ``docs/seat.md``).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
+from typing import ClassVar, Mapping
 
 import control
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.validation import positive_number
+from workbench.validation import ValidatedParameters, positive_number
 
 __all__ = [
     "SEAT_UNITS",
@@ -89,20 +90,10 @@ def _check_positive(owner: str, name: str, value) -> float:
     return positive_number(owner, name, value, SEAT_UNITS.get(name, ""))
 
 
-class _Validated:
-    """Shared behaviour of the seat parameter dataclasses: positive finite fields."""
+class _Validated(ValidatedParameters):
+    """The seat parameter dataclasses: the shared validated base with the seat units."""
 
-    def __post_init__(self):
-        for key, value in asdict(self).items():
-            object.__setattr__(self, key, _check_positive(type(self).__name__, key, value))
-
-    def as_dict(self) -> dict[str, float]:
-        """Field name -> value (SI)."""
-        return asdict(self)
-
-    def replace(self, **changes):
-        """A copy with some values changed (validated again)."""
-        return type(self)(**{**asdict(self), **changes})
+    UNITS: ClassVar[Mapping[str, str]] = SEAT_UNITS
 
 
 def _spring_for(total_mass_kg: float, natural_frequency_hz: float) -> float:
