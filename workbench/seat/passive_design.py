@@ -42,6 +42,7 @@ from workbench.iso.excitation import iso7096_psd
 from workbench.human.vertical import vertical_response
 from workbench.iso.weighting import weighting_magnitude
 from workbench.seat.suspension import CushionParameters, VerticalSeatParameters
+from workbench.validation import check_frequency_vector
 
 __all__ = [
     "DEFAULT_FREQUENCY_HZ",
@@ -138,10 +139,10 @@ def em_floor_psd(em_class: str, frequency_hz) -> np.ndarray:
 
 
 def _check_grid(frequency_hz, psd) -> tuple[np.ndarray, np.ndarray]:
-    f = np.asarray(frequency_hz, dtype=float)
+    f = check_frequency_vector(frequency_hz, "passive design")
     g = np.asarray(psd, dtype=float)
-    if f.ndim != 1 or f.size < 2 or np.any(~np.isfinite(f)) or np.any(f <= 0) or np.any(np.diff(f) <= 0):
-        raise InputError("frequency_hz: must be a 1-D increasing array of at least 2 finite positive frequencies")
+    if f.size < 2 or np.any(np.diff(f) <= 0):  # an integration grid, beyond the shared check
+        raise InputError("passive design: frequency_hz must be an increasing grid of at least 2 frequencies")
     if g.shape != f.shape:
         raise InputError(f"psd_m2ps4_per_hz: shape {g.shape} does not match frequency_hz {f.shape}")
     if np.any(~np.isfinite(g)) or np.any(g < 0):

@@ -34,6 +34,7 @@ import numpy as np
 from workbench.seat.coupling import (coupled_fore_aft_plant, coupled_vertical_plant, rigid_fore_aft_plant,
                        rigid_vertical_plant)
 from workbench.errors import InputError
+from workbench.validation import check_frequency_vector
 
 __all__ = [
     "TRANSFER_FUNCTIONS",
@@ -100,13 +101,6 @@ class SeatFrequencyResponse:
                            name=f"{self.label}:{name}")
 
 
-def _frequencies(frequency_hz) -> np.ndarray:
-    f = np.asarray(frequency_hz, dtype=float)
-    if f.ndim != 1 or f.size == 0 or np.any(~np.isfinite(f)) or np.any(f <= 0):
-        raise InputError("frequency_hz: must be a non-empty 1-D array of finite positive frequencies")
-    return f
-
-
 def seat_frequency_response(plant, frequency_hz, names=None, *, label: str | None = None) -> SeatFrequencyResponse:
     """Frequency responses of a plant with named signals (python-control, one evaluation).
 
@@ -133,7 +127,7 @@ def seat_frequency_response(plant, frequency_hz, names=None, *, label: str | Non
     InputError
         A requested transfer function whose signals the plant lacks.
     """
-    f = _frequencies(frequency_hz)
+    f = check_frequency_vector(frequency_hz, "seat frequency response")
     if names is None:
         pairs = {k: v for k, v in TRANSFER_FUNCTIONS.items()
                  if v[0] in plant.input_labels and v[1] in plant.output_labels}
