@@ -10,18 +10,30 @@ its real-time ratio, and ratios against two peers run in the same process:
   on the first 60 s and scaled linearly to the hour (it is O(n) windows of
   O(fs) work each, so linear scaling is fair).
 
-Run: ``python3 benchmarks/bench_iso_evaluation.py``.  No assertions; figures only.
+Then the CSV side of ``workbench iso evaluate``: one hour of 1 kHz data with
+six columns (time and five channels, written with 9 significant digits) read
+by :func:`workbench.fileio.read_numeric_csv` against ``numpy.loadtxt`` on the
+same file, in the same run (target: at most 1.5x loadtxt), and the whole
+command, CSV to JSON, in-process.
+
+Run: ``python3 benchmarks/bench_iso_evaluation.py`` (``--no-csv`` skips the
+CSV part, which writes a ~250 MB temporary file).  No assertions; figures only.
 """
 
 from __future__ import annotations
 
 import math
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 import scipy.signal as sg
 from scipy.ndimage import uniform_filter1d
 
+from workbench.cli.main import main as cli_main
+from workbench.fileio import read_numeric_csv
 from workbench.iso.evaluation import evaluate_acceleration
 from workbench.iso.weighting import weighting_sections
 
@@ -86,6 +98,28 @@ def main():
     print(f"naive per-window Python loop for the running r.m.s. alone (60 s timed, scaled to 1 h): "
           f"{t_naive:.1f} s  -> naive/workbench ratio {t_naive / t_eval:,.0f}x")
     print(f"target: < 2 s for one hour at 1 kHz -> {'met' if t_eval < 2.0 else 'NOT met'}")
+    if "--no-csv" not in sys.argv:
+        csv_benchmark(rng)
+
+
+def csv_benchmark(rng):
+    n = int(SECONDS * FS)
+    names = ["time_s", "acc_x", "acc_y", "acc_z", "floor_z", "force_n"]
+    table = np.column_stack([np.arange(n) / FS, rng.standard_normal((n, len(names) - 1))])
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "hour.csv"
+        np.savetxt(path, table, fmt="%.9g", delimiter=",", header=",".join(names), comments="")
+        print(f"CSV: {n:,} rows x {len(names)} columns, {path.stat().st_size / 1e6:.0f} MB")
+        t_np, ref = best_of(lambda: np.loadtxt(path, delimiter=",", skiprows=1), repeat=2)
+        t_wb, got = best_of(lambda: read_numeric_csv(path, names), repeat=2)
+        same = all(np.array_equal(got[c], ref[:, i]) for i, c in enumerate(names))
+        print(f"numpy.loadtxt: {t_np:.2f} s   read_numeric_csv: {t_wb:.2f} s   "
+              f"-> read_numeric_csv/loadtxt {t_wb / t_np:.2f}x (target <= 1.5x; same values: {same})")
+        out = Path(folder) / "r.json"
+        t_cli, _ = best_of(lambda: cli_main(["iso", "evaluate", str(path), "--column", "acc_z",
+                                             "--floor-column", "floor_z", "--json", str(out)]), repeat=1)
+        print(f"workbench iso evaluate (CSV read, aw/VDV/MTVV of the seat, SEAT against the floor, JSON): "
+              f"{t_cli:.2f} s for one hour")
 
 
 if __name__ == "__main__":

@@ -264,3 +264,22 @@ def test_bad_inputs():
         evaluate_acceleration(np.ones(2000), 150.0, "Wk")
     with pytest.raises(InputError, match="unknown method"):
         running_rms(np.ones(2000), 1000.0, method="box")
+
+
+def test_evaluate_weighted_reports_exactly_what_the_helpers_compute():
+    """The evaluation runs the tested helpers' code: every metric equals the helper's, bit for bit."""
+    rng = np.random.default_rng(3)
+    fs = 500.0
+    w = rng.standard_normal((2, 5000)) * np.array([[0.4], [1.3]])
+    w[1, 2000:2100] += 6.0  # a shock in the second row: MTVV and VDV ratios differ from the first
+    evs = evaluate_weighted(w, fs, "Wk", "x", exposure_duration_s=4 * 3600.0)
+    for i, ev in enumerate(evs):
+        assert ev.aw_mps2 == rms(w[i])
+        assert ev.vdv_mps175 == vibration_dose_value(w[i], fs)
+        assert ev.mtvv_mps2 == mtvv(w[i], fs)
+        assert ev.mtvv_exponential_mps2 == mtvv(w[i], fs, method="exponential")
+        assert ev.crest_factor == crest_factor(w[i])
+        assert ev.a8_mps2 == pytest.approx(daily_exposure_a8(rms(w[i]), 4 * 3600.0, 1.4), rel=1e-15)
+        assert ev.vdv_exposure_mps175 == pytest.approx(
+            daily_exposure_vdv(vibration_dose_value(w[i], fs), 10.0, 4 * 3600.0, 1.4), rel=1e-15)
+    assert evs[1].mtvv_ratio > evs[0].mtvv_ratio + 0.5

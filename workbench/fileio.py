@@ -239,8 +239,8 @@ def _is_skipped(line: str) -> bool:
     return not stripped or stripped.startswith("#")
 
 
-def _header(path: Path, raw: str) -> tuple[list[str], int, int]:
-    """The header names, the header's line number and the offset just past it."""
+def _header(path: Path, raw: str) -> tuple[list[str], int]:
+    """The header names and the header's (1-based) line number."""
     pos, line_no = 0, 0
     while pos < len(raw):
         end = raw.find("\n", pos)
@@ -255,7 +255,7 @@ def _header(path: Path, raw: str) -> tuple[list[str], int, int]:
                 if name in seen:
                     raise InputError(f"{path}: column '{name}' appears twice in the header")
                 seen.add(name)
-            return header, line_no, pos
+            return header, line_no
     raise InputError(f"{path}: no header row")
 
 
@@ -321,7 +321,7 @@ def read_numeric_csv(
     """
     path = Path(path)
     raw = read_text(path)
-    header, header_line, body_start = _header(path, raw)
+    header, header_line = _header(path, raw)
     missing = [c for c in required if c not in header]
     if missing:
         raise InputError(f"{path}: missing column '{missing[0]}' (header has: {', '.join(header)})")
@@ -329,7 +329,8 @@ def read_numeric_csv(
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # "input contained no data": reported below
-            table = np.loadtxt(io.StringIO(raw[body_start:]), delimiter=",", comments="#",
+            # skiprows instead of slicing: no copy of a file that may hold hundreds of MB.
+            table = np.loadtxt(io.StringIO(raw), delimiter=",", comments="#", skiprows=header_line,
                                dtype=float, ndmin=2)
     except ValueError:
         table = None

@@ -212,9 +212,26 @@ def rms(weighted_mps2) -> np.ndarray | float:
     -------
     float or ndarray
     """
-    a = _as_signal(weighted_mps2)
-    out = np.sqrt(np.mean(a * a, axis=-1))
+    out = _rms(_as_signal(weighted_mps2))
     return float(out) if out.ndim == 0 else out
+
+
+# The cores below take validated arrays; the public helpers validate and call
+# them, and so does evaluate_weighted (once for all metrics), so the tested
+# helpers and the evaluation run the same code.
+def _rms(a: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.mean(a * a, axis=-1))
+
+
+def _vdv(a: np.ndarray, fs: float) -> np.ndarray:
+    sq = a * a
+    return (np.sum(sq * sq, axis=-1) / fs) ** 0.25
+
+
+def _crest(a: np.ndarray, r: np.ndarray) -> np.ndarray:
+    peak = np.max(np.abs(a), axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(r > 0, peak / np.where(r > 0, r, 1.0), np.nan)
 
 
 def running_rms(weighted_mps2, fs_hz: float, tau_s: float = 1.0, method: str = "linear") -> np.ndarray:
@@ -247,6 +264,10 @@ def running_rms(weighted_mps2, fs_hz: float, tau_s: float = 1.0, method: str = "
     fs = _check_rate(fs_hz)
     if not (tau_s > 0):
         raise InputError(f"running r.m.s.: tau {tau_s!r} s must be positive")
+    return _running_rms(a, fs, tau_s, method)
+
+
+def _running_rms(a: np.ndarray, fs: float, tau_s: float, method: str) -> np.ndarray:
     sq = a * a
     if method == "linear":
         m = int(round(tau_s * fs))
@@ -299,10 +320,7 @@ def vibration_dose_value(weighted_mps2, fs_hz: float):
     -------
     float or ndarray
     """
-    a = _as_signal(weighted_mps2)
-    fs = _check_rate(fs_hz)
-    sq = a * a
-    out = (np.sum(sq * sq, axis=-1) / fs) ** 0.25
+    out = _vdv(_as_signal(weighted_mps2), _check_rate(fs_hz))
     return float(out) if np.ndim(out) == 0 else out
 
 
@@ -319,10 +337,7 @@ def crest_factor(weighted_mps2):
         ``nan`` where the r.m.s. is zero.
     """
     a = _as_signal(weighted_mps2)
-    peak = np.max(np.abs(a), axis=-1)
-    r = np.sqrt(np.mean(a * a, axis=-1))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        out = np.where(r > 0, peak / np.where(r > 0, r, 1.0), np.nan)
+    out = _crest(a, _rms(a))
     return float(out) if np.ndim(out) == 0 else out
 
 
@@ -478,13 +493,14 @@ def evaluate_weighted(weighted_mps2, fs_hz: float, weighting: str = "Wk", axis: 
     if not (math.isfinite(t_exp) and t_exp > 0):
         raise InputError(f"exposure duration: {exposure_duration_s!r} s must be positive")
 
-    # The tested helpers are the code that runs (each returns a float for 1-D input).
-    aw = np.asarray(rms(aw_sig))
-    vdv = np.asarray(vibration_dose_value(aw_sig, fs))
+    # The cores of the tested helpers (rms, vibration_dose_value, mtvv, crest_factor),
+    # on the signal validated once above.
+    aw = _rms(aw_sig)
+    vdv = _vdv(aw_sig, fs)
     peak = np.max(np.abs(aw_sig), axis=-1)
-    mt = np.asarray(mtvv(aw_sig, fs, tau_s, "linear"))
-    mt_exp = np.asarray(mtvv(aw_sig, fs, tau_s, "exponential"))
-    cf = np.asarray(crest_factor(aw_sig))
+    mt = np.max(_running_rms(aw_sig, fs, tau_s, "linear"), axis=-1)
+    mt_exp = np.max(_running_rms(aw_sig, fs, tau_s, "exponential"), axis=-1)
+    cf = _crest(aw_sig, aw)
     with np.errstate(invalid="ignore", divide="ignore"):
         safe = np.where(aw > 0, aw, np.nan)
         mratio = mt / safe
