@@ -216,6 +216,14 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     return atomic_write_with(path, lambda p: p.write_text(text, encoding="utf-8"))
 
 
+def _read_error(path: Path, exc: BaseException) -> InputError:
+    if isinstance(exc, FileNotFoundError):
+        return InputError(f"{path}: file not found")
+    if isinstance(exc, IsADirectoryError):
+        return InputError(f"{path}: is a folder, not a file")
+    return InputError(f"{path}: cannot read file ({exc.__class__.__name__})")
+
+
 def read_text(path: str | os.PathLike) -> str:
     """The UTF-8 text of ``path`` (a leading byte-order mark dropped).
 
@@ -226,12 +234,8 @@ def read_text(path: str | os.PathLike) -> str:
     path = Path(path)
     try:
         return path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise InputError(f"{path}: file not found") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a folder, not a file") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read file ({exc.__class__.__name__})") from None
+        raise _read_error(path, exc) from None
 
 
 def _is_skipped(line: str) -> bool:
@@ -239,29 +243,29 @@ def _is_skipped(line: str) -> bool:
     return not stripped or stripped.startswith("#")
 
 
-def _header(path: Path, raw: str) -> tuple[list[str], int]:
-    """The header names and the header's (1-based) line number."""
-    pos, line_no = 0, 0
-    while pos < len(raw):
-        end = raw.find("\n", pos)
-        end = len(raw) if end < 0 else end
-        line_no += 1
-        line = raw[pos:end]
-        pos = end + 1
-        if not _is_skipped(line):
-            header = [h.strip() for h in next(csv.reader(io.StringIO(line)))]
-            seen = set()
-            for name in header:
-                if name in seen:
-                    raise InputError(f"{path}: column '{name}' appears twice in the header")
-                seen.add(name)
-            return header, line_no
-    raise InputError(f"{path}: no header row")
+def _header(path: Path) -> tuple[list[str], int]:
+    """The header names and the header's (1-based) line number, reading only up to it."""
+    try:
+        with open(path, encoding="utf-8-sig") as fh:
+            for line_no, line in enumerate(fh, start=1):
+                if not _is_skipped(line):
+                    break
+            else:
+                raise InputError(f"{path}: no header row")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise _read_error(path, exc) from None
+    header = [h.strip() for h in next(csv.reader(io.StringIO(line)))]
+    seen = set()
+    for name in header:
+        if name in seen:
+            raise InputError(f"{path}: column '{name}' appears twice in the header")
+        seen.add(name)
+    return header, line_no
 
 
-def _scan_rows(path: Path, raw: str, header: list[str], header_line: int,
-               wanted: list[str]) -> dict[str, np.ndarray]:
+def _scan_rows(path: Path, header: list[str], header_line: int, wanted: list[str]) -> dict[str, np.ndarray]:
     """Row-by-row parse: slow, but names the first bad row and column."""
+    raw = read_text(path)
     index = {c: header.index(c) for c in wanted}
     values: dict[str, list[float]] = {c: [] for c in wanted}
     for line_no, text in enumerate(raw.splitlines()[header_line:], start=header_line + 1):
@@ -320,8 +324,7 @@ def read_numeric_csv(
         the file) and the column.
     """
     path = Path(path)
-    raw = read_text(path)
-    header, header_line = _header(path, raw)
+    header, header_line = _header(path)
     missing = [c for c in required if c not in header]
     if missing:
         raise InputError(f"{path}: missing column '{missing[0]}' (header has: {', '.join(header)})")
@@ -329,14 +332,14 @@ def read_numeric_csv(
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # "input contained no data": reported below
-            # skiprows instead of slicing: no copy of a file that may hold hundreds of MB.
-            table = np.loadtxt(io.StringIO(raw), delimiter=",", comments="#", skiprows=header_line,
-                               dtype=float, ndmin=2)
-    except ValueError:
+            # numpy reads the file itself: no Python copy of a file that may hold hundreds of MB.
+            table = np.loadtxt(path, delimiter=",", comments="#", skiprows=header_line,
+                               dtype=float, ndmin=2, encoding="utf-8-sig")
+    except (ValueError, OSError):
         table = None
     if table is None or table.shape[0] == 0 or table.shape[1] != len(header):
-        return _scan_rows(path, raw, header, header_line, wanted)
+        return _scan_rows(path, header, header_line, wanted)
     columns = {c: table[:, header.index(c)] for c in wanted}
     if not all(np.isfinite(v).all() for v in columns.values()):
-        return _scan_rows(path, raw, header, header_line, wanted)
+        return _scan_rows(path, header, header_line, wanted)
     return {c: np.ascontiguousarray(v) for c, v in columns.items()}
