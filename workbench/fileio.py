@@ -25,7 +25,6 @@ from workbench.errors import InputError
 __all__ = [
     "OutputSet",
     "atomic_write_text",
-    "atomic_write_with",
     "read_numeric_csv",
     "read_text",
 ]
@@ -186,15 +185,19 @@ class OutputSet:
         self._created_dirs = []
 
 
-def atomic_write_with(path: str | os.PathLike, writer: Callable[[Path], None]) -> Path:
-    """Write one file through a one-member :class:`OutputSet`.
+def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` through a one-member :class:`OutputSet`.
+
+    For library functions with a single output (a parameter file, a
+    simulation result); commands with several outputs use an
+    :class:`OutputSet` directly.
 
     Parameters
     ----------
     path : path-like
         Final destination.  Its folder is created if missing.
-    writer : callable
-        Receives a temporary path in the same folder and writes the content.
+    text : str
+        The whole content.
 
     Returns
     -------
@@ -207,13 +210,8 @@ def atomic_write_with(path: str | os.PathLike, writer: Callable[[Path], None]) -
         If the path cannot be written; nothing is left behind.
     """
     with OutputSet() as out:
-        dest = out.write_with(path, writer)
+        dest = out.write_text(path, text)
     return dest
-
-
-def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` atomically; see :func:`atomic_write_with`."""
-    return atomic_write_with(path, lambda p: p.write_text(text, encoding="utf-8"))
 
 
 def _read_error(path: Path, exc: BaseException) -> InputError:
