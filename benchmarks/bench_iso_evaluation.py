@@ -22,6 +22,8 @@ CSV part, which writes a ~250 MB temporary file).  No assertions; figures only.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import sys
 import tempfile
@@ -116,8 +118,9 @@ def csv_benchmark(rng):
         print(f"numpy.loadtxt: {t_np:.2f} s   read_numeric_csv: {t_wb:.2f} s   "
               f"-> read_numeric_csv/loadtxt {t_wb / t_np:.2f}x (target <= 1.5x; same values: {same})")
         out = Path(folder) / "r.json"
-        t_cli, _ = best_of(lambda: cli_main(["iso", "evaluate", str(path), "--column", "acc_z",
-                                             "--floor-column", "floor_z", "--json", str(out)]), repeat=1)
+        with contextlib.redirect_stdout(io.StringIO()):  # the command's table is not the benchmark's
+            t_cli, _ = best_of(lambda: cli_main(["iso", "evaluate", str(path), "--column", "acc_z",
+                                                 "--floor-column", "floor_z", "--json", str(out)]), repeat=1)
         print(f"workbench iso evaluate (CSV read, aw/VDV/MTVV of the seat, SEAT against the floor, JSON): "
               f"{t_cli:.2f} s for one hour")
 
