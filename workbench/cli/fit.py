@@ -37,7 +37,9 @@ def add_parser(subparsers) -> None:
         "fit", help="fit the seated-human model to the paper's tables, or evaluate a parameter set",
         description="Fit (without --params) or evaluate (with --params) the seated-human model of one axis "
                     "against the paper's Table 1 (vertical) or Table 2 (fore-and-aft).")
-    p.add_argument("--axis", choices=list(AXES), default="vertical")
+    p.add_argument("--axis", choices=list(AXES), default="vertical",
+                   help="model: vertical, fore-aft, or fore-aft-extended (the fore-and-aft model with "
+                        "backrest elements); default vertical")
     p.add_argument("--params", metavar="paper|default|FILE",
                    help="evaluate this parameter set instead of fitting: 'paper' = Table 3, "
                         "'default' = the project's fitted set, or a parameter file")

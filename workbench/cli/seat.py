@@ -40,7 +40,8 @@ def add_parser(subparsers) -> None:
                        description="Draw the floor-to-seat and floor-to-head frequency responses of the rigid "
                                    "and the passive seat with a seated human.")
     b.add_argument("--human", default="default", metavar="paper|default|FILE", help="human parameter set")
-    b.add_argument("--axis", choices=["vertical", "fore-aft"], default="vertical")
+    b.add_argument("--axis", choices=["vertical", "fore-aft"], default="vertical",
+                   help="seat and human axis (default: vertical)")
     b.add_argument("--out", required=True, metavar="FILE",
                    help="where to write the figure; the suffix chooses the format (.png, .pdf, .svg, .jpg ...)")
     b.set_defaults(run=run_bode)
