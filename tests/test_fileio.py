@@ -184,3 +184,12 @@ def test_controller_rate_ratio_tolerance_scales_with_the_record_length():
     long = np.arange(100_000) / (1000.0 * (1 + 5e-7))  # drifts 5 % of a step by the end: refused
     with pytest.raises(InputError, match="not an integer multiple"):
         controller_grid(long, np.zeros(long.size), 1000.0)
+
+
+def test_the_same_destination_spelled_twice_is_refused(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(InputError, match="named twice"):
+        with OutputSet() as out:
+            out.write_text("out/x.json", "a")
+            out.write_text(tmp_path / "out" / ".." / "out" / "x.json", "b")
+    assert list(tmp_path.iterdir()) == []

@@ -120,7 +120,7 @@ class OutputSet:
         """
         dest = Path(path)
         try:
-            if dest in self.paths:
+            if Path(os.path.abspath(dest)) in [Path(os.path.abspath(p)) for p in self.paths]:
                 raise InputError(f"{dest}: named twice among the outputs")
             if dest.is_dir():
                 raise InputError(f"{dest}: cannot write (it is a folder)")

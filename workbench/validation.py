@@ -1,9 +1,13 @@
-"""One validator for the numbers users give: parameters, rates, durations.
+"""One validator for the numbers users give: parameters, rates, durations, time vectors.
 
 Every physical quantity the workbench accepts from a user (a mass, a
 stiffness, a sample rate, a duration) goes through :func:`positive_number`,
 so all of them fail the same way: an :class:`~workbench.errors.InputError`
 whose one line names the owner, the field, what is wrong and the value.
+Also here, because several stages need them and may import only the shared
+top level: the frequency-vector check, the one uniform-time check (ISO
+evaluation of a CSV and the simulator's floor signal) and the validated
+base of the parameter dataclasses (human sets and seat parameters).
 """
 
 from __future__ import annotations
