@@ -60,7 +60,7 @@ def _commands(tmp_path, acc_csv):
 
 BAD_TARGETS = {
     # case -> (path builder, expected fragment)
-    "unwritable": (lambda tmp, suffix: Path("/sys") / f"x{suffix}", "Permission denied"),
+    "unwritable": (lambda tmp, suffix: Path("/sys") / f"x{suffix}", "cannot write"),  # EACCES even for root
     "proc": (lambda tmp, suffix: Path("/proc") / f"x{suffix}", "cannot write"),
     "folder-given": (lambda tmp, suffix: tmp / f"a_folder{suffix}", "it is a folder"),
     "file-as-folder": (lambda tmp, suffix: tmp / "a_file.txt" / f"x{suffix}", "is not a folder"),
