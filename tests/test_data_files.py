@@ -104,7 +104,4 @@ def test_fore_aft_without_masses_needs_a_vertical_section(tmp_path):
 def test_missing_file():
     with pytest.raises(InputError, match="file not found"):
         load_parameter_file("/nonexistent/p.toml")
-
-
-def test_paper_target_frequencies_increase():
     assert np.all(np.diff(paper_targets("vertical").frequency_hz) > 0)
