@@ -199,7 +199,7 @@ def test_bode_suffix_chooses_the_format(tmp_path, capsys, suffix, magic):
 @pytest.mark.parametrize("name", ["bode.xyz", "bode"])
 def test_bode_unknown_suffix_is_refused(tmp_path, capsys, name):
     out = tmp_path / name
-    err = _expect_failure(tmp_path, capsys, ["seat", "bode", "--human", "paper", "--out", str(out)],
+    _expect_failure(tmp_path, capsys, ["seat", "bode", "--human", "paper", "--out", str(out)],
                           str(out), "cannot write a figure", ".png")
 
 
