@@ -200,7 +200,7 @@ def test_bode_suffix_chooses_the_format(tmp_path, capsys, suffix, magic):
 def test_bode_unknown_suffix_is_refused(tmp_path, capsys, name):
     out = tmp_path / name
     _expect_failure(tmp_path, capsys, ["seat", "bode", "--human", "paper", "--out", str(out)],
-                          str(out), "cannot write a figure", ".png")
+                    str(out), "cannot write a figure", ".png")
 
 
 def test_fit_figure_decodes_with_drawn_curves(tmp_path, capsys):
