@@ -41,6 +41,19 @@ def _write_error(path: Path, exc: OSError) -> InputError:
     return InputError(f"{path}: cannot write ({reason})")
 
 
+def _fsync_folder(folder: Path) -> None:
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return  # e.g. a platform without folder handles: the files themselves are synced
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
 class OutputSet:
     """The outputs of one command, moved into place all together or not at all.
 
@@ -168,6 +181,9 @@ class OutputSet:
         except OSError as exc:
             self.discard()
             raise _write_error(dest, exc) from None
+        # Make the renames themselves durable (POSIX: fsync the folder holding the entry).
+        for folder in dict.fromkeys(dest.parent for dest in done):
+            _fsync_folder(folder)
         self._staged = []
         self._created_dirs = []
         return done
