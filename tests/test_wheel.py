@@ -1,6 +1,6 @@
 """The wheel as a user installs it: data files inside the package, commands working outside the checkout.
 
-Builds a wheel of this checkout, installs it (without dependencies, which the
+Builds the sdist of this checkout and a wheel from it, installs the wheel (without dependencies, which the
 test interpreter's site-packages already provide) into a fresh venv in a
 temporary folder, and runs from a folder outside the checkout.  Skipped, with
 the reason, when the ``build`` package is missing.  .ci/run does the same
@@ -30,7 +30,8 @@ def installed(tmp_path_factory):
     """(venv python, workbench script, run folder) of a fresh venv holding only the wheel."""
     root = tmp_path_factory.mktemp("wheel")
     dist = root / "dist"
-    proc = subprocess.run([sys.executable, "-m", "build", "--wheel", "--outdir", str(dist), str(REPO)],
+    # sdist first, then the wheel from it (build's default): no stale build/ folder of the checkout.
+    proc = subprocess.run([sys.executable, "-m", "build", "--outdir", str(dist), str(REPO)],
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     wheels = list(dist.glob("*.whl"))
