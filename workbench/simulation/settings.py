@@ -22,6 +22,7 @@ import numpy as np
 from workbench.simulation.discretisation import MAX_BLOCK_LENGTH
 from workbench.errors import InputError
 from workbench.simulation.result import UNIT_SUFFIXES
+from workbench.validation import TIME_STEP_TOLERANCE, uniform_sample_rate_hz
 
 __all__ = [
     "PATHS",
@@ -33,11 +34,10 @@ __all__ = [
 #: Accepted values of :attr:`SimulationSettings.path`.
 PATHS = ("auto", "fast", "per_sample")
 
-# Relative tolerances on user-given times: float noise of np.arange/linspace or
-# of times printed with ~9 significant digits stays far below these, while a
-# real irregularity (a dropped sample) is a whole step.
-_UNIFORM_RTOL = 1e-6
-_RATIO_RTOL = 1e-6
+# The controller grid t0 + k / rate must stay on the floor signal's times to the
+# same tolerance as the times themselves (workbench.validation.TIME_STEP_TOLERANCE
+# of a step) over the whole record: a rate ratio off an integer by eps drifts
+# (N - 1) eps steps by the last sample, so eps may be at most that tolerance / (N - 1).
 
 # Units of the plant outputs named in the contract; others by name pattern.
 _KNOWN_UNITS = {
@@ -193,29 +193,16 @@ def controller_grid(time_s, floor_acc_mps2, controller_rate_hz: float) -> tuple[
         raise InputError(f"floor signal: time_s has {t.size} samples but floor_acc has {w.size}")
     if t.size < 2:
         raise InputError(f"floor signal: need at least 2 samples, got {t.size}")
-    bad = ~np.isfinite(t)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise InputError(f"floor signal: time_s[{i}] is {t[i]} (not finite)")
+    # The one uniform-time check, shared with the ISO evaluation of a CSV.
+    signal_rate = uniform_sample_rate_hz(t, "floor signal: time_s")
     bad = ~np.isfinite(w)
     if bad.any():
         i = int(np.argmax(bad))
         raise InputError(f"floor signal: floor_acc[{i}] at t = {t[i]:.6g} s is {w[i]} (not finite)")
-    steps = np.diff(t)
-    if np.any(steps <= 0):
-        i = int(np.argmax(steps <= 0))
-        raise InputError(f"floor signal: time_s is not increasing at sample {i + 1} "
-                         f"(t = {t[i]:.9g} s then {t[i + 1]:.9g} s)")
     dt = (t[-1] - t[0]) / (t.size - 1)
-    dev = np.abs(steps - dt)
-    if np.any(dev > _UNIFORM_RTOL * dt):
-        i = int(np.argmax(dev))
-        raise InputError(f"floor signal: time steps are not uniform: step {i + 1} is {steps[i]:.9g} s, "
-                         f"mean step is {dt:.9g} s")
-    signal_rate = 1.0 / dt
     ratio = controller_rate_hz * dt
     n = int(round(ratio))
-    if n < 1 or abs(ratio - n) > _RATIO_RTOL * ratio:
+    if n < 1 or abs(ratio - n) > TIME_STEP_TOLERANCE * ratio / (t.size - 1):
         raise InputError(
             f"controller rate {controller_rate_hz:g} Hz is not an integer multiple of the floor signal rate "
             f"{signal_rate:.9g} Hz (ratio {ratio:.6g}); resample the floor signal to {controller_rate_hz:g} Hz / n "
