@@ -1,14 +1,15 @@
 """Where the shipped study files live, and how a study is named on the command line.
 
-One place resolves the folder of shipped studies (``studies/*.toml`` beside
-``data/``), so it can be repointed at package data (``importlib.resources``)
-in one line, as :mod:`workbench.data_files` is for ``data/``.
+The folder of shipped studies (``studies/*.toml``) comes from
+:mod:`workbench.data_files`, which finds it as package data in a wheel and in
+an editable install alike.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from workbench.data_files import STUDIES_DIR
 from workbench.errors import InputError
 
 __all__ = [
@@ -18,7 +19,7 @@ __all__ = [
 ]
 
 #: Folder of the study files shipped with the project.
-SHIPPED_STUDIES_DIR = Path(__file__).resolve().parent.parent.parent / "studies"
+SHIPPED_STUDIES_DIR = STUDIES_DIR
 
 
 def shipped_studies() -> dict[str, Path]:
