@@ -48,9 +48,15 @@ from workbench.seat.coupling import coupled_fore_aft_plant, coupled_vertical_pla
 from workbench.errors import InputError
 from workbench.fileio import read_text
 from workbench.human.parameter_files import read_quantity, resolve_parameter_file
+from workbench.validation import positive_number
 from workbench.seat.suspension import RIGID, SEAT_UNITS, CushionParameters, ForeAftSeatParameters, VerticalSeatParameters
 
-__all__ = ["RigDescription", "load_rig"]
+__all__ = [
+    "RigDescription",
+    "build_rig",
+    "description_from_document",
+    "load_rig",
+]
 
 _AXES = ("vertical", "fore-aft")
 _ACTUATORS = {"ideal": IdealActuator, "first_order": FirstOrderActuator, "delayed": DelayedActuator}
@@ -118,13 +124,12 @@ def _table(doc: dict, path: Path, name: str) -> dict | None:
     return table
 
 
-def _params(path: Path, section: str, table: dict, cls, units: dict[str, str]):
+def _values(path: Path, section: str, table: dict, cls, units: dict[str, str]) -> dict:
     known = [f.name for f in fields(cls)]
     unknown = [k for k in table if k not in known]
     if unknown:
         raise InputError(f"{path}: [{section}] unknown key '{unknown[0]}' (expected: {', '.join(known)})")
-    values = {k: read_quantity(path, section, k, v, units.get(k)) for k, v in table.items()}
-    return _build(path, section, cls, values)
+    return {k: read_quantity(path, section, k, v, units.get(k)) for k, v in table.items()}
 
 
 def _build(path: Path, section: str, cls, values: dict):
@@ -133,6 +138,125 @@ def _build(path: Path, section: str, cls, values: dict):
         return cls(**values)
     except InputError as exc:
         raise InputError(f"{path}: [{section}] {exc}") from None
+
+
+def build_rig(*, name: str, axis: str, human, human_source: str, seat_values: dict | None,
+              cushion_values: dict | None, actuator_model: str, actuator_values: dict,
+              controller_rate_hz: float, source: str, where: str) -> RigDescription:
+    """The one code path from validated numbers to a :class:`RigDescription`.
+
+    Both the TOML rig description (:func:`load_rig`) and a rig log's JSON
+    sidecar (:mod:`workbench.rig.log`) call this, so the same numbers always
+    build the same nominal plant.
+
+    Parameters
+    ----------
+    name, axis : str
+        Rig name; ``'vertical'`` or ``'fore-aft'``.
+    human : VerticalParameters, ForeAftParameters or str
+        A parameter set, or a spec for :func:`resolve_parameter_file`.
+    human_source : str
+        Where the set came from (for reports).
+    seat_values : dict or None
+        Seat fields (``ms, ks, cs, stroke_limit_m``) in SI; ``None`` is a rigid frame.
+    cushion_values : dict or None
+        Cushion fields (vertical only).
+    actuator_model : {'ideal', 'first_order', 'delayed'}
+    actuator_values : dict
+        The actuator's fields in SI (``bandwidth_hz``, ``delay_s``, ``pade_order``).
+    controller_rate_hz : float
+    source : str
+        The file the description came from.
+    where : str
+        Prefix of error messages (the file).
+
+    Raises
+    ------
+    InputError
+        An unknown axis, actuator model or field, a bad value, a cushion on a
+        fore-and-aft rig.
+    """
+    path = where
+    if axis not in _AXES:
+        raise InputError(f"{path}: axis must be one of {', '.join(_AXES)}, got {axis!r}")
+    section = "vertical" if axis == "vertical" else "fore_aft"
+    if isinstance(human, (str, os.PathLike)):
+        human = resolve_parameter_file(human).require(section)
+    seat_cls = VerticalSeatParameters if axis == "vertical" else ForeAftSeatParameters
+    seat = RIGID if seat_values is None else _build(path, "seat", seat_cls, seat_values)
+    cushion = None
+    if cushion_values is not None:
+        if axis != "vertical":
+            raise InputError(f"{path}: [cushion] applies to a vertical rig only")
+        cushion = _build(path, "cushion", CushionParameters, cushion_values)
+    if actuator_model not in _ACTUATORS:
+        raise InputError(f"{path}: [actuator] model must be one of {', '.join(_ACTUATORS)}, got {actuator_model!r}")
+    cls = _ACTUATORS[actuator_model]
+    known = [f.name for f in fields(cls)]
+    unknown = [k for k in actuator_values if k not in known]
+    if unknown:
+        raise InputError(f"{path}: [actuator] unknown key '{unknown[0]}' for model '{actuator_model}'"
+                         + (f" (expected: {', '.join(known)})" if known else " (it takes none)"))
+    actuator = _build(path, "actuator", cls, dict(actuator_values))
+    rate = positive_number(f"{path}: [rig]", "controller_rate_hz", controller_rate_hz, "Hz")
+    return RigDescription(name=str(name), axis=axis, human=human, human_source=str(human_source),
+                          seat=seat, cushion=cushion, actuator=actuator, controller_rate_hz=rate,
+                          source=str(source))
+
+
+def description_from_document(doc: dict, path: Path, *, extra_sections: tuple[str, ...] = ()) -> RigDescription:
+    """A rig description from a parsed TOML document (the sections of the module docstring).
+
+    Parameters
+    ----------
+    doc : dict
+        The parsed TOML.
+    path : Path
+        The file (for messages and relative human paths).
+    extra_sections : tuple of str
+        Further top-level sections the caller reads itself (e.g. ``virtual``).
+    """
+    allowed = ("rig", "seat", "cushion", "actuator") + tuple(extra_sections)
+    unknown = [s for s in doc if s not in allowed]
+    if unknown:
+        raise InputError(f"{path}: unknown section '[{unknown[0]}]' (expected: {', '.join(allowed)})")
+    rig = _table(doc, path, "rig")
+    if rig is None:
+        raise InputError(f"{path}: missing section [rig]")
+    extra = set(rig) - _RIG_KEYS
+    if extra:
+        raise InputError(f"{path}: [rig] unknown key '{sorted(extra)[0]}' (expected: {', '.join(sorted(_RIG_KEYS))})")
+    axis = rig.get("axis", "vertical")
+    if axis not in _AXES:
+        raise InputError(f"{path}: [rig] axis must be one of {', '.join(_AXES)}, got {axis!r}")
+    human_spec = str(rig.get("human", "default"))
+    if human_spec not in ("paper", "default") and not Path(human_spec).is_absolute():
+        human_spec = str(path.parent / human_spec)
+    rate = read_quantity(path, "rig", "controller_rate_hz", rig.get("controller_rate_hz", 1000.0), "Hz")
+
+    seat_cls = VerticalSeatParameters if axis == "vertical" else ForeAftSeatParameters
+    seat_table = _table(doc, path, "seat")
+    seat_values = None if seat_table is None else _values(path, "seat", seat_table, seat_cls, SEAT_UNITS)
+    cushion_table = _table(doc, path, "cushion")
+    cushion_values = None
+    if cushion_table is not None:
+        if axis != "vertical":
+            raise InputError(f"{path}: [cushion] applies to a vertical rig only")
+        cushion_values = _values(path, "cushion", cushion_table, CushionParameters, SEAT_UNITS)
+
+    act_table = dict(_table(doc, path, "actuator") or {"model": "ideal"})
+    model = act_table.pop("model", "ideal")
+    values = {}
+    for k, v in act_table.items():
+        if k == "pade_order":
+            values[k] = v  # validated (integer 1..10) by DelayedActuator
+        elif k in _ACTUATOR_UNITS:
+            values[k] = read_quantity(path, "actuator", k, v, _ACTUATOR_UNITS.get(k), allow_zero=k == "delay_s")
+        else:
+            values[k] = v  # build_rig names the unknown key
+    return build_rig(name=str(rig.get("name", path.stem)), axis=axis, human=human_spec, human_source=human_spec,
+                     seat_values=seat_values, cushion_values=cushion_values, actuator_model=model,
+                     actuator_values=values, controller_rate_hz=rate, source=str(path), where=str(path))
 
 
 def load_rig(path: str | os.PathLike) -> RigDescription:
@@ -150,52 +274,4 @@ def load_rig(path: str | os.PathLike) -> RigDescription:
         doc = tomllib.loads(read_text(path))
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML ({exc})") from None
-    unknown = [s for s in doc if s not in ("rig", "seat", "cushion", "actuator")]
-    if unknown:
-        raise InputError(f"{path}: unknown section '[{unknown[0]}]' (expected: rig, seat, cushion, actuator)")
-    rig = _table(doc, path, "rig")
-    if rig is None:
-        raise InputError(f"{path}: missing section [rig]")
-    extra = set(rig) - _RIG_KEYS
-    if extra:
-        raise InputError(f"{path}: [rig] unknown key '{sorted(extra)[0]}' (expected: {', '.join(sorted(_RIG_KEYS))})")
-    axis = rig.get("axis", "vertical")
-    if axis not in _AXES:
-        raise InputError(f"{path}: [rig] axis must be one of {', '.join(_AXES)}, got {axis!r}")
-    human_spec = str(rig.get("human", "default"))
-    if human_spec not in ("paper", "default") and not Path(human_spec).is_absolute():
-        human_spec = str(path.parent / human_spec)
-    human = resolve_parameter_file(human_spec).require("vertical" if axis == "vertical" else "fore_aft")
-    rate = read_quantity(path, "rig", "controller_rate_hz", rig.get("controller_rate_hz", 1000.0), "Hz")
-
-    seat_cls = VerticalSeatParameters if axis == "vertical" else ForeAftSeatParameters
-    seat_table = _table(doc, path, "seat")
-    seat = RIGID if seat_table is None else _params(path, "seat", seat_table, seat_cls, SEAT_UNITS)
-
-    cushion_table = _table(doc, path, "cushion")
-    cushion = None
-    if cushion_table is not None:
-        if axis != "vertical":
-            raise InputError(f"{path}: [cushion] applies to a vertical rig only")
-        cushion = _params(path, "cushion", cushion_table, CushionParameters, SEAT_UNITS)
-
-    act_table = dict(_table(doc, path, "actuator") or {"model": "ideal"})
-    model = act_table.pop("model", "ideal")
-    if model not in _ACTUATORS:
-        raise InputError(f"{path}: [actuator] model must be one of {', '.join(_ACTUATORS)}, got {model!r}")
-    cls = _ACTUATORS[model]
-    known = [f.name for f in fields(cls)]
-    unknown = [k for k in act_table if k not in known]
-    if unknown:
-        raise InputError(f"{path}: [actuator] unknown key '{unknown[0]}' for model '{model}'"
-                         + (f" (expected: {', '.join(known)})" if known else " (it takes none)"))
-    values = {}
-    for k, v in act_table.items():
-        if k == "pade_order":
-            values[k] = v  # validated (integer 1..10) by DelayedActuator
-        else:
-            values[k] = read_quantity(path, "actuator", k, v, _ACTUATOR_UNITS.get(k), allow_zero=k == "delay_s")
-    actuator = _build(path, "actuator", cls, values)
-    return RigDescription(name=str(rig.get("name", path.stem)), axis=axis, human=human, human_source=human_spec,
-                          seat=seat, cushion=cushion, actuator=actuator, controller_rate_hz=rate,
-                          source=str(path))
+    return description_from_document(doc, path)

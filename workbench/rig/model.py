@@ -1,0 +1,205 @@
+"""A run's linear model in the form the virtual rig and the diagnosis need.
+
+The nominal plant of a rig (:meth:`workbench.rig.description.RigDescription.nominal_plant`,
+``pade=False``) has inputs ``floor_acc`` and ``force`` (the command, through
+the actuator's rational part).  The sim-to-real work also needs forces that
+the linear model does not have: a force on the seat frame (friction, bump
+stops) and force pairs between the frame and a body segment (the
+seat-buttock interface ``k1`` for cushion hardening, the upper torso for a
+backrest).  :class:`RunModel` adds those input columns by state label, with
+the outputs the rig records (``seat_acc``, ``head_acc``, ``stroke``) and the
+internal signals the effects read (``stroke_vel``, the interface compression
+``stroke - z1``, the backrest compression ``stroke - z4``).
+
+Conventions (the same as :mod:`workbench.simulation`): the floor is a triangle
+hold between samples, the command a zero-order hold delayed exactly by the
+actuator's ``delay_s``, extra forces a zero-order hold; outputs at ``t_k`` are
+taken just after the force update.  :meth:`RunModel.simulate` runs the
+exact discretisation with :func:`workbench.simulation.discretisation.propagate`
+(no Python loop per sample).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench.errors import InputError
+from workbench.rig.description import RigDescription
+from workbench.seat.actuator import Actuator, DelayedActuator, FirstOrderActuator
+from workbench.simulation.discretisation import discretise_held, hold_integral, propagate
+
+__all__ = [
+    "OUTPUTS",
+    "SIGNALS",
+    "EXTRA_INPUTS",
+    "RunModel",
+]
+
+#: Recorded outputs, in the order of :meth:`workbench.rig.log.RunLog.outputs`.
+OUTPUTS = ("seat_acc", "head_acc", "stroke")
+#: Every signal :meth:`RunModel.simulate` returns.
+SIGNALS = OUTPUTS + ("stroke_vel", "cushion_compression", "backrest_compression", "backrest_compression_vel",
+                     "delivered_force")
+#: Extra force inputs: on the frame (up), and pairs frame-down / segment-up.
+EXTRA_INPUTS = ("frame_force", "cushion_force", "backrest_force")
+
+
+@dataclass
+class RunModel:
+    """Continuous linear model of one run: ``x' = A x + B [floor_acc, force_cmd, extras]``.
+
+    Build with :meth:`from_rig`.
+    """
+
+    a: np.ndarray
+    """State matrix."""
+    b: np.ndarray
+    """Input columns: floor_acc, force command, then :data:`EXTRA_INPUTS`."""
+    c: np.ndarray
+    """Rows of :data:`SIGNALS` over the state."""
+    d: np.ndarray
+    """Rows of :data:`SIGNALS` over [floor_acc, force acting, extras]."""
+    delay_s: float
+    """Exact delay of the command, s."""
+    state_labels: tuple[str, ...]
+    """State names."""
+    frame_mass_kg: float
+    """Seat frame mass (the delivered force is read back through it), kg."""
+
+    @classmethod
+    def from_rig(cls, rig: RigDescription, *, human=None, extra_lag_hz: float | None = None,
+                 extra_delay_s: float = 0.0, backrest: tuple[float, float] = (0.0, 0.0)) -> "RunModel":
+        """The rig's nominal model, optionally with a changed occupant, a slower actuator, a backrest.
+
+        Parameters
+        ----------
+        rig : RigDescription
+            Vertical, suspended seat, no cushion.
+        human : VerticalParameters, optional
+            Occupant replacing the rig's.
+        extra_lag_hz : float, optional
+            Bandwidth of a first-order lag in series with the rig's actuator, Hz.
+        extra_delay_s : float
+            Delay added to the actuator's, s.
+        backrest : (stiffness_n_per_m, damping_ns_per_m)
+            Spring and damper between the upper torso (z4) and the seat frame.
+        """
+        if rig.axis != "vertical" or isinstance(rig.seat, str) or rig.cushion is not None:
+            raise InputError(f"{rig.source}: the sim-to-real model needs a vertical suspended seat without cushion")
+        from dataclasses import replace
+
+        actuator = rig.actuator
+        delay = float(getattr(actuator, "delay_s", 0.0)) + float(extra_delay_s)
+        if isinstance(actuator, DelayedActuator):
+            actuator = FirstOrderActuator(bandwidth_hz=actuator.bandwidth_hz)
+        plant = replace(rig, actuator=actuator, human=rig.human if human is None else human).nominal_plant(pade=False)
+        labels = list(plant.state_labels)
+        a = np.asarray(plant.A, dtype=float)
+        b = np.asarray(plant.B, dtype=float)
+        if extra_lag_hz is not None:
+            # x_l' = wb (u - x_l); the old command column is now driven by x_l.
+            wb = 2 * math.pi * float(extra_lag_hz)
+            n = a.shape[0]
+            a2 = np.zeros((n + 1, n + 1))
+            a2[:n, :n] = a
+            a2[:n, n] = b[:, 1]
+            a2[n, n] = -wb
+            b2 = np.zeros((n + 1, 2))
+            b2[:n, 0] = b[:, 0]
+            b2[n, 1] = wb
+            a, b = a2, b2
+            labels.append("extra_lag")
+        n = a.shape[0]
+        ix = {name: i for i, name in enumerate(labels)}
+        fd, fv = ix["seat_frame_disp"], ix["seat_frame_vel"]
+        z1, z4, z4v, z5v = ix["human_z1"], ix["human_z4"], ix["human_z4_vel"], ix["human_z5_vel"]
+        z1v = ix["human_z1_vel"]
+        h = rig.human if human is None else human
+        ms = rig.seat.ms
+        frame = np.zeros(n)
+        frame[fv] = 1.0 / ms
+        cushion = -frame.copy()
+        cushion[z1v] += 1.0 / h.m1
+        back = -frame.copy()
+        back[z4v] += 1.0 / h.m4
+        kb, cb = backrest
+        if kb or cb:
+            rel = np.zeros(n)
+            rel[fd], rel[z4] = kb, -kb
+            rel[fv] += cb
+            rel[z4v] -= cb
+            a = a + np.outer(back, rel)
+        B = np.column_stack([b[:, 0], b[:, 1], frame, cushion, back])
+        # Signals: accelerations from the state equation's rows (absolute = relative + floor).
+        nin = B.shape[1]
+        c = np.zeros((len(SIGNALS), n))
+        d = np.zeros((len(SIGNALS), nin))
+        c[0], d[0] = a[fv], B[fv]
+        d[0, 0] += 1.0
+        c[1], d[1] = a[z5v], B[z5v]
+        d[1, 0] += 1.0
+        c[2, fd] = 1.0
+        c[3, fv] = 1.0
+        c[4, fd], c[4, z1] = 1.0, -1.0
+        c[5, fd], c[5, z4] = 1.0, -1.0
+        c[6, fv], c[6, z4v] = 1.0, -1.0
+        # Delivered actuator force: what the command adds to the frame's acceleration, times its mass.
+        act_cols = [i for i, name in enumerate(labels) if name.startswith("actuator_")]
+        c[7, act_cols] = ms * a[fv, act_cols]
+        d[7, 1] = ms * B[fv, 1]
+        return cls(a=a, b=B, c=c, d=d, delay_s=delay, state_labels=tuple(labels), frame_mass_kg=ms)
+
+    def simulate(self, floor_acc_mps2, force_cmd_n, sample_rate_hz: float, extras: dict | None = None,
+                 signals: tuple[str, ...] = OUTPUTS) -> np.ndarray:
+        """Outputs for a recorded floor acceleration and force command, from rest.
+
+        Parameters
+        ----------
+        floor_acc_mps2, force_cmd_n : ndarray, shape (N,)
+        sample_rate_hz : float
+        extras : dict of str to ndarray, optional
+            Extra forces (:data:`EXTRA_INPUTS`), N, held over each sample.
+        signals : tuple of str
+            Which of :data:`SIGNALS` to return.
+
+        Returns
+        -------
+        ndarray, shape (N, len(signals))
+        """
+        held, extra_g, names = self._discrete(sample_rate_hz, extras)
+        w = np.asarray(floor_acc_mps2, dtype=float)
+        u = np.asarray(force_cmd_n, dtype=float)
+        N = w.size
+        n = held.delay_periods
+        upad = np.concatenate([np.zeros(n + 1), u])       # u[k] at upad[k + n + 1]
+        cols = [w[:-1], w[1:], upad[:N - 1], upad[1:N]]
+        e_cols = [held.floor_now, held.floor_next, held.force_early, held.force_late]
+        ext = [np.asarray(extras[k], dtype=float) for k in names]
+        cols += [x[:-1] for x in ext]
+        e_cols += [extra_g[:, i] for i in range(len(names))]
+        rows = [SIGNALS.index(s) for s in signals]
+        c = self.c[rows]
+        y = propagate(held.phi, np.column_stack(e_cols), np.column_stack(cols), np.zeros(self.a.shape[0]), c=c)
+        acting = upad[:N] if held.delay_fraction > 0 else upad[1:N + 1]
+        d = self.d[rows]
+        y += np.outer(w, d[:, 0]) + np.outer(acting, d[:, 1])
+        for i, k in enumerate(names):
+            y += np.outer(ext[i], d[:, 2 + EXTRA_INPUTS.index(k)])
+        return y
+
+    def _discrete(self, sample_rate_hz: float, extras):
+        names = tuple(k for k in EXTRA_INPUTS if extras and k in extras)
+        unknown = set(extras or ()) - set(EXTRA_INPUTS)
+        if unknown:
+            raise InputError(f"run model: unknown extra input '{sorted(unknown)[0]}'")
+        T = 1.0 / float(sample_rate_hz)
+        held = discretise_held(self.a, self.b[:, 0], self.b[:, 1], T, self.delay_s)
+        cols = [2 + EXTRA_INPUTS.index(k) for k in names]
+        if cols:
+            _, g = hold_integral(self.a, self.b[:, cols], T)
+        else:
+            g = np.zeros((self.a.shape[0], 0))
+        return held, g, names
