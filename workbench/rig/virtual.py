@@ -372,3 +372,24 @@ def load_virtual_rig(path: str | os.PathLike, extra_effects=(), controller_resol
         raise InputError(f"{path}: two runs share a name")
     return VirtualRigConfig(rig=rig, effects=tuple(effects), runs=tuple(runs), duration_s=duration, noise=noise,
                             substeps=substeps, seed=seed)
+
+
+def as_run_logs(config: VirtualRigConfig, records) -> list:
+    """The records of :func:`simulate_case` as :class:`~workbench.rig.log.RunLog` objects, without files.
+
+    The same objects :func:`workbench.rig.log.read_case` returns for the written case
+    (up to the 10 significant digits of the CSV).
+    """
+    from workbench.rig.log import RunLog, rig_from_sidecar
+
+    logs = []
+    for spec, cols in records:
+        doc = sidecar(config.rig, excitation={"kind": spec.excitation, "level": spec.level},
+                      controller={"name": spec.controller_name}, n_samples=cols["time_s"].size)
+        logs.append(RunLog(name=spec.name, csv_path=f"<{spec.name}.csv>", json_path=f"<{spec.name}.json>",
+                           sample_rate_hz=config.rig.controller_rate_hz, time_s=cols["time_s"],
+                           floor_acc_mps2=cols["floor_acc_mps2"], force_cmd_n=cols["force_cmd_n"],
+                           seat_acc_mps2=cols["seat_acc_mps2"], head_acc_mps2=cols["head_acc_mps2"],
+                           stroke_m=cols["stroke_m"], rig=rig_from_sidecar(doc, f"<{spec.name}.json>"),
+                           sidecar=doc, force_n=cols.get("force_n")))
+    return logs

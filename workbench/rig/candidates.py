@@ -1,0 +1,390 @@
+"""Candidate effects the diagnosis fits, each with a low-order parametrisation.
+
+Every candidate adds one effect to the nominal model and has a ``fit`` on
+some runs and a ``predict`` on any run.  The fits are cheap by construction:
+
+* linear candidates (``actuator-lag``, ``occupant-mass``,
+  ``occupant-softening``, ``backrest-contact``) change the model's frequency
+  response ``H``; the objective is the coherent gap of :mod:`workbench.rig.gap`
+  written with ``H`` (``s_ru = s_r0u - S_uu (H - H_0)^T``), so an evaluation is
+  one batched complex solve, no time simulation; ``scipy.optimize`` does the
+  search (bounded scalar search, Nelder-Mead over two parameters);
+* nonlinear candidates (``suspension-friction``, ``end-stop``,
+  ``cushion-hardening``) are an extra force ``theta phi(t)`` whose shape
+  ``phi`` is computed from the run's measured stroke (friction, end-stop) or
+  the model's interface compression (cushion), so the prediction is linear in
+  the amplitude ``theta``: a closed-form least squares per shape value on a
+  short grid of the shape parameter (smoothing velocity, travel).
+
+The laws fitted are the first laws of :mod:`workbench.rig.effects` (tanh
+friction, linear bump stops, cubic cushion, power-law softening, lag plus
+delay).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import scipy.optimize
+import scipy.signal
+
+from workbench.human.parameters import VerticalParameters
+from workbench.rig.effects import REFERENCE_DEFLECTION_M
+from workbench.rig.gap import RunSpectra
+from workbench.rig.log import RunLog
+from workbench.rig.model import SIGNALS, RunModel
+
+__all__ = [
+    "RunData",
+    "Candidate",
+    "CANDIDATES",
+    "prepare_run",
+]
+
+
+@dataclass
+class RunData:
+    """A run with what every candidate needs, computed once."""
+
+    log: RunLog
+    """The run."""
+    y: np.ndarray
+    """Measured outputs (N, 3)."""
+    spectra: RunSpectra
+    """Model-independent spectra."""
+    model: RunModel
+    """Nominal model."""
+    y0: np.ndarray
+    """Nominal prediction (N, 3)."""
+    s_r0u: np.ndarray
+    """Nominal residual-input cross spectra (F, 3, n_u)."""
+    level_mps2: float
+    """Floor r.m.s., m/s^2."""
+    stroke_vel_mps: np.ndarray
+    """Stroke velocity from the measured stroke (low-passed, differentiated), m/s."""
+    compression_m: np.ndarray
+    """Nominal model's seat-buttock compression, m."""
+    cache: dict = field(default_factory=dict)
+    """Per-candidate precomputations."""
+
+    @property
+    def active(self) -> bool:
+        """True for a run with a force command."""
+        return self.spectra.u_fft.shape[2] == 2
+
+
+def prepare_run(log: RunLog, segment_s: float = 4.0) -> RunData:
+    """The nominal prediction and spectra of a run."""
+    fs = log.sample_rate_hz
+    w, u = log.floor_acc_mps2, log.force_cmd_n
+    inputs = np.column_stack([w, u]) if not log.passive else w[:, None]
+    y = log.outputs()
+    spectra = RunSpectra.of(inputs, y, fs, segment_s)
+    model = RunModel.from_rig(log.rig)
+    sig = model.simulate(w, u, fs, signals=("seat_acc", "head_acc", "stroke", "cushion_compression"))
+    y0 = sig[:, :3]
+    # Stroke velocity: zero-phase low-pass at 40 Hz (above the dynamics, below the noise) then a derivative.
+    sos = scipy.signal.butter(4, min(40.0, 0.4 * fs), fs=fs, output="sos")
+    vel = np.gradient(scipy.signal.sosfiltfilt(sos, log.stroke_m), 1.0 / fs)
+    return RunData(log=log, y=y, spectra=spectra, model=model, y0=y0,
+                   s_r0u=spectra.residual_cross(y - y0), level_mps2=float(np.sqrt(np.mean(w ** 2))),
+                   stroke_vel_mps=vel, compression_m=sig[:, 3])
+
+
+def _objective(run: RunData, s_ru: np.ndarray) -> float:
+    return float(np.sum(run.spectra.coherent_from_cross(s_ru) / run.spectra.power_band))
+
+
+def _frf(model: RunModel, f_hz: np.ndarray, sample_rate_hz: float) -> np.ndarray:
+    """Outputs' response to [floor, command] (F, 3, 2), the command delayed (and by half a sample: the hold)."""
+    s = 2j * np.pi * f_hz
+    n = model.a.shape[0]
+    x = np.linalg.solve(s[:, None, None] * np.eye(n) - model.a, np.broadcast_to(model.b[:, :2], (s.size, n, 2)))
+    h = model.c[:3] @ x + model.d[:3, :2]
+    h[:, :, 1] *= np.exp(-s * (model.delay_s + 0.5 / sample_rate_hz))[:, None]
+    return h
+
+
+class Candidate:
+    """Base class: one effect with a fit and a prediction."""
+
+    name: str = ""
+    #: Number of fitted parameters (the ranking's penalty counts them).
+    n_params: int = 1
+
+    def fit(self, runs: list[RunData]) -> dict | None:
+        """Parameters fitted on ``runs`` (``None``: the runs say nothing about this effect)."""
+        raise NotImplementedError
+
+    def predict(self, run: RunData, params: dict | None) -> np.ndarray:
+        """Outputs (N, 3) of the nominal model with the effect."""
+        raise NotImplementedError
+
+
+class _LinearCandidate(Candidate):
+    """A candidate that changes the linear model; fitted on frequency responses."""
+
+    def model(self, run: RunData, theta) -> RunModel:
+        raise NotImplementedError
+
+    def params(self, theta) -> dict:
+        raise NotImplementedError
+
+    def informative(self, run: RunData) -> bool:
+        return True
+
+    def _h0(self, run: RunData) -> np.ndarray:
+        if "h0" not in run.cache:
+            run.cache["h0"] = _frf(run.model, run.spectra.frequency_hz, run.log.sample_rate_hz)
+        return run.cache["h0"]
+
+    def cost(self, runs: list[RunData], theta) -> float:
+        total = 0.0
+        for run in runs:
+            dh = _frf(self.model(run, theta), run.spectra.frequency_hz, run.log.sample_rate_hz) - self._h0(run)
+            nu = run.spectra.s_uu.shape[1]
+            s_ru = run.s_r0u - np.einsum("fij,fcj->fci", run.spectra.s_uu, dh[:, :, :nu])
+            total += _objective(run, s_ru)
+        return total
+
+    def predict(self, run, params):
+        if params is None:
+            return run.y0
+        m = self.model(run, self.theta_of(params))
+        return m.simulate(run.log.floor_acc_mps2, run.log.force_cmd_n, run.log.sample_rate_hz)
+
+
+class ActuatorLag(_LinearCandidate):
+    """Extra first-order lag and delay in series with the nominal actuator."""
+
+    name = "actuator-lag"
+    n_params = 2
+
+    def model(self, run, theta):
+        return RunModel.from_rig(run.log.rig, extra_lag_hz=10 ** theta[0], extra_delay_s=max(theta[1], 0.0) / 100)
+
+    def params(self, theta):
+        return {"bandwidth_hz": float(10 ** theta[0]), "delay_s": float(max(theta[1], 0.0) / 100)}
+
+    def theta_of(self, p):
+        return (math.log10(p["bandwidth_hz"]), 100 * p["delay_s"])
+
+    def fit(self, runs):
+        runs = [r for r in runs if r.active]
+        if not runs:
+            return None
+        grid = [(b, d) for b in (0.5, 1.0, 1.5, 2.5) for d in (0.0, 0.5, 1.5)]
+        start = min(grid, key=lambda t: self.cost(runs, t))
+        res = scipy.optimize.minimize(lambda t: self.cost(runs, (min(max(t[0], -0.3), 3.0), t[1])), start,
+                                      method="Nelder-Mead", options={"xatol": 1e-3, "fatol": 1e-6, "maxiter": 120})
+        t = (min(max(res.x[0], -0.3), 3.0), res.x[1])
+        return self.params(t)
+
+
+class OccupantMass(_LinearCandidate):
+    """Every occupant mass scaled by one factor."""
+
+    name = "occupant-mass"
+
+    def model(self, run, theta):
+        h = run.log.rig.human.as_dict()
+        for k in ("m1", "m2", "m3", "m4", "m5"):
+            h[k] *= theta
+        return RunModel.from_rig(run.log.rig, human=VerticalParameters(**h))
+
+    def params(self, theta):
+        return {"factor": float(theta)}
+
+    def theta_of(self, p):
+        return p["factor"]
+
+    def fit(self, runs):
+        res = scipy.optimize.minimize_scalar(lambda t: self.cost(runs, t), bounds=(0.5, 2.0), method="bounded",
+                                             options={"xatol": 1e-4})
+        return self.params(res.x)
+
+
+class OccupantSoftening(_LinearCandidate):
+    """Occupant stiffness and damping times ``a^-exponent`` (``a`` the run's floor r.m.s.)."""
+
+    name = "occupant-softening"
+
+    def model(self, run, theta):
+        s = run.level_mps2 ** (-theta)
+        h = {k: (v * s if k[0] in "kc" else v) for k, v in run.log.rig.human.as_dict().items()}
+        return RunModel.from_rig(run.log.rig, human=VerticalParameters(**h))
+
+    def params(self, theta):
+        return {"exponent": float(theta)}
+
+    def theta_of(self, p):
+        return p["exponent"]
+
+    def fit(self, runs):
+        levels = [r.level_mps2 for r in runs]
+        if max(levels) / min(levels) < 1.2:
+            return None  # one magnitude cannot show a dependence on magnitude
+        res = scipy.optimize.minimize_scalar(lambda t: self.cost(runs, t), bounds=(-0.6, 1.0), method="bounded",
+                                             options={"xatol": 1e-4})
+        return self.params(res.x)
+
+
+class BackrestContact(_LinearCandidate):
+    """A spring and damper between the upper torso and the frame."""
+
+    name = "backrest-contact"
+    n_params = 2
+
+    def model(self, run, theta):
+        return RunModel.from_rig(run.log.rig, backrest=(1e4 * abs(theta[0]), 1e3 * abs(theta[1])))
+
+    def params(self, theta):
+        return {"stiffness_n_per_m": float(1e4 * abs(theta[0])), "damping_ns_per_m": float(1e3 * abs(theta[1]))}
+
+    def theta_of(self, p):
+        return (p["stiffness_n_per_m"] / 1e4, p["damping_ns_per_m"] / 1e3)
+
+    def fit(self, runs):
+        grid = [(k, c) for k in (0.0, 0.3, 1.0, 3.0) for c in (0.0, 0.3, 1.0)]
+        start = min(grid, key=lambda t: self.cost(runs, t))
+        res = scipy.optimize.minimize(lambda t: self.cost(runs, t), start, method="Nelder-Mead",
+                                      options={"xatol": 1e-3, "fatol": 1e-6, "maxiter": 120})
+        return self.params(res.x)
+
+
+class _ForceCandidate(Candidate):
+    """An extra force ``theta * phi_shape(t)``; linear in ``theta``, a grid over the shape."""
+
+    extra = "frame_force"
+    shape_key = ""
+    amp_key = ""
+
+    def shapes(self, runs: list[RunData]) -> list[float]:
+        raise NotImplementedError
+
+    def regressor(self, run: RunData, shape: float) -> np.ndarray:
+        raise NotImplementedError
+
+    def _terms(self, run: RunData, shape: float):
+        """Response g (N, 3) to the unit-amplitude force and the quadratic coefficients (a, b, c)."""
+        key = (self.name, shape)
+        if key not in run.cache:
+            phi = self.regressor(run, shape)
+            log = run.log
+            g = run.model.simulate(np.zeros_like(phi), np.zeros_like(phi), log.sample_rate_hz,
+                                   extras={self.extra: phi})
+            s_gu = run.spectra.residual_cross(g)
+            sp = run.spectra
+            w = 1.0 / sp.power_band
+            a = float(np.sum(sp.coherent_from_cross(s_gu) * w))
+            cross = np.einsum("fci,fij,fcj->fc", s_gu.conj(), sp.s_uu_inv, run.s_r0u).real
+            b = float(np.sum(sp._band_sum(cross) * w))
+            c = float(np.sum(sp.coherent_from_cross(run.s_r0u) * w))
+            run.cache[key] = (g, a, b, c)
+        return run.cache[key]
+
+    def fit(self, runs):
+        best = None
+        for shape in self.shapes(runs):
+            terms = [self._terms(r, shape) for r in runs]
+            a = sum(t[1] for t in terms)
+            b = sum(t[2] for t in terms)
+            c = sum(t[3] for t in terms)
+            theta = max(b / a, 0.0) if a > 0 else 0.0
+            cost = c - 2 * theta * b + theta ** 2 * a
+            if best is None or cost < best[0]:
+                best = (cost, shape, theta)
+        _, shape, theta = best
+        return {self.amp_key: float(theta), self.shape_key: float(shape)}
+
+    def predict(self, run, params):
+        if params is None:
+            return run.y0
+        g = self._terms(run, params[self.shape_key])[0]
+        return run.y0 + params[self.amp_key] * g
+
+
+class SuspensionFriction(_ForceCandidate):
+    """``-F_c tanh(v / v_s)`` on the frame, ``v`` from the measured stroke."""
+
+    name = "suspension-friction"
+    n_params = 2
+    shape_key, amp_key = "smoothing_mps", "force_n"
+
+    def shapes(self, runs):
+        return [0.001, 0.002, 0.004, 0.008, 0.016, 0.032]
+
+    def regressor(self, run, shape):
+        return -np.tanh(run.stroke_vel_mps / shape)
+
+
+class EndStop(_ForceCandidate):
+    """Linear bump stops beyond a travel, penetration from the measured stroke."""
+
+    name = "end-stop"
+    n_params = 2
+    shape_key, amp_key = "travel_m", "stiffness_n_per_m"
+
+    def shapes(self, runs):
+        peak = max(float(np.max(np.abs(r.log.stroke_m))) for r in runs)
+        return list(np.round(peak * np.linspace(0.3, 0.98, 18), 6))
+
+    def regressor(self, run, shape):
+        s = run.log.stroke_m
+        return -(np.maximum(s - shape, 0.0) + np.minimum(s + shape, 0.0))
+
+
+class CushionHardening(_ForceCandidate):
+    """Cubic stiffening of the seat-buttock interface: ``k1 ratio (d / 5 mm)^2 d``."""
+
+    name = "cushion-hardening"
+    extra = "cushion_force"
+    shape_key, amp_key = "iteration", "ratio"
+
+    def shapes(self, runs):
+        return [0.0]
+
+    def regressor(self, run, shape):
+        d = run.cache.get(("cushion-compression", shape), run.compression_m)
+        return run.log.rig.human.k1 * (d / REFERENCE_DEFLECTION_M) ** 2 * d
+
+    def fit(self, runs):
+        first = super().fit(runs)
+        # One refinement: the compression of the model with the fitted stiffening
+        # (the stiffer interface deflects less than the nominal one).
+        ratio = first["ratio"]
+        key = ("refined", round(ratio, 6))
+        for r in runs:
+            if ("cushion-compression", key) not in r.cache:
+                g = self._terms(r, 0.0)[0]
+                phi = self.regressor(r, 0.0) * ratio
+                dc = r.model.simulate(np.zeros_like(phi), np.zeros_like(phi), r.log.sample_rate_hz,
+                                      extras={"cushion_force": phi}, signals=("cushion_compression",))[:, 0]
+                r.cache[("cushion-compression", key)] = r.compression_m + dc
+                del g
+        self._refined = key
+        best = None
+        terms = [self._terms(r, key) for r in runs]
+        a = sum(t[1] for t in terms)
+        b = sum(t[2] for t in terms)
+        theta = max(b / a, 0.0) if a > 0 else 0.0
+        return {"ratio": float(theta), "iteration": key}
+
+    def predict(self, run, params):
+        if params is None:
+            return run.y0
+        key = params["iteration"]
+        if ("cushion-compression", key) not in run.cache:
+            phi = self.regressor(run, 0.0) * key[1]
+            dc = run.model.simulate(np.zeros_like(phi), np.zeros_like(phi), run.log.sample_rate_hz,
+                                    extras={"cushion_force": phi}, signals=("cushion_compression",))[:, 0]
+            run.cache[("cushion-compression", key)] = run.compression_m + dc
+        g = self._terms(run, key)[0]
+        return run.y0 + params["ratio"] * g
+
+
+#: The candidates, by effect name.
+CANDIDATES = {c.name: c for c in (ActuatorLag(), SuspensionFriction(), EndStop(), OccupantSoftening(),
+                                  OccupantMass(), CushionHardening(), BackrestContact())}
