@@ -21,10 +21,12 @@ exact discretisation with :func:`workbench.simulation.discretisation.propagate`
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.signal
 
 from workbench.errors import InputError
 from workbench.rig.description import RigDescription
@@ -45,6 +47,65 @@ SIGNALS = OUTPUTS + ("stroke_vel", "cushion_compression", "backrest_compression"
                      "delivered_force")
 #: Extra force inputs: on the frame (up), and pairs frame-down / segment-up.
 EXTRA_INPUTS = ("frame_force", "cushion_force", "backrest_force")
+
+
+@functools.lru_cache(maxsize=64)
+def _base_matrices(rig: RigDescription):
+    """A, B and state labels of the rig's interconnected plant without the Padé delay (cached)."""
+    plant = rig.nominal_plant(pade=False)
+    return np.asarray(plant.A, dtype=float), np.asarray(plant.B, dtype=float), tuple(plant.state_labels)
+
+
+def _occupant_entries(labels, human, frame_mass_kg: float) -> np.ndarray:
+    """The entries of A that hold the occupant's parameters (the rest zero).
+
+    In floor-relative coordinates ``M z'' + C z' + K z = (k1 s + c1 s') e1 - M 1 w``
+    with ``s`` the stroke, and the frame carries ``-(k1 (s - z1) + c1 (s' - z1'))``.
+    """
+    from workbench.human.vertical import vertical_matrices
+
+    ix = {name: i for i, name in enumerate(labels)}
+    z = [ix[f"human_z{i}"] for i in range(1, 6)]
+    zv = [ix[f"human_z{i}_vel"] for i in range(1, 6)]
+    fd, fv = ix["seat_frame_disp"], ix["seat_frame_vel"]
+    M, C, K = vertical_matrices(human)
+    minv = 1.0 / np.diag(M)
+    out = np.zeros((len(labels), len(labels)))
+    out[np.ix_(zv, z)] = -minv[:, None] * K
+    out[np.ix_(zv, zv)] = -minv[:, None] * C
+    out[zv[0], fd] = human.k1 / human.m1
+    out[zv[0], fv] = human.c1 / human.m1
+    out[fv, z[0]] = human.k1 / frame_mass_kg
+    out[fv, zv[0]] = human.c1 / frame_mass_kg
+    out[fv, fd] = -human.k1 / frame_mass_kg
+    out[fv, fv] = -human.c1 / frame_mass_kg
+    return out
+
+
+# Above this condition number of the eigenvector matrix the modal recursion
+# could lose digits; the block recursion of workbench.simulation is used instead.
+_MODAL_COND = 1e6
+
+
+def _run_recursion(phi: np.ndarray, e: np.ndarray, v: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """``c z[k]`` for ``z[k+1] = phi z[k] + e v[k]``, ``z[0] = 0``, for k = 0..K.
+
+    In modal coordinates each mode is a first-order recursion, which
+    ``scipy.signal.lfilter`` runs in compiled code: several times faster than
+    the block recursion for the long, few-output records of a rig.
+    """
+    lam, vec = np.linalg.eig(phi)
+    if np.linalg.cond(vec) > _MODAL_COND:
+        return propagate(phi, e, v, np.zeros(phi.shape[0]), c=c)
+    em = np.linalg.solve(vec, e)                          # modal input matrix (nz, nv)
+    # Real matrix products (a real-by-complex product is several times slower).
+    pt = np.ascontiguousarray(em.real @ v.T) + 1j * (em.imag @ v.T)   # (nz, K) modal inputs
+    q = np.stack([scipy.signal.lfilter(np.ones(1, dtype=complex), np.array([1.0, -li]), pt[i])
+                  for i, li in enumerate(lam)])
+    g = c @ vec                                           # (ny, nz)
+    out = np.zeros((v.shape[0] + 1, c.shape[0]))
+    out[1:] = (g.real @ q.real - g.imag @ q.imag).T
+    return out
 
 
 @dataclass
@@ -95,10 +156,12 @@ class RunModel:
         delay = float(getattr(actuator, "delay_s", 0.0)) + float(extra_delay_s)
         if isinstance(actuator, DelayedActuator):
             actuator = FirstOrderActuator(bandwidth_hz=actuator.bandwidth_hz)
-        plant = replace(rig, actuator=actuator, human=rig.human if human is None else human).nominal_plant(pade=False)
-        labels = list(plant.state_labels)
-        a = np.asarray(plant.A, dtype=float)
-        b = np.asarray(plant.B, dtype=float)
+        a, b, labels = _base_matrices(replace(rig, actuator=actuator))
+        a, b, labels = a.copy(), b.copy(), list(labels)
+        if human is not None and human != rig.human:
+            # Another occupant changes only the occupant's entries: an exact update,
+            # checked against the interconnected plant in the tests.
+            a += _occupant_entries(labels, human, rig.seat.ms) - _occupant_entries(labels, rig.human, rig.seat.ms)
         if extra_lag_hz is not None:
             # x_l' = wb (u - x_l); the old command column is now driven by x_l.
             wb = 2 * math.pi * float(extra_lag_hz)
@@ -175,14 +238,22 @@ class RunModel:
         N = w.size
         n = held.delay_periods
         upad = np.concatenate([np.zeros(n + 1), u])       # u[k] at upad[k + n + 1]
-        cols = [w[:-1], w[1:], upad[:N - 1], upad[1:N]]
-        e_cols = [held.floor_now, held.floor_next, held.force_early, held.force_late]
+        cols, e_cols = [], []
+        if np.any(w):
+            cols += [w[:-1], w[1:]]
+            e_cols += [held.floor_now, held.floor_next]
+        if np.any(u):
+            cols += [upad[:N - 1], upad[1:N]]
+            e_cols += [held.force_early, held.force_late]
         ext = [np.asarray(extras[k], dtype=float) for k in names]
         cols += [x[:-1] for x in ext]
         e_cols += [extra_g[:, i] for i in range(len(names))]
         rows = [SIGNALS.index(s) for s in signals]
         c = self.c[rows]
-        y = propagate(held.phi, np.column_stack(e_cols), np.column_stack(cols), np.zeros(self.a.shape[0]), c=c)
+        if cols:
+            y = _run_recursion(held.phi, np.column_stack(e_cols), np.column_stack(cols), c)
+        else:
+            y = np.zeros((N, len(rows)))
         acting = upad[:N] if held.delay_fraction > 0 else upad[1:N + 1]
         d = self.d[rows]
         y += np.outer(w, d[:, 0]) + np.outer(acting, d[:, 1])
@@ -195,11 +266,16 @@ class RunModel:
         unknown = set(extras or ()) - set(EXTRA_INPUTS)
         if unknown:
             raise InputError(f"run model: unknown extra input '{sorted(unknown)[0]}'")
-        T = 1.0 / float(sample_rate_hz)
-        held = discretise_held(self.a, self.b[:, 0], self.b[:, 1], T, self.delay_s)
-        cols = [2 + EXTRA_INPUTS.index(k) for k in names]
-        if cols:
-            _, g = hold_integral(self.a, self.b[:, cols], T)
-        else:
-            g = np.zeros((self.a.shape[0], 0))
+        key = (float(sample_rate_hz), names)
+        cache = self.__dict__.setdefault("_discrete_cache", {})
+        if key not in cache:
+            T = 1.0 / float(sample_rate_hz)
+            held = discretise_held(self.a, self.b[:, 0], self.b[:, 1], T, self.delay_s)
+            cols = [2 + EXTRA_INPUTS.index(k) for k in names]
+            if cols:
+                _, g = hold_integral(self.a, self.b[:, cols], T)
+            else:
+                g = np.zeros((self.a.shape[0], 0))
+            cache[key] = (held, g)
+        held, g = cache[key]
         return held, g, names
