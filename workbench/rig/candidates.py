@@ -94,7 +94,7 @@ def prepare_run(log: RunLog, segment_s: float = 4.0) -> RunData:
 
 
 def _objective(run: RunData, s_ru: np.ndarray) -> float:
-    return float(np.sum(run.spectra.coherent_from_cross(s_ru) / run.spectra.power_band))
+    return float(np.sum(run.spectra.coherent_from_cross(s_ru) / run.spectra.floor_band))
 
 
 def _frf(model: RunModel, f_hz: np.ndarray, sample_rate_hz: float) -> np.ndarray:
@@ -277,7 +277,7 @@ class _ForceCandidate(Candidate):
                                    extras={self.extra: phi})
             s_gu = run.spectra.residual_cross(g)
             sp = run.spectra
-            w = 1.0 / sp.power_band
+            w = 1.0 / sp.floor_band
             a = float(np.sum(sp.coherent_from_cross(s_gu) * w))
             cross = np.einsum("fci,fij,fcj->fc", s_gu.conj(), sp.s_uu_inv, run.s_r0u).real
             b = float(np.sum(sp._band_sum(cross) * w))

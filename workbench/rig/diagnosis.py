@@ -5,12 +5,15 @@
    one-third-octave band and run is the residual's coherent power against
    the noise floor estimated from the data's coherence (:mod:`workbench.rig.gap`).
    The case's gap, as a multiple of its noise floor, is the largest over the
-   channels of ``sum(C / Y) / sum(N / Y)`` over runs and bands; below
+   channels of the mean of ``C / N`` over runs and bands (each cell against
+   its own noise floor, so a gap in a clean band is not drowned by noisy
+   ones); below
    :attr:`DiagnosisSettings.none_ratio` the verdict is ``none``.
 2. **Which.**  Every candidate (:mod:`workbench.rig.candidates`) is fitted
    leaving one run out and scored on the run it was not fitted to; the
-   held-out gap is the excess ``sum((C - N) / Y)`` over channels and bands,
-   summed over the held-out runs.  ``shrink = 1 - after / before``.
+   held-out gap is the excess ``sum((C - N) / N)`` over the cells (run,
+   channel, band) where the nominal gap is significant (``C > 2 N``), each
+   run scored by the model fitted without it.  ``shrink = 1 - after / before``.
    Candidates are ranked by shrink minus :attr:`DiagnosisSettings.penalty`
    per parameter beyond the first; below :attr:`DiagnosisSettings.min_shrink`
    the verdict is ``unexplained`` and ``where`` says where the best
@@ -122,14 +125,15 @@ def _public(params: dict | None) -> dict:
     return {k: float(v) for k, v in params.items() if isinstance(v, float)}
 
 
-def _where(excess: np.ndarray, noise: np.ndarray, names: list[str]) -> dict:
-    """Channel and band where the summed excess is largest, and the runs where it is significant there."""
+def _where(excess: np.ndarray, names: list[str]) -> dict:
+    """Channel and band where the summed excess (in noise-floor units) is largest, and the runs where it
+    is significant there (more than twice the noise floor, i.e. excess > 1)."""
     total = excess.sum(axis=0)
     c, b = np.unravel_index(int(np.argmax(total)), total.shape)
     lo, hi = band_edges_hz()[b]
     cell = excess[:, c, b]
     order = np.argsort(-cell)
-    runs = [names[i] for i in order if cell[i] > noise[i, c, b]]
+    runs = [names[i] for i in order if cell[i] > 1.0]
     return {"channel": CHANNELS[c], "band_hz": [round(float(lo), 3), round(float(hi), 3)], "runs": runs}
 
 
@@ -174,18 +178,25 @@ def diagnose(runs: list[RunLog], skipped: list[str] | None = None,
     names = [r.name for r in runs]
     coh0 = np.stack([d.spectra.coherent_from_cross(d.s_r0u) / d.spectra.power_band for d in data])
     noise = np.stack([d.spectra.noise_band / d.spectra.power_band for d in data])
-    excess0 = coh0 - noise
-    ratio = float(np.max(coh0.sum(axis=(0, 2)) / noise.sum(axis=(0, 2))))
-    where = _where(excess0, noise, names)
+    excess0 = np.stack([d.spectra.excess(d.y - d.y0) for d in data])
+    ratio = float(np.max(np.mean(coh0 / np.maximum(noise, 1e-300), axis=(0, 2))))
+    where = _where(excess0, names)
     if ratio < settings.none_ratio:
         return Diagnosis("none", where, [], len(runs), names, list(skipped or []), ratio, coh0, noise)
+    # The held-out gap is counted where the nominal gap is significant (more than
+    # twice the noise floor): elsewhere a cell holds noise only, whose sum over
+    # hundreds of cells would swamp a subtle effect.  The cells are chosen from
+    # the nominal model, the same for every candidate.
+    mask = excess0 > 1.0
+    if not mask.any():
+        mask = np.ones_like(excess0, dtype=bool)
     results = []
     heldout = True
     for name in settings.candidates:
         cand = CANDIDATES[name]
         after, heldout = _score(cand, data, excess0)
-        before_total = float(excess0.sum())
-        after_total = float(after.sum())
+        before_total = float(excess0[mask].sum())
+        after_total = float(after[mask].sum())
         shrink = 1.0 - after_total / before_total if before_total > 0 else 0.0
         shrink = float(min(shrink, 1.0))
         results.append(CandidateResult(name=name, parameters=_public(cand.fit(data)),
@@ -198,5 +209,5 @@ def diagnose(runs: list[RunLog], skipped: list[str] | None = None,
         verdict = best.name
     else:
         verdict = "unexplained"
-        where = _where(best.band_after, noise, names)
+        where = _where(np.where(mask, best.band_after, 0.0), names)
     return Diagnosis(verdict, where, results, len(runs), names, list(skipped or []), ratio, coh0, noise, heldout)

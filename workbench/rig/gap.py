@@ -18,7 +18,10 @@ acceleration, stroke), a model predicts ``y_hat`` and leaves the residual
 
 Both are summed over the bins of each band and divided by the band's
 measured output power ``Y``, so every channel and band counts on the same
-scale.  ``excess = (C - N) / Y``: zero on average for a model that is right.
+scale, and against the noise floor: ``excess = (C - N) / N`` is the gap in
+units of its own noise floor, zero on average for a model that is right;
+summed over bands, channels and runs it weighs each cell by its inverse
+noise (the statistically efficient weighting).
 """
 
 from __future__ import annotations
@@ -133,9 +136,19 @@ class RunSpectra:
         R = _segments(residual, self.nperseg)[:, self.mask]
         return np.einsum("lfi,lfc->fci", self.u_fft.conj(), R) / self.n_segments
 
+    @property
+    def floor_band(self) -> np.ndarray:
+        """The noise floor used as the unit of the gap, (3, B): ``N``, but at least 1e-3 ``Y``.
+
+        The lower bound keeps a band whose noise is a thousandth of its power
+        from outweighing every other over model-form differences of that size.
+        """
+        return np.maximum(self.noise_band, 1e-3 * self.power_band)
+
     def excess(self, residual: np.ndarray) -> np.ndarray:
-        """``(C - N) / Y`` per channel and band, (3, B), for a residual (N, 3)."""
-        return (self.coherent_from_cross(self.residual_cross(residual)) - self.noise_band) / self.power_band
+        """``(C - N) / N`` per channel and band, (3, B): the gap in units of its noise floor, for a residual (N, 3)."""
+        floor = self.floor_band
+        return (self.coherent_from_cross(self.residual_cross(residual)) - floor) / floor
 
     def coherent(self, residual: np.ndarray) -> np.ndarray:
         """``C / Y`` per channel and band, (3, B)."""
