@@ -22,6 +22,8 @@ SUBCOMMANDS = (
     "fit",
     "iso",
     "seat",
+    "rig",
+    "diagnose",
 )
 
 

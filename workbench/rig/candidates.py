@@ -31,7 +31,7 @@ import scipy.optimize
 import scipy.signal
 
 from workbench.human.parameters import VerticalParameters
-from workbench.rig.effects import REFERENCE_DEFLECTION_M
+from workbench.rig.effects import CUSHION_REFERENCE_M
 from workbench.rig.gap import RunSpectra
 from workbench.rig.log import RunLog
 from workbench.rig.model import SIGNALS, RunModel
@@ -337,7 +337,7 @@ class EndStop(_ForceCandidate):
 
 
 class CushionHardening(_ForceCandidate):
-    """Cubic stiffening of the seat-buttock interface: ``k1 ratio (d / 5 mm)^2 d``."""
+    """Cubic stiffening of the seat-buttock interface: ``k1 ratio (d / 1 mm)^2 d``."""
 
     name = "cushion-hardening"
     extra = "cushion_force"
@@ -348,7 +348,7 @@ class CushionHardening(_ForceCandidate):
 
     def regressor(self, run, shape):
         d = run.cache.get(("cushion-compression", shape), run.compression_m)
-        return run.log.rig.human.k1 * (d / REFERENCE_DEFLECTION_M) ** 2 * d
+        return run.log.rig.human.k1 * (d / CUSHION_REFERENCE_M) ** 2 * d
 
     def fit(self, runs):
         first = super().fit(runs)

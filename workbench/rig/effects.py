@@ -23,8 +23,8 @@ does not assume:
     reported for seated subjects (about 5 Hz towards 4 Hz).
 ``occupant-mass``  every occupant mass times ``factor``.
 ``cushion-hardening``  the seat-buttock interface ``k1`` stiffens with
-    compression ``d``: extra force ``k1 ratio (|d| / 5 mm)^(e-1) d`` (the
-    secant stiffness rises by ``ratio k1`` at 5 mm); law ``symmetric`` or
+    compression ``d``: extra force ``k1 ratio (|d| / 1 mm)^(e-1) d`` (the
+    secant stiffness rises by ``ratio k1`` at 1 mm); law ``symmetric`` or
     ``compression`` (only for ``d > 0``), ``exponent`` e (3 is the fitted law).
 ``backrest-contact``  a spring ``stiffness_n_per_m`` and damper
     ``damping_ns_per_m`` between the upper torso (z4) and the seat frame.
@@ -42,13 +42,17 @@ from workbench.errors import InputError
 __all__ = [
     "EFFECTS",
     "REFERENCE_DEFLECTION_M",
+    "CUSHION_REFERENCE_M",
     "Effect",
     "parse_effect",
     "softening_scale",
 ]
 
-#: Deflection at which end-stop and cushion laws of any exponent agree, m.
+#: Penetration at which end-stop laws of any exponent agree, m.
 REFERENCE_DEFLECTION_M = 0.005
+#: Compression at which cushion laws of any exponent agree, m: about the r.m.s.
+#: seat-buttock compression of the fitted occupant under EM1 (1.1 mm).
+CUSHION_REFERENCE_M = 0.001
 
 #: Effect name -> (default parameters, laws; the first law is the fitted one).
 EFFECTS: dict[str, tuple[dict[str, float], tuple[str, ...]]] = {
@@ -119,7 +123,7 @@ class Effect:
         if self.name != "cushion-hardening":
             return 0.0 * compression_m
         p = self.parameters
-        mag = np.abs(compression_m) / REFERENCE_DEFLECTION_M
+        mag = np.abs(compression_m) / CUSHION_REFERENCE_M
         force = k1 * p["ratio"] * mag ** (p["exponent"] - 1.0) * compression_m
         if self.law == "compression":
             force = np.where(compression_m > 0, force, 0.0)

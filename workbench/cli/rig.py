@@ -1,0 +1,60 @@
+"""``workbench rig simulate CONFIG --effect NAME:param=value ... --out CASE_DIR``: record a virtual case.
+
+The config is a virtual-rig TOML (:mod:`workbench.rig.virtual`); ``--effect``
+adds unmodelled effects (:mod:`workbench.rig.effects`).  Runs naming a
+controller other than ``passive`` get it from the controller entry points
+(:func:`workbench.plugins.controller_factory`), designed on the rig's nominal
+occupant, seat and actuator.  All runs are written or none.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from workbench.fileio import OutputSet
+from workbench.rig.effects import EFFECTS, parse_effect
+
+__all__ = ["add_parser", "run_simulate", "resolve_controller"]
+
+
+def add_parser(subparsers) -> None:
+    """Register ``rig simulate``."""
+    p = subparsers.add_parser("rig", help="the virtual rig: record rig logs with unmodelled effects")
+    sub = p.add_subparsers(dest="rig_command", required=True)
+    s = sub.add_parser("simulate", help="record a case of rig logs from a virtual-rig config",
+                       description="Simulate every run of CONFIG on the virtual rig and write NAME.csv + "
+                                   "NAME.json per run into CASE_DIR.")
+    s.add_argument("config", metavar="CONFIG", help="virtual-rig TOML (rig sections plus [virtual])")
+    s.add_argument("--effect", action="append", default=[], metavar="NAME:param=value,...",
+                   help=f"unmodelled effect, repeatable; one of {', '.join(EFFECTS)}")
+    s.add_argument("--out", required=True, metavar="CASE_DIR", help="case folder to write")
+    s.add_argument("--seed", type=int, default=None, help="base seed (overrides the config's)")
+    s.set_defaults(run=run_simulate)
+
+
+def resolve_controller(name: str, rig):
+    """A controller for ``rig`` from the entry point ``name``, designed on the nominal rig."""
+    from workbench.plugins import controller_factory
+    from workbench.seat.design_context import DesignContext
+
+    context = DesignContext(axis=rig.axis, human=rig.human, seat=rig.seat, actuator=rig.actuator,
+                            controller_rate_hz=rig.controller_rate_hz)
+    return controller_factory(name)(context)
+
+
+def run_simulate(args: argparse.Namespace) -> int:
+    """Simulate and write the case."""
+    from dataclasses import replace
+
+    from workbench.rig.virtual import load_virtual_rig, simulate_case, write_case
+
+    effects = [parse_effect(text) for text in args.effect]
+    config = load_virtual_rig(args.config, extra_effects=effects, controller_resolver=resolve_controller)
+    if args.seed is not None:
+        config = replace(config, seed=args.seed)
+    records = simulate_case(config)
+    with OutputSet() as out:
+        names = write_case(out, args.out, config, records)
+    label = ", ".join(e.name for e in config.effects) or "no effect"
+    print(f"wrote {len(names)} runs ({label}) to {args.out}: {', '.join(names)}")
+    return 0
