@@ -46,9 +46,10 @@ __all__ = [
 class DiagnosisSettings:
     """Thresholds of the verdict."""
 
-    none_ratio: float = 1.6
+    none_ratio: float = 1.25
     """Case gap / noise floor below which the verdict is ``none``.  A right
-    model gives about 1 (0.9-1.2 over the null cases of the benchmark)."""
+    model gives 0.5-0.8 (the estimate of the floor is conservative: the mean
+    over cells of C / N sits below 1); see benchmarks/bench_diagnosis.py."""
     min_shrink: float = 0.5
     """Held-out shrink a candidate needs to be the verdict."""
     penalty: float = 0.03
@@ -177,7 +178,7 @@ def diagnose(runs: list[RunLog], skipped: list[str] | None = None,
     data = [prepare_run(r, settings.segment_s) for r in runs]
     names = [r.name for r in runs]
     coh0 = np.stack([d.spectra.coherent_from_cross(d.s_r0u) / d.spectra.power_band for d in data])
-    noise = np.stack([d.spectra.noise_band / d.spectra.power_band for d in data])
+    noise = np.stack([d.spectra.floor_band / d.spectra.power_band for d in data])
     excess0 = np.stack([d.spectra.excess(d.y - d.y0) for d in data])
     ratio = float(np.max(np.mean(coh0 / np.maximum(noise, 1e-300), axis=(0, 2))))
     where = _where(excess0, names)

@@ -1,0 +1,73 @@
+"""The diagnosis on short virtual cases: null -> none, known effects named with their parameters."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from workbench.cli.main import main
+from workbench.rig.diagnosis import DiagnosisSettings, diagnose
+from workbench.rig.effects import Effect
+
+from rig_cases import case
+
+
+@pytest.fixture(scope="module")
+def null_case():
+    return case(())
+
+
+def test_null_case_is_none(null_case):
+    _, _, logs = null_case
+    result = diagnose(logs)
+    assert result.verdict == "none" and result.runs_used == 5 and result.effects == []
+    assert result.gap_ratio < 1.0  # a right model sits at 0.5-0.8 (mean over cells of C / N)
+
+
+def test_actuator_lag_is_named_and_its_parameters_recovered():
+    _, _, logs = case((Effect("actuator-lag", {"bandwidth_hz": 6.0, "delay_s": 0.008}),))
+    result = diagnose(logs)
+    assert result.verdict == "actuator-lag"
+    best = result.effects[0]
+    assert best.name == "actuator-lag" and best.shrink > 0.8
+    # Lag and delay trade off against each other over 12 s runs; their sum at low
+    # frequency, the effective delay d + 1 / (2 pi f_b), is what the data pin down.
+    tau = best.parameters["delay_s"] + 1 / (2 * np.pi * best.parameters["bandwidth_hz"])
+    assert abs(tau / (0.008 + 1 / (2 * np.pi * 6.0)) - 1) < 0.1
+    assert abs(best.parameters["bandwidth_hz"] / 6.0 - 1) < 0.3
+    assert abs(best.parameters["delay_s"] / 0.008 - 1) < 0.3
+    assert set(result.where["runs"]) <= {"a05", "a08"}  # the gap lies where the actuator acts
+
+
+def test_friction_with_another_smoothing_law_is_named():
+    """arctan smoothing generated, tanh fitted: Coulomb level within 25 %."""
+    _, _, logs = case((Effect("suspension-friction", {"force_n": 30.0, "smoothing_mps": 0.004}, "arctan"),))
+    result = diagnose(logs, settings=DiagnosisSettings(candidates=("suspension-friction", "end-stop",
+                                                                   "occupant-mass", "actuator-lag")))
+    assert result.verdict == "suspension-friction"
+    assert abs(result.effects[0].parameters["force_n"] / 30.0 - 1) < 0.25
+
+
+def test_cli_simulate_then_diagnose(tmp_path, capsys):
+    config = tmp_path / "v.toml"
+    config.write_text('[rig]\nhuman = "default"\n[seat]\nms = 20.0\nks = 6662.0\ncs = 424.1\n'
+                      '[virtual]\nduration_s = 10.0\nseed = 2\n'
+                      + "".join(f'[[virtual.run]]\nname = "r{i}"\nlevel = {lv}\n' for i, lv in
+                                enumerate((0.4, 0.7, 1.0))))
+    case_dir = tmp_path / "case"
+    assert main(["rig", "simulate", str(config), "--effect", "end-stop:travel_m=0.013,stiffness_n_per_m=30000",
+                 "--out", str(case_dir)]) == 0
+    assert sorted(p.name for p in case_dir.iterdir()) == sorted(f"r{i}.{e}" for i in range(3) for e in ("csv", "json"))
+    capsys.readouterr()
+    assert main(["diagnose", str(case_dir), "--json", "-", "--out", str(tmp_path / "rep")]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert set(doc) >= {"verdict", "where", "effects", "runs_used"}
+    assert doc["verdict"] == "end-stop" and doc["runs_used"] == 3
+    assert set(doc["where"]) == {"channel", "band_hz", "runs"} and len(doc["where"]["band_hz"]) == 2
+    first = doc["effects"][0]
+    assert set(first) == {"name", "parameters", "gap_heldout_before", "gap_heldout_after", "shrink"}
+    assert abs(first["parameters"]["travel_m"] / 0.013 - 1) < 0.1
+    html = (tmp_path / "rep" / "diagnosis.html").read_text()
+    assert "data:image/png;base64," in html and "end-stop" in html
