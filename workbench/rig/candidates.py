@@ -6,7 +6,7 @@ some runs and a ``predict`` on any run.  The fits are cheap by construction:
 * linear candidates (``actuator-lag``, ``occupant-mass``,
   ``occupant-softening``, ``backrest-contact``) change the model's frequency
   response ``H``; the objective is the coherent gap of :mod:`workbench.rig.gap`
-  written with ``H`` (``s_ru = s_r0u - S_uu (H - H_0)^T``), so an evaluation is
+  written with ``H`` (``s_ru = s_r0u - (H - H_0) S_xu``), so an evaluation is
   one batched complex solve, no time simulation; ``scipy.optimize`` does the
   search (bounded scalar search, Nelder-Mead over two parameters);
 * nonlinear candidates (``suspension-friction``, ``end-stop``,
@@ -72,16 +72,15 @@ class RunData:
     @property
     def active(self) -> bool:
         """True for a run with a force command."""
-        return self.spectra.u_fft.shape[2] == 2
+        return not self.log.passive
 
 
 def prepare_run(log: RunLog, segment_s: float = 4.0) -> RunData:
     """The nominal prediction and spectra of a run."""
     fs = log.sample_rate_hz
     w, u = log.floor_acc_mps2, log.force_cmd_n
-    inputs = np.column_stack([w, u]) if not log.passive else w[:, None]
     y = log.outputs()
-    spectra = RunSpectra.of(inputs, y, fs, segment_s)
+    spectra = RunSpectra.of(w[:, None], y, fs, segment_s, model_inputs=np.column_stack([w, u]))
     model = RunModel.from_rig(log.rig)
     sig = model.simulate(w, u, fs, signals=("seat_acc", "head_acc", "stroke", "cushion_compression"))
     y0 = sig[:, :3]
@@ -144,8 +143,8 @@ class _LinearCandidate(Candidate):
         total = 0.0
         for run in runs:
             dh = _frf(self.model(run, theta), run.spectra.frequency_hz, run.log.sample_rate_hz) - self._h0(run)
-            nu = run.spectra.s_uu.shape[1]
-            s_ru = run.s_r0u - np.einsum("fij,fcj->fci", run.spectra.s_uu, dh[:, :, :nu])
+            # The model's response to the recorded inputs, seen through the floor: sum_j dH_j S_{x_j u}.
+            s_ru = run.s_r0u - np.einsum("fcj,fji->fci", dh, run.spectra.s_xu)
             total += _objective(run, s_ru)
         return total
 

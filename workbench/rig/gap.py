@@ -1,9 +1,14 @@
 """The gap between a model and a run, per channel and one-third-octave band, and its noise floor.
 
-For a run with inputs ``u`` (the floor acceleration, and the force command
-when the run is active) and a measured output ``y`` (seat acceleration, head
-acceleration, stroke), a model predicts ``y_hat`` and leaves the residual
-``r = y - y_hat``.  Over ``L`` averaged Hann-windowed segments:
+For a run with a measured output ``y`` (seat acceleration, head
+acceleration, stroke), a model driven by the recorded floor acceleration and
+force command predicts ``y_hat`` and leaves the residual ``r = y - y_hat``.
+The spectra are taken against the floor acceleration ``u`` alone, the
+external excitation: in an active run the command is fed back from noisy
+sensors, so the sensor noise of ``y`` is correlated with the command and a
+residual of pure noise would look "coherent" with it (the closed-loop
+identification problem); the floor, like an instrumental variable, is
+uncorrelated with the noise.  Over ``L`` averaged Hann-windowed segments:
 
 * the **gap** is the part of the residual coherent with the inputs,
   ``C = s_ru^H S_uu^-1 s_ru`` (``|S_ru|^2 / S_uu`` for one input), the
@@ -76,6 +81,8 @@ class RunSpectra:
     """Input spectral matrix, (F, n_u, n_u)."""
     s_yu: np.ndarray
     """Cross spectra of the measured outputs with the inputs, (F, 3, n_u)."""
+    s_xu: np.ndarray
+    """Cross spectra of the model's inputs (floor, command) with the inputs, (F, m, n_u)."""
     power_band: np.ndarray
     """Measured output power per channel and band, (3, B)."""
     noise_band: np.ndarray
@@ -88,8 +95,9 @@ class RunSpectra:
     """Which rfft bins of a segment are kept."""
 
     @classmethod
-    def of(cls, inputs: np.ndarray, outputs: np.ndarray, sample_rate_hz: float, segment_s: float = 4.0):
-        """Spectra of a run from its inputs (N, n_u) and measured outputs (N, 3)."""
+    def of(cls, inputs: np.ndarray, outputs: np.ndarray, sample_rate_hz: float, segment_s: float = 4.0,
+           model_inputs: np.ndarray | None = None):
+        """Spectra of a run from its inputs (N, n_u), measured outputs (N, 3) and the model's inputs (N, m)."""
         n = inputs.shape[0]
         nperseg = int(min(round(segment_s * sample_rate_hz), n // 2))
         f = np.fft.rfftfreq(nperseg, 1.0 / sample_rate_hz)
@@ -106,6 +114,8 @@ class RunSpectra:
         ridge = 1e-12 * np.trace(s_uu, axis1=1, axis2=2).real[:, None, None] * np.eye(U.shape[2])
         s_inv = np.linalg.inv(s_uu + ridge)
         s_yu = np.einsum("lfi,lfc->fci", U.conj(), Y) / L
+        X = _segments(inputs if model_inputs is None else model_inputs, nperseg)[:, keep]
+        s_xu = np.einsum("lfi,lfj->fji", U.conj(), X) / L
         s_yy = np.mean(np.abs(Y) ** 2, axis=0)                     # (F, 3)
         coh_pow = np.einsum("fci,fij,fcj->fc", s_yu.conj(), s_inv, s_yu).real
         gamma2 = np.clip(coh_pow / np.maximum(s_yy, 1e-300), 0.0, 1.0)
@@ -119,7 +129,7 @@ class RunSpectra:
         for c in range(3):
             power[c] = np.bincount(bands, s_yy[:, c], nb)
             noise_b[c] = np.bincount(bands, noise[:, c], nb)
-        return cls(frequency_hz=f[keep], band_of_bin=bands, u_fft=U, s_uu_inv=s_inv, s_uu=s_uu, s_yu=s_yu,
+        return cls(frequency_hz=f[keep], band_of_bin=bands, u_fft=U, s_uu_inv=s_inv, s_uu=s_uu, s_yu=s_yu, s_xu=s_xu,
                    power_band=np.maximum(power, 1e-300), noise_band=noise_b, n_segments=L, nperseg=nperseg, mask=keep)
 
     def _band_sum(self, per_bin: np.ndarray) -> np.ndarray:
@@ -138,12 +148,12 @@ class RunSpectra:
 
     @property
     def floor_band(self) -> np.ndarray:
-        """The noise floor used as the unit of the gap, (3, B): ``N``, but at least 1e-3 ``Y``.
+        """The noise floor used as the unit of the gap, (3, B): ``N``, but at least 1e-4 ``Y``.
 
-        The lower bound keeps a band whose noise is a thousandth of its power
+        The lower bound keeps a band whose noise is a ten-thousandth of its power
         from outweighing every other over model-form differences of that size.
         """
-        return np.maximum(self.noise_band, 1e-3 * self.power_band)
+        return np.maximum(self.noise_band, 1e-4 * self.power_band)
 
     def excess(self, residual: np.ndarray) -> np.ndarray:
         """``(C - N) / N`` per channel and band, (3, B): the gap in units of its noise floor, for a residual (N, 3)."""

@@ -177,25 +177,33 @@ def simulate_run(rig: RigDescription, effects, spec: RunSpec, duration_s: float,
     model = truth_model(rig, effects, level)
     nonlinear = [e for e in effects if e.is_nonlinear]
     rows = ("seat_acc", "head_acc", "stroke", "delivered_force")
+    rng = np.random.default_rng([seed, spec.seed, 7096])
+    n = w.size
+    sensor = {"floor_acc": noise.acc_mps2 * rng.standard_normal(n),
+              "seat_acc": noise.acc_mps2 * rng.standard_normal(n),
+              "head_acc": noise.acc_mps2 * rng.standard_normal(n),
+              "stroke": noise.stroke_m * rng.standard_normal(n),
+              "force": noise.force_n * rng.standard_normal(n),
+              # A velocity sensor (or a differentiated stroke) on the rig: its own noise.
+              "stroke_vel": 50 * noise.stroke_m * rng.standard_normal(n)}
     if _is_passive(spec.controller) and not nonlinear:
         y = model.simulate(w, np.zeros_like(w), fs, signals=rows)
         u = np.zeros_like(w)
     else:
-        y, u = _loop(model, rig, nonlinear, spec, w, fs, max(1, int(substeps)) if nonlinear else 1)
-    rng = np.random.default_rng([seed, spec.seed, 7096])
-    n = w.size
+        # The controller reads the same noisy sensors the log records, as on a real rig.
+        y, u = _loop(model, rig, nonlinear, spec, w, fs, max(1, int(substeps)) if nonlinear else 1, sensor)
     return {
         "time_s": np.arange(n) / fs,
-        "floor_acc_mps2": w + noise.acc_mps2 * rng.standard_normal(n),
+        "floor_acc_mps2": w + sensor["floor_acc"],
         "force_cmd_n": u,
-        "seat_acc_mps2": y[:, 0] + noise.acc_mps2 * rng.standard_normal(n),
-        "head_acc_mps2": y[:, 1] + noise.acc_mps2 * rng.standard_normal(n),
-        "stroke_m": y[:, 2] + noise.stroke_m * rng.standard_normal(n),
-        "force_n": y[:, 3] + noise.force_n * rng.standard_normal(n),
+        "seat_acc_mps2": y[:, 0] + sensor["seat_acc"],
+        "head_acc_mps2": y[:, 1] + sensor["head_acc"],
+        "stroke_m": y[:, 2] + sensor["stroke"],
+        "force_n": y[:, 3] + sensor["force"],
     }
 
 
-def _loop(model: RunModel, rig, nonlinear, spec: RunSpec, w, fs: float, M: int):
+def _loop(model: RunModel, rig, nonlinear, spec: RunSpec, w, fs: float, M: int, sensor=None):
     """Per-sample loop: controller each sample, nonlinear forces each of M sub-steps."""
     ctrl = spec.controller
     names = tuple(getattr(ctrl, "measurement_names", ()))
@@ -224,6 +232,8 @@ def _loop(model: RunModel, rig, nonlinear, spec: RunSpec, w, fs: float, M: int):
     c, d = model.c, model.d
     i_sig = {s: i for i, s in enumerate(SIGNALS)}
     meas_rows = [i_sig[m] for m in names]
+    meas_noise = (np.column_stack([sensor[m] for m in names]) if sensor is not None and names
+                  else np.zeros((w.size, len(names))))
     rec_rows = [i_sig[s] for s in ("seat_acc", "head_acc", "stroke", "delivered_force")]
     c_nl = c[[i_sig["stroke"], i_sig["stroke_vel"], i_sig["cushion_compression"]]]
     k1 = float(rig.human.k1)  # the cushion law scales with the nominal interface stiffness
@@ -254,7 +264,7 @@ def _loop(model: RunModel, rig, nonlinear, spec: RunSpec, w, fs: float, M: int):
         acting_before = ucmd_sub[j0 - 1] if j0 >= 1 else 0.0
         if meas_rows:
             inp = np.array([wj[j0], acting_before, f_frame, f_cush, 0.0])
-            meas = c[meas_rows] @ x + d[meas_rows] @ inp
+            meas = c[meas_rows] @ x + d[meas_rows] @ inp + meas_noise[k]
         else:
             meas = np.zeros(0)
         uk = float(step(meas))
