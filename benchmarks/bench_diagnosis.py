@@ -29,6 +29,7 @@ import json
 import math
 import time
 from collections import Counter
+from dataclasses import replace
 
 import numpy as np
 
@@ -38,7 +39,7 @@ from workbench.rig.candidates import prepare_run
 from workbench.rig.description import build_rig
 from workbench.rig.diagnosis import diagnose
 from workbench.rig.effects import EFFECTS, Effect, softening_scale
-from workbench.rig.virtual import RunSpec, VirtualRigConfig, as_run_logs, simulate_case
+from workbench.rig.virtual import Noise, RunSpec, VirtualRigConfig, as_run_logs, simulate_case, simulate_run
 
 NAMES = list(EFFECTS)
 
@@ -76,8 +77,8 @@ def draw_case(rng):
         eff = Effect(name, {"force_n": _logu(rng, 3, 60), "smoothing_mps": _logu(rng, 0.002, 0.01)},
                      str(rng.choice(["arctan", "sat"])) if alt else "tanh")
     elif name == "end-stop":
-        peak = 0.021 * 3.0 * max(levels)  # ~ peak nominal stroke (3 r.m.s.) at the highest level
-        eff = Effect(name, {"travel_m": rng.uniform(0.45, 0.8) * peak, "stiffness_n_per_m": _logu(rng, 1e4, 1e5),
+        # travel_m: a fraction of the nominal peak stroke of the case's strongest run (set in main)
+        eff = Effect(name, {"travel_m": rng.uniform(0.45, 0.8), "stiffness_n_per_m": _logu(rng, 1e4, 1e5),
                             "exponent": float(rng.choice([1.5, 2.0])) if alt else 1.0})
     elif name == "occupant-softening":
         eff = Effect(name, {"exponent": _logu(rng, 0.2, 0.45)}, str(rng.choice(["log", "linear"])) if alt else "power")
@@ -150,6 +151,12 @@ def main(argv=None):
         eff, levels, exc = draw_case(rng)
         runs = tuple([RunSpec(f"p{j}", exc, levels[j], None, seed=j) for j in range(3)]
                      + [RunSpec(f"a{j}", exc, levels[j], skyhook_like(), "skyhook-like", seed=j) for j in (3, 4)])
+        if eff is not None and eff.name == "end-stop":
+            strongest = max(runs, key=lambda r: r.level)
+            quiet = simulate_run(nominal, (), replace(strongest, controller=None), args.duration,
+                                 noise=Noise(0.0, 0.0, 0.0), seed=1000 * args.seed + i)
+            peak = float(np.max(np.abs(quiet["stroke_m"])))
+            eff = Effect(eff.name, {**eff.parameters, "travel_m": eff.parameters["travel_m"] * peak}, eff.law)
         config = VirtualRigConfig(rig=nominal, effects=(eff,) if eff else (), runs=runs,
                                   duration_s=args.duration, seed=1000 * args.seed + i)
         logs = as_run_logs(config, simulate_case(config))

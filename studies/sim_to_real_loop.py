@@ -114,7 +114,7 @@ def main(argv=None):
 
     c0, lead0, _ = design(nominal, args.level, DESIGN_S, budget, force_budget)
     promised0, _, _, promised_cols = performance(nominal, (), skyhook(c0, lead0), args.level, args.duration)
-    achieved0, stroke0, _, cols0 = performance(nominal, (lag,), skyhook(c0, lead0), args.level, args.duration)
+    achieved0, stroke0, force0, cols0 = performance(nominal, (lag,), skyhook(c0, lead0), args.level, args.duration)
     print(f"passive seat: SEAT {passive_seat:.3f}")
     print(f"design 1 (nominal model): c_sky = {c0:.0f} N s/m, lead {lead0:g} s, promised SEAT {promised0:.3f}, "
           f"achieved on the rig with {lag.name} {achieved0:.3f}")
@@ -136,11 +136,13 @@ def main(argv=None):
     design_rig = replace(nominal, actuator=identified)
     c1, lead1, _ = design(design_rig, args.level, DESIGN_S, budget, force_budget)
     promised1, _, _, _ = performance(design_rig, (), skyhook(c1, lead1), args.level, args.duration)
-    achieved1, stroke1, _, cols1 = performance(nominal, (lag,), skyhook(c1, lead1), args.level, args.duration)
+    achieved1, stroke1, force1, cols1 = performance(nominal, (lag,), skyhook(c1, lead1), args.level, args.duration)
     degradation = achieved0 - promised0
     recovered = (achieved0 - achieved1) / degradation if degradation > 0 else float("nan")
     print(f"design 2 (model with the identified actuator): c_sky = {c1:.0f} N s/m, lead {lead1:g} s, promised SEAT {promised1:.3f}, "
           f"achieved {achieved1:.3f}")
+    print(f"budgets on the rig: stroke r.m.s. <= {1000 * budget:.2f} mm, force r.m.s. <= {force_budget:g} N; "
+          f"design 1 uses {1000 * stroke0:.2f} mm, {force0:.1f} N; design 2 uses {1000 * stroke1:.2f} mm, {force1:.1f} N")
     print(f"SEAT degradation {degradation:.3f}; recovered by the redesign {achieved0 - achieved1:.3f} "
           f"= {100 * recovered:.0f} % (target >= 50 %)")
     f = np.array([1.0, 2.0, 4.0, 6.0, 8.0, 12.0])
@@ -153,9 +155,11 @@ def main(argv=None):
     for k in ("passive", "promised_design1", "achieved_design1", "achieved_design2"):
         print(f"  {k:18s} " + " ".join(f"{v:6.3f}" for v in table[k]) + "   at " + ", ".join(f"{x:g}" for x in f) + " Hz")
     out = {"lag": lag.parameters, "stroke_budget_m": budget, "passive_seat": passive_seat,
-           "design1": {"c_sky": c0, "lead_s": lead0, "promised_seat": promised0, "achieved_seat": achieved0, "stroke_rms_m": stroke0},
+           "design1": {"c_sky": c0, "lead_s": lead0, "promised_seat": promised0, "achieved_seat": achieved0, "stroke_rms_m": stroke0,
+                        "force_rms_n": force0},
            "diagnosis": result.to_json(),
-           "design2": {"c_sky": c1, "lead_s": lead1, "promised_seat": promised1, "achieved_seat": achieved1, "stroke_rms_m": stroke1},
+           "design2": {"c_sky": c1, "lead_s": lead1, "promised_seat": promised1, "achieved_seat": achieved1, "stroke_rms_m": stroke1,
+                        "force_rms_n": force1},
            "recovered_fraction": recovered, "head_transmissibility": table, "provenance": provenance()}
     if args.json:
         atomic_write_text(args.json, json.dumps(out, indent=2) + "\n")

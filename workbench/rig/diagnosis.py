@@ -46,10 +46,11 @@ __all__ = [
 class DiagnosisSettings:
     """Thresholds of the verdict."""
 
-    none_ratio: float = 1.25
-    """Case gap / noise floor below which the verdict is ``none``.  A right
-    model gives 0.5-0.8 (the estimate of the floor is conservative: the mean
-    over cells of C / N sits below 1); see benchmarks/bench_diagnosis.py."""
+    none_ratio: float = 1.0
+    """Case gap / noise floor below which the verdict is ``none``: the gap is at
+    the noise floor.  A right model gives 0.55-0.75 (nine null cases of
+    benchmarks/bench_diagnosis.py; the estimate of the floor is conservative,
+    the mean over cells of C / N sits below 1)."""
     min_shrink: float = 0.5
     """Held-out shrink a candidate needs to be the verdict."""
     penalty: float = 0.03
