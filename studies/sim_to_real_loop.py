@@ -16,6 +16,14 @@
 4. Put the identified actuator (``DelayedActuator`` with the fitted bandwidth
    and delay) into the design model, redesign, run on the rig again.
 5. Report the share of the SEAT degradation that came back.
+
+The default scenario: an actuator 8 Hz lag and 8 ms delay the design model
+does not know; skyhook gains up to 3000 N s/m (the gain the feedback may use
+before sensor noise and actuator rating forbid more); stroke within 1.1 x the
+passive seat's.  How much comes back depends on what limits the design: with
+a force budget instead (``--force-rms-n 40 --max-gain inf``) both designs sit
+on that budget and the redesign gains nothing (see the report of the
+branch).
 """
 
 from __future__ import annotations
@@ -74,13 +82,13 @@ def performance(rig, effects, controller, level, duration, seed=11, noise=Noise(
     return float(seat), float(np.std(cols["stroke_m"])), float(np.std(cols["force_cmd_n"])), cols
 
 
-def design(design_rig, level, duration, stroke_budget_m, force_budget_n):
+def design(design_rig, level, duration, stroke_budget_m, force_budget_n, max_gain=np.inf):
     """The skyhook gain and lead with the lowest SEAT on the design model within the stroke and force budgets.
 
     Returns (gain, lead, SEAT on the design model)."""
     best = None
     for lead in LEADS_S:
-        for c in GAINS:
+        for c in GAINS[GAINS <= max_gain]:
             s, st, fr, _ = performance(design_rig, (), skyhook(c, lead), level, duration)
             if st <= stroke_budget_m and fr <= force_budget_n and (best is None or s < best[2]):
                 best = (c, lead, s)
@@ -99,11 +107,12 @@ def head_transmissibility(cols, f_hz):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--bandwidth-hz", type=float, default=6.0, help="the rig actuator's unmodelled lag, Hz")
-    ap.add_argument("--delay-s", type=float, default=0.01, help="the rig actuator's unmodelled delay, s")
+    ap.add_argument("--bandwidth-hz", type=float, default=8.0, help="the rig actuator's unmodelled lag, Hz")
+    ap.add_argument("--delay-s", type=float, default=0.008, help="the rig actuator's unmodelled delay, s")
     ap.add_argument("--level", type=float, default=0.6, help="EM1 level of the performance runs")
     ap.add_argument("--duration", type=float, default=20.0)
-    ap.add_argument("--force-rms-n", type=float, default=40.0, help="actuator force r.m.s. budget, N")
+    ap.add_argument("--force-rms-n", type=float, default=math.inf, help="actuator force r.m.s. budget, N")
+    ap.add_argument("--max-gain", type=float, default=3000.0, help="largest skyhook gain the design may pick, N s/m")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     nominal = nominal_rig()
@@ -112,7 +121,7 @@ def main(argv=None):
     budget = 1.1 * passive_stroke  # the active seat may use 10 % more stroke than the passive one
     force_budget = args.force_rms_n
 
-    c0, lead0, _ = design(nominal, args.level, DESIGN_S, budget, force_budget)
+    c0, lead0, _ = design(nominal, args.level, DESIGN_S, budget, force_budget, args.max_gain)
     promised0, _, _, promised_cols = performance(nominal, (), skyhook(c0, lead0), args.level, args.duration)
     achieved0, stroke0, force0, cols0 = performance(nominal, (lag,), skyhook(c0, lead0), args.level, args.duration)
     print(f"passive seat: SEAT {passive_seat:.3f}")
@@ -134,7 +143,7 @@ def main(argv=None):
     p = result.effects[0].parameters
     identified = DelayedActuator(bandwidth_hz=p["bandwidth_hz"], delay_s=p["delay_s"])
     design_rig = replace(nominal, actuator=identified)
-    c1, lead1, _ = design(design_rig, args.level, DESIGN_S, budget, force_budget)
+    c1, lead1, _ = design(design_rig, args.level, DESIGN_S, budget, force_budget, args.max_gain)
     promised1, _, _, _ = performance(design_rig, (), skyhook(c1, lead1), args.level, args.duration)
     achieved1, stroke1, force1, cols1 = performance(nominal, (lag,), skyhook(c1, lead1), args.level, args.duration)
     degradation = achieved0 - promised0
