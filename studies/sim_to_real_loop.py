@@ -113,6 +113,8 @@ def main(argv=None):
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--force-rms-n", type=float, default=math.inf, help="actuator force r.m.s. budget, N")
     ap.add_argument("--max-gain", type=float, default=3000.0, help="largest skyhook gain the design may pick, N s/m")
+    ap.add_argument("--family", choices=("skyhook", "lqg"), default="skyhook",
+                    help="controller family: the in-script skyhook-like design, or the 'lqg' entry point")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     nominal = nominal_rig()
@@ -121,17 +123,30 @@ def main(argv=None):
     budget = 1.1 * passive_stroke  # the active seat may use 10 % more stroke than the passive one
     force_budget = args.force_rms_n
 
-    c0, lead0, _ = design(nominal, args.level, DESIGN_S, budget, force_budget, args.max_gain)
-    promised0, _, _, promised_cols = performance(nominal, (), skyhook(c0, lead0), args.level, args.duration)
-    achieved0, stroke0, force0, cols0 = performance(nominal, (lag,), skyhook(c0, lead0), args.level, args.duration)
+    def designer(design_rig):
+        """(controller, description) designed on ``design_rig``."""
+        if args.family == "lqg":
+            from workbench.plugins import controller_factory
+            from workbench.seat.design_context import DesignContext
+
+            context = DesignContext(axis="vertical", human=design_rig.human, seat=design_rig.seat,
+                                    actuator=design_rig.actuator, input_name="EM1", input_level=args.level,
+                                    controller_rate_hz=FS)
+            return controller_factory("lqg")(context), "lqg"
+        c, lead, _ = design(design_rig, args.level, DESIGN_S, budget, force_budget, args.max_gain)
+        return skyhook(c, lead), f"skyhook-like c_sky = {c:.0f} N s/m, lead {lead:g} s"
+
+    ctrl0, label0 = designer(nominal)
+    promised0, _, _, promised_cols = performance(nominal, (), ctrl0, args.level, args.duration)
+    achieved0, stroke0, force0, cols0 = performance(nominal, (lag,), ctrl0, args.level, args.duration)
     print(f"passive seat: SEAT {passive_seat:.3f}")
-    print(f"design 1 (nominal model): c_sky = {c0:.0f} N s/m, lead {lead0:g} s, promised SEAT {promised0:.3f}, "
+    print(f"design 1 (nominal model): {label0}, promised SEAT {promised0:.3f}, "
           f"achieved on the rig with {lag.name} {achieved0:.3f}")
 
     # Record a case on the rig with that controller and diagnose it from the logs.
     runs = (RunSpec("p1", "EM1", 0.3, None, seed=1), RunSpec("p2", "EM1", 0.6, None, seed=2),
-            RunSpec("p3", "EM1", 0.9, None, seed=3), RunSpec("a1", "EM1", 0.4, skyhook(c0, lead0), "skyhook-like", seed=4),
-            RunSpec("a2", "EM1", 0.8, skyhook(c0, lead0), "skyhook-like", seed=5))
+            RunSpec("p3", "EM1", 0.9, None, seed=3), RunSpec("a1", "EM1", 0.4, ctrl0, label0, seed=4),
+            RunSpec("a2", "EM1", 0.8, ctrl0, label0, seed=5))
     config = VirtualRigConfig(rig=nominal, effects=(lag,), runs=runs, duration_s=args.duration, seed=7)
     result = diagnose(as_run_logs(config, simulate_case(config)))
     print(f"diagnosis: {result.verdict}; " + (f"{result.effects[0].name} {result.effects[0].parameters}, "
@@ -143,12 +158,12 @@ def main(argv=None):
     p = result.effects[0].parameters
     identified = DelayedActuator(bandwidth_hz=p["bandwidth_hz"], delay_s=p["delay_s"])
     design_rig = replace(nominal, actuator=identified)
-    c1, lead1, _ = design(design_rig, args.level, DESIGN_S, budget, force_budget, args.max_gain)
-    promised1, _, _, _ = performance(design_rig, (), skyhook(c1, lead1), args.level, args.duration)
-    achieved1, stroke1, force1, cols1 = performance(nominal, (lag,), skyhook(c1, lead1), args.level, args.duration)
+    ctrl1, label1 = designer(design_rig)
+    promised1, _, _, _ = performance(design_rig, (), ctrl1, args.level, args.duration)
+    achieved1, stroke1, force1, cols1 = performance(nominal, (lag,), ctrl1, args.level, args.duration)
     degradation = achieved0 - promised0
     recovered = (achieved0 - achieved1) / degradation if degradation > 0 else float("nan")
-    print(f"design 2 (model with the identified actuator): c_sky = {c1:.0f} N s/m, lead {lead1:g} s, promised SEAT {promised1:.3f}, "
+    print(f"design 2 (model with the identified actuator): {label1}, promised SEAT {promised1:.3f}, "
           f"achieved {achieved1:.3f}")
     print(f"budgets on the rig: stroke r.m.s. <= {1000 * budget:.2f} mm, force r.m.s. <= {force_budget:g} N; "
           f"design 1 uses {1000 * stroke0:.2f} mm, {force0:.1f} N; design 2 uses {1000 * stroke1:.2f} mm, {force1:.1f} N")
@@ -164,10 +179,10 @@ def main(argv=None):
     for k in ("passive", "promised_design1", "achieved_design1", "achieved_design2"):
         print(f"  {k:18s} " + " ".join(f"{v:6.3f}" for v in table[k]) + "   at " + ", ".join(f"{x:g}" for x in f) + " Hz")
     out = {"lag": lag.parameters, "stroke_budget_m": budget, "passive_seat": passive_seat,
-           "design1": {"c_sky": c0, "lead_s": lead0, "promised_seat": promised0, "achieved_seat": achieved0, "stroke_rms_m": stroke0,
+           "design1": {"controller": label0, "promised_seat": promised0, "achieved_seat": achieved0, "stroke_rms_m": stroke0,
                         "force_rms_n": force0},
            "diagnosis": result.to_json(),
-           "design2": {"c_sky": c1, "lead_s": lead1, "promised_seat": promised1, "achieved_seat": achieved1, "stroke_rms_m": stroke1,
+           "design2": {"controller": label1, "promised_seat": promised1, "achieved_seat": achieved1, "stroke_rms_m": stroke1,
                         "force_rms_n": force1},
            "recovered_fraction": recovered, "head_transmissibility": table, "provenance": provenance()}
     if args.json:
