@@ -71,3 +71,26 @@ def test_cli_simulate_then_diagnose(tmp_path, capsys):
     assert abs(first["parameters"]["travel_m"] / 0.013 - 1) < 0.1
     html = (tmp_path / "rep" / "diagnosis.html").read_text()
     assert "data:image/png;base64," in html and "end-stop" in html
+
+
+def test_unexplained_when_no_candidate_fits_and_where_points_at_the_gap():
+    """Friction generated, only linear occupant candidates offered: no candidate removes half the gap."""
+    _, _, logs = case((Effect("suspension-friction", {"force_n": 30.0}),), duration_s=8.0)
+    result = diagnose(logs, settings=DiagnosisSettings(candidates=("occupant-mass",)))
+    assert result.verdict == "unexplained"
+    assert result.effects[0].shrink < 0.5
+    assert result.where["runs"] and result.where["channel"] in ("seat_acc", "head_acc", "stroke")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--effect", "gearbox:x=1"], "unknown effect 'gearbox'"),
+    (["--effect", "end-stop:travel_m=-0.01"], "'travel_m' must be positive"),
+])
+def test_rig_simulate_bad_effects_exit_2(tmp_path, capsys, argv, message):
+    config = tmp_path / "v.toml"
+    config.write_text('[rig]\n[seat]\nms = 20.0\n[[virtual.run]]\nname = "r"\n')
+    out = tmp_path / "case"
+    assert main(["rig", "simulate", str(config), *argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and message in err and err.count("\n") == 1
+    assert not out.exists()
