@@ -11,7 +11,7 @@ from workbench.cli.main import main
 from workbench.rig.diagnosis import DiagnosisSettings, diagnose
 from workbench.rig.effects import Effect
 
-from rig_cases import case
+from test_rig_cases import case
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ from workbench.rig.description import load_rig
 from workbench.rig.log import read_case, read_run, sidecar, write_run
 from workbench.rig.model import RunModel
 
-from rig_cases import nominal_rig
+from test_rig_cases import nominal_rig
 
 W = 2 * np.pi * np.geomspace(0.5, 30, 20)
 

@@ -11,7 +11,7 @@ from workbench.rig.effects import Effect, parse_effect, softening_scale
 from workbench.rig.virtual import Noise, RunSpec, occupant_for_run, simulate_run
 from workbench.simulation import CoulombFriction, SimulationSettings, simulate
 
-from rig_cases import nominal_rig, skyhook_like
+from test_rig_cases import nominal_rig, skyhook_like
 
 QUIET = Noise(0.0, 0.0, 0.0)
 

@@ -1,4 +1,4 @@
-"""Small virtual cases shared by the rig and diagnosis tests (short runs keep the suite fast)."""
+"""Small virtual cases shared by the rig and diagnosis tests (short runs keep the suite fast); no tests of its own."""
 
 from __future__ import annotations
 
