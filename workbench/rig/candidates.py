@@ -19,12 +19,17 @@ some runs and a ``predict`` on any run.  The fits are cheap by construction:
 The laws fitted are the first laws of :mod:`workbench.rig.effects` (tanh
 friction, linear bump stops, cubic cushion, power-law softening, lag plus
 delay).
+
+Known limit: the cushion's regressor uses the model's compression refined
+once; when the stiffening is strong enough to change the compression much
+(ratio of several at 1 mm) the first-order regressor correlates poorly with
+the true extra force and the fit falls short (see docs/rig.md).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.optimize
@@ -34,7 +39,7 @@ from workbench.human.parameters import VerticalParameters
 from workbench.rig.effects import CUSHION_REFERENCE_M
 from workbench.rig.gap import RunSpectra
 from workbench.rig.log import RunLog
-from workbench.rig.model import SIGNALS, RunModel
+from workbench.rig.model import RunModel
 
 __all__ = [
     "RunData",
@@ -356,30 +361,26 @@ class CushionHardening(_ForceCandidate):
         ratio = first["ratio"]
         key = ("refined", round(ratio, 6))
         for r in runs:
-            if ("cushion-compression", key) not in r.cache:
-                g = self._terms(r, 0.0)[0]
-                phi = self.regressor(r, 0.0) * ratio
-                dc = r.model.simulate(np.zeros_like(phi), np.zeros_like(phi), r.log.sample_rate_hz,
-                                      extras={"cushion_force": phi}, signals=("cushion_compression",))[:, 0]
-                r.cache[("cushion-compression", key)] = r.compression_m + dc
-                del g
-        self._refined = key
-        best = None
+            self._refine(r, key)
         terms = [self._terms(r, key) for r in runs]
         a = sum(t[1] for t in terms)
         b = sum(t[2] for t in terms)
         theta = max(b / a, 0.0) if a > 0 else 0.0
         return {"ratio": float(theta), "iteration": key}
 
-    def predict(self, run, params):
-        if params is None:
-            return run.y0
-        key = params["iteration"]
+    def _refine(self, run: RunData, key) -> None:
+        """Cache the compression of the model with the first-pass stiffening ``key[1]``."""
         if ("cushion-compression", key) not in run.cache:
             phi = self.regressor(run, 0.0) * key[1]
             dc = run.model.simulate(np.zeros_like(phi), np.zeros_like(phi), run.log.sample_rate_hz,
                                     extras={"cushion_force": phi}, signals=("cushion_compression",))[:, 0]
             run.cache[("cushion-compression", key)] = run.compression_m + dc
+
+    def predict(self, run, params):
+        if params is None:
+            return run.y0
+        key = params["iteration"]
+        self._refine(run, key)
         g = self._terms(run, key)[0]
         return run.y0 + params["ratio"] * g
 

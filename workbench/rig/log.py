@@ -49,6 +49,7 @@ __all__ = [
     "OCCUPANT_MODELS",
     "RunLog",
     "read_run",
+    "rig_from_sidecar",
     "write_run",
     "read_case",
     "sidecar",

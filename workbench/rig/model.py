@@ -30,7 +30,7 @@ import scipy.signal
 
 from workbench.errors import InputError
 from workbench.rig.description import RigDescription
-from workbench.seat.actuator import Actuator, DelayedActuator, FirstOrderActuator
+from workbench.seat.actuator import DelayedActuator, FirstOrderActuator
 from workbench.simulation.discretisation import discretise_held, hold_integral, propagate
 
 __all__ = [

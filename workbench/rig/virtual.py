@@ -57,6 +57,8 @@ __all__ = [
     "RunSpec",
     "VirtualRigConfig",
     "occupant_for_run",
+    "truth_model",
+    "as_run_logs",
     "simulate_run",
     "simulate_case",
     "write_case",
