@@ -24,6 +24,8 @@ SUBCOMMANDS = (
     "iso",
     "seat",
     "study",
+    "rig",
+    "diagnose",
 )
 
 
