@@ -518,7 +518,8 @@ def _series_rows(sys: control.StateSpace):
 
 def design_model(context, *, shaping: control.StateSpace | None = None, human=None,
                  monitor: tuple[str, ...] = (), broadband_psd_m2ps4_per_hz: float = 0.0,
-                 emphasis: bool = False) -> DesignModel:
+                 emphasis: bool = False, floor_drift_mps2: float = 0.0,
+                 floor_drift_time_s: float = 100.0) -> DesignModel:
     """Build the design model of a design context.
 
     Parameters
@@ -541,6 +542,19 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
         Add the output ``head_emphasis``: head acceleration through a
         second-order band-pass centred on 4.9 Hz (Q = 2.5, so about 4-6 Hz),
         priced by ``CostWeights.emphasis_weight``.
+    floor_drift_mps2 : float
+        When > 0, add a slow floor-acceleration component ``b`` (first-order
+        Gauss-Markov, stationary standard deviation ``floor_drift_mps2``,
+        correlation time ``floor_drift_time_s``): the offset and drift a real
+        floor accelerometer signal has.  It is part of ``floor_acc`` and acts
+        on the plant, so the cost sees energy down to DC; without it the
+        shaping filter's high-pass leaves the regulator free to cancel the
+        seat spring (stroke following the floor's displacement) and the
+        estimator free to double-integrate the floor signal.  Its level is far
+        below any ISO 7096 class above 0.3 Hz (the PSD is
+        ``4 sigma^2 tau / (1 + (2 pi f tau)^2)``).
+    floor_drift_time_s : float
+        Correlation time of that component, s (> 0).
 
     Returns
     -------
@@ -574,21 +588,36 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
         mon.append(outs.index(name))
     nm = nw * len(mon)
     ne = 2 if emphasis else 0
-    n = nf + npl + nw + nm + ne
+    if isinstance(floor_drift_mps2, bool) or not isinstance(floor_drift_mps2, (int, float)) \
+            or not math.isfinite(floor_drift_mps2) or floor_drift_mps2 < 0:
+        raise InputError(f"design model: floor_drift_mps2 must be a finite number >= 0, got {floor_drift_mps2!r}")
+    nb = 1 if floor_drift_mps2 > 0 else 0
+    if nb:
+        tau_b = positive_number("design model", "floor_drift_time_s", floor_drift_time_s)
+    n = nf + npl + nw + nm + ne + nb
     a = np.zeros((n, n))
     bu = np.zeros((n, 1))
-    bx = np.zeros((n, n_noise))
+    bx = np.zeros((n, n_noise + nb))
     sf, sp, sw = slice(0, nf), slice(nf, nf + npl), slice(nf + npl, nf + npl + nw)
     a[sf, sf] = af
-    bx[sf] = bf
+    bx[sf, :n_noise] = bf
+    # The floor acceleration: the shaping filter's output (plus the slow drift).
+    floor = np.zeros(n)
+    floor[sf] = cf[0]
+    if nb:
+        # b' = -b / tau + g xi: with intensity NOISE_INTENSITY the stationary
+        # variance is NOISE_INTENSITY g^2 tau / 2, so g = sigma sqrt(2 / (q tau)).
+        a[n - 1, n - 1] = -1.0 / tau_b
+        bx[n - 1, n_noise] = floor_drift_mps2 * math.sqrt(2.0 / (NOISE_INTENSITY * tau_b))
+        floor[n - 1] = 1.0
     a[sp, sp] = ap
-    a[sp, sf] = np.outer(bp[:, iw], cf[0])
+    a[sp] += np.outer(bp[:, iw], floor)
     bu[sp, 0] = bp[:, iu]
 
     def plant_row(i):
         c = np.zeros(n)
         c[sp] = cp[i]
-        c[sf] += dp[i, iw] * cf[0]
+        c += dp[i, iw] * floor
         return c, float(dp[i, iu])
 
     def attach_weight(sl, i):
@@ -612,7 +641,7 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
         w0, qf = 2.0 * math.pi * EMPHASIS_CENTRE_HZ, EMPHASIS_Q
         bp = cascade_sections([(np.array([w0 / qf, 0.0]), np.array([1.0, w0 / qf, w0 * w0]))])
         ae, be, ce, de = _series_rows(bp)
-        se = slice(n - 2, n)
+        se = slice(n - nb - 2, n - nb)
         c, d = plant_row(ih)
         a[se, se] = ae
         a[se] += np.outer(be[:, 0], c)
@@ -621,9 +650,9 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
         crow[se] = ce[0]
         rows["head_emphasis"] = (crow + de[0, 0] * c, float(de[0, 0] * d))
         blocks["emphasis"] = se
-    floor = np.zeros(n)
-    floor[sf] = cf[0]
     rows["floor_acc"] = (floor, 0.0)
+    if nb:
+        blocks["drift"] = slice(n - 1, n)
     for i, name in enumerate(outs):
         rows[name] = plant_row(i)
     force = np.zeros(n)

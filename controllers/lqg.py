@@ -46,7 +46,7 @@ DEFAULT_NOISE = {"floor_acc": 0.02, "seat_acc": 0.02, "stroke": 1e-4}
 
 #: Defaults of the common options (see :class:`CommonOptions`).
 DEFAULTS = {"stroke_weight": 0.3, "force_weight": 0.01, "emphasis_weight": 1000.0,
-            "broadband_psd_m2ps4_per_hz": 0.01}
+            "broadband_psd_m2ps4_per_hz": 0.01, "floor_drift_mps2": 0.002, "floor_drift_time_s": 100.0}
 
 
 @dataclass(frozen=True)
@@ -63,6 +63,11 @@ class CommonOptions:
     """Price of the 4-6 Hz band-passed head acceleration squared (0: pure Wk head aw, the front's cost)."""
     broadband_psd_m2ps4_per_hz: float = DEFAULTS["broadband_psd_m2ps4_per_hz"]
     """Level of the broadband floor component added to the class in the design model (0: the class alone)."""
+    floor_drift_mps2: float = DEFAULTS["floor_drift_mps2"]
+    """Standard deviation of the floor accelerometer's bias in the observer model, m/s^2 (0: no bias state,
+    and the controller then follows the floor's displacement below the shaping filter's high-pass)."""
+    floor_drift_time_s: float = DEFAULTS["floor_drift_time_s"]
+    """Correlation time of that bias (first-order Gauss-Markov), s."""
 
     @property
     def weights(self) -> CostWeights:
@@ -72,7 +77,8 @@ class CommonOptions:
     def model(self, context, **kwargs):
         """The design model these options ask for (broadband component, emphasis states)."""
         return design_model(context, broadband_psd_m2ps4_per_hz=self.broadband_psd_m2ps4_per_hz,
-                            emphasis=self.emphasis_weight > 0, **kwargs)
+                            emphasis=self.emphasis_weight > 0, floor_drift_mps2=self.floor_drift_mps2,
+                            floor_drift_time_s=self.floor_drift_time_s, **kwargs)
 
 
 def pop_common_options(opts: dict, owner: str) -> CommonOptions:
@@ -89,12 +95,18 @@ def pop_common_options(opts: dict, owner: str) -> CommonOptions:
     ew = opts.pop("emphasis_weight", DEFAULTS["emphasis_weight"])
     bb = opts.pop("broadband_psd_m2ps4_per_hz", DEFAULTS["broadband_psd_m2ps4_per_hz"])
     target = opts.pop("stroke_rms_target_m", None)
+    fb = opts.pop("floor_drift_mps2", DEFAULTS["floor_drift_mps2"])
+    ft = opts.pop("floor_drift_time_s", DEFAULTS["floor_drift_time_s"])
     for name, v in (("stroke_weight", sw), ("force_weight", fw), ("emphasis_weight", ew),
-                    ("broadband_psd_m2ps4_per_hz", bb)):
+                    ("broadband_psd_m2ps4_per_hz", bb), ("floor_drift_mps2", fb), ("floor_drift_time_s", ft)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise InputError(f"controller '{owner}': option {name} must be a finite number, got {v!r}")
     if bb < 0:
         raise InputError(f"controller '{owner}': option broadband_psd_m2ps4_per_hz must be >= 0, got {bb!r}")
+    if fb < 0:
+        raise InputError(f"controller '{owner}': option floor_drift_mps2 must be >= 0, got {fb!r}")
+    if ft <= 0:
+        raise InputError(f"controller '{owner}': option floor_drift_time_s must be > 0, got {ft!r}")
     try:
         CostWeights(float(sw), float(fw), float(ew))
     except InputError as exc:
@@ -105,7 +117,7 @@ def pop_common_options(opts: dict, owner: str) -> CommonOptions:
             raise InputError(f"controller '{owner}': option stroke_rms_target_m must be a positive number, "
                              f"got {target!r}")
         target = float(target)
-    return CommonOptions(float(sw), float(fw), target, float(ew), float(bb))
+    return CommonOptions(float(sw), float(fw), target, float(ew), float(bb), float(fb), float(ft))
 
 
 def pop_noise_options(opts: dict, owner: str) -> dict:
@@ -254,6 +266,6 @@ def design_lqg(context, **options) -> LinearController:
     if opts:
         raise InputError(f"controller 'lqg': unknown option(s) {', '.join(sorted(opts))} (known: stroke_weight, "
                          f"force_weight, stroke_rms_target_m, emphasis_weight, broadband_psd_m2ps4_per_hz, "
-                         f"floor_noise_mps2, seat_noise_mps2, stroke_noise_m)")
+                         f"floor_drift_mps2, floor_drift_time_s, floor_noise_mps2, seat_noise_mps2, stroke_noise_m)")
     model = common.model(context)
     return build_observer_controller(model, DEFAULT_SENSORS, noise, common, name="lqg")

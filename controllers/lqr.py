@@ -200,7 +200,7 @@ def design_lqr(context, **options):
     if opts:
         raise InputError(f"controller 'lqr': unknown option(s) {', '.join(sorted(opts))} "
                          f"(known: stroke_weight, force_weight, stroke_rms_target_m, emphasis_weight, "
-                         f"broadband_psd_m2ps4_per_hz, floor_noise_mps2)")
+                         f"broadband_psd_m2ps4_per_hz, floor_drift_mps2, floor_drift_time_s, floor_noise_mps2)")
     model = common.model(context)
     npl = model.plant_state_rows.shape[0]
     # The plant state is measured exactly in simulation; a tiny noise keeps the

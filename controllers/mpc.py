@@ -218,7 +218,7 @@ def mpc_design(context, options: dict, owner: str, extra: tuple[str, ...] = ()):
     if opts:
         raise InputError(f"controller '{owner}': unknown option(s) {', '.join(sorted(opts))} (known: "
                          f"stroke_weight, force_weight, stroke_rms_target_m, emphasis_weight, "
-                         f"broadband_psd_m2ps4_per_hz, horizon, slew_limit_n_per_s, "
+                         f"broadband_psd_m2ps4_per_hz, floor_drift_mps2, floor_drift_time_s, horizon, slew_limit_n_per_s, "
                          f"stroke_penalty, stroke_margin, floor_noise_mps2, seat_noise_mps2, stroke_noise_m"
                          + "".join(f", {e}" for e in extra) + ")")
     model = common.model(context)

@@ -1,0 +1,73 @@
+"""DC rejection: the floor-drift component of the design model (controllers.design_model).
+
+Without it the design model has no floor energy below the ISO 7096 class's
+high-pass, and the regulator cancels the seat spring there: the sampled
+closed loop's |stroke / floor_acc| at 0.01 Hz was ~200 s^2 (LQR) and ~8 s^2
+(LQG), so any offset in the floor signal drove the stroke into the stops.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controllers.lqg import design_lqg
+from controllers.lqr import design_lqr
+from workbench.errors import InputError
+from workbench.iso.excitation import iso7096_excitation
+from workbench.seat.design_context import DesignContext
+from workbench.simulation import SimulationSettings, simulate
+from workbench.simulation.frequency import closed_loop_frequency_response
+
+RATE_HZ = 100.0
+
+
+@pytest.fixture(scope="module")
+def ctx():
+    return DesignContext(controller_rate_hz=RATE_HZ)
+
+
+def _stroke_per_acc(ctx, ctl, f_hz):
+    h = closed_loop_frequency_response(ctx.plant(pade=False), ctl, np.atleast_1d(f_hz),
+                                       SimulationSettings(controller_rate_hz=RATE_HZ))
+    return np.abs(h["stroke"])
+
+
+@pytest.mark.parametrize("factory", [design_lqr, design_lqg])
+def test_low_frequency_stroke_gain_bounded(ctx, factory):
+    """|stroke / floor_acc| at 0.01 Hz <= 2 s^2 with the defaults (measured 1.55 s^2 for both at 100 Hz).
+
+    2 s^2 means a 1e-3 m/s^2 floor-signal offset moves the seat by at most
+    2 mm, 4 % of the 50 mm limit.  Without the drift component the same loop
+    gives >= 8 s^2 (LQG) and ~200 s^2 (LQR): following the floor's displacement
+    1/(2 pi f)^2 = 253 s^2, which this test also checks so it can fail."""
+    with_drift = _stroke_per_acc(ctx, factory(ctx), 0.01)[0]
+    without = _stroke_per_acc(ctx, factory(ctx, floor_drift_mps2=0.0), 0.01)[0]
+    assert with_drift <= 2.0
+    assert without >= 5.0
+
+
+def test_floor_offset_keeps_stroke_bounded(ctx):
+    """EM1 (20 s) plus a constant 1e-3 m/s^2: the LQR's stroke stays where it is without the offset.
+
+    The offset alone moves the seat by |H(0.01 Hz)| * 1e-3 <= 2 mm (test
+    above); the step response overshoots (the gain peaks near 0.1 Hz), so the
+    bound is 5 mm, 10 % of the limit (measured 3.5 mm).  Without the
+    drift component the same run drifts by 134 mm in 20 s (checked)."""
+    ex = iso7096_excitation("EM1", duration_s=20.0, fs_hz=RATE_HZ, seed=4)
+    st = SimulationSettings(controller_rate_hz=RATE_HZ)
+    peaks = {}
+    for label, opts in (("drift", {}), ("none", {"floor_drift_mps2": 0.0})):
+        ctl = design_lqr(ctx, **opts)
+        s0 = simulate(ctx.plant(), ctl, ex.time_s, ex.acc_mps2, st).channel("stroke")
+        s1 = simulate(ctx.plant(), ctl, ex.time_s, ex.acc_mps2 + 1e-3, st).channel("stroke")
+        peaks[label] = float(np.max(np.abs(s1 - s0)))
+    assert peaks["drift"] <= 5e-3
+    assert peaks["none"] >= 10.0 * peaks["drift"]  # measured 134 mm against 3.5 mm
+
+
+def test_drift_options_rejected(ctx):
+    with pytest.raises(InputError, match="floor_drift_mps2"):
+        design_lqg(ctx, floor_drift_mps2=-1.0)
+    with pytest.raises(InputError, match="floor_drift_time_s"):
+        design_lqg(ctx, floor_drift_time_s=0.0)
