@@ -3,9 +3,18 @@
 Sensors (entry point ``lqg``): the floor (seat-base) accelerometer
 ``floor_acc``, the seat-frame accelerometer ``seat_acc`` and the stroke sensor
 ``stroke``; never the head.  Default noise levels (standard deviations at the
-controller rate): 0.02 m/s^2 for each accelerometer (a MEMS accelerometer
-band-limited to 50 Hz) and 0.1 mm for the stroke (a 12-bit encoder over 100 mm
-gives 0.024 mm quantisation; 0.1 mm leaves room for mounting play).  The
+controller rate): 0.02 m/s^2 for the floor accelerometer (a MEMS accelerometer
+band-limited to 50 Hz), 0.1 mm for the stroke (a 12-bit encoder over 100 mm
+gives 0.024 mm quantisation; 0.1 mm leaves room for mounting play), and
+0.1 m/s^2 for the seat-frame accelerometer: its sensor noise is 0.02 m/s^2 too,
+the rest is a margin for model error.  Above ~50 Hz the seat frame's response
+to the force depends on how much of the pelvis moves with it (``c1 ~ 1e4 N s/m``
+against ``m1``), which the occupant's mass changes; a filter that trusts
+``seat_acc`` to 0.02 m/s^2 puts loop gain there once the rate allows it, and
+the nominal design at 250 Hz went unstable at 60-90 Hz on every occupant above
+~66 kg (111 of the 200 of ``studies/occupant_variation.toml``; at 100 Hz all
+were stable).  With 0.1 m/s^2 all 200 are stable at 100, 250 and 500 Hz, and
+the nominal SEAT moves by 0.001.  The
 disturbance (shaping-filter) and weighting-filter states are estimated with the
 rest.  The law is linear: ``linear_law()`` gives it to the simulator's fast
 path and to the closed-loop frequency response.
@@ -41,7 +50,7 @@ __all__ = [
 #: What the LQG reads.
 DEFAULT_SENSORS = ("floor_acc", "seat_acc", "stroke")
 #: Noise standard deviations of those sensors (m/s^2, m/s^2, m).
-DEFAULT_NOISE = {"floor_acc": 0.02, "seat_acc": 0.02, "stroke": 1e-4}
+DEFAULT_NOISE = {"floor_acc": 0.02, "seat_acc": 0.1, "stroke": 1e-4}
 
 
 #: Defaults of the common options (see :class:`CommonOptions`).

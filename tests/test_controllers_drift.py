@@ -8,6 +8,8 @@ closed loop's |stroke / floor_acc| at 0.01 Hz was ~200 s^2 (LQR) and ~8 s^2
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -16,7 +18,7 @@ from controllers.lqr import design_lqr
 from workbench.errors import InputError
 from workbench.iso.excitation import iso7096_excitation
 from workbench.seat.design_context import DesignContext
-from workbench.simulation import SimulationSettings, simulate
+from workbench.simulation import SimulationSettings, Simulator, simulate
 from workbench.simulation.frequency import closed_loop_frequency_response
 
 RATE_HZ = 100.0
@@ -71,3 +73,33 @@ def test_drift_options_rejected(ctx):
         design_lqg(ctx, floor_drift_mps2=-1.0)
     with pytest.raises(InputError, match="floor_drift_time_s"):
         design_lqg(ctx, floor_drift_time_s=0.0)
+
+
+def _scaled_occupant(ctx, mass_kg):
+    h = ctx.human
+    s = mass_kg / sum(getattr(h, k) for k in ("m1", "m2", "m3", "m4", "m5"))
+    return dataclasses.replace(ctx, human=h.replace(**{k: v * s for k, v in h.as_dict().items()}))
+
+
+def test_lqg_robust_to_heavy_occupant_at_250_hz():
+    """The nominal LQG (designed on the 55 kg fitted occupant) at 250 Hz on a 100 kg occupant.
+
+    With the seat accelerometer trusted to 0.02 m/s^2 the loop had a pole of
+    modulus 1.33 at 68 Hz; with the default 0.1 m/s^2 model-error margin every
+    pole is inside the unit circle and those above 20 Hz have modulus <= 0.99
+    (measured 0.868, at 29 Hz; the largest poles, 0.9995, are the slow
+    low-frequency ones the drift component sets, so the test looks at the
+    fast ones separately)."""
+    ctx = DesignContext(controller_rate_hz=250.0)
+    heavy = _scaled_occupant(ctx, 100.0)
+    st = SimulationSettings(controller_rate_hz=250.0)
+
+    def poles(ctl):
+        lam = np.linalg.eigvals(Simulator(heavy.plant(pade=False), ctl, st).closed_loop()[0])
+        fast = np.abs(np.angle(lam)) * 250.0 / (2 * np.pi) > 20.0
+        return float(np.max(np.abs(lam))), float(np.max(np.abs(lam[fast])))
+
+    rho, rho_fast = poles(design_lqg(ctx))
+    assert rho < 1.0
+    assert rho_fast <= 0.99
+    assert poles(design_lqg(ctx, seat_noise_mps2=0.02))[1] > 1.2
