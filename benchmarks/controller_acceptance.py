@@ -351,7 +351,8 @@ def main(argv=None) -> int:
         dev.append(abs(ua - ub))
     dev = np.array(dev)
     check("hard-case states: casadi-qp vs osqp first force, max |difference| N", float(dev.max()),
-          "<= 2 N (OSQP eps 1e-3 on kN)", dev.max() <= 2.0, p99_n=float(np.percentile(dev, 99)))
+          "<= 1 N (OSQP polished + KKT-checked, else continued to 1e-5)", dev.max() <= 1.0,
+          p99_n=float(np.percentile(dev, 99)))
 
     # ---------------------------------------------------------------- occupant mass
     lqg = design_lqg(ctx1)
@@ -385,6 +386,35 @@ def main(argv=None) -> int:
           ">= 0.7", worst[1] >= 0.7)
     info(f"occupant 50-100 kg: worst kept absolute SEAT difference ({worst_abs[0]:.0f} kg; the passive seat "
          f"itself improves with mass, the LQG's SEAT stays put)", float(worst_abs[1]))
+
+    # ------------------------------------------- occupant population at the study's rate
+    # studies/occupant_variation.toml: 200 occupants, 50-100 kg, log-normal scatter 0.15 on every
+    # stiffness and damping, 250 Hz.  Stability of all; kept SEAT improvement of the 10 heaviest.
+    from workbench.study.occupants import Occupant, draw_population
+    from workbench.study.schema import MonteCarloSpec
+    ctx250 = DesignContext(controller_rate_hz=250.0)
+    set250 = SimulationSettings(controller_rate_hz=250.0)
+    base = Occupant("fitted", "gan", ctx250.human, "fitted", "", "")
+    pop = draw_population(base, MonteCarloSpec("fitted", 200, (50.0, 100.0), 0.15, 11))
+    masses = np.array([sum(getattr(o.parameters, k_) for k_ in ("m1", "m2", "m3", "m4", "m5")) for o in pop])
+    lqg250 = design_lqg(ctx250)
+    rel250 = 1.0 - freq_rms(ctx250, lqg250, set250)["seat"] / freq_rms(ctx250, design_passive(ctx250), set250)["seat"]
+    rhos = []
+    for o in pop:
+        c2 = replace(ctx250, human=o.parameters)
+        rhos.append(float(np.max(np.abs(np.linalg.eigvals(Simulator(c2.plant(pade=False), lqg250,
+                                                                     set250).closed_loop()[0])))))
+    rhos = np.array(rhos)
+    check("occupant population (study, 250 Hz): nominal LQG stable on all 200", float(np.sum(rhos < 1)),
+          "== 200", bool(np.all(rhos < 1)), max_spectral_radius=float(rhos.max()))
+    keeps = []
+    for i in np.argsort(masses)[-10:]:
+        c2 = replace(ctx250, human=pop[i].parameters)
+        keeps.append(((1.0 - freq_rms(c2, lqg250, set250)["seat"] / freq_rms(c2, design_passive(c2), set250)["seat"])
+                      / rel250, masses[i]))
+    wk = min(keeps)
+    check(f"occupant population (study, 250 Hz): worst kept relative SEAT reduction of the 10 heaviest "
+          f"({wk[1]:.1f} kg)", float(wk[0]), ">= 0.7", wk[0] >= 0.7)
 
     # ---------------------------------------------------------------- fore-and-aft
     cfa = DesignContext(axis="fore-aft")

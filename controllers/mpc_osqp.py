@@ -1,30 +1,37 @@
 """MPC solved directly with OSQP: matrices set up once, vectors per step, warm start.
 
-The problem is :mod:`controllers.mpc`'s condensed QP.  OSQP takes every
-constraint as a row of ``l <= A z <= u``: the force bounds and the slack's
-sign as identity rows (fixed), the two stroke rows per step and the slew rows;
-only ``q = Fx X0 + g0`` and the stroke/slew bounds change per step, so
-``update(q, l, u)`` is all a step costs.  Polishing is on: with the default
-tolerances it makes the active-set solution exact (the unconstrained first
-move equals the LQR's to ~1e-12) at a small extra cost per step.  The
-tolerance is OSQP's default 1e-3 because polishing then finishes the job:
-tighter tolerances only add ADMM iterations (1e-5: twice the median time and
-50 of 1000 states at 3x EM1 hitting the iteration limit).  When polishing fails
-(24 % of those states, where it returns the 1e-3 ADMM point, up to 50 N off
-DAQP's exact answer) a second pass continues from the same iterate at 1e-6
-and polishes again (first at 1e-4, then at ``eps_refine`` if the KKT check
-still fails).  That pass is what the p99 solve time pays for: on 1000
-closed-loop states at 2x EM1 (thread CPU time) 9 % of the steps need it; the
-p99 is ~3 ms with the 1e-4 then 1e-6 passes (first moves within 0.06 N of
-DAQP), ~6 ms going straight to 1e-6, 0.9 ms stopping at 1e-4 without the
-check (but 18 states more than 2 N off, up to 42 N).  Correct first.  A step on which
-OSQP does not report "solved" falls back (:mod:`controllers.mpc`).
+The problem is :mod:`controllers.mpc`'s condensed QP ``min 0.5 z'Hz + q'z``,
+``l <= A z <= u`` with ``z = [U (kN), e']``.  Per step:
+
+1. **The unconstrained optimum first.**  ``U* = -Huu^-1 q_U`` (a precomputed
+   ``N x n`` matrix times the state) with ``e' = 0`` is the exact solution
+   whenever it satisfies every row (the only active row is then ``e' >= 0``,
+   whose multiplier is the slack's positive price): a KKT point of a convex
+   QP.  These steps are exact (first move = the LQR's to round-off) and take
+   microseconds; OSQP is not called.
+2. **Otherwise OSQP, on a unit Hessian.**  With ``H = L L'`` (Cholesky, once)
+   OSQP solves in ``w = L' z``: ``0.5 w'w + (L^-1 q)'w``, rows ``A L^-T``
+   (cond(H) ~ 1e4 in kN becomes 1, which makes the polishing step's reduced
+   KKT systems well conditioned: polishing succeeded on 95 % of the
+   constrained steps at 2x EM1, against 91 % in ``z``).  The warm start is the
+   previous plan and duals shifted by one step.  ADMM runs to ``eps`` = 1e-3,
+   then polishes.
+3. **Checked.**  The polished point's KKT conditions (stationarity 1e-6
+   relative, feasibility 1e-5, dual signs) are checked; polishing now and
+   then lands on a wrong active set and still reports success (29 of 650
+   constrained steps > 0.1 N off DAQP at 2x EM1).  On failure the ADMM
+   continues from its iterate to ``eps_refine`` = 1e-5 without polishing
+   (~0.4 N of DAQP's answer).  That continuation is what the p99 pays for.
+
+Measured with ``benchmarks/bench_mpc.py`` (see docs/controllers.md).  A step
+on which OSQP does not report "solved" falls back (:mod:`controllers.mpc`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 import osqp
+import scipy.linalg as sla
 import scipy.sparse as sp
 
 from workbench.errors import InputError
@@ -37,6 +44,8 @@ __all__ = [
 ]
 
 _INF = 1e30
+#: Feasibility tolerance of the unconstrained shortcut, on rows in kN and in fractions of the stroke limit.
+_FEAS_TOL = 1e-9
 
 
 class OsqpMpc(MpcController):
@@ -47,39 +56,42 @@ class OsqpMpc(MpcController):
     design, qp, options
         From :func:`controllers.mpc.mpc_design`.
     eps : float
-        OSQP absolute and relative tolerance.
+        OSQP absolute and relative tolerance before polishing (unit-Hessian problem).
     eps_refine : float
-        Tolerance of the second ADMM pass run when polishing fails.
-    polish : bool
-        OSQP solution polishing.
+        Tolerance of the continuation run when the polished point fails the KKT check.
+    name : str
 
     Attributes
     ----------
+    osqp_count : int
+        Steps since :meth:`reset` that needed OSQP (a constraint active).
     refine_count : int
-        Solves that needed the second pass (since construction).
+        Of those, steps whose polished point failed the KKT check (continued to ``eps_refine``).
     """
 
-    def __init__(self, design, qp, options, *, eps: float = 1e-3, eps_refine: float = 1e-6, polish: bool = True,
+    def __init__(self, design, qp, options, *, eps: float = 1e-3, eps_refine: float = 1e-5,
                  name: str = "mpc-osqp"):
         nz = qp.h.shape[0]
         N = nz - 1
-        rows = [sp.hstack([sp.eye(N), sp.csc_matrix((N, 1))]),          # force bounds
-                sp.csc_matrix(([1.0], ([0], [N])), shape=(1, nz)),     # e >= 0
-                sp.hstack([sp.csc_matrix(qp.g), -qp.slack_coef * np.ones((N, 1))]),   # G U - e'/kappa <= 1 - Gx X0
-                sp.hstack([sp.csc_matrix(-qp.g), -qp.slack_coef * np.ones((N, 1))])]  # -G U - e'/kappa <= 1 + Gx X0
+        rows = [np.hstack([np.eye(N), np.zeros((N, 1))]),                    # force bounds
+                np.eye(1, nz, N),                                            # e' >= 0
+                np.hstack([qp.g, -qp.slack_coef * np.ones((N, 1))]),        # G U - e'/kappa <= 1 - Gx X0
+                np.hstack([-qp.g, -qp.slack_coef * np.ones((N, 1))])]       # -G U - e'/kappa <= 1 + Gx X0
         if qp.slew_max is not None:
-            dmat = sp.eye(N) - sp.eye(N, k=-1)
-            rows.append(sp.hstack([dmat, sp.csc_matrix((N, 1))]))
-        self._a = sp.vstack(rows, format="csc")
-        self._a_dense = self._a.toarray()  # dense products are 10x faster than scipy.sparse's at this size
-        self._n_fixed = N + 1
+            rows.append(np.hstack([np.eye(N) - np.eye(N, k=-1), np.zeros((N, 1))]))
+        self._a = np.vstack(rows)
+        chol = np.linalg.cholesky(qp.h)                       # H = L L'
+        self._linv = sla.solve_triangular(chol, np.eye(nz), lower=True)
+        self._ltinv = self._linv.T                            # z = L^-T w
+        self._aw = self._a @ self._ltinv
+        self._qw_x = self._linv @ qp.fx                       # L^-1 q = (L^-1 Fx) X0 + L^-1 g0
+        self._qw_0 = self._linv @ qp.g0
+        # Unconstrained optimum of U (e' = 0 there): U* = -Huu^-1 Fx_U X0.
+        self._k_unc = -np.linalg.solve(qp.h[:N, :N], qp.fx[:N])
         self._eps = eps
         self._eps_refine = eps_refine
-        self._refine_steps = tuple(t for t in (1e-4,) if eps_refine < t < eps) + (eps_refine,)
-        self.refine_count = 0
-        self._polish = polish
-        self._p = sp.triu(sp.csc_matrix(qp.h), format="csc")
-        self._p_full = qp.h
+        self._chol_t = chol.T
+        self._blocks = [0, N + 1, 2 * N + 1] + ([3 * N + 1] if qp.slew_max is not None else [])
         super().__init__(design, qp, options, name)
 
     def _bounds(self, x0: np.ndarray, u_prev_kn: float):
@@ -102,58 +114,79 @@ class OsqpMpc(MpcController):
             hi[3 * N + 1] += u_prev_kn
         return lo, hi
 
+    def reset(self) -> None:
+        """As :meth:`MpcController.reset`; also zero ``osqp_count``."""
+        self.osqp_count = 0
+        self.refine_count = 0
+        self._last = None
+        super().reset()
+
     def _reset_solver(self) -> None:
         qp = self.qp
         l, u = self._bounds(np.zeros(qp.fx.shape[1]), 0.0)
+        nz = qp.h.shape[0]
         self._solver = osqp.OSQP()
-        self._solver.setup(self._p, qp.g0.copy(), self._a, l, u, verbose=False, warm_starting=True,
-                           polishing=self._polish, eps_abs=self._eps, eps_rel=self._eps, max_iter=4000)
+        self._solver.setup(sp.eye(nz, format="csc"), self._qw_0.copy(), sp.csc_matrix(self._aw), l, u,
+                           verbose=False, warm_starting=True, polishing=True, eps_abs=self._eps, eps_rel=self._eps,
+                           max_iter=4000, delta=1e-8, polish_refine_iter=10)
+
+    def _warm_start(self, z_unc: np.ndarray) -> None:
+        """Previous plan and duals shifted by one step, or the unconstrained plan after a free step."""
+        N = self.qp.h.shape[0] - 1
+        if self._last is None:
+            self._solver.warm_start(x=self._chol_t @ z_unc, y=np.zeros(self._a.shape[0]))
+            return
+        zp, yp = self._last
+        zs = np.concatenate([zp[1:N], zp[N - 1:N], zp[N:]])
+        ys = yp.copy()
+        for k0 in self._blocks:  # row blocks indexed by step k (force, stroke up/down, slew)
+            ys[k0:k0 + N - 1] = yp[k0 + 1:k0 + N]
+        self._solver.warm_start(x=self._chol_t @ zs, y=ys)
 
     def _solve(self, x0, u_prev_kn):
-        q = self.qp.fx @ x0 + self.qp.g0
         l, u = self._bounds(x0, u_prev_kn)
-        self._solver.update(q=q, l=l, u=u)
+        z = np.append(self._k_unc @ x0, 0.0)
+        az = self._a @ z
+        if np.all(az <= u + _FEAS_TOL) and np.all(az >= l - _FEAS_TOL):
+            self._last = None
+            return True, z[:-1]
+        self.osqp_count += 1
+        qw = self._qw_x @ x0 + self._qw_0
+        self._solver.update(q=qw, l=l, u=u)
+        self._warm_start(z)
         res = self._solver.solve(raise_error=False)
-        if res.info.status_val == osqp.SolverStatus.OSQP_SOLVED and (
-                res.info.status_polish != 1 or not self._kkt_ok(res.x, res.y, q, l, u)):
-            # Polishing failed (the answer is only ADMM-accurate, tens of N off) or
-            # settled on a wrong active set: continue from the same iterate at a tighter
-            # tolerance and polish again, first at 1e-4 (cheap, usually enough), then
-            # at eps_refine if the KKT check still fails.
+        solved = res.info.status_val == osqp.SolverStatus.OSQP_SOLVED and res.x is not None
+        if solved and not (res.info.status_polish == 1 and self._kkt_ok(res.x, res.y, qw, l, u)):
             self.refine_count += 1
-            for tol in self._refine_steps:
-                self._solver.update_settings(eps_abs=tol, eps_rel=tol)
+            # Continue from the iterate: first polish again at 10x the tolerance (cheap,
+            # usually enough), then ADMM alone to eps_refine.
+            for tol, polish in ((0.1 * self._eps, True), (self._eps_refine, False)):
+                self._solver.update_settings(eps_abs=tol, eps_rel=tol, polishing=polish)
                 res = self._solver.solve(raise_error=False)
-                if (res.info.status_val == osqp.SolverStatus.OSQP_SOLVED and res.info.status_polish == 1
-                        and self._kkt_ok(res.x, res.y, q, l, u)):
+                solved = res.info.status_val == osqp.SolverStatus.OSQP_SOLVED and res.x is not None
+                if not polish or (solved and res.info.status_polish == 1 and self._kkt_ok(res.x, res.y, qw, l, u)):
                     break
-            self._solver.update_settings(eps_abs=self._eps, eps_rel=self._eps)
-        ok = res.info.status_val == osqp.SolverStatus.OSQP_SOLVED
-        x = res.x
-        if not ok or x is None:
+            self._solver.update_settings(eps_abs=self._eps, eps_rel=self._eps, polishing=True)
+        if not solved:
+            self._last = None
             return False, np.full(self.qp.h.shape[0] - 1, np.nan)
-        return True, np.asarray(x[:-1], dtype=float)
+        zz = np.asarray(self._ltinv @ res.x, dtype=float)
+        self._last = (zz, np.asarray(res.y, dtype=float))
+        return True, zz[:-1]
 
-
-    def _kkt_ok(self, z, y, q, l, u, tol: float = 1e-6) -> bool:
-        """Stationarity, feasibility and dual signs of a polished point.
-
-        Warm-started from a different problem, polishing now and then (7 of
-        4000 hard-case states) settles on a wrong active set and still reports
-        success: stationary for that set, but with a multiplier of the wrong
-        sign on an inactive row."""
-        if z is None or y is None or not (np.all(np.isfinite(z)) and np.all(np.isfinite(y))):
+    def _kkt_ok(self, w, y, qw, l, u, tol: float = 1e-6, feas_tol: float = 1e-5) -> bool:
+        """Stationarity, feasibility and dual signs of a polished point (``w`` space)."""
+        if y is None or not (np.all(np.isfinite(w)) and np.all(np.isfinite(y))):
             return False
-        scale = 1.0 + np.abs(q).max()
-        az = self._a_dense @ z
-        if np.abs(self._p_full @ z + q + y @ self._a_dense).max() > tol * scale:
+        scale = 1.0 + np.abs(qw).max()
+        if np.abs(w + qw + y @ self._aw).max() > tol * scale:
             return False
-        if np.any(az > u + 1e-5) or np.any(az < l - 1e-5):
+        az = self._aw @ w
+        if np.any(az > u + feas_tol) or np.any(az < l - feas_tol):
             return False
         ytol = tol * scale
-        upper_ok = np.all((y <= ytol) | (np.abs(az - u) <= 1e-5))
-        lower_ok = np.all((y >= -ytol) | (np.abs(az - l) <= 1e-5))
-        return bool(upper_ok and lower_ok)
+        return bool(np.all((y <= ytol) | (np.abs(az - u) <= feas_tol))
+                    and np.all((y >= -ytol) | (np.abs(az - l) <= feas_tol)))
 
 
 def design_mpc_osqp(context, **options) -> OsqpMpc:
@@ -166,8 +199,8 @@ def design_mpc_osqp(context, **options) -> OsqpMpc:
         The MPC options (``stroke_weight``, ``force_weight``,
         ``stroke_rms_target_m``, ``horizon``, ``slew_limit_n_per_s``,
         ``stroke_penalty``, ``stroke_margin``, sensor noise levels), ``eps``
-        (OSQP tolerance, default 1e-3) and ``eps_refine`` (tolerance of the
-        second pass, default 1e-6).
+        (OSQP tolerance before polishing, default 1e-3) and ``eps_refine``
+        (tolerance of the continuation after a failed KKT check, default 1e-5).
 
     Returns
     -------
@@ -175,7 +208,7 @@ def design_mpc_osqp(context, **options) -> OsqpMpc:
     """
     design, qp, mo, rest = mpc_design(context, options, "mpc-osqp", extra=("eps", "eps_refine"))
     eps = rest.get("eps", 1e-3)
-    eps_refine = rest.get("eps_refine", 1e-6)
+    eps_refine = rest.get("eps_refine", 1e-5)
     for name, v in (("eps", eps), ("eps_refine", eps_refine)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not (0 < v < 1):
             raise InputError(f"controller 'mpc-osqp': option {name} must be in (0, 1), got {v!r}")

@@ -51,6 +51,18 @@ def test_unconstrained_first_move_equals_lqr(mpcs):
             assert m.first_move(x0) == pytest.approx(u_lqr, rel=1e-6), m.name
 
 
+def test_osqp_unconstrained_steps_skip_the_solver(ctx):
+    """OSQP MPC: a state whose unconstrained optimum meets every row is answered without OSQP, and
+    exactly (first move = LQR to 1e-10 relative: round-off of a solve with cond ~1e4; the issue asks
+    1e-6); a far larger state is not."""
+    m = design_mpc_osqp(ctx, **OPTS)
+    for x0 in _states(m, 100.0, 5, 3):
+        assert m.first_move(x0) == pytest.approx(float(-(m.design.gain[0] @ x0)), rel=1e-10)
+    assert m.osqp_count == 0
+    m.first_move(_states(m, 3000.0, 1, 2)[0])
+    assert m.osqp_count == 1
+
+
 def test_constrained_solutions_agree(mpcs):
     """Force bound and stroke slack active: DAQP (through CasADi) and OSQP agree to their tolerance (1e-5 kN)."""
     a, b = mpcs
@@ -72,7 +84,8 @@ def test_small_signal_law_is_the_lqg(ctx, mpcs):
 
 def test_closed_loop_runs_match_and_respect_limits(ctx):
     """3 s of EM1 x3 with a 20 kN/s slew limit: limits hold, no fallback, and on every state of the
-    CasADi run OSQP's first move agrees with DAQP's to 2 N (OSQP polished, refined when polishing fails)."""
+    CasADi run OSQP's first move agrees with DAQP's to 1 N (OSQP polished and KKT-checked, continued to
+    1e-5 when the check fails: measured 0.41 N here, 0.31 N on 1200 states at 2x EM1)."""
     ex = iso7096_excitation("EM1", duration_s=3.0, fs_hz=100.0, seed=4)
     qp_mpc = design_mpc_casadi(ctx, slew_limit_n_per_s=2e4, **OPTS)
     osqp_mpc = design_mpc_osqp(ctx, slew_limit_n_per_s=2e4, **OPTS)
@@ -92,7 +105,7 @@ def test_closed_loop_runs_match_and_respect_limits(ctx):
     assert qp_mpc.fallback_count == 0
     assert np.abs(f).max() > 300.0  # the run did push
     dev = [abs(osqp_mpc.first_move(x0, 1000.0 * up) - 1000.0 * u0) for x0, up, u0 in seen]
-    assert max(dev) < 2.0  # OSQP eps 1e-3 on a problem in kN: 1 N; 2 N allows the polished active set to be off
+    assert max(dev) < 1.0
     n_active = sum(abs(u0) > 0.99 for _, _, u0 in seen) + sum(
         abs(u0 - up) > 0.199 for _, up, u0 in seen)
     assert n_active > 0  # constraints were active on some of the compared states
