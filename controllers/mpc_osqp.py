@@ -128,7 +128,7 @@ class OsqpMpc(MpcController):
         self._solver = osqp.OSQP()
         self._solver.setup(sp.eye(nz, format="csc"), self._qw_0.copy(), sp.csc_matrix(self._aw), l, u,
                            verbose=False, warm_starting=True, polishing=True, eps_abs=self._eps, eps_rel=self._eps,
-                           max_iter=4000, delta=1e-8, polish_refine_iter=10)
+                           max_iter=4000, delta=1e-8, polish_refine_iter=10, check_termination=10)
 
     def _warm_start(self, z_unc: np.ndarray) -> None:
         """Previous plan and duals shifted by one step, or the unconstrained plan after a free step."""
