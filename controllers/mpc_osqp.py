@@ -59,6 +59,11 @@ class OsqpMpc(MpcController):
         OSQP absolute and relative tolerance before polishing (unit-Hessian problem).
     eps_refine : float
         Tolerance of the continuation run when the polished point fails the KKT check.
+    unit_hessian : bool
+        Solve in ``w = L' z`` (default).  ``False`` solves in ``z``: a sparser
+        KKT matrix, so ~15 % less median time, but polishing fails more often
+        (64 against 41 continuations on 650 constrained steps at 2x EM1) and
+        first moves land up to 2.2 N off DAQP's (0.38 N in ``w``).
     name : str
 
     Attributes
@@ -70,7 +75,7 @@ class OsqpMpc(MpcController):
     """
 
     def __init__(self, design, qp, options, *, eps: float = 1e-3, eps_refine: float = 1e-5,
-                 name: str = "mpc-osqp"):
+                 unit_hessian: bool = True, name: str = "mpc-osqp"):
         nz = qp.h.shape[0]
         N = nz - 1
         rows = [np.hstack([np.eye(N), np.zeros((N, 1))]),                    # force bounds
@@ -80,17 +85,21 @@ class OsqpMpc(MpcController):
         if qp.slew_max is not None:
             rows.append(np.hstack([np.eye(N) - np.eye(N, k=-1), np.zeros((N, 1))]))
         self._a = np.vstack(rows)
-        chol = np.linalg.cholesky(qp.h)                       # H = L L'
-        self._linv = sla.solve_triangular(chol, np.eye(nz), lower=True)
-        self._ltinv = self._linv.T                            # z = L^-T w
+        if unit_hessian:
+            chol = np.linalg.cholesky(qp.h)                   # H = L L'
+            self._ltinv = sla.solve_triangular(chol, np.eye(nz), lower=True).T   # z = L^-T w
+            self._chol_t = chol.T                             # w = L' z
+            self._pw = np.eye(nz)
+        else:
+            self._ltinv = self._chol_t = np.eye(nz)
+            self._pw = qp.h
         self._aw = self._a @ self._ltinv
-        self._qw_x = self._linv @ qp.fx                       # L^-1 q = (L^-1 Fx) X0 + L^-1 g0
-        self._qw_0 = self._linv @ qp.g0
+        self._qw_x = self._ltinv.T @ qp.fx                    # T' q = (T' Fx) X0 + T' g0
+        self._qw_0 = self._ltinv.T @ qp.g0
         # Unconstrained optimum of U (e' = 0 there): U* = -Huu^-1 Fx_U X0.
         self._k_unc = -np.linalg.solve(qp.h[:N, :N], qp.fx[:N])
         self._eps = eps
         self._eps_refine = eps_refine
-        self._chol_t = chol.T
         self._blocks = [0, N + 1, 2 * N + 1] + ([3 * N + 1] if qp.slew_max is not None else [])
         super().__init__(design, qp, options, name)
 
@@ -126,7 +135,7 @@ class OsqpMpc(MpcController):
         l, u = self._bounds(np.zeros(qp.fx.shape[1]), 0.0)
         nz = qp.h.shape[0]
         self._solver = osqp.OSQP()
-        self._solver.setup(sp.eye(nz, format="csc"), self._qw_0.copy(), sp.csc_matrix(self._aw), l, u,
+        self._solver.setup(sp.triu(sp.csc_matrix(self._pw), format="csc"), self._qw_0.copy(), sp.csc_matrix(self._aw), l, u,
                            verbose=False, warm_starting=True, polishing=True, eps_abs=self._eps, eps_rel=self._eps,
                            max_iter=4000, delta=1e-8, polish_refine_iter=10, check_termination=10)
 
@@ -179,7 +188,7 @@ class OsqpMpc(MpcController):
         if y is None or not (np.all(np.isfinite(w)) and np.all(np.isfinite(y))):
             return False
         scale = 1.0 + np.abs(qw).max()
-        if np.abs(w + qw + y @ self._aw).max() > tol * scale:
+        if np.abs(self._pw @ w + qw + y @ self._aw).max() > tol * scale:
             return False
         az = self._aw @ w
         if np.any(az > u + feas_tol) or np.any(az < l - feas_tol):

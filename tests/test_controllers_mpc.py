@@ -63,6 +63,17 @@ def test_osqp_unconstrained_steps_skip_the_solver(ctx):
     assert m.osqp_count == 1
 
 
+def test_osqp_variables_agree(ctx, mpcs):
+    """OSQP in z and in the unit-Hessian w = L'z: the same constrained first moves to 3 N (z: up to 2.2 N off
+    DAQP measured, w: 0.4 N)."""
+    from controllers.mpc_osqp import OsqpMpc
+    w = mpcs[1]
+    z = OsqpMpc(w.design, w.qp, w.options, unit_hessian=False)
+    for x0 in _states(w, 3000.0, 4, 5):
+        assert z.first_move(x0) == pytest.approx(w.first_move(x0), abs=3.0)
+    assert z.osqp_count == 4
+
+
 def test_constrained_solutions_agree(mpcs):
     """Force bound and stroke slack active: DAQP (through CasADi) and OSQP agree to their tolerance (1e-5 kN)."""
     a, b = mpcs
