@@ -97,6 +97,57 @@ def design(design_rig, level, duration, stroke_budget_m, force_budget_n, max_gai
     return best
 
 
+LQG_RATE_HZ = 100.0  # the controllers' design rate (docs/controllers.md); the rig holds its command 10 samples
+STROKE_WEIGHTS = np.geomspace(0.1, 1000.0, 9)
+ROBUST_DELAY_S = 0.001
+
+
+def _delay_variants(design_rig):
+    """(rig, effects) pairs of the design rig with its actuator delay ROBUST_DELAY_S longer and shorter."""
+    longer = Effect("actuator-lag", {"delay_s": ROBUST_DELAY_S}, "delay-only")
+    act = design_rig.actuator
+    if not isinstance(act, DelayedActuator):
+        return [(design_rig, (longer,))]
+    shorter = replace(act, delay_s=max(act.delay_s - ROBUST_DELAY_S, 0.0))
+    return [(design_rig, (longer,)), (replace(design_rig, actuator=shorter), ())]
+
+
+def design_lqg(design_rig, level, duration, stroke_budget_m, force_budget_n):
+    """The registered ``lqg`` designed on ``design_rig``, its stroke weight picked like the skyhook's gain.
+
+    The LQG's own stroke prediction comes from its design model's floor spectrum
+    (the class's shaping filter plus a broadband component), not from the recorded
+    floor, so the stroke budget is checked by simulating the design rig instead: the
+    weight with the lowest SEAT within the stroke and force budgets.
+
+    Returns (stroke weight, controller, SEAT on the design model)."""
+    from workbench.plugins import controller_factory
+    from workbench.seat.design_context import DesignContext
+
+    context = DesignContext(axis="vertical", human=design_rig.human, seat=design_rig.seat,
+                            actuator=design_rig.actuator, input_name="EM1", input_level=level,
+                            controller_rate_hz=LQG_RATE_HZ)
+    best = None
+    for w in STROKE_WEIGHTS:
+        try:
+            ctrl = controller_factory("lqg")(context, stroke_weight=float(w))
+        except InputError:  # a weight the design refuses (e.g. an unstable predicted loop)
+            continue
+        s, st, fr, _ = performance(design_rig, (), ctrl, level, duration)
+        if not (st <= stroke_budget_m and fr <= force_budget_n and (best is None or s < best[2])):
+            continue
+        # A margin for what the design model gets wrong: the loop must stay stable, within 1.5 x the
+        # stroke budget, with ROBUST_DELAY_S more (and, when the model has a delay, less) delay than
+        # the model (an LQG at the lowest stroke weight has none: an identified delay 1 ms off
+        # destabilises it).
+        robust = [performance(r, e, ctrl, level, duration)[1] for r, e in _delay_variants(design_rig)]
+        if max(robust) <= 1.5 * stroke_budget_m:
+            best = (float(w), ctrl, s)
+    if best is None:
+        raise InputError("no lqg stroke weight meets the stroke budget on the design model")
+    return best
+
+
 def head_transmissibility(cols, f_hz):
     import scipy.signal
     f, pxy = scipy.signal.csd(cols["floor_acc_mps2"], cols["head_acc_mps2"], FS, nperseg=4096)
@@ -126,13 +177,8 @@ def main(argv=None):
     def designer(design_rig):
         """(controller, description) designed on ``design_rig``."""
         if args.family == "lqg":
-            from workbench.plugins import controller_factory
-            from workbench.seat.design_context import DesignContext
-
-            context = DesignContext(axis="vertical", human=design_rig.human, seat=design_rig.seat,
-                                    actuator=design_rig.actuator, input_name="EM1", input_level=args.level,
-                                    controller_rate_hz=FS)
-            return controller_factory("lqg")(context), "lqg"
+            w, ctrl, _ = design_lqg(design_rig, args.level, DESIGN_S, budget, force_budget)
+            return ctrl, f"lqg stroke_weight = {w:.3g} at {LQG_RATE_HZ:g} Hz"
         c, lead, _ = design(design_rig, args.level, DESIGN_S, budget, force_budget, args.max_gain)
         return skyhook(c, lead), f"skyhook-like c_sky = {c:.0f} N s/m, lead {lead:g} s"
 

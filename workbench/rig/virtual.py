@@ -65,7 +65,7 @@ __all__ = [
     "load_virtual_rig",
 ]
 
-_MEASURABLE = ("seat_acc", "head_acc", "stroke", "stroke_vel")
+_MEASURABLE = ("floor_acc", "seat_acc", "head_acc", "stroke", "stroke_vel")
 
 
 @dataclass(frozen=True)
@@ -213,6 +213,16 @@ def _loop(model: RunModel, rig, nonlinear, spec: RunSpec, w, fs: float, M: int, 
     if bad:
         raise InputError(f"virtual rig: controller measurement '{bad[0]}' is not available "
                          f"(the rig measures {', '.join(_MEASURABLE)})")
+    # A controller may run slower than the rig records (a 100 Hz law on a 1 kHz rig): it is
+    # stepped every `every` samples and its command held in between, as on a real rig.
+    ts = getattr(ctrl, "sample_time_s", None)
+    every = 1
+    if ctrl is not None and ts is not None:
+        ratio = float(ts) * fs
+        every = int(round(ratio))
+        if every < 1 or abs(ratio - every) > 1e-6 * max(ratio, 1.0):
+            raise InputError(f"virtual rig: controller sample time {float(ts):g} s is not a whole multiple of "
+                             f"the rig's sample time {1.0 / fs:g} s (controller_rate_hz {fs:g})")
     h = 1.0 / (fs * M)
     a = model.a
     nx = a.shape[0]
@@ -233,7 +243,9 @@ def _loop(model: RunModel, rig, nonlinear, spec: RunSpec, w, fs: float, M: int, 
     g_cmd, g_frame, g_cush = g[:, 1], g[:, 2], g[:, 3]
     c, d = model.c, model.d
     i_sig = {s: i for i, s in enumerate(SIGNALS)}
-    meas_rows = [i_sig[m] for m in names]
+    # The floor accelerometer is read directly (the floor is the rig's input, not a model signal).
+    is_floor = np.array([m == "floor_acc" for m in names], dtype=bool)
+    meas_rows = [i_sig[m] if m != "floor_acc" else 0 for m in names]
     meas_noise = (np.column_stack([sensor[m] for m in names]) if sensor is not None and names
                   else np.zeros((w.size, len(names))))
     rec_rows = [i_sig[s] for s in ("seat_acc", "head_acc", "stroke", "delivered_force")]
@@ -264,14 +276,19 @@ def _loop(model: RunModel, rig, nonlinear, spec: RunSpec, w, fs: float, M: int, 
         j0 = k * M
         f_frame, f_cush = forces(x)
         acting_before = ucmd_sub[j0 - 1] if j0 >= 1 else 0.0
-        if meas_rows:
-            inp = np.array([wj[j0], acting_before, f_frame, f_cush, 0.0])
-            meas = c[meas_rows] @ x + d[meas_rows] @ inp + meas_noise[k]
+        if k % every:
+            uk = u[k - 1]  # the command held between the controller's steps
         else:
-            meas = np.zeros(0)
-        uk = float(step(meas))
-        if not math.isfinite(uk):
-            raise InputError(f"virtual rig: controller returned {uk} at sample {k}")
+            if meas_rows:
+                inp = np.array([wj[j0], acting_before, f_frame, f_cush, 0.0])
+                meas = c[meas_rows] @ x + d[meas_rows] @ inp
+                meas[is_floor] = wj[j0]
+                meas += meas_noise[k]
+            else:
+                meas = np.zeros(0)
+            uk = float(step(meas))
+            if not math.isfinite(uk):
+                raise InputError(f"virtual rig: controller returned {uk} at sample {k}")
         u[k] = uk
         ucmd_sub[j0 + delay_sub:j0 + delay_sub + M] = uk
         inp = np.array([wj[j0], ucmd_sub[j0], f_frame, f_cush, 0.0])
