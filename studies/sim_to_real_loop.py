@@ -2,10 +2,12 @@
 
     python studies/sim_to_real_loop.py [--bandwidth-hz 4] [--delay-s 0.015] [--json PATH]
 
-1. Design a controller on the nominal model (ideal actuator).  With the
-   ``lqg`` family registered (controllers branch), ``controller_factory("lqg")``
-   designs it; until then (and by default, ``--family skyhook``) the script
-   designs a skyhook-like law built from :class:`controllers.LinearController`
+1. Design a controller on the nominal model (ideal actuator).  ``--family lqg``
+   designs the registered ``lqg`` through ``controller_factory("lqg")`` at
+   100 Hz (the rig holds its command over 10 samples), picking stroke and force
+   weights by simulation like the skyhook gain, with a margin check on the
+   actuator (+-1.5 ms delay, bandwidth x/ 1.2).  By default (``--family
+   skyhook``) the script designs a skyhook-like law built from :class:`controllers.LinearController`
    (``u = -c (v_seat + lead a_seat)``, the seat's absolute velocity from a leaky
    integral of its acceleration, with a phase lead) whose gain and lead
    minimise the model's SEAT under stroke and force budgets (grid search).
@@ -24,6 +26,14 @@ passive seat's.  How much comes back depends on what limits the design: with
 a force budget instead (``--force-rms-n 40 --max-gain inf``) both designs sit
 on that budget and the redesign gains nothing (see the report of the
 branch).
+
+Why skyhook stays the default: measured (``--family lqg``), the LQG promises
+SEAT 0.024, achieves 0.189 with the lag, and its redesign achieves 0.020
+(102 % back), but the redesign uses 55 mm r.m.s. of stroke on the 20 s run
+(budget 12.3 mm, limit 50 mm): the LQG isolates the seat from the floor's
+slow motion, so its stroke grows with the record's lowest frequencies, and
+10 s design runs do not see it; designed on 20 s runs no weight meets the
+budget.  The script prints a warning when a design exceeds the budget.
 """
 
 from __future__ import annotations
@@ -98,18 +108,35 @@ def design(design_rig, level, duration, stroke_budget_m, force_budget_n, max_gai
 
 
 LQG_RATE_HZ = 100.0  # the controllers' design rate (docs/controllers.md); the rig holds its command 10 samples
-STROKE_WEIGHTS = np.geomspace(0.1, 1000.0, 9)
-ROBUST_DELAY_S = 0.001
+STROKE_WEIGHTS = (0.1, 0.3, 1.0, 3.0)
+FORCE_WEIGHTS = (0.01, 0.1, 1.0)
+ROBUST_DELAY_S = 0.0015
+ROBUST_BANDWIDTH = 1.2
 
 
-def _delay_variants(design_rig):
-    """(rig, effects) pairs of the design rig with its actuator delay ROBUST_DELAY_S longer and shorter."""
+def _actuator_variants(design_rig):
+    """(rig, effects) pairs around the design rig: what the identified actuator may be off by.
+
+    The delay ROBUST_DELAY_S longer; when the design model has a lagging actuator also the delay
+    that much shorter and the bandwidth ROBUST_BANDWIDTH times higher and lower."""
     longer = Effect("actuator-lag", {"delay_s": ROBUST_DELAY_S}, "delay-only")
     act = design_rig.actuator
     if not isinstance(act, DelayedActuator):
         return [(design_rig, (longer,))]
-    shorter = replace(act, delay_s=max(act.delay_s - ROBUST_DELAY_S, 0.0))
-    return [(design_rig, (longer,)), (replace(design_rig, actuator=shorter), ())]
+    others = [replace(act, delay_s=max(act.delay_s - ROBUST_DELAY_S, 0.0)),
+              replace(act, bandwidth_hz=act.bandwidth_hz * ROBUST_BANDWIDTH),
+              replace(act, bandwidth_hz=act.bandwidth_hz / ROBUST_BANDWIDTH)]
+    return [(design_rig, (longer,))] + [(replace(design_rig, actuator=a), ()) for a in others]
+
+
+def _holds(perf, stroke_m) -> bool:
+    """A variant's run is stable: finite, stroke within 1.5 x ``stroke_m``, not growing (second half vs first)."""
+    seat, st, _, cols = perf
+    if not (math.isfinite(seat) and st <= 1.5 * stroke_m):
+        return False
+    x = cols["stroke_m"]
+    half = x.size // 2
+    return float(np.std(x[half:])) <= 2.0 * float(np.std(x[:half]))
 
 
 def design_lqg(design_rig, level, duration, stroke_budget_m, force_budget_n):
@@ -120,7 +147,7 @@ def design_lqg(design_rig, level, duration, stroke_budget_m, force_budget_n):
     floor, so the stroke budget is checked by simulating the design rig instead: the
     weight with the lowest SEAT within the stroke and force budgets.
 
-    Returns (stroke weight, controller, SEAT on the design model)."""
+    Returns ((stroke weight, force weight), controller, SEAT on the design model)."""
     from workbench.plugins import controller_factory
     from workbench.seat.design_context import DesignContext
 
@@ -128,21 +155,19 @@ def design_lqg(design_rig, level, duration, stroke_budget_m, force_budget_n):
                             actuator=design_rig.actuator, input_name="EM1", input_level=level,
                             controller_rate_hz=LQG_RATE_HZ)
     best = None
-    for w in STROKE_WEIGHTS:
+    for w, fw in ((w, fw) for w in STROKE_WEIGHTS for fw in FORCE_WEIGHTS):
         try:
-            ctrl = controller_factory("lqg")(context, stroke_weight=float(w))
+            ctrl = controller_factory("lqg")(context, stroke_weight=float(w), force_weight=float(fw))
         except InputError:  # a weight the design refuses (e.g. an unstable predicted loop)
             continue
         s, st, fr, _ = performance(design_rig, (), ctrl, level, duration)
         if not (st <= stroke_budget_m and fr <= force_budget_n and (best is None or s < best[2])):
             continue
-        # A margin for what the design model gets wrong: the loop must stay stable, within 1.5 x the
-        # stroke budget, with ROBUST_DELAY_S more (and, when the model has a delay, less) delay than
-        # the model (an LQG at the lowest stroke weight has none: an identified delay 1 ms off
-        # destabilises it).
-        robust = [performance(r, e, ctrl, level, duration)[1] for r, e in _delay_variants(design_rig)]
-        if max(robust) <= 1.5 * stroke_budget_m:
-            best = (float(w), ctrl, s)
+        # A margin for what the design model gets wrong: the loop must stay stable, its stroke within
+        # 1.5 x the design's own, on the actuator variants (an LQG at the lowest stroke weight has no
+        # margin: an identified delay 1 ms off destabilises it).
+        if all(_holds(performance(r, e, ctrl, level, duration), st) for r, e in _actuator_variants(design_rig)):
+            best = ((float(w), float(fw)), ctrl, s)
     if best is None:
         raise InputError("no lqg stroke weight meets the stroke budget on the design model")
     return best
@@ -177,8 +202,8 @@ def main(argv=None):
     def designer(design_rig):
         """(controller, description) designed on ``design_rig``."""
         if args.family == "lqg":
-            w, ctrl, _ = design_lqg(design_rig, args.level, DESIGN_S, budget, force_budget)
-            return ctrl, f"lqg stroke_weight = {w:.3g} at {LQG_RATE_HZ:g} Hz"
+            (w, fw), ctrl, _ = design_lqg(design_rig, args.level, DESIGN_S, budget, force_budget)
+            return ctrl, f"lqg stroke_weight = {w:g}, force_weight = {fw:g} at {LQG_RATE_HZ:g} Hz"
         c, lead, _ = design(design_rig, args.level, DESIGN_S, budget, force_budget, args.max_gain)
         return skyhook(c, lead), f"skyhook-like c_sky = {c:.0f} N s/m, lead {lead:g} s"
 
@@ -213,6 +238,11 @@ def main(argv=None):
           f"achieved {achieved1:.3f}")
     print(f"budgets on the rig: stroke r.m.s. <= {1000 * budget:.2f} mm, force r.m.s. <= {force_budget:g} N; "
           f"design 1 uses {1000 * stroke0:.2f} mm, {force0:.1f} N; design 2 uses {1000 * stroke1:.2f} mm, {force1:.1f} N")
+    over = [n for n, st in (("design 1", stroke0), ("design 2", stroke1)) if not st <= budget]
+    if over:
+        # A SEAT bought with stroke the seat does not have is no recovery: say so next to the figure.
+        print(f"WARNING: {' and '.join(over)} exceed the stroke budget on the {args.duration:g} s rig run "
+              f"(the design runs are {DESIGN_S:g} s); the recovered fraction below is not comparable")
     print(f"SEAT degradation {degradation:.3f}; recovered by the redesign {achieved0 - achieved1:.3f} "
           f"= {100 * recovered:.0f} % (target >= 50 %)")
     f = np.array([1.0, 2.0, 4.0, 6.0, 8.0, 12.0])
@@ -230,7 +260,7 @@ def main(argv=None):
            "diagnosis": result.to_json(),
            "design2": {"controller": label1, "promised_seat": promised1, "achieved_seat": achieved1, "stroke_rms_m": stroke1,
                         "force_rms_n": force1},
-           "recovered_fraction": recovered, "head_transmissibility": table, "provenance": provenance()}
+           "recovered_fraction": recovered, "over_stroke_budget": over, "head_transmissibility": table, "provenance": provenance()}
     if args.json:
         atomic_write_text(args.json, json.dumps(out, indent=2) + "\n")
 
