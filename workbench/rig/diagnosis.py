@@ -31,6 +31,7 @@ import numpy as np
 
 from workbench.errors import InputError
 from workbench.rig.candidates import CANDIDATES, RunData, prepare_run
+from workbench.rig.distortion import SimulatedCushion, power_excess
 from workbench.rig.gap import CHANNELS, band_edges_hz
 from workbench.rig.log import RunLog
 
@@ -59,6 +60,11 @@ class DiagnosisSettings:
     """Candidate effects to try."""
     segment_s: float = 4.0
     """Length of the averaged spectral segments, s."""
+    distortion_ratio: float = 2.0
+    """Residual power / noise-only expectation (:mod:`workbench.rig.distortion`) above which the
+    model is wrong even when the coherent gap is at its floor.  A right model gives 0.97-1.00
+    (mean over cells, nine null cases of benchmarks/bench_diagnosis.py); the nonlinear cases
+    the coherent gap misses give 12 and more."""
 
 
 @dataclass
@@ -113,18 +119,24 @@ class Diagnosis:
     """Normalised noise floor N / Y, (R, 3, B)."""
     heldout: bool = True
     """False when a single run made held-out scoring impossible (scored in-sample)."""
+    power_ratio: float = float("nan")
+    """Residual power over its noise-only expectation (largest channel mean over runs and bands)."""
+    route: str = "coherent"
+    """``"coherent"``: candidates scored on the coherent gap; ``"distortion"``: on the residual power."""
 
     def to_json(self) -> dict:
-        """The JSON of issue 11 (plus ``gap_ratio``, ``skipped`` and per-run names)."""
+        """The JSON of issue 11 (plus ``gap_ratio``, ``power_ratio``, ``route``, ``skipped``, per-run names)."""
         return {"verdict": self.verdict, "where": self.where, "effects": [e.to_dict() for e in self.effects],
                 "runs_used": self.runs_used, "runs": self.run_names, "skipped": self.skipped,
-                "gap_ratio": self.gap_ratio, "heldout": self.heldout}
+                "gap_ratio": self.gap_ratio, "power_ratio": self.power_ratio, "route": self.route,
+                "heldout": self.heldout}
 
 
 def _public(params: dict | None) -> dict:
     if params is None:
         return {}
-    return {k: float(v) for k, v in params.items() if isinstance(v, float)}
+    # Numbers, and the name of a law picked by the fit; internal keys (cache handles) stay out.
+    return {k: (v if isinstance(v, str) else float(v)) for k, v in params.items() if isinstance(v, (float, str))}
 
 
 def _where(excess: np.ndarray, names: list[str]) -> dict:
@@ -155,6 +167,69 @@ def _score(cand, data: list[RunData], excess0: np.ndarray) -> tuple[np.ndarray, 
     return out, heldout
 
 
+def _folds(R: int) -> list[tuple[list[int], list[int]]]:
+    """(fit on, score on) pairs: two folds, even and odd runs, every run scored once."""
+    if R == 1:
+        return [([0], [0])]
+    idx = np.arange(R)
+    even, odd = list(idx[idx % 2 == 0]), list(idx[idx % 2 == 1])
+    return [(odd, even), (even, odd)]
+
+
+def _score_power(cand, data: list[RunData], power0: np.ndarray) -> tuple[np.ndarray, dict | None]:
+    """Held-out residual-power excess (R, 3, B) and the parameters to report.
+
+    Cheap candidates: leave one run out (as on the coherent route), parameters fitted on all
+    runs.  The simulated cushion: two folds (fitted on the even runs, scored on the odd and the
+    reverse), every run still scored by a fit that never saw it, at a fifth of the
+    simulations; its parameters are the folds' (geometric mean ratio, the law of the fold with
+    the lower cost)."""
+    R = len(data)
+    out = power0.copy()
+    if isinstance(cand, SimulatedCushion):
+        fits = []
+        for fit_on, score_on in _folds(R):
+            params, cost = cand.fit_with_cost([data[j] for j in fit_on])
+            fits.append((params, cost / len(fit_on)))
+            for i in score_on:
+                out[i] = power_excess(data[i], cand.predict(data[i], params))
+        law = min(fits, key=lambda t: t[1])[0]["law"]
+        ratio = float(np.exp(np.mean([math.log(p["ratio"]) for p, _ in fits])))
+        return out, {"ratio": ratio, "law": law}
+    for i in range(R):
+        others = [d for j, d in enumerate(data) if j != i] if R > 1 else data
+        params = cand.fit(others)
+        if params is not None:
+            out[i] = power_excess(data[i], cand.predict(data[i], params))
+    return out, cand.fit(data)
+
+
+def _distortion_route(data, names, power0, settings, skipped, ratio, power_ratio, coh0, noise):
+    """Candidates scored on the residual power (the coherent gap missed or could not explain it)."""
+    mask = power0 > 1.0  # residual power more than twice the noise-only expectation
+    if not mask.any():
+        mask = np.ones_like(power0, dtype=bool)
+    before_total = float(power0[mask].sum())
+    results = []
+    for name in settings.candidates:
+        cand = SimulatedCushion() if name == "cushion-hardening" else CANDIDATES[name]
+        after, params = _score_power(cand, data, power0)
+        after_total = float(after[mask].sum())
+        shrink = float(min(1.0 - after_total / before_total, 1.0)) if before_total > 0 else 0.0
+        results.append(CandidateResult(name=name, parameters=_public(params), gap_heldout_before=before_total,
+                                       gap_heldout_after=after_total, shrink=shrink,
+                                       score=shrink - settings.penalty * (cand.n_params - 1),
+                                       band_before=power0, band_after=after))
+    results.sort(key=lambda r: -r.score)
+    best = results[0]
+    if best.shrink >= settings.min_shrink and math.isfinite(best.shrink):
+        verdict, where = best.name, _where(power0, names)
+    else:
+        verdict, where = "unexplained", _where(np.where(mask, best.band_after, 0.0), names)
+    return Diagnosis(verdict, where, results, len(data), names, list(skipped or []), ratio, coh0, noise,
+                     len(data) > 1, power_ratio, "distortion")
+
+
 def diagnose(runs: list[RunLog], skipped: list[str] | None = None,
              settings: DiagnosisSettings = DiagnosisSettings()) -> Diagnosis:
     """Diagnose a case (see the module docstring).
@@ -182,9 +257,15 @@ def diagnose(runs: list[RunLog], skipped: list[str] | None = None,
     noise = np.stack([d.spectra.floor_band / d.spectra.power_band for d in data])
     excess0 = np.stack([d.spectra.excess(d.y - d.y0) for d in data])
     ratio = float(np.max(np.mean(coh0 / np.maximum(noise, 1e-300), axis=(0, 2))))
+    power0 = np.stack([power_excess(d, d.y0) for d in data])
+    power_ratio = float(np.max(np.mean(power0 + 1.0, axis=(0, 2))))
+    distorted = power_ratio >= settings.distortion_ratio
     where = _where(excess0, names)
     if ratio < settings.none_ratio:
-        return Diagnosis("none", where, [], len(runs), names, list(skipped or []), ratio, coh0, noise)
+        if distorted:
+            return _distortion_route(data, names, power0, settings, skipped, ratio, power_ratio, coh0, noise)
+        return Diagnosis("none", where, [], len(runs), names, list(skipped or []), ratio, coh0, noise,
+                         power_ratio=power_ratio)
     # The held-out gap is counted where the nominal gap is significant (more than
     # twice the noise floor): elsewhere a cell holds noise only, whose sum over
     # hundreds of cells would swamp a subtle effect.  The cells are chosen from
@@ -209,7 +290,12 @@ def diagnose(runs: list[RunLog], skipped: list[str] | None = None,
     best = results[0]
     if best.shrink >= settings.min_shrink and math.isfinite(best.shrink):
         verdict = best.name
+    elif distorted:
+        # No candidate explains the coherent gap, and the residual holds far more power than noise:
+        # score the candidates on that power, the nonlinear ones by simulation.
+        return _distortion_route(data, names, power0, settings, skipped, ratio, power_ratio, coh0, noise)
     else:
         verdict = "unexplained"
         where = _where(np.where(mask, best.band_after, 0.0), names)
-    return Diagnosis(verdict, where, results, len(runs), names, list(skipped or []), ratio, coh0, noise, heldout)
+    return Diagnosis(verdict, where, results, len(runs), names, list(skipped or []), ratio, coh0, noise, heldout,
+                     power_ratio)
