@@ -8,6 +8,7 @@ from workbench.rig.candidates import prepare_run
 from workbench.rig.diagnosis import DiagnosisSettings, diagnose
 from workbench.rig.distortion import noise_expectation, power_excess
 from workbench.rig.effects import Effect
+from workbench.rig.report import gap_figures
 
 
 @pytest.fixture(scope="module")
@@ -43,3 +44,6 @@ def test_cushion_hardening_compression_law_is_named_with_its_ratio():
     # with two folds of two or three runs the fitted ratio scatters more.
     assert p["ratio"] == pytest.approx(8.0, rel=0.25)
     assert result.effects[0].shrink > 0.7
+    # The report's spectra are on the scale the candidates were scored on.
+    fig = gap_figures(result)[0]
+    assert fig.axes[0].get_ylabel() == "residual power / noise"

@@ -57,7 +57,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         best = f"; {doc['effects'][0]['name']} removes {100 * doc['effects'][0]['shrink']:.0f} % of the held-out gap" \
             if doc["effects"] else ""
-        print(f"verdict: {doc['verdict']} (gap {result.gap_ratio:.2f} x noise floor, in {doc['where']['channel']} "
+        print(f"verdict: {doc['verdict']} (gap {result.gap_ratio:.2f} x noise floor, residual power "
+              f"{result.power_ratio:.3g} x noise, in {doc['where']['channel']} "
               f"{doc['where']['band_hz'][0]:.3g}-{doc['where']['band_hz'][1]:.3g} Hz; "
               f"{doc['runs_used']} runs used, {len(skipped)} skipped{best})")
     return 0

@@ -42,7 +42,10 @@ def gap_figures(diagnosis) -> list:
         fig = matplotlib.figure.Figure(figsize=(9, 2.8))
         axes = fig.subplots(1, 3, sharey=True)
         for c, ax in enumerate(axes):
-            ratio0 = diagnosis.nominal_gap[i, c] / np.maximum(diagnosis.noise_floor[i, c], 1e-300)
+            if getattr(diagnosis, "route", "coherent") == "distortion" and best is not None:
+                ratio0 = best.band_before[i, c] + 1.0  # residual power / noise-only expectation
+            else:
+                ratio0 = diagnosis.nominal_gap[i, c] / np.maximum(diagnosis.noise_floor[i, c], 1e-300)
             ax.semilogy(BAND_CENTRES_HZ, np.maximum(ratio0, 1e-3), "o-", label="nominal")
             if best is not None and best.band_after is not None:
                 after = best.band_after[i, c] + 1.0
@@ -51,7 +54,8 @@ def gap_figures(diagnosis) -> list:
             ax.set_xscale("log")
             ax.set_title(f"{name}: {CHANNELS[c]}", fontsize=9)
             ax.set_xlabel("band centre, Hz")
-        axes[0].set_ylabel("gap / noise floor")
+        axes[0].set_ylabel("residual power / noise" if getattr(diagnosis, "route", "coherent") == "distortion"
+                           else "gap / noise floor")
         axes[0].legend(fontsize=7)
         fig.tight_layout()
         figs.append(fig)
@@ -102,7 +106,9 @@ def html_report(diagnosis, case_dir: str, provenance: dict) -> str:
              f"<p><b>Verdict:</b> {esc(doc['verdict'])}. Gap {diagnosis.gap_ratio:.2f} x the noise floor; "
              f"it concentrates in {esc(doc['where']['channel'])}, {doc['where']['band_hz'][0]:.3g}-"
              f"{doc['where']['band_hz'][1]:.3g} Hz, runs {esc(', '.join(doc['where']['runs']) or '-')}.</p>",
-             f"<p>Runs used: {doc['runs_used']} ({esc(', '.join(doc['runs']))}).</p>"]
+             f"<p>Runs used: {doc['runs_used']} ({esc(', '.join(doc['runs']))}).</p>",
+             f"<p>Residual power {diagnosis.power_ratio:.3g} x what sensor noise alone would leave; candidates "
+             f"scored on {'the residual power (distortion route)' if diagnosis.route == 'distortion' else 'the coherent gap'}.</p>"]
     if doc["skipped"]:
         parts.append("<p><b>Skipped runs:</b></p><ul>" + "".join(f"<li>{esc(s)}</li>" for s in doc["skipped"])
                      + "</ul>")
