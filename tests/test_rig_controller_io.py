@@ -41,3 +41,27 @@ def test_slower_controller_is_stepped_every_n_samples_and_held():
 def test_sample_time_not_a_multiple_of_the_rig_is_refused():
     with pytest.raises(InputError, match="whole multiple"):
         simulate_run(_rig(), (), RunSpec("a", "EM1", 0.5, _floor_gain(30.0, 1.5 / FS), "floor"), 1.0)
+
+
+@pytest.mark.parametrize("name", ["skyhook", "lqg"])
+def test_cli_records_active_runs_with_a_registered_controller(tmp_path, name):
+    """`workbench rig simulate` resolves a registered controller by name (lqg reads floor_acc)."""
+    import json
+
+    from workbench.cli.main import main
+    from workbench.rig.log import read_case
+
+    config = tmp_path / "v.toml"
+    config.write_text('[rig]\nhuman = "default"\n[seat]\nms = 20.0\nks = 6662.0\ncs = 424.1\n'
+                      '[virtual]\nduration_s = 2.0\nseed = 2\n'
+                      '[[virtual.run]]\nname = "p"\nlevel = 0.5\n'
+                      f'[[virtual.run]]\nname = "a"\nlevel = 0.5\ncontroller = "{name}"\n')
+    case_dir = tmp_path / "case"
+    assert main(["rig", "simulate", str(config), "--out", str(case_dir)]) == 0
+    assert json.loads((case_dir / "a.json").read_text())["controller"] == {"name": name}
+    runs, skipped = read_case(case_dir)
+    active = {r.name: r for r in runs}["a"]
+    assert not skipped and np.all(np.isfinite(active.force_cmd_n))
+    # A working controller on a stable loop: it acts (tens of N) and the seat stays within its stroke.
+    assert 1.0 < float(np.std(active.force_cmd_n)) < 1000.0
+    assert float(np.max(np.abs(active.stroke_m))) < 0.05
