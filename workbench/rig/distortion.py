@@ -40,6 +40,7 @@ __all__ = [
     "NOISE_BAND_LO_HZ",
     "noise_expectation",
     "residual_power",
+    "power_excess",
     "SimulatedCushion",
 ]
 
