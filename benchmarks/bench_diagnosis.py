@@ -169,7 +169,8 @@ def main(argv=None):
         label = eff.name if eff else "none"
         row = {"case": i, "label": label, "law": eff.law if eff else "", "alternative": is_alternative(eff),
                "parameters": eff.parameters if eff else {}, "verdict": result.verdict,
-               "gap_ratio": result.gap_ratio, "where": result.where}
+               "gap_ratio": result.gap_ratio, "power_ratio": result.power_ratio, "route": result.route,
+               "where": result.where}
         if result.effects:
             row["fitted"] = result.effects[0].parameters
             row["shrink"] = result.effects[0].shrink
