@@ -74,6 +74,16 @@ def _unstable_modes(a, discrete: bool):
     return lam[bad]
 
 
+def _uncontrollable_unstable_mode(a, b, discrete: bool):
+    """The first mode not strictly stable with ``rank [A - lambda I, B] < n`` (PBH), or None."""
+    n = a.shape[0]
+    for lam in _unstable_modes(a, discrete):
+        sv = np.linalg.svd(np.hstack([a - lam * np.eye(n), b]), compute_uv=False)
+        if sv[-1] <= 1e-10 * sv[0]:
+            return lam
+    return None
+
+
 def check_stabilisable(a, b, discrete: bool, owner: str = "LQR") -> None:
     """PBH test: ``rank [A - lambda I, B] = n`` for every mode not strictly stable.
 
@@ -82,30 +92,27 @@ def check_stabilisable(a, b, discrete: bool, owner: str = "LQR") -> None:
     InputError
         Naming the first uncontrollable unstable mode.
     """
-    n = a.shape[0]
-    for lam in _unstable_modes(a, discrete):
-        m = np.hstack([a - lam * np.eye(n), b])
-        sv = np.linalg.svd(m, compute_uv=False)
-        if sv[-1] <= 1e-10 * sv[0]:
-            raise InputError(f"{owner}: the plant is not stabilisable: the mode at {lam:.4g} is unstable "
-                             f"and the force cannot move it")
+    lam = _uncontrollable_unstable_mode(a, b, discrete)
+    if lam is not None:
+        raise InputError(f"{owner}: the plant is not stabilisable: the mode at {lam:.4g} is unstable "
+                         f"and the force cannot move it")
 
 
 def check_detectable(a, c, discrete: bool, owner: str = "LQR", what: str = "the cost") -> None:
     """PBH test: ``rank [A - lambda I; C] = n`` for every mode not strictly stable.
+
+    Detectability of ``(A, C)`` is stabilisability of the dual ``(A^T, C^T)``:
+    the transpose has the same eigenvalues and the same rank at each.
 
     Raises
     ------
     InputError
         Naming the first unobservable unstable mode.
     """
-    n = a.shape[0]
-    for lam in _unstable_modes(a, discrete):
-        m = np.vstack([a - lam * np.eye(n), c])
-        sv = np.linalg.svd(m, compute_uv=False)
-        if sv[-1] <= 1e-10 * sv[0]:
-            raise InputError(f"{owner}: the plant is not detectable from {what}: the mode at {lam:.4g} "
-                             f"is unstable and invisible")
+    lam = _uncontrollable_unstable_mode(a.T, c.T, discrete)
+    if lam is not None:
+        raise InputError(f"{owner}: the plant is not detectable from {what}: the mode at {lam:.4g} "
+                         f"is unstable and invisible")
 
 
 def lqr_gain(a, b, q, n, r, *, discrete: bool, owner: str = "LQR") -> tuple[np.ndarray, np.ndarray]:
