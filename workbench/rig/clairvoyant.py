@@ -1,0 +1,264 @@
+"""The clairvoyant semi-active seat: the damper commands that knew the whole floor record in advance.
+
+How low can a semi-active seat's head aw go on a truth?  No causal controller
+can beat one that knows the floor's future, so the best open-loop command
+sequence for one record is the yardstick a semi-active controller is measured
+against (what is left between a controller and it is prediction and
+estimation; what is left between it and an active seat is the damper's
+passivity and the truth's friction).
+
+Formulation.  Single shooting on the truth simulator's own recurrence
+(:func:`workbench.rig.truth.run_truth`): its sub-steps, the floor's triangle
+hold, the friction, end-stop and damper forces held over each sub-step at its
+start's state, the damper's coefficient following the command with the exact
+first-order lag.  The commands are held over a controller period and boxed
+in ``[c_min, c_max]``.  The cost is the mean square of the head acceleration
+through the causal IIR frequency weighting (:func:`workbench.iso.weighting.weighting_ss`),
+the study's head aw squared up to the FFT-against-IIR weighting difference.  The
+recurrence is written in CasADi, so the cost's gradient with respect to every
+command is one reverse sweep; L-BFGS-B (scipy) minimises it on the box.  The
+problem is nonconvex (the force is bilinear in the coefficient and the
+velocity, the friction is a tanh): the answer is a local optimum, from each of
+the given starts; when they all end at the same cost it is likely the global
+one, and it is always a point a clairvoyant controller reaches.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from workbench.errors import InputError
+from workbench.iso.weighting import weighting_ss
+from workbench.rig.effects import REFERENCE_DEFLECTION_M
+from workbench.rig.model import INPUT_COLUMN, SIGNAL_ROW
+from workbench.seat.semi_active import YIELD_SMOOTHING_MPS
+from workbench.simulation.interface import COMMAND_DAMPER
+
+__all__ = ["ClairvoyantResult", "ReplayDamper", "clairvoyant_commands", "truth_sweep"]
+
+#: Nonlinear effects the recurrence models (the frame forces of :meth:`workbench.rig.effects.Effect.frame_force_n`).
+MODELLED_EFFECTS = ("suspension-friction", "end-stop")
+
+
+@dataclass(frozen=True)
+class ClairvoyantResult:
+    """What :func:`clairvoyant_commands` found."""
+
+    commands_ns_per_m: np.ndarray
+    """The best commands, one per controller period, N*s/m."""
+    rate_hz: float
+    """Their rate, Hz."""
+    weighted_head_rms_mps2: float
+    """The recurrence's r.m.s. of the IIR-weighted head acceleration at the best commands, m/s^2."""
+    starts: tuple
+    """Per start: ``(label, r.m.s. at the start, r.m.s. at its optimum, iterations, L-BFGS-B's message)``."""
+    seconds: float
+    """Wall time of the optimisations, s."""
+
+
+class ReplayDamper:
+    """A semi-active 'controller' that plays a fixed list of coefficient commands (one per period).
+
+    Parameters
+    ----------
+    commands_ns_per_m : array_like
+        The commands; the last one is held past the end.
+    sample_time_s : float
+        The period they are held over, s.
+    """
+
+    command = COMMAND_DAMPER
+    measurement_names = ()
+    name = "clairvoyant"
+
+    def __init__(self, commands_ns_per_m, sample_time_s: float):
+        self.commands = np.asarray(commands_ns_per_m, dtype=float)
+        self.sample_time_s = float(sample_time_s)
+        self._k = 0
+
+    def reset(self) -> None:
+        """Back to the first command."""
+        self._k = 0
+
+    def step(self, measurement) -> float:
+        """The next command (the measurement is not read)."""
+        k = min(self._k, self.commands.size - 1)
+        self._k += 1
+        return float(self.commands[k])
+
+
+def _substep_maps(model, fs: float, substeps: int):
+    """The truth simulator's sub-step map: ``x+ = phi x + g0 w_j + g1 w_{j+1} + gf f`` (``f`` held)."""
+    a, b = model.a, model.b
+    nx, nin = a.shape[0], b.shape[1]
+    h = 1.0 / (fs * substeps)
+    block = np.zeros((nx + nin + 1, nx + nin + 1))
+    block[:nx, :nx] = a
+    block[:nx, nx:nx + nin] = b
+    block[nx + INPUT_COLUMN["floor_acc"], nx + nin] = 1.0 / h
+    ex = scipy.linalg.expm(block * h)
+    phi, g, g_slope = ex[:nx, :nx], ex[:nx, nx:nx + nin], ex[:nx, nx + nin]
+    return phi, g[:, INPUT_COLUMN["floor_acc"]] - g_slope, g_slope, g[:, INPUT_COLUMN["frame_force"]]
+
+
+def _frame_force(effects, damper, s, v, c):
+    """Friction, end-stop and the damper's force beyond ``c_min`` (CasADi expressions of stroke, velocity, coefficient)."""
+    f = damper.c_min_ns_per_m * v - c * v
+    if damper.model == "bingham" and damper.yield_force_n > 0:
+        span = damper.c_max_ns_per_m - damper.c_min_ns_per_m
+        share = (c - damper.c_min_ns_per_m) / span if span > 0 else 1.0
+        f = f - damper.yield_force_n * share * ca.tanh(v / YIELD_SMOOTHING_MPS)
+    for e in effects:
+        p = e.parameters
+        if e.name == "suspension-friction":
+            x = v / p["smoothing_mps"]
+            shape = {"tanh": ca.tanh(x), "arctan": 2.0 / math.pi * ca.atan(x)}.get(e.law, ca.fmin(ca.fmax(x, -1), 1))
+            f = f - p["force_n"] * shape
+        else:
+            L = p["travel_m"]
+            pen = ca.fmax(s - L, 0) + ca.fmin(s + L, 0)
+            force = p["stiffness_n_per_m"] * pen
+            if p["exponent"] != 1.0:   # (a power of 0 would make the gradient at contact NaN)
+                force = force * (ca.fmax(ca.fabs(pen), 1e-12) / REFERENCE_DEFLECTION_M) ** (p["exponent"] - 1.0)
+            f = f - force
+    return f
+
+
+def truth_sweep(model, nonlinear, damper, floor_acc_mps2, fs: float, rate_hz: float, substeps: int = 4,
+                weighting: str = "Wk") -> ca.Function:
+    """The truth's record as a CasADi function of the command shares.
+
+    Parameters
+    ----------
+    model : workbench.rig.model.RunModel
+        The truth's linear part with the damper at ``c_min`` (:func:`workbench.rig.truth.truth_model`
+        of a rig with ``semi_active``).
+    nonlinear : sequence of Effect
+        The truth's nonlinear effects (suspension friction and end-stops only).
+    damper : SemiActiveDamper
+    floor_acc_mps2 : ndarray, shape (K,)
+        Floor acceleration at the samples, m/s^2.
+    fs : float
+        Sample rate, Hz.
+    rate_hz : float
+        Command rate, Hz (``fs`` a whole multiple of it).
+    substeps : int
+        Sub-steps per sample (the truth simulator's).
+    weighting : str
+        Frequency weighting of the head acceleration.
+
+    Returns
+    -------
+    casadi.Function
+        ``z`` (one share in [0, 1] of ``c_max - c_min`` per period) ->
+        ``(mean square of the weighted head acceleration, head acceleration per sample)``.
+
+    Raises
+    ------
+    InputError
+        An effect the recurrence does not model, a rate that does not divide ``fs``, a record
+        shorter than two samples.
+    """
+    bad = [e.name for e in nonlinear if e.name not in MODELLED_EFFECTS]
+    if bad:
+        raise InputError(f"clairvoyant seat: effect '{bad[0]}' is not modelled (only {', '.join(MODELLED_EFFECTS)})")
+    every = fs / rate_hz
+    if abs(every - round(every)) > 1e-9 * every or round(every) < 1:
+        raise InputError(f"clairvoyant seat: the command rate {rate_hz:g} Hz does not divide the sample rate {fs:g} Hz")
+    every = int(round(every))
+    w = np.asarray(floor_acc_mps2, dtype=float)
+    K = w.size
+    if K < 2:
+        raise InputError("clairvoyant seat: the floor record needs at least two samples")
+    if np.any(model.d[SIGNAL_ROW["head_acc"]] != 0.0):
+        raise InputError("clairvoyant seat: the head acceleration has a feedthrough in the truth model")
+    M = max(1, int(substeps))
+    phi, g0, g1, gf = _substep_maps(model, fs, M)
+    nx = phi.shape[0]
+    c_head, c_s, c_v = (model.c[SIGNAL_ROW[n]] for n in ("head_acc", "stroke", "stroke_vel"))
+    wf = weighting_ss(weighting, fs_hz=fs)
+    aw, bw, cw, dw = (np.asarray(m, dtype=float) for m in (wf.A, wf.B, wf.C, wf.D))
+    nq = aw.shape[0]
+    decay = np.exp(-np.arange(M + 1) / (fs * M * damper.time_constant_s))
+    c_lo, c_hi = damper.c_min_ns_per_m, damper.c_max_ns_per_m
+    # One sample: [state, weighting filter, delivered coefficient] -> the same after it, its cost and head.
+    x, q, c, cmd = ca.SX.sym("x", nx), ca.SX.sym("q", nq), ca.SX.sym("c"), ca.SX.sym("cmd")
+    wj = ca.SX.sym("w", M + 1)
+    head = ca.dot(c_head, x)
+    y = ca.mtimes(cw, q) + dw[0, 0] * head
+    xs = x
+    for i in range(M):
+        ci = cmd + (c - cmd) * decay[i]
+        xs = ca.mtimes(phi, xs) + g0 * wj[i] + g1 * wj[i + 1] + gf * _frame_force(nonlinear, damper, ca.dot(c_s, xs),
+                                                                                  ca.dot(c_v, xs), ci)
+    sample = ca.Function("sample", [ca.vertcat(x, q, c), ca.vertcat(cmd, wj)],
+                         [ca.vertcat(xs, ca.mtimes(aw, q) + bw[:, 0] * head, cmd + (c - cmd) * decay[M]),
+                          ca.vertcat(ca.sumsqr(y), head)])
+    wsub = np.interp(np.arange(K * M + 1) / M, np.arange(K), w)
+    wcols = np.stack([wsub[k * M:k * M + M + 1] for k in range(K)], axis=1)
+    periods = -(-K // every)
+    z = ca.MX.sym("z", periods)
+    held = ca.reshape(ca.repmat(ca.transpose(c_lo + (c_hi - c_lo) * z), every, 1), 1, every * periods)[:, :K]
+    start = np.concatenate([np.zeros(nx + nq), [c_lo]])   # at rest, the damper at its fail-safe c_min
+    _, out = sample.mapaccum("sweep", K, [0], [0])(start, ca.vertcat(held, ca.DM(wcols)))
+    return ca.Function("truth_sweep", [z], [ca.sum2(out[0, :]) / K, ca.transpose(out[1, :])])
+
+
+def clairvoyant_commands(model, nonlinear, damper, floor_acc_mps2, fs: float, rate_hz: float, starts,
+                         substeps: int = 4, max_iter: int = 500, weighting: str = "Wk") -> ClairvoyantResult:
+    """The damper commands that minimise the weighted head acceleration over a known record.
+
+    Parameters
+    ----------
+    model, nonlinear, damper, floor_acc_mps2, fs, rate_hz, substeps, weighting
+        As for :func:`truth_sweep`.
+    starts : sequence of (str, array_like)
+        Where L-BFGS-B starts: a label and commands per period in N*s/m (a shorter list is
+        continued with its last value, so ``[cs]`` is a constant coefficient).
+    max_iter : int
+        L-BFGS-B iterations per start.
+
+    Returns
+    -------
+    ClairvoyantResult
+        The best start's commands.
+    """
+    if not starts:
+        raise InputError("clairvoyant seat: no start given")
+    sweep = truth_sweep(model, nonlinear, damper, floor_acc_mps2, fs, rate_hz, substeps, weighting)
+    periods = sweep.size1_in(0)
+    z = ca.MX.sym("z", periods)
+    cost = sweep(z)[0]
+    fg = ca.Function("cost_and_gradient", [z], [cost, ca.gradient(cost, z)])
+    c_lo, c_hi = damper.c_min_ns_per_m, damper.c_max_ns_per_m
+    span = c_hi - c_lo if c_hi > c_lo else 1.0
+
+    def fun(zv):
+        f, g = fg(zv)
+        return float(f), np.asarray(g).ravel()
+
+    best, log = None, []
+    t0 = time.perf_counter()
+    for label, commands in starts:
+        cmd = np.asarray(commands, dtype=float).ravel()
+        if cmd.size == 0 or not np.all(np.isfinite(cmd)):
+            raise InputError(f"clairvoyant seat: start '{label}' has no finite commands")
+        cmd = np.concatenate([cmd, np.full(max(periods - cmd.size, 0), cmd[-1])])[:periods]
+        z0 = np.clip((cmd - c_lo) / span, 0.0, 1.0)
+        f0 = fun(z0)[0]
+        res = scipy.optimize.minimize(fun, z0, jac=True, method="L-BFGS-B", bounds=[(0.0, 1.0)] * periods,
+                                      options={"maxiter": int(max_iter), "maxcor": 30})
+        log.append((label, math.sqrt(f0), math.sqrt(res.fun), int(res.nit), str(res.message)))
+        if best is None or res.fun < best.fun:
+            best = res
+    return ClairvoyantResult(commands_ns_per_m=c_lo + span * np.clip(best.x, 0.0, 1.0) if c_hi > c_lo
+                             else np.full(periods, c_lo), rate_hz=float(rate_hz),
+                             weighted_head_rms_mps2=math.sqrt(best.fun), starts=tuple(log),
+                             seconds=time.perf_counter() - t0)
