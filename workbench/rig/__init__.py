@@ -24,6 +24,8 @@ from workbench.rig.gap import RunSpectra
 from workbench.rig.diagnosis import Diagnosis
 from workbench.rig.diagnosis import DiagnosisSettings
 from workbench.rig.diagnosis import diagnose
+from workbench.rig.clairvoyant import ClairvoyantResult
+from workbench.rig.clairvoyant import clairvoyant_commands
 
 __all__ = [
     "RigDescription",
@@ -48,4 +50,6 @@ __all__ = [
     "Diagnosis",
     "DiagnosisSettings",
     "diagnose",
+    "ClairvoyantResult",
+    "clairvoyant_commands",
 ]

@@ -31,13 +31,13 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-import scipy.linalg
 import scipy.optimize
 
 from workbench.errors import InputError
 from workbench.iso.weighting import weighting_ss
 from workbench.rig.effects import REFERENCE_DEFLECTION_M
-from workbench.rig.model import INPUT_COLUMN, SIGNAL_ROW
+from workbench.rig.model import SIGNAL_ROW
+from workbench.rig.truth import substep_map
 from workbench.seat.semi_active import YIELD_SMOOTHING_MPS
 from workbench.simulation.interface import COMMAND_DAMPER
 
@@ -92,20 +92,6 @@ class ReplayDamper:
         k = min(self._k, self.commands.size - 1)
         self._k += 1
         return float(self.commands[k])
-
-
-def _substep_maps(model, fs: float, substeps: int):
-    """The truth simulator's sub-step map: ``x+ = phi x + g0 w_j + g1 w_{j+1} + gf f`` (``f`` held)."""
-    a, b = model.a, model.b
-    nx, nin = a.shape[0], b.shape[1]
-    h = 1.0 / (fs * substeps)
-    block = np.zeros((nx + nin + 1, nx + nin + 1))
-    block[:nx, :nx] = a
-    block[:nx, nx:nx + nin] = b
-    block[nx + INPUT_COLUMN["floor_acc"], nx + nin] = 1.0 / h
-    ex = scipy.linalg.expm(block * h)
-    phi, g, g_slope = ex[:nx, :nx], ex[:nx, nx:nx + nin], ex[:nx, nx + nin]
-    return phi, g[:, INPUT_COLUMN["floor_acc"]] - g_slope, g_slope, g[:, INPUT_COLUMN["frame_force"]]
 
 
 def _frame_force(effects, damper, s, v, c):
@@ -180,7 +166,8 @@ def truth_sweep(model, nonlinear, damper, floor_acc_mps2, fs: float, rate_hz: fl
     if np.any(model.d[SIGNAL_ROW["head_acc"]] != 0.0):
         raise InputError("clairvoyant seat: the head acceleration has a feedthrough in the truth model")
     M = max(1, int(substeps))
-    phi, g0, g1, gf = _substep_maps(model, fs, M)
+    phi, g_in, g1 = substep_map(model, fs, M)
+    g0, gf = g_in["floor_acc"] - g1, g_in["frame_force"]
     nx = phi.shape[0]
     c_head, c_s, c_v = (model.c[SIGNAL_ROW[n]] for n in ("head_acc", "stroke", "stroke_vel"))
     wf = weighting_ss(weighting, fs_hz=fs)

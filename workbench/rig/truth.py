@@ -48,6 +48,7 @@ __all__ = [
     "TruthRun",
     "occupant_for_run",
     "run_truth",
+    "substep_map",
     "truth_model",
 ]
 
@@ -210,6 +211,40 @@ def _controller_every(ctrl, fs: float) -> int:
     return every
 
 
+def substep_map(model: RunModel, fs: float, substeps: int):
+    """The truth simulator's exact sub-step of the linear part: floor triangle hold, other inputs held.
+
+    Over ``h = 1 / (fs substeps)``: ``x+ = phi x + g_in[name] u_name + g_slope (w_{j+1} - w_j)``
+    for the floor ``w`` rising linearly across the sub-step and every other input held.
+
+    Parameters
+    ----------
+    model : RunModel
+    fs : float
+        Sample rate, Hz.
+    substeps : int
+        Sub-steps per sample.
+
+    Returns
+    -------
+    phi : ndarray
+    g_in : dict of str to ndarray
+        Zero-order-hold column of each input (:data:`workbench.rig.model.INPUT_COLUMN`).
+    g_slope : ndarray
+        Response to the floor's in-step rise.
+    """
+    h = 1.0 / (fs * max(1, int(substeps)))
+    a, cols = model.a, model.b
+    nx, nin = a.shape[0], cols.shape[1]
+    block = np.zeros((nx + nin + 1, nx + nin + 1))
+    block[:nx, :nx] = a
+    block[:nx, nx:nx + nin] = cols
+    block[nx + INPUT_COLUMN["floor_acc"], nx + nin] = 1.0 / h   # floor slope state (w[j+1]-w[j]) scaled
+    ex = scipy.linalg.expm(block * h)
+    g = ex[:nx, nx:nx + nin]
+    return ex[:nx, :nx], {name: g[:, i] for name, i in INPUT_COLUMN.items()}, ex[:nx, nx + nin]
+
+
 def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs: float, substeps: int = 4,
               offsets: dict | None = None, force_limit_n: float = math.inf, semi_active=None) -> TruthRun:
     """Run a controller on a truth, one sample at a time.
@@ -274,20 +309,9 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
     damped = semi_active is not None and ctrl is not None
     M = max(1, int(substeps)) if (nonlinear or damped) else 1
     h = 1.0 / (fs * M)
-    a = model.a
-    nx = a.shape[0]
-    # Sub-step map: floor triangle hold (value + slope), command and extras held.
-    cols = model.b
-    nin = cols.shape[1]
-    block = np.zeros((nx + nin + 1, nx + nin + 1))
-    block[:nx, :nx] = a
-    block[:nx, nx:nx + nin] = cols
-    block[nx + INPUT_COLUMN["floor_acc"], nx + nin] = 1.0 / h   # floor slope state (w[j+1]-w[j]) scaled
-    ex = scipy.linalg.expm(block * h)
-    phi = ex[:nx, :nx]
-    g = ex[:nx, nx:nx + nin]                 # ZOH of each input over h
-    g_slope = ex[:nx, nx + nin]              # response to the floor's in-step rise
-    g_in = {name: g[:, i] for name, i in INPUT_COLUMN.items()}
+    nx = model.a.shape[0]
+    nin = model.b.shape[1]
+    phi, g_in, g_slope = substep_map(model, fs, M)
     # One product per sub-step: x <- step_map @ z, z = [x, step_inputs] (the floor as its
     # value now and next, for the triangle hold; the backrest force is a state feedback, not an input).
     step_inputs = ("floor_now", "floor_next", "force_cmd", "frame_force", "cushion_force")
