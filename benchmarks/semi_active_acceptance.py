@@ -13,7 +13,10 @@ the inputs, truths and controllers narrowed and the duration changed as asked;
 ``--option`` adds a design option to one controller, for tuning), and takes
 the figures from :func:`workbench.report.metrics.case_metrics` and the
 channels the per-case CSV holds.  ``--report`` reads a finished study report
-instead (its ``metrics.json`` and the per-case CSVs).
+instead (its ``metrics.json`` and the per-case CSVs).  A record's seed depends
+on its input's place in the study, so ``--inputs EM3`` alone runs EM3 on
+another record than the full study's (the figures differ by record, not by
+controller: compare runs with the same ``--inputs``).
 
 Table: SEAT, head aw (Wk, m/s^2), stroke r.m.s. (m) and actuator power (mean,
 W) per controller x input x truth.  Checks, per input on the target truth
