@@ -41,11 +41,18 @@ def _floor(seconds, scale=1.0, seed=3):
     return scale * np.asarray(iso7096_excitation("EM1", duration_s=seconds, fs_hz=FS, seed=seed).acc_mps2)
 
 
-@pytest.mark.parametrize("law", [("viscous", 0.0), ("bingham", 60.0)])
-def test_the_recurrence_is_the_truth_simulator(law):
+# The recurrence writes each effect's and the damper's law again in CasADi (numpy ufuncs on CasADi
+# symbols are deprecated by CasADi): every law it writes is checked against run_truth here.
+@pytest.mark.parametrize("law, effects", [
+    (("viscous", 0.0), ("suspension-friction:force_n=40", "end-stop:travel_m=0.01")),
+    (("bingham", 60.0), ("suspension-friction:force_n=40", "end-stop:travel_m=0.01")),
+    (("viscous", 0.0), ("suspension-friction:law=arctan,force_n=40", "end-stop:travel_m=0.01,exponent=2")),
+    (("viscous", 0.0), ("suspension-friction:law=sat,force_n=40", "end-stop:travel_m=0.01,exponent=1.5")),
+])
+def test_the_recurrence_is_the_truth_simulator(law, effects):
     # Random commands over 1 s of EM1 scaled so the 10 mm stops are struck: the head acceleration
     # of the CasADi sweep and of run_truth, the same arithmetic in another order, agree to 1e-9.
-    damper, rig, model, nonlinear = _setup(*law)
+    damper, rig, model, nonlinear = _setup(*law, effects=effects)
     w = _floor(1.0, 3.0)
     rng = np.random.default_rng(7)
     periods = -(-w.size // int(FS / RATE))

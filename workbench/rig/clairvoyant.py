@@ -189,7 +189,7 @@ def truth_sweep(model, nonlinear, damper, floor_acc_mps2, fs: float, rate_hz: fl
                          [ca.vertcat(xs, ca.mtimes(aw, q) + bw[:, 0] * head, cmd + (c - cmd) * decay[M]),
                           ca.vertcat(ca.sumsqr(y), head)])
     wsub = np.interp(np.arange(K * M + 1) / M, np.arange(K), w)
-    wcols = np.stack([wsub[k * M:k * M + M + 1] for k in range(K)], axis=1)
+    wcols = wsub[np.arange(M + 1)[:, None] + M * np.arange(K)[None, :]]    # (M + 1) x K: each sample's floor
     periods = -(-K // every)
     z = ca.MX.sym("z", periods)
     held = ca.reshape(ca.repmat(ca.transpose(c_lo + (c_hi - c_lo) * z), every, 1), 1, every * periods)[:, :K]
@@ -245,7 +245,6 @@ def clairvoyant_commands(model, nonlinear, damper, floor_acc_mps2, fs: float, ra
         log.append((label, math.sqrt(f0), math.sqrt(res.fun), int(res.nit), str(res.message)))
         if best is None or res.fun < best.fun:
             best = res
-    return ClairvoyantResult(commands_ns_per_m=c_lo + span * np.clip(best.x, 0.0, 1.0) if c_hi > c_lo
-                             else np.full(periods, c_lo), rate_hz=float(rate_hz),
+    return ClairvoyantResult(commands_ns_per_m=c_lo + (c_hi - c_lo) * np.clip(best.x, 0.0, 1.0), rate_hz=float(rate_hz),
                              weighted_head_rms_mps2=math.sqrt(best.fun), starts=tuple(log),
                              seconds=time.perf_counter() - t0)
