@@ -25,15 +25,13 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-import numpy as np
-
 from workbench.iso.evaluation import evaluate_acceleration
 from workbench.rig.clairvoyant import ReplayDamper, clairvoyant_commands
-from workbench.rig.truth import run_truth, truth_model
+from workbench.rig.truth import run_truth
 from workbench.simulation.settings import controller_grid
 from workbench.study.runner import run_study
 from workbench.study.schema import load_study
-from workbench.study.truths import SUBSTEPS, _rig
+from workbench.study.truths import SUBSTEPS, truth_parts
 
 
 def main(argv=None) -> int:
@@ -73,9 +71,7 @@ def main(argv=None) -> int:
         starts = [(n, [setup.seat.cs]) if n == "passive" else
                   (n, cases[n].result.channels["damper_coefficient"][every - 1::every])
                   for n in (s.strip() for s in args.starts.split(",")) if n]
-        rig = _rig(setup, occupant, truth.name, damper)
-        model = truth_model(rig, truth.effects, float(np.sqrt(np.mean(w ** 2))))
-        nonlinear = [e for e in truth.effects if e.is_nonlinear]
+        rig, model, nonlinear = truth_parts(setup, occupant, truth, w, damper)
         found = clairvoyant_commands(model, nonlinear, damper, w, fs, args.rate, starts, SUBSTEPS, args.max_iter,
                                      weighting)
         replay = run_truth(model, rig, nonlinear, ReplayDamper(found.commands_ns_per_m, 1.0 / args.rate), w, fs,

@@ -71,6 +71,7 @@ __all__ = [
     "endstop_travel_m",
     "parse_truths",
     "simulate_on_truth",
+    "truth_parts",
 ]
 
 #: The keys of a truth's ``sensors`` table (the fields of :class:`workbench.rig.truth.Sensors` a study sets).
@@ -302,6 +303,29 @@ def _rig(setup, occupant, name: str, semi_active=None):
     return replace(rig, actuator=setup.actuator)  # the study's actuator object itself, no round trip
 
 
+def truth_parts(setup, occupant, truth: TruthSpec, floor_acc_mps2, semi_active=None):
+    """What a study case runs on a truth: its rig, its linear part for this record, its nonlinear effects.
+
+    Parameters
+    ----------
+    setup : workbench.study.setup.StudySetup
+    occupant : workbench.study.occupants.Occupant
+    truth : TruthSpec
+    floor_acc_mps2 : ndarray
+        The record at the controller rate (its r.m.s. sets the occupant's softening).
+    semi_active : SemiActiveDamper, optional
+        The seat's controllable damper (the linear part then has ``c_min``).
+
+    Returns
+    -------
+    (RigDescription, RunModel, list of Effect)
+        The inputs of :func:`workbench.rig.truth.run_truth`.
+    """
+    rig = _rig(setup, occupant, truth.name, semi_active)
+    level = float(np.sqrt(np.mean(np.asarray(floor_acc_mps2, dtype=float) ** 2)))
+    return rig, truth_model(rig, truth.effects, level), [e for e in truth.effects if e.is_nonlinear]
+
+
 def simulate_on_truth(setup, occupant, controller, time_s, floor_acc_mps2, truth: TruthSpec,
                       seed: int, semi_active=None) -> SimulationResult:
     """Run a controller on a non-ideal truth; the result has the true signals and what the controller saw.
@@ -326,10 +350,7 @@ def simulate_on_truth(setup, occupant, controller, time_s, floor_acc_mps2, truth
                          f"'{occupant.name}' is {occupant.model}")
     fs = setup.controller_rate_hz
     t, w, _ = controller_grid(time_s, floor_acc_mps2, fs)
-    rig = _rig(setup, occupant, truth.name, semi_active)
-    level = float(np.sqrt(np.mean(w ** 2)))
-    model = truth_model(rig, truth.effects, level)
-    nonlinear = [e for e in truth.effects if e.is_nonlinear]
+    rig, model, nonlinear = truth_parts(setup, occupant, truth, w, semi_active)
     rng = np.random.default_rng([seed, 2631])
     offsets = truth.sensors.offsets(w.size, rng)
     limit = math.inf if truth.force_limit_n is None else truth.force_limit_n
