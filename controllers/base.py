@@ -1,31 +1,59 @@
-"""The one interface every controller implements.
+"""The one interface every controller implements, stated as Protocols.
 
 A controller is sampled: at each controller instant ``t_k`` the simulator hands
 it the measurement vector and holds the force it returns until ``t_{k+1}``
-(zero-order hold).  Anything with ``reset()``, ``step(measurement) -> float``,
-``measurement_names`` and ``sample_time_s`` can be simulated; subclassing
-:class:`Controller` is the documented way to get there.  Besides the
-simulator's protocol (:mod:`workbench.simulation.interface`) a
-:class:`Controller` declares what a designed controller carries: its
-:attr:`~Controller.design`, the figures the design predicts
-(:attr:`~Controller.predicted`) and its small-signal law
-(:meth:`~Controller.small_signal_law`), each given at construction.
+(zero-order hold).  What the simulator, the truths and the rig need of it is
+:class:`~workbench.simulation.interface.SampledController` (``reset()``,
+``step(measurement) -> float``, ``measurement_names``, ``sample_time_s``);
+the engine states it there so that it never imports this package.
+:class:`Controller` adds what the runner, the export and the tests rely on of a
+designed controller: its :attr:`~Controller.name`, :attr:`~Controller.design`,
+the figures the design predicts (:attr:`~Controller.predicted`) and its
+small-signal law (:meth:`~Controller.small_signal_law`).  Subclassing
+:class:`Controller` is the documented way to get there (it supplies the
+defaults); any object with the same members satisfies it too
+(``isinstance(obj, Controller)``).
+
+The optional capabilities are small Protocols of their own, each checked with
+``isinstance`` where it is read:
+
+* :class:`~workbench.simulation.interface.LinearLawProvider`: ``linear_law()``,
+  the exact linear law (the simulator's fast path, the linear export);
+* :class:`~workbench.simulation.interface.SmallSignalProvider`:
+  ``small_signal_law()`` (every :class:`Controller` has it);
+* :class:`~workbench.simulation.interface.FallbackCounter`: ``fallback_count``
+  (the MPCs, the semi-active MPC);
+* :class:`~workbench.simulation.interface.CommandDeclarer`: ``command`` (the
+  semi-active families say ``"damper_coefficient"``);
+* :class:`Guarded`: ``guard``, the end-stop guard after the law
+  (:mod:`controllers.endstop`), which the export writes.
 """
+
 
 from __future__ import annotations
 
 import abc
 import functools
-from typing import Callable, Sequence
+from typing import Callable, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.simulation.interface import COMMAND_FORCE, COMMANDS, STATE, LinearLaw
+from workbench.simulation.interface import (COMMAND_FORCE, COMMANDS, STATE, CommandDeclarer, FallbackCounter,
+                                            LinearLaw, LinearLawProvider, Named, SampledController,
+                                            SmallSignalProvider)
 
 __all__ = [
     "STATE",
     "Controller",
+    "SampledController",
+    "LinearLawProvider",
+    "SmallSignalProvider",
+    "FallbackCounter",
+    "CommandDeclarer",
+    "Named",
+    "Guarded",
+    "guard_of",
     "declare_options",
     "validate_measurement_names",
 ]
@@ -128,11 +156,49 @@ def validate_measurement_names(names: Sequence[str], owner: str) -> tuple[str, .
     return out
 
 
-class Controller(abc.ABC):
-    """Abstract sampled controller: measurement vector in, actuator force out.
+@runtime_checkable
+class Guarded(Protocol):
+    """Optional: a controller with an end-stop guard after its law (the linear families, the MPCs).
 
-    Subclasses set :attr:`measurement_names` and :attr:`sample_time_s` (in
-    ``__init__``) and implement :meth:`reset` and :meth:`step`.
+    Attributes
+    ----------
+    guard : controllers.endstop.EndstopGuard or None
+        The guard its step applies after the law, or ``None`` (turned off).
+        The C export writes it after the exported law; the version-1 JSON
+        export refuses it.
+    """
+
+    guard: object | None
+
+
+def guard_of(controller) -> object | None:
+    """The controller's end-stop guard, or ``None`` if it has none (:class:`Guarded`).
+
+    Parameters
+    ----------
+    controller : object
+        Any controller.
+
+    Returns
+    -------
+    controllers.endstop.EndstopGuard or None
+    """
+    return controller.guard if isinstance(controller, Guarded) else None
+
+
+@runtime_checkable
+class Controller(SampledController, SmallSignalProvider, Named, Protocol):
+    """The contract of a controller: measurement vector in, actuator force (or damper coefficient) out.
+
+    Required of every controller the runner designs, the export writes and the
+    tests check: :attr:`measurement_names`, :attr:`sample_time_s`,
+    :meth:`reset` and :meth:`step` (what the simulator needs,
+    :class:`~workbench.simulation.interface.SampledController`), and
+    :attr:`name`, :attr:`design`, :attr:`predicted`, :meth:`small_signal_law`.
+    A subclass sets :attr:`measurement_names` and :attr:`sample_time_s` (in
+    ``__init__``) and implements :meth:`reset` and :meth:`step`; the rest has
+    defaults here.  The optional capabilities are separate Protocols (the
+    module docstring).
 
     Attributes
     ----------

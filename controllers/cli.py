@@ -294,7 +294,7 @@ def design_export(args):
     controller, context = design_controller(setup, design, level)
     # The export's sample time is the rate it was designed at: a family that ignored the context's rate
     # would write a file whose sample_time_s contradicts its provenance.
-    ts = getattr(controller, "sample_time_s", None)
+    ts = controller.sample_time_s
     if ts is None or abs(float(ts) * context.controller_rate_hz - 1.0) > 1e-9:
         raise InputError(f"controller '{entry.name}' ({entry.family}): sample time {ts!r} s is not "
                          f"1 / {context.controller_rate_hz:g} Hz, the rate it was designed at")

@@ -24,6 +24,9 @@ import math
 import numpy as np
 
 from workbench.errors import InputError
+from workbench.simulation.interface import controller_name
+
+from controllers.base import guard_of
 
 from .c_common import GUARD_OPS, GUARD_OPS_PER_MEASUREMENT, HEADER_NAME, SOURCE_NAME, api_definitions, c_array, \
     c_defines, c_number, c_type, endstop_c, endstop_ops, guard_c, header_text
@@ -130,9 +133,9 @@ def linear_c_sources(controller, precision: str = "double", *, force_limit_n: fl
         non-positive force limit; no sample time.
     """
     law = exportable_law(controller, allow_guard=True)
-    guard = getattr(controller, "guard", None)
-    name = getattr(controller, "name", None) or type(controller).__name__
-    ts = getattr(controller, "sample_time_s", None)
+    guard = guard_of(controller)
+    name = controller_name(controller)
+    ts = controller.sample_time_s
     if ts is None:
         raise InputError(f"controller '{name}' has no sample time; the C export needs one")
     # The law's limit, else the context's; a law with neither is written unclipped.

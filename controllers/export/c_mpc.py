@@ -66,6 +66,7 @@ import numpy as np
 
 from workbench.errors import InputError
 
+from controllers.base import guard_of
 from controllers.mpc import MpcController
 from controllers.mpc_casadi import CasadiNlpMpc, CasadiQpMpc
 from controllers.mpc_osqp import OsqpMpc
@@ -564,7 +565,7 @@ def _controller_c(controller, ref, function: ca.Function, precision: str, solver
         _c_static("LBX", ref._lbx[:N], precision),  # the slack's bounds (0, inf) are written out in the check
         _c_static("UBX", ref._ubx[:N], precision),
     ]) + guess_tables
-    endstop_defs, endstop_reset, endstop_call = mpc_endstop_hooks(getattr(controller, "guard", None))
+    endstop_defs, endstop_reset, endstop_call = mpc_endstop_hooks(guard_of(controller))
     return f"""/* seat_controller.c: {controller.name} exported by the seat workbench ({precision} precision).
  * Kalman measurement update, the unconstrained optimum or the condensed QP (seat_mpc_qp.c, CasADi's
  * C of the {solver} solve), the shifted previous plan on failure, slew and force clipping, time update.

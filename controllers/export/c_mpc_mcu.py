@@ -45,7 +45,9 @@ from pathlib import Path
 import numpy as np
 
 from workbench.errors import InputError
+from workbench.simulation.interface import controller_name
 
+from controllers.base import guard_of
 from controllers.mpc import MpcController
 
 from .c_common import GUARD_OPS, GUARD_OPS_PER_MEASUREMENT, HEADER_NAME, SOURCE_NAME, api_definitions, c_array, \
@@ -470,7 +472,7 @@ def mcu_c_sources(controller, precision: str = "single", *, blocks=DEFAULT_BLOCK
     """
     check_precision(precision)
     if not isinstance(controller, MpcController) or type(controller).__name__ == "CasadiNlpMpc":
-        raise InputError(f"--target mcu: {getattr(controller, 'name', controller)!r} is not an mpc-osqp or "
+        raise InputError(f"--target mcu: {controller_name(controller)!r} is not an mpc-osqp or "
                          f"mpc-casadi controller")
     check_seat_measurements(controller)
     q = mcu_qp(controller, blocks, stroke_every)
@@ -498,7 +500,7 @@ def mcu_c_sources(controller, precision: str = "single", *, blocks=DEFAULT_BLOCK
         NH=N, NZ=q.nz, NB=len(q.blocks), M=q.m, NX=n, REAL=c_type(precision), SLACK_ROW=q.slack_row,
         MAX_ITER=MAX_ITER, API=api_definitions(controller.measurement_names, controller.sample_time_s),
         GUARD=guard_c(controller.sample_time_s), ARRAYS=arrays, **dict(zip(("ENDSTOP_DEFS", "ENDSTOP_RESET", "ENDSTOP_CALL"),
-                                                    mpc_endstop_hooks(getattr(controller, "guard", None)))), YS_0=num(tab["YS_0"]),
+                                                    mpc_endstop_hooks(guard_of(controller)))), YS_0=num(tab["YS_0"]),
         U_MAX_N=num(controller._u_max_n), HAS_SLEW=0 if slew is None else 1,
         SLEW_N=num(0.0 if slew is None else controller._slew_n), FEAS_TOL=num(tol["feas"]),
         PIVOT_TOL=num(tol["pivot"]), SQRT="sqrtf" if precision == "single" else "sqrt")

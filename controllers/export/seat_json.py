@@ -30,8 +30,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.simulation.interface import LinearLaw, linear_law_of
+from workbench.simulation.interface import LinearLaw, controller_name, linear_law_of
 from workbench.rig.truth import SEAT_MEASUREMENTS
+
+from controllers.base import guard_of
 
 __all__ = [
     "FORMAT",
@@ -65,7 +67,7 @@ class DesignInfo:
 
 
 def _name(controller) -> str:
-    return getattr(controller, "name", None) or type(controller).__name__
+    return controller_name(controller)
 
 
 def check_seat_measurements(controller) -> tuple[str, ...]:
@@ -88,7 +90,7 @@ def check_seat_measurements(controller) -> tuple[str, ...]:
         full-information LQR's plant ``state``, the occupant's ``head_acc``),
         saying why and listing what a seat measures.
     """
-    names = tuple(getattr(controller, "measurement_names", ()))
+    names = tuple(controller.measurement_names)
     bad = [m for m in names if m not in SEAT_MEASUREMENTS]
     if bad:
         why = {"state": "the plant state, which a seat cannot measure",
@@ -125,7 +127,7 @@ def exportable_law(controller, allow_guard: bool = False) -> LinearLaw:
     """
     name = _name(controller)
     names = check_seat_measurements(controller)
-    if getattr(controller, "guard", None) is not None:
+    if guard_of(controller) is not None:
         if not allow_guard:
             raise InputError(f"controller '{name}' has the end-stop guard, a nonlinear law the version-1 JSON cannot "
                              f"carry: use --format c, or set the option endstop_guard = false")
@@ -198,7 +200,7 @@ def to_seat_json(controller, design_info: DesignInfo, measurement_offsets=None) 
     """
     law = exportable_law(controller)
     name = _name(controller)
-    ts = getattr(controller, "sample_time_s", None)
+    ts = controller.sample_time_s
     if ts is None or not (math.isfinite(float(ts)) and float(ts) > 0):
         raise InputError(f"controller '{name}' has no sample time; the seat format needs one")
     m = law_arrays(law)

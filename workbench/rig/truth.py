@@ -206,8 +206,8 @@ def _diverged(k: int, fs: float, stroke_m: float, command_n: float, delivered_n:
 
 def _controller_every(ctrl, fs: float) -> int:
     """Samples between a controller's steps (it may run at a whole fraction of the rate)."""
-    ts = getattr(ctrl, "sample_time_s", None)
-    if ctrl is None or ts is None:
+    ts = None if ctrl is None else ctrl.sample_time_s
+    if ts is None:
         return 1
     ratio = float(ts) * fs
     every = int(round(ratio))
@@ -263,7 +263,7 @@ def _linear_law_of_run(ctrl):
         law, every = _linear_law_of_run(ctrl.inner)
         return (law, ctrl.every) if law is not None and every == 1 else (None, 1)
     law = linear_law_of(ctrl)
-    if law is None or law.n_measurements != len(tuple(getattr(ctrl, "measurement_names", ()))):
+    if law is None or law.n_measurements != len(tuple(ctrl.measurement_names)):
         return None, 1
     return law, 1
 
@@ -353,7 +353,7 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
     ctrl = controller
     if ctrl is not None:
         check_command(ctrl, semi_active)
-    names = tuple(getattr(ctrl, "measurement_names", ()))
+    names = () if ctrl is None else tuple(ctrl.measurement_names)
     bad = [m for m in names if m not in MEASURABLE]
     if bad:
         raise InputError(f"truth simulator: controller measurement '{bad[0]}' is not available "

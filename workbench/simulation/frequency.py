@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.simulation.interface import LinearLaw, small_signal_law_of
+from workbench.simulation.interface import LinearLaw, controller_name, small_signal_law_of
 from workbench.simulation.settings import SimulationSettings
 from workbench.simulation.simulator import Simulator
 from workbench.validation import check_frequency_vector
@@ -44,8 +44,8 @@ class SmallSignal:
         self._controller = controller
         self._law = law
         self.measurement_names = tuple(controller.measurement_names)
-        self.sample_time_s = getattr(controller, "sample_time_s", None)
-        self.name = getattr(controller, "name", type(controller).__name__)
+        self.sample_time_s = controller.sample_time_s
+        self.name = controller_name(controller)
 
     @classmethod
     def of(cls, controller) -> "SmallSignal | None":

@@ -14,8 +14,12 @@ only for small signals (an MPC while no constraint is active) may offer
 ``small_signal_law()``, returning that :class:`LinearLaw`: the study's Bode
 plots and stability check analyse it through
 :class:`~workbench.simulation.frequency.SmallSignal`; it is never simulated.
-Read these through :func:`linear_law_of`, :func:`fallback_count_of` and
-:func:`small_signal_law_of`.  A controller's ``command`` says what
+Each of these is stated as a :class:`typing.Protocol` below
+(:class:`SampledController` the required part; :class:`LinearLawProvider`,
+:class:`SmallSignalProvider`, :class:`FallbackCounter`, :class:`CommandDeclarer`
+and :class:`Named` the optional capabilities, checked with ``isinstance``); read
+them through :func:`linear_law_of`, :func:`fallback_count_of`,
+:func:`small_signal_law_of`, :func:`command_of` and :func:`controller_name`.  A controller's ``command`` says what
 its step returns: :data:`COMMAND_FORCE` (the default when the attribute is
 absent: an actuator force, N) or :data:`COMMAND_DAMPER` (a semi-active
 controller: the coefficient it asks of a controllable damper, N*s/m; see
@@ -28,6 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol, Sequence, runtime_checkable
 
 from workbench.errors import InputError
 
@@ -39,6 +44,13 @@ __all__ = [
     "COMMANDS",
     "STATE",
     "LinearLaw",
+    "SampledController",
+    "LinearLawProvider",
+    "SmallSignalProvider",
+    "FallbackCounter",
+    "CommandDeclarer",
+    "Named",
+    "controller_name",
     "fallback_count_of",
     "command_of",
     "check_command_fits",
@@ -107,6 +119,132 @@ class LinearLaw:
         return self.d.shape[1]
 
 
+@runtime_checkable
+class SampledController(Protocol):
+    """What every controller the simulator, the truths and the rig run must have.
+
+    Attributes
+    ----------
+    measurement_names : sequence of str
+        What :meth:`step` reads, in the order of its measurement vector: plant
+        output labels or :data:`STATE` (the full plant state).
+    sample_time_s : float or None
+        The controller period it was designed for, s; ``None``: any (the
+        simulator's controller rate is used).
+    """
+
+    measurement_names: Sequence[str]
+    sample_time_s: float | None
+
+    def reset(self) -> None:
+        """Return to the initial internal state; called before every run."""
+
+    def step(self, measurement: np.ndarray) -> float:
+        """One controller period: the measurement vector in, the command (held until the next step) out.
+
+        Parameters
+        ----------
+        measurement : ndarray, shape (len(measurement_names),)
+            The measurements, sampled at the current controller instant.
+
+        Returns
+        -------
+        float
+            The command: a force in N (:data:`COMMAND_FORCE`) or a damper
+            coefficient in N*s/m (:data:`COMMAND_DAMPER`).
+        """
+
+
+@runtime_checkable
+class LinearLawProvider(Protocol):
+    """Optional: a controller that can state its exact linear law (the simulator's fast path)."""
+
+    def linear_law(self) -> "LinearLaw | None":
+        """The law :meth:`SampledController.step` follows exactly, or ``None`` when it has none now.
+
+        Returns
+        -------
+        LinearLaw or None
+        """
+
+
+@runtime_checkable
+class SmallSignalProvider(Protocol):
+    """Optional: a controller that is linear for small signals only (an MPC, a guarded law)."""
+
+    def small_signal_law(self) -> "LinearLaw | None":
+        """The law the controller follows while no limit or constraint acts, or ``None``.
+
+        Analysed (Bode plots, margins), never simulated.
+
+        Returns
+        -------
+        LinearLaw or None
+        """
+
+
+@runtime_checkable
+class FallbackCounter(Protocol):
+    """Optional: a controller that can fail to compute its command and fall back on another.
+
+    Attributes
+    ----------
+    fallback_count : int or None
+        Steps since ``reset()`` on which it fell back (a non-negative integer);
+        ``None``: it keeps no count.
+    """
+
+    fallback_count: int | None
+
+
+@runtime_checkable
+class CommandDeclarer(Protocol):
+    """Optional: a controller that says what its step returns.
+
+    Attributes
+    ----------
+    command : str
+        :data:`COMMAND_FORCE` or :data:`COMMAND_DAMPER`; a controller without
+        it is an active one (:data:`COMMAND_FORCE`).
+    """
+
+    command: str
+
+
+@runtime_checkable
+class Named(Protocol):
+    """Optional: a controller with a name for results and messages.
+
+    Attributes
+    ----------
+    name : str
+        The name; without it (or when empty) the class name is used.
+    """
+
+    name: str
+
+
+def controller_name(controller, default: str | None = None) -> str:
+    """The name results and messages give a controller.
+
+    Parameters
+    ----------
+    controller : object
+        Anything the simulator accepts.
+    default : str, optional
+        What a controller without a :class:`Named` name (or with an empty or
+        non-string one) is called; ``None``: its class name.
+
+    Returns
+    -------
+    str
+    """
+    name = controller.name if isinstance(controller, Named) else None
+    if isinstance(name, str) and name:
+        return name
+    return type(controller).__name__ if default is None else default
+
+
 def law_saturates(law: LinearLaw, commands) -> bool:
     """True when a command of the linear law passes its force limit (the fast path is then not the law).
 
@@ -133,8 +271,7 @@ def linear_law_of(controller) -> LinearLaw | None:
         What ``controller.linear_law()`` returns when the method exists;
         ``None`` means "run me sample by sample".
     """
-    method = getattr(controller, "linear_law", None)
-    return method() if callable(method) else None
+    return controller.linear_law() if isinstance(controller, LinearLawProvider) else None
 
 
 def fallback_count_of(controller) -> int | None:
@@ -156,11 +293,11 @@ def fallback_count_of(controller) -> int | None:
     InputError
         If the attribute exists but is not a non-negative integer.
     """
-    count = getattr(controller, "fallback_count", None)
+    count = controller.fallback_count if isinstance(controller, FallbackCounter) else None
     if count is None:
         return None
     if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 0:
-        name = getattr(controller, "name", type(controller).__name__)
+        name = controller_name(controller)
         raise InputError(f"controller '{name}': fallback_count must be a non-negative integer, got {count!r}")
     return int(count)
 
@@ -183,9 +320,9 @@ def command_of(controller) -> str:
     InputError
         If ``command`` is set to something else.
     """
-    command = getattr(controller, "command", COMMAND_FORCE)
+    command = controller.command if isinstance(controller, CommandDeclarer) else COMMAND_FORCE
     if not isinstance(command, str) or command not in COMMANDS:
-        name = getattr(controller, "name", type(controller).__name__)
+        name = controller_name(controller)
         raise InputError(f"controller '{name}': command must be one of {', '.join(COMMANDS)}, got {command!r}")
     return command
 
@@ -239,12 +376,11 @@ def small_signal_law_of(controller) -> LinearLaw | None:
     InputError
         If ``small_signal_law()`` returns something other than a :class:`LinearLaw` or ``None``.
     """
-    method = getattr(controller, "small_signal_law", None)
-    if not callable(method):
+    if not isinstance(controller, SmallSignalProvider):
         return linear_law_of(controller)
-    law = method()
+    law = controller.small_signal_law()
     if law is not None and not isinstance(law, LinearLaw):
-        name = getattr(controller, "name", type(controller).__name__)
+        name = controller_name(controller)
         raise InputError(f"controller '{name}': small_signal_law() must return a LinearLaw or None, "
                          f"got {type(law).__name__}")
     return law

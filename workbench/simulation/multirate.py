@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.simulation.interface import LinearLaw, command_of, fallback_count_of, small_signal_law_of
+from workbench.simulation.interface import LinearLaw, command_of, controller_name, fallback_count_of, small_signal_law_of
 
 __all__ = [
     "HeldController",
@@ -215,7 +215,7 @@ class HeldController:
     def __init__(self, inner, every: int, sample_time_s: float):
         if isinstance(every, bool) or not isinstance(every, int) or every < 1:
             raise InputError(f"held controller: 'every' must be an integer >= 1, got {every!r}")
-        ts = getattr(inner, "sample_time_s", None)
+        ts = inner.sample_time_s
         if ts is not None and abs(float(ts) - every * sample_time_s) > 1e-9 * float(ts):
             raise InputError(f"held controller: the wrapped controller's period {float(ts):g} s is not "
                              f"{every} x {sample_time_s:g} s")
@@ -223,7 +223,7 @@ class HeldController:
         self.every = every
         self.sample_time_s = float(sample_time_s)
         self.measurement_names = tuple(inner.measurement_names)
-        self.name = getattr(inner, "name", type(inner).__name__)
+        self.name = controller_name(inner)
         self.command = command_of(inner)  # a held coefficient is a held command too
         self._k = 0
         self._u = 0.0

@@ -40,8 +40,8 @@ from typing import Sequence
 
 import numpy as np
 
-from workbench.simulation.interface import (LinearLaw, check_command_fits, command_of, fallback_count_of, law_saturates,
-                                            linear_law_of)
+from workbench.simulation.interface import (LinearLaw, SampledController, check_command_fits, command_of,
+                                            controller_name, fallback_count_of, law_saturates, linear_law_of)
 from workbench.simulation.discretisation import HeldPlant, discretise_held, propagate
 from workbench.errors import InputError
 from workbench.simulation.elements import NonlinearElement
@@ -94,8 +94,18 @@ class ControllerOutputError(InputError):
 
 
 def _controller_name(controller) -> str:
-    name = getattr(controller, "name", None)
-    return name if isinstance(name, str) and name else type(controller).__name__
+    return controller_name(controller)
+
+
+def _refuse_controller(controller) -> None:
+    """Raise the :class:`InputError` that names what a non-:class:`SampledController` lacks."""
+    name = _controller_name(controller)
+    for attr in ("reset", "step"):
+        if not callable(getattr(controller, attr, None)):
+            raise InputError(f"controller '{name}' has no {attr}() method")
+    if not hasattr(controller, "measurement_names"):
+        raise InputError(f"controller '{name}': measurement_names must be a sequence of names")
+    raise InputError(f"controller '{name}' has no sample_time_s (None: any rate)")
 
 
 class Simulator:
@@ -134,7 +144,9 @@ class Simulator:
 
     def __init__(self, plant, controller, settings: SimulationSettings | None = None, *,
                  elements: Sequence[NonlinearElement] = (), semi_active=None):
-        ts = getattr(controller, "sample_time_s", None)
+        if not isinstance(controller, SampledController):
+            _refuse_controller(controller)
+        ts = controller.sample_time_s
         if settings is None:
             # No settings: run the controller at the rate it was designed for
             # (1 kHz when it does not say).
@@ -147,10 +159,10 @@ class Simulator:
         s, p = self.settings, self.plant
         self.output_units = {name: output_unit(name, s.output_units) for name in p.output_labels}
 
-        for attr in ("reset", "step"):
-            if not callable(getattr(controller, attr, None)):
+        for attr, method in (("reset", controller.reset), ("step", controller.step)):
+            if not callable(method):
                 raise InputError(f"controller '{self.controller_name}' has no {attr}() method")
-        names = getattr(controller, "measurement_names", None)
+        names = controller.measurement_names
         if names is None or isinstance(names, str):
             raise InputError(f"controller '{self.controller_name}': measurement_names must be a sequence of names")
         if ts is not None and abs(float(ts) * s.controller_rate_hz - 1.0) > _RATE_MATCH_RTOL:

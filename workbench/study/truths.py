@@ -82,6 +82,7 @@ from workbench.rig.description import build_rig
 from workbench.rig.effects import EFFECTS, Effect, parse_effect
 from workbench.rig.truth import Sensors, occupant_for_run, run_truth, truth_model
 from workbench.seat.actuator import DelayedActuator, FirstOrderActuator, IdealActuator
+from workbench.simulation.interface import controller_name
 from workbench.simulation.result import SimulationResult
 from workbench.simulation.settings import controller_grid
 
@@ -536,7 +537,7 @@ def simulate_on_truth(setup, occupant, controller, time_s, floor_acc_mps2, truth
         channels.update(damper_coefficient=run.damper_coefficient, damper_force=run.damper_force)
         units.update(damper_coefficient="N*s/m", damper_force="N")
     parts = ", ".join(truth.resolved_effect_texts(setup.actuator)) or "no effect"
-    return SimulationResult(t[:n], channels, units, controller_name=getattr(controller, "name", ""),
+    return SimulationResult(t[:n], channels, units, controller_name=controller_name(controller, default=""),
                             plant_description=f"truth '{truth.name}': {parts}",
                             sample_time_s=1.0 / fs, path="truth", divergence=run.divergence)
 
