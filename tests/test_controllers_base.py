@@ -13,23 +13,31 @@ from workbench.errors import InputError
 
 
 def test_public_names():
-    assert set(controllers.__all__) == {"STATE", "Controller", "LinearController", "StateFeedback", "ZeroForce",
-                                        "design_passive", "CostWeights", "DesignModel", "design_model", "front",
-                                        "design_lqg", "design_lqr", "Skyhook", "design_skyhook",
-                                        "MpcController", "CasadiNlpMpc", "CasadiQpMpc", "design_mpc_casadi",
-                                        "design_mpc_casadi_nlp", "OsqpMpc", "design_mpc_osqp",
-                                        # the core other code builds on, whichever module holds it
-                                        "LinearLaw", "CondensedQp", "condense", "mpc_design", "ObserverDesign",
-                                        "DEFAULT_SENSORS", "build_observer_controller", "closed_loop_covariance",
-                                        "kalman_gain", "measurement_rows", "observer_design", "observer_law",
-                                        "tuned_design", "FORCE_SCALE_N", "check_cost", "check_detectable",
-                                        "check_stabilisable", "dare_doubling", "discrete_lqr", "lqr_gain",
-                                        "butterworth_sections", "cascade_sections", "fit_shaping_filter",
-                                        "iso7096_shaping_filter", "shaping_filter_from_record", "weighting_filter",
-                                        "with_broadband"}
+    """The package exports its public API only: the contract, the controller classes, the factories, what a
+    design is built from; every factory an entry point names is among them, and no internal is."""
+    assert set(controllers.__all__) == {
+        "STATE", "LinearLaw", "Controller", "SampledController", "LinearLawProvider", "SmallSignalProvider",
+        "FallbackCounter", "CommandDeclarer", "Named", "Guarded", "declare_options",
+        "LinearController", "StateFeedback", "ZeroForce", "Skyhook", "MpcController", "CasadiQpMpc",
+        "CasadiNlpMpc", "OsqpMpc", "SemiActiveController",
+        "design_passive", "design_skyhook", "design_lqr", "design_lqg", "design_mpc_casadi",
+        "design_mpc_casadi_nlp", "design_mpc_osqp", "design_semi_skyhook", "design_semi_add",
+        "design_semi_clipped_lqg", "design_semi_mpc",
+        "DesignContext", "DesignModel", "CostWeights", "design_model", "fit_shaping_filter",
+        "iso7096_shaping_filter", "shaping_filter_from_record", "front"}
     for name in controllers.__all__:
         assert hasattr(controllers, name), name
     assert STATE == "state"
+    from importlib.metadata import entry_points
+    for ep in entry_points(group="seat_workbench.controllers"):
+        if ep.value.startswith("controllers."):
+            assert ep.value.split(":")[1] in controllers.__all__, ep.value
+            assert getattr(controllers, ep.value.split(":")[1]) is ep.load()
+    # internals live in their modules, not in the package namespace
+    for module, name in (("observer", "kalman_gain"), ("riccati", "lqr_gain"), ("mpc", "condense"),
+                         ("filters", "weighting_filter"), ("observer", "ObserverDesign")):
+        assert not hasattr(controllers, name), name
+        assert hasattr(getattr(controllers, module), name)
 
 
 def test_controller_is_abstract():
