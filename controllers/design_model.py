@@ -7,10 +7,14 @@ One continuous-time linear system, built from a
     w, force u                   ->  coupled seat + occupant + actuator plant
     head_acc                     ->  ISO 2631-1 weighting (Wk vertical, Wd fore-aft) -> head_aw
 
-State ``X = [x_filter, x_plant, x_weight (, x_monitor)]``.  The filters are
-synthesised in :mod:`controllers.filters` as cascades of well-scaled
-second-order sections; this module assembles them with the plant, the
-optional disturbance, bias and cost-shaping states, and the cost.  The whole state is then
+State ``X = [filter, plant, weight, (monitor, ...), (emphasis), (drift),
+(force_disturbance), (sensor_bias), (stroke_lowpass), (force_lowpass)]``, each a
+named block (a ``control.StateSpace`` with named input and output signals)
+joined by signal name (:func:`_assemble`); ``DesignModel.blocks`` maps each
+name to its slice of ``X``.  The filters are synthesised in
+:mod:`controllers.filters` as cascades of well-scaled second-order sections;
+this module assembles them with the plant, the optional disturbance, bias and
+cost-shaping states, and the cost.  The whole state is then
 diagonally balanced (:func:`scipy.linalg.matrix_balance`) because the occupant
 model's ``c1 ~ 1e4 N s/m`` already spreads ``A`` over five decades.  Riccati
 and Lyapunov solves on this realisation agree with frequency-domain integrals
@@ -40,7 +44,7 @@ import scipy.linalg as sla
 from workbench.errors import InputError
 from workbench.validation import finite_number, positive_number
 
-from .filters import cascade_sections, iso7096_shaping_filter, series_rows, weighting_filter, with_broadband
+from .filters import cascade_sections, iso7096_shaping_filter, weighting_filter, with_broadband
 
 __all__ = [
     "NOISE_INTENSITY",
@@ -344,28 +348,14 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
     plant = context.plant(pade=True)
     weighting = "Wk" if context.axis == "vertical" else "Wd"
     outs = list(plant.output_labels)
-    ins = list(plant.input_labels)
-    iw, iu = ins.index("floor_acc"), ins.index("force")
-    ap, bp, cp, dp = (np.asarray(getattr(plant, k), float) for k in "ABCD")
-    af, bf, cf, df = series_rows(shaping)
-    n_noise = bf.shape[1]
-    if np.any(df != 0):
-        raise InputError("design model: the shaping filter must be strictly proper (white noise has no finite r.m.s.)")
-    wf = weighting_filter(weighting)
-    aw, bw, cw, dw = series_rows(wf)
-    nf, npl, nw = af.shape[0], ap.shape[0], aw.shape[0]
-    ih = outs.index("head_acc")
-    mon = []
     for name in monitor:
         if name not in outs:
             raise InputError(f"design model: monitor output '{name}' is not a plant output")
-        mon.append(outs.index(name))
-    nm = nw * len(mon)
-    ne = 2 if emphasis else 0
+    if np.any(np.asarray(shaping.D) != 0):
+        raise InputError("design model: the shaping filter must be strictly proper (white noise has no finite r.m.s.)")
     floor_drift_mps2 = positive_number("design model", "floor_drift_mps2", floor_drift_mps2, "m/s^2",
                                        allow_zero=True)
-    nb = 1 if floor_drift_mps2 > 0 else 0
-    if nb:
+    if floor_drift_mps2 > 0:
         tau_b = positive_number("design model", "floor_drift_time_s", floor_drift_time_s)
     force_disturbance_n, sensor_bias_mps2, stroke_lowpass_hz, force_highpass_hz = (
         positive_number("design model", key, value, unit, allow_zero=True)
@@ -373,122 +363,78 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
                                  ("sensor_bias_mps2", sensor_bias_mps2, "m/s^2"),
                                  ("stroke_lowpass_hz", stroke_lowpass_hz, "Hz"),
                                  ("force_highpass_hz", force_highpass_hz, "Hz")))
-    nd = 1 if force_disturbance_n > 0 else 0
-    nsb = 2 if sensor_bias_mps2 > 0 else 0
-    nl = 1 if stroke_lowpass_hz > 0 else 0
-    nh = 1 if force_highpass_hz > 0 else 0
-    if nd:
+    if force_disturbance_n > 0:
         tau_d = positive_number("design model", "force_disturbance_time_s", force_disturbance_time_s, "s")
-    if nsb:
+    if sensor_bias_mps2 > 0:
         tau_s = positive_number("design model", "sensor_bias_time_s", sensor_bias_time_s, "s")
-    n_base = nf + npl + nw + nm + ne + nb
-    n = n_base + nd + nsb + nl + nh
-    i_d, i_sb, i_l, i_h = n_base, n_base + nd, n_base + nd + nsb, n_base + nd + nsb + nl
-    a = np.zeros((n, n))
-    bu = np.zeros((n, 1))
-    bx = np.zeros((n, n_noise + nb + nd + nsb))
 
-    def gauss_markov(i, col, sigma, tau):
-        # x' = -x / tau + g xi: with intensity NOISE_INTENSITY the stationary
-        # variance is NOISE_INTENSITY g^2 tau / 2, so g = sigma sqrt(2 / (q tau)).
-        a[i, i] = -1.0 / tau
-        bx[i, col] = sigma * math.sqrt(2.0 / (NOISE_INTENSITY * tau))
-    sf, sp, sw = slice(0, nf), slice(nf, nf + npl), slice(nf + npl, nf + npl + nw)
-    a[sf, sf] = af
-    bx[sf, :n_noise] = bf
-    # The floor acceleration: the shaping filter's output (plus the slow drift).
-    floor = np.zeros(n)
-    floor[sf] = cf[0]
-    if nb:
-        gauss_markov(n_base - 1, n_noise, floor_drift_mps2, tau_b)
-        floor[n_base - 1] = 1.0
-    # What the plant's force input carries besides the command: the force disturbance.
-    dist = np.zeros(n)
-    if nd:
-        gauss_markov(i_d, n_noise + nb, force_disturbance_n, tau_d)
-        dist[i_d] = 1.0
-    a[sp, sp] = ap
-    a[sp] += np.outer(bp[:, iw], floor) + np.outer(bp[:, iu], dist)
-    bu[sp, 0] = bp[:, iu]
-
-    def plant_row(i):
-        c = np.zeros(n)
-        c[sp] = cp[i]
-        c += dp[i, iw] * floor + dp[i, iu] * dist
-        return c, float(dp[i, iu])
-
-    def attach_weight(sl, i):
-        c, d = plant_row(i)
-        a[sl, sl] = aw
-        a[sl] += np.outer(bw[:, 0], c)
-        bu[sl, 0] += bw[:, 0] * d
-        crow = np.zeros(n)
-        crow[sl] = cw[0]
-        crow += dw[0, 0] * c
-        return crow, float(dw[0, 0] * d)
-
-    rows = {}
-    rows["head_aw"] = attach_weight(sw, ih)
-    blocks = {"filter": sf, "plant": sp, "weight": sw}
-    for j, i in enumerate(mon):
-        sl = slice(nf + npl + nw * (j + 1), nf + npl + nw * (j + 2))
-        rows[outs[i].replace("_acc", "") + "_aw"] = attach_weight(sl, i)
-        blocks["monitor" if j == 0 else f"monitor{j}"] = sl
+    # The blocks, each a named system; _assemble joins equal signal names.  Their order is
+    # the order of the states of X.  Signals: the white noises xi_*, the force command "force", the
+    # floor acceleration "floor_acc" the plant feels (the class's "floor_class" plus the slow "drift"),
+    # the force the plant feels "plant_force" (the command plus "force_disturbance"), the plant's
+    # outputs under their own names, and what is built on them.
+    noise = [f"xi_floor[{k}]" for k in range(shaping.ninputs)]
+    blocks = [_block("filter", shaping, noise, ["floor_class"])]
+    floor_parts, force_parts = ["floor_class"], ["force"]
+    blocks.append(_block("plant", plant, ["floor_acc", "plant_force"], outs))
+    blocks.append(_block("weight", weighting_filter(weighting), ["head_acc"], ["head_aw"]))
+    read = ["head_aw"]  # the outputs the blocks add, read as rows of the model
+    for j, name in enumerate(monitor):
+        read.append(name.replace("_acc", "") + "_aw")
+        blocks.append(_block("monitor" if j == 0 else f"monitor{j}", weighting_filter(weighting), [name],
+                             [read[-1]]))
     if emphasis:
         w0, qf = 2.0 * math.pi * EMPHASIS_CENTRE_HZ, EMPHASIS_Q
-        bp = cascade_sections([(np.array([w0 / qf, 0.0]), np.array([1.0, w0 / qf, w0 * w0]))])
-        ae, be, ce, de = series_rows(bp)
-        se = slice(n_base - nb - 2, n_base - nb)
-        c, d = plant_row(ih)
-        a[se, se] = ae
-        a[se] += np.outer(be[:, 0], c)
-        bu[se, 0] += be[:, 0] * d
-        crow = np.zeros(n)
-        crow[se] = ce[0]
-        rows["head_emphasis"] = (crow + de[0, 0] * c, float(de[0, 0] * d))
-        blocks["emphasis"] = se
-    rows["floor_acc"] = (floor, 0.0)
-    if nb:
-        blocks["drift"] = slice(n_base - 1, n_base)
-    for i, name in enumerate(outs):
-        rows[name] = plant_row(i)
-    if nd:
-        blocks["force_disturbance"] = slice(i_d, i_d + 1)
-        rows["force_disturbance"] = (dist, 0.0)
-    if nsb:
-        # Measurement-only states: added to the two accelerometer rows after
-        # every filter and cost row has been built from the true signals.
-        for j, name in enumerate(("floor_acc", "seat_acc")):
-            gauss_markov(i_sb + j, n_noise + nb + nd + j, sensor_bias_mps2, tau_s)
-            e = np.zeros(n)
-            e[i_sb + j] = 1.0
-            rows[name + "_bias"] = (e, 0.0)
-            rows[name] = (rows[name][0] + e, rows[name][1])
-        blocks["sensor_bias"] = slice(i_sb, i_sb + 2)
-    if nl:
-        # stroke_lf' = wl (stroke - stroke_lf); stroke has no force feedthrough.
+        band = cascade_sections([(np.array([w0 / qf, 0.0]), np.array([1.0, w0 / qf, w0 * w0]))])
+        blocks.append(_block("emphasis", band, ["head_acc"], ["head_emphasis"]))
+        read.append("head_emphasis")
+    if floor_drift_mps2 > 0:
+        blocks.append(_gauss_markov("drift", ["drift"], floor_drift_mps2, tau_b))
+        noise.append("xi_drift")
+        floor_parts.append("drift")
+    if force_disturbance_n > 0:
+        blocks.append(_gauss_markov("force_disturbance", ["force_disturbance"], force_disturbance_n, tau_d))
+        noise.append("xi_force_disturbance")
+        force_parts.append("force_disturbance")
+        read.append("force_disturbance")
+    measured = {}
+    if sensor_bias_mps2 > 0:
+        # Measurement-only states: they enter the two accelerometer readings, never the plant, a filter
+        # or the cost (which all take the true signals).
+        biases = ["floor_acc_bias", "seat_acc_bias"]
+        blocks.append(_gauss_markov("sensor_bias", biases, sensor_bias_mps2, tau_s))
+        noise += ["xi_" + b for b in biases]
+        read += biases
+        for name in ("floor_acc", "seat_acc"):
+            measured[name] = name + "_measured"
+            blocks.append(control.summing_junction([name, name + "_bias"], name + "_measured"))
+    if stroke_lowpass_hz > 0:
+        # stroke_lf' = wl (stroke - stroke_lf)
         wl = 2.0 * math.pi * stroke_lowpass_hz
-        c_s, d_s = rows["stroke"]
-        a[i_l] += wl * c_s
-        a[i_l, i_l] -= wl
-        bu[i_l, 0] += wl * d_s
-        e = np.zeros(n)
-        e[i_l] = 1.0
-        rows["stroke_lf"] = (e, 0.0)
-        blocks["stroke_lowpass"] = slice(i_l, i_l + 1)
-    if nh:
+        blocks.append(_block("stroke_lowpass", control.ss([[-wl]], [[wl]], [[1.0]], [[0.0]]), ["stroke"],
+                             ["stroke_lf"]))
+        read.append("stroke_lf")
+    if force_highpass_hz > 0:
         # x_h' = wh (u - x_h) is the force low-passed; force_hf = u - x_h.
         wh = 2.0 * math.pi * force_highpass_hz
-        a[i_h, i_h] = -wh
-        bu[i_h, 0] = wh
-        e = np.zeros(n)
-        e[i_h] = -1.0
-        rows["force_hf"] = (e, 1.0)
-        blocks["force_lowpass"] = slice(i_h, i_h + 1)
-    force = np.zeros(n)
-    rows["force"] = (force, 1.0)
-    psel = np.zeros((npl, n))
-    psel[:, sp] = np.eye(npl)
+        blocks.append(_block("force_lowpass", control.ss([[-wh]], [[wh]], [[-1.0]], [[1.0]]), ["force"],
+                             ["force_hf"]))
+        read.append("force_hf")
+    blocks.append(control.summing_junction(floor_parts, "floor_acc"))
+    blocks.append(control.summing_junction(force_parts, "plant_force"))
+
+    # The rows: the floor, every plant output and what the blocks add; a measurement reads its bias.
+    signal_of = {name: measured.get(name, name) for name in ["floor_acc", *outs, *read]}
+    signals = list(signal_of.values())
+    model, slices = _assemble(blocks, noise + ["force"], signals)
+    a, b, c, d = (np.asarray(m, float) for m in (model.A, model.B, model.C, model.D))
+    n_noise = len(noise)
+    if np.any(d[:, :n_noise] != 0):
+        raise InputError("design model: an output reads the white noise directly")
+    bx, bu = b[:, :n_noise], b[:, n_noise:]
+    rows = {name: (c[signals.index(sig)], float(d[signals.index(sig), n_noise])) for name, sig in signal_of.items()}
+    rows["force"] = (np.zeros(a.shape[0]), 1.0)
+    psel = np.eye(a.shape[0])[slices["plant"]]
     # Diagonal balancing (a similarity X = D Xs) so rows and columns of A have
     # comparable norms; everything is expressed on the scaled state.
     _, (scale, _) = sla.matrix_balance(a, permute=False, separate=True)
@@ -496,4 +442,69 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
     a_s = (a * dinv[:, None]) * scale[None, :]
     rows = {k: (c * scale, d) for k, (c, d) in rows.items()}
     return DesignModel(context=context, a=a_s, b_force=bu * dinv[:, None], b_noise=bx * dinv[:, None],
-                       rows=rows, plant_state_rows=psel * scale[None, :], blocks=blocks, weighting=weighting)
+                       rows=rows, plant_state_rows=psel * scale[None, :], blocks=slices, weighting=weighting)
+
+
+def _block(name: str, sys, inputs: list[str], outputs: list[str]) -> control.StateSpace:
+    """``sys`` (its realisation unchanged) as a block called ``name`` with named input and output signals."""
+    return control.ss(*(np.asarray(m, float) for m in (sys.A, sys.B, sys.C, sys.D)), inputs=inputs,
+                      outputs=outputs, name=name)
+
+
+def _gauss_markov(name: str, outputs: list[str], sigma: float, tau: float) -> control.StateSpace:
+    """First-order Gauss-Markov states ``x' = -x / tau + g xi``, one per output, each read as that output.
+
+    With the white noise of intensity :data:`NOISE_INTENSITY` the stationary variance is
+    ``NOISE_INTENSITY g^2 tau / 2``, so ``g = sigma sqrt(2 / (q tau))`` gives the standard deviation ``sigma``.
+    """
+    k = len(outputs)
+    g = sigma * math.sqrt(2.0 / (NOISE_INTENSITY * tau))
+    return control.ss(-np.eye(k) / tau, g * np.eye(k), np.eye(k), np.zeros((k, k)),
+                      inputs=["xi_" + o for o in outputs], outputs=outputs, name=name)
+
+
+def _assemble(blocks: list[control.StateSpace], inputs: list[str],
+              outputs: list[str]) -> tuple[control.StateSpace, dict]:
+    """Join named blocks by signal name: each block input reads the external input or the one block output of its name.
+
+    What ``control.interconnect(blocks, inplist=inputs, outlist=outputs)`` builds, in closed form rather
+    than by its numerical linearisation (which takes 4x the time of the whole design model and doubles
+    an LQG design: 0.23 -> 0.45 s).  The states are the blocks' in their order, labelled
+    ``block_state``.  With the block-diagonal ``A, B, C, D`` of all blocks, ``u = L y + M w`` (``w`` the
+    external inputs) and ``y = C x + D u``, so ``y = (I - D L)^-1 (C x + D M w)`` (no algebraic loop:
+    ``D L`` is nilpotent).
+
+    Raises
+    ------
+    InputError
+        A signal no block produces and no input names, or one that two blocks produce.
+    """
+    source = {}
+    for blk in blocks:
+        for label in blk.output_labels:
+            if label in source or label in inputs:
+                raise InputError(f"design model: signal '{label}' has two sources")
+            source[label] = len(source)
+    a, b, c, d = (sla.block_diag(*(np.asarray(getattr(blk, k), float) for blk in blocks)) for k in "ABCD")
+    reads = [label for blk in blocks for label in blk.input_labels]
+    feed_y, feed_w = np.zeros((len(reads), len(source))), np.zeros((len(reads), len(inputs)))
+    for j, label in enumerate(reads):
+        if label in source:
+            feed_y[j, source[label]] = 1.0
+        elif label in inputs:
+            feed_w[j, inputs.index(label)] = 1.0
+        else:
+            raise InputError(f"design model: signal '{label}' has no source")
+    solve = np.linalg.inv(np.eye(len(source)) - d @ feed_y)
+    cy, dy = solve @ c, solve @ d @ feed_w          # y = cy x + dy w
+    a_all = a + b @ feed_y @ cy
+    b_all = b @ feed_w + b @ feed_y @ dy
+    pick = [source[label] for label in outputs]
+    states = [f"{blk.name}_{label}" for blk in blocks for label in blk.state_labels]
+    slices, start = {}, 0
+    for blk in blocks:
+        if blk.nstates:
+            slices[blk.name] = slice(start, start + blk.nstates)
+            start += blk.nstates
+    return (control.ss(a_all, b_all, cy[pick], dy[pick], inputs=list(inputs), outputs=list(outputs), states=states),
+            slices)

@@ -1,0 +1,111 @@
+"""design_model() built by named interconnection builds today's matrices: every design model the shipped families
+build (ideal and realistic contexts, with and without actuator lag and delay, fore-aft, semi-active, each family's
+options: broadband, emphasis, drift, disturbance, bias, low-/high-pass and monitor states) and a few more, against
+the frozen copy of the index-arithmetic function (tests/legacy_design_model.py), to 1e-12."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import controllers.options
+from controllers.design_model import design_model
+from controllers.filters import fit_shaping_filter
+from legacy_design_model import legacy_design_model
+from workbench.iso.excitation import iso7096_psd
+from workbench.plugins import controller_factory, controller_names
+from workbench.seat.actuator import DelayedActuator, FirstOrderActuator
+from workbench.seat.design_context import DesignContext
+from workbench.seat.semi_active import SemiActiveDamper
+from workbench.simulation.interface import COMMAND_DAMPER
+
+RTOL = 1e-12
+
+ACTIVE_CONTEXTS = {
+    "ideal": DesignContext(),
+    "realistic": DesignContext(actuator=DelayedActuator(bandwidth_hz=20.0, delay_s=0.005), input_name="EM3"),
+    "lag": DesignContext(actuator=FirstOrderActuator(bandwidth_hz=15.0), controller_rate_hz=200.0),
+    "fore-aft": DesignContext(axis="fore-aft", actuator=DelayedActuator(), input_name="EM6"),
+}
+SEMI_CONTEXT = DesignContext(semi_active=SemiActiveDamper())
+# A family's own options beyond its defaults that change the model: the nominal lagging actuator, every
+# optional state on.
+EXTRA_OPTIONS = {"lqg": [{"design_lag_hz": 25.0, "design_delay_s": 0.004},
+                         {"force_hf_weight": 0.5, "emphasis_weight": 0.0, "seat_weight": 0.0}],
+                 "lqr": [{"force_disturbance_n": 10.0, "sensor_bias_mps2": 0.02}]}
+
+
+def _recorded_calls():
+    """(label, context, kwargs) of every design_model call the shipped families make on the contexts above."""
+    calls = []
+
+    def record(context, **kwargs):
+        calls.append((context, kwargs))
+        return design_model(context, **kwargs)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(controllers.options, "design_model", record)
+        for family in controller_names():
+            factory = controller_factory(family)
+            contexts = {"semi": SEMI_CONTEXT} if factory.command == COMMAND_DAMPER else ACTIVE_CONTEXTS
+            for label, context in contexts.items():
+                for options in [{}] + EXTRA_OPTIONS.get(family, []):
+                    if family == "lqr" and context.axis != "vertical":
+                        continue
+                    n = len(calls)
+                    factory(context, **options)
+                    calls[n:] = [(f"{family}/{label}/{options}", c, k) for c, k in calls[n:]]
+    return calls
+
+
+def _extra_calls():
+    f = np.geomspace(0.3, 30, 200)
+    fitted = fit_shaping_filter(f, iso7096_psd("EM8", f), highpass_order=4, lowpass_order=2)
+    ideal = ACTIVE_CONTEXTS["ideal"]
+    everything = dict(broadband_psd_m2ps4_per_hz=0.02, emphasis=True, floor_drift_mps2=0.05, floor_drift_time_s=7.0,
+                      force_disturbance_n=15.0, force_disturbance_time_s=2.0, sensor_bias_mps2=0.03,
+                      sensor_bias_time_s=500.0, stroke_lowpass_hz=0.4, force_highpass_hz=8.0,
+                      monitor=("seat_acc",))
+    return [("bare", ideal, {}), ("front", ideal, {"monitor": ("seat_acc",)}),
+            ("everything", ACTIVE_CONTEXTS["realistic"], everything),
+            ("everything/fore-aft", ACTIVE_CONTEXTS["fore-aft"], everything),
+            ("everything/semi", SEMI_CONTEXT, everything),
+            ("fitted shaping", ideal, {"shaping": fitted, "floor_drift_mps2": 0.01}),
+            ("two monitors", ideal, {"monitor": ("seat_acc", "pan_acc"), "emphasis": True}),
+            ("human", ideal, {"human": dataclasses.replace(ideal.human, m1=ideal.human.m1 * 1.2),
+                              "emphasis": True, "sensor_bias_mps2": 0.05})]
+
+
+CALLS = _recorded_calls() + _extra_calls()
+
+
+def _close(got, want):
+    want = np.asarray(want, float)
+    scale = max(float(np.abs(want).max()), 1e-300)
+    assert got.shape == want.shape
+    np.testing.assert_allclose(got, want, rtol=RTOL, atol=RTOL * scale)
+
+
+def test_the_families_build_many_distinct_models():
+    assert len(CALLS) >= 40
+    sizes = {design_model(c, **k).n_states for _, c, k in CALLS}
+    assert len(sizes) >= 6  # the option sets really differ in the states they add
+
+
+@pytest.mark.parametrize("label, context, kwargs", CALLS, ids=[c[0] for c in CALLS])
+def test_named_interconnection_builds_todays_matrices(label, context, kwargs):
+    new = design_model(context, **kwargs)
+    old = legacy_design_model(context, **kwargs)
+    _close(new.a, old["a"])
+    _close(new.b_force, old["b_force"])
+    _close(new.b_noise, old["b_noise"])
+    _close(new.plant_state_rows, old["plant_state_rows"])
+    assert new.weighting == old["weighting"]
+    assert set(new.rows) == set(old["rows"])
+    for name, (c, d) in old["rows"].items():
+        _close(new.rows[name][0], c)
+        assert new.rows[name][1] == pytest.approx(d, rel=RTOL, abs=RTOL * max(abs(d), 1.0))
+    assert {k: (s.start, s.stop) for k, s in new.blocks.items()} == {k: (s.start, s.stop)
+                                                                   for k, s in old["blocks"].items()}
