@@ -34,6 +34,7 @@ covariance solves ``A P + P A' + q B B' = 0``.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -122,29 +123,64 @@ class DiscreteDesignModel:
 
 @dataclass(frozen=True)
 class DesignModel:
-    """Continuous augmented model ``X' = A X + B_u u + B_xi xi`` with output rows.
+    """Continuous augmented model ``X' = A X + B_u u + B_xi xi`` with named output rows.
 
-    Build it with :func:`design_model`.  States are scaled (balanced); the
-    rows below already include the scaling, so they act on the scaled ``X``.
+    Build it with :func:`design_model`.  It is a python-control system
+    (:attr:`system`); :attr:`a`, :attr:`b_force`, :attr:`b_noise` and
+    :attr:`rows` are its matrices split by input and output name.  States are
+    scaled (balanced, ``X = diag(scale) Xs``); the matrices act on the scaled
+    state.
     """
 
     context: object
     """The :class:`~workbench.seat.design_context.DesignContext`."""
-    a: np.ndarray = field(repr=False)
-    """State matrix."""
-    b_force: np.ndarray = field(repr=False)
-    """Force input (N) column, shape (n, 1)."""
-    b_noise: np.ndarray = field(repr=False)
-    """White-noise input columns, shape (n, n_noise), each of intensity :data:`NOISE_INTENSITY`."""
-    rows: dict = field(repr=False)
-    """Name -> (c row (n,), force feedthrough d) for head_aw, stroke, force, floor_acc,
-    every plant output, and monitor outputs (e.g. seat_aw)."""
-    plant_state_rows: np.ndarray = field(repr=False)
-    """Rows giving the (unscaled) plant state from X, shape (n_plant, n)."""
+    system: control.StateSpace = field(repr=False)
+    """The model on the scaled state: inputs the white noises (``xi_*``, each of intensity
+    :data:`NOISE_INTENSITY`) then ``force`` (N); one output per row (head_aw, stroke, force, floor_acc,
+    every plant output, the monitor, emphasis, disturbance, bias, low- and high-pass outputs); states
+    labelled ``block_state``."""
+    scale: np.ndarray = field(repr=False)
+    """The balancing: unscaled state = ``scale * X``, shape (n,)."""
     blocks: dict = field(repr=False)
-    """Block name ('filter', 'plant', 'weight', 'monitor') -> slice of X."""
+    """Block name ('filter', 'plant', 'weight', 'monitor', ...) -> slice of X."""
     weighting: str = "Wk"
     """The ISO 2631-1 weighting on head acceleration."""
+
+    def __reduce__(self):
+        # python-control 0.10's StateSpace does not pickle (a lambda in its __init__): carry its matrices
+        # and labels, so a design still crosses to a worker process.
+        sys = self.system
+        parts = ((np.asarray(sys.A), np.asarray(sys.B), np.asarray(sys.C), np.asarray(sys.D)),
+                 (list(sys.input_labels), list(sys.output_labels), list(sys.state_labels), sys.name))
+        return _rebuild_design_model, (self.context, parts, self.scale, self.blocks, self.weighting)
+
+    @functools.cached_property
+    def a(self) -> np.ndarray:
+        """State matrix, shape (n, n)."""
+        return np.asarray(self.system.A, float)
+
+    @functools.cached_property
+    def b_force(self) -> np.ndarray:
+        """Force input (N) column, shape (n, 1)."""
+        return np.asarray(self.system.B, float)[:, [self.system.input_labels.index("force")]]
+
+    @functools.cached_property
+    def b_noise(self) -> np.ndarray:
+        """White-noise input columns, shape (n, n_noise), each of intensity :data:`NOISE_INTENSITY`."""
+        force = self.system.input_labels.index("force")
+        return np.delete(np.asarray(self.system.B, float), force, axis=1)
+
+    @functools.cached_property
+    def rows(self) -> dict:
+        """Output name -> (c row (n,), force feedthrough d): the system's outputs by name."""
+        c, d = np.asarray(self.system.C, float), np.asarray(self.system.D, float)
+        force = self.system.input_labels.index("force")
+        return {name: (c[i], float(d[i, force])) for i, name in enumerate(self.system.output_labels)}
+
+    @functools.cached_property
+    def plant_state_rows(self) -> np.ndarray:
+        """Rows giving the (unscaled) plant state from X, shape (n_plant, n)."""
+        return np.eye(self.n_states)[self.blocks["plant"]] * self.scale[None, :]
 
     @property
     def n_states(self) -> int:
@@ -258,6 +294,13 @@ class DesignModel:
         w = ec[n + 1:, n + 1:].T @ ec[:n + 1, n + 1:]
         w = 0.5 * (w + w.T)
         return DiscreteDesignModel(self, t, ad, bd, qd, w[:n, :n], w[:n, n:], w[n:, n:])
+
+
+def _rebuild_design_model(context, parts, scale, blocks, weighting) -> DesignModel:
+    """A :class:`DesignModel` from what its ``__reduce__`` carries (unpickling)."""
+    (a, b, c, d), (inputs, outputs, states, name) = parts
+    system = control.ss(a, b, c, d, inputs=inputs, outputs=outputs, states=states, name=name)
+    return DesignModel(context=context, system=system, scale=scale, blocks=blocks, weighting=weighting)
 
 
 def design_model(context, *, shaping: control.StateSpace | None = None, human=None,
@@ -378,7 +421,7 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
     floor_parts, force_parts = ["floor_class"], ["force"]
     blocks.append(_block("plant", plant, ["floor_acc", "plant_force"], outs))
     blocks.append(_block("weight", weighting_filter(weighting), ["head_acc"], ["head_aw"]))
-    read = ["head_aw"]  # the outputs the blocks add, read as rows of the model
+    read = ["head_aw"]  # the filtered outputs, read as rows of the model
     for j, name in enumerate(monitor):
         read.append(name.replace("_acc", "") + "_aw")
         blocks.append(_block("monitor" if j == 0 else f"monitor{j}", weighting_filter(weighting), [name],
@@ -388,6 +431,7 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
         band = cascade_sections([(np.array([w0 / qf, 0.0]), np.array([1.0, w0 / qf, w0 * w0]))])
         blocks.append(_block("emphasis", band, ["head_acc"], ["head_emphasis"]))
         read.append("head_emphasis")
+    extra = []  # the other outputs the blocks add, read as rows
     if floor_drift_mps2 > 0:
         blocks.append(_gauss_markov("drift", ["drift"], floor_drift_mps2, tau_b))
         noise.append("xi_drift")
@@ -396,7 +440,7 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
         blocks.append(_gauss_markov("force_disturbance", ["force_disturbance"], force_disturbance_n, tau_d))
         noise.append("xi_force_disturbance")
         force_parts.append("force_disturbance")
-        read.append("force_disturbance")
+        extra.append("force_disturbance")
     measured = {}
     if sensor_bias_mps2 > 0:
         # Measurement-only states: they enter the two accelerometer readings, never the plant, a filter
@@ -404,7 +448,7 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
         biases = ["floor_acc_bias", "seat_acc_bias"]
         blocks.append(_gauss_markov("sensor_bias", biases, sensor_bias_mps2, tau_s))
         noise += ["xi_" + b for b in biases]
-        read += biases
+        extra += biases
         for name in ("floor_acc", "seat_acc"):
             measured[name] = name + "_measured"
             blocks.append(control.summing_junction([name, name + "_bias"], name + "_measured"))
@@ -413,18 +457,18 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
         wl = 2.0 * math.pi * stroke_lowpass_hz
         blocks.append(_block("stroke_lowpass", control.ss([[-wl]], [[wl]], [[1.0]], [[0.0]]), ["stroke"],
                              ["stroke_lf"]))
-        read.append("stroke_lf")
+        extra.append("stroke_lf")
     if force_highpass_hz > 0:
         # x_h' = wh (u - x_h) is the force low-passed; force_hf = u - x_h.
         wh = 2.0 * math.pi * force_highpass_hz
         blocks.append(_block("force_lowpass", control.ss([[-wh]], [[wh]], [[-1.0]], [[1.0]]), ["force"],
                              ["force_hf"]))
-        read.append("force_hf")
+        extra.append("force_hf")
     blocks.append(control.summing_junction(floor_parts, "floor_acc"))
     blocks.append(control.summing_junction(force_parts, "plant_force"))
 
     # The rows: the floor, every plant output and what the blocks add; a measurement reads its bias.
-    signal_of = {name: measured.get(name, name) for name in ["floor_acc", *outs, *read]}
+    signal_of = {name: measured.get(name, name) for name in [*read, "floor_acc", *outs, *extra]}
     signals = list(signal_of.values())
     model, slices = _assemble(blocks, noise + ["force"], signals)
     a, b, c, d = (np.asarray(m, float) for m in (model.A, model.B, model.C, model.D))
@@ -434,15 +478,15 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
     bx, bu = b[:, :n_noise], b[:, n_noise:]
     rows = {name: (c[signals.index(sig)], float(d[signals.index(sig), n_noise])) for name, sig in signal_of.items()}
     rows["force"] = (np.zeros(a.shape[0]), 1.0)
-    psel = np.eye(a.shape[0])[slices["plant"]]
     # Diagonal balancing (a similarity X = D Xs) so rows and columns of A have
     # comparable norms; everything is expressed on the scaled state.
     _, (scale, _) = sla.matrix_balance(a, permute=False, separate=True)
     dinv = 1.0 / scale
     a_s = (a * dinv[:, None]) * scale[None, :]
-    rows = {k: (c * scale, d) for k, (c, d) in rows.items()}
-    return DesignModel(context=context, a=a_s, b_force=bu * dinv[:, None], b_noise=bx * dinv[:, None],
-                       rows=rows, plant_state_rows=psel * scale[None, :], blocks=slices, weighting=weighting)
+    system = control.ss(a_s, np.hstack([bx, bu]) * dinv[:, None], np.array([c * scale for c, _ in rows.values()]),
+                        np.array([[0.0] * n_noise + [d] for _, d in rows.values()]), inputs=noise + ["force"],
+                        outputs=list(rows), states=list(model.state_labels), name="design_model")
+    return DesignModel(context=context, system=system, scale=scale, blocks=slices, weighting=weighting)
 
 
 def _block(name: str, sys, inputs: list[str], outputs: list[str]) -> control.StateSpace:

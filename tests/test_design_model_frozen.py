@@ -103,9 +103,33 @@ def test_named_interconnection_builds_todays_matrices(label, context, kwargs):
     _close(new.b_noise, old["b_noise"])
     _close(new.plant_state_rows, old["plant_state_rows"])
     assert new.weighting == old["weighting"]
-    assert set(new.rows) == set(old["rows"])
+    assert list(new.rows) == list(old["rows"])  # the same names in the same order
     for name, (c, d) in old["rows"].items():
         _close(new.rows[name][0], c)
         assert new.rows[name][1] == pytest.approx(d, rel=RTOL, abs=RTOL * max(abs(d), 1.0))
     assert {k: (s.start, s.stop) for k, s in new.blocks.items()} == {k: (s.start, s.stop)
                                                                    for k, s in old["blocks"].items()}
+
+
+def test_the_design_model_is_a_named_python_control_system():
+    """DesignModel is control.StateSpace with named signals: its force -> stroke response is the rows' own
+    c (sI - A)^-1 b + d (computed here with a linear solve), and it survives a pickle (designs cross to workers)."""
+    import pickle
+
+    import control
+
+    model = design_model(ACTIVE_CONTEXTS["realistic"], emphasis=True, sensor_bias_mps2=0.05, force_highpass_hz=8.0,
+                         monitor=("seat_acc",))
+    sys = model.system
+    assert isinstance(sys, control.StateSpace)
+    assert sys.input_labels[-1] == "force" and list(sys.output_labels) == list(model.rows)
+    assert [label.split("_x[")[0] for label in sys.state_labels[model.blocks["plant"]]][:1] == ["plant"]
+    s = 2j * np.pi * 4.0
+    c, d = model.row("stroke")
+    want = c @ np.linalg.solve(s * np.eye(model.n_states) - model.a, model.b_force[:, 0]) + d
+    got = sys[sys.output_labels.index("stroke"), sys.input_labels.index("force")](s)
+    assert complex(np.squeeze(got)) == pytest.approx(want, rel=1e-9)
+    again = pickle.loads(pickle.dumps(model))
+    for name in ("a", "b_force", "b_noise", "plant_state_rows"):
+        np.testing.assert_array_equal(getattr(again, name), getattr(model, name))
+    assert list(again.rows) == list(model.rows) and again.blocks == model.blocks
