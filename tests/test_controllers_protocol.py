@@ -128,3 +128,18 @@ def test_a_capability_that_breaks_its_protocol_is_refused_by_name():
         command_of(Bad())
     with pytest.raises(InputError, match=r"controller 'bad': small_signal_law\(\) must return a LinearLaw"):
         small_signal_law_of(Bad())
+
+
+@pytest.mark.parametrize("missing, message", [("step", r"controller 'Partial' has no step\(\) method"),
+                                              ("measurement_names", "measurement_names must be a sequence"),
+                                              ("sample_time_s", r"has no sample_time_s \(None: any rate\)")])
+def test_the_simulator_names_what_a_controller_lacks(missing, message):
+    from workbench.simulation.simulator import Simulator
+
+    members = {"measurement_names": ("stroke",), "sample_time_s": None, "reset": lambda self: None,
+               "step": lambda self, m: 0.0}
+    del members[missing]
+    partial = type("Partial", (), members)()
+    assert not isinstance(partial, SampledController)
+    with pytest.raises(InputError, match=message):
+        Simulator(ACTIVE.plant(pade=False), partial)
