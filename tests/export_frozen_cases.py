@@ -1,0 +1,94 @@
+"""The exports whose generated C tests/test_export_frozen.py compares with the text frozen in
+tests/data/export_frozen/ (written at 5ed17b5, before the C moved into controllers/export/templates,
+issue 24).
+
+Per case and file, two things are frozen: the text with every floating-point constant written as ``#``
+(``<case>.<file>``, a list of them ``#, ...``: the C's structure, diffable, independent of the last digit a LAPACK build gives a
+design) and the SHA-256 of the exact text (``sha256.json``: the numbers too, on this project's
+environment).  ``python tests/export_frozen_cases.py`` rewrites both from the current code: do it only
+for a change of the C that is meant.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+import sys
+from pathlib import Path
+
+FROZEN = Path(__file__).resolve().parent / "data" / "export_frozen"
+#: The files the workbench writes itself (CasADi's generated QP and DAQP's vendored sources are not frozen).
+OWN_FILES = ("seat_controller.h", "seat_controller.c", "seat_arena.h", "seat_arena.c")
+
+
+def _linear(family, rate_hz=500.0, **options):
+    from workbench import plugins
+    from workbench.seat.design_context import DesignContext
+
+    return plugins.controller_factory(family)(DesignContext(controller_rate_hz=rate_hz), **options)
+
+
+def _mpc(**options):
+    from controllers.mpc_osqp import design_mpc_osqp
+    from workbench.seat.design_context import DesignContext
+
+    return design_mpc_osqp(DesignContext(controller_rate_hz=100.0), horizon=4, **options)
+
+
+def cases():
+    """Case name -> a function returning the export's sources (file name -> text)."""
+    from controllers.export import c_sources
+    from controllers.export.c_mpc import mpc_c_sources
+    from controllers.export.c_mpc_mcu import mcu_c_sources
+
+    return {
+        "lqg-double": lambda: c_sources(_linear("lqg"), "double"),
+        "lqg-single-noguard": lambda: c_sources(_linear("lqg", endstop_guard=False), "single"),
+        "skyhook-friction": lambda: c_sources(_linear("skyhook", friction_compensation_n=40.0), "double"),
+        "skyhook-unclipped": lambda: c_sources(_linear("skyhook", endstop_guard=False), "double"),
+        "skyhook-limit": lambda: c_sources(_linear("skyhook"), "single", force_limit_n=800.0),
+        "passive": lambda: c_sources(_linear("passive"), "double", force_limit_n=1000.0),
+        "mpc-double": lambda: mpc_c_sources(_mpc(), "double"),
+        "mpc-single-slew": lambda: mpc_c_sources(_mpc(endstop_guard=False, slew_limit_n_per_s=2e4), "single"),
+        "mpc-qrqp": lambda: mpc_c_sources(_mpc(endstop_guard=False), "double", solver="qrqp"),
+        "mcu-single": lambda: mcu_c_sources(_mpc(), "single"),
+        "mcu-double-slew": lambda: mcu_c_sources(_mpc(endstop_guard=False, slew_limit_n_per_s=2e4), "double"),
+    }
+
+
+#: A floating-point constant as the export writes it (repr of a double, or numpy's float32 text with ``f``).
+FLOAT = re.compile(r"(?<![\w.])[-+]?(?:\d+\.\d*|\.\d+|\d+(?=[eE]))(?:[eE][-+]?\d+)?f?(?![\w.])")
+
+
+#: A list of two or more such constants (an array's initialiser, over lines).
+RUN = re.compile(r"#(?:,\s*#)+")
+
+
+def masked(text: str) -> str:
+    """``text`` with every floating-point constant replaced by ``#``, and a list of them by ``#, ...``
+    (the declared sizes stay)."""
+    return RUN.sub("#, ...", FLOAT.sub("#", text))
+
+
+def sha256(text: str) -> str:
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def frozen_files(sources: dict) -> dict:
+    """The files of ``sources`` that are frozen (:data:`OWN_FILES`)."""
+    return {name: sources[name] for name in OWN_FILES if name in sources}
+
+
+def write_all(folder: Path = FROZEN) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    digests = {}
+    for case, make in cases().items():
+        for name, text in frozen_files(make()).items():
+            (folder / f"{case}.{name}").write_text(masked(text), encoding="utf-8")
+            digests[f"{case}.{name}"] = sha256(text)
+    (folder / "sha256.json").write_text(json.dumps(digests, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+
+
+if __name__ == "__main__":
+    write_all(Path(sys.argv[1]) if len(sys.argv) > 1 else FROZEN)
