@@ -406,6 +406,23 @@ class MpcController(Controller):
         self._u_prev = u
         return u
 
+    def export_data(self, qp_solver: str | None = None):
+        """What a C export needs of this MPC, as public data (:mod:`controllers.mpc_export`).
+
+        Parameters
+        ----------
+        qp_solver : str, optional
+            A CasADi conic plugin: the data also holds the QP in conic form with its solve function
+            and ``mpc-osqp``'s guessed-active-set tables (the pc export's); ``None``: neither.
+
+        Returns
+        -------
+        controllers.mpc_export.MpcExportData
+        """
+        from .mpc_export import mpc_export_data
+
+        return mpc_export_data(self, qp_solver)
+
     def small_signal_law(self) -> LinearLaw:
         """The unconstrained law: the LQR on the same Kalman filter (equal to the LQG).
 

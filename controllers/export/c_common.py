@@ -42,8 +42,9 @@ import numpy as np
 
 from workbench.errors import InputError
 
+from .templates import render
+
 __all__ = [
-    "mpc_endstop_hooks",
     "HEADER_NAME",
     "PRECISIONS",
     "SOURCE_NAME",
@@ -53,6 +54,10 @@ __all__ = [
     "CALIBRATE_EMPTY",
     "CALIBRATE_NONFINITE",
     "api_definitions",
+    "c_static_array",
+    "c_static_int_array",
+    "endstop_c",
+    "endstop_values",
     "guard_c",
     "guard_declarations",
     "c_array",
@@ -154,6 +159,45 @@ def c_array(values, precision: str = "double", indent: str = "    ", per_line: i
     return "{\n" + ",\n".join(rows) + "\n}"
 
 
+def c_static_array(name: str, values, precision: str, ctype: str = "seat_real") -> str:
+    """``static const CTYPE NAME[size] = {...};`` and a newline: an array stored flat (a matrix row-major),
+    six numbers per line, for a template's ``@ARRAYS@``.
+
+    Parameters
+    ----------
+    name : str
+        The C name.
+    values : array_like
+        Flattened row-major.
+    precision : {"double", "single"}
+    ctype : str
+        The element type's C name.
+
+    Returns
+    -------
+    str
+    """
+    arr = np.asarray(values, dtype=float).ravel()
+    return f"static const {ctype} {name}[{arr.size}] = {c_array(arr, precision, per_line=6)};\n"
+
+
+def c_static_int_array(name: str, values) -> str:
+    """``static const int NAME[size] = {...};`` and a newline, twenty integers per line.
+
+    Parameters
+    ----------
+    name : str
+    values : array_like of int
+
+    Returns
+    -------
+    str
+    """
+    arr = [int(v) for v in np.asarray(values).ravel()]
+    lines = [", ".join(str(v) for v in arr[i:i + 20]) for i in range(0, len(arr), 20)]
+    return f"static const int {name}[{len(arr)}] = {{\n    " + ",\n    ".join(lines) + "\n};\n"
+
+
 def _check_measurements(measurements: Sequence[str]) -> tuple[str, ...]:
     names = tuple(measurements)
     if not names:
@@ -186,31 +230,11 @@ def header_text(measurements: Sequence[str], sample_time_s: float, *, what: str 
     str
     """
     names = _check_measurements(measurements)
-    units = ", ".join(names)
-    lines = [
-        "/* seat_controller.h: an exported seat-suspension controller (seat workbench).",
-        f" * {what}" if what else None,
-        f" * Call seat_ctrl_step once every {float(sample_time_s)!r} s ({1.0 / float(sample_time_s):g} Hz) "
-        f"with y = {{{units}}} in SI",
-        " * (m/s^2, m); it returns the force command in N (positive pushes the seat frame up),",
-        " * already clipped to the force limit.  Call seat_ctrl_reset before a run.",
-        " * C99, no dynamic allocation, libc and libm only. */",
-        "#ifndef SEAT_CONTROLLER_H",
-        "#define SEAT_CONTROLLER_H",
-        "",
-        f"#define SEAT_CTRL_NY {len(names)}",
-        "",
-        "extern const char *const seat_ctrl_measurements[SEAT_CTRL_NY];",
-        "extern const double seat_ctrl_sample_time_s;",
-        "void seat_ctrl_reset(void);",
-        "double seat_ctrl_step(const double y[SEAT_CTRL_NY]);   /* force command in N, saturated */",
-        *guard_declarations(),
-        *declarations,
-        "",
-        "#endif /* SEAT_CONTROLLER_H */",
-        "",
-    ]
-    return "\n".join(line for line in lines if line is not None)
+    ts = float(sample_time_s)
+    return render("seat_controller.h.in", HAS_WHAT=bool(what), WHAT=what, SAMPLE_TIME_S=repr(ts),
+                  RATE_HZ=f"{1.0 / ts:g}", MEASUREMENTS=", ".join(names), NY=len(names),
+                  GUARD_DECLARATIONS="".join(line + "\n" for line in guard_declarations()),
+                  DECLARATIONS="".join(line + "\n" for line in declarations))
 
 
 def api_definitions(measurements: Sequence[str], sample_time_s: float) -> str:
@@ -230,9 +254,7 @@ def api_definitions(measurements: Sequence[str], sample_time_s: float) -> str:
     ts = float(sample_time_s)
     if not (math.isfinite(ts) and ts > 0):
         raise InputError(f"C export: sample_time_s must be positive and finite, got {ts!r}")
-    quoted = ", ".join(f'"{n}"' for n in names)
-    return (f"const char *const seat_ctrl_measurements[SEAT_CTRL_NY] = {{{quoted}}};\n"
-            f"const double seat_ctrl_sample_time_s = {c_number(ts)};\n")
+    return render("api.c.in", MEASUREMENTS=", ".join(f'"{n}"' for n in names), SAMPLE_TIME_S=c_number(ts))
 
 
 #: After a step whose ``y`` held a non-finite value, the command holds for this long, s ...
@@ -258,15 +280,8 @@ def guard_declarations(arg_type: str = "double") -> tuple[str, ...]:
     tuple of str
         Lines for ``seat_controller.h`` (:func:`header_text` puts them after ``seat_ctrl_step``).
     """
-    t = arg_type
-    return (
-        f"#define SEAT_CTRL_CALIBRATE_EMPTY ({CALIBRATE_EMPTY})      /* seat_ctrl_calibrate: n < 1 or rows == NULL */",
-        f"#define SEAT_CTRL_CALIBRATE_NONFINITE ({CALIBRATE_NONFINITE})  /* seat_ctrl_calibrate: a NaN or infinite value */",
-        f"void seat_ctrl_set_offsets(const {t} offsets[SEAT_CTRL_NY]);  /* subtracted from y before every step */",
-        f"int  seat_ctrl_calibrate(const {t} *rows, int n);             /* n samples at rest, row-major n x "
-        "SEAT_CTRL_NY: sets the offsets; 0 or an error code */",
-        "unsigned long seat_ctrl_fault_count(void);                       /* steps whose y held a non-finite value */",
-    )
+    return tuple(render("guard.h.in", ARG=arg_type, CALIBRATE_EMPTY=CALIBRATE_EMPTY,
+                        CALIBRATE_NONFINITE=CALIBRATE_NONFINITE).splitlines())
 
 
 def guard_c(sample_time_s: float, *, arg_type: str = "double", hold_s: float = HOLD_S,
@@ -323,116 +338,8 @@ def guard_c(sample_time_s: float, *, arg_type: str = "double", hold_s: float = H
         raise InputError(f"C export: hold_s and decay_s must be non-negative, got {hold_s!r}, {decay_s!r}")
     hold = max(1, round(hold_s / ts))
     decay = max(1, round(decay_s / ts))
-    t = arg_type
-    return f"""/* Measurement offsets, calibration at rest and the NaN guard (docs/export.md, "Wiring"). */
-#ifndef SEAT_CTRL_HOLD_STEPS
-#define SEAT_CTRL_HOLD_STEPS {hold}L   /* {hold_s:g} s: the command holds this many faulted steps ... */
-#endif
-#ifndef SEAT_CTRL_DECAY_STEPS
-#define SEAT_CTRL_DECAY_STEPS {decay}L  /* {decay_s:g} s: ... then falls linearly to 0 over this many */
-#endif
-
-static double seat_guard_offsets[SEAT_CTRL_NY];  /* subtracted from y before every step */
-static double seat_guard_last[SEAT_CTRL_NY];     /* each channel's last finite value, offsets removed */
-static unsigned long seat_guard_faults;          /* steps whose y held a non-finite value */
-static long seat_guard_run;                      /* consecutive faulted steps up to this one */
-static double seat_guard_held;                   /* the command of the last sound step, N */
-
-static int seat_guard_finite(double v)
-{{
-    return v == v && v - v == 0;  /* not NaN, not infinite (C99 isfinite without libm or type rules) */
-}}
-
-void seat_ctrl_set_offsets(const {t} offsets[SEAT_CTRL_NY])
-{{
-    int i;
-    for (i = 0; i < SEAT_CTRL_NY; ++i) {{
-        seat_guard_offsets[i] = (double)offsets[i];
-    }}
-}}
-
-int seat_ctrl_calibrate(const {t} *rows, int n)
-{{
-    double sum[SEAT_CTRL_NY];
-    int i, k;
-    if (rows == 0 || n < 1) {{
-        return SEAT_CTRL_CALIBRATE_EMPTY;
-    }}
-    for (k = 0; k < n; ++k) {{
-        for (i = 0; i < SEAT_CTRL_NY; ++i) {{
-            if (!seat_guard_finite((double)rows[(long)k * SEAT_CTRL_NY + i])) {{
-                return SEAT_CTRL_CALIBRATE_NONFINITE;
-            }}
-        }}
-    }}
-    for (i = 0; i < SEAT_CTRL_NY; ++i) {{
-        sum[i] = 0;
-    }}
-    for (k = 1; k < n; ++k) {{  /* about the first row: its digits are kept */
-        for (i = 0; i < SEAT_CTRL_NY; ++i) {{
-            sum[i] += (double)rows[(long)k * SEAT_CTRL_NY + i] - (double)rows[i];
-        }}
-    }}
-    for (i = 0; i < SEAT_CTRL_NY; ++i) {{
-        seat_guard_offsets[i] = (double)rows[i] + sum[i] / n;
-    }}
-    return 0;
-}}
-
-unsigned long seat_ctrl_fault_count(void)
-{{
-    return seat_guard_faults;
-}}
-
-static void seat_guard_reset(void)
-{{
-    int i;
-    for (i = 0; i < SEAT_CTRL_NY; ++i) {{
-        seat_guard_last[i] = 0;
-    }}
-    seat_guard_faults = 0;
-    seat_guard_run = 0;
-    seat_guard_held = 0;
-}}
-
-static int seat_guard_input(const {t} y[SEAT_CTRL_NY], double yc[SEAT_CTRL_NY])
-{{
-    int i, faulted = 0;
-    for (i = 0; i < SEAT_CTRL_NY; ++i) {{
-        double v = (double)y[i] - seat_guard_offsets[i];
-        if (seat_guard_finite(v)) {{
-            seat_guard_last[i] = v;
-        }} else {{
-            faulted = 1;
-        }}
-        yc[i] = seat_guard_last[i];
-    }}
-    if (faulted) {{
-        seat_guard_faults++;
-        seat_guard_run++;
-    }} else {{
-        seat_guard_run = 0;
-    }}
-    return faulted;
-}}
-
-static double seat_guard_output(int faulted, double command)
-{{
-    long k;
-    if (!faulted) {{
-        seat_guard_held = command;
-        return command;
-    }}
-    k = seat_guard_run - SEAT_CTRL_HOLD_STEPS;  /* faulted steps beyond the hold */
-    if (k <= 0) {{
-        return seat_guard_held;
-    }}
-    if (k >= SEAT_CTRL_DECAY_STEPS) {{
-        return 0;
-    }}
-    return seat_guard_held * (double)(SEAT_CTRL_DECAY_STEPS - k) / (double)SEAT_CTRL_DECAY_STEPS;
-}}
-"""
+    return render("guard.c.in", ARG=arg_type, HOLD_STEPS=hold, HOLD_S=f"{hold_s:g}", DECAY_STEPS=decay,
+                  DECAY_S=f"{decay_s:g}")
 
 
 def c_defines(sources: dict[str, str]) -> dict[str, int]:
@@ -694,10 +601,12 @@ def endstop_ops(sources: dict[str, str]) -> int:
     return ENDSTOP_OPS + (ENDSTOP_FRICTION_OPS if "EG_FC" in text else 0)
 
 
-def mpc_endstop_hooks(guard) -> tuple[str, str, str]:
-    """The end-stop guard's C for an MPC export's step (:mod:`controllers.export.c_mpc` and
-    :mod:`controllers.export.c_mpc_mcu`, whose step clips ``seat_real u`` and reads ``yc``, the
-    measurement after the offsets): ``(definitions, reset line, call line)``, empty without a guard.
+def endstop_values(guard) -> dict:
+    """The values of an export template's end-stop fields: ``ENDSTOP`` (a guard is there), ``ENDSTOP_DEFS``
+    (:func:`endstop_c`, or nothing) and ``STROKE_INDEX`` (where the stroke is in ``y``).
+
+    Every export template (``linear.c.in``, ``mpc.c.in``, ``mpc_mcu.c.in``) places the guard's
+    definitions with ``@ENDSTOP_DEFS@`` and its reset and call in ``@IF ENDSTOP@`` blocks.
 
     Parameters
     ----------
@@ -705,12 +614,11 @@ def mpc_endstop_hooks(guard) -> tuple[str, str, str]:
 
     Returns
     -------
-    tuple of str
+    dict
     """
     if guard is None:
-        return "", "", ""
-    return (endstop_c(guard), "    seat_endstop_reset();",
-            f"    u = (seat_real)seat_endstop((double)u, yc[{guard.stroke_index}]);  /* the end-stop guard */")
+        return {"ENDSTOP": False, "ENDSTOP_DEFS": ""}
+    return {"ENDSTOP": True, "ENDSTOP_DEFS": endstop_c(guard), "STROKE_INDEX": int(guard.stroke_index)}
 
 
 def endstop_c(guard) -> str:
@@ -730,50 +638,13 @@ def endstop_c(guard) -> str:
     -------
     str
     """
+    from controllers.endstop import D_MIN_M
+
     p = guard.params
     num = lambda v: c_number(float(v), "double")  # noqa: E731 - local shorthand
-    lines = ["/* The end-stop guard (controllers/endstop.py), after the law. */"]
-    if p.friction_n > 0:
-        lines += ["#include <math.h>"]
-    lines += [f"static const double EG_ALPHA = {num(p.alpha)};",
-              f"static const double EG_TS = {num(p.sample_time_s)};",
-              f"static const double EG_TRAVEL = {num(p.travel_m)};",
-              f"static const double EG_MARGIN = {num(p.margin_m)};",
-              f"static const double EG_ZONE = {num(p.zone_m)};",
-              f"static const double EG_MASS = {num(p.mass_kg)};",
-              f"static const double EG_ON = {num(p.onset_mps2)};",
-              f"static const double EG_FULL = {num(p.full_mps2)};",
-              f"static const double EG_KS = {num(p.stiffness_n_per_m)};",
-              f"static const double EG_CS = {num(p.damping_n_s_per_m)};",
-              *([f"static const double EG_FC = {num(p.friction_n)};",
-                 f"static const double EG_VS = {num(p.friction_velocity_mps)};"] if p.friction_n > 0 else []),
-              f"static const double EG_LIMIT = {num(p.force_limit_n)};",
-              f"static const double EG_DMIN = {num(1e-3)};",
-              "static double eg_v, eg_s_prev;", "static int eg_started;", "",
-              "static void seat_endstop_reset(void)", "{", "    eg_v = 0; eg_s_prev = 0; eg_started = 0;", "}", "",
-              "static double eg_smooth(double x, double lo, double hi)", "{",
-              "    double t = (x - lo) / (hi - lo);",
-              "    if (t <= 0) return 0;", "    if (t >= 1) return 1;", "    return t * t * (3.0 - 2.0 * t);", "}", "",
-              "static double seat_endstop(double f, double s)", "{",
-              "    double sv, d, a_req, passive, a_law, w, wp, start, brake, as, av, out;",
-              "    if (eg_started) {",
-              "        eg_v = EG_ALPHA * eg_v + (1.0 - EG_ALPHA) * (s - eg_s_prev) / EG_TS;",
-              "    }",
-              "    eg_s_prev = s; eg_started = 1;"]
-    if p.friction_n > 0:
-        lines += ["    f += EG_FC * tanh(eg_v / EG_VS);"]
-    lines += ["    sv = eg_v > 0 ? 1.0 : (eg_v < 0 ? -1.0 : 0.0);",
-              "    d = EG_TRAVEL - EG_MARGIN - sv * s;", "    if (d < EG_DMIN) d = EG_DMIN;",
-              "    a_req = eg_v * eg_v / (2.0 * d);",
-              "    passive = EG_KS * s + EG_CS * eg_v;",
-              "    a_law = -sv * (f - passive) / EG_MASS;", "    if (a_law < 0) a_law = 0;",
-              "    w = eg_smooth(a_req - a_law, EG_ON, EG_FULL);",
-              "    as = s < 0 ? -s : s;", "    av = eg_v < 0 ? -eg_v : eg_v;",
-              "    start = EG_TRAVEL - EG_MARGIN - EG_ZONE;",
-              "    wp = eg_smooth(as, start, EG_TRAVEL - EG_MARGIN);", "    if (wp > w) w = wp;",
-              "    brake = passive - EG_MASS * eg_v * av / (2.0 * d);",
-              "    if (as > start) brake -= (s > 0 ? 1.0 : (s < 0 ? -1.0 : 0.0)) * EG_KS * (as - start);",
-              "    out = f + w * (brake - f);",
-              "    if (out > EG_LIMIT) out = EG_LIMIT;", "    if (out < -EG_LIMIT) out = -EG_LIMIT;",
-              "    return out;", "}", ""]
-    return "\n".join(lines)
+    return render("endstop.c.in", FRICTION=p.friction_n > 0, ALPHA=num(p.alpha), SAMPLE_TIME_S=num(p.sample_time_s),
+                  TRAVEL_M=num(p.travel_m), MARGIN_M=num(p.margin_m), ZONE_M=num(p.zone_m), MASS_KG=num(p.mass_kg),
+                  ONSET_MPS2=num(p.onset_mps2), FULL_MPS2=num(p.full_mps2),
+                  STIFFNESS_N_PER_M=num(p.stiffness_n_per_m), DAMPING_N_S_PER_M=num(p.damping_n_s_per_m),
+                  FRICTION_N=num(p.friction_n), FRICTION_VELOCITY_MPS=num(p.friction_velocity_mps),
+                  FORCE_LIMIT_N=num(p.force_limit_n), DMIN_M=num(D_MIN_M))

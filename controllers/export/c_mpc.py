@@ -67,13 +67,13 @@ import numpy as np
 from workbench.errors import InputError
 
 from controllers.mpc import MpcController
-from controllers.mpc_casadi import CasadiNlpMpc, CasadiQpMpc
-from controllers.mpc_osqp import OsqpMpc
+from controllers.mpc_casadi import CasadiNlpMpc
 
 from .c_common import GUARD_OPS, GUARD_OPS_PER_MEASUREMENT, HEADER_NAME, SOURCE_NAME, CompiledController, endstop_ops, \
-    api_definitions, c_array, c_defines, c_number, c_type, check_precision, compile_shared, guard_c, header_text, \
-    mpc_endstop_hooks
+    api_definitions, c_defines, c_number, c_static_array, c_static_int_array, c_type, check_precision, \
+    compile_shared, endstop_values, guard_c, header_text
 from .seat_json import check_seat_measurements
+from .templates import render
 
 __all__ = [
     "C_SOLVERS",
@@ -90,6 +90,7 @@ SOLVER_FILES = {name: (name if name.startswith("daqp") else "daqp_" + name) for 
     "api.c", "api.h", "auxiliary.c", "auxiliary.h", "bnb.c", "bnb.h", "constants.h", "daqp.c", "daqp.h",
     "daqp_prox.c", "daqp_prox.h", "factorization.c", "factorization.h", "types.h", "utils.c", "utils.h")}
 
+#: CasADi's generated QP: its files and function (templates/mpc.c.in includes seat_mpc_qp.h and calls it).
 _QP_NAME = "seat_mpc_qp"
 _INCLUDE = re.compile(r'#include\s+"(\w+\.h)"')
 #: Tolerances per precision: the unconstrained shortcut's row feasibility, and the KKT check's
@@ -107,33 +108,15 @@ _GUESS_MAX_ROWS = 16
 _ACTIVE_LAM = 1e-9
 
 
-def _c_static(name: str, values, precision: str, ctype: str = "seat_real") -> str:
-    """``static const seat_real NAME[size] = {...};``: an array stored flat (a matrix row-major), six per line."""
-    arr = np.asarray(values, dtype=float).ravel()
-    return f"static const {ctype} {name}[{arr.size}] = {c_array(arr, precision, per_line=6)};\n"
-
-
-#: What the MPC's header declares beyond the API.
-_FALLBACK_DECLARATION = (
-    "/* Steps since seat_ctrl_reset on which the QP solve failed and the shifted previous plan was applied. */",
-    "int seat_ctrl_fallback_count(void);",
-    "/* Constrained steps since seat_ctrl_reset answered by the guessed active set (no DAQP call). */",
-    "int seat_ctrl_guess_count(void);",
-    "/* Steps since seat_ctrl_reset on which the QP solver ran (no guessed active set verified). */",
-    "int seat_ctrl_qp_count(void);",
-)
-
-
 #: QP solvers the export can write: CasADi conic plugins whose code generation it has been checked with.
 C_SOLVERS = ("daqp", "qrqp")
 
 
-def _qp_function(controller, solver: str):
-    """The CasADi function x0, u_prev -> [z, lam_a, lam_x, g, lba, uba] of the controller's QP."""
-    ref = CasadiQpMpc(controller.design, controller.qp, controller.options, solver=solver)
-    x0 = ca.MX.sym("x0", controller.qp.fx.shape[1])
+def _qp_function(data) -> ca.Function:
+    """The CasADi function x0, u_prev -> [z, lam_a, lam_x, g, lba, uba] of the MPC's QP (``data.conic``)."""
+    x0 = ca.MX.sym("x0", data.qp.fx.shape[1])
     up = ca.MX.sym("u_prev", 1)
-    return ca.Function(_QP_NAME, [x0, up], [ref._function(x0, up)]), ref
+    return ca.Function(_QP_NAME, [x0, up], [data.conic.function(x0, up)])
 
 
 def _generated_qp(function: ca.Function, precision: str, solver: str) -> dict[str, str]:
@@ -170,8 +153,8 @@ def _solver_sources(precision: str, arena_bytes: int) -> dict[str, str]:
             text = text.replace('#include <stdlib.h>', '#include <stdlib.h>\n#include "seat_arena.h"', 1)
         out[flat] = text
     out["DAQP_LICENSE"] = (folder / "LICENSE").read_text(encoding="utf-8")
-    out["seat_arena.h"] = _ARENA_H
-    out["seat_arena.c"] = _ARENA_C.replace("@BYTES@", str(int(arena_bytes)))
+    out["seat_arena.h"] = render("seat_arena.h.in")
+    out["seat_arena.c"] = render("seat_arena.c.in", BYTES=int(arena_bytes))
     return out
 
 
@@ -186,52 +169,6 @@ def _arena_bytes(nz: int, na: int, precision: str) -> int:
     n, m = nz, nz + na
     reals = 3 * m + n * na + n * (n + 1) // 2 + 2 * n + 6 * (n + 1) + (n + 1) * (n + 2) // 2 + 2 * n
     return 2 * (reals * size + m * 4 + (n + 1) * 4 + 512) + 64 * 64
-
-
-_ARENA_H = """/* seat_arena.h: DAQP's malloc/free on a static buffer (no heap at run time).
- * The generated QP sets DAQP's workspace up and frees it on every call, last in first out,
- * so a bump allocator that rewinds when every block is freed is enough. */
-#ifndef SEAT_ARENA_H
-#define SEAT_ARENA_H
-#include <stddef.h>
-void *seat_arena_malloc(size_t bytes);
-void seat_arena_free(void *block);
-#define malloc(bytes) seat_arena_malloc(bytes)
-#define free(block) seat_arena_free(block)
-#endif
-"""
-
-_ARENA_C = """/* seat_arena.c: the static buffer behind DAQP's workspace (see seat_arena.h). */
-#include <stddef.h>
-#include <stdint.h>
-#include "seat_arena.h"
-#undef malloc
-#undef free
-
-#define SEAT_ARENA_BYTES @BYTES@
-#define SEAT_ARENA_ALIGN 16
-static union { double d; long long l; void *p; unsigned char b[SEAT_ARENA_BYTES]; } seat_arena;
-static size_t seat_arena_used = 0;
-static int seat_arena_live = 0;
-
-void *seat_arena_malloc(size_t bytes) {
-    size_t need = (bytes + SEAT_ARENA_ALIGN - 1) / SEAT_ARENA_ALIGN * SEAT_ARENA_ALIGN;
-    void *block;
-    if (bytes == 0 || need > SEAT_ARENA_BYTES - seat_arena_used) return NULL;
-    block = seat_arena.b + seat_arena_used;
-    seat_arena_used += need;
-    seat_arena_live++;
-    return block;
-}
-
-void seat_arena_free(void *block) {
-    if (block == NULL) return;
-    if (--seat_arena_live <= 0) {
-        seat_arena_live = 0;
-        seat_arena_used = 0;
-    }
-}
-"""
 
 
 def mpc_c_sources(controller, precision: str = "double", *, solver: str = "daqp") -> dict[str, str]:
@@ -277,17 +214,18 @@ def mpc_c_sources(controller, precision: str = "double", *, solver: str = "daqp"
         raise InputError(f"C export: {type(controller).__name__} is not an MPC (mpc_c_sources exports "
                          f"mpc-casadi and mpc-osqp)")
     check_seat_measurements(controller)
-    function, ref = _qp_function(controller, solver)
-    qp = controller.qp
+    data = controller.export_data(solver)
+    function = _qp_function(data)
+    qp = data.qp
     nz = qp.h.shape[0]
     N = nz - 1
     n = qp.fx.shape[1]
-    ny = len(controller.measurement_names)
-    na = ref._amat.shape[0]
-    what = f"{controller.name}: an MPC, {n} states, horizon N = {N}, {solver} QP, {precision} precision"
-    files = {HEADER_NAME: header_text(controller.measurement_names, controller.sample_time_s, what=what,
-                                      declarations=_FALLBACK_DECLARATION)}
-    files[SOURCE_NAME] = _controller_c(controller, ref, function, precision, solver)
+    ny = len(data.measurement_names)
+    na = data.conic.rows.shape[0]
+    what = f"{data.name}: an MPC, {n} states, horizon N = {N}, {solver} QP, {precision} precision"
+    files = {HEADER_NAME: header_text(data.measurement_names, data.sample_time_s, what=what,
+                                      declarations=render("mpc_counters.h.in").splitlines())}
+    files[SOURCE_NAME] = _controller_c(data, function, precision, solver)
     files.update(_generated_qp(function, precision, solver))
     if solver == "daqp":
         files.update(_solver_sources(precision, _arena_bytes(nz, na, precision)))
@@ -343,15 +281,9 @@ def mpc_ops_per_step(sources: dict[str, str]) -> dict:
             "typical_constrained": always + guess, "daqp_bound": daqp}
 
 
-def _c_int_static(name: str, values) -> str:
-    """``static const int NAME[size] = {...};``, twenty per line."""
-    arr = [int(v) for v in np.asarray(values).ravel()]
-    lines = [", ".join(str(v) for v in arr[i:i + 20]) for i in range(0, len(arr), 20)]
-    return f"static const int {name}[{len(arr)}] = {{\n    " + ",\n    ".join(lines) + "\n};\n"
-
-
-def _guess_tables(controller, precision: str) -> tuple[str, dict]:
-    """The constant tables of the guessed-active-set solve, from :class:`~controllers.mpc_osqp.OsqpMpc`'s.
+def _guess_tables(data, precision: str) -> tuple[str, dict]:
+    """The constant tables of the guessed-active-set solve, from :class:`~controllers.mpc_osqp.OsqpMpc`'s
+    (``data.active_set``, :class:`~controllers.mpc_export.ActiveSetTables`).
 
     ``mpc-osqp`` builds the reduced KKT solve's matrices once
     (:meth:`~controllers.mpc_osqp.OsqpMpc._reduced_kkt_setup`); the C takes
@@ -372,441 +304,63 @@ def _guess_tables(controller, precision: str) -> tuple[str, dict]:
         The C definitions and the sizes (``ns`` sides, ``m`` rows, the slack's
         side, the slew sides or -1).
     """
-    ref = OsqpMpc(controller.design, controller.qp, controller.options)
-    qp = controller.qp
+    t = data.active_set
+    qp = data.qp
     N = qp.h.shape[0] - 1
-    m = ref._a.shape[0]
+    m = t.rows.shape[0]
     # The C's unconstrained plan is KUNC x0: z*'s U part has no constant term (H is block diagonal in U, e').
-    assert np.abs(ref._z_0[:N]).max() == 0.0 and np.abs(qp.h[:N, N]).max() == 0.0
-    sides = np.flatnonzero(ref._finite2)                   # mpc_osqp's v indices with a finite bound
+    assert np.abs(t.z_free_0[:N]).max() == 0.0 and np.abs(qp.h[:N, N]).max() == 0.0
+    sides = np.flatnonzero(t.bounded)                      # mpc_osqp's v indices with a finite bound
     where = np.full(2 * m, -1)
     where[sides] = np.arange(sides.size)
-    shift = where[ref._shift2[sides]]
+    shift = where[t.shift[sides]]
     assert np.all(shift >= 0)  # a finite side shifts to a finite side of the same block
-    slew = (-1, -1) if ref._v_slew is None else tuple(int(where[i]) for i in ref._v_slew)
+    slew = (-1, -1) if t.slew_entries is None else tuple(int(where[i]) for i in t.slew_entries)
     text = "".join([
-        _c_int_static("SROW", sides % m), _c_int_static("SSHIFT", shift),
-        _c_int_static("SIDE_UP", where[:m]), _c_int_static("SIDE_LO", where[m:]),
-        _c_static("SSGN", ref._sign2[sides], precision),
-        _c_static("VX", ref._v_x[sides], precision), _c_static("V0", ref._v_0[sides], precision),
-        _c_static("GRAM", ref._gram, precision), _c_static("HAT", ref._hinv_at[:N], precision),
+        c_static_int_array("SROW", sides % m), c_static_int_array("SSHIFT", shift),
+        c_static_int_array("SIDE_UP", where[:m]), c_static_int_array("SIDE_LO", where[m:]),
+        c_static_array("SSGN", t.sign[sides], precision),
+        c_static_array("VX", t.v_x[sides], precision), c_static_array("V0", t.v_0[sides], precision),
+        c_static_array("GRAM", t.gram, precision), c_static_array("HAT", t.hinv_at[:N], precision),
     ])
-    return text, dict(ns=int(sides.size), m=int(m), slack=int(where[ref._slack2]), slew=slew)
+    return text, dict(ns=int(sides.size), m=int(m), slack=int(where[t.slack_entry]), slew=slew)
 
 
-_GUESS_C = """/* The guessed active set (as mpc-osqp's, before its OSQP call): the equality-constrained minimiser
- * with the sides W at their bounds is z = z* - H^-1 A_W' y, where (S G S)_WW yb = -v*_W, G = A H^-1 A'
- * (GRAM), S the sides' signs and yb = S y >= 0 for the right multiplier signs; every side then moves
- * to v = v* + S G S yb.  When every side is met (FEAS_UNC), the active ones at their bound and every
- * yb >= -DUAL_TOL, z is a KKT point of the convex QP: its solution to round-off, not an approximation.
- * Otherwise the guess is repaired (the most wrong-signed multiplier leaves, or else the most violated
- * side enters) up to GUESS_REPAIRS times.  Starts: last step's active set shifted by one step (the
- * constraints move one step earlier each sample), then e' >= 0 and the side the free plan violates most. */
-static seat_real v_unc[NS];
-static seat_real v_try[NS];
-static unsigned char active[NS];
-static int have_active;
-
-/* yb of (S G S)_WW yb = -v*_W by a dense Cholesky; 0 when the rows are (numerically) dependent. */
-static int guess_solve(const int *w, int nw, seat_real *yb) {
-    seat_real l[GUESS_MAX * GUESS_MAX], s, d;
-    int a, b, k;
-    for (a = 0; a < nw; ++a) {
-        for (b = 0; b <= a; ++b) {
-            s = SSGN[w[a]] * SSGN[w[b]] * GRAM[SROW[w[a]] * NM + SROW[w[b]]];
-            d = s;
-            for (k = 0; k < b; ++k) s -= l[a * GUESS_MAX + k] * l[b * GUESS_MAX + k];
-            if (a == b) {
-                /* a pivot that round-off alone leaves (or NaN): dependent rows */
-                if (!(s > PIVOT_TOL * d)) return 0;
-                l[a * GUESS_MAX + a] = (seat_real)sqrt((double)s);
-            } else {
-                l[a * GUESS_MAX + b] = s / l[b * GUESS_MAX + b];
-            }
-        }
-    }
-    for (a = 0; a < nw; ++a) {
-        s = -v_unc[w[a]];
-        for (k = 0; k < a; ++k) s -= l[a * GUESS_MAX + k] * yb[k];
-        yb[a] = s / l[a * GUESS_MAX + a];
-    }
-    for (a = nw - 1; a >= 0; --a) {
-        s = yb[a];
-        for (k = a + 1; k < nw; ++k) s -= l[k * GUESS_MAX + a] * yb[k];
-        yb[a] = s / l[a * GUESS_MAX + a];
-    }
-    return 1;
-}
-
-/* Solve, verify and repair from the guess w[0..nw); the verified guess's size (w, yb hold it) or 0. */
-static int guess_search(int *w, int nw, seat_real *yb) {
-    seat_real sy[GUESS_MAX], acc;
-    const seat_real *g;
-    int it, a, k, j, p;
-    for (it = 0; it <= GUESS_REPAIRS; ++it) {
-        if (nw == 0 || !guess_solve(w, nw, yb)) return 0;
-        k = 0;
-        for (a = 1; a < nw; ++a) if (yb[a] < yb[k]) k = a;
-        if (yb[k] < -DUAL_TOL) {  /* one side at a time: dropping all of them cycles more often */
-            for (a = k; a + 1 < nw; ++a) w[a] = w[a + 1];
-            --nw;
-            continue;
-        }
-        for (a = 0; a < nw; ++a) sy[a] = SSGN[w[a]] * yb[a];
-        j = 0;
-        for (p = 0; p < NS; ++p) {
-            g = GRAM + SROW[p] * NM;
-            acc = 0;
-            for (a = 0; a < nw; ++a) acc += g[SROW[w[a]]] * sy[a];
-            v_try[p] = v_unc[p] + SSGN[p] * acc;
-            if (v_try[p] < v_try[j]) j = p;
-        }
-        if (v_try[j] >= -FEAS_UNC) {
-            for (a = 0; a < nw; ++a) if (fabs((double)v_try[w[a]]) > FEAS_UNC) return 0;  /* near-singular */
-            return nw;
-        }
-        for (a = 0; a < nw; ++a) if (w[a] == j) return 0;  /* an active side off its bound */
-        if (nw == GUESS_MAX) return 0;
-        w[nw++] = j;
-    }
-    return 0;
-}
-
-/* The QP's plan from a guessed active set, into plan[]; 1 if one verified, 0 to call DAQP. */
-static int guess_plan(const seat_real *x0, seat_real u_prev_kn, const seat_real *u_unc) {
-    int w[GUESS_MAX], nw, start, p, j, a, i;
-    seat_real yb[GUESS_MAX], acc, pivot, vf, best = 0;
-    for (p = 0; p < NS; ++p) {
-        acc = V0[p];
-        for (j = 0; j < NX; ++j) acc += VX[p * NX + j] * x0[j];
-        v_unc[p] = acc;
-    }
-    if (SLEW_UP >= 0) {  /* u_-1 bounds the first slew row */
-        v_unc[SLEW_UP] += u_prev_kn;
-        v_unc[SLEW_LO] -= u_prev_kn;
-    }
-    for (start = have_active ? 0 : 1; start < 2; ++start) {
-        nw = 0;
-        if (start == 0) {
-            for (p = 0; p < NS && nw <= GUESS_MAX; ++p) if (active[SSHIFT[p]]) {
-                if (nw < GUESS_MAX) w[nw] = p;
-                nw++;
-            }
-            if (nw > GUESS_MAX) continue;
-        } else {
-            /* the free plan (e' >= 0 the only active side, one pivot on GRAM's slack column) */
-            pivot = v_unc[SLACK_SIDE] / GRAM[NH * NM + NH];
-            j = -1;
-            for (p = 0; p < NS; ++p) {
-                if (p == SLACK_SIDE) continue;
-                vf = v_unc[p] + SSGN[p] * GRAM[SROW[p] * NM + NH] * pivot;
-                if (j < 0 || vf < best) {
-                    best = vf;
-                    j = p;
-                }
-            }
-            w[nw++] = SLACK_SIDE;
-            w[nw++] = j;
-        }
-        nw = guess_search(w, nw, yb);
-        if (nw > 0) {
-            for (i = 0; i < NH; ++i) {
-                acc = u_unc[i];
-                for (a = 0; a < nw; ++a) acc -= HAT[i * NM + SROW[w[a]]] * SSGN[w[a]] * yb[a];
-                plan[i] = acc;
-            }
-            memset(active, 0, sizeof active);
-            for (a = 0; a < nw; ++a) active[w[a]] = 1;
-            have_active = 1;
-            return 1;
-        }
-    }
-    return 0;
-}
-
-/* The next step's guess from DAQP's multipliers (CasADi's sign: > 0 upper bound, < 0 lower).
- * lam_x[i] belongs to row i (force bounds, then e'), lam_a[k] to row NZ + k (stroke, slew). */
-static void active_from_qp(const casadi_real *out) {
-    const casadi_real *lam_a = out + NZ, *lam_x = out + NZ + NA;
-    seat_real lam;
-    int i, p;
-    memset(active, 0, sizeof active);
-    for (i = 0; i < NM; ++i) {
-        lam = (seat_real)(i < NZ ? lam_x[i] : lam_a[i - NZ]);
-        p = lam > ACTIVE_LAM ? SIDE_UP[i] : lam < -ACTIVE_LAM ? SIDE_LO[i] : -1;
-        if (p >= 0) active[p] = 1;
-    }
-    have_active = 1;
-}
-"""
-
-
-def _controller_c(controller, ref, function: ca.Function, precision: str, solver: str) -> str:
-    qp = controller.qp
+def _controller_c(data, function: ca.Function, precision: str, solver: str) -> str:
+    """``seat_controller.c`` of the MPC: ``templates/mpc.c.in`` filled with its sizes, tables and tolerances."""
+    qp = data.qp
     nz = qp.h.shape[0]
     N = nz - 1
     n = qp.fx.shape[1]
-    na = ref._amat.shape[0]
+    na = data.conic.rows.shape[0]
     tol = _TOL[precision]
-    real = c_type(precision)
     k_unc = -np.linalg.solve(qp.h[:N, :N], qp.fx[:N])  # U* = K_unc x0 (e' = 0), as mpc_osqp
     slew = qp.slew_max
-    nout = function.size1_out(0)
     num = lambda v: c_number(v, precision)  # noqa: E731
-    guess_tables, gs = _guess_tables(controller, precision)
+    guess_tables, gs = _guess_tables(data, precision)
     assert gs["m"] == nz + na  # the guess's rows are DAQP's variable bounds, then its rows
     arrays = "".join([
-        _c_static("AD", controller._ad, precision), _c_static("BD", controller._bd, precision),
-        _c_static("LK", controller._l, precision), _c_static("CM", controller._cm, precision),
-        _c_static("DM", controller._dm, precision), _c_static("KUNC", k_unc, precision),
-        _c_static("GU", qp.g, precision), _c_static("GX", qp.gx, precision),
-        _c_static("HQ", qp.h, precision), _c_static("AQ", ref._amat, precision),
-        _c_static("LBX", ref._lbx[:N], precision),  # the slack's bounds (0, inf) are written out in the check
-        _c_static("UBX", ref._ubx[:N], precision),
+        c_static_array("AD", data.ad, precision), c_static_array("BD", data.bd, precision),
+        c_static_array("LK", data.filter_gain, precision), c_static_array("CM", data.cm, precision),
+        c_static_array("DM", data.dm, precision), c_static_array("KUNC", k_unc, precision),
+        c_static_array("GU", qp.g, precision), c_static_array("GX", qp.gx, precision),
+        c_static_array("HQ", qp.h, precision), c_static_array("AQ", data.conic.rows, precision),
+        c_static_array("LBX", data.conic.lbx[:N], precision),  # the slack's bounds (0, inf) are written out in the check
+        c_static_array("UBX", data.conic.ubx[:N], precision),
     ]) + guess_tables
-    endstop_defs, endstop_reset, endstop_call = mpc_endstop_hooks(getattr(controller, "guard", None))
-    return f"""/* seat_controller.c: {controller.name} exported by the seat workbench ({precision} precision).
- * Kalman measurement update, the unconstrained optimum or the condensed QP (seat_mpc_qp.c, CasADi's
- * C of the {solver} solve), the shifted previous plan on failure, slew and force clipping, time update.
- * Decision variables z = [U (kN), e'] (e': the scaled stroke slack); states: {n}; horizon N = {N}. */
-#ifdef SEAT_CTRL_TIMING
-/* A timing build (benchmarks/bench_mpc.py): cc -DSEAT_CTRL_TIMING -D_POSIX_C_SOURCE=199309L; POSIX clocks,
- * so it is not part of the C99 build. */
-#include <time.h>
-#endif
-#include <math.h>
-#include <string.h>
-#include "seat_controller.h"
-#include "seat_mpc_qp.h"
-
-typedef {real} seat_real;
-#define NX {n}
-#define NH {N}
-#define NZ {nz}
-#define NA {na}
-#define NOUT {nout}
-#define KN ((seat_real)1000.0)
-#define NM {gs["m"]}
-#define NS {gs["ns"]}
-#define SLACK_SIDE {gs["slack"]}
-#define SLEW_UP {gs["slew"][0]}
-#define SLEW_LO {gs["slew"][1]}
-#define GUESS_MAX {_GUESS_MAX_ROWS}
-#define GUESS_REPAIRS {_GUESS_REPAIRS}
-#ifndef SEAT_CTRL_GUESS
-#define SEAT_CTRL_GUESS 1  /* -DSEAT_CTRL_GUESS=0: DAQP on every constrained step (for comparison) */
-#endif
-
-{api_definitions(controller.measurement_names, controller.sample_time_s)}
-{guard_c(controller.sample_time_s)}
-{arrays}
-static const seat_real U_MAX_KN = {num(qp.u_max)};
-static const seat_real U_MAX_N = {num(controller._u_max_n)};
-static const int HAS_SLEW = {0 if slew is None else 1};
-static const seat_real SLEW_KN = {num(0.0 if slew is None else slew)};
-static const seat_real SLEW_N = {num(0.0 if slew is None else controller._slew_n)};
-static const seat_real FEAS_UNC = {num(tol["feas_unc"])};
-static const seat_real KKT_TOL = {num(tol["kkt"])};
-static const seat_real FEAS_TOL = {num(tol["feas"])};
-static const seat_real DUAL_TOL = {num(tol["dual"])};
-static const seat_real ACTIVE_LAM = {num(_ACTIVE_LAM)};
-/* 64 epsilon of the arithmetic: a Cholesky pivot below this fraction of its diagonal is round-off */
-static const seat_real PIVOT_TOL = {num(64 * np.finfo(np.float64 if precision == "double" else np.float32).eps)};
-
-static seat_real x_pred[NX];
-static seat_real u_prev;
-static seat_real plan[NH];
-static int fallbacks;
-static int guesses;
-static int qp_runs;
-
-/* CasADi's work vectors, sized by the generated code's seat_mpc_qp_work (no allocation). */
-static const casadi_real *qp_arg[{max(2, function.sz_arg())}];
-static casadi_real *qp_res[{max(1, function.sz_res())}];
-static casadi_int qp_iw[{max(1, function.sz_iw())}];
-static casadi_real qp_w[{max(1, function.sz_w())}];
-static casadi_real qp_out[NOUT];
-
-{endstop_defs}
-{_GUESS_C}
-void seat_ctrl_reset(void) {{
-    memset(x_pred, 0, sizeof x_pred);
-    memset(plan, 0, sizeof plan);
-    u_prev = 0;
-    fallbacks = 0;
-    guesses = 0;
-    qp_runs = 0;
-    memset(active, 0, sizeof active);
-    have_active = 0;
-    seat_guard_reset();  /* the offsets stay */
-{endstop_reset}
-}}
-
-int seat_ctrl_fallback_count(void) {{
-    return fallbacks;
-}}
-
-int seat_ctrl_guess_count(void) {{
-    return guesses;
-}}
-
-int seat_ctrl_qp_count(void) {{
-    return qp_runs;
-}}
-
-#ifdef SEAT_CTRL_TIMING
-/* Wall (CLOCK_MONOTONIC) and thread-CPU time of the last seat_ctrl_step, ns, and how it was answered:
- * 0 the unconstrained optimum, 1 a guessed active set, 2 DAQP. */
-static long long timing_ns[3];
-const long long *seat_ctrl_last_step_ns(void) {{
-    return timing_ns;
-}}
-static long long clock_ns(clockid_t clock) {{
-    struct timespec t;
-    clock_gettime(clock, &t);
-    return (long long)t.tv_sec * 1000000000LL + t.tv_nsec;
-}}
-static double step_body(const double y[SEAT_CTRL_NY]);
-double seat_ctrl_step(const double y[SEAT_CTRL_NY]) {{
-    long long w0 = clock_ns(CLOCK_MONOTONIC), c0 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
-    double u = step_body(y);
-    timing_ns[1] = clock_ns(CLOCK_THREAD_CPUTIME_ID) - c0;
-    timing_ns[0] = clock_ns(CLOCK_MONOTONIC) - w0;
-    return u;
-}}
-#define SEAT_STEP static double step_body
-#define SEAT_STEP_KIND(kind) (timing_ns[2] = (kind))
-#else
-#define SEAT_STEP double seat_ctrl_step
-#define SEAT_STEP_KIND(kind) ((void)0)
-#endif
-
-static int finite(seat_real v) {{
-    return v == v && v - v == 0;  /* not NaN, not infinite (C99 isfinite without the macro's type rules) */
-}}
-
-/* The unconstrained optimum meets every row: force and slew bounds, both stroke rows. */
-static int unconstrained_ok(const seat_real *u, const seat_real *gx0, seat_real u_prev_kn) {{
-    int k, j;
-    for (k = 0; k < NH; ++k) {{
-        seat_real s = gx0[k];
-        if (u[k] > U_MAX_KN + FEAS_UNC || u[k] < -U_MAX_KN - FEAS_UNC) return 0;
-        if (HAS_SLEW) {{
-            seat_real du = u[k] - (k == 0 ? u_prev_kn : u[k - 1]);
-            if (du > SLEW_KN + FEAS_UNC || du < -SLEW_KN - FEAS_UNC) return 0;
-        }}
-        for (j = 0; j < NH; ++j) s += GU[k * NH + j] * u[j];
-        /* rows: G U + Gx x0 <= 1 and -(G U + Gx x0) <= 1 (with e' = 0) */
-        if (s > 1 + FEAS_UNC || -s > 1 + FEAS_UNC) return 0;
-    }}
-    return 1;
-}}
-
-/* The KKT check of the Python mpc-casadi: stationarity (relative) and primal feasibility. */
-static int kkt_ok(const casadi_real *out) {{
-    const casadi_real *z = out, *lam_a = out + NZ, *lam_x = out + NZ + NA, *g = out + 2 * NZ + NA;
-    const casadi_real *lba = out + 3 * NZ + NA, *uba = out + 3 * NZ + 2 * NA;
-    seat_real scale = 1, r, az;
-    int i, j;
-    for (i = 0; i < 2 * NZ + NA; ++i) if (!finite((seat_real)out[i])) return 0;  /* z, lam_a, lam_x */
-    for (i = 0; i < NZ; ++i) if (fabs((double)g[i]) + 1 > scale) scale = (seat_real)fabs((double)g[i]) + 1;
-    for (i = 0; i < NZ; ++i) {{
-        r = g[i] + lam_x[i];
-        for (j = 0; j < NZ; ++j) r += HQ[i * NZ + j] * z[j];
-        for (j = 0; j < NA; ++j) r += AQ[j * NZ + i] * lam_a[j];
-        if (fabs((double)r) > KKT_TOL * scale) return 0;
-    }}
-    for (j = 0; j < NA; ++j) {{
-        az = 0;
-        for (i = 0; i < NZ; ++i) az += AQ[j * NZ + i] * z[i];
-        if (az > uba[j] + FEAS_TOL || az < lba[j] - FEAS_TOL) return 0;
-    }}
-    for (i = 0; i < NH; ++i) if (z[i] > UBX[i] + FEAS_TOL || z[i] < LBX[i] - FEAS_TOL) return 0;
-    return z[NH] >= -FEAS_TOL;
-}}
-
-SEAT_STEP(const double y[SEAT_CTRL_NY]) {{
-    seat_real x0[NX], innov[SEAT_CTRL_NY], gx0[NH], u_unc[NH], u_prev_kn = u_prev / KN, u, acc;
-    casadi_real qp_x0[NX], qp_up;
-    double yc[SEAT_CTRL_NY];
-    int i, j, ok, faulted;
-    /* y - offsets, a non-finite channel replaced by its last finite value (the NaN guard) */
-    faulted = seat_guard_input(y, yc);
-    /* Kalman measurement update: x0 = x_pred + L (y - Cm x_pred - Dm u_prev). */
-    for (i = 0; i < SEAT_CTRL_NY; ++i) {{
-        innov[i] = (seat_real)yc[i] - DM[i] * u_prev;
-        for (j = 0; j < NX; ++j) innov[i] -= CM[i * NX + j] * x_pred[j];
-    }}
-    for (i = 0; i < NX; ++i) {{
-        x0[i] = x_pred[i];
-        /* a faulted step keeps the observer's prediction: no measurement reaches the state */
-        for (j = 0; !faulted && j < SEAT_CTRL_NY; ++j) x0[i] += LK[i * SEAT_CTRL_NY + j] * innov[j];
-    }}
-    /* The unconstrained optimum, exact whenever it meets every row. */
-    for (i = 0; i < NH; ++i) {{
-        u_unc[i] = 0;
-        gx0[i] = 0;
-        for (j = 0; j < NX; ++j) {{
-            u_unc[i] += KUNC[i * NX + j] * x0[j];
-            gx0[i] += GX[i * NX + j] * x0[j];
-        }}
-    }}
-    ok = unconstrained_ok(u_unc, gx0, u_prev_kn);
-    if (ok) {{
-        SEAT_STEP_KIND(0);
-        for (i = 0; i < NH; ++i) plan[i] = u_unc[i];
-        have_active = 0;
-    }} else if (SEAT_CTRL_GUESS && guess_plan(x0, u_prev_kn, u_unc)) {{
-        SEAT_STEP_KIND(1);
-        guesses++;
-    }} else {{
-        SEAT_STEP_KIND(2);
-        qp_runs++;
-        for (i = 0; i < NX; ++i) qp_x0[i] = x0[i];
-        qp_up = u_prev_kn;
-        qp_arg[0] = qp_x0;
-        qp_arg[1] = &qp_up;
-        qp_res[0] = qp_out;
-        ok = {_QP_NAME}(qp_arg, qp_res, qp_iw, qp_w, 0) == 0 && kkt_ok(qp_out);
-        for (i = 0; ok && i < NH; ++i) ok = finite((seat_real)qp_out[i]);
-        if (ok) {{
-            for (i = 0; i < NH; ++i) plan[i] = (seat_real)qp_out[i];
-            active_from_qp(qp_out);
-        }} else {{
-            /* the previous plan shifted by one step, its last move repeated */
-            for (i = 0; i + 1 < NH; ++i) plan[i] = plan[i + 1];
-            fallbacks++;
-            have_active = 0;
-        }}
-    }}
-    u = plan[0] * KN;
-    if (HAS_SLEW) {{
-        if (u < u_prev - SLEW_N) u = u_prev - SLEW_N;
-        if (u > u_prev + SLEW_N) u = u_prev + SLEW_N;
-    }}
-    if (u < -U_MAX_N) u = -U_MAX_N;
-    if (u > U_MAX_N) u = U_MAX_N;
-{endstop_call}
-    /* on a faulted step the last sound command, held then decaying (within the slew limit) */
-    if (faulted) {{
-        u = (seat_real)seat_guard_output(faulted, (double)u);
-        if (HAS_SLEW) {{
-            if (u < u_prev - SLEW_N) u = u_prev - SLEW_N;
-            if (u > u_prev + SLEW_N) u = u_prev + SLEW_N;
-        }}
-    }} else {{
-        (void)seat_guard_output(faulted, (double)u);
-    }}
-    /* time update from the filtered state and the applied force */
-    for (i = 0; i < NX; ++i) {{
-        acc = BD[i] * u;
-        for (j = 0; j < NX; ++j) acc += AD[i * NX + j] * x0[j];
-        x_pred[i] = acc;  /* x0 is a separate array, so x_pred can be overwritten in place */
-    }}
-    u_prev = u;
-    return (double)u;
-}}
-"""
+    return render(
+        "mpc.c.in", NAME=data.name, PRECISION=precision, SOLVER=solver, REAL=c_type(precision), NX=n, NH=N, NZ=nz,
+        NA=na, NOUT=function.size1_out(0), NM=gs["m"], NS=gs["ns"], SLACK_SIDE=gs["slack"], SLEW_UP=gs["slew"][0],
+        SLEW_LO=gs["slew"][1], GUESS_MAX=_GUESS_MAX_ROWS, GUESS_REPAIRS=_GUESS_REPAIRS,
+        API=api_definitions(data.measurement_names, data.sample_time_s), GUARD=guard_c(data.sample_time_s),
+        ARRAYS=arrays, U_MAX_KN=num(qp.u_max), U_MAX_N=num(data.force_limit_n), HAS_SLEW=0 if slew is None else 1,
+        SLEW_KN=num(0.0 if slew is None else slew),
+        SLEW_N=num(0.0 if slew is None else data.slew_limit_n_per_step), FEAS_UNC=num(tol["feas_unc"]),
+        KKT_TOL=num(tol["kkt"]), FEAS_TOL=num(tol["feas"]), DUAL_TOL=num(tol["dual"]), ACTIVE_LAM=num(_ACTIVE_LAM),
+        # 64 epsilon of the arithmetic: a Cholesky pivot below this fraction of its diagonal is round-off
+        PIVOT_TOL=num(64 * np.finfo(np.float64 if precision == "double" else np.float32).eps),
+        SZ_ARG=max(2, function.sz_arg()), SZ_RES=max(1, function.sz_res()), SZ_IW=max(1, function.sz_iw()),
+        SZ_W=max(1, function.sz_w()), **endstop_values(data.guard))
 
 
 #: Extra defines of the timing build (``SEAT_CTRL_TIMING`` needs POSIX clocks, outside C99).

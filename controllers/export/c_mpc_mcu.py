@@ -48,9 +48,9 @@ from workbench.errors import InputError
 
 from controllers.mpc import MpcController
 
-from .c_common import GUARD_OPS, GUARD_OPS_PER_MEASUREMENT, HEADER_NAME, SOURCE_NAME, api_definitions, c_array, \
-    c_defines, c_number, c_type, check_precision, endstop_ops, find_compiler, guard_c, header_text, \
-    mpc_endstop_hooks
+from .c_common import GUARD_OPS, GUARD_OPS_PER_MEASUREMENT, HEADER_NAME, SOURCE_NAME, api_definitions, c_defines, \
+    c_number, c_static_array, c_static_int_array, c_type, check_precision, endstop_ops, endstop_values, \
+    find_compiler, guard_c, header_text
 from .seat_json import check_seat_measurements
 from .templates import render
 
@@ -397,28 +397,6 @@ def _shift_rows(active, q: McuQp):
     return np.array(list(dict.fromkeys(out)), dtype=int)
 
 
-#: What the MCU MPC's header declares beyond the API (the counters of :class:`~controllers.export.c_mpc.CompiledMpc`).
-_DECLARATIONS = (
-    "/* Steps since seat_ctrl_reset on which the QP solve failed and the shifted previous correction was applied. */",
-    "int seat_ctrl_fallback_count(void);",
-    "/* Constrained steps since seat_ctrl_reset solved from the last step's active rows (a warm start). */",
-    "int seat_ctrl_guess_count(void);",
-    "/* Steps since seat_ctrl_reset on which the active-set solver ran (some row active). */",
-    "int seat_ctrl_qp_count(void);",
-)
-
-
-def _c_static(name: str, values, precision: str) -> str:
-    arr = np.asarray(values, dtype=float).ravel()
-    return f"static const seat_real {name}[{arr.size}] = {c_array(arr, precision, per_line=6)};\n"
-
-
-def _c_int_static(name: str, values) -> str:
-    arr = [int(v) for v in np.asarray(values).ravel()]
-    lines = [", ".join(str(v) for v in arr[i:i + 20]) for i in range(0, len(arr), 20)]
-    return f"static const int {name}[{len(arr)}] = {{\n    " + ",\n    ".join(lines) + "\n};\n"
-
-
 def mcu_tables(q: McuQp) -> dict[str, np.ndarray]:
     """The constants the C runs on, from :class:`McuQp` (double precision).
 
@@ -473,37 +451,33 @@ def mcu_c_sources(controller, precision: str = "single", *, blocks=DEFAULT_BLOCK
         raise InputError(f"--target mcu: {getattr(controller, 'name', controller)!r} is not an mpc-osqp or "
                          f"mpc-casadi controller")
     check_seat_measurements(controller)
+    data = controller.export_data()
     q = mcu_qp(controller, blocks, stroke_every)
     tab = mcu_tables(q)
     n = q.kx.shape[1]
     N = q.n_steps
     num = lambda v: c_number(v, precision)  # noqa: E731
     arrays = "".join([
-        _c_static("AD", controller._ad, precision), _c_static("BD", controller._bd, precision),
-        _c_static("LK", controller._l, precision), _c_static("CM", controller._cm, precision),
-        _c_static("DM", controller._dm, precision), _c_static("KFB", tab["KFB"], precision),
-        _c_static("ZF_X", tab["ZF_X"], precision), _c_static("ZF_0", tab["ZF_0"], precision),
-        _c_static("YS_X", tab["YS_X"], precision),
-        _c_static("VF_X", tab["VF_X"], precision), _c_static("VF_0", tab["VF_0"], precision),
-        _c_static("VF_U", tab["VF_U"], precision), _c_static("AB", tab["AB"], precision),
-        _c_static("LTINV", tab["LTINV"], precision),
-        _c_int_static("BLOCK_OF", np.repeat(np.arange(len(q.blocks)), q.blocks)), _c_int_static("SHIFT", q.shift),
+        *(c_static_array(name, values, precision) for name, values in (
+            ("AD", data.ad), ("BD", data.bd), ("LK", data.filter_gain), ("CM", data.cm), ("DM", data.dm),
+            *((key, tab[key]) for key in ("KFB", "ZF_X", "ZF_0", "YS_X", "VF_X", "VF_0", "VF_U", "AB", "LTINV")))),
+        c_static_int_array("BLOCK_OF", np.repeat(np.arange(len(q.blocks)), q.blocks)),
+        c_static_int_array("SHIFT", q.shift),
     ])
-    slew = controller.qp.slew_max
+    slew = data.qp.slew_max
     tol = _TOL[precision]
-    what = (f"{controller.name}: an MPC for a microcontroller, {n} states, N = {N}, blocks "
+    what = (f"{data.name}: an MPC for a microcontroller, {n} states, N = {N}, blocks "
             f"{'+'.join(map(str, q.blocks))}, {precision} precision")
     source = render(
-        "mpc_mcu.c.in", WHAT=controller.name, PRECISION=precision, BLOCKS="+".join(map(str, q.blocks)),
+        "mpc_mcu.c.in", WHAT=data.name, PRECISION=precision, BLOCKS="+".join(map(str, q.blocks)),
         NH=N, NZ=q.nz, NB=len(q.blocks), M=q.m, NX=n, REAL=c_type(precision), SLACK_ROW=q.slack_row,
-        MAX_ITER=MAX_ITER, API=api_definitions(controller.measurement_names, controller.sample_time_s),
-        GUARD=guard_c(controller.sample_time_s), ARRAYS=arrays, **dict(zip(("ENDSTOP_DEFS", "ENDSTOP_RESET", "ENDSTOP_CALL"),
-                                                    mpc_endstop_hooks(getattr(controller, "guard", None)))), YS_0=num(tab["YS_0"]),
-        U_MAX_N=num(controller._u_max_n), HAS_SLEW=0 if slew is None else 1,
-        SLEW_N=num(0.0 if slew is None else controller._slew_n), FEAS_TOL=num(tol["feas"]),
+        MAX_ITER=MAX_ITER, API=api_definitions(data.measurement_names, data.sample_time_s),
+        GUARD=guard_c(data.sample_time_s), ARRAYS=arrays, **endstop_values(data.guard), YS_0=num(tab["YS_0"]),
+        U_MAX_N=num(data.force_limit_n), HAS_SLEW=0 if slew is None else 1,
+        SLEW_N=num(0.0 if slew is None else data.slew_limit_n_per_step), FEAS_TOL=num(tol["feas"]),
         PIVOT_TOL=num(tol["pivot"]), SQRT="sqrtf" if precision == "single" else "sqrt")
-    return {HEADER_NAME: header_text(controller.measurement_names, controller.sample_time_s, what=what,
-                                     declarations=_DECLARATIONS),
+    return {HEADER_NAME: header_text(data.measurement_names, data.sample_time_s, what=what,
+                                     declarations=render("mpc_mcu_counters.h.in").splitlines()),
             SOURCE_NAME: source}
 
 
