@@ -113,3 +113,38 @@ def test_export_templates_ship_in_the_wheel(installed):
     assert proc.returncode == 0, proc.stderr
     path, names = json.loads(proc.stdout)
     assert path.startswith(str(py.parent.parent)) and {"NX", "ARRAYS", "GUARD"} <= set(names)
+
+
+#: Exports run from the wheel and from the checkout (every template: the linear law's, the guard's and
+#: end-stop guard's, the pc MPC's with its arena, the MCU MPC's).
+_WHEEL_EXPORTS = {
+    "lqg": ["lqg", "--input", "EM1", "--format", "c"],
+    "mpc": ["mpc-osqp", "--input", "EM1", "--controller-rate-hz", "100", "--option", "horizon=4", "--format", "c"],
+    "mcu": ["mpc-osqp", "--input", "EM1", "--controller-rate-hz", "100", "--option", "horizon=4", "--format", "c",
+            "--precision", "single", "--target", "mcu"],
+}
+
+
+def test_every_export_template_ships_and_exports_from_the_wheel(installed, tmp_path):
+    """Every file of controllers/export/templates is in the wheel, and C exported by the installed
+    `workbench control export` (three exports that use all of them) is the checkout's, file for file."""
+    from workbench.cli.main import main
+
+    py, workbench, run = installed
+    code = ("import json; from importlib import resources; "
+            "print(json.dumps(sorted(p.name for p in resources.files('controllers.export.templates').iterdir() "
+            "if p.name.endswith('.in'))))")
+    proc = subprocess.run([str(py), "-c", code], capture_output=True, text=True, cwd=run, env=_env())
+    assert proc.returncode == 0, proc.stderr
+    shipped = sorted(p.name for p in (REPO / "controllers" / "export" / "templates").glob("*.in"))
+    assert json.loads(proc.stdout) == shipped and "linear.c.in" in shipped and "mpc.c.in" in shipped
+    for case, args in _WHEEL_EXPORTS.items():
+        wheel_out, here_out = run / f"export-{case}", tmp_path / case
+        proc = subprocess.run([str(workbench), "control", "export", *args, "--out", str(wheel_out)],
+                              capture_output=True, text=True, cwd=run, env=_env())
+        assert proc.returncode == 0, proc.stderr
+        assert main(["control", "export", *args, "--out", str(here_out)]) == 0
+        names = sorted(p.name for p in here_out.iterdir())
+        assert sorted(p.name for p in wheel_out.iterdir()) == names and "seat_controller.c" in names
+        for name in names:
+            assert (wheel_out / name).read_text() == (here_out / name).read_text(), (case, name)
