@@ -25,7 +25,7 @@ from __future__ import annotations
 import re
 from importlib import resources
 
-__all__ = ["TemplateError", "conditions", "fields", "render"]
+__all__ = ["TemplateError", "conditions", "fields", "render", "render_text"]
 
 _NAME = r"[A-Z][A-Z0-9_]*"
 _FIELD = re.compile(rf"@({_NAME})@")
@@ -97,7 +97,31 @@ def render(name: str, **values) -> str:
         A field or condition without a value, a value for no field or condition, a condition that is
         not a ``bool`` or a field that is, an unbalanced tag.
     """
-    text = _text(name)
+    return render_text(_text(name), name, values)
+
+
+def render_text(text: str, source: str, values: dict) -> str:
+    """:func:`render` of a template's text (``source`` names it in the errors).
+
+    Parameters
+    ----------
+    text : str
+        The template.
+    source : str
+        Its name, for the messages.
+    values : dict
+        As :func:`render`'s keyword arguments.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    TemplateError
+        As :func:`render`.
+    """
+    name = source
     all_fields = set(_FIELD.findall(text))
     conds = {n for kind, n in _TAG.findall(text) if kind != "END"}
     extra, missing_conds = set(values) - all_fields - conds, conds - set(values)
@@ -107,14 +131,22 @@ def render(name: str, **values) -> str:
     not_bool = sorted(n for n in conds if not isinstance(values[n], bool))
     if not_bool:
         raise TemplateError(f"template {name}: conditions {not_bool} take True or False")
+    open_blocks: list[str] = []
+    for tag in _TAG.finditer(text):
+        kind, cond = tag.groups()
+        if kind != "END" and cond in open_blocks:
+            raise TemplateError(f"template {name}: {tag.group(0)} inside a block of its own name")
+        if kind != "END":
+            open_blocks.append(cond)
+        elif not open_blocks or open_blocks.pop() != cond:
+            raise TemplateError(f"template {name}: unbalanced tag {tag.group(0)}")
+    if open_blocks:
+        raise TemplateError(f"template {name}: unbalanced tag @IF {open_blocks[-1]}@ (no @END {open_blocks[-1]}@)")
     text = _LINE_TAG.sub(r"\1", text)
     while True:
         text, count = _BLOCK.subn(lambda m: m.group(3) if values[m.group(2)] == (m.group(1) == "IF") else "", text)
         if not count:
             break
-    stray = _TAG.search(text)
-    if stray:
-        raise TemplateError(f"template {name}: unbalanced tag {stray.group(0)}")
     wanted = set(_FIELD.findall(text))
     missing = wanted - set(values)
     if missing:
