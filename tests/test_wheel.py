@@ -73,14 +73,20 @@ def _env():
     return env
 
 
-def test_data_files_come_from_the_installed_package(installed):
+def _installed_json(installed, code: str):
+    """What ``code`` prints as JSON, run by the venv's python outside the checkout."""
     py, _, run = installed
+    proc = subprocess.run([str(py), "-c", code], capture_output=True, text=True, cwd=run, env=_env())
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout)
+
+
+def test_data_files_come_from_the_installed_package(installed):
+    py = installed[0]
     code = ("import json, workbench.data_files as d, workbench.human.parameter_files as p; "
             "print(json.dumps([str(d.DATA_DIR), sorted(f.name for f in d.DATA_DIR.iterdir() if f.name != '__pycache__'), "
             "str(p.PAPER_PARAMETER_FILE)]))")
-    proc = subprocess.run([str(py), "-c", code], capture_output=True, text=True, cwd=run, env=_env())
-    assert proc.returncode == 0, proc.stderr
-    data_dir, names, paper = json.loads(proc.stdout)
+    data_dir, names, paper = _installed_json(installed, code)
     venv = str(py.parent.parent)
     assert data_dir.startswith(venv) and not data_dir.startswith(str(REPO))
     assert data_dir.endswith(os.path.join("site-packages", "workbench", "data"))
@@ -106,12 +112,10 @@ def test_fit_with_the_paper_parameters_runs_outside_the_checkout(installed, pape
 
 def test_export_templates_ship_in_the_wheel(installed):
     """The MCU MPC's C template (controllers/export/templates, package data) renders from the wheel."""
-    py, _, run = installed
+    py = installed[0]
     code = ("import controllers.export.templates as t; import json; "
             "print(json.dumps([t.__file__, sorted(t.fields('mpc_mcu.c.in'))]))")
-    proc = subprocess.run([str(py), "-c", code], capture_output=True, text=True, cwd=run, env=_env())
-    assert proc.returncode == 0, proc.stderr
-    path, names = json.loads(proc.stdout)
+    path, names = _installed_json(installed, code)
     assert path.startswith(str(py.parent.parent)) and {"NX", "ARRAYS", "GUARD"} <= set(names)
 
 
@@ -130,14 +134,12 @@ def test_every_export_template_ships_and_exports_from_the_wheel(installed, tmp_p
     `workbench control export` (three exports that use all of them) is the checkout's, file for file."""
     from workbench.cli.main import main
 
-    py, workbench, run = installed
+    _, workbench, run = installed
     code = ("import json; from importlib import resources; "
             "print(json.dumps(sorted(p.name for p in resources.files('controllers.export.templates').iterdir() "
             "if p.name.endswith('.in'))))")
-    proc = subprocess.run([str(py), "-c", code], capture_output=True, text=True, cwd=run, env=_env())
-    assert proc.returncode == 0, proc.stderr
     shipped = sorted(p.name for p in (REPO / "controllers" / "export" / "templates").glob("*.in"))
-    assert json.loads(proc.stdout) == shipped and "linear.c.in" in shipped and "mpc.c.in" in shipped
+    assert _installed_json(installed, code) == shipped and "linear.c.in" in shipped and "mpc.c.in" in shipped
     for case, args in _WHEEL_EXPORTS.items():
         wheel_out, here_out = run / f"export-{case}", tmp_path / case
         proc = subprocess.run([str(workbench), "control", "export", *args, "--out", str(wheel_out)],

@@ -14,9 +14,12 @@ so a rig program is written once against ``seat_controller.h``::
 
 :func:`header_text` writes that header (the last three lines from
 :func:`guard_declarations`), :func:`api_definitions` the two constants'
-definitions for the ``.c`` file, and :func:`guard_c` the offsets, the
-calibration and the NaN guard, written once here for every export (issue 22;
-docs/export.md, "Wiring a board").  :func:`footprint` compiles an export with
+definitions for the ``.c`` file, :func:`guard_c` the offsets, the
+calibration and the NaN guard (issue 22; docs/export.md, "Wiring a board") and
+:func:`endstop_c` the end-stop guard, each once for every export, from the
+templates ``seat_controller.h.in``, ``guard.h.in``, ``api.c.in``, ``guard.c.in`` and
+``endstop.c.in`` (:mod:`controllers.export.templates`; :func:`endstop_values` fills
+an export template's end-stop fields).  :func:`footprint` compiles an export with
 ``cc -std=c99 -Os`` and measures it with ``size``.  Numbers are written so the C
 constant is the Python value exactly: ``repr(float)`` (the shortest decimal
 that reads back as the same double) in double precision, the shortest decimal
@@ -288,7 +291,7 @@ def guard_c(sample_time_s: float, *, arg_type: str = "double", hold_s: float = H
             decay_s: float = DECAY_S) -> str:
     """C text of the measurement offsets, the calibration and the NaN guard, for an export's ``.c`` file.
 
-    Written once here and used by every export (the linear law's and the MPC's).  It defines
+    Written once (``templates/guard.c.in``) and used by every export (the linear law's and the MPC's).  It defines
     the API's ``seat_ctrl_set_offsets``, ``seat_ctrl_calibrate`` and ``seat_ctrl_fault_count``
     (declared by :func:`guard_declarations`) and three ``static`` helpers the export's own
     ``seat_ctrl_reset`` and ``seat_ctrl_step`` call::

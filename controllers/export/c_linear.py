@@ -14,7 +14,10 @@ single precision every constant and every operation is ``float``; the API still
 takes and returns ``double`` (converted at the boundary).  A static law
 (``nx = 0``) has no state array: C99 has no zero-length arrays.  For the same
 reason a law that reads nothing (the passive seat) is written reading one
-measurement, ``stroke``, with a zero gain, so ``SEAT_CTRL_NY`` is 1.
+measurement, ``stroke``, with a zero gain, so ``SEAT_CTRL_NY`` is 1.  The text is
+``templates/linear.c.in`` (:mod:`controllers.export.templates`), its ``@IF STATE@``,
+``@IF LIMIT@`` and ``@IF ENDSTOP@`` blocks for a law with states, a force limit and the
+end-stop guard.
 """
 
 from __future__ import annotations

@@ -52,6 +52,10 @@ for comparison (:func:`compile_mpc` ``guess=False``).
 
 ``mpc-casadi-nlp`` (IPOPT on the end-stop prediction) is refused: IPOPT is
 neither self-contained nor allocation-free.
+
+The C is ``templates/mpc.c.in`` (and ``seat_arena.c.in``/``.h.in``, ``mpc_counters.h.in``), filled by
+:func:`controllers.export.templates.render` with what the controller's
+:meth:`~controllers.mpc.MpcController.export_data` (:class:`controllers.mpc_export.MpcExportData`) holds.
 """
 
 from __future__ import annotations
@@ -285,10 +289,9 @@ def _guess_tables(data, precision: str) -> tuple[str, dict]:
     """The constant tables of the guessed-active-set solve, from :class:`~controllers.mpc_osqp.OsqpMpc`'s
     (``data.active_set``, :class:`~controllers.mpc_export.ActiveSetTables`).
 
-    ``mpc-osqp`` builds the reduced KKT solve's matrices once
-    (:meth:`~controllers.mpc_osqp.OsqpMpc._reduced_kkt_setup`); the C takes
-    them from an ``OsqpMpc`` of the same design rather than building them a
-    second time.  Its rows are ``A z`` with ``A = [I 0; e_N'; G -c; -G -c;
+    ``mpc-osqp`` builds the reduced KKT solve's matrices once; the C takes
+    them from the controller's :meth:`~controllers.mpc.MpcController.export_data`
+    (an ``OsqpMpc`` of the same design's) rather than building them a second time.  Its rows are ``A z`` with ``A = [I 0; e_N'; G -c; -G -c;
     slew]`` (force bounds, ``e' >= 0``, both stroke rows, the slew rows);
     each finite bound of a row is a *side* ``p`` (row ``r_p``, sign ``s_p``:
     +1 upper, -1 lower), in mpc_osqp's order (upper sides, then lower), and

@@ -62,28 +62,29 @@ def fields(name: str) -> set[str]:
 
 
 def conditions(name: str) -> set[str]:
-    """The condition names (``@IF NAME@``, ``@IFNOT NAME@``) template ``name`` holds.
-
-    Parameters
-    ----------
-    name : str
-        A file of ``controllers/export/templates``.
-
-    Returns
-    -------
-    set of str
-    """
+    """The condition names (``@IF NAME@``, ``@IFNOT NAME@``) template ``name`` holds, as :func:`fields`."""
     return {n for kind, n in _TAG.findall(_text(name)) if kind != "END"}
 
 
 def render(name: str, **values) -> str:
-    """Template ``name`` with its blocks resolved and every remaining ``@FIELD@`` replaced by its value.
+    """Template ``name`` (a file of ``controllers/export/templates``) filled: :func:`render_text` of its text.
+
+    ``values``: one ``bool`` per condition and one value per field of the template (a field inside a
+    dropped block may be left out), and nothing else; :class:`TemplateError` otherwise.
+    """
+    return render_text(_text(name), name, values)
+
+
+def render_text(text: str, source: str, values: dict) -> str:
+    """A template's text with its blocks resolved and every remaining ``@FIELD@`` replaced by its value.
 
     Parameters
     ----------
-    name : str
-        A file of ``controllers/export/templates``.
-    **values
+    text : str
+        The template.
+    source : str
+        Its name, for the messages.
+    values : dict
         One ``bool`` per condition and one value per field of the template (a field inside a dropped
         block may be left out), and nothing else.
 
@@ -95,31 +96,7 @@ def render(name: str, **values) -> str:
     ------
     TemplateError
         A field or condition without a value, a value for no field or condition, a condition that is
-        not a ``bool`` or a field that is, an unbalanced tag.
-    """
-    return render_text(_text(name), name, values)
-
-
-def render_text(text: str, source: str, values: dict) -> str:
-    """:func:`render` of a template's text (``source`` names it in the errors).
-
-    Parameters
-    ----------
-    text : str
-        The template.
-    source : str
-        Its name, for the messages.
-    values : dict
-        As :func:`render`'s keyword arguments.
-
-    Returns
-    -------
-    str
-
-    Raises
-    ------
-    TemplateError
-        As :func:`render`.
+        not a ``bool`` or a field that is, an unbalanced tag or a block inside one of its own name.
     """
     name = source
     all_fields = set(_FIELD.findall(text))
