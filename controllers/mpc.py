@@ -62,6 +62,9 @@ __all__ = [
     "condense",
     "conic_options",
     "MpcController",
+    "MpcExportData",
+    "ConicQp",
+    "ActiveSetTables",
     "pop_horizon",
     "pop_mpc_options",
     "mpc_design",
@@ -291,6 +294,107 @@ def mpc_design(context, options: dict, owner: str, extra: tuple[str, ...] = ()):
     return design, qp, mo, rest
 
 
+@dataclass(frozen=True)
+class ConicQp:
+    """The condensed QP in CasADi's ``conic`` form, as ``mpc-casadi`` builds it
+    (:meth:`controllers.mpc_casadi.CasadiQpMpc.conic_form`): ``min 0.5 z'Hz + g'z``, ``lba <= A z <= uba``,
+    ``lbx <= z <= ubx``, ``z = [U (kN), e']``."""
+
+    solver: str
+    """The CasADi conic plugin of :attr:`function` (``"daqp"``, ``"qrqp"``, ...)."""
+    rows: np.ndarray
+    """``A``, (na, N + 1): the stroke rows' upper sides ``G U - e'/kappa`` (N), their lower sides
+    ``-G U - e'/kappa`` (N), then the slew rows ``u_k - u_{k-1}`` (N, with a slew limit); no unit
+    (stroke in fractions of the limit, slew in kN per step)."""
+    lbx: np.ndarray
+    """Lower bounds of z, (N + 1,): ``-u_max`` (kN) on U, 0 on e'."""
+    ubx: np.ndarray
+    """Upper bounds of z, (N + 1,): ``u_max`` (kN) on U, ``inf`` on e'."""
+    function: object
+    """``casadi.Function`` x0, u_prev (kN) -> ``[z, lam_a, lam_x, g, lba, uba]`` (one column): the
+    solve with H, A and the state-to-vector matrices as constants (what the C code is generated from)."""
+
+
+@dataclass(frozen=True)
+class ActiveSetTables:
+    """The reduced KKT solve on a guessed active set, as ``mpc-osqp`` sets it up once
+    (:meth:`controllers.mpc_osqp.OsqpMpc.active_set_tables`, its step 2).
+
+    Its rows are ``A z`` with ``A = [I 0; e_N'; G -c; -G -c; slew]`` (m rows); the distance of every
+    row to its bounds is ``v = [u - A z; A z - l]`` (2 m entries, >= 0 when met), entry ``i`` the
+    upper side of row ``i`` and entry ``m + i`` its lower side.
+    """
+
+    rows: np.ndarray
+    """``A``, (m, N + 1): the force bounds (N), ``e' >= 0``, the stroke rows' upper and lower sides
+    (N each), the slew rows (N, with a slew limit)."""
+    z_free_0: np.ndarray
+    """(N + 1,): the constant part of the unconstrained minimiser ``z* = -H^-1 q`` (zero on U)."""
+    bounded: np.ndarray
+    """(2 m,) bool: the entries of ``v`` whose bound is finite."""
+    shift: np.ndarray
+    """(2 m,) int: the entry of ``v`` each entry becomes one sample later (the active set's warm start)."""
+    sign: np.ndarray
+    """(2 m,): +1 on the upper sides, -1 on the lower sides."""
+    v_x: np.ndarray
+    """(2 m, n): ``v`` at ``z*`` is ``v_x X0 + v_0`` (plus ``u_-1`` on :attr:`slew_entries`)."""
+    v_0: np.ndarray
+    """(2 m,): see :attr:`v_x`."""
+    gram: np.ndarray
+    """(m, m): ``A H^-1 A'``."""
+    hinv_at: np.ndarray
+    """(N + 1, m): ``H^-1 A'``."""
+    slew_entries: tuple | None
+    """The two entries of ``v`` the last force ``u_-1`` (kN) moves (+ and -: the first slew row's
+    sides), or ``None`` without a slew limit."""
+    slack_entry: int
+    """The entry of ``v`` of ``e' >= 0``."""
+
+
+@dataclass(frozen=True)
+class MpcExportData:
+    """What an MPC's C export reads of the controller (:meth:`MpcController.export_data`); the pc export
+    adds :meth:`controllers.mpc_casadi.CasadiQpMpc.conic_form` and
+    :meth:`controllers.mpc_osqp.OsqpMpc.active_set_tables` of the same design.  Forces in N where a name
+    says ``_n``; the QP's variables in kN and its stroke rows in fractions of the stroke limit."""
+
+    name: str
+    """The controller's name (for the files' comments)."""
+    measurement_names: tuple
+    """What ``y`` holds, in order (SI: m/s^2, m)."""
+    sample_time_s: float
+    """The controller's period, s."""
+    ad: np.ndarray
+    """(n, n): the sampled design model, ``x_{k+1} = Ad x_k + Bd u_k``."""
+    bd: np.ndarray
+    """(n,): its force input, per N."""
+    filter_gain: np.ndarray
+    """(n, ny): the Kalman gain ``L`` of ``x0 = x_pred + L (y - Cm x_pred - Dm u_-1)``."""
+    cm: np.ndarray
+    """(ny, n): the measurements' state rows."""
+    dm: np.ndarray
+    """(ny,): the measurements' force column, per N."""
+    qp: CondensedQp
+    """The condensed QP (:func:`controllers.mpc.condense`): H, the linear term, the stroke rows, the
+    predictions, the force bound and slew bound in kN, the slack."""
+    force_limit_n: float
+    """The command is clipped to +- this, N (``qp.u_max`` in N)."""
+    slew_limit_n_per_step: float | None
+    """``|u_k - u_{k-1}|`` is clipped to this, N per sample (``qp.slew_max`` in N), or ``None``."""
+    guard: object
+    """The end-stop guard after the first move (:class:`controllers.endstop.EndstopGuard`), or ``None``."""
+
+    @property
+    def horizon(self) -> int:
+        """N, steps."""
+        return self.qp.h.shape[0] - 1
+
+    @property
+    def n_states(self) -> int:
+        """n, the design model's states."""
+        return self.ad.shape[0]
+
+
 class MpcController(Controller):
     """Kalman filter + receding-horizon QP; subclasses provide :meth:`_solve`.
 
@@ -406,22 +510,18 @@ class MpcController(Controller):
         self._u_prev = u
         return u
 
-    def export_data(self, qp_solver: str | None = None):
-        """What a C export needs of this MPC, as public data (:mod:`controllers.mpc_export`).
-
-        Parameters
-        ----------
-        qp_solver : str, optional
-            A CasADi conic plugin: the data also holds the QP in conic form with its solve function
-            and ``mpc-osqp``'s guessed-active-set tables (the pc export's); ``None``: neither.
+    def export_data(self) -> MpcExportData:
+        """What a C export needs of this MPC, as public data: its filter, condensed QP, limits and guard.
 
         Returns
         -------
-        controllers.mpc_export.MpcExportData
+        MpcExportData
         """
-        from .mpc_export import mpc_export_data
-
-        return mpc_export_data(self, qp_solver)
+        d = self.design
+        return MpcExportData(
+            name=self.name, measurement_names=tuple(self.measurement_names), sample_time_s=float(self.sample_time_s),
+            ad=d.sampled.ad, bd=d.sampled.bd[:, 0], filter_gain=d.filter_gain, cm=d.cm, dm=d.dm[:, 0], qp=self.qp,
+            force_limit_n=self._u_max_n, slew_limit_n_per_step=self._slew_n, guard=self.guard)
 
     def small_signal_law(self) -> LinearLaw:
         """The unconstrained law: the LQR on the same Kalman filter (equal to the LQG).

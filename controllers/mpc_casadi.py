@@ -29,7 +29,7 @@ from workbench.validation import positive_number
 
 from .base import declare_options
 from .endstop import attach_guard, split_guard_options
-from .mpc import CONIC_SOLVERS, DEFAULT_RATE_HZ, MPC_OPTION_NAMES, MpcController, conic_options, mpc_design
+from .mpc import CONIC_SOLVERS, DEFAULT_RATE_HZ, MPC_OPTION_NAMES, ConicQp, MpcController, conic_options, mpc_design
 
 __all__ = [
     "CasadiQpMpc",
@@ -95,6 +95,15 @@ class CasadiQpMpc(MpcController):
         out = self._function(x0, u_prev_kn).full().ravel()
         z, lam_a, lam_x, g, lba, uba = (out[i:j] for i, j in self._cuts)
         return self._kkt_ok(z, lam_a, lam_x, g, lba, uba), z[:-1]
+
+    def conic_form(self) -> ConicQp:
+        """The QP as this controller hands it to CasADi's ``conic``, with its solve function (for the C export).
+
+        Returns
+        -------
+        controllers.mpc.ConicQp
+        """
+        return ConicQp(self.solver, self._amat, self._lbx, self._ubx, self._function)
 
     def _kkt_ok(self, z, lam_a, lam_x, g, lba, uba, tol: float = 1e-6, feas_tol: float = 1e-5) -> bool:
         """Stationarity (``tol``, relative) and primal feasibility (``feas_tol``) of the returned point.

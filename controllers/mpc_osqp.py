@@ -64,7 +64,7 @@ from workbench.validation import number_in_interval
 
 from .base import declare_options
 from .endstop import attach_guard, split_guard_options
-from .mpc import DEFAULT_RATE_HZ, MPC_OPTION_NAMES, MpcController, mpc_design
+from .mpc import DEFAULT_RATE_HZ, MPC_OPTION_NAMES, ActiveSetTables, MpcController, mpc_design
 
 __all__ = [
     "OsqpMpc",
@@ -193,6 +193,16 @@ class OsqpMpc(MpcController):
         pivot[:, m + N] += self._gram2[:, N] / self._gram[N, N]
         self._vf_x, self._vf_0 = pivot @ self._v_x, pivot @ self._v_0
         self._slack2 = m + N
+
+    def active_set_tables(self) -> ActiveSetTables:
+        """The guessed-active-set solve's matrices (:meth:`_reduced_kkt_setup`), for the C export.
+
+        Returns
+        -------
+        controllers.mpc.ActiveSetTables
+        """
+        return ActiveSetTables(self._a, self._z_0, self._finite2, self._shift2, self._sign2, self._v_x, self._v_0,
+                               self._gram, self._hinv_at, self._v_slew, int(self._slack2))
 
     def _fixed_bounds(self, qp):
         """The parts of l and u that do not depend on the state."""

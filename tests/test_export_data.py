@@ -1,5 +1,5 @@
-"""An MPC's export contract (controllers.mpc_export.MpcExportData, issue 24): what
-MpcController.export_data() returns is the controller's own design, its matrices satisfy their
+"""An MPC's export contract (issue 24): MpcController.export_data() (controllers.mpc.MpcExportData) is the
+controller's own design, CasadiQpMpc.conic_form() and OsqpMpc.active_set_tables() satisfy their
 documented definitions (checked against independent computations), and the export modules read nothing
 private of another object."""
 
@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import controllers.mpc_export as mpc_export
-from controllers.mpc_export import ActiveSetTables, ConicQp, MpcExportData
+from controllers.mpc import ActiveSetTables, ConicQp, MpcExportData
+from controllers.mpc_casadi import CasadiQpMpc
 from controllers.mpc_osqp import design_mpc_osqp
 from workbench.seat.design_context import DesignContext
 
@@ -29,7 +29,7 @@ def mpc():
 
 @pytest.fixture(scope="module")
 def data(mpc):
-    return mpc.export_data("daqp")
+    return mpc.export_data()
 
 
 def test_is_the_controllers_design(mpc, data):
@@ -52,16 +52,14 @@ def test_is_the_controllers_design(mpc, data):
     np.testing.assert_allclose(mpc.estimate(y), x0, rtol=1e-14, atol=1e-300)
 
 
-def test_is_frozen_and_the_mcu_needs_no_solver(mpc, data):
+def test_is_frozen(data):
     with pytest.raises(dataclasses.FrozenInstanceError):
         data.name = "x"
-    bare = mpc.export_data()
-    assert bare.conic is None and bare.active_set is None
-    np.testing.assert_array_equal(bare.ad, data.ad)
 
 
-def test_conic_form_and_active_set_tables_meet_their_definitions(data):
-    qp, c, t = data.qp, data.conic, data.active_set
+def test_conic_form_and_active_set_tables_meet_their_definitions(mpc, data):
+    qp, t = data.qp, mpc.active_set_tables()
+    c = CasadiQpMpc(mpc.design, mpc.qp, mpc.options, solver="daqp").conic_form()
     N, nz = data.horizon, data.horizon + 1
     assert c.solver == "daqp" and c.rows.shape == (3 * N, nz) and t.rows.shape == (4 * N + 1, nz)
     # The stroke and slew rows are the same rows in both forms (osqp's after its force bounds and e' >= 0).
@@ -116,8 +114,10 @@ def _private_reads(path: Path) -> list[str]:
     return out
 
 
-def test_the_export_reads_no_private_attribute():
+def test_the_export_reads_no_private_attribute(tmp_path):
     found = [hit for path in sorted(EXPORT.glob("*.py")) for hit in _private_reads(path)]
     assert found == []
-    # The contract's own module is where the solvers' set-up is read (one place to keep in step).
-    assert any(".gram" in hit or "._gram" in hit for hit in _private_reads(Path(mpc_export.__file__)))
+    # The check sees a read through another object (and not one through self).
+    probe = tmp_path / "probe.py"
+    probe.write_text("def f(ref, self):\n    return ref._gram, self._lib._name, ref.__class__\n")
+    assert _private_reads(probe) == ["probe.py:2: ._gram"]

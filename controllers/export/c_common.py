@@ -45,6 +45,8 @@ import numpy as np
 
 from workbench.errors import InputError
 
+from controllers.endstop import D_MIN_M
+
 from .templates import render
 
 __all__ = [
@@ -641,8 +643,6 @@ def endstop_c(guard) -> str:
     -------
     str
     """
-    from controllers.endstop import D_MIN_M
-
     p = guard.params
     num = lambda v: c_number(float(v), "double")  # noqa: E731 - local shorthand
     return render("endstop.c.in", FRICTION=p.friction_n > 0, ALPHA=num(p.alpha), SAMPLE_TIME_S=num(p.sample_time_s),

@@ -55,7 +55,9 @@ neither self-contained nor allocation-free.
 
 The C is ``templates/mpc.c.in`` (and ``seat_arena.c.in``/``.h.in``, ``mpc_counters.h.in``), filled by
 :func:`controllers.export.templates.render` with what the controller's
-:meth:`~controllers.mpc.MpcController.export_data` (:class:`controllers.mpc_export.MpcExportData`) holds.
+:meth:`~controllers.mpc.MpcController.export_data` (:class:`controllers.mpc.MpcExportData`) holds, the QP's
+conic form (:meth:`controllers.mpc_casadi.CasadiQpMpc.conic_form`) and ``mpc-osqp``'s guessed-active-set
+tables (:meth:`controllers.mpc_osqp.OsqpMpc.active_set_tables`) of the same design.
 """
 
 from __future__ import annotations
@@ -71,7 +73,8 @@ import numpy as np
 from workbench.errors import InputError
 
 from controllers.mpc import MpcController
-from controllers.mpc_casadi import CasadiNlpMpc
+from controllers.mpc_casadi import CasadiNlpMpc, CasadiQpMpc
+from controllers.mpc_osqp import OsqpMpc
 
 from .c_common import GUARD_OPS, GUARD_OPS_PER_MEASUREMENT, HEADER_NAME, SOURCE_NAME, CompiledController, endstop_ops, \
     api_definitions, c_defines, c_number, c_static_array, c_static_int_array, c_type, check_precision, \
@@ -116,11 +119,11 @@ _ACTIVE_LAM = 1e-9
 C_SOLVERS = ("daqp", "qrqp")
 
 
-def _qp_function(data) -> ca.Function:
-    """The CasADi function x0, u_prev -> [z, lam_a, lam_x, g, lba, uba] of the MPC's QP (``data.conic``)."""
+def _qp_function(data, conic) -> ca.Function:
+    """The CasADi function x0, u_prev -> [z, lam_a, lam_x, g, lba, uba] of the MPC's QP (``conic.function``)."""
     x0 = ca.MX.sym("x0", data.qp.fx.shape[1])
     up = ca.MX.sym("u_prev", 1)
-    return ca.Function(_QP_NAME, [x0, up], [data.conic.function(x0, up)])
+    return ca.Function(_QP_NAME, [x0, up], [conic.function(x0, up)])
 
 
 def _generated_qp(function: ca.Function, precision: str, solver: str) -> dict[str, str]:
@@ -218,18 +221,21 @@ def mpc_c_sources(controller, precision: str = "double", *, solver: str = "daqp"
         raise InputError(f"C export: {type(controller).__name__} is not an MPC (mpc_c_sources exports "
                          f"mpc-casadi and mpc-osqp)")
     check_seat_measurements(controller)
-    data = controller.export_data(solver)
-    function = _qp_function(data)
+    data = controller.export_data()
+    # The same QP as mpc-casadi hands it to CasADi (the C is generated from it), and mpc-osqp's tables.
+    conic = CasadiQpMpc(controller.design, controller.qp, controller.options, solver=solver).conic_form()
+    tables = OsqpMpc(controller.design, controller.qp, controller.options).active_set_tables()
+    function = _qp_function(data, conic)
     qp = data.qp
     nz = qp.h.shape[0]
     N = nz - 1
     n = qp.fx.shape[1]
     ny = len(data.measurement_names)
-    na = data.conic.rows.shape[0]
+    na = conic.rows.shape[0]
     what = f"{data.name}: an MPC, {n} states, horizon N = {N}, {solver} QP, {precision} precision"
     files = {HEADER_NAME: header_text(data.measurement_names, data.sample_time_s, what=what,
                                       declarations=render("mpc_counters.h.in").splitlines())}
-    files[SOURCE_NAME] = _controller_c(data, function, precision, solver)
+    files[SOURCE_NAME] = _controller_c(data, conic, tables, function, precision, solver)
     files.update(_generated_qp(function, precision, solver))
     if solver == "daqp":
         files.update(_solver_sources(precision, _arena_bytes(nz, na, precision)))
@@ -285,13 +291,12 @@ def mpc_ops_per_step(sources: dict[str, str]) -> dict:
             "typical_constrained": always + guess, "daqp_bound": daqp}
 
 
-def _guess_tables(data, precision: str) -> tuple[str, dict]:
+def _guess_tables(data, t, precision: str) -> tuple[str, dict]:
     """The constant tables of the guessed-active-set solve, from :class:`~controllers.mpc_osqp.OsqpMpc`'s
-    (``data.active_set``, :class:`~controllers.mpc_export.ActiveSetTables`).
+    (``t``: :meth:`~controllers.mpc_osqp.OsqpMpc.active_set_tables`, :class:`~controllers.mpc.ActiveSetTables`).
 
     ``mpc-osqp`` builds the reduced KKT solve's matrices once; the C takes
-    them from the controller's :meth:`~controllers.mpc.MpcController.export_data`
-    (an ``OsqpMpc`` of the same design's) rather than building them a second time.  Its rows are ``A z`` with ``A = [I 0; e_N'; G -c; -G -c;
+    them from an ``OsqpMpc`` of the same design rather than building them a second time.  Its rows are ``A z`` with ``A = [I 0; e_N'; G -c; -G -c;
     slew]`` (force bounds, ``e' >= 0``, both stroke rows, the slew rows);
     each finite bound of a row is a *side* ``p`` (row ``r_p``, sign ``s_p``:
     +1 upper, -1 lower), in mpc_osqp's order (upper sides, then lower), and
@@ -307,7 +312,6 @@ def _guess_tables(data, precision: str) -> tuple[str, dict]:
         The C definitions and the sizes (``ns`` sides, ``m`` rows, the slack's
         side, the slew sides or -1).
     """
-    t = data.active_set
     qp = data.qp
     N = qp.h.shape[0] - 1
     m = t.rows.shape[0]
@@ -329,27 +333,27 @@ def _guess_tables(data, precision: str) -> tuple[str, dict]:
     return text, dict(ns=int(sides.size), m=int(m), slack=int(where[t.slack_entry]), slew=slew)
 
 
-def _controller_c(data, function: ca.Function, precision: str, solver: str) -> str:
+def _controller_c(data, conic, tables, function: ca.Function, precision: str, solver: str) -> str:
     """``seat_controller.c`` of the MPC: ``templates/mpc.c.in`` filled with its sizes, tables and tolerances."""
     qp = data.qp
     nz = qp.h.shape[0]
     N = nz - 1
     n = qp.fx.shape[1]
-    na = data.conic.rows.shape[0]
+    na = conic.rows.shape[0]
     tol = _TOL[precision]
     k_unc = -np.linalg.solve(qp.h[:N, :N], qp.fx[:N])  # U* = K_unc x0 (e' = 0), as mpc_osqp
     slew = qp.slew_max
     num = lambda v: c_number(v, precision)  # noqa: E731
-    guess_tables, gs = _guess_tables(data, precision)
+    guess_tables, gs = _guess_tables(data, tables, precision)
     assert gs["m"] == nz + na  # the guess's rows are DAQP's variable bounds, then its rows
     arrays = "".join([
         c_static_array("AD", data.ad, precision), c_static_array("BD", data.bd, precision),
         c_static_array("LK", data.filter_gain, precision), c_static_array("CM", data.cm, precision),
         c_static_array("DM", data.dm, precision), c_static_array("KUNC", k_unc, precision),
         c_static_array("GU", qp.g, precision), c_static_array("GX", qp.gx, precision),
-        c_static_array("HQ", qp.h, precision), c_static_array("AQ", data.conic.rows, precision),
-        c_static_array("LBX", data.conic.lbx[:N], precision),  # the slack's bounds (0, inf) are written out in the check
-        c_static_array("UBX", data.conic.ubx[:N], precision),
+        c_static_array("HQ", qp.h, precision), c_static_array("AQ", conic.rows, precision),
+        c_static_array("LBX", conic.lbx[:N], precision),  # the slack's bounds (0, inf) are written out in the check
+        c_static_array("UBX", conic.ubx[:N], precision),
     ]) + guess_tables
     return render(
         "mpc.c.in", NAME=data.name, PRECISION=precision, SOLVER=solver, REAL=c_type(precision), NX=n, NH=N, NZ=nz,
