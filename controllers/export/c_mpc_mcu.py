@@ -45,6 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from workbench.errors import InputError
+from workbench.simulation.interface import controller_name
 
 from controllers.mpc import MpcController
 
@@ -448,7 +449,7 @@ def mcu_c_sources(controller, precision: str = "single", *, blocks=DEFAULT_BLOCK
     """
     check_precision(precision)
     if not isinstance(controller, MpcController) or type(controller).__name__ == "CasadiNlpMpc":
-        raise InputError(f"--target mcu: {getattr(controller, 'name', controller)!r} is not an mpc-osqp or "
+        raise InputError(f"--target mcu: {controller_name(controller)!r} is not an mpc-osqp or "
                          f"mpc-casadi controller")
     check_seat_measurements(controller)
     data = controller.export_data()
