@@ -8,20 +8,24 @@ whose one line names the owner, the field, what is wrong and the value.
 Also here, because several stages need them and may import only the shared
 top level: the frequency-vector check, the one uniform-time check (ISO
 evaluation of a CSV and the simulator's floor signal) and the validated
-base of the parameter dataclasses (human sets and seat parameters).
+base of the parameter dataclasses (human sets and seat parameters), and
+:class:`Table`, the one table validator of every input-file loader (unknown
+keys, types, finite and positive numbers; one unknown-key message,
+:func:`unknown_key_error`).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import fields
-from typing import ClassVar, Mapping
+from typing import Any, ClassVar, Iterable, Mapping
 
 import numpy as np
 
 from workbench.errors import InputError
 
 __all__ = [
+    "Table",
     "check_frequency_vector",
     "TIME_STEP_TOLERANCE",
     "finite_number",
@@ -29,6 +33,7 @@ __all__ = [
     "number_in_interval",
     "positive_number",
     "uniform_sample_rate_hz",
+    "unknown_key_error",
 ]
 
 
@@ -40,6 +45,23 @@ def _subject(name: str, kind: str) -> str:
 def _requirement(word: str, kind: str) -> str:
     """``positive``, or with a kind the factories' noun form ``a positive number``."""
     return f"a {word} number" if kind else word
+
+
+def _number_problem(value, *, signed: bool = True, allow_zero: bool = False) -> str | None:
+    """What is wrong with ``value`` as a number: ``"type"``, ``"finite"``, ``"positive"``,
+    ``"non-negative"``, or ``None`` for a good one (the one check every validator here words).
+
+    ``bool`` and strings are not numbers; numpy scalars are.  ``signed`` accepts any sign;
+    otherwise the value must be positive (or zero, with ``allow_zero``).
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        return "type"
+    value = float(value)
+    if not math.isfinite(value):
+        return "finite"
+    if not signed and (value < 0.0 or (value == 0.0 and not allow_zero)):
+        return "non-negative" if allow_zero else "positive"
+    return None
 
 
 def finite_number(owner: str, name: str, value, unit: str = "", *, kind: str = "") -> float:
@@ -69,10 +91,11 @@ def finite_number(owner: str, name: str, value, unit: str = "", *, kind: str = "
     InputError
         ``"<owner>: [<kind> ]'<name>' must be a number | finite, got <value>"``.
     """
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+    problem = _number_problem(value)
+    if problem == "type":
         raise InputError(f"{owner}: {_subject(name, kind)} must be a number, got {value!r}")
     value = float(value)
-    if not math.isfinite(value):
+    if problem == "finite":
         raise InputError(f"{owner}: {_subject(name, kind)} must be {_requirement('finite', kind)}, "
                          f"got {value} {unit}".rstrip())
     return value
@@ -105,8 +128,8 @@ def positive_number(owner: str, name: str, value, unit: str = "", *, allow_zero:
     if allow_inf and isinstance(value, (float, np.floating)) and value == math.inf:
         return math.inf
     value = finite_number(owner, name, value, unit, kind=kind)
-    if value < 0.0 or (value == 0.0 and not allow_zero):
-        word = "non-negative" if allow_zero else "positive"
+    word = _number_problem(value, signed=False, allow_zero=allow_zero)
+    if word is not None:
         raise InputError(f"{owner}: {_subject(name, kind)} must be {_requirement(word, kind)}, "
                          f"got {value:g} {unit}".rstrip())
     return value
@@ -325,11 +348,234 @@ class ValidatedParameters:
         """
         owner = source or cls.__name__
         expected = [f.name for f in fields(cls)]
-        unknown = [k for k in values if k not in expected]
-        if unknown:
-            raise InputError(f"{owner}: unknown key '{unknown[0]}' (expected: {', '.join(expected)})")
+        Table(values, owner, keys=expected)
         missing = [k for k in expected if k not in values]
         if missing:
             raise InputError(f"{owner}: missing key '{missing[0]}'")
         checked = {k: positive_number(owner, k, values[k], cls.UNITS.get(k, "")) for k in expected}
         return cls(**checked)
+
+
+# ---------------------------------------------------------------------------
+# checked access to the tables of input files (TOML tables, JSON objects)
+# ---------------------------------------------------------------------------
+
+def unknown_key_error(owner: str, key: str, expected: Iterable[str]) -> InputError:
+    """The one unknown-key error of every loader.
+
+    Parameters
+    ----------
+    owner : str
+        Where the table is, as the message starts: ``"study.toml: [seat]"``, or
+        ``"run.json:"`` for a top-level object.
+    key : str
+        The key no loader knows.
+    expected : iterable of str
+        The keys the table takes (``none`` is printed when it takes none).
+
+    Returns
+    -------
+    InputError
+        ``"<owner> unknown key '<key>' (expected: a, b, c)"``, to be raised.
+    """
+    known = ", ".join(expected) or "none"
+    return InputError(f"{owner} unknown key '{key}' (expected: {known})")
+
+
+class Table:
+    """A table of an input file whose keys are taken one by one; a key nobody takes is an error.
+
+    Every loader (study files, rig descriptions and logs, virtual rigs, truths,
+    parameter files, the semi-active damper's table) reads its tables through
+    this class, so an unknown key, a value of the wrong type and a number that
+    is not finite or not positive fail the same way: an
+    :class:`~workbench.errors.InputError` whose one line names the file, the
+    table and the key.
+
+    Parameters
+    ----------
+    values : mapping
+        The table (a parsed TOML table or JSON object).
+    path : str or path-like
+        The file, or a prefix that already names file and place
+        (``"s.toml: [[truths]] #1"``).
+    where : str, optional
+        The table's name in the file (``"seat"``, ``"inputs #2"``), shown in
+        brackets after the path.
+    keys : iterable of str, optional
+        The keys the table takes: an unknown key is refused at once (before any
+        value is read) and :meth:`finish` lists these.
+
+    Raises
+    ------
+    InputError
+        ``values`` is not a mapping (``"<path>: '<where>' must be a table"``),
+        or with ``keys``, an unknown key (:func:`unknown_key_error`).
+
+    Notes
+    -----
+    Messages: ``"<owner> '<key>' <what is wrong>"``, with ``owner`` =
+    ``"<path>: [<where>]"`` (``"<path>:"`` without ``where``).
+    """
+
+    def __init__(self, values: Any, path, where: str | None = None, *, keys: Iterable[str] | None = None):
+        self.path, self.where = path, where
+        self.owner = f"{path}: [{where}]" if where else f"{path}:"
+        if not isinstance(values, Mapping):
+            raise InputError(f"{path}: '{where}' must be a table" if where else f"{path} must be a table")
+        self.raw = dict(values)
+        self.taken: set[str] = set()
+        self.keys = tuple(keys) if keys is not None else None
+        if self.keys is not None:
+            self.check_keys(self.keys)
+
+    def error(self, key: str, what: str) -> InputError:
+        """``InputError("<owner> '<key>' <what>")``, to be raised by the caller."""
+        return InputError(f"{self.owner} '{key}' {what}")
+
+    def has(self, key: str) -> bool:
+        """Whether the table gives ``key``."""
+        return key in self.raw
+
+    def check_keys(self, expected: Iterable[str]) -> None:
+        """Raise :func:`unknown_key_error` for the first key not in ``expected``."""
+        expected = tuple(expected)
+        for key in self.raw:
+            if key not in expected:
+                raise unknown_key_error(self.owner, key, expected)
+
+    def pop(self, key: str, default: Any = None) -> Any:
+        """The raw value of ``key`` (``default`` when absent), marked as taken; the caller checks it."""
+        self.taken.add(key)
+        return self.raw.get(key, default)
+
+    def _take(self, key: str, required: bool) -> tuple[bool, Any]:
+        self.taken.add(key)
+        if key not in self.raw:
+            if required:
+                raise self.error(key, "is missing")
+            return False, None
+        return True, self.raw[key]
+
+    def pop_str(self, key: str, default: str | None = None, *, required: bool = False,
+                choices: Iterable[str] | None = None) -> str | None:
+        """A non-empty string (one of ``choices``, if given); ``default`` when absent.
+
+        Raises
+        ------
+        InputError
+            ``'<key>' is missing`` (``required``), ``must be a non-empty string``,
+            ``must be one of a, b``.
+        """
+        given, value = self._take(key, required)
+        if not given:
+            return default
+        if not isinstance(value, str) or not value.strip():
+            raise self.error(key, f"must be a non-empty string, got {value!r}")
+        if choices is not None and value not in tuple(choices):
+            raise self.error(key, f"must be one of {', '.join(choices)}, got {value!r}")
+        return value
+
+    def pop_number(self, key: str, default: float | None = None, *, required: bool = False,
+                   positive: bool = True, allow_zero: bool = False) -> float | None:
+        """A finite real number as a float, positive unless ``positive=False``; ``default`` when absent.
+
+        Parameters
+        ----------
+        key : str
+        default : float, optional
+        required : bool
+            Refuse an absent key.
+        positive : bool
+            Refuse a negative value and zero (unless ``allow_zero``); ``False``: any sign.
+        allow_zero : bool
+            With ``positive``, accept 0.
+
+        Raises
+        ------
+        InputError
+            ``must be a finite number`` (a string, a bool, NaN, inf), ``must be
+            positive`` / ``must be non-negative``, ``is missing``.
+        """
+        given, value = self._take(key, required)
+        if not given:
+            return default
+        problem = _number_problem(value, signed=not positive, allow_zero=allow_zero)
+        if problem in ("type", "finite"):
+            raise self.error(key, f"must be a finite number, got {value!r}")
+        if problem is not None:
+            raise self.error(key, f"must be {problem}, got {value!r}")
+        return float(value)
+
+    def pop_int(self, key: str, default: int | None = None, *, required: bool = False, minimum: int = 0) -> int | None:
+        """An integer (not a bool, not ``2.0``) of at least ``minimum``; ``default`` when absent.
+
+        Raises
+        ------
+        InputError
+            ``must be an integer >= <minimum>``, ``is missing``.
+        """
+        given, value = self._take(key, required)
+        if not given:
+            return default
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+            raise self.error(key, f"must be an integer >= {minimum}, got {value!r}")
+        return int(value)
+
+    def pop_bool(self, key: str, default: bool) -> bool:
+        """``true`` or ``false``; ``default`` when absent.
+
+        Raises
+        ------
+        InputError
+            ``must be true or false``.
+        """
+        given, value = self._take(key, False)
+        if not given:
+            return default
+        if not isinstance(value, bool):
+            raise self.error(key, f"must be true or false, got {value!r}")
+        return value
+
+    def pop_table(self, key: str) -> dict:
+        """A sub-table as a dict (``{}`` when absent).
+
+        Raises
+        ------
+        InputError
+            ``must be a table``.
+        """
+        self.taken.add(key)
+        value = self.raw.get(key, {})
+        if not isinstance(value, Mapping):
+            raise self.error(key, f"must be a table, got {value!r}")
+        return dict(value)
+
+    def pop_tables(self, key: str) -> list:
+        """An array of tables (``[]`` when absent).
+
+        Raises
+        ------
+        InputError
+            ``"<path>: '<key>' must be an array of tables ([[<key>]])"``.
+        """
+        self.taken.add(key)
+        value = self.raw.get(key, [])
+        if not isinstance(value, list) or not all(isinstance(v, Mapping) for v in value):
+            raise InputError(f"{self.path}: '{key}' must be an array of tables ([[{key}]])")
+        return value
+
+    def finish(self, expected: Iterable[str] | None = None) -> None:
+        """Raise :func:`unknown_key_error` for the first key nobody took.
+
+        Parameters
+        ----------
+        expected : iterable of str, optional
+            The keys listed in the message; default: the table's ``keys``, else
+            the keys taken, sorted.
+        """
+        extra = [k for k in self.raw if k not in self.taken]
+        if extra:
+            if expected is None:
+                expected = self.keys if self.keys is not None else sorted(self.taken)
+            raise unknown_key_error(self.owner, extra[0], expected)
