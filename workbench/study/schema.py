@@ -12,12 +12,10 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import math
 import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from workbench import plugins
 from workbench.errors import InputError
@@ -29,6 +27,7 @@ from workbench.seat.semi_active import SemiActiveDamper
 from workbench.simulation.interface import COMMAND_DAMPER, COMMAND_FORCE, check_command_fits
 from workbench.study.occupants import OCCUPANT_NAMES, SEXES
 from workbench.study.truths import TruthSpec, design_on_warnings, parse_truths
+from workbench.validation import Table
 
 __all__ = [
     "INPUT_KINDS",
@@ -227,98 +226,22 @@ class StudySpec:
         return design_on_warnings(self)
 
 
-# ---------------------------------------------------------------------------
-# checked access to TOML tables
-# ---------------------------------------------------------------------------
-
-class _Table:
-    """A TOML table whose keys are taken one by one and whose leftovers are errors."""
-
-    def __init__(self, path: Path, where: str, raw: Any):
-        self.path, self.where = path, where
-        if not isinstance(raw, dict):
-            raise InputError(f"{path}: '{where}' must be a table")
-        self.raw = dict(raw)
-        self.taken: set[str] = set()
-
-    def _fail(self, key: str, what: str) -> InputError:
-        return InputError(f"{self.path}: [{self.where}] '{key}' {what}")
-
-    def has(self, key: str) -> bool:
-        return key in self.raw
-
-    def string(self, key: str, default: str | None = None, *, required: bool = False) -> str | None:
-        self.taken.add(key)
-        if key not in self.raw:
-            if required:
-                raise self._fail(key, "is missing")
-            return default
-        value = self.raw[key]
-        if not isinstance(value, str) or not value.strip():
-            raise self._fail(key, f"must be a non-empty string, got {value!r}")
-        return value
-
-    def number(self, key: str, default: float | None = None, *, required: bool = False,
-               allow_zero: bool = False, signed: bool = False) -> float | None:
-        self.taken.add(key)
-        if key not in self.raw:
-            if required:
-                raise self._fail(key, "is missing")
-            return default
-        value = self.raw[key]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise self._fail(key, f"must be a finite number, got {value!r}")
-        if not signed and (value < 0 or (value == 0 and not allow_zero)):
-            raise self._fail(key, f"must be {'non-negative' if allow_zero else 'positive'}, got {value!r}")
-        return float(value)
-
-    def integer(self, key: str, default: int, *, minimum: int = 0) -> int:
-        self.taken.add(key)
-        if key not in self.raw:
-            return default
-        value = self.raw[key]
-        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-            raise self._fail(key, f"must be an integer >= {minimum}, got {value!r}")
-        return int(value)
-
-    def table(self, key: str) -> dict:
-        self.taken.add(key)
-        value = self.raw.get(key, {})
-        if not isinstance(value, dict):
-            raise self._fail(key, f"must be a table, got {value!r}")
-        return dict(value)
-
-    def tables(self, key: str) -> list:
-        self.taken.add(key)
-        value = self.raw.get(key, [])
-        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
-            raise InputError(f"{self.path}: '{key}' must be an array of tables ([[{key}]])")
-        return value
-
-    def done(self, expected: tuple[str, ...] | None = None) -> None:
-        """Raise for the first key nobody took."""
-        extra = [k for k in self.raw if k not in self.taken]
-        if extra:
-            known = ", ".join(expected if expected is not None else sorted(self.taken))
-            raise InputError(f"{self.path}: [{self.where}] unknown key '{extra[0]}' (expected: {known})")
-
-
 def _occupants(path: Path, raw: list) -> tuple[OccupantSpec, ...]:
     out = []
     for i, item in enumerate(raw):
-        t = _Table(path, f"occupants #{i + 1}", item)
-        name = t.string("name", required=True)
-        parameters = t.string("parameters", "default")
+        t = Table(item, path, f"occupants #{i + 1}")
+        name = t.pop_str("name", required=True)
+        parameters = t.pop_str("parameters", "default")
         if parameters not in OCCUPANT_NAMES and not parameters.lower().endswith(".toml") \
                 and not (path.resolve().parent / parameters).is_file():
-            raise t._fail("parameters", f"names no occupant and no parameter file: {parameters!r} "
+            raise t.error("parameters", f"names no occupant and no parameter file: {parameters!r} "
                                         f"(expected one of {', '.join(OCCUPANT_NAMES)} or a .toml file)")
-        sex = t.string("sex", "male")
+        sex = t.pop_str("sex", "male")
         if sex not in SEXES:
-            raise t._fail("sex", f"must be one of {', '.join(SEXES)}, got {sex!r}")
-        spec = OccupantSpec(name=name, parameters=parameters, design_on=t.string("design_on"),
-                            mass_kg=t.number("mass_kg"), sex=sex)
-        t.done(("name", "parameters", "design_on", "mass_kg", "sex"))
+            raise t.error("sex", f"must be one of {', '.join(SEXES)}, got {sex!r}")
+        spec = OccupantSpec(name=name, parameters=parameters, design_on=t.pop_str("design_on"),
+                            mass_kg=t.pop_number("mass_kg"), sex=sex)
+        t.finish(("name", "parameters", "design_on", "mass_kg", "sex"))
         out.append(spec)
     return tuple(out) or (OccupantSpec("fitted"),)
 
@@ -326,53 +249,51 @@ def _occupants(path: Path, raw: list) -> tuple[OccupantSpec, ...]:
 def _monte_carlo(path: Path, raw: dict | None, occupants) -> MonteCarloSpec | None:
     if raw is None:
         return None
-    t = _Table(path, "monte_carlo", raw)
-    base = t.string("base", occupants[0].name)
-    count = t.integer("count", 200, minimum=1)
-    t.taken.add("mass_range_kg")
-    rng = raw.get("mass_range_kg", [50.0, 100.0])
+    t = Table(raw, path, "monte_carlo")
+    base = t.pop_str("base", occupants[0].name)
+    count = t.pop_int("count", 200, minimum=1)
+    rng = t.pop("mass_range_kg", [50.0, 100.0])
     if (not isinstance(rng, list) or len(rng) != 2 or any(isinstance(v, bool) or not isinstance(v, (int, float))
                                                         for v in rng) or not 0 < rng[0] <= rng[1]):
         raise InputError(f"{path}: [monte_carlo] 'mass_range_kg' must be [low, high] with 0 < low <= high, "
                          f"got {rng!r}")
     spec = MonteCarloSpec(base=base, count=count, mass_range_kg=(float(rng[0]), float(rng[1])),
-                          scatter=t.number("scatter", 0.1, allow_zero=True), seed=t.integer("seed", 0))
-    t.done(("base", "count", "mass_range_kg", "scatter", "seed"))
+                          scatter=t.pop_number("scatter", 0.1, allow_zero=True), seed=t.pop_int("seed", 0))
+    t.finish(("base", "count", "mass_range_kg", "scatter", "seed"))
     if base not in {o.name for o in occupants}:
         raise InputError(f"{path}: [monte_carlo] 'base' names no occupant: {base!r}")
     return spec
 
 
 def _seat(path: Path, raw: dict | None) -> SeatSpec:
-    t = _Table(path, "seat", raw or {})
-    rig = t.string("rig")
-    force = t.number("force_limit_n", 1000.0)
-    stroke = t.number("stroke_limit_m")
+    t = Table(raw or {}, path, "seat")
+    rig = t.pop_str("rig")
+    force = t.pop_number("force_limit_n", 1000.0)
+    stroke = t.pop_number("stroke_limit_m")
     seat_values = {}
     for key in ("ms", "ks", "cs"):
         if t.has(key):
-            seat_values[key] = t.number(key)
+            seat_values[key] = t.pop_number(key)
     if stroke is not None:
         seat_values["stroke_limit_m"] = stroke
-    actuator = t.table("actuator") or {"model": "ideal"}
+    actuator = t.pop_table("actuator") or {"model": "ideal"}
     model = actuator.get("model", "ideal")
     if model not in _ACTUATOR_MODELS:
         raise InputError(f"{path}: [seat.actuator] 'model' must be one of {', '.join(_ACTUATOR_MODELS)}, "
                          f"got {model!r}")
-    a = _Table(path, "seat.actuator", actuator)
-    a.string("model")
+    a = Table(actuator, path, "seat.actuator")
+    a.pop_str("model")
     allowed = {"ideal": (), "first_order": ("bandwidth_hz",), "delayed": ("bandwidth_hz", "delay_s", "pade_order")}
     for key in allowed[model]:
         if key == "pade_order":
-            a.integer(key, 3, minimum=1)
+            a.pop_int(key, 3, minimum=1)
         else:
-            a.number(key, allow_zero=key == "delay_s")
-    a.done(("model",) + allowed[model])
+            a.pop_number(key, allow_zero=key == "delay_s")
+    a.finish(("model",) + allowed[model])
     semi_active = None
     if t.has("semi_active"):
-        t.taken.add("semi_active")
-        semi_active = SemiActiveDamper.from_table(t.raw["semi_active"], f"{path}: [seat] semi_active")
-    t.done(("rig", "force_limit_n", "stroke_limit_m", "ms", "ks", "cs", "actuator", "semi_active"))
+        semi_active = SemiActiveDamper.from_table(t.pop("semi_active"), f"{path}: [seat] semi_active")
+    t.finish(("rig", "force_limit_n", "stroke_limit_m", "ms", "ks", "cs", "actuator", "semi_active"))
     if rig is not None and seat_values.keys() - {"stroke_limit_m"}:
         raise InputError(f"{path}: [seat] give either 'rig' or the seat parameters, not both")
     if rig is not None and "actuator" in (raw or {}):
@@ -385,17 +306,17 @@ def _inputs(path: Path, raw: list, floor_rate_hz: float | None = None) -> tuple[
     out = []
     for i, item in enumerate(raw):
         where = f"inputs #{i + 1}"
-        t = _Table(path, where, item)
-        kind = t.string("kind", required=True)
+        t = Table(item, path, where)
+        kind = t.pop_str("kind", required=True)
         if kind not in INPUT_KINDS:
             raise InputError(f"{path}: [{where}] 'kind' must be one of {', '.join(INPUT_KINDS)}, got {kind!r}")
         values = {}
         for key in INPUT_KINDS[kind]:
             if key in _STRING_INPUT_KEYS:
-                v = t.string(key, required=key in _INPUT_REQUIRED[kind])
+                v = t.pop_str(key, required=key in _INPUT_REQUIRED[kind])
             else:
-                v = t.number(key, required=key in _INPUT_REQUIRED[kind],
-                             signed=key == "peak_mps2" and kind == "shock", allow_zero=key == "start_s")
+                v = t.pop_number(key, required=key in _INPUT_REQUIRED[kind],
+                             positive=not (key == "peak_mps2" and kind == "shock"), allow_zero=key == "start_s")
             if v is not None:
                 values[key] = v
         if kind == "shocks":
@@ -403,11 +324,11 @@ def _inputs(path: Path, raw: list, floor_rate_hz: float | None = None) -> tuple[
         if kind == "iso7096":
             values["class"] = values["class"].strip().upper()
         default_name = values.get("class") if kind == "iso7096" else f"{kind}-{i + 1}"
-        name = t.string("name", default_name)
-        design = t.string("design_class", values.get("class", "EM1") if kind == "iso7096" else "EM1")
+        name = t.pop_str("name", default_name)
+        design = t.pop_str("design_class", values.get("class", "EM1") if kind == "iso7096" else "EM1")
         spec = InputSpec(name=name, kind=kind, values=values, design_class=design.strip().upper(),
-                         level=t.number("level", 1.0), duration_s=t.number("duration_s"))
-        t.done(_INPUT_COMMON + INPUT_KINDS[kind])
+                         level=t.pop_number("level", 1.0), duration_s=t.pop_number("duration_s"))
+        t.finish(_INPUT_COMMON + INPUT_KINDS[kind])
         out.append(spec)
     return tuple(out)
 
@@ -449,16 +370,16 @@ def _controllers(path: Path, raw: list) -> tuple[ControllerSpec, ...]:
     out = []
     for i, item in enumerate(raw):
         where = f"controllers #{i + 1}"
-        t = _Table(path, where, item)
-        family = t.string("family", t.raw.get("name") if isinstance(t.raw.get("name"), str) else None)
+        t = Table(item, path, where)
+        family = t.pop_str("family", t.raw.get("name") if isinstance(t.raw.get("name"), str) else None)
         if family is None:
             raise InputError(f"{path}: [{where}] 'family' is missing")
-        name = t.string("name", family)
-        options = t.table("options")
-        design_on = t.string("design_on")
-        rate = t.number("controller_rate_hz")
-        sweep = t.table("sweep")
-        t.done(("name", "family", "options", "sweep", "design_on", "controller_rate_hz"))
+        name = t.pop_str("name", family)
+        options = t.pop_table("options")
+        design_on = t.pop_str("design_on")
+        rate = t.pop_number("controller_rate_hz")
+        sweep = t.pop_table("sweep")
+        t.finish(("name", "family", "options", "sweep", "design_on", "controller_rate_hz"))
         if not sweep:
             out.append(ControllerSpec(name, family, options, design_on, rate))
             continue
@@ -484,10 +405,9 @@ REPORT_TIMESERIES = ("all", "main", "none")
 
 def _report(path: Path, raw: dict) -> str:
     """``[report]``: the ``timeseries`` choice (``"main"`` when absent)."""
-    table = _Table(path, "report", raw)
-    value = table.raw.get("timeseries", "main")
-    table.taken.add("timeseries")
-    table.done(("timeseries",))
+    table = Table(raw, path, "report")
+    value = table.pop("timeseries", "main")
+    table.finish(("timeseries",))
     if value not in REPORT_TIMESERIES:
         raise InputError(f"{path}: [report] 'timeseries' must be one of {', '.join(map(repr, REPORT_TIMESERIES))}, "
                          f"got {value!r}")
@@ -521,35 +441,32 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML ({exc})") from None
-    top = _Table(path, "top level", doc)
-    study = _Table(path, "study", top.table("study"))
-    name = study.string("name", path.stem)
-    axis = study.string("axis", "vertical")
+    top = Table(doc, path, "top level")
+    study = Table(top.pop_table("study"), path, "study")
+    name = study.pop_str("name", path.stem)
+    axis = study.pop_str("axis", "vertical")
     if axis not in ("vertical", "fore-aft"):
         raise InputError(f"{path}: [study] 'axis' must be 'vertical' or 'fore-aft', got {axis!r}")
     common = dict(
-        title=study.string("title", "") or "", description=study.string("description", "") or "", axis=axis,
-        duration_s=study.number("duration_s", 60.0), seed=study.integer("seed", 1),
-        controller_rate_hz=study.number("controller_rate_hz", 500.0),
-        floor_rate_hz=study.number("floor_rate_hz", 250.0),
-        daily_exposure_h=study.number("daily_exposure_h", 8.0),
-        fade_in_s=study.number("fade_in_s", 1.0, allow_zero=True),
-        front_points=study.integer("front_points", 12),
+        title=study.pop_str("title", "") or "", description=study.pop_str("description", "") or "", axis=axis,
+        duration_s=study.pop_number("duration_s", 60.0), seed=study.pop_int("seed", 1),
+        controller_rate_hz=study.pop_number("controller_rate_hz", 500.0),
+        floor_rate_hz=study.pop_number("floor_rate_hz", 250.0),
+        daily_exposure_h=study.pop_number("daily_exposure_h", 8.0),
+        fade_in_s=study.pop_number("fade_in_s", 1.0, allow_zero=True),
+        front_points=study.pop_int("front_points", 12),
     )
-    ablation = study.raw.get("ablation", False)
-    if not isinstance(ablation, bool):
-        raise InputError(f"{path}: [study] 'ablation' must be true or false, got {ablation!r}")
-    study.taken.add("ablation")
-    exposure = _Table(path, "study.shock_exposure", study.table("shock_exposure"))
-    shock_exposure = ShockExposure(start_age_y=exposure.number("start_age_y", 20.0, allow_zero=True),
-                                   years=exposure.integer("years", 40, minimum=1),
-                                   days_per_year=exposure.number("days_per_year", 240.0))
+    ablation = study.pop_bool("ablation", False)
+    exposure = Table(study.pop_table("shock_exposure"), path, "study.shock_exposure")
+    shock_exposure = ShockExposure(start_age_y=exposure.pop_number("start_age_y", 20.0, allow_zero=True),
+                                   years=exposure.pop_int("years", 40, minimum=1),
+                                   days_per_year=exposure.pop_number("days_per_year", 240.0))
     if shock_exposure.days_per_year > 366.0:
         raise InputError(f"{path}: [study.shock_exposure] 'days_per_year' must be at most 366, "
                          f"got {shock_exposure.days_per_year:g}")
-    exposure.done(("start_age_y", "years", "days_per_year"))
-    study.done(_STUDY_KEYS)
-    occupants = _occupants(path, top.tables("occupants"))
+    exposure.finish(("start_age_y", "years", "days_per_year"))
+    study.finish(_STUDY_KEYS)
+    occupants = _occupants(path, top.pop_tables("occupants"))
     for sex in sorted({getattr(o, "sex", "male") for o in occupants}):
         # ISO 2631-5 C.4: the ultimate strength must stay above the static stress over the history.
         check_shock_exposure(shock_exposure, sex, f"{path}: [study] shock_exposure")
@@ -559,14 +476,12 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
             raise InputError(f"{path}: occupant name '{o.name}' is used twice")
         if o.design_on is not None and o.design_on not in names:
             raise InputError(f"{path}: occupant '{o.name}': 'design_on' names no occupant: {o.design_on!r}")
-    top.taken.add("monte_carlo")
-    mc = _monte_carlo(path, doc.get("monte_carlo"), occupants)
-    top.taken.add("seat")
-    seat = _seat(path, doc.get("seat"))
-    inputs = _inputs(path, top.tables("inputs"), common["floor_rate_hz"])
-    controllers = _controllers(path, top.tables("controllers"))
-    truths = parse_truths(path, top.tables("truths"), axis, seat.force_limit_n)
-    report_timeseries = _report(path, top.table("report"))
+    mc = _monte_carlo(path, top.pop("monte_carlo"), occupants)
+    seat = _seat(path, top.pop("seat"))
+    inputs = _inputs(path, top.pop_tables("inputs"), common["floor_rate_hz"])
+    controllers = _controllers(path, top.pop_tables("controllers"))
+    truths = parse_truths(path, top.pop_tables("truths"), axis, seat.force_limit_n)
+    report_timeseries = _report(path, top.pop_table("report"))
     study_rate = common["controller_rate_hz"]
     for c in controllers:
         if c.controller_rate_hz is not None:
@@ -579,7 +494,7 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
         if c.design_on is not None and c.design_on not in truth_names:
             raise InputError(f"{path}: controller '{c.name}': 'design_on' names no truth: {c.design_on!r} "
                              f"(truths: {', '.join(truth_names)})")
-    top.done(_TOP_KEYS)
+    top.finish(_TOP_KEYS)
     if not inputs:
         raise InputError(f"{path}: no [[inputs]]")
     if not controllers:
