@@ -67,7 +67,7 @@ def test_no_seat_table_means_a_rigid_frame_and_relative_human_paths(tmp_path, pa
     ("[rig]\n[seat]\nks = { value = 5000, unit = \"N/mm\" }\n", "unit must be 'N/m'"),
     ("[rig]\n[seat]\nmass = 20\n", "[seat] unknown key 'mass'"),
     ("[rig]\n[actuator]\nmodel = \"hydraulic\"\n", "model must be one of"),
-    ("[rig]\n[actuator]\nmodel = \"ideal\"\ndelay_s = 0.01\n", "unknown key 'delay_s' for model 'ideal'"),
+    ("[rig]\n[actuator]\nmodel = \"ideal\"\ndelay_s = 0.01\n", "[actuator] unknown key 'delay_s' (expected: model)"),
     ("[rig]\n[actuator]\nmodel = \"delayed\"\npade_order = 40\n", "'pade_order' must be between 1 and"),
     ("[rig]\naxis = \"fore-aft\"\n[cushion]\nmp = 2\n", "vertical rig only"),
     ("[rig]\nhuman = \"missing.toml\"\n", "file not found"),

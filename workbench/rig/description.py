@@ -52,7 +52,7 @@ from workbench.errors import InputError
 from workbench.fileio import read_text
 from workbench.naming import system_name
 from workbench.human.parameter_files import read_quantity, resolve_parameter_file
-from workbench.validation import positive_number
+from workbench.validation import Table, positive_number
 from workbench.seat.suspension import RIGID, SEAT_UNITS, CushionParameters, ForeAftSeatParameters, VerticalSeatParameters
 
 __all__ = [
@@ -134,10 +134,7 @@ def _table(doc: dict, path: Path, name: str) -> dict | None:
 
 
 def _values(path: Path, section: str, table: dict, cls, units: dict[str, str]) -> dict:
-    known = [f.name for f in fields(cls)]
-    unknown = [k for k in table if k not in known]
-    if unknown:
-        raise InputError(f"{path}: [{section}] unknown key '{unknown[0]}' (expected: {', '.join(known)})")
+    Table(table, path, section, keys=[f.name for f in fields(cls)])
     return {k: read_quantity(path, section, k, v, units.get(k)) for k, v in table.items()}
 
 
@@ -204,11 +201,7 @@ def build_rig(*, name: str, axis: str, human, human_source: str, seat_values: di
     if actuator_model not in _ACTUATORS:
         raise InputError(f"{path}: [actuator] model must be one of {', '.join(_ACTUATORS)}, got {actuator_model!r}")
     cls = _ACTUATORS[actuator_model]
-    known = [f.name for f in fields(cls)]
-    unknown = [k for k in actuator_values if k not in known]
-    if unknown:
-        raise InputError(f"{path}: [actuator] unknown key '{unknown[0]}' for model '{actuator_model}'"
-                         + (f" (expected: {', '.join(known)})" if known else " (it takes none)"))
+    Table(actuator_values, path, "actuator", keys=["model"] + [f.name for f in fields(cls)])
     actuator = _build(path, "actuator", cls, dict(actuator_values))
     rate = positive_number(f"{path}: [rig]", "controller_rate_hz", controller_rate_hz, "Hz")
     if semi_active is not None and (axis != "vertical" or seat == RIGID):
@@ -237,9 +230,7 @@ def description_from_document(doc: dict, path: Path, *, extra_sections: tuple[st
     rig = _table(doc, path, "rig")
     if rig is None:
         raise InputError(f"{path}: missing section [rig]")
-    extra = set(rig) - _RIG_KEYS
-    if extra:
-        raise InputError(f"{path}: [rig] unknown key '{sorted(extra)[0]}' (expected: {', '.join(sorted(_RIG_KEYS))})")
+    Table(rig, path, "rig", keys=sorted(_RIG_KEYS))
     axis = rig.get("axis", "vertical")
     if axis not in _AXES:
         raise InputError(f"{path}: [rig] axis must be one of {', '.join(_AXES)}, got {axis!r}")
