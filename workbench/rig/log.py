@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import io
 import json
-import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,6 +45,7 @@ from workbench.fileio import OutputSet, read_numeric_csv, read_text
 from workbench.human.parameters import P_V, VerticalParameters
 from workbench.naming import file_stem
 from workbench.rig.description import RigDescription, build_rig
+from workbench.validation import Table
 
 __all__ = [
     "FORMAT",
@@ -127,31 +127,13 @@ class RunLog:
         return np.column_stack([self.seat_acc_mps2, self.head_acc_mps2, self.stroke_m])
 
 
-def _obj(doc, key: str, path) -> dict:
-    value = doc.get(key)
-    if not isinstance(value, dict):
-        raise InputError(f"{path}: '{key}' must be an object")
-    return value
-
-
-def _num(path, field_name: str, value, *, allow_zero: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(f"{path}: '{field_name}' must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
-        raise InputError(f"{path}: '{field_name}' must be a finite {'non-negative' if allow_zero else 'positive'} "
-                         f"number, got {value!r}")
-    return value
-
-
 def _occupant(doc: dict, path) -> tuple[object, str]:
-    occ = _obj(doc, "occupant", path)
-    model = occ.get("model")
+    occ = Table(doc.get("occupant"), path, "occupant")
+    model = occ.pop("model")
     if model not in OCCUPANT_MODELS:
         raise InputError(f"{path}: occupant.model must be one of {', '.join(OCCUPANT_MODELS)}, got {model!r}")
-    extra = set(occ) - {"model", "parameters", "preset"}
-    if extra:
-        raise InputError(f"{path}: occupant: unknown field '{sorted(extra)[0]}' (expected model, parameters or preset)")
+    occ.check_keys(("model", "parameters", "preset"))
+    occ = occ.raw
     if ("parameters" in occ) == ("preset" in occ):
         raise InputError(f"{path}: occupant needs exactly one of 'parameters' or 'preset'")
     if "preset" in occ:
@@ -162,13 +144,11 @@ def _occupant(doc: dict, path) -> tuple[object, str]:
     params = occ["parameters"]
     if not isinstance(params, dict):
         raise InputError(f"{path}: occupant.parameters must be an object of the 17 symbols")
-    unknown = [k for k in params if k not in P_V]
-    if unknown:
-        raise InputError(f"{path}: occupant.parameters: unknown symbol '{unknown[0]}' (expected: {', '.join(P_V)})")
-    missing = [k for k in P_V if k not in params]
+    params = Table(params, path, "occupant.parameters", keys=P_V)
+    missing = [k for k in P_V if not params.has(k)]
     if missing:
         raise InputError(f"{path}: occupant.parameters: missing symbol '{missing[0]}'")
-    values = {k: _num(path, f"occupant.parameters.{k}", params[k]) for k in P_V}
+    values = {k: params.pop_number(k) for k in P_V}
     return VerticalParameters(**values), f"{path}: occupant.parameters"
 
 
@@ -192,23 +172,18 @@ def rig_from_sidecar(doc: dict, path) -> RigDescription:
         raise InputError(f"{path}: 'format' must be '{FORMAT}', got {doc.get('format')!r}")
     if doc.get("version") != VERSION:
         raise InputError(f"{path}: 'version' must be {VERSION}, got {doc.get('version')!r}")
-    extra = set(doc) - _TOP_KEYS
-    if extra:
-        raise InputError(f"{path}: unknown field '{sorted(extra)[0]}' (expected: {', '.join(sorted(_TOP_KEYS))})")
+    top = Table(doc, path, keys=sorted(_TOP_KEYS))
     if doc.get("axis") != "vertical":
         raise InputError(f"{path}: 'axis' must be 'vertical' (the only axis of rig-log version 1), "
                          f"got {doc.get('axis')!r}")
     human, source = _occupant(doc, path)
-    seat = _obj(doc, "seat", path)
-    unknown = [k for k in seat if k not in _SEAT_KEYS]
-    if unknown:
-        raise InputError(f"{path}: seat: unknown field '{unknown[0]}' (expected: {', '.join(_SEAT_KEYS)})")
-    seat_values = {_SEAT_KEYS[k]: _num(path, f"seat.{k}", v) for k, v in seat.items()}
-    act = dict(_obj(doc, "actuator", path))
-    model = act.pop("model", None)
-    act_values = {k: (_num(path, f"actuator.{k}", v, allow_zero=k == "delay_s") if k != "pade_order" else v)
-                  for k, v in act.items()}
-    rate = _num(path, "sample_rate_hz", doc.get("sample_rate_hz"))
+    seat = Table(doc.get("seat"), path, "seat", keys=_SEAT_KEYS)
+    seat_values = {_SEAT_KEYS[k]: seat.pop_number(k) for k in seat.raw}
+    act = Table(doc.get("actuator"), path, "actuator")
+    model = act.pop("model")
+    act_values = {k: (act.pop_number(k, allow_zero=k == "delay_s") if k != "pade_order" else act.pop(k))
+                  for k in act.raw if k != "model"}
+    rate = top.pop_number("sample_rate_hz", required=True)
     return build_rig(name=Path(path).stem, axis="vertical", human=human, human_source=source,
                      seat_values=seat_values, cushion_values=None, actuator_model=model,
                      actuator_values=act_values, controller_rate_hz=rate, source=str(path), where=str(path))
