@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -87,3 +89,25 @@ def test_noise_is_seeded_and_at_the_stated_level():
 def test_bad_effects(text, message):
     with pytest.raises(InputError, match=message):
         parse_effect(text)
+
+
+_VIRTUAL = (Path(__file__).resolve().parents[1] / "data" / "rigs" / "example_virtual_rig.toml").read_text()
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ("substeps = 4", "substeps = 4\ncolour = 1", "[virtual] unknown key 'colour' (expected: duration_s, "),
+    ("force_n = 1.0 }", "force_n = 1.0, gyro = 1 }", "[virtual.noise] unknown key 'gyro' (expected: acc_mps2, "),
+    ("level = 0.3", "level = 0.3\nspeed = 2", "[[virtual.run]] 1: unknown key 'speed' (expected: name, "),
+    ("substeps = 4", "substeps = 0", "[virtual] 'substeps' must be an integer >= 1, got 0"),
+    ("duration_s = 20.0", "duration_s = nan", "[virtual] 'duration_s' must be a finite number, got nan"),
+    ("stroke_m = 2e-5", "stroke_m = -2e-5", "[virtual.noise] 'stroke_m' must be non-negative, got -2e-05"),
+    ("level = 0.3", "level = -0.3", "[[virtual.run]] 1: 'level' must be positive, got -0.3"),
+])
+def test_bad_virtual_configs_name_file_and_key(tmp_path, old, new, message):
+    from workbench.rig.virtual import load_virtual_rig
+
+    path = tmp_path / "v.toml"
+    path.write_text(_VIRTUAL.replace(old, new, 1))
+    with pytest.raises(InputError) as err:
+        load_virtual_rig(path)
+    assert str(err.value).startswith(f"{path}: ") and message in str(err.value) and "\n" not in str(err.value)

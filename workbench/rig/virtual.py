@@ -61,7 +61,7 @@ from workbench.rig.effects import Effect, parse_effect
 from workbench.rig.log import sidecar, write_run
 from workbench.rig.truth import Sensors, occupant_for_run, run_truth, truth_model
 from workbench.simulation.interface import check_command_fits, command_of, linear_law_of
-from workbench.validation import positive_number
+from workbench.validation import Table
 
 __all__ = [
     "Noise",
@@ -214,12 +214,6 @@ def write_case(out: OutputSet, directory, config: VirtualRigConfig, records=None
     return [spec.name for spec, _ in records]
 
 
-def _int(path, key, value, minimum=0):
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise InputError(f"{path}: [virtual] '{key}' must be an integer >= {minimum}, got {value!r}")
-    return value
-
-
 def load_virtual_rig(path: str | os.PathLike, extra_effects=(), controller_resolver=None) -> VirtualRigConfig:
     """Read a virtual-rig config (format in the module docstring).
 
@@ -244,26 +238,16 @@ def load_virtual_rig(path: str | os.PathLike, extra_effects=(), controller_resol
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML ({exc})") from None
     rig = description_from_document(doc, path, extra_sections=("virtual",))
-    virt = doc.get("virtual", {})
-    if not isinstance(virt, dict):
-        raise InputError(f"{path}: 'virtual' must be a table")
-    known = {"seed", "duration_s", "substeps", "noise", "effects", "run", "force_limit_n"}
-    extra = set(virt) - known
-    if extra:
-        raise InputError(f"{path}: [virtual] unknown key '{sorted(extra)[0]}' (expected: {', '.join(sorted(known))})")
-    seed = _int(path, "seed", virt.get("seed", 0))
-    substeps = _int(path, "substeps", virt.get("substeps", 4), 1)
-    duration = positive_number(f"{path}: [virtual]", "duration_s", virt.get("duration_s", 20.0), "s")
-    force_limit = positive_number(f"{path}: [virtual]", "force_limit_n", virt.get("force_limit_n", 1000.0), "N")
-    noise_tab = virt.get("noise", {})
-    if not isinstance(noise_tab, dict):
-        raise InputError(f"{path}: [virtual] 'noise' must be a table")
-    bad = set(noise_tab) - {"acc_mps2", "stroke_m", "force_n"}
-    if bad:
-        raise InputError(f"{path}: [virtual.noise] unknown key '{sorted(bad)[0]}' (expected acc_mps2, stroke_m, force_n)")
-    noise = Noise(**{k: positive_number(f"{path}: [virtual.noise]", k, v, allow_zero=True) for k, v in noise_tab.items()})
+    virt = Table(doc.get("virtual", {}), path, "virtual",
+                 keys=("duration_s", "effects", "force_limit_n", "noise", "run", "seed", "substeps"))
+    seed = virt.pop_int("seed", 0)
+    substeps = virt.pop_int("substeps", 4, minimum=1)
+    duration = virt.pop_number("duration_s", 20.0)
+    force_limit = virt.pop_number("force_limit_n", 1000.0)
+    noise_tab = Table(virt.pop_table("noise"), path, "virtual.noise", keys=("acc_mps2", "stroke_m", "force_n"))
+    noise = Noise(**{k: noise_tab.pop_number(k, allow_zero=True) for k in noise_tab.raw})
     effects = []
-    for text in virt.get("effects", []):
+    for text in virt.pop("effects", []):
         try:
             effects.append(parse_effect(str(text)))
         except InputError as exc:
@@ -274,17 +258,13 @@ def load_virtual_rig(path: str | os.PathLike, extra_effects=(), controller_resol
     if dup:
         raise InputError(f"{path}: effect '{dup[0]}' given twice")
     runs = []
-    tables = virt.get("run", [])
+    tables = virt.pop("run", [])
     if not isinstance(tables, list) or not tables:
         raise InputError(f"{path}: [virtual] needs at least one [[virtual.run]]")
-    for i, tab in enumerate(tables):
-        if not isinstance(tab, dict):
-            raise InputError(f"{path}: [[virtual.run]] {i + 1} must be a table")
-        bad = set(tab) - {"name", "excitation", "level", "controller", "seed"}
-        if bad:
-            raise InputError(f"{path}: [[virtual.run]] {i + 1}: unknown key '{sorted(bad)[0]}'")
-        name = file_stem(f"{path}: [[virtual.run]] {i + 1}", "name", str(tab.get("name", f"run{i + 1:02d}")))
-        cname = str(tab.get("controller", "passive"))
+    for i, raw in enumerate(tables):
+        tab = Table(raw, f"{path}: [[virtual.run]] {i + 1}", keys=("name", "excitation", "level", "controller", "seed"))
+        name = file_stem(f"{path}: [[virtual.run]] {i + 1}", "name", str(tab.pop("name", f"run{i + 1:02d}")))
+        cname = str(tab.pop("controller", "passive"))
         ctrl = None
         if cname != "passive":
             if controller_resolver is None:
@@ -294,11 +274,11 @@ def load_virtual_rig(path: str | os.PathLike, extra_effects=(), controller_resol
             except InputError as exc:
                 raise InputError(f"{path}: run '{name}': {exc}") from None
             check_command_fits(cname, command_of(ctrl), rig.semi_active is not None, f"{path}: run '{name}'")
-        level = positive_number(f"{path}: [[virtual.run]] {name}", "level", tab.get("level", 1.0))
-        exc = str(tab.get("excitation", "EM1"))
+        level = tab.pop_number("level", 1.0)
+        exc = str(tab.pop("excitation", "EM1"))
         iso7096_excitation(exc, 1.0, 100.0)  # names an unknown class
         runs.append(RunSpec(name=name, excitation=exc, level=level, controller=ctrl, controller_name=cname,
-                            seed=_int(path, "seed", tab.get("seed", i))))
+                            seed=tab.pop_int("seed", i)))
     if len({r.name for r in runs}) != len(runs):
         raise InputError(f"{path}: two runs share a name")
     return VirtualRigConfig(rig=rig, effects=tuple(effects), runs=tuple(runs), duration_s=duration, noise=noise,
