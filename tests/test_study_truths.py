@@ -163,7 +163,10 @@ def test_design_on_a_truth_designs_on_its_lagging_actuator(tmp_path):
     ('[[truths]]\nname = "t"\neffects = ["suspension-friction:law=stick"]\n', ["truth 't'", "law must be one of"]),
     ('[[truths]]\nname = "t"\neffects = ["end-stop:depth_m=0.1"]\n', ["truth 't'", "unknown parameter 'depth_m'"]),
     ('[[truths]]\nname = "t"\nsensors = { gyro_noise = 1.0 }\n', ["truth 't'", "sensors: unknown key 'gyro_noise'"]),
-    ('[[truths]]\nname = "t"\nsensors = { acc_noise_mps2 = -0.1 }\n', ["truth 't'", "'acc_noise_mps2'", ">= 0"]),
+    ('[[truths]]\nname = "t"\nsensors = { acc_noise_mps2 = -0.1 }\n', ["truth 't'", "'acc_noise_mps2'", "non-negative"]),
+    ('[[truths]]\nname = "t"\nsensors = { acc_bias_mps2 = "big" }\n', ["truth 't'", "sensors: 'acc_bias_mps2' must be a finite number"]),
+    ('[[truths]]\nname = "t"\nforce_limit_n = -5.0\n', ["truth 't'", "'force_limit_n' must be positive, got -5.0"]),
+    ('[[truths]]\npreset = "realistic"\n', ["[[truths]] #1", "'name' is missing"]),
     ('[[truths]]\nname = "t"\n\n[[truths]]\nname = "t"\n', ["truth name 't' is used twice"]),
     ('[[truths]]\nname = "t"\nwobble = 1\n', ["[[truths]] #1", "unknown key 'wobble'"]),
 ])

@@ -84,6 +84,7 @@ from workbench.rig.truth import Sensors, occupant_for_run, run_truth, truth_mode
 from workbench.seat.actuator import DelayedActuator, FirstOrderActuator, IdealActuator
 from workbench.simulation.result import SimulationResult
 from workbench.simulation.settings import controller_grid
+from workbench.validation import Table
 
 __all__ = [
     "PRESETS",
@@ -227,18 +228,11 @@ def _effects(where: str, raw) -> tuple[tuple[Effect, ...], tuple[str, ...]]:
 
 
 def _sensors(where: str, raw, base: dict) -> Sensors:
-    if not isinstance(raw, dict):
-        raise InputError(f"{where} 'sensors' must be a table")
+    table = Table(raw, f"{where} sensors", keys=SENSOR_KEYS)
     values = dict(base)
-    for key, v in raw.items():
-        if key not in SENSOR_KEYS:
-            raise InputError(f"{where} sensors: unknown key '{key}' (expected: {', '.join(SENSOR_KEYS)})")
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise InputError(f"{where} sensors: '{key}' must be a finite number, got {v!r}")
-        if key.endswith("noise_mps2") or key.endswith("noise_m"):
-            if v < 0:
-                raise InputError(f"{where} sensors: '{key}' is a noise level and must be >= 0, got {v!r}")
-        values[key] = float(v)
+    for key in table.raw:
+        noise = key.endswith("noise_mps2") or key.endswith("noise_m")  # a noise level: >= 0
+        values[key] = table.pop_number(key, positive=noise, allow_zero=True)
     return Sensors(**values)
 
 
@@ -332,16 +326,9 @@ def parse_truths(path: Path, raw: list, axis: str, seat_force_limit_n: float) ->
     folder = Path(path).resolve().parent
     out = []
     for i, item in enumerate(raw):
-        where = f"{path}: [[truths]] #{i + 1}"
-        if not isinstance(item, dict):
-            raise InputError(f"{where} must be a table")
-        extra = sorted(set(item) - set(_KEYS))
-        if extra:
-            raise InputError(f"{where}: unknown key '{extra[0]}' (expected: {', '.join(_KEYS)})")
-        name = item.get("name")
-        if not isinstance(name, str) or not name.strip():
-            raise InputError(f"{where}: 'name' must be a non-empty string")
-        where = f"{path}: truth '{name}':"
+        table = Table(item, f"{path}: [[truths]] #{i + 1}", keys=_KEYS)
+        name = table.pop_str("name", required=True)
+        where = table.owner = f"{path}: truth '{name}':"
         preset = item.get("preset", "ideal")
         if preset not in PRESETS:
             raise InputError(f"{where} unknown preset {preset!r} (expected: {', '.join(PRESETS)})")
@@ -371,10 +358,7 @@ def parse_truths(path: Path, raw: list, axis: str, seat_force_limit_n: float) ->
             source = "file"
         limit = seat_force_limit_n if limit0 == "seat" else None
         if "force_limit_n" in item:
-            v = item["force_limit_n"]
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-                raise InputError(f"{where} 'force_limit_n' must be a positive number, got {v!r}")
-            limit = float(v)
+            limit = table.pop_number("force_limit_n")
             source = "file" if source == "preset" else source
         truth = TruthSpec(name=name, effects=effects, effect_texts=texts, sensors=sensors,
                           force_limit_n=limit, source=source, preset=preset, diagnosis=diagnosis,
