@@ -63,7 +63,8 @@ def test_extra_force_is_beyond_c_min():
     ({"time_constant_s": -0.01}, "'time_constant_s' must be positive"),
     ({"model": "magic"}, "'model' must be one of"),
     ({"yield_force_n": 10.0}, "the viscous model has none"),
-    ({"c_max": 1.0}, "unknown key(s) 'c_max'"),
+    ({"c_max": 1.0}, "semi_active: unknown key 'c_max' (expected: c_min_ns_per_m, "),
+    (5.0, "semi_active must be a table"),
 ])
 def test_bad_values_name_file_and_key(values, words):
     where = "study.toml: [seat] semi_active"

@@ -132,7 +132,7 @@ def test_semi_active_family_without_a_damper_is_refused_at_load(tmp_path, capsys
     ("{ c_min_ns_per_m = 900.0, c_max_ns_per_m = 300.0 }", ("must not exceed 'c_max_ns_per_m'",)),
     ("{ c_min_ns_per_m = -1.0 }", ("c_min_ns_per_m",)),
     ("{ time_constant_s = 0.0 }", ("time_constant_s",)),
-    ("{ spring = 1.0 }", ("unknown key(s) 'spring'",)),
+    ("{ spring = 1.0 }", ("unknown key 'spring' (expected: ",)),
 ])
 def test_bad_damper_table_is_refused(tmp_path, capsys, fakes, table, words):
     _study(tmp_path / "s.toml", seat=f"semi_active = {table}")

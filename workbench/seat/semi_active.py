@@ -42,7 +42,7 @@ from typing import Mapping
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.validation import positive_number
+from workbench.validation import Table, positive_number
 
 __all__ = [
     "DAMPER_MODELS",
@@ -116,12 +116,7 @@ class SemiActiveDamper:
         -------
         SemiActiveDamper
         """
-        if not isinstance(table, Mapping):
-            raise InputError(f"{where}: must be a table, got {table!r}")
-        unknown = sorted(set(table) - set(_KEYS))
-        if unknown:
-            raise InputError(f"{where}: unknown key(s) {', '.join(map(repr, unknown))} (known: {', '.join(_KEYS)})")
-        return cls(**dict(table), owner=where)
+        return cls(**Table(table, where, keys=_KEYS).raw, owner=where)
 
     def as_dict(self) -> dict:
         """The values as a TOML/JSON-ready mapping (the keys of :meth:`from_table`)."""
