@@ -34,7 +34,7 @@ from typing import Any, Mapping
 
 from workbench.errors import InputError
 from workbench.fileio import OutputSet, read_text
-from workbench.validation import positive_number
+from workbench.validation import Table, positive_number
 from workbench.human.fore_aft_extended import ExtendedForeAftParameters
 from workbench.human.wan_schimmels import WanSchimmelsParameters
 from workbench.human.parameters import MASS_SYMBOLS, UNITS, ForeAftParameters, VerticalParameters
@@ -114,9 +114,7 @@ def read_quantity(path: Path, section: str, key: str, raw: Any, unit: str | None
     """
     where = f"{path}: [{section}] {key}"
     if isinstance(raw, dict):
-        extra = set(raw) - {"value", "unit"}
-        if extra:
-            raise InputError(f"{where}: unknown field '{sorted(extra)[0]}' (expected value, unit)")
+        Table(raw, where, keys=("value", "unit"))
         if "value" not in raw:
             raise InputError(f"{where}: missing 'value'")
         if "unit" in raw and unit is not None and raw["unit"] != unit:
