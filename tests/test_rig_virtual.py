@@ -81,7 +81,7 @@ def test_noise_is_seeded_and_at_the_stated_level():
 
 @pytest.mark.parametrize("text, message", [
     ("gearbox-backlash", "unknown effect 'gearbox-backlash'"),
-    ("end-stop:travel=0.01", "unknown parameter 'travel'"),
+    ("end-stop:travel=0.01", r"effect 'end-stop': unknown key 'travel' \(expected: travel_m"),
     ("end-stop:travel_m=abc", "'travel_m' must be a number"),
     ("suspension-friction:law=coulomb", "law must be one of tanh, arctan, sat"),
     ("occupant-mass:factor=-1", "'factor' must be positive"),

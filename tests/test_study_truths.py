@@ -161,7 +161,7 @@ def test_design_on_a_truth_designs_on_its_lagging_actuator(tmp_path):
     ('[[truths]]\nname = "t"\npreset = "fancy"\n', ["truth 't'", "unknown preset 'fancy'"]),
     ('[[truths]]\nname = "t"\neffects = ["gremlins"]\n', ["truth 't'", "unknown effect 'gremlins'"]),
     ('[[truths]]\nname = "t"\neffects = ["suspension-friction:law=stick"]\n', ["truth 't'", "law must be one of"]),
-    ('[[truths]]\nname = "t"\neffects = ["end-stop:depth_m=0.1"]\n', ["truth 't'", "unknown parameter 'depth_m'"]),
+    ('[[truths]]\nname = "t"\neffects = ["end-stop:depth_m=0.1"]\n', ["truth 't'", "unknown key 'depth_m' (expected: "]),
     ('[[truths]]\nname = "t"\nsensors = { gyro_noise = 1.0 }\n', ["truth 't'", "sensors: unknown key 'gyro_noise'"]),
     ('[[truths]]\nname = "t"\nsensors = { acc_noise_mps2 = -0.1 }\n', ["truth 't'", "'acc_noise_mps2'", "non-negative"]),
     ('[[truths]]\nname = "t"\nsensors = { acc_bias_mps2 = "big" }\n', ["truth 't'", "sensors: 'acc_bias_mps2' must be a finite number"]),

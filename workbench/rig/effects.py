@@ -32,7 +32,6 @@ does not assume:
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,6 +39,7 @@ import numpy as np
 from workbench.errors import InputError
 from workbench.physics import laws
 from workbench.physics.laws import CUSHION_REFERENCE_M, REFERENCE_DEFLECTION_M
+from workbench.validation import Table
 
 __all__ = [
     "EFFECTS",
@@ -84,15 +84,11 @@ class Effect:
         if law not in laws:
             raise InputError(f"effect '{self.name}': law must be one of {', '.join(laws)}, got {law!r}")
         object.__setattr__(self, "law", law)
+        given = Table(self.parameters, f"effect '{self.name}'", keys=defaults)
         values = dict(defaults)
-        for key, value in self.parameters.items():
-            if key not in defaults:
-                raise InputError(f"effect '{self.name}': unknown parameter '{key}' (expected: {', '.join(defaults)})")
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not math.isfinite(value):
-                raise InputError(f"effect '{self.name}': '{key}' must be a finite number, got {value!r}")
-            if (self.name, key) not in _MAY_BE_NEGATIVE and (value < 0 or (value == 0 and key not in _ALLOW_ZERO)):
-                raise InputError(f"effect '{self.name}': '{key}' must be positive, got {value!r}")
-            values[key] = float(value)
+        for key in given.raw:
+            values[key] = given.pop_number(key, positive=(self.name, key) not in _MAY_BE_NEGATIVE,
+                                           allow_zero=key in _ALLOW_ZERO)
         object.__setattr__(self, "parameters", values)
 
     # ---- the laws the virtual rig applies (written once, in workbench.physics.laws)
