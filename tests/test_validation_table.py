@@ -97,3 +97,17 @@ def test_sign_rule_of_finite_numbers(value, allow_zero):
         with pytest.raises(InputError, match=r"^f\.toml: 'v' must be (positive|non-negative)"):
             t.pop_number("v", allow_zero=allow_zero)
     assert Table({"v": value}, "f.toml").pop_number("v", positive=False) == value
+
+
+@pytest.mark.parametrize("values, message", [
+    ({"acc_noise_mps2": -1.0}, "sensors: 'acc_noise_mps2' must be non-negative, got -1"),
+    ({"stroke_bias_m": math.nan}, "sensors: 'stroke_bias_m' must be finite, got nan"),
+    ({"force_noise_n": "x"}, "sensors: 'force_noise_n' must be a number, got 'x'"),
+])
+def test_truth_sensors_use_the_shared_number_checks(values, message):
+    from workbench.rig.truth import Sensors
+
+    with pytest.raises(InputError) as err:
+        Sensors(**values)
+    assert str(err.value) == message
+    assert Sensors(acc_noise_mps2=0.0, acc_bias_mps2=-0.02).acc_bias_mps2 == -0.02

@@ -46,6 +46,7 @@ from workbench.simulation.multirate import HeldController
 from workbench.simulation.result import Divergence
 from workbench.simulation.settings import DIVERGENCE_FORCE_N, DIVERGENCE_STROKE_M
 from workbench.simulation.simulator import check_command
+from workbench.validation import finite_number, positive_number
 
 __all__ = [
     "MEASURABLE",
@@ -90,13 +91,9 @@ class Sensors:
 
     def __post_init__(self):
         for name in ("acc_noise_mps2", "stroke_noise_m", "force_noise_n"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise InputError(f"sensors: {name} must be a finite number >= 0, got {v!r}")
+            positive_number("sensors", name, getattr(self, name), allow_zero=True)
         for name in ("acc_bias_mps2", "stroke_bias_m"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise InputError(f"sensors: {name} must be a finite number, got {v!r}")
+            finite_number("sensors", name, getattr(self, name))
 
     @property
     def exact(self) -> bool:
