@@ -10,11 +10,10 @@ embedded) and ``DIR/diagnosis.json``.  Outputs are written all or none.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
-from workbench.fileio import OutputSet
+from workbench.cli.output import emit, json_text
 
 __all__ = ["add_parser", "run"]
 
@@ -45,20 +44,17 @@ def run(args: argparse.Namespace) -> int:
     result = diagnose(runs, skipped)
     doc = result.to_json()
     doc["provenance"] = provenance()
-    text = json.dumps(doc, indent=2) + "\n"
-    with OutputSet() as out:
-        if args.json_path and args.json_path != "-":
-            out.write_text(args.json_path, text)
+
+    def stage(out):
         if args.out:
-            out.write_text(Path(args.out) / "diagnosis.json", text)
+            out.write_text(Path(args.out) / "diagnosis.json", json_text(doc))
             out.write_text(Path(args.out) / "diagnosis.html", html_report(result, str(args.case), doc["provenance"]))
-    if args.json_path == "-":
-        sys.stdout.write(text)
-    else:
-        best = f"; {doc['effects'][0]['name']} removes {100 * doc['effects'][0]['shrink']:.0f} % of the held-out gap" \
-            if doc["effects"] else ""
-        print(f"verdict: {doc['verdict']} (gap {result.gap_ratio:.2f} x noise floor, residual power "
-              f"{result.power_ratio:.3g} x noise, in {doc['where']['channel']} "
-              f"{doc['where']['band_hz'][0]:.3g}-{doc['where']['band_hz'][1]:.3g} Hz; "
-              f"{doc['runs_used']} runs used, {len(skipped)} skipped{best})")
+
+    best = f"; {doc['effects'][0]['name']} removes {100 * doc['effects'][0]['shrink']:.0f} % of the held-out gap" \
+        if doc["effects"] else ""
+    summary = (f"verdict: {doc['verdict']} (gap {result.gap_ratio:.2f} x noise floor, residual power "
+               f"{result.power_ratio:.3g} x noise, in {doc['where']['channel']} "
+               f"{doc['where']['band_hz'][0]:.3g}-{doc['where']['band_hz'][1]:.3g} Hz; "
+               f"{doc['runs_used']} runs used, {len(skipped)} skipped{best})")
+    emit(doc, summary, args.json_path, stage=stage, table_to_stderr=False)
     return 0

@@ -5,12 +5,12 @@ from __future__ import annotations
 import argparse
 import json
 from dataclasses import replace
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from workbench.cli.output import emit
 from workbench.errors import InputError
 from workbench.fileio import OutputSet
 from workbench.fitting.bounds import parameters_on_bounds
@@ -117,22 +117,16 @@ def run(args: argparse.Namespace) -> int:
         "seconds": seconds,
         "on_bounds": list(on_bounds),
     }
-    # Every output is staged and moved into place together: all or none.
-    with OutputSet() as out:
+    def stage(out):
         if args.out:
             folder = Path(args.out)
             text = format_parameter_file({section: params}, {"name": label, **provenance},
                                          comments=[f"workbench fit --axis {axis}: GOF {json.dumps(gof.as_dict())}"])
             out.write_text(folder / "parameters.toml", text)
             _stage_figure(out, folder / "fit.png", axis, targets, params, label)
-        if args.json and args.json != "-":
-            out.write_text(args.json, json.dumps(payload, indent=2) + "\n")
-    if args.json == "-":
-        json.dump(payload, sys.stdout, indent=2)
-        sys.stdout.write("\n")
-        print(table, file=sys.stderr)
-    else:
-        print(table)
+
+    # Every output is staged and moved into place together: all or none.
+    emit(payload, table, args.json, stage=stage)
     return 0
 
 

@@ -15,15 +15,14 @@ the floor column is added.  On the z axis ISO 2631-5:2018 is added too: Dz, Dzd
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 
+from workbench.cli.output import emit
 from workbench.errors import InputError
-from workbench.fileio import OutputSet, read_numeric_csv
+from workbench.fileio import read_numeric_csv
 from workbench.iso.evaluation import (
     MTVV_RATIO_THRESHOLD,
     VDV_RATIO_THRESHOLD,
@@ -217,13 +216,5 @@ def format_table(r: dict) -> str:
 def run(args) -> int:
     """Entry point for ``workbench iso evaluate``; returns the exit status."""
     result = run_evaluate(args)
-    text = json.dumps(result, indent=2) + "\n"
-    if args.json_path and args.json_path != "-":
-        with OutputSet() as out:
-            out.write_text(args.json_path, text)
-    if args.json_path == "-":
-        sys.stdout.write(text)
-        print(format_table(result), file=sys.stderr)
-    else:
-        print(format_table(result))
+    emit(result, format_table(result), args.json_path)
     return 0

@@ -10,11 +10,10 @@ frequency responses (:func:`workbench.seat.response.plot_bode`).
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 
 import numpy as np
 
+from workbench.cli.output import emit
 from workbench.fileio import OutputSet
 
 __all__ = ["add_parser", "run_design", "run_bode"]
@@ -68,15 +67,7 @@ def run_design(args: argparse.Namespace) -> int:
         f"(constraint {'active' if r.constraint_active else 'inactive'}); at bounds: "
         f"{', '.join(r.at_bounds) or 'none'}",
     ])
-    if args.json and args.json != "-":
-        with OutputSet() as out:
-            out.write_text(args.json, json.dumps(payload, indent=2) + "\n")
-    if args.json == "-":
-        json.dump(payload, sys.stdout, indent=2)
-        sys.stdout.write("\n")
-        print(text, file=sys.stderr)
-    else:
-        print(text)
+    emit(payload, text, args.json)
     return 0
 
 
