@@ -24,12 +24,10 @@ workbench finds it without importing the controllers.
 
 from __future__ import annotations
 
-import json
 import math
-import sys
 
 from workbench.errors import InputError
-from workbench.fileio import OutputSet
+from workbench.cli.output import emit
 from workbench.seat.design_context import AXES, DesignContext
 
 from .export import DesignInfo, c_sources, export_figures, exportable_law, to_seat_json
@@ -81,17 +79,10 @@ def run_front(args) -> int:
                         force_limit_n=args.force_limit_n)
     points = front(ctx, n_points=args.n_points)
     doc = {"input": args.input, "axis": args.axis, "points": points}
-    text = json.dumps(doc, indent=2) + "\n"
-    if args.json and args.json != "-":
-        with OutputSet() as out:
-            out.write_text(args.json, text)
-    if args.json == "-":
-        sys.stdout.write(text)
-    elif not args.json:
-        print(f"front on {args.input} ({args.axis}): stroke rms (mm)  head aw (m/s^2)  SEAT  force rms (N)")
-        for p in points:
-            print(f"  {1e3 * p['stroke_rms_m']:8.2f}  {p['head_aw_mps2']:8.3f}  {p['seat_value']:6.3f}  "
-                  f"{p['force_rms_n']:8.1f}")
+    table = "\n".join([f"front on {args.input} ({args.axis}): stroke rms (mm)  head aw (m/s^2)  SEAT  force rms (N)"]
+                      + [f"  {1e3 * p['stroke_rms_m']:8.2f}  {p['head_aw_mps2']:8.3f}  {p['seat_value']:6.3f}  "
+                         f"{p['force_rms_n']:8.1f}" for p in points])
+    emit(doc, table, args.json, table_to_stderr=False, table_with_json_file=False)
     return 0
 
 
@@ -374,17 +365,15 @@ def run_export(args) -> int:
            "ops_per_step": figures["ops_per_step"], "measured": figures["measured"], "method": figures["method"]}
     if "ops" in figures:
         doc["ops"] = figures["ops"]
-    with OutputSet() as out:
+    how = "measured: " + figures["method"] if figures["measured"] else figures["method"]
+    summary = (f"{design.controller.name} ({args.family}, {rate_hz:g} Hz): wrote {', '.join(outputs)}\n"
+               f"  {'as C: ' if args.format == 'json' else ''}code {figures['code_bytes']} bytes, "
+               f"RAM (static data) {figures['ram_bytes']} bytes ({how}); worst case "
+               f"{figures['ops_per_step']} floating-point operations per step (counted)")
+
+    def stage(out):
         for path, text in outputs.items():
             out.write_text(path, text)
-        if args.json_path and args.json_path != "-":
-            out.write_text(args.json_path, json.dumps(doc, indent=1) + "\n")
-    if args.json_path == "-":
-        sys.stdout.write(json.dumps(doc, indent=1) + "\n")
-        return 0
-    print(f"{design.controller.name} ({args.family}, {rate_hz:g} Hz): wrote {', '.join(outputs)}")
-    how = "measured: " + figures["method"] if figures["measured"] else figures["method"]
-    print(f"  {'as C: ' if args.format == 'json' else ''}code {figures['code_bytes']} bytes, "
-          f"RAM (static data) {figures['ram_bytes']} bytes ({how}); worst case "
-          f"{figures['ops_per_step']} floating-point operations per step (counted)")
+
+    emit(doc, summary, args.json_path, indent=1, stage=stage, table_to_stderr=False)
     return 0
