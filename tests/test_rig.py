@@ -61,7 +61,7 @@ def test_no_seat_table_means_a_rigid_frame_and_relative_human_paths(tmp_path, pa
 
 @pytest.mark.parametrize("text, message", [
     ("[rig]\naxis = \"lateral\"\n", "axis must be one of"),
-    ("[rig]\n[seats]\n", "unknown section '[seats]'"),
+    ("[rig]\n[seats]\n", "[top level] unknown key 'seats' (expected: rig, seat, cushion, actuator)"),
     ("[rig]\ncolour = 1\n", "[rig] unknown key 'colour'"),
     ("[rig]\n[seat]\nms = -3.0\n", "[seat]: 'ms' must be positive"),
     ("[rig]\n[seat]\nks = { value = 5000, unit = \"N/mm\" }\n", "unit must be 'N/m'"),

@@ -223,10 +223,7 @@ def description_from_document(doc: dict, path: Path, *, extra_sections: tuple[st
     extra_sections : tuple of str
         Further top-level sections the caller reads itself (e.g. ``virtual``).
     """
-    allowed = ("rig", "seat", "cushion", "actuator") + tuple(extra_sections)
-    unknown = [s for s in doc if s not in allowed]
-    if unknown:
-        raise InputError(f"{path}: unknown section '[{unknown[0]}]' (expected: {', '.join(allowed)})")
+    Table(doc, path, "top level", keys=("rig", "seat", "cushion", "actuator") + tuple(extra_sections))
     rig = _table(doc, path, "rig")
     if rig is None:
         raise InputError(f"{path}: missing section [rig]")
