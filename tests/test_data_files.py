@@ -101,7 +101,7 @@ def _paper_text():
     (lambda s: s.replace("c2 = { value = 675.8,", 'c2 = { value = "675.8",'), "'c2' must be a number"),
     (lambda s: s.replace('kt = { value = 772.4, unit = "N*m/rad" }', 'kt = { value = 772.4, unit = "N/m" }'),
      "unit must be 'N\\*m/rad'"),
-    (lambda s: s.replace("[fore_aft]", "[sideways]"), "unknown section"),
+    (lambda s: s.replace("[fore_aft]", "[sideways]"), r"\[top level\] unknown key 'sideways' \(expected: meta, vertical"),
     (lambda s: s.replace('m2 = { value = 9.2,', 'm2 = { value = 9.2, scale = 2,'),
      r"\[vertical\] m2: unknown key 'scale' \(expected: value, unit\)"),
     (lambda s: s + "\nbroken = = 1\n", "not valid TOML"),

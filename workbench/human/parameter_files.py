@@ -139,9 +139,7 @@ def load_parameter_file(path: str | os.PathLike) -> ParameterFile:
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML ({exc})") from None
 
-    unknown = [s for s in doc if s != "meta" and s not in SECTIONS]
-    if unknown:
-        raise InputError(f"{path}: unknown section '[{unknown[0]}]' (expected: meta, {', '.join(SECTIONS)})")
+    Table(doc, path, "top level", keys=("meta",) + tuple(SECTIONS))
     values: dict[str, dict[str, float]] = {}
     for section, cls in SECTIONS.items():
         table = doc.get(section)
