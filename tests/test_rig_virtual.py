@@ -101,7 +101,7 @@ _VIRTUAL = (Path(__file__).resolve().parents[1] / "data" / "rigs" / "example_vir
     ("substeps = 4", "substeps = 0", "[virtual] 'substeps' must be an integer >= 1, got 0"),
     ("duration_s = 20.0", "duration_s = nan", "[virtual] 'duration_s' must be a finite number, got nan"),
     ("stroke_m = 2e-5", "stroke_m = -2e-5", "[virtual.noise] 'stroke_m' must be non-negative, got -2e-05"),
-    ("level = 0.3", "level = -0.3", "[[virtual.run]] 1: 'level' must be positive, got -0.3"),
+    ("level = 0.3", "level = -0.3", "[[virtual.run]] em1_l030: 'level' must be positive, got -0.3"),
 ])
 def test_bad_virtual_configs_name_file_and_key(tmp_path, old, new, message):
     from workbench.rig.virtual import load_virtual_rig

@@ -414,8 +414,10 @@ class Table:
 
     Notes
     -----
-    Messages: ``"<owner> '<key>' <what is wrong>"``, with ``owner`` =
-    ``"<path>: [<where>]"`` (``"<path>:"`` without ``where``).
+    Messages: ``"<owner> '<key>' <what is wrong>"``, with :attr:`owner` =
+    ``"<path>: [<where>]"`` (``"<path>:"`` without ``where``).  A loader may
+    set :attr:`owner` once the table's own name is known (``"s.toml: truth
+    'rough':"``), so that later messages name it.
     """
 
     def __init__(self, values: Any, path, where: str | None = None, *, keys: Iterable[str] | None = None):

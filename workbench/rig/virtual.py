@@ -264,6 +264,7 @@ def load_virtual_rig(path: str | os.PathLike, extra_effects=(), controller_resol
     for i, raw in enumerate(tables):
         tab = Table(raw, f"{path}: [[virtual.run]] {i + 1}", keys=("name", "excitation", "level", "controller", "seed"))
         name = file_stem(f"{path}: [[virtual.run]] {i + 1}", "name", str(tab.pop("name", f"run{i + 1:02d}")))
+        tab.owner = f"{path}: [[virtual.run]] {name}:"
         cname = str(tab.pop("controller", "passive"))
         ctrl = None
         if cname != "passive":
