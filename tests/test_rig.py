@@ -61,13 +61,13 @@ def test_no_seat_table_means_a_rigid_frame_and_relative_human_paths(tmp_path, pa
 
 @pytest.mark.parametrize("text, message", [
     ("[rig]\naxis = \"lateral\"\n", "axis must be one of"),
-    ("[rig]\n[seats]\n", "unknown section '[seats]'"),
+    ("[rig]\n[seats]\n", "[top level] unknown key 'seats' (expected: rig, seat, cushion, actuator)"),
     ("[rig]\ncolour = 1\n", "[rig] unknown key 'colour'"),
     ("[rig]\n[seat]\nms = -3.0\n", "[seat]: 'ms' must be positive"),
     ("[rig]\n[seat]\nks = { value = 5000, unit = \"N/mm\" }\n", "unit must be 'N/m'"),
     ("[rig]\n[seat]\nmass = 20\n", "[seat] unknown key 'mass'"),
     ("[rig]\n[actuator]\nmodel = \"hydraulic\"\n", "model must be one of"),
-    ("[rig]\n[actuator]\nmodel = \"ideal\"\ndelay_s = 0.01\n", "unknown key 'delay_s' for model 'ideal'"),
+    ("[rig]\n[actuator]\nmodel = \"ideal\"\ndelay_s = 0.01\n", "[actuator] unknown key 'delay_s' (expected: model)"),
     ("[rig]\n[actuator]\nmodel = \"delayed\"\npade_order = 40\n", "'pade_order' must be between 1 and"),
     ("[rig]\naxis = \"fore-aft\"\n[cushion]\nmp = 2\n", "vertical rig only"),
     ("[rig]\nhuman = \"missing.toml\"\n", "file not found"),
