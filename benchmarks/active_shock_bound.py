@@ -15,11 +15,12 @@ of least seat VDV: (a) knowing the whole record (clairvoyant), (b) zero force be
 onset and free from it (from onset: the bound a causal controller without preview must respect,
 see the module's docstring).
 
-The optimisation runs on the whole record, or with ``--window`` on its first ``last onset +
-window`` seconds (a shorter record's least cost is at most the whole record's, so that optimum is
-still a lower bound, if a looser one).  Its forces, zero after the window, are replayed on the
-whole record through the truth simulator (:func:`workbench.rig.truth.run_truth`); every VDV
-printed is the truth simulator's seat acceleration with the ISO FFT weighting the study's
+The bounds are :func:`workbench.study.bounds.shock_bounds`'s (what ``workbench study bounds``
+writes for a study's report).  The optimisation runs on the whole record, or with ``--window`` on
+its first ``last onset + window`` seconds (a shorter record's least cost is at most the whole
+record's, so that optimum is still a lower bound, if a looser one).  Its forces are replayed
+through the truth simulator (:func:`workbench.rig.truth.run_truth`); every bound printed is the
+truth simulator's seat acceleration over the window with the ISO FFT weighting the study's
 ``seat.vdv_mps175`` uses, and ``window IIR`` is the optimiser's own value (causal IIR Wk).  The
 JSON also has each case's ISO 2631-5 Dz, and the Dz at each bound's forces (those minimise VDV,
 not Dz: it is no bound on Dz).
@@ -38,33 +39,9 @@ import numpy as np
 
 from workbench.iso.evaluation import evaluate_acceleration
 from workbench.iso.spine import evaluate_spine
-from workbench.rig.clairvoyant_active import ReplayForce, active_bound
-from workbench.rig.truth import run_truth
-from workbench.simulation.settings import controller_grid
+from workbench.study.bounds import SINGLE_EVENT_KINDS, onsets_s, shock_bounds
 from workbench.study.runner import run_study
 from workbench.study.schema import load_study
-from workbench.study.truths import SUBSTEPS, truth_parts
-
-#: Input kinds whose onset the bound knows: a single event at ``start_s`` (default 1 s).
-SINGLE_EVENT_KINDS = ("shock", "bump", "pothole")
-
-
-def onsets_s(spec_input, record) -> list[float] | None:
-    """The shock onsets of an input, s, or None for an input the from-onset bound does not apply to.
-
-    ``shock``, ``bump``, ``pothole``: ``[start_s]`` (default 1 s).  ``shocks`` (a ride of shocks)
-    without a background (``background = "none"``): the record's shock times (``record.shocks``,
-    items with ``time_s``).  A ride over a background is refused: its floor is never still before a
-    shock, so zero force before the onset is not what a causal law does there (the module docstring
-    of :mod:`workbench.rig.clairvoyant_active`).
-    """
-    if spec_input.kind in SINGLE_EVENT_KINDS:
-        return [float(spec_input.values.get("start_s", 1.0))]
-    shocks = getattr(record, "shocks", ()) or ()
-    background = str(spec_input.values.get("background", "none")).lower()
-    if spec_input.kind == "shocks" and shocks and background == "none":
-        return [float(e["time_s"] if isinstance(e, dict) else e.time_s) for e in shocks]
-    return None
 
 
 def _vdv(x, fs, weighting, axis):
@@ -110,70 +87,40 @@ def main(argv=None) -> int:
     setup = run.setup
     weighting, axis = setup.weighting()
     fs = setup.controller_rate_hz
-    limit_n, stroke_m = float(setup.force_limit_n), float(setup.stroke_limit_m)
-    rate = fs if args.rate is None else float(args.rate)
-    every = int(round(fs / rate))
-    out = {}
-    print(f"{args.study}, {args.duration:g} s, seed {spec.seed}; bound forces at {rate:g} Hz within "
-          f"{limit_n:g} N, stroke within {1e3 * stroke_m:g} mm, optimised over "
+    print(f"{args.study}, {args.duration:g} s, seed {spec.seed}; bound forces at "
+          f"{fs if args.rate is None else args.rate:g} Hz within {setup.force_limit_n:g} N, stroke within "
+          f"{1e3 * setup.stroke_limit_m:g} mm, optimised over "
           f"{'the whole record' if math.isinf(args.window) else f'the last onset + {args.window:g} s'}")
-    for name in wanted:
-        record = run.records[name]
-        onsets = onsets_s(by_name[name], record)
-        if onsets is None:
-            print(f"{name}: kind '{by_name[name].kind}' has no still floor before its shocks (or no shock "
-                  f"times): the from-onset bound does not apply, skipped", file=sys.stderr)
-            continue
-        _, w, _ = controller_grid(record.time_s, record.acc_mps2, fs)
-        n_win = w.size
-        if math.isfinite(args.window):
-            n_win = min(w.size, -(-int(math.ceil((max(onsets) + args.window) * fs)) // every) * every)
-        out[name] = {}
-        for truth in spec.truths:
+    skipped = [n for n in wanted if onsets_s(by_name[n], run.records[n]) is None]
+    for name in skipped:
+        print(f"{name}: kind '{by_name[name].kind}' has no still floor before its shocks (or no shock "
+              f"times): the from-onset bound does not apply, skipped", file=sys.stderr)
+    # The bounds as the study report shows them (workbench study bounds), then the controllers beside them.
+    doc = shock_bounds(spec, inputs=[n for n in wanted if n not in skipped], truths=truth_names, rate_hz=args.rate,
+                       window_s=args.window, max_iter=args.max_iter, rounds=args.rounds)
+    out = {}
+    for name, per_truth in doc["bounds"].items():
+        for tname, entry in per_truth.items():
             cases = {c.case.controller.name: c for c in run.cases
-                     if c.case.input.name == name and c.case.truth.name == truth.name and c.case.occupant.nominal}
+                     if c.case.input.name == name and c.case.truth.name == tname and c.case.occupant.nominal}
             ctrl = {n: _vdv(c.result.channels["seat_acc"], fs, weighting, axis) for n, c in cases.items()}
             strokes = {n: float(np.max(np.abs(c.result.channels["stroke"]))) for n, c in cases.items()}
             dz = {n: _dz(c.result.channels["seat_acc"], fs) for n, c in cases.items()}
-            occupant = next(iter(cases.values())).case.occupant
-            rig, model, nonlinear = truth_parts(setup, occupant, truth, w)
-
-            def replay(force_n):
-                full = np.zeros(-(-w.size // every))
-                full[:force_n.size] = force_n
-                r = run_truth(model, rig, nonlinear, ReplayForce(full, 1.0 / rate), w, fs, SUBSTEPS,
-                              force_limit_n=limit_n)
-                return r, _vdv(r.seat_acc, fs, weighting, axis)
-
-            passive_run, passive = replay(np.zeros(1))
-            kw = dict(substeps=SUBSTEPS, max_iter=args.max_iter, rounds=args.rounds, weighting=weighting)
-            b = active_bound(model, nonlinear, w[:n_win], fs, rate, limit_n, stroke_m, onsets_s=onsets, **kw)
-            a = active_bound(model, nonlinear, w[:n_win], fs, rate, limit_n, stroke_m,
-                             starts=[np.zeros(b.force_n.size), b.force_n], **kw)
-            row = {"onsets_s": onsets, "passive_vdv_mps175": passive,
-                   "passive_vdv_study_mps175": ctrl.get("passive"), "controllers": ctrl,
-                   "controllers_stroke_max_m": strokes, "controllers_dz_mps2": dz}
-            for key, found in (("clairvoyant", a), ("from_onset", b)):
-                r, v = replay(found.force_n)
-                row[f"bound_{key}_vdv_mps175"] = v
-                row[f"bound_{key}_window_iir_vdv_mps175"] = found.vdv_iir_mps175
-                row[f"bound_{key}_stroke_max_m"] = float(np.max(np.abs(r.stroke)))
-                row[f"bound_{key}_forces_dz_mps2"] = _dz(r.seat_acc, fs)    # Dz at the VDV optimum: no Dz bound
-                row[f"bound_{key}_force_max_n"] = float(np.max(np.abs(r.force)))
-                row[f"bound_{key}_seconds"] = found.seconds
-                row[f"bound_{key}_rounds"] = len(found.rounds)
-            row["from_onset_to_passive"] = row["bound_from_onset_vdv_mps175"] / passive
-            out[name][truth.name] = row
-            if args.json:   # after every case, so a long run's finished figures are kept
-                Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
+            row = {**entry, "passive_vdv_study_mps175": ctrl.get("passive"), "controllers": ctrl,
+                   "controllers_stroke_max_m": strokes, "controllers_dz_mps2": dz,
+                   "from_onset_to_passive": entry["from_onset_vdv_mps175"] / entry["passive_vdv_mps175"]}
+            out.setdefault(name, {})[tname] = row
             text = ", ".join(f"{n} {v:.3f} ({1e3 * strokes[n]:.0f} mm)" for n, v in ctrl.items())
-            print(f"{name} / {truth.name}: seat VDV (m/s^1.75, stroke max) {text}; passive replayed {passive:.3f}\n"
-                  f"  bound (a) clairvoyant {row['bound_clairvoyant_vdv_mps175']:.3g} "
-                  f"(window IIR {a.vdv_iir_mps175:.3g}, stroke {1e3 * row['bound_clairvoyant_stroke_max_m']:.1f} mm, "
-                  f"{a.seconds:.0f} s)\n"
-                  f"  bound (b) from onset {row['bound_from_onset_vdv_mps175']:.3g} "
-                  f"(window IIR {b.vdv_iir_mps175:.3g}, stroke {1e3 * row['bound_from_onset_stroke_max_m']:.1f} mm, "
-                  f"{b.seconds:.0f} s); (b) / passive {row['from_onset_to_passive']:.3g}", flush=True)
+            print(f"{name} / {tname}: seat VDV (m/s^1.75, stroke max) {text}; passive replayed "
+                  f"{entry['passive_vdv_mps175']:.3f}\n"
+                  f"  bound (a) clairvoyant {entry['clairvoyant_vdv_mps175']:.3g} (window IIR "
+                  f"{entry['clairvoyant_window_iir_vdv_mps175']:.3g}, stroke {1e3 * entry['clairvoyant_stroke_max_m']:.1f} mm, "
+                  f"{entry['clairvoyant_seconds']:.0f} s)\n"
+                  f"  bound (b) from onset {entry['from_onset_vdv_mps175']:.3g} (window IIR "
+                  f"{entry['from_onset_window_iir_vdv_mps175']:.3g}, stroke {1e3 * entry['from_onset_stroke_max_m']:.1f} mm, "
+                  f"{entry['from_onset_seconds']:.0f} s); (b) / passive {row['from_onset_to_passive']:.3g}", flush=True)
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
     return 0
 
 

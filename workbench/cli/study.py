@@ -1,6 +1,8 @@
 """``workbench study``: run a design study into a report folder, or list the shipped studies.
 
 ``workbench study run FILE --out DIR [--workers N] [--scheduler ADDRESS] [--force] [--strict]``
+(``workbench study bounds FILE --out BOUNDS.json`` computes the active bounds on its shock inputs
+that ``[report] shock_bounds`` shows, :mod:`workbench.study.bounds`)
 loads the study (:func:`workbench.study.schema.load_study`; its warnings, e.g.
 an implausible value, on stderr, and ``--strict`` makes them an error), refuses an output
 folder that holds another study's report before anything runs, runs the cases
@@ -22,7 +24,7 @@ import argparse
 import os
 import sys
 
-__all__ = ["add_parser", "run_list", "run_study_command", "summary_table"]
+__all__ = ["add_parser", "run_bounds_command", "run_list", "run_study_command", "summary_table"]
 
 
 def add_parser(subparsers) -> None:
@@ -47,6 +49,24 @@ def add_parser(subparsers) -> None:
                    help="exit 1 (after the report is written) when a case is KIND: "
                         f"{' or '.join(FAIL_ON)}; repeatable")
     r.set_defaults(run=run_study_command)
+    b = sub.add_parser("bounds", help="the active bounds on a study's shock inputs, for its report",
+                       description="Compute, on each shock input and truth of a study, the least seat VDV a force "
+                                   "within the seat's limit can reach with the stroke within its limit, (a) knowing "
+                                   "the whole record and (b) acting only from the shock's onset; write them as JSON "
+                                   "for the study's [report] shock_bounds.  Minutes per input and truth.")
+    b.add_argument("file", metavar="FILE", help="a study file, or a shipped study's name (see 'study list')")
+    b.add_argument("--out", required=True, metavar="JSON", help="the bounds file to write")
+    b.add_argument("--inputs", default="", metavar="A,B", help="the inputs to bound (default: every shock input "
+                   "with a still floor before its shocks: kinds shock, bump, pothole, a shocks ride without background)")
+    b.add_argument("--truths", default="", metavar="A,B", help="the truths (default: all of the study's)")
+    b.add_argument("--window", type=float, default=4.0, metavar="S",
+                   help="optimise over the record up to the last onset + S seconds (default 4; 'inf': the whole "
+                        "record); a shorter record still gives a lower bound, a looser one")
+    b.add_argument("--rate", type=float, default=None, metavar="HZ",
+                   help="the bound's force rate (default the study's controller rate)")
+    b.add_argument("--max-iter", type=int, default=300, help="L-BFGS-B iterations per round (default 300)")
+    b.add_argument("--rounds", type=int, default=8, help="augmented-Lagrangian rounds at most (default 8)")
+    b.set_defaults(run=run_bounds_command)
     ls = sub.add_parser("list", help="the shipped studies")
     ls.set_defaults(run=run_list)
 
@@ -136,6 +156,38 @@ def run_study_command(args: argparse.Namespace) -> int:
         print(f"error: {' and '.join(hit)} of {len(metrics['cases'])} cases (--fail-on; see the report)",
               file=sys.stderr)
         return 1
+    return 0
+
+
+def run_bounds_command(args: argparse.Namespace) -> int:
+    """Compute a study's shock bounds and write them as one JSON file (all or nothing)."""
+    import json
+    from pathlib import Path
+
+    from workbench.errors import InputError
+    from workbench.fileio import atomic_write_text
+    from workbench.study.bounds import shock_bounds
+    from workbench.study.schema import load_study
+    from workbench.study.shipped import resolve_study_path
+
+    spec = load_study(resolve_study_path(args.file))
+    out = Path(args.out)
+    folder = out.parent if str(out.parent) else Path(".")
+    if out.is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK):
+        raise InputError(f"--out {args.out}: cannot write a file there (a folder, or no writable folder '{folder}')")
+    for name, value in (("--max-iter", args.max_iter), ("--rounds", args.rounds)):
+        if value < 1:
+            raise InputError(f"{name}: must be at least 1, got {value}")
+    names = lambda text: [n.strip() for n in text.split(",") if n.strip()] or None  # noqa: E731
+    doc = shock_bounds(spec, inputs=names(args.inputs), truths=names(args.truths), rate_hz=args.rate,
+                       window_s=args.window, max_iter=args.max_iter, rounds=args.rounds,
+                       log=lambda line: print(line, file=sys.stderr, flush=True))
+    if not doc["bounds"]:
+        raise InputError(f"{spec.path}: no input the from-onset bound applies to (kinds shock, bump, pothole, "
+                         f"or a shocks ride with background = \"none\")")
+    atomic_write_text(out, json.dumps(doc, indent=1) + "\n")
+    print(f"{out}: the bounds of {sum(len(t) for t in doc['bounds'].values())} input-truth pairs; "
+          f"set [report] shock_bounds = \"{out.name}\" in the study (path relative to the study file)")
     return 0
 
 

@@ -31,7 +31,7 @@ from workbench.report.figures import (bode_figure, controller_styles, distributi
                                       usage_figure, waterfall_figure)
 from workbench.report.html import render_html
 from workbench.report.metrics import assess_cases, case_metrics, has_metrics
-from workbench.report.shock_figures import shock_figure, worst_event
+from workbench.report.shock_figures import shock_bounds_figure, shock_figure, worst_event
 
 __all__ = [
     "CSV_DIGITS",
@@ -138,9 +138,68 @@ def report_metrics(run) -> dict:
         t = c.case.truth
         if t is not None and t.name not in truths:
             truths[t.name] = t.to_json(run.setup.actuator)  # resolved: the seat's actuator included
-    return _jsonable({"study": study, "cases": cases, "truths": truths, "redesigns": _redesigns(spec, cases),
-                      "fronts": run.fronts, "inputs": _inputs_block(run), "provenance": prov,
-                      "warnings": list(spec.warnings)})
+    bounds, bound_warnings = _shock_bounds_block(run, cases)
+    if bounds is not None:
+        prov["shock_bounds_file"] = str(spec.shock_bounds_path)
+    doc = {"study": study, "cases": cases, "truths": truths, "redesigns": _redesigns(spec, cases),
+           "fronts": run.fronts, "inputs": _inputs_block(run), "provenance": prov,
+           "warnings": list(spec.warnings) + bound_warnings}
+    if bounds is not None:
+        doc["shock_bounds"] = bounds
+    return _jsonable(doc)
+
+
+#: Keys of a bounds entry (:func:`workbench.study.bounds.shock_bounds`) copied into metrics.json.
+BOUND_KEYS = ("onsets_s", "window_end_s", "from_onset_vdv_mps175", "clairvoyant_vdv_mps175",
+              "from_onset_stroke_max_m", "clairvoyant_stroke_max_m", "from_onset_force_max_n",
+              "clairvoyant_force_max_n", "from_onset_within_stroke_limit", "clairvoyant_within_stroke_limit")
+
+
+def _shock_bounds_block(run, cases: list) -> tuple[dict | None, list]:
+    """metrics.json ``shock_bounds`` from the study's ``[report] shock_bounds`` file, and its warnings.
+
+    ``{INPUT: {TRUTH: {bound keys..., "passive_vdv_mps175", "controllers": {LABEL: {"vdv_mps175",
+    "to_passive", "to_from_onset_bound"}}}}}`` over the nominal occupant's cases; an entry whose
+    fingerprint is not this study's (another seat, record, truth, ...) is left out with a warning.
+    """
+    spec = run.spec
+    if getattr(spec, "report_shock_bounds", None) is None:
+        return None, []
+    from workbench.study.bounds import bound_fingerprint, load_shock_bounds
+
+    where = f"{spec.path}: [report] shock_bounds"
+    stored = load_shock_bounds(spec.shock_bounds_path, where)
+    nominal = next(o for o in run.occupants if o.nominal)
+    index = {inp.name: i for i, inp in enumerate(spec.inputs)}
+    truth_specs = {t.name: t for t in spec.truths}
+    out, warnings = {}, []
+    for name, per_truth in stored.items():
+        for tname, entry in per_truth.items():
+            if name not in index or tname not in truth_specs:
+                warnings.append(f"{where}: the bounds of input '{name}' on truth '{tname}' name no input and "
+                                f"truth of this study; not shown")
+                continue
+            if entry["fingerprint"] != bound_fingerprint(spec, run.setup, nominal, index[name], truth_specs[tname]):
+                warnings.append(f"{where}: the bounds of input '{name}' on truth '{tname}' were computed for another "
+                                f"record, seat, truth or occupant; not shown (rerun 'workbench study bounds')")
+                continue
+            row = {k: entry[k] for k in BOUND_KEYS if k in entry}
+            for key in ("from_onset", "clairvoyant"):
+                if entry.get(f"{key}_within_stroke_limit") is False:
+                    warnings.append(f"{where}: the {key.replace('_', '-')} bound of input '{name}' on truth '{tname}' "
+                                    f"runs past the stroke limit (not converged: more --rounds): it bounds nothing")
+            mine = [m for m in cases if m["input"] == name and m["truth"] == tname and m["nominal_occupant"]
+                    and m.get("status") in ("ok", "unstable") and m.get("seat", {}).get("vdv_mps175") is not None]
+            passive = next((m["seat"]["vdv_mps175"] for m in mine if m["controller"] == "passive"), None)
+            row["passive_vdv_mps175"] = passive
+            b = entry["from_onset_vdv_mps175"]
+            row["controllers"] = {
+                m["controller"]: {"vdv_mps175": m["seat"]["vdv_mps175"],
+                                  "to_passive": (m["seat"]["vdv_mps175"] / passive) if passive else None,
+                                  "to_from_onset_bound": (m["seat"]["vdv_mps175"] / b) if b > 0 else None}
+                for m in mine}
+            out.setdefault(name, {})[tname] = row
+    return out, warnings
 
 
 #: Input kinds whose metrics.json entry lists shocks (workbench.study.inputs: what each lists).
@@ -409,6 +468,12 @@ def _shock_figures(run, metrics: dict, ok: dict, inp_slug: dict, styles: dict | 
                 f"Shock input {inp.name}: its largest shock ({event['peak_mps2']:.3g} m/s² at {event['time_s']:g} s), "
                 f"seat acceleration, ISO 2631-5 spinal response and stroke against the stops per controller; "
                 f"Dz and injury probability per controller (each truth a column)")
+    if metrics.get("shock_bounds"):
+        figs["shock_bounds"] = (
+            shock_bounds_figure(metrics["shock_bounds"], styles),
+            "Seat VDV per controller on each shock input and truth (nominal occupant) against the active bounds "
+            "(workbench study bounds): (b) from onset, what a causal law without preview cannot beat; (a) "
+            "clairvoyant, knowing the whole record; and 0.70 x passive's VDV (issue 23's target)")
     return figs
 
 

@@ -281,6 +281,32 @@ def _figure(stem: str, data: bytes, caption: str) -> str:
             f"</figcaption></figure>")
 
 
+def _bounds_table(bounds: dict | None) -> str:
+    """metrics.json ``shock_bounds`` as a table: passive, the best active controller, the bounds."""
+    if not bounds:
+        return ""
+    rows = []
+    for name, per_truth in bounds.items():
+        for truth, row in per_truth.items():
+            active = {k: v for k, v in row["controllers"].items() if k != "passive"}
+            best = min(active, key=lambda k: active[k]["vdv_mps175"]) if active else None
+            b = row["from_onset_vdv_mps175"]
+            cells = [name, truth, format_number(row.get("passive_vdv_mps175")),
+                     _esc(best or "–"), format_number(active[best]["vdv_mps175"]) if best else "–",
+                     format_number(active[best]["to_passive"]) if best else "–",
+                     format_number(b), format_number(row["clairvoyant_vdv_mps175"]),
+                     format_number(b / row["passive_vdv_mps175"]) if row.get("passive_vdv_mps175") else "–"]
+            rows.append("<tr>" + "".join(f"<td>{_esc(c)}</td>" if i < 2 else f"<td class='num'>{c}</td>"
+                                         for i, c in enumerate(cells)) + "</tr>")
+    return ("<p>The active bounds (<code>workbench study bounds</code>, docs/controllers.md \"Bounds on shocks\"): "
+            "(b) from onset is the least seat VDV a force within the limit can reach with the stroke within its "
+            "limit acting only from the shock's onset, which no causal controller without preview beats; (a) knows "
+            "the whole record.  Every controller's figure is in metrics.json <code>shock_bounds</code>.</p>"
+            "<table><tr><th>input</th><th>truth</th><th>passive VDV</th><th>best active</th><th>its VDV</th>"
+            "<th>/ passive</th><th>bound (b) from onset</th><th>bound (a) clairvoyant</th><th>(b) / passive</th></tr>"
+            + "".join(rows) + "</table>")
+
+
 def _shocks_section(metrics: dict, pngs: dict) -> str:
     """The inputs with shocks (metrics.json ``inputs``): how many, the largest, and their shock figures."""
     rows = [(name, e) for name, e in metrics.get("inputs", {}).items() if e.get("shocks")]
@@ -291,7 +317,7 @@ def _shocks_section(metrics: dict, pngs: dict) -> str:
         f"<td class='num'>{format_number(max((s['peak_mps2'] for s in e['shocks']), key=abs))}</td></tr>"
         for name, e in rows)
     figs = "".join(_figure(stem, data, caption) for stem, (data, caption) in pngs.items() if stem.startswith("shock_"))
-    return ("<h2>Shocks</h2><p>Each input's shocks are listed in metrics.json <code>inputs</code> (onset "
+    return ("<h2>Shocks</h2>" + _bounds_table(metrics.get("shock_bounds")) + "<p>Each input's shocks are listed in metrics.json <code>inputs</code> (onset "
             "<code>time_s</code>, signed floor <code>peak_mps2</code>); the figures show each input's largest.</p>"
             "<table><tr><th>input</th><th>kind</th><th>shocks</th><th>largest floor peak m/s²</th></tr>"
             f"{body}</table>{figs}")

@@ -17,6 +17,7 @@ from workbench.report.figures import style_of
 
 __all__ = [
     "WINDOW_S",
+    "shock_bounds_figure",
     "shock_figure",
     "spinal_response_or_reason",
     "worst_event",
@@ -156,4 +157,57 @@ def shock_figure(columns: dict, event: dict, stroke_limit_m: float, title: str =
               "injury probability", "", colours)
     if title:
         fig.suptitle(title)
+    return fig
+
+
+def shock_bounds_figure(bounds: dict, styles: dict | None = None) -> Figure:
+    """Each controller's seat VDV on a shock input against the active bounds, one panel per input.
+
+    Parameters
+    ----------
+    bounds : dict
+        metrics.json ``shock_bounds``: ``input -> truth -> {"from_onset_vdv_mps175",
+        "clairvoyant_vdv_mps175", "passive_vdv_mps175", "controllers": {label: {"vdv_mps175"}}}``.
+    styles : dict, optional
+        The report's controller styles (each controller in its colour).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Per input, a group of bars per truth (the controllers' seat VDV, log scale: the bumps'
+        bounds lie decades below any controller), with the from-onset bound (b) as a solid line,
+        the clairvoyant bound (a) dotted and 0.70 x passive dashed over each group.
+    """
+    names = list(bounds)
+    fig = Figure(figsize=(6.5, 2.8 * max(1, len(names)) + 0.6), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(max(1, len(names)), 1, squeeze=False)[:, 0])
+    for ax, name in zip(axes, names):
+        per_truth = bounds[name]
+        labels = sorted({c for row in per_truth.values() for c in row["controllers"]},
+                        key=lambda c: (c != "passive", c))
+        width = 0.8 / max(1, len(labels))
+        ticks = []
+        for g, (truth, row) in enumerate(per_truth.items()):
+            ticks.append((g, truth))
+            for i, label in enumerate(labels):
+                c = row["controllers"].get(label)
+                if c is None:
+                    continue
+                x = g - 0.4 + width * (i + 0.5)
+                colour = style_of(label, styles).get("color", f"C{i}")
+                ax.bar(x, c["vdv_mps175"], width * 0.9, color=colour, label=label if g == 0 else None)
+            lo, hi = g - 0.45, g + 0.45
+            ax.hlines(row["from_onset_vdv_mps175"], lo, hi, colors="k", lw=1.6,
+                      label="(b) from onset" if g == 0 else None)
+            ax.hlines(row["clairvoyant_vdv_mps175"], lo, hi, colors="k", lw=1.2, linestyles=":",
+                      label="(a) clairvoyant" if g == 0 else None)
+            if row.get("passive_vdv_mps175"):
+                ax.hlines(0.7 * row["passive_vdv_mps175"], lo, hi, colors="0.4", lw=1.0, linestyles="--",
+                          label="0.70 x passive" if g == 0 else None)
+        ax.set_yscale("log")
+        ax.set_xticks([g for g, _ in ticks], [f"truth {t}" for _, t in ticks], fontsize=8)
+        ax.set_ylabel("seat VDV (m/s^1.75)", fontsize=8)
+        ax.set_title(f"input {name}", fontsize=9)
+        ax.grid(True, axis="y", which="both", alpha=0.3)
+        ax.legend(fontsize=7, ncol=2, loc="lower left")
     return fig

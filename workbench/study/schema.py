@@ -206,6 +206,10 @@ class StudySpec:
     report_timeseries: str = "main"
     """``[report] timeseries``: which cases' time series the report writes as CSV: ``"all"``,
     ``"main"`` (every case except the ablation's and a Monte Carlo population's) or ``"none"``."""
+    report_shock_bounds: str | None = None
+    """``[report] shock_bounds``: a bounds document (``workbench study bounds``,
+    :mod:`workbench.study.bounds`), relative to the study file's folder; the report shows each
+    controller's seat VDV on a shock input against its bounds.  None: no bounds."""
     warnings: tuple[str, ...] = ()
     """Warnings about the study (each one line naming the file and key): the plausibility checks of
     :func:`workbench.plausibility.study_warnings`, then :attr:`design_warnings`; any other check of
@@ -216,6 +220,14 @@ class StudySpec:
     def folder(self) -> Path:
         """Folder of the study file (relative paths in it start here)."""
         return Path(self.path).resolve().parent
+
+    @property
+    def shock_bounds_path(self) -> Path | None:
+        """``[report] shock_bounds`` resolved against :attr:`folder`, or None."""
+        if self.report_shock_bounds is None:
+            return None
+        path = Path(self.report_shock_bounds).expanduser()
+        return path if path.is_absolute() else self.folder / path
 
     @property
     def design_warnings(self) -> tuple[str, ...]:
@@ -482,16 +494,22 @@ _TOP_KEYS = ("study", "occupants", "monte_carlo", "seat", "inputs", "controllers
 REPORT_TIMESERIES = ("all", "main", "none")
 
 
-def _report(path: Path, raw: dict) -> str:
-    """``[report]``: the ``timeseries`` choice (``"main"`` when absent)."""
+def _report(path: Path, raw: dict) -> tuple[str, str | None]:
+    """``[report]``: the ``timeseries`` choice (``"main"`` when absent) and the ``shock_bounds`` file."""
     table = _Table(path, "report", raw)
     value = table.raw.get("timeseries", "main")
-    table.taken.add("timeseries")
-    table.done(("timeseries",))
+    bounds = table.raw.get("shock_bounds")
+    table.taken.update(("timeseries", "shock_bounds"))
+    table.done(("timeseries", "shock_bounds"))
     if value not in REPORT_TIMESERIES:
         raise InputError(f"{path}: [report] 'timeseries' must be one of {', '.join(map(repr, REPORT_TIMESERIES))}, "
                          f"got {value!r}")
-    return value
+    if bounds is not None and not (isinstance(bounds, str) and bounds.strip()):
+        raise InputError(f"{path}: [report] shock_bounds must be the path of a bounds file "
+                         f"('workbench study bounds'), got {bounds!r}")
+    return value, bounds
+
+
 _STUDY_KEYS = ("name", "title", "description", "axis", "duration_s", "seed", "controller_rate_hz",
                "floor_rate_hz", "daily_exposure_h", "fade_in_s", "front_points", "ablation", "shock_exposure")
 
@@ -566,7 +584,7 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
     inputs = _inputs(path, top.tables("inputs"), common["floor_rate_hz"])
     controllers = _controllers(path, top.tables("controllers"))
     truths = parse_truths(path, top.tables("truths"), axis, seat.force_limit_n)
-    report_timeseries = _report(path, top.table("report"))
+    report_timeseries, report_shock_bounds = _report(path, top.table("report"))
     study_rate = common["controller_rate_hz"]
     for c in controllers:
         if c.controller_rate_hz is not None:
@@ -591,7 +609,10 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
     spec = StudySpec(name=name, path=str(path), text=text, sha256=hashlib.sha256(text.encode()).hexdigest(),
                      occupants=occupants, monte_carlo=mc, seat=seat, inputs=inputs, controllers=controllers,
                      truths=truths, ablation=ablation, report_timeseries=report_timeseries,
-                     shock_exposure=shock_exposure, **common)
+                     report_shock_bounds=report_shock_bounds, shock_exposure=shock_exposure, **common)
+    if report_shock_bounds is not None:   # refused now, not after the cases ran
+        from workbench.study.bounds import load_shock_bounds
+        load_shock_bounds(spec.shock_bounds_path, f"{path}: [report] shock_bounds")
     # One list of warnings: the plausibility checks, then the design_on check of the truths.
     return dataclasses.replace(spec, warnings=spec.warnings + study_warnings(spec, _study_rig(spec))
                                + spec.design_warnings)
