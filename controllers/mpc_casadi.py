@@ -10,9 +10,10 @@ success flag is read from ``stats()`` of the conic object; with
 ``error_on_fail`` off, a failed solve returns its iterate, which is rejected
 (fallback) when the flag is false or the plan is not finite.
 
-``mpc-casadi-nlp`` predicts with the seat's end-stops (the simulator's
-:class:`~workbench.simulation.elements.EndStop` law, smoothed by a softplus of
-width ``end_stop_smoothing_m``) and solves the single-shooting NLP with
+``mpc-casadi-nlp`` predicts with the seat's end-stops (the one end-stop law,
+:func:`workbench.physics.laws.end_stop_force_n`, linear, in its smooth variant:
+the penetration a softplus of width ``end_stop_smoothing_m``, so IPOPT sees no
+kink at contact) and solves the single-shooting NLP with
 IPOPT: for offline studies (it is ~100x slower than the QP).  The stop force
 is held over each period in the prediction (first order), which is adequate
 for deciding to stay off the stops, not for simulating an impact.
@@ -25,6 +26,7 @@ import casadi as ca
 import numpy as np
 
 from workbench.errors import InputError
+from workbench.physics import laws
 from workbench.validation import positive_number
 
 from .base import declare_options
@@ -135,7 +137,7 @@ class CasadiNlpMpc(MpcController):
         crow, _ = model.row("stroke")
         ad, bd = ca.DM(d.ad), ca.DM(d.bd * 1000.0)  # force in kN
         k_es = stiffness_n_per_m / 1000.0          # kN per m
-        w = smoothing_m
+        stop_kn = laws.symbolic().end_stop_force_n
         u = ca.MX.sym("u", N)
         e = ca.MX.sym("e", 1)
         x0 = ca.MX.sym("x0", n)
@@ -143,8 +145,7 @@ class CasadiNlpMpc(MpcController):
         strokes = []
         for k in range(N):
             s = ca.dot(ca.DM(crow), x)
-            pen = w * (ca.log1p(ca.exp((s - s_max) / w)) - ca.log1p(ca.exp((-s - s_max) / w)))
-            x = ca.mtimes(ad, x) + bd * (u[k] - k_es * pen)
+            x = ca.mtimes(ad, x) + bd * (u[k] + stop_kn(s, s_max, k_es, 1.0, smoothing_m=smoothing_m))
             strokes.append(ca.dot(ca.DM(crow), x) / (options.stroke_margin * s_max))
         # Same cost as the QP on the linear part (exact for U when no stop is touched).
         z = ca.vertcat(u, e)

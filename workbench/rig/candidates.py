@@ -36,7 +36,7 @@ import scipy.optimize
 import scipy.signal
 
 from workbench.human.parameters import VerticalParameters
-from workbench.rig.effects import Effect
+from workbench.physics import laws
 from workbench.rig.gap import RunSpectra
 from workbench.rig.log import RunLog
 from workbench.rig.model import OUTPUTS, RunModel
@@ -349,12 +349,15 @@ class SuspensionFriction(_ForceCandidate):
 
     def regressor(self, run, shape):
         # The effect's own (fitted, tanh) law at unit force: the amplitude is the fitted force_n.
-        unit = Effect(self.name, {"force_n": 1.0, "smoothing_mps": shape})
-        return unit.frame_force_n(np.zeros_like(run.stroke_vel_mps), run.stroke_vel_mps)
+        return laws.friction_force_n(run.stroke_vel_mps, 1.0, shape, laws.FRICTION_LAWS.index("tanh"))
 
 
 class EndStop(_ForceCandidate):
-    """Linear bump stops beyond a travel, penetration from the measured stroke."""
+    """Linear bump stops beyond a travel, penetration from the measured stroke.
+
+    The one end-stop law, :func:`workbench.physics.laws.end_stop_force_n`, at exponent 1 and no
+    damping (the ``end-stop`` effect's fitted law), so the prediction is linear in the stiffness.
+    """
 
     name = "end-stop"
     n_params = 2
@@ -366,9 +369,7 @@ class EndStop(_ForceCandidate):
 
     def regressor(self, run, shape):
         # The effect's own (fitted, linear) law at unit stiffness: the amplitude is the stiffness.
-        unit = Effect(self.name, {"travel_m": shape, "stiffness_n_per_m": 1.0, "exponent": 1.0})
-        s = run.log.stroke_m
-        return unit.frame_force_n(s, np.zeros_like(s))
+        return laws.end_stop_force_n(run.log.stroke_m, travel_m=shape, stiffness_n_per_m=1.0, exponent=1.0)
 
 
 class CushionHardening(_ForceCandidate):
@@ -384,7 +385,7 @@ class CushionHardening(_ForceCandidate):
     def regressor(self, run, shape):
         d = run.cache.get(("cushion-compression", shape), run.compression_m)
         # The effect's own (fitted, symmetric cubic) law at unit ratio: the amplitude is the ratio.
-        return Effect(self.name, {"ratio": 1.0, "exponent": 3.0}).cushion_force_n(d, run.log.rig.human.k1)
+        return laws.cushion_force_n(d, run.log.rig.human.k1, 1.0, 3.0, laws.CUSHION_LAWS.index("symmetric"))
 
     def fit(self, runs):
         first = super().fit(runs)

@@ -35,10 +35,9 @@ import scipy.optimize
 
 from workbench.errors import InputError
 from workbench.iso.weighting import weighting_ss
-from workbench.rig.effects import REFERENCE_DEFLECTION_M
+from workbench.physics import laws
 from workbench.rig.model import SIGNAL_ROW
 from workbench.rig.truth import substep_map
-from workbench.seat.semi_active import YIELD_SMOOTHING_MPS
 from workbench.simulation.interface import COMMAND_DAMPER
 
 __all__ = ["ClairvoyantResult", "ReplayDamper", "clairvoyant_commands", "truth_sweep"]
@@ -97,24 +96,14 @@ class ReplayDamper:
 def effect_frame_force(effects, s, v):
     """Friction and end-stop force on the frame (CasADi expressions of stroke and velocity).
 
-    The laws of :meth:`workbench.rig.effects.Effect.frame_force_n` written again in CasADi, for the
+    :meth:`workbench.rig.effects.Effect.frame_force_n` on CasADi symbols (the laws of
+    :mod:`workbench.physics.laws` through :func:`~workbench.physics.laws.symbolic`), for the
     effects of :data:`MODELLED_EFFECTS` (the caller refuses the others); shared by the semi-active
     and the active bounds (:mod:`workbench.rig.clairvoyant_active`).
     """
     f = 0.0
     for e in effects:
-        p = e.parameters
-        if e.name == "suspension-friction":
-            x = v / p["smoothing_mps"]
-            shape = {"tanh": ca.tanh(x), "arctan": 2.0 / math.pi * ca.atan(x)}.get(e.law, ca.fmin(ca.fmax(x, -1), 1))
-            f = f - p["force_n"] * shape
-        else:
-            L = p["travel_m"]
-            pen = ca.fmax(s - L, 0) + ca.fmin(s + L, 0)
-            force = p["stiffness_n_per_m"] * pen
-            if p["exponent"] != 1.0:   # (a power of 0 would make the gradient at contact NaN)
-                force = force * (ca.fmax(ca.fabs(pen), 1e-12) / REFERENCE_DEFLECTION_M) ** (p["exponent"] - 1.0)
-            f = f - force
+        f = f + e.frame_force_n(s, v, ops=laws.symbolic())
     return f
 
 
@@ -127,11 +116,9 @@ def refuse_unmodelled(nonlinear, who: str = "clairvoyant seat") -> None:
 
 def _frame_force(effects, damper, s, v, c):
     """Friction, end-stop and the damper's force beyond ``c_min`` (CasADi expressions of stroke, velocity, coefficient)."""
-    f = damper.c_min_ns_per_m * v - c * v
-    if damper.model == "bingham" and damper.yield_force_n > 0:
-        span = damper.c_max_ns_per_m - damper.c_min_ns_per_m
-        share = (c - damper.c_min_ns_per_m) / span if span > 0 else 1.0
-        f = f - damper.yield_force_n * share * ca.tanh(v / YIELD_SMOOTHING_MPS)
+    sym = laws.symbolic()
+    f = sym.damper_force_n(c, v, damper.c_min_ns_per_m, damper.c_max_ns_per_m, damper.yield_n) \
+        + damper.c_min_ns_per_m * v
     return f + effect_frame_force(effects, s, v)
 
 
@@ -189,7 +176,7 @@ def truth_sweep(model, nonlinear, damper, floor_acc_mps2, fs: float, rate_hz: fl
     wf = weighting_ss(weighting, fs_hz=fs)
     aw, bw, cw, dw = (np.asarray(m, dtype=float) for m in (wf.A, wf.B, wf.C, wf.D))
     nq = aw.shape[0]
-    decay = np.exp(-np.arange(M + 1) / (fs * M * damper.time_constant_s))
+    decay = laws.lag_decay(np.arange(M + 1) / (fs * M), damper.time_constant_s)
     c_lo, c_hi = damper.c_min_ns_per_m, damper.c_max_ns_per_m
     # One sample: [state, weighting filter, delivered coefficient] -> the same after it, its cost and head.
     x, q, c, cmd = ca.SX.sym("x", nx), ca.SX.sym("q", nq), ca.SX.sym("c"), ca.SX.sym("cmd")
@@ -198,11 +185,11 @@ def truth_sweep(model, nonlinear, damper, floor_acc_mps2, fs: float, rate_hz: fl
     y = ca.mtimes(cw, q) + dw[0, 0] * head
     xs = x
     for i in range(M):
-        ci = cmd + (c - cmd) * decay[i]
+        ci = laws.lag_toward(cmd, c, decay[i])
         xs = ca.mtimes(phi, xs) + g0 * wj[i] + g1 * wj[i + 1] + gf * _frame_force(nonlinear, damper, ca.dot(c_s, xs),
                                                                                   ca.dot(c_v, xs), ci)
     sample = ca.Function("sample", [ca.vertcat(x, q, c), ca.vertcat(cmd, wj)],
-                         [ca.vertcat(xs, ca.mtimes(aw, q) + bw[:, 0] * head, cmd + (c - cmd) * decay[M]),
+                         [ca.vertcat(xs, ca.mtimes(aw, q) + bw[:, 0] * head, laws.lag_toward(cmd, c, decay[M])),
                           ca.vertcat(ca.sumsqr(y), head)])
     wsub = np.interp(np.arange(K * M + 1) / M, np.arange(K), w)
     wcols = wsub[np.arange(M + 1)[:, None] + M * np.arange(K)[None, :]]    # (M + 1) x K: each sample's floor

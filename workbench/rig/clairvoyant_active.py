@@ -64,6 +64,7 @@ import scipy.optimize
 
 from workbench.errors import InputError
 from workbench.iso.weighting import weighting_ss
+from workbench.physics.laws import delay_substeps
 from workbench.rig.clairvoyant import effect_frame_force, refuse_unmodelled
 from workbench.rig.model import INPUT_COLUMN, SIGNAL_ROW
 from workbench.rig.truth import substep_map
@@ -220,7 +221,7 @@ def active_sweep(model, nonlinear, floor_acc_mps2, fs: float, rate_hz: float, fo
     phi, g_in, g1 = substep_map(model, fs, M)
     g0, gu, gf = g_in["floor_acc"] - g1, g_in["force_cmd"], g_in["frame_force"]
     nx = phi.shape[0]
-    delay_sub = int(round(model.delay_s * fs * M))
+    delay_sub = delay_substeps(model.delay_s, 1.0 / (fs * M))   # run_truth's delay
     c_s, c_v = (model.c[SIGNAL_ROW[n]] for n in ("stroke", "stroke_vel"))
     cols = [INPUT_COLUMN[n] for n in ("floor_acc", "force_cmd", "frame_force")]
     rows = [SIGNAL_ROW[n] for n in ("seat_acc", "stroke")]

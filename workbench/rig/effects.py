@@ -96,37 +96,42 @@ class Effect:
         object.__setattr__(self, "parameters", values)
 
     # ---- the laws the virtual rig applies (written once, in workbench.physics.laws)
-    def frame_force_n(self, stroke_m, stroke_vel_mps):
+    def frame_force_n(self, stroke_m, stroke_vel_mps, ops=laws):
         """Force on the seat frame (friction, end-stop), N; 0 for other effects.
 
         Parameters
         ----------
-        stroke_m, stroke_vel_mps : float or ndarray
+        stroke_m, stroke_vel_mps : float, ndarray or casadi expression
             Stroke (m) and stroke velocity (m/s).
+        ops : module or namespace
+            Where the laws are taken from: :mod:`workbench.physics.laws` (NumPy, the default),
+            :data:`~workbench.physics.laws.SCALAR` (Python floats) or
+            :func:`~workbench.physics.laws.symbolic` (CasADi).
 
         Returns
         -------
-        float or ndarray
+        float, ndarray or casadi expression
             :func:`~workbench.physics.laws.friction_force_n` or
             :func:`~workbench.physics.laws.end_stop_force_n` with this effect's parameters.
         """
         p = self.parameters
         if self.name == "suspension-friction":
-            return laws.friction_force_n(stroke_vel_mps, p["force_n"], p["smoothing_mps"],
-                                         laws.FRICTION_LAWS.index(self.law))
+            return ops.friction_force_n(stroke_vel_mps, p["force_n"], p["smoothing_mps"],
+                                        laws.FRICTION_LAWS.index(self.law))
         if self.name == "end-stop":
-            return laws.end_stop_force_n(stroke_m, p["travel_m"], p["stiffness_n_per_m"], p["exponent"])
+            return ops.end_stop_force_n(stroke_m, p["travel_m"], p["stiffness_n_per_m"], p["exponent"])
         return 0.0 * stroke_m
 
-    def cushion_force_n(self, compression_m, k1: float):
+    def cushion_force_n(self, compression_m, k1: float, ops=laws):
         """Extra seat-buttock force (up on the lower torso, down on the frame), N.
 
-        :func:`~workbench.physics.laws.cushion_force_n` with this effect's parameters; 0 for other effects.
+        :func:`~workbench.physics.laws.cushion_force_n` with this effect's parameters (from ``ops``, as
+        for :meth:`frame_force_n`); 0 for other effects.
         """
         if self.name != "cushion-hardening":
             return 0.0 * compression_m
         p = self.parameters
-        return laws.cushion_force_n(compression_m, k1, p["ratio"], p["exponent"], laws.CUSHION_LAWS.index(self.law))
+        return ops.cushion_force_n(compression_m, k1, p["ratio"], p["exponent"], laws.CUSHION_LAWS.index(self.law))
 
     @property
     def is_nonlinear(self) -> bool:

@@ -38,7 +38,7 @@ import scipy.linalg
 from workbench.errors import InputError
 from workbench.human.parameters import VerticalParameters
 from workbench.rig.description import RigDescription
-from workbench.physics.laws import CUSHION_LAWS, FRICTION_LAWS, lag_toward, saturate
+from workbench.physics.laws import CUSHION_LAWS, FRICTION_LAWS, SCALAR, delay_substeps, lag_decay, lag_toward, saturate
 from workbench.rig.effects import Effect, softening_scale
 from workbench.rig.model import INPUT_COLUMN, SIGNAL_ROW, RunModel
 from workbench.simulation.interface import linear_law_of
@@ -387,7 +387,7 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
     d_force = model.d[[SIGNAL_ROW[s] for s in readable], INPUT_COLUMN["force_cmd"]]
     c_nl = model.c[[SIGNAL_ROW["stroke"], SIGNAL_ROW["stroke_vel"], SIGNAL_ROW["cushion_compression"]]]
     k1 = float(rig.human.k1)  # the cushion law scales with the nominal interface stiffness
-    delay_sub = int(round(model.delay_s / h))
+    delay_sub = delay_substeps(model.delay_s, h)
     K = w.size
     zero = np.zeros(K)
     off = {m: (offsets or {}).get(m, zero) for m in MEASURABLE}
@@ -470,7 +470,7 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
             sa_coef, sa_force, sa_cmd = np.zeros(K), np.zeros(K), np.zeros(K)
             c_lo, c_hi = semi_active.c_min_ns_per_m, semi_active.c_max_ns_per_m
             # Delivered coefficient at each sub-step start of a sample: cmd + (c_k - cmd) * decay[i].
-            decay = np.exp(-np.arange(M + 1) * h / semi_active.time_constant_s).tolist()
+            decay = lag_decay(np.arange(M + 1) * h, semi_active.time_constant_s).tolist()
             c_k = c_lo  # at rest the damper is at its fail-safe coefficient
         damper_c = [0.0]  # the coefficient acting in the current sub-step (read by forces())
 
@@ -532,7 +532,7 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
                 # A coefficient, not a force: the damper takes it (clipped), the actuator stays at zero.
                 sa_cmd[k], sa_coef[k] = uk, c_k
                 sa_force[k] = semi_active.force_n(c_k, float(yk[r_vel]))
-                cmd = min(max(uk, c_lo), c_hi)
+                cmd = SCALAR.clip(uk, c_lo, c_hi)
                 uk = 0.0
             u[k] = uk
             # The actuator saturates: it delivers the command clipped to its limit.

@@ -35,13 +35,14 @@ seat: :meth:`SemiActiveDamper.linear_seat`); the controllable part,
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Mapping
 
 import numpy as np
 
 from workbench.errors import InputError
+from workbench.physics import laws
+from workbench.physics.laws import YIELD_SMOOTHING_MPS
 from workbench.validation import positive_number
 
 __all__ = [
@@ -52,8 +53,6 @@ __all__ = [
 
 #: Damper force laws.
 DAMPER_MODELS = ("viscous", "bingham")
-#: Velocity over which the Bingham model's sign function is smoothed, m/s.
-YIELD_SMOOTHING_MPS = 0.005
 _KEYS = ("c_min_ns_per_m", "c_max_ns_per_m", "time_constant_s", "model", "yield_force_n")
 
 
@@ -131,11 +130,20 @@ class SemiActiveDamper:
         return out
 
     def clip(self, coefficient_ns_per_m):
-        """The command as the damper takes it: clipped to ``[c_min, c_max]``."""
-        return np.clip(coefficient_ns_per_m, self.c_min_ns_per_m, self.c_max_ns_per_m)
+        """The command as the damper takes it: clipped to ``[c_min, c_max]`` (:func:`workbench.physics.laws.clip`)."""
+        ops = laws.SCALAR if type(coefficient_ns_per_m) is float else laws
+        return ops.clip(coefficient_ns_per_m, self.c_min_ns_per_m, self.c_max_ns_per_m)
+
+    @property
+    def yield_n(self) -> float:
+        """The yield force the force law uses: ``yield_force_n`` for the Bingham model, 0 for the viscous."""
+        return self.yield_force_n if self.model == "bingham" else 0.0
 
     def delivered(self, coefficient_ns_per_m, command_ns_per_m, elapsed_s):
         """Delivered coefficient ``elapsed_s`` after the (clipped) command was applied from ``coefficient_ns_per_m``.
+
+        :func:`workbench.physics.laws.lag_toward` the clipped command by
+        :func:`~workbench.physics.laws.lag_decay` of ``elapsed_s``.
 
         Parameters
         ----------
@@ -151,11 +159,14 @@ class SemiActiveDamper:
         float or ndarray
             The exact first-order response, in ``[c_min, c_max]``.
         """
-        target = self.clip(command_ns_per_m)
-        return target + (coefficient_ns_per_m - target) * np.exp(-np.asarray(elapsed_s) / self.time_constant_s)
+        target = laws.clip(command_ns_per_m, self.c_min_ns_per_m, self.c_max_ns_per_m)
+        return laws.lag_toward(target, coefficient_ns_per_m,
+                               laws.lag_decay(np.asarray(elapsed_s), self.time_constant_s))
 
     def force_n(self, coefficient_ns_per_m, stroke_vel_mps):
         """Damper force on the seat frame, N (positive up): always opposes the stroke velocity.
+
+        :func:`workbench.physics.laws.damper_force_n` with this damper's range and yield force.
 
         Parameters
         ----------
@@ -166,20 +177,11 @@ class SemiActiveDamper:
         """
         if type(coefficient_ns_per_m) is float and type(stroke_vel_mps) is float:
             # Scalar fast path: the simulator's Runge-Kutta stages call this with Python floats.
-            c, v = coefficient_ns_per_m, stroke_vel_mps
-            force = -c * v
-            if self.model == "bingham" and self.yield_force_n > 0:
-                span = self.c_max_ns_per_m - self.c_min_ns_per_m
-                share = (c - self.c_min_ns_per_m) / span if span > 0 else 1.0
-                force -= self.yield_force_n * share * math.tanh(v / YIELD_SMOOTHING_MPS)
-            return force
-        c = np.asarray(coefficient_ns_per_m, dtype=float)
-        v = np.asarray(stroke_vel_mps, dtype=float)
-        force = -c * v
-        if self.model == "bingham" and self.yield_force_n > 0:
-            span = self.c_max_ns_per_m - self.c_min_ns_per_m
-            share = (c - self.c_min_ns_per_m) / span if span > 0 else np.ones_like(c)
-            force = force - self.yield_force_n * share * np.tanh(v / YIELD_SMOOTHING_MPS)
+            return laws.SCALAR.damper_force_n(coefficient_ns_per_m, stroke_vel_mps, self.c_min_ns_per_m,
+                                              self.c_max_ns_per_m, self.yield_n)
+        force = laws.damper_force_n(np.asarray(coefficient_ns_per_m, dtype=float),
+                                    np.asarray(stroke_vel_mps, dtype=float), self.c_min_ns_per_m,
+                                    self.c_max_ns_per_m, self.yield_n)
         return force if force.ndim else float(force)
 
     def extra_force_n(self, coefficient_ns_per_m, stroke_vel_mps):

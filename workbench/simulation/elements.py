@@ -21,12 +21,13 @@ it.
 from __future__ import annotations
 
 import abc
-import math
 from dataclasses import dataclass
 from typing import Mapping
 
 import numpy as np
 
+from workbench.errors import InputError
+from workbench.physics import laws
 from workbench.validation import positive_number
 
 __all__ = [
@@ -92,12 +93,13 @@ class NonlinearElement(abc.ABC):
 
 @dataclass(frozen=True)
 class CoulombFriction(NonlinearElement):
-    """Smoothed Coulomb friction in the suspension guides.
+    """Smoothed Coulomb friction in the suspension guides: :func:`workbench.physics.laws.friction_force_n`.
 
-    ``F = -F_c tanh(v / v_s)`` with ``v`` the stroke velocity.  The smoothing
-    velocity ``v_s`` replaces the sign function by a steep but smooth slope,
-    so the force is continuous and the sub-step integrator stays accurate:
-    the force reaches 76 % of ``F_c`` at ``v = v_s`` and 99.9 % at ``4 v_s``.
+    ``F = -F_c tanh(v / v_s)`` with ``v`` the stroke velocity (the default
+    ``law``; ``"arctan"`` and ``"sat"`` are the rig's other friction laws).  The
+    smoothing velocity ``v_s`` replaces the sign function by a steep but smooth
+    slope, so the force is continuous and the sub-step integrator stays accurate:
+    the tanh force reaches 76 % of ``F_c`` at ``v = v_s`` and 99.9 % at ``4 v_s``.
     Pick ``v_s`` well below the stroke velocities of interest (the default
     1 mm/s is < 1 % of the stroke velocity of a 1 m/s^2 floor input at 2 Hz).
     """
@@ -105,13 +107,17 @@ class CoulombFriction(NonlinearElement):
     friction_force_n: float
     """Coulomb friction level F_c, N (> 0)."""
     smoothing_velocity_mps: float = 1e-3
-    """Smoothing velocity v_s of the tanh law, m/s (> 0)."""
+    """Smoothing velocity v_s of the law, m/s (> 0)."""
     velocity_output: str = "stroke_vel"
     """Plant output with the relative (stroke) velocity, m/s."""
+    law: str = "tanh"
+    """The smoothing shape: one of :data:`workbench.physics.laws.FRICTION_LAWS`."""
 
     def __post_init__(self):
         positive_number(self.name, "friction_force_n", self.friction_force_n)
         positive_number(self.name, "smoothing_velocity_mps", self.smoothing_velocity_mps)
+        if self.law not in laws.FRICTION_LAWS:
+            raise InputError(f"{self.name}: 'law' must be one of {', '.join(laws.FRICTION_LAWS)}, got {self.law!r}")
 
     @property
     def output_names(self) -> tuple[str, ...]:
@@ -119,33 +125,36 @@ class CoulombFriction(NonlinearElement):
         return (self.velocity_output,)
 
     def force_n(self, outputs):
-        """Return ``-F_c tanh(v / v_s)``, N."""
+        """Return ``-F_c shape(v / v_s)``, N."""
         v = outputs[self.velocity_output]
-        if type(v) is float:  # scalar fast path for the integrator's inner loop
-            return -self.friction_force_n * math.tanh(v / self.smoothing_velocity_mps)
-        return -self.friction_force_n * np.tanh(v / self.smoothing_velocity_mps)
+        ops = laws.SCALAR if type(v) is float else laws  # scalar fast path for the integrator's inner loop
+        return ops.friction_force_n(v, self.friction_force_n, self.smoothing_velocity_mps,
+                                    laws.FRICTION_LAWS.index(self.law))
 
 
 @dataclass(frozen=True)
 class EndStop(NonlinearElement):
     """Stiff, optionally damped bump stops at plus and minus the stroke limit.
 
-    With the penetration ``p = s - L`` beyond the upper stop (``s + L`` beyond
-    the lower one, 0 in between), the force is
+    The one end-stop law, :func:`workbench.physics.laws.end_stop_force_n`
+    (the rig's ``end-stop`` effect is the same law): with the penetration
+    ``p = s - L`` beyond the upper stop (``s + L`` beyond the lower one, 0 in
+    between), the force is
 
-        F = -k p - c v min(|p| / delta, 1).
+        F = -k p (|p| / 5 mm)^(e-1) - c v min(|p| / delta, 1),
 
-    The damping builds up linearly over the first ``delta`` of penetration, so
-    the force is continuous at contact: a Kelvin-Voigt buffer (full ``c`` at
-    first touch) would make the force jump by ``c v`` and pull the frame back
-    when it leaves the stop.  Contact and the end of the ramp are kinks, which
+    ``-k p`` for the default linear stop (``e = 1``).  The damping builds up
+    linearly over the first ``delta`` of penetration, so the force is
+    continuous at contact: a Kelvin-Voigt buffer (full ``c`` at first touch)
+    would make the force jump by ``c v`` and pull the frame back when it leaves
+    the stop.  Contact and the end of the ramp are kinks, which
     :meth:`switching_values` reports so the integrator steps exactly onto them.
     """
 
     stroke_limit_m: float
     """Free stroke L either side of the mid position, m (> 0)."""
     stiffness_n_per_m: float
-    """Stop stiffness k, N/m (> 0)."""
+    """Stop stiffness k (at 5 mm penetration; at any depth for a linear stop), N/m (> 0)."""
     damping_n_s_per_m: float = 0.0
     """Stop damping c once the penetration exceeds ``damping_depth_m``, N s/m (>= 0)."""
     damping_depth_m: float = 1e-3
@@ -154,12 +163,15 @@ class EndStop(NonlinearElement):
     """Plant output with the stroke (frame minus floor), m."""
     velocity_output: str = "stroke_vel"
     """Plant output with the stroke velocity, m/s (read only when damped)."""
+    exponent: float = 1.0
+    """Exponent e of the stiffness law (1: a linear stop), > 0."""
 
     def __post_init__(self):
         positive_number(self.name, "stroke_limit_m", self.stroke_limit_m)
         positive_number(self.name, "stiffness_n_per_m", self.stiffness_n_per_m)
         positive_number(self.name, "damping_n_s_per_m", self.damping_n_s_per_m, allow_zero=True)
         positive_number(self.name, "damping_depth_m", self.damping_depth_m)
+        positive_number(self.name, "exponent", self.exponent)
 
     @property
     def output_names(self) -> tuple[str, ...]:
@@ -168,29 +180,15 @@ class EndStop(NonlinearElement):
             return (self.stroke_output, self.velocity_output)
         return (self.stroke_output,)
 
-    def _penetration(self, s):
-        lim = self.stroke_limit_m
-        return np.maximum(s - lim, 0.0) + np.minimum(s + lim, 0.0)
-
     def force_n(self, outputs):
         """Return the stop force, N (0 inside the free stroke)."""
         s = outputs[self.stroke_output]
+        v = outputs[self.velocity_output] if self.damping_n_s_per_m > 0 else 0.0
         if type(s) is float:  # scalar fast path for the integrator's inner loop
-            lim = self.stroke_limit_m
-            pen = s - lim if s > lim else (s + lim if s < -lim else 0.0)
-            if pen == 0.0:
-                return 0.0
-            force = -self.stiffness_n_per_m * pen
-            if self.damping_n_s_per_m > 0:
-                ramp = min(abs(pen) / self.damping_depth_m, 1.0)
-                force -= self.damping_n_s_per_m * ramp * outputs[self.velocity_output]
-            return force
-        pen = self._penetration(s)
-        force = -self.stiffness_n_per_m * pen
-        if self.damping_n_s_per_m > 0:
-            v = outputs[self.velocity_output]
-            ramp = np.minimum(np.abs(pen) / self.damping_depth_m, 1.0)
-            force = force - self.damping_n_s_per_m * ramp * v
+            return laws.SCALAR.end_stop_force_n(s, self.stroke_limit_m, self.stiffness_n_per_m, self.exponent, v,
+                                                self.damping_n_s_per_m, self.damping_depth_m)
+        force = laws.end_stop_force_n(s, self.stroke_limit_m, self.stiffness_n_per_m, self.exponent, v,
+                                      self.damping_n_s_per_m, self.damping_depth_m)
         return force if np.ndim(force) else float(force)
 
     def switching_values(self, outputs):

@@ -39,6 +39,7 @@ import scipy.linalg
 
 from workbench.simulation.discretisation import HeldPlant
 from workbench.errors import InputError
+from workbench.physics.laws import SCALAR
 from workbench.simulation.elements import NonlinearElement
 from workbench.simulation.plant import PlantMatrices
 from workbench.simulation.settings import SimulationSettings
@@ -272,7 +273,7 @@ class ElementIntegrator:
         if damper is not None:
             d_cmd, d_coef, d_extra = np.empty(K + 1), np.empty(K + 1), np.empty(K + 1)
             c_k = damper.c_min_ns_per_m  # at rest the damper is at its fail-safe coefficient
-            lag_decay = math.exp(-T / damper.time_constant_s)
+            lag_decay = SCALAR.lag_decay(T, damper.time_constant_s)
             c_lo, c_hi = damper.c_min_ns_per_m, damper.c_max_ns_per_m
             iv = self._vel_row
         cm, dmw, dmu, is_state = measurement
@@ -309,7 +310,7 @@ class ElementIntegrator:
                 upad[k + n + 1] = u
             else:
                 d_cmd[k] = u
-                cmd = float(c_lo if u < c_lo else (c_hi if u > c_hi else u))
+                cmd = float(SCALAR.clip(u, c_lo, c_hi))
                 self._c0, self._cmd = c_k, cmd
             if stop is not None and stop(xs, k):
                 rec = None if damper is None else DamperRecord(d_cmd, d_coef, d_extra).head(k + 1)
@@ -338,7 +339,7 @@ class ElementIntegrator:
                     tau += mats["h"]
             if damper is not None:
                 # The exact first-order response over the period (a convex combination: stays in range).
-                c_k = cmd + (c_k - cmd) * lag_decay
+                c_k = SCALAR.lag_toward(cmd, c_k, lag_decay)
         rec = None if damper is None else DamperRecord(d_cmd, d_coef, d_extra)
         return xs, gs, upad, rec
 
@@ -357,7 +358,7 @@ class ElementIntegrator:
             return math.nan
         if with_damper and self.damper is not None:
             d = self.damper
-            c = self._cmd + (self._c0 - self._cmd) * math.exp(-tau / d.time_constant_s)
+            c = SCALAR.lag_toward(self._cmd, self._c0, SCALAR.lag_decay(tau, d.time_constant_s))
             total += d.extra_force_n(c, yl[self._vel_row])
         return float(total)
 
