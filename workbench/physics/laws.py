@@ -353,7 +353,7 @@ def over(ops) -> types.SimpleNamespace:
     """
     env = dict(globals())
     env["xp"] = ops
-    out = {name: value for name, value in env.items() if name.isupper()}
+    out = {name: value for name, value in env.items() if name.isupper() and isinstance(value, (float, tuple))}
     for name in LAWS:
         fn = globals()[name]
         rebound = types.FunctionType(fn.__code__, env, name, fn.__defaults__, fn.__closure__)
