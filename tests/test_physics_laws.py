@@ -215,10 +215,16 @@ def test_lag_one_source_and_semigroup(target, current, t1, t2, tau):
     assert min(target, current) - 1e-12 <= got[0] <= max(target, current) + 1e-12
 
 
-def test_delay_substeps_and_the_semi_active_damper_uses_the_laws():
-    """The delay in whole sub-steps; the damper's delivered coefficient and force are the laws'."""
+def test_actuator_lag_and_delay_and_the_semi_active_damper_use_the_laws():
+    """The actuator's lag rate and its delay in whole sub-steps; the damper's delivered coefficient and force."""
     assert laws.delay_substeps(0.011, 1.0 / 2000.0) == 22 and laws.delay_substeps(0.0, 5e-4) == 0
     assert laws.delay_substeps(0.0013, 5e-4) == 3
+    from workbench.seat.actuator import FirstOrderActuator
+
+    # -3 dB at the bandwidth: |wb / (j 2 pi f_b + wb)| = 1 / sqrt(2).
+    wb = laws.lag_rate_per_s(20.0)
+    assert abs(wb / (2j * math.pi * 20.0 + wb)) == pytest.approx(2 ** -0.5, rel=1e-15)
+    assert FirstOrderActuator(bandwidth_hz=20.0).system().poles()[0].real == pytest.approx(-wb, rel=1e-15)
     from workbench.seat.semi_active import SemiActiveDamper
 
     d = SemiActiveDamper(c_min_ns_per_m=200.0, c_max_ns_per_m=2200.0, time_constant_s=0.02, model="bingham",

@@ -56,6 +56,7 @@ __all__ = [
     "end_stop_force_n",
     "friction_force_n",
     "lag_decay",
+    "lag_rate_per_s",
     "lag_toward",
     "over",
     "saturate",
@@ -315,6 +316,25 @@ def damper_force_n(coefficient_ns_per_m, stroke_vel_mps, c_min_ns_per_m, c_max_n
     return force
 
 
+def lag_rate_per_s(bandwidth_hz):
+    """The rate ``wb = 2 pi f_b`` of a first-order lag ``x' = wb (u - x)`` of -3 dB bandwidth ``f_b``, 1/s.
+
+    An actuator's force lag (:class:`workbench.seat.actuator.FirstOrderActuator`, the rig's
+    ``actuator-lag`` effect in :meth:`workbench.rig.model.RunModel.from_rig`): its time constant is
+    ``1 / wb``, and held over a step ``dt`` it is :func:`lag_toward` by :func:`lag_decay` ``(dt, 1 / wb)``.
+
+    Parameters
+    ----------
+    bandwidth_hz : float
+        The -3 dB bandwidth, Hz (> 0).
+
+    Returns
+    -------
+    float
+    """
+    return 2.0 * math.pi * bandwidth_hz
+
+
 def delay_substeps(delay_s, substep_s):
     """An actuator's pure delay as a whole number of sub-steps (the nearest), for a sub-step ``substep_s``.
 
@@ -334,7 +354,7 @@ def delay_substeps(delay_s, substep_s):
 
 #: The laws :func:`over` re-binds (every function above).
 LAWS = ("friction_force_n", "end_stop_force_n", "cushion_force_n", "saturate", "clip", "lag_decay",
-        "lag_toward", "damper_force_n", "delay_substeps")
+        "lag_toward", "damper_force_n", "lag_rate_per_s", "delay_substeps")
 
 
 def over(ops) -> types.SimpleNamespace:

@@ -22,13 +22,13 @@ exact discretisation with :func:`workbench.simulation.discretisation.propagate`
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.signal
 
 from workbench.errors import InputError
+from workbench.physics.laws import lag_rate_per_s
 from workbench.rig.description import RigDescription
 from workbench.seat.actuator import DelayedActuator, FirstOrderActuator
 from workbench.simulation.discretisation import discretise_held, hold_integral, propagate
@@ -180,7 +180,7 @@ class RunModel:
             a += _occupant_entries(labels, human, rig.seat.ms) - _occupant_entries(labels, rig.human, rig.seat.ms)
         if extra_lag_hz is not None:
             # x_l' = wb (u - x_l); the old command column is now driven by x_l.
-            wb = 2 * math.pi * float(extra_lag_hz)
+            wb = lag_rate_per_s(float(extra_lag_hz))
             n = a.shape[0]
             a2 = np.zeros((n + 1, n + 1))
             a2[:n, :n] = a

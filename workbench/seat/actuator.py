@@ -18,13 +18,13 @@ itself; the Padé form is for frequency-domain and state-space (LQR) work.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import control
 import numpy as np
 
 from workbench.errors import InputError
+from workbench.physics.laws import lag_rate_per_s
 from workbench.validation import positive_number
 
 __all__ = [
@@ -160,7 +160,7 @@ class FirstOrderActuator(Actuator):
                            positive_number(type(self).__name__, "bandwidth_hz", self.bandwidth_hz, "Hz"))
 
     def _rational_ss(self) -> control.StateSpace:
-        wb = 2.0 * math.pi * self.bandwidth_hz
+        wb = lag_rate_per_s(self.bandwidth_hz)
         return control.ss([[-wb]], [[wb]], [[1.0]], [[0.0]])
 
 
