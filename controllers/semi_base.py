@@ -30,6 +30,7 @@ from typing import Sequence
 import numpy as np
 
 from workbench.errors import InputError
+from workbench.physics.laws import SCALAR
 from workbench.seat.semi_active import SemiActiveDamper
 from workbench.rig.truth import SEAT_MEASUREMENTS
 from workbench.simulation.interface import COMMAND_DAMPER
@@ -87,7 +88,7 @@ class CoefficientTracker:
         self.damper = damper
         ratio = period_s / damper.time_constant_s
         #: Weight of the start coefficient in the period's end value, exp(-T/tau).
-        self.end_weight = math.exp(-ratio)
+        self.end_weight = SCALAR.lag_decay(period_s, damper.time_constant_s)
         #: Weight of the start coefficient in the period's mean, (tau/T)(1 - exp(-T/tau)).
         self.mean_weight = -math.expm1(-ratio) / ratio
         self.reset()
@@ -99,13 +100,13 @@ class CoefficientTracker:
     def mean(self, command_ns_per_m: float) -> float:
         """Mean delivered coefficient over the coming period under this (clipped) command, N*s/m."""
         cmd = float(self.damper.clip(command_ns_per_m))
-        return cmd + (self.coefficient_ns_per_m - cmd) * self.mean_weight
+        return SCALAR.lag_toward(cmd, self.coefficient_ns_per_m, self.mean_weight)
 
     def advance(self, command_ns_per_m: float) -> float:
         """Hold the command for one period; return that period's mean coefficient (the state moves on)."""
         cmd = float(self.damper.clip(command_ns_per_m))
-        mean = cmd + (self.coefficient_ns_per_m - cmd) * self.mean_weight
-        self.coefficient_ns_per_m = cmd + (self.coefficient_ns_per_m - cmd) * self.end_weight
+        mean = SCALAR.lag_toward(cmd, self.coefficient_ns_per_m, self.mean_weight)
+        self.coefficient_ns_per_m = SCALAR.lag_toward(cmd, self.coefficient_ns_per_m, self.end_weight)
         return mean
 
 
