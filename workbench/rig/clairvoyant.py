@@ -117,7 +117,7 @@ def refuse_unmodelled(nonlinear, who: str = "clairvoyant seat") -> None:
 def _frame_force(effects, damper, s, v, c):
     """Friction, end-stop and the damper's force beyond ``c_min`` (CasADi expressions of stroke, velocity, coefficient)."""
     sym = laws.symbolic()
-    f = sym.damper_force_n(c, v, damper.c_min_ns_per_m, damper.c_max_ns_per_m, damper.yield_n) \
+    f = sym.damper_force_n(c, v, damper.c_min_ns_per_m, damper.c_max_ns_per_m, damper.law_yield_force_n) \
         + damper.c_min_ns_per_m * v
     return f + effect_frame_force(effects, s, v)
 

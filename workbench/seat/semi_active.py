@@ -135,7 +135,7 @@ class SemiActiveDamper:
         return ops.clip(coefficient_ns_per_m, self.c_min_ns_per_m, self.c_max_ns_per_m)
 
     @property
-    def yield_n(self) -> float:
+    def law_yield_force_n(self) -> float:
         """The yield force the force law uses: ``yield_force_n`` for the Bingham model, 0 for the viscous."""
         return self.yield_force_n if self.model == "bingham" else 0.0
 
@@ -178,10 +178,10 @@ class SemiActiveDamper:
         if type(coefficient_ns_per_m) is float and type(stroke_vel_mps) is float:
             # Scalar fast path: the simulator's Runge-Kutta stages call this with Python floats.
             return laws.SCALAR.damper_force_n(coefficient_ns_per_m, stroke_vel_mps, self.c_min_ns_per_m,
-                                              self.c_max_ns_per_m, self.yield_n)
+                                              self.c_max_ns_per_m, self.law_yield_force_n)
         force = laws.damper_force_n(np.asarray(coefficient_ns_per_m, dtype=float),
                                     np.asarray(stroke_vel_mps, dtype=float), self.c_min_ns_per_m,
-                                    self.c_max_ns_per_m, self.yield_n)
+                                    self.c_max_ns_per_m, self.law_yield_force_n)
         return force if force.ndim else float(force)
 
     def extra_force_n(self, coefficient_ns_per_m, stroke_vel_mps):
