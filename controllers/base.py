@@ -16,7 +16,10 @@ from __future__ import annotations
 
 import abc
 import functools
-from typing import Callable, Sequence
+import math
+import types
+from dataclasses import dataclass
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -25,14 +28,60 @@ from workbench.simulation.interface import COMMAND_FORCE, COMMANDS, STATE, Linea
 
 __all__ = [
     "STATE",
+    "OPTION_TYPES",
     "Controller",
+    "OptionSpec",
     "declare_options",
     "validate_measurement_names",
 ]
 
 
+#: The types an option may declare (:class:`OptionSpec`).
+OPTION_TYPES = ("float", "int", "bool", "str")
+
+
+@dataclass(frozen=True)
+class OptionSpec:
+    """The type and search range of one design option (what a tuner may vary, ``workbench study tune``).
+
+    ``low`` and ``high`` bound the range in which the option is valid and the design meaningful (a tuner's
+    ``[tune.parameters]`` must lie within it); ``scale`` is how a tuner samples it when the study does not
+    say.  A ``bool`` or ``str`` option has no range and is not tuned.
+    """
+
+    type: str
+    """``"float"``, ``"int"``, ``"bool"`` or ``"str"``."""
+    low: float | None = None
+    """Smallest value, in the option's unit (``None``: no range)."""
+    high: float | None = None
+    """Largest value."""
+    scale: str = "linear"
+    """``"linear"`` or ``"log"`` (then ``low > 0``)."""
+
+    def __post_init__(self):
+        if self.type not in OPTION_TYPES:
+            raise InputError(f"option spec: type must be one of {', '.join(OPTION_TYPES)}, got {self.type!r}")
+        if self.scale not in ("linear", "log"):
+            raise InputError(f"option spec: scale must be 'linear' or 'log', got {self.scale!r}")
+        numeric = self.type in ("float", "int")
+        if not numeric and (self.low is not None or self.high is not None):
+            raise InputError(f"option spec: a {self.type} option has no range")
+        if numeric and (self.low is None or self.high is None or not math.isfinite(self.low)
+                        or not math.isfinite(self.high) or not self.low < self.high):
+            raise InputError(f"option spec: a {self.type} option needs finite low < high, "
+                             f"got {self.low!r}, {self.high!r}")
+        if self.scale == "log" and not (self.low or 0.0) > 0.0:
+            raise InputError(f"option spec: a log-scaled option needs low > 0, got {self.low!r}")
+
+    @property
+    def numeric(self) -> bool:
+        """Whether a tuner can vary it (``float`` or ``int``)."""
+        return self.type in ("float", "int")
+
+
 def declare_options(family: str, names: Sequence[str], *, command: str = COMMAND_FORCE,
-                    default_rate_hz: float | None = None) -> Callable:
+                    default_rate_hz: float | None = None,
+                    specs: Mapping[str, OptionSpec] | None = None) -> Callable:
     """Declare the design options a controller family's factory takes, what its controllers command, and the
     rate they are meant to run at.
 
@@ -58,12 +107,16 @@ def declare_options(family: str, names: Sequence[str], *, command: str = COMMAND
         The controller rate the family is designed for when nobody says
         otherwise, Hz (``workbench control export`` reads it as its default);
         ``None``: whatever rate the context has (500 Hz on the command line).
+    specs : mapping of str to OptionSpec, optional
+        The type and range of options of ``names`` (any subset); an option
+        without one has no declared type, and a tuner refuses it.
 
     Returns
     -------
     callable
         A decorator; the factory it returns has ``option_names`` (a sorted
-        tuple), ``command`` and ``default_rate_hz``, and raises
+        tuple), ``option_specs`` (a read-only mapping name -> :class:`OptionSpec`),
+        ``command`` and ``default_rate_hz``, and raises
         :class:`~workbench.errors.InputError` for any other option, listing
         the known ones, and (a force family) for a context with a semi-active
         damper.
@@ -71,6 +124,10 @@ def declare_options(family: str, names: Sequence[str], *, command: str = COMMAND
     known = tuple(sorted(set(names)))
     if command not in COMMANDS:
         raise InputError(f"controller '{family}': command must be one of {', '.join(COMMANDS)}, got {command!r}")
+    specs = dict(specs or {})
+    stray = sorted(set(specs) - set(known))
+    if stray:
+        raise InputError(f"controller '{family}': option spec(s) for undeclared option(s) {', '.join(stray)}")
 
     def decorate(factory):
         @functools.wraps(factory)
@@ -84,6 +141,7 @@ def declare_options(family: str, names: Sequence[str], *, command: str = COMMAND
             return factory(context, **options)
 
         checked.option_names = known
+        checked.option_specs = types.MappingProxyType(specs)
         checked.command = command
         checked.default_rate_hz = None if default_rate_hz is None else float(default_rate_hz)
         return checked

@@ -55,10 +55,13 @@ import numpy as np
 from workbench.errors import InputError
 from workbench.validation import positive_number
 
+from .base import OptionSpec
+
 __all__ = [
     "GUARD_DEFAULTS",
     "SKYHOOK_GUARD_DEFAULTS",
     "GUARD_OPTION_NAMES",
+    "GUARD_OPTION_SPECS",
     "EndstopGuard",
     "GuardParameters",
     "blend_weight",
@@ -77,6 +80,15 @@ GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.005, "endstop_ons
 SKYHOOK_GUARD_DEFAULTS = {"endstop_onset_mps2": 0.7, "endstop_full_mps2": 3.5}
 #: Every option the guard takes (``endstop_mass_kg`` defaults to the frame and occupant mass).
 GUARD_OPTION_NAMES = (*GUARD_DEFAULTS, "endstop_mass_kg")
+#: Type and search range of the guard's options (the decelerations > 0 and full above onset, checked by
+#: :func:`pop_guard`; a tuner's trial that breaks that is a failed design, so an infeasible trial).
+GUARD_OPTION_SPECS = {"endstop_guard": OptionSpec("bool"), "endstop_margin_m": OptionSpec("float", 1e-4, 0.05),
+                      "endstop_onset_mps2": OptionSpec("float", 0.05, 50.0, "log"),
+                      "endstop_full_mps2": OptionSpec("float", 0.1, 100.0, "log"),
+                      "endstop_velocity_hz": OptionSpec("float", 0.1, 250.0, "log"),
+                      "friction_compensation_n": OptionSpec("float", 0.0, 500.0),
+                      "friction_velocity_mps": OptionSpec("float", 1e-4, 1.0, "log"),
+                      "endstop_mass_kg": OptionSpec("float", 1.0, 500.0)}
 #: Smallest distance to the stop used in a_req, m (beyond it a_req stays finite; the force is clipped).
 D_MIN_M = 1e-3
 

@@ -27,17 +27,19 @@ realism ones (:mod:`controllers.options`; docs/controllers.md, "Realism").
 from __future__ import annotations
 
 from .base import declare_options
-from .endstop import GUARD_OPTION_NAMES, attach_guard, split_guard_options
+from .endstop import GUARD_OPTION_NAMES, GUARD_OPTION_SPECS, attach_guard, split_guard_options
 from .linear import LinearController
 from .observer import DEFAULT_SENSORS, build_observer_controller
-from .options import ACTIVE_DEFAULTS, COMMON_OPTION_NAMES, NOISE_OPTION_NAMES, pop_common_options, pop_noise_options
+from .options import (ACTIVE_DEFAULTS, COMMON_OPTION_NAMES, COMMON_OPTION_SPECS, NOISE_OPTION_NAMES, NOISE_OPTION_SPECS,
+                      pop_common_options, pop_noise_options)
 
 __all__ = [
     "design_lqg",
 ]
 
 
-@declare_options("lqg", COMMON_OPTION_NAMES + NOISE_OPTION_NAMES + GUARD_OPTION_NAMES)
+@declare_options("lqg", COMMON_OPTION_NAMES + NOISE_OPTION_NAMES + GUARD_OPTION_NAMES,
+                 specs={**COMMON_OPTION_SPECS, **NOISE_OPTION_SPECS, **GUARD_OPTION_SPECS})
 def design_lqg(context, **options) -> LinearController:
     """Factory of the ``lqg`` entry point.
 

@@ -13,14 +13,15 @@ from workbench.validation import positive_number
 
 from .base import declare_options
 from .observer import build_observer_controller
-from .options import COMMON_OPTION_NAMES, IDEAL_MODEL_OPTIONS, pop_common_options
+from .options import COMMON_OPTION_NAMES, COMMON_OPTION_SPECS, IDEAL_MODEL_OPTIONS, NOISE_OPTION_SPECS, pop_common_options
 
 __all__ = [
     "design_lqr",
 ]
 
 
-@declare_options("lqr", COMMON_OPTION_NAMES + ("floor_noise_mps2",))
+@declare_options("lqr", COMMON_OPTION_NAMES + ("floor_noise_mps2",),
+                 specs={**COMMON_OPTION_SPECS, "floor_noise_mps2": NOISE_OPTION_SPECS["floor_noise_mps2"]})
 def design_lqr(context, **options):
     """Factory of the ``lqr`` entry point: the full-information LQR at the controller rate.
 

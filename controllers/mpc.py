@@ -46,10 +46,11 @@ from workbench.errors import InputError
 from workbench.simulation.interface import LinearLaw
 from workbench.validation import integer, number_in_interval, positive_number
 
-from .base import Controller
-from .endstop import GUARD_OPTION_NAMES, split_guard_options
+from .base import Controller, OptionSpec
+from .endstop import GUARD_OPTION_NAMES, GUARD_OPTION_SPECS, split_guard_options
 from .observer import DEFAULT_SENSORS, ObserverDesign, observer_law, tuned_design
-from .options import ACTIVE_DEFAULTS, COMMON_OPTION_NAMES, NOISE_OPTION_NAMES, CommonOptions, pop_common_options, pop_noise_options
+from .options import (ACTIVE_DEFAULTS, COMMON_OPTION_NAMES, COMMON_OPTION_SPECS, NOISE_OPTION_NAMES, NOISE_OPTION_SPECS,
+                      CommonOptions, pop_common_options, pop_noise_options)
 
 __all__ = [
     "CONIC_SOLVERS",
@@ -57,6 +58,7 @@ __all__ = [
     "ACTIVE_HORIZON_S",
     "MIN_HORIZON_S",
     "MPC_OPTION_NAMES",
+    "MPC_OPTION_SPECS",
     "MpcOptions",
     "CondensedQp",
     "condense",
@@ -210,6 +212,12 @@ def condense(design: ObserverDesign, horizon: int, force_limit_n: float, stroke_
 #: Options of every MPC family (the common ones, the MPC's own, the sensor noise).
 MPC_OPTION_NAMES = COMMON_OPTION_NAMES + ("horizon", "slew_limit_n_per_s", "stroke_penalty", "stroke_margin") \
     + NOISE_OPTION_NAMES + GUARD_OPTION_NAMES
+#: Type and search range of the MPC options: ``horizon`` an integer number of steps (at most 500,
+#: :func:`pop_horizon`), the slew limit and stroke penalty over their decades, the margin a fraction.
+MPC_OPTION_SPECS = {**COMMON_OPTION_SPECS, **NOISE_OPTION_SPECS, **GUARD_OPTION_SPECS,
+                    "horizon": OptionSpec("int", 1, 500), "slew_limit_n_per_s": OptionSpec("float", 10.0, 1.0e7, "log"),
+                    "stroke_penalty": OptionSpec("float", 1e-2, 1.0e6, "log"),
+                    "stroke_margin": OptionSpec("float", 0.05, 1.0)}
 
 
 def pop_horizon(opts: dict, owner: str, rate_hz: float, horizon_s: float = MIN_HORIZON_S,

@@ -27,9 +27,10 @@ import numpy as np
 from workbench.errors import InputError
 from workbench.validation import positive_number
 
-from .base import declare_options
+from .base import OptionSpec, declare_options
 from .endstop import attach_guard, split_guard_options
-from .mpc import CONIC_SOLVERS, DEFAULT_RATE_HZ, MPC_OPTION_NAMES, MpcController, conic_options, mpc_design
+from .mpc import (CONIC_SOLVERS, DEFAULT_RATE_HZ, MPC_OPTION_NAMES, MPC_OPTION_SPECS, MpcController, conic_options,
+                  mpc_design)
 
 __all__ = [
     "CasadiQpMpc",
@@ -172,7 +173,8 @@ class CasadiNlpMpc(MpcController):
         return ok, z[:-1]
 
 
-@declare_options("mpc-casadi", MPC_OPTION_NAMES + ("solver",), default_rate_hz=DEFAULT_RATE_HZ)
+@declare_options("mpc-casadi", MPC_OPTION_NAMES + ("solver",), default_rate_hz=DEFAULT_RATE_HZ,
+                 specs={**MPC_OPTION_SPECS, "solver": OptionSpec("str")})
 def design_mpc_casadi(context, **options) -> CasadiQpMpc:
     """Factory of the ``mpc-casadi`` entry point.
 
@@ -193,7 +195,9 @@ def design_mpc_casadi(context, **options) -> CasadiQpMpc:
 
 
 @declare_options("mpc-casadi-nlp", MPC_OPTION_NAMES + ("end_stop_stiffness_n_per_m", "end_stop_smoothing_m"),
-                 default_rate_hz=DEFAULT_RATE_HZ)
+                 default_rate_hz=DEFAULT_RATE_HZ,
+                 specs={**MPC_OPTION_SPECS, "end_stop_stiffness_n_per_m": OptionSpec("float", 1e3, 1e8, "log"),
+                        "end_stop_smoothing_m": OptionSpec("float", 1e-5, 1e-2, "log")})
 def design_mpc_casadi_nlp(context, **options) -> CasadiNlpMpc:
     """Factory of the ``mpc-casadi-nlp`` entry point (offline studies).
 

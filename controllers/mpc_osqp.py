@@ -62,9 +62,9 @@ from scipy.linalg.lapack import dposv as _posv
 
 from workbench.validation import number_in_interval
 
-from .base import declare_options
+from .base import OptionSpec, declare_options
 from .endstop import attach_guard, split_guard_options
-from .mpc import DEFAULT_RATE_HZ, MPC_OPTION_NAMES, MpcController, mpc_design
+from .mpc import DEFAULT_RATE_HZ, MPC_OPTION_NAMES, MPC_OPTION_SPECS, MpcController, mpc_design
 
 __all__ = [
     "OsqpMpc",
@@ -379,7 +379,9 @@ class OsqpMpc(MpcController):
                     and np.all((y >= -ytol) | (np.abs(az - l) <= feas_tol)))
 
 
-@declare_options("mpc-osqp", MPC_OPTION_NAMES + ("eps", "eps_refine"), default_rate_hz=DEFAULT_RATE_HZ)
+@declare_options("mpc-osqp", MPC_OPTION_NAMES + ("eps", "eps_refine"), default_rate_hz=DEFAULT_RATE_HZ,
+                 specs={**MPC_OPTION_SPECS, "eps": OptionSpec("float", 1e-8, 1e-1, "log"),
+                        "eps_refine": OptionSpec("float", 1e-10, 1e-2, "log")})
 def design_mpc_osqp(context, **options) -> OsqpMpc:
     """Factory of the ``mpc-osqp`` entry point.
 

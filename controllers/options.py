@@ -14,10 +14,13 @@ from workbench.errors import InputError
 from workbench.validation import finite_number, positive_number
 from workbench.seat.actuator import DelayedActuator, IdealActuator
 
+from .base import OptionSpec
 from .design_model import CostWeights, design_model
 
 __all__ = [
     "COMMON_OPTION_NAMES",
+    "COMMON_OPTION_SPECS",
+    "NOISE_OPTION_SPECS",
     "ACTIVE_DEFAULTS",
     "DEFAULTS",
     "DEFAULT_NOISE",
@@ -62,6 +65,26 @@ _POSITIVE = ("floor_drift_time_s", "force_disturbance_time_s", "sensor_bias_time
 COMMON_OPTION_NAMES = (*DEFAULTS, "stroke_rms_target_m")
 #: Names of the sensor-noise options (:func:`pop_noise_options`).
 NOISE_OPTION_NAMES = ("floor_noise_mps2", "seat_noise_mps2", "stroke_noise_m")
+_W, _LW = OptionSpec("float", 0.0, 1.0e4), OptionSpec("float", 1.0e-4, 1.0e4, "log")
+#: Type and search range of every common option (:func:`controllers.base.declare_options`' ``specs``): the
+#: weights over eight decades around their defaults (force_weight > 0), the model's levels from 0 to well
+#: above what a seat sees, correlation times over their physical decades, the corners inside 0-100 Hz.
+COMMON_OPTION_SPECS = {
+    "stroke_weight": _LW, "force_weight": _LW, "emphasis_weight": _W, "seat_weight": _W,
+    "stroke_lf_weight": _W, "force_hf_weight": _W,
+    "broadband_psd_m2ps4_per_hz": OptionSpec("float", 0.0, 1.0), "floor_drift_mps2": OptionSpec("float", 0.0, 1.0),
+    "floor_drift_time_s": OptionSpec("float", 0.1, 1.0e3, "log"),
+    "force_disturbance_n": OptionSpec("float", 0.0, 500.0),
+    "force_disturbance_time_s": OptionSpec("float", 0.01, 100.0, "log"),
+    "sensor_bias_mps2": OptionSpec("float", 0.0, 1.0), "sensor_bias_time_s": OptionSpec("float", 1.0, 1.0e5, "log"),
+    "stroke_lowpass_hz": OptionSpec("float", 0.0, 10.0), "force_highpass_hz": OptionSpec("float", 0.0, 100.0),
+    "design_lag_hz": OptionSpec("float", 0.0, 1.0e3), "design_delay_s": OptionSpec("float", 0.0, 0.1),
+    "stroke_rms_target_m": OptionSpec("float", 1.0e-4, 0.3, "log"),
+}
+#: Type and search range of the sensor-noise options (standard deviations, > 0).
+NOISE_OPTION_SPECS = {"floor_noise_mps2": OptionSpec("float", 1.0e-4, 10.0, "log"),
+                      "seat_noise_mps2": OptionSpec("float", 1.0e-4, 10.0, "log"),
+                      "stroke_noise_m": OptionSpec("float", 1.0e-7, 1.0e-2, "log")}
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,7 @@ import numpy as np
 from workbench.errors import InputError
 from workbench.validation import positive_number
 
-from .base import declare_options
+from .base import OptionSpec, declare_options
 from .semi_base import SemiActiveController, require_damper
 
 __all__ = [
@@ -75,7 +75,8 @@ class SemiAdd(SemiActiveController):
         return self.command_coefficient(self.law(float(measurement[0]), float(measurement[1])))
 
 
-@declare_options("semi-add", ("mode", "inertance_kg"), command="damper_coefficient")
+@declare_options("semi-add", ("mode", "inertance_kg"), command="damper_coefficient",
+                 specs={"mode": OptionSpec("str"), "inertance_kg": OptionSpec("float", 1.0, 1.0e3, "log")})
 def design_semi_add(context, **options) -> SemiAdd:
     """Factory of the ``semi-add`` entry point.
 

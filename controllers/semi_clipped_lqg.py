@@ -27,7 +27,7 @@ import numpy as np
 from workbench.errors import InputError
 
 from .base import declare_options
-from .options import COMMON_OPTION_NAMES, NOISE_OPTION_NAMES
+from .options import COMMON_OPTION_NAMES, COMMON_OPTION_SPECS, NOISE_OPTION_NAMES, NOISE_OPTION_SPECS
 from .semi_base import CoefficientTracker, SemiActiveController, require_damper, semi_observer_controller
 
 __all__ = [
@@ -80,7 +80,8 @@ class ClippedLqg(SemiActiveController):
         return c_cmd
 
 
-@declare_options("semi-clipped-lqg", COMMON_OPTION_NAMES + NOISE_OPTION_NAMES, command="damper_coefficient")
+@declare_options("semi-clipped-lqg", COMMON_OPTION_NAMES + NOISE_OPTION_NAMES, command="damper_coefficient",
+                 specs={**COMMON_OPTION_SPECS, **NOISE_OPTION_SPECS})
 def design_semi_clipped_lqg(context, **options) -> ClippedLqg:
     """Factory of the ``semi-clipped-lqg`` entry point.
 

@@ -59,9 +59,9 @@ import numpy as np
 
 from workbench.errors import InputError
 
-from .base import declare_options
+from .base import OptionSpec, declare_options
 from .mpc import condense, conic_options, pop_horizon
-from .options import COMMON_OPTION_NAMES, NOISE_OPTION_NAMES
+from .options import COMMON_OPTION_NAMES, COMMON_OPTION_SPECS, NOISE_OPTION_NAMES, NOISE_OPTION_SPECS
 from .semi_base import CoefficientTracker, SemiActiveController, require_damper, semi_observer_controller
 
 __all__ = [
@@ -283,7 +283,10 @@ class SemiMpc(SemiActiveController):
         return c_cmd
 
 
-@declare_options("semi-mpc", SEMI_MPC_OPTION_NAMES, command="damper_coefficient")
+@declare_options("semi-mpc", SEMI_MPC_OPTION_NAMES, command="damper_coefficient",
+                 specs={**COMMON_OPTION_SPECS, **NOISE_OPTION_SPECS, "horizon": OptionSpec("int", 1, 500),
+                        "blocks": OptionSpec("int", 1, 500), "iterations": OptionSpec("int", 1, 5),
+                        "solver": OptionSpec("str")})
 def design_semi_mpc(context, **options) -> SemiMpc:
     """Factory of the ``semi-mpc`` entry point.
 

@@ -40,7 +40,7 @@ import scipy.signal
 from workbench.errors import InputError
 from workbench.validation import positive_number
 
-from .base import declare_options
+from .base import OptionSpec, declare_options
 from .semi_base import SemiActiveController, require_damper
 
 __all__ = [
@@ -130,7 +130,9 @@ class SemiSkyhook(SemiActiveController):
         return self.command_coefficient(self.law(v_seat, v_rel))
 
 
-@declare_options("semi-skyhook", ("mode", "damping_ns_per_m", "cutoff_hz"), command="damper_coefficient")
+@declare_options("semi-skyhook", ("mode", "damping_ns_per_m", "cutoff_hz"), command="damper_coefficient",
+                 specs={"mode": OptionSpec("str"), "damping_ns_per_m": OptionSpec("float", 10.0, 2.0e4, "log"),
+                        "cutoff_hz": OptionSpec("float", 0.01, 10.0, "log")})
 def design_semi_skyhook(context, **options) -> SemiSkyhook:
     """Factory of the ``semi-skyhook`` entry point.
 

@@ -17,8 +17,8 @@ import math
 from workbench.errors import InputError
 from workbench.validation import positive_number
 
-from .base import declare_options
-from .endstop import GUARD_OPTION_NAMES, SKYHOOK_GUARD_DEFAULTS, attach_guard, split_guard_options
+from .base import OptionSpec, declare_options
+from .endstop import GUARD_OPTION_NAMES, GUARD_OPTION_SPECS, SKYHOOK_GUARD_DEFAULTS, attach_guard, split_guard_options
 from .linear import LinearController
 
 __all__ = [
@@ -66,7 +66,9 @@ class Skyhook(LinearController):
         self.cutoff_hz = float(cutoff_hz)
 
 
-@declare_options("skyhook", ("damping_n_s_per_m", "cutoff_hz") + GUARD_OPTION_NAMES)
+@declare_options("skyhook", ("damping_n_s_per_m", "cutoff_hz") + GUARD_OPTION_NAMES,
+                 specs={"damping_n_s_per_m": OptionSpec("float", 10.0, 2.0e4, "log"),
+                        "cutoff_hz": OptionSpec("float", 0.01, 10.0, "log"), **GUARD_OPTION_SPECS})
 def design_skyhook(context, **options) -> Skyhook:
     """Factory of the ``skyhook`` entry point.
 

@@ -30,7 +30,8 @@ ALLOWED: dict[str, frozenset[str]] = {
     "rig": frozenset({"physics", "simulation", "seat", "human", "iso", "fitting"}),
     "study": frozenset({"physics", "rig", "simulation", "seat", "human", "iso", "fitting"}),
     "report": frozenset({"physics", "study", "rig", "simulation", "seat", "human", "iso", "fitting"}),
-    "cli": frozenset({"physics", "report", "study", "rig", "simulation", "seat", "human", "iso", "fitting"}),
+    "tune": frozenset({"physics", "report", "study", "rig", "simulation", "seat", "human", "iso", "fitting"}),
+    "cli": frozenset({"physics", "tune", "report", "study", "rig", "simulation", "seat", "human", "iso", "fitting"}),
 }
 
 FORBIDDEN_TOP = ("controllers",)

@@ -6,7 +6,9 @@ an implausible value, on stderr, and ``--strict`` makes them an error), refuses 
 folder that holds another study's report before anything runs, runs the cases
 (:func:`workbench.study.runner.run_study`, a progress bar on stderr), writes
 the report (:func:`workbench.report.document.write_report`, all files or none)
-and prints a summary table.  ``workbench study list`` names the shipped studies.
+and prints a summary table.  ``workbench study list`` names the shipped studies (a study with
+``[tune]`` marked so).  ``workbench study tune FILE --out DIR [--workers N] [--scheduler ADDRESS]
+[--no-progress]`` runs or resumes the study's ``[tune]`` (:mod:`workbench.tune`, docs/tuning.md).
 
 Exit status: 0 when every case ran (an ``unstable`` case, or one worse than
 the passive seat, is a result: the report says why); 1 when a case failed to
@@ -22,7 +24,7 @@ import argparse
 import os
 import sys
 
-__all__ = ["add_parser", "run_list", "run_study_command", "summary_table"]
+__all__ = ["add_parser", "run_list", "run_study_command", "run_tune_command", "summary_table"]
 
 
 def add_parser(subparsers) -> None:
@@ -47,6 +49,16 @@ def add_parser(subparsers) -> None:
                    help="exit 1 (after the report is written) when a case is KIND: "
                         f"{' or '.join(FAIL_ON)}; repeatable")
     r.set_defaults(run=run_study_command)
+    t = sub.add_parser("tune", help="tune a study's [tune] controller or passive seat, resumably",
+                       description="Run the trials of a study's [tune] (docs/tuning.md) into DIR/tune.db; killed, "
+                                   "the same command resumes. Writes tune.json, tuned.toml and tune.html.")
+    t.add_argument("file", metavar="FILE", help="a study file with [tune], or a shipped study's name")
+    t.add_argument("--out", required=True, metavar="DIR", help="tune folder (tune.db, the outputs)")
+    t.add_argument("--workers", type=int, default=1, help="trials evaluated at once on local processes (default 1)")
+    t.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="evaluate the trials on a Dask distributed scheduler, e.g. tcp://host:8786")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    t.set_defaults(run=run_tune_command)
     ls = sub.add_parser("list", help="the shipped studies")
     ls.set_defaults(run=run_list)
 
@@ -139,6 +151,40 @@ def run_study_command(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_tune_command(args: argparse.Namespace) -> int:
+    """Load the study, run or resume its tune, write the outputs, print the best design.
+
+    Exit status: 0 with a feasible trial, 1 when no trial is feasible (the outputs are written), 2 for
+    bad input (nothing written).
+    """
+    from workbench.errors import InputError
+    from workbench.study.schema import load_study
+    from workbench.study.shipped import resolve_study_path
+    from workbench.tune import run_tune, write_tune
+    from workbench.tune.tuner import check_tune_folder
+
+    spec = load_study(resolve_study_path(args.file))
+    if spec.tune is None:
+        raise InputError(f"{spec.path}: has no [tune] table (see docs/tuning.md)")
+    check_tune_folder(args.out, spec)  # before anything is written
+    for w in spec.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    result = run_tune(spec, args.out, workers=args.workers, scheduler=args.scheduler,
+                      progress=not args.no_progress)
+    doc, paths = write_tune(spec, result, args.out)
+    best = doc["best"]
+    print(f"{doc['finished_trials']} trials ({doc['feasible_trials']} feasible) on {doc['executor']}; "
+          f"outputs: {', '.join(str(p) for p in paths)}")
+    if best is None:
+        print(f"error: no feasible trial of {doc['finished_trials']} (see {os.path.join(args.out, 'tune.html')})",
+              file=sys.stderr)
+        return 1
+    params = ", ".join(f"{k} = {v:.6g}" if isinstance(v, float) else f"{k} = {v}" for k, v in best["params"].items())
+    print(f"best: trial #{best['number']}, {spec.tune.aggregate} {spec.tune.objective} = {best['objective']:.4g} "
+          f"(the study's design: {doc['default']['objective']:.4g}); {params}")
+    return 0
+
+
 def run_list(args: argparse.Namespace) -> int:
     """Print the shipped studies with their titles."""
     from workbench.study.schema import load_study
@@ -147,5 +193,5 @@ def run_list(args: argparse.Namespace) -> int:
     for name, path in shipped_studies().items():
         spec = load_study(path)
         first = spec.description.splitlines()[0] if spec.description else ""
-        print(f"{name:24s} {spec.title or first}")
+        print(f"{name:24s} {spec.title or first}{'  [tune: workbench study tune]' if spec.tune else ''}")
     return 0

@@ -36,6 +36,7 @@ from workbench.report.shock_figures import shock_figure, worst_event
 __all__ = [
     "CSV_DIGITS",
     "MARGIN_KEYS",
+    "case_entries",
     "check_output_folder",
     "report_figures",
     "report_margins",
@@ -112,10 +113,7 @@ def report_metrics(run) -> dict:
         (``docs/studies.md``); ``warnings`` is the study's (``StudySpec.warnings``), one line each.
     """
     spec = run.spec
-    cases = [case_metrics(c, run.setup, run.frequency_hz, spec.daily_exposure_h,
-                          timeseries_path(spec, c), spec.shock_exposure) for c in run.cases]
-    # Cross-case: the record tests against the passive seat, and worse_than_passive.
-    assess_cases(run.cases, cases, run.setup)
+    cases = case_entries(run)
     prov = dict(provenance())
     prov.update({
         "seed": spec.seed,
@@ -141,6 +139,19 @@ def report_metrics(run) -> dict:
     return _jsonable({"study": study, "cases": cases, "truths": truths, "redesigns": _redesigns(spec, cases),
                       "fronts": run.fronts, "inputs": _inputs_block(run), "provenance": prov,
                       "warnings": list(spec.warnings)})
+
+
+def case_entries(run, timeseries: bool = True) -> list:
+    """metrics.json's ``cases`` of a study run (without their ``margins``), in case order.
+
+    Each case's :func:`~workbench.report.metrics.case_metrics`, then the cross-case steps
+    (:func:`~workbench.report.metrics.assess_cases`: the record tests against the passive seat and
+    ``worse_than_passive``).  ``timeseries=False``: no CSV paths (a tune's trials write none).
+    """
+    spec = run.spec
+    cases = [case_metrics(c, run.setup, run.frequency_hz, spec.daily_exposure_h,
+                          timeseries_path(spec, c) if timeseries else None, spec.shock_exposure) for c in run.cases]
+    return assess_cases(run.cases, cases, run.setup)
 
 
 #: Input kinds whose metrics.json entry lists shocks (workbench.study.inputs: what each lists).

@@ -211,6 +211,8 @@ class StudySpec:
     :func:`workbench.plausibility.study_warnings`, then :attr:`design_warnings`; any other check of
     the loader may append its own.
     ``workbench study run`` prints them, ``metrics.json`` records them, ``--strict`` refuses them."""
+    tune: Any = None
+    """``[tune]`` (:class:`workbench.study.tune_spec.TuneSpec`, ``workbench study tune``), or ``None``."""
 
     @property
     def folder(self) -> Path:
@@ -477,7 +479,7 @@ def _controllers(path: Path, raw: list) -> tuple[ControllerSpec, ...]:
     return tuple(out)
 
 
-_TOP_KEYS = ("study", "occupants", "monte_carlo", "seat", "inputs", "controllers", "truths", "report")
+_TOP_KEYS = ("study", "occupants", "monte_carlo", "seat", "inputs", "controllers", "truths", "report", "tune")
 #: ``[report] timeseries`` values.
 REPORT_TIMESERIES = ("all", "main", "none")
 
@@ -567,6 +569,8 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
     controllers = _controllers(path, top.tables("controllers"))
     truths = parse_truths(path, top.tables("truths"), axis, seat.force_limit_n)
     report_timeseries = _report(path, top.table("report"))
+    from workbench.study.tune_spec import parse_tune  # [tune]: workbench study tune (docs/tuning.md)
+    tune = parse_tune(path, top.table("tune") if top.has("tune") else None, controllers, seat)
     study_rate = common["controller_rate_hz"]
     for c in controllers:
         if c.controller_rate_hz is not None:
@@ -591,7 +595,7 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
     spec = StudySpec(name=name, path=str(path), text=text, sha256=hashlib.sha256(text.encode()).hexdigest(),
                      occupants=occupants, monte_carlo=mc, seat=seat, inputs=inputs, controllers=controllers,
                      truths=truths, ablation=ablation, report_timeseries=report_timeseries,
-                     shock_exposure=shock_exposure, **common)
+                     shock_exposure=shock_exposure, tune=tune, **common)
     # One list of warnings: the plausibility checks, then the design_on check of the truths.
     return dataclasses.replace(spec, warnings=spec.warnings + study_warnings(spec, _study_rig(spec))
                                + spec.design_warnings)
