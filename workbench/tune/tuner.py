@@ -3,7 +3,7 @@
 ``run_tune(spec, DIR)`` keeps every trial in ``DIR/tune.db`` (Optuna's RDB
 storage, ``sqlite:///DIR/tune.db``), committed as each trial finishes:
 
-- **tpe** (Optuna's TPE, its ``constraints_func`` fed the trial's constraint
+- **tpe** (Optuna's TPE, each trial's constraints set by ``Trial.set_constraint``: its constraint
   violations and failed or unstable cases, so it knows an infeasible trial) and
   **cmaes** (Optuna's CMA-ES sampler on the ``cmaes`` package; no constraints:
   the value is :func:`workbench.tune.evaluate.penalised`) ask and tell in this
@@ -170,26 +170,28 @@ def _distributions(tune):
     return out
 
 
-def _constraints_of(frozen) -> list:
-    """TPE's ``constraints_func``: each constraint's violation, then the failed or unstable cases (<= 0: holds)."""
-    return list(frozen.user_attrs.get("constraints", [1.0]))
-
-
 def _sampler(tune, n: int):
     import optuna
 
     seed = (tune.seed * 1000003 + n) % (2 ** 32)
     if tune.method == "tpe":
-        return optuna.samplers.TPESampler(seed=seed, constraints_func=_constraints_of)
+        return optuna.samplers.TPESampler(seed=seed)  # it reads each trial's constraints (Trial.set_constraint)
     return optuna.samplers.CmaEsSampler(seed=seed, warn_independent_sampling=False)
 
 
 def _user_attrs(result: dict, tune) -> dict:
     attrs = {"objective": result["objective"], "feasible": result["feasible"],
              "violations": result["violations"], "bad_cases": result["bad_cases"],
-             "cases": result["cases"], "duration_s": result["duration_s"],
-             "constraints": [*result["violations"], float(result["bad_cases"])]}
+             "cases": result["cases"], "duration_s": result["duration_s"]}
     return _jsonable(attrs)
+
+
+def _constraints(result: dict, tune) -> dict:
+    """A trial's constraints as Optuna keeps them (<= 0: holds): each constraint's largest violation over the
+    cases, and the number of failed or unstable cases."""
+    out = {f"{i + 1}: {c.text}": float(v) for i, (c, v) in enumerate(zip(tune.constraints, result["violations"]))}
+    out["failed or unstable cases"] = float(result["bad_cases"])
+    return out
 
 
 def _value(result: dict, tune) -> float:
@@ -246,6 +248,9 @@ def _optuna_loop(spec, study, executor, batch: int, bar) -> None:
                 result = fut.result()
                 for key, value in _user_attrs(result, tune).items():
                     t.set_user_attr(key, value)
+                if tune.method == "tpe":  # CMA-ES has no constraints: its value is penalised
+                    for key, value in _constraints(result, tune).items():
+                        t.set_constraint(key, value)
                 study.tell(t, _value(result, tune))
                 told.add(t.number)
                 bar.update(1)
@@ -292,7 +297,8 @@ def _de_loop(spec, study, executor, bar) -> None:
             result = fut.result()
             attrs = {**_user_attrs(result, tune), "de_x": list(x)}
             frozen = optuna.trial.create_trial(params=to_params(x), distributions=dists,
-                                               value=penalised(result), user_attrs=attrs)
+                                               value=penalised(result), user_attrs=attrs,
+                                               constraints=_constraints(result, tune))
             study.add_trial(frozen)
             cache[x] = frozen
             bar.update(1)
