@@ -213,8 +213,8 @@ def _open_study(spec, out: Path):
         study.set_user_attr("tune", _jsonable(spec.tune.to_dict()))
     # A trial that was running when a process died: failed, never told, not counted.
     for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
-        storage.set_trial_state_values(t._trial_id, optuna.trial.TrialState.FAIL)
         storage.set_trial_system_attr(t._trial_id, "fail_reason", "running when an earlier process died")
+        storage.set_trial_state_values(t._trial_id, optuna.trial.TrialState.FAIL)
     return study
 
 
@@ -265,7 +265,7 @@ class _BudgetSpent(Exception):
     """Differential evolution stops when the budget is spent."""
 
 
-def _de_loop(spec, study, executor, bar) -> None:
+def _de_loop(spec, study, executor, batch: int, bar) -> None:
     import optuna
     from scipy.optimize import differential_evolution
 
@@ -291,18 +291,23 @@ def _de_loop(spec, study, executor, bar) -> None:
             raise _BudgetSpent
         xs_now = xs[: tune.budget - spent[0]]
         todo = list(dict.fromkeys(x for x in xs_now if x not in cache))
-        futures = {executor.submit(evaluate, spec, to_params(x)): x for x in todo}
-        for fut in cf.as_completed(futures):
-            x = futures[fut]
-            result = fut.result()
-            attrs = {**_user_attrs(result, tune), "de_x": list(x)}
-            frozen = optuna.trial.create_trial(params=to_params(x), distributions=dists,
-                                               value=penalised(result), user_attrs=attrs,
-                                               constraints=_constraints(result, tune))
-            study.add_trial(frozen)
-            cache[x] = frozen
-            bar.update(1)
-            bar.set_postfix_str(_best_text(study), refresh=True)
+        running: dict = {}
+        while todo or running:
+            while todo and len(running) < batch:  # at most `batch` in flight: each stored as it finishes
+                x = todo.pop(0)
+                running[executor.submit(evaluate, spec, to_params(x))] = x
+            finished, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
+            for fut in finished:
+                x = running.pop(fut)
+                result = fut.result()
+                attrs = {**_user_attrs(result, tune), "de_x": list(x)}
+                frozen = optuna.trial.create_trial(params=to_params(x), distributions=dists,
+                                                   value=penalised(result), user_attrs=attrs,
+                                                   constraints=_constraints(result, tune))
+                study.add_trial(frozen)
+                cache[x] = frozen
+                bar.update(1)
+                bar.set_postfix_str(_best_text(study), refresh=True)
         spent[0] += len(xs_now)
         values = [cache[x].value for x in xs_now]
         if len(xs_now) < len(xs):
@@ -381,7 +386,7 @@ def run_tune(spec, out_dir, *, workers: int = 1, scheduler: str | None = None, p
             bar.set_postfix_str(_best_text(study))
             try:
                 if spec.tune.method == "de":
-                    _de_loop(spec, study, executor, bar)
+                    _de_loop(spec, study, executor, max(1, workers), bar)
                 else:
                     _optuna_loop(spec, study, executor, max(1, workers), bar)
             finally:

@@ -1,0 +1,135 @@
+"""``workbench study tune`` resumes: after kill -9 no finished trial is lost or run twice, and TPE and DE
+end with the same trials as an uninterrupted run with the same seed."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import pytest
+
+from test_tune import tune, write_study
+from workbench.study.schema import load_study
+
+
+def _complete(db) -> list[tuple[int, dict]]:
+    """(number, params) of every COMPLETE trial in a tune database, by number, read with sqlite3 alone."""
+    con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+    try:
+        rows = con.execute("SELECT trial_id, number FROM trials WHERE state = 'COMPLETE' ORDER BY number").fetchall()
+        out = []
+        for tid, number in rows:
+            params = dict(con.execute("SELECT param_name, param_value FROM trial_params WHERE trial_id = ?",
+                                      (tid,)).fetchall())
+            out.append((number, params))
+        return out
+    finally:
+        con.close()
+
+
+def _states(db) -> dict:
+    con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+    try:
+        return dict(con.execute("SELECT state, count(*) FROM trials GROUP BY state").fetchall())
+    finally:
+        con.close()
+
+
+def _params_sequence(out_dir) -> list[dict]:
+    return [t["params"] for t in json.loads((out_dir / "tune.json").read_text())["trials"]]
+
+
+def test_kill_9_mid_run_then_resume_loses_no_trial_and_runs_none_twice(tmp_path, capsys):
+    budget = 12  # TPE's 10 random start-up trials, then 2 of its own
+    path = write_study(tmp_path / "s.toml", budget=budget)
+    out = tmp_path / "killed"
+    code = ("import sys; from workbench.cli.main import main; "
+            f"sys.exit(main(['study', 'tune', {str(path)!r}, '--out', {str(out)!r}, '--no-progress']))")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    db = out / "tune.db"
+    deadline = time.monotonic() + 300
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            try:
+                if len(_complete(db)) >= 3:
+                    break
+            except sqlite3.Error:
+                pass  # not created yet
+            time.sleep(0.05)
+        assert proc.poll() is None, "the tune finished before it could be killed"
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+    committed = _complete(db)
+    assert 3 <= len(committed) < budget
+    status, _, err = tune(capsys, path, "--out", out)
+    assert status == 0, err
+    after = _complete(db)
+    assert len(after) == budget
+    assert after[: len(committed)] == committed  # nothing committed is lost or changed
+    numbers = [n for n, _ in after]
+    assert len(set(numbers)) == budget
+    assert len({tuple(sorted(p.items())) for _, p in after}) == budget  # no trial ran twice
+    states = _states(db)
+    assert states.get("COMPLETE") == budget and set(states) <= {"COMPLETE", "FAIL"}
+    assert states.get("FAIL", 0) <= 1  # at most the one running at the kill
+    doc = json.loads((out / "tune.json").read_text())
+    assert doc["finished_trials"] == budget and [t["number"] for t in doc["trials"]] == numbers
+    # The same as an uninterrupted run with the same seed (TPE re-seeded from the finished-trial count).
+    status, _, err = tune(capsys, path, "--out", tmp_path / "whole")
+    assert status == 0, err
+    assert _params_sequence(tmp_path / "whole") == _params_sequence(out)
+    assert json.loads((tmp_path / "whole" / "tune.json").read_text())["best"]["params"] == doc["best"]["params"]
+
+
+def test_a_trial_left_running_is_marked_failed_and_not_counted(tmp_path, capsys):
+    from workbench.tune.tuner import _distributions, _open_study
+
+    path = write_study(tmp_path / "s.toml", budget=3)
+    spec = load_study(path)
+    out = tmp_path / "out"
+    out.mkdir()
+    study = _open_study(spec, out)
+    study.ask(_distributions(spec.tune))  # as if a process died while it ran
+    del study
+    status, _, err = tune(capsys, path, "--out", out)
+    assert status == 0, err
+    assert _states(out / "tune.db") == {"COMPLETE": 3, "FAIL": 1}
+    doc = json.loads((out / "tune.json").read_text())
+    assert [t["number"] for t in doc["trials"]] == [1, 2, 3]
+    assert tune(capsys, path, "--out", tmp_path / "whole")[0] == 0
+    assert _params_sequence(tmp_path / "whole") == _params_sequence(out)
+
+
+def test_differential_evolution_resumes_from_its_stored_points(tmp_path, capsys, monkeypatch):
+    import workbench.tune.tuner as tuner
+
+    budget = 10
+    path = write_study(tmp_path / "s.toml", method="de", budget=budget)
+    spec = load_study(path)
+    real = tuner.evaluate
+    calls = []
+
+    def dies_after_four(spec_, params):
+        if len(calls) == 4:
+            raise KeyboardInterrupt  # a process stopped mid-run
+        calls.append(params)
+        return real(spec_, params)
+
+    monkeypatch.setattr(tuner, "evaluate", dies_after_four)
+    with pytest.raises(KeyboardInterrupt):
+        tuner.run_tune(spec, tmp_path / "out", progress=False)
+    assert len(_complete(tmp_path / "out" / "tune.db")) == 4
+    calls.clear()
+    monkeypatch.setattr(tuner, "evaluate", lambda s, p: calls.append(p) or real(s, p))
+    result = tuner.run_tune(spec, tmp_path / "out", progress=False)
+    assert len(calls) == budget - 4 + 1  # the points not stored, and the study's own design once
+    assert len(result["trials"]) == budget
+    whole = tuner.run_tune(spec, tmp_path / "whole", progress=False)
+    assert [t["params"] for t in whole["trials"]] == [t["params"] for t in result["trials"]]
+    assert [t["value"] for t in whole["trials"]] == [t["value"] for t in result["trials"]]
