@@ -40,7 +40,10 @@ SEAT_RATIO_BOUND = {"passive_vs_active": {"EM1": 0.63, "bump": 1.48}, "closing_t
                     # (semi-mpc, realistic), bigbump 1.554 (LQG, realistic), pothole 1.381 (LQG, ideal),
                     # pulse 1.039 (LQG, realistic): the controllers are worse than passive on shocks today
                     # (issue 23, item 4)
-                    "shocks": {"shock-ride": 1.14, "bigbump": 2.08, "pothole": 1.85, "pulse": 1.39}}
+                    "shocks": {"shock-ride": 1.14, "bigbump": 2.08, "pothole": 1.85, "pulse": 1.39},
+                    # the tune studies (issue 25) run as written: the default LQG, measured 0.263 (EM1) and
+                    # 0.305 (EM3) x 4/3; tune_passive has the passive seat alone (no active case to bound)
+                    "tune_lqg_realistic": {"EM1": 0.35, "EM3": 0.41}, "tune_passive": 1.0}
 #: (study, controller, input) -> bound, for known defects kept under watch rather than hidden.
 SEAT_RATIO_DEFECTS = {("passive_vs_active", "mpc", "bump"): 4.15,
                       # the OSQP MPC chatters on shocks (issue 23, item 4): measured 6.28, 3.85, 4.14 x 4/3
@@ -81,6 +84,8 @@ def test_shipped_study_runs_shortened(name):
     active = [c for c in metrics["cases"] if c["family"] != "passive" and c["status"] == "ok"
               and (c["controller"] not in redesigned or c["truth"] == next(
                   x.design_on for x in spec.controllers if x.name == c["controller"]))]
+    if all(c.family == "passive" for c in spec.controllers):
+        return  # a passive seat's tune study (tune_passive): nothing active to compare
     assert active
     for case in active:
         ref = passive.get((case["input"], case["occupant"], case["truth"]))
