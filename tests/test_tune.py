@@ -333,3 +333,18 @@ def test_cmaes_and_de_finish_their_budget_with_penalised_values(tmp_path, capsys
     for t in doc["trials"]:
         assert t["value"] == t["objective"] if t["feasible"] else t["value"] >= t["objective"] + PENALTY
         assert math.isfinite(t["value"])
+
+
+def test_a_trial_runs_the_tuned_label_alone_with_its_options_and_the_passive_seat_when_needed(tmp_path):
+    from workbench.tune.evaluate import trial_study
+
+    spec = load_study(write_study(tmp_path / "p.toml"))
+    t = trial_study(spec, {"ks": 12000.0, "cs": 700.0})
+    assert [c.name for c in t.controllers] == ["passive"]
+    assert (t.seat.seat["ks"], t.seat.seat["cs"]) == (12000.0, 700.0)
+    assert (t.front_points, t.ablation) == (0, False) and spec.seat.seat.get("ks") is None
+    spec = load_study(write_study(tmp_path / "l.toml", controller="lqg", parameters=LQG_PARAMS,
+                                  replace=[('"status == \'ok\'"', '"worse_than_passive == false"')]))
+    t = trial_study(spec, {"stroke_weight": 2.0, "force_weight": 3.0})
+    assert [(c.name, c.family) for c in t.controllers] == [("lqg", "lqg"), ("passive", "passive")]
+    assert t.controllers[0].options == {"emphasis_weight": 50.0, "stroke_weight": 2.0, "force_weight": 3.0}
