@@ -348,3 +348,21 @@ def test_a_trial_runs_the_tuned_label_alone_with_its_options_and_the_passive_sea
     t = trial_study(spec, {"stroke_weight": 2.0, "force_weight": 3.0})
     assert [(c.name, c.family) for c in t.controllers] == [("lqg", "lqg"), ("passive", "passive")]
     assert t.controllers[0].options == {"emphasis_weight": 50.0, "stroke_weight": 2.0, "force_weight": 3.0}
+
+
+def test_every_default_of_the_shared_options_lies_in_its_declared_range():
+    from controllers.endstop import GUARD_DEFAULTS, GUARD_OPTION_SPECS, SKYHOOK_GUARD_DEFAULTS
+    from controllers.options import ACTIVE_DEFAULTS, COMMON_OPTION_SPECS, DEFAULTS, IDEAL_MODEL_OPTIONS
+
+    checked = 0
+    for defaults, specs in ((DEFAULTS, COMMON_OPTION_SPECS), (ACTIVE_DEFAULTS, COMMON_OPTION_SPECS),
+                            (IDEAL_MODEL_OPTIONS, COMMON_OPTION_SPECS), (GUARD_DEFAULTS, GUARD_OPTION_SPECS),
+                            (SKYHOOK_GUARD_DEFAULTS, GUARD_OPTION_SPECS)):
+        for name, value in defaults.items():
+            spec = specs[name]
+            if spec.numeric:
+                assert spec.low <= value <= spec.high, (name, value, spec)
+                checked += 1
+            else:
+                assert spec.type == "bool" and isinstance(value, bool), name
+    assert checked >= 25
