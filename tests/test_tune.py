@@ -291,9 +291,14 @@ def test_a_folder_holding_another_studys_tune_is_refused_and_left_as_it_was(tmp_
     assert status == 2 and len(err.strip().splitlines()) == 1
     assert "holds the tune of study 'tiny_tune', not 'other'" in err
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
-    # The same study's name from a changed file: its trials ran other cases.
-    status, _, err = tune(capsys, write_study(tmp_path / "a.toml", budget=2), "--out", out)
+    # The same study's name from a changed file: its trials ran another search; a larger budget continues it.
+    status, _, err = tune(capsys, write_study(tmp_path / "a.toml", budget=1, method="de"), "--out", out)
     assert status == 2 and "another version" in err
+    status, _, err = tune(capsys, write_study(tmp_path / "a.toml", budget=2), "--out", out)
+    assert status == 0, err
+    doc = json.loads((out / "tune.json").read_text())
+    assert [t["number"] for t in doc["trials"]] == [0, 1] and doc["trials"][0]["params"] == \
+        json.loads(before["tune.json"])["trials"][0]["params"]
 
 
 def test_a_second_process_on_the_folder_is_refused_with_one_line(tmp_path, capsys):

@@ -49,8 +49,8 @@ import numpy as np
 from workbench.errors import InputError
 from workbench.tune.evaluate import evaluate, penalised
 
-__all__ = ["DB_NAME", "LOCK_NAME", "OPTUNA_STUDY_PREFIX", "check_tune_folder", "run_tune", "tune_lock",
-           "trial_records"]
+__all__ = ["DB_NAME", "LOCK_NAME", "OPTUNA_STUDY_PREFIX", "check_tune_folder", "run_tune", "study_fingerprint",
+           "trial_records", "tune_lock"]
 
 #: The database of a tune folder.
 DB_NAME = "tune.db"
@@ -92,11 +92,22 @@ def _stored_studies(db: Path) -> list[tuple[str, dict]]:
         raise InputError(f"{db}: is no tune database ({exc})") from None
 
 
+def study_fingerprint(spec) -> str:
+    """SHA-256 of the study file's TOML without ``[tune] budget``: what the trials depend on (a tune may be
+    resumed with a larger budget, not with other cases, parameters or method)."""
+    import hashlib
+    import tomllib
+
+    doc = tomllib.loads(spec.text)
+    doc.get("tune", {}).pop("budget", None)
+    return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
+
+
 def check_tune_folder(out_dir, spec) -> None:
     """Refuse a folder that holds another study's tune, or files that are no tune's.
 
-    A tune of the same study made from a different study file (its SHA-256) is refused too: its
-    trials ran other cases.
+    A tune of the same study made from a different study file (:func:`study_fingerprint`: anything but
+    ``[tune] budget`` changed) is refused too: its trials ran other cases or another search.
 
     Raises
     ------
@@ -115,10 +126,10 @@ def check_tune_folder(out_dir, spec) -> None:
         if stored and spec.name not in names:
             raise InputError(f"{out}: holds the tune of study '{names[0]}', not '{spec.name}'; choose another --out")
         for n, attrs in stored:
-            if n == OPTUNA_STUDY_PREFIX + spec.name and attrs.get("study_sha256") not in (None, spec.sha256):
+            if n == OPTUNA_STUDY_PREFIX + spec.name and attrs.get("study_fingerprint") not in (None,
+                                                                                          study_fingerprint(spec)):
                 raise InputError(f"{out}: holds a tune of study '{spec.name}' made from another version of "
-                                 f"{spec.path} (sha256 {str(attrs.get('study_sha256'))[:12]}...); "
-                                 f"choose another --out")
+                                 f"{spec.path} (more than [tune] budget changed); choose another --out")
         return
     tune_json = out / "tune.json"
     if tune_json.is_file():
@@ -210,6 +221,7 @@ def _open_study(spec, out: Path):
     if "study_sha256" not in study.user_attrs:
         study.set_user_attr("study_name", spec.name)
         study.set_user_attr("study_sha256", spec.sha256)
+        study.set_user_attr("study_fingerprint", study_fingerprint(spec))
         study.set_user_attr("tune", _jsonable(spec.tune.to_dict()))
     # A trial that was running when a process died: failed, never told, not counted.
     for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
