@@ -214,6 +214,8 @@ class StudySpec:
     :func:`workbench.plausibility.study_warnings`, then :attr:`design_warnings`; any other check of
     the loader may append its own.
     ``workbench study run`` prints them, ``metrics.json`` records them, ``--strict`` refuses them."""
+    tune: Any = None
+    """``[tune]`` (:class:`workbench.study.tune_spec.TuneSpec`, ``workbench study tune``), or ``None``."""
 
     @property
     def folder(self) -> Path:
@@ -410,7 +412,7 @@ def _controllers(path: Path, raw: list) -> tuple[ControllerSpec, ...]:
     return tuple(out)
 
 
-_TOP_KEYS = ("study", "occupants", "monte_carlo", "seat", "inputs", "controllers", "truths", "report")
+_TOP_KEYS = ("study", "occupants", "monte_carlo", "seat", "inputs", "controllers", "truths", "report", "tune")
 #: ``[report] timeseries`` values.
 REPORT_TIMESERIES = ("all", "main", "none")
 
@@ -500,6 +502,8 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
     controllers = _controllers(path, top.pop_tables("controllers"))
     truths = parse_truths(path, top.pop_tables("truths"), axis, seat.force_limit_n)
     report_timeseries, report_shock_bounds = _report(path, top.pop_table("report"))
+    from workbench.study.tune_spec import parse_tune  # [tune]: workbench study tune (docs/tuning.md)
+    tune = parse_tune(path, top.pop_table("tune") if top.has("tune") else None, controllers, seat)
     study_rate = common["controller_rate_hz"]
     for c in controllers:
         if c.controller_rate_hz is not None:
@@ -524,7 +528,7 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
     spec = StudySpec(name=name, path=str(path), text=text, sha256=hashlib.sha256(text.encode()).hexdigest(),
                      occupants=occupants, monte_carlo=mc, seat=seat, inputs=inputs, controllers=controllers,
                      truths=truths, ablation=ablation, report_timeseries=report_timeseries,
-                     report_shock_bounds=report_shock_bounds, shock_exposure=shock_exposure, **common)
+                     report_shock_bounds=report_shock_bounds, shock_exposure=shock_exposure, tune=tune, **common)
     if report_shock_bounds is not None:   # refused now, not after the cases ran
         from workbench.study.bounds import load_shock_bounds
         load_shock_bounds(spec.shock_bounds_path, f"{path}: [report] shock_bounds")
