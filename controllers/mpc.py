@@ -78,12 +78,17 @@ MIN_HORIZON_S = 0.25
 #: first move (docs/controllers.md, "Shocks").  semi-mpc keeps MIN_HORIZON_S.
 ACTIVE_HORIZON_S = 0.05
 #: The rate the MPC families run at unless told otherwise, Hz, and the shipped studies run them at
-#: (studies/passive_vs_active.toml, robustness_map.toml): MIN_HORIZON_S is then 63 steps.  Measured
-#: on the realistic truth (EM1, 20 s, `benchmarks/export_acceptance.py` and the default study's
-#: seat): SEAT 0.398 at 100 Hz (N = 25), 0.329 at 250 Hz, 0.299 at 500 Hz (N = 125, a QP twice as
-#: large again); at 60 s the exported MPC at 250 Hz reaches 0.322, inside issue 16's 0.35, where
-#: 100 Hz gave 0.387.  The benchmark's real-time figures are at 100 Hz (N = 25) and 250 Hz.
-DEFAULT_RATE_HZ = 250.0
+#: (studies/passive_vs_active.toml, shocks.toml): the LQG's rate, so that the MPC's unconstrained law,
+#: its Kalman filter and its end-stop guard are the LQG's exactly (with no row active the first move is
+#: the LQR's).  At 250 Hz the same law is worse on shocks, the MPC's constraints having no part in it
+#: (issue 23; 10 s probe, docs/controllers.md "Shocks"): the 250 Hz LQG and the 250 Hz MPC gave the same
+#: figures to the digit (10 cm bump 0.670 ideal, 1.401 realistic; realistic 5 cm bump 0.837, pothole
+#: 0.892), the 500 Hz LQG and the 500 Hz MPC 0.522, 1.217, 0.690, 0.736.  ACTIVE_HORIZON_S is 25 steps
+#: at 500 Hz; `benchmarks/bench_mpc.py --rate 500 --skip-peers` timed `mpc-osqp` at 0.008 ms median,
+#: 0.29 ms p99 per step (the period is 2 ms) and its C export at 0.005 / 0.014 ms.  Earlier (0.25 s
+#: horizon, before the guard): SEAT 0.398 at 100 Hz (N = 25), 0.329 at 250 Hz, 0.299 at 500 Hz on the
+#: realistic truth (EM1, 20 s, `benchmarks/export_acceptance.py`).
+DEFAULT_RATE_HZ = 500.0
 _KN = 1000.0
 #: The slack variable is e' = kappa e (e: worst stroke violation as a fraction of the limit).
 _SLACK_SCALE = 10.0

@@ -115,21 +115,26 @@ def _c_constants(folder: Path) -> tuple[float, int | None]:
 
 
 def test_default_rates_come_from_the_families():
-    """The MPC factories declare 250 Hz (controllers.mpc.DEFAULT_RATE_HZ), the linear ones nothing: 500 Hz."""
+    """The MPC factories declare 500 Hz (controllers.mpc.DEFAULT_RATE_HZ), the linear ones nothing: 500 Hz.
+
+    Moved from 250 Hz (issue 23): at 250 Hz the MPC's law (= the 250 Hz LQG's with no row active) was
+    1.15-1.28x the 500 Hz LQG's seat VDV on the shocks; at the LQG's rate the two are equal (docs/controllers.md,
+    "Shocks").  The MPC factories still declare their rate, so a family's default stays its own."""
     from controllers.mpc import DEFAULT_RATE_HZ
     from workbench import plugins
 
-    assert DEFAULT_RATE_HZ == 250.0
+    assert DEFAULT_RATE_HZ == 500.0
     for family in ("mpc-osqp", "mpc-casadi", "mpc-casadi-nlp"):
-        assert plugins.controller_factory(family).default_rate_hz == 250.0
-        assert default_rate_hz(family) == 250.0
+        assert plugins.controller_factory(family).default_rate_hz == 500.0
+        assert default_rate_hz(family) == 500.0
     for family in ("passive", "skyhook", "lqg", "lqr"):
         assert plugins.controller_factory(family).default_rate_hz is None
         assert default_rate_hz(family) == 500.0
 
 
 def test_help_states_the_default_rates(capsys):
-    """``export --help`` names the rates default_rate_hz really gives (250 Hz for the MPCs, 500 Hz else)."""
+    """``export --help`` names the rates default_rate_hz really gives (500 Hz for the MPCs since issue 23, 500 Hz
+    else)."""
     with pytest.raises(SystemExit):
         main(["control", "export", "--help"])
     text = " ".join(capsys.readouterr().out.split())
@@ -159,9 +164,9 @@ def test_export_figures_as_json(tmp_path, capsys):
 
 def test_rate_defaults_and_option(tmp_path):
     """Sample time = 1 / rate, recorded in the JSON (sample_time_s, provenance) and in the C constant: linear
-    families at 500 Hz, the MPC at 250 Hz unless --controller-rate-hz says otherwise.  The MPC's default
-    horizon is ACTIVE_HORIZON_S = 0.05 s since issue 23 (13 steps at 250 Hz, 10 at 200 Hz; it was 0.25 s,
-    63 and 50: the long horizon let the stationary floor model's forecast drive the first move on shocks,
+    families at 500 Hz, the MPC at 500 Hz too (250 Hz before issue 23's rate change, 0.004 s) unless
+    --controller-rate-hz says otherwise.  The MPC's default horizon is ACTIVE_HORIZON_S = 0.05 s since issue 23
+    (25 steps at 500 Hz, 10 at 200 Hz; it was 0.25 s, 63 at 250 Hz and 50 at 200 Hz: the long horizon let the stationary floor model's forecast drive the first move on shocks,
     docs/controllers.md "Shocks").  The JSON exports turn the end-stop guard off (the JSON refuses it)."""
     for family, rate, ts in (("lqg", None, 0.002), ("skyhook", None, 0.002), ("lqg", 250.0, 0.004)):
         out = tmp_path / f"{family}-{rate}.json"
@@ -170,7 +175,7 @@ def test_rate_defaults_and_option(tmp_path):
         doc = json.loads(out.read_text())
         assert doc["sample_time_s"] == ts
         assert doc["design"]["provenance"]["controller_rate_hz"] == 1.0 / ts
-    for rate, ts, horizon in ((None, 0.004, 13), (200.0, 0.005, 10)):
+    for rate, ts, horizon in ((None, 0.002, 25), (200.0, 0.005, 10)):
         out = tmp_path / f"mpc-{rate}"
         extra = [] if rate is None else ["--controller-rate-hz", f"{rate:g}"]
         assert main(["control", "export", "mpc-osqp", *extra, "--format", "c", "--out", str(out)]) == 0
@@ -181,13 +186,14 @@ def test_rate_defaults_and_option(tmp_path):
 
 
 def test_study_rate_is_the_entry_rate(tmp_path):
-    """--study: the entry's controller_rate_hz (passive_vs_active's mpc: 250 Hz; its lqg: the study's 500 Hz);
+    """--study: the entry's controller_rate_hz (passive_vs_active's mpc: 500 Hz since issue 23, 250 Hz before; its
+    lqg: the study's 500 Hz);
     --controller-rate-hz overrides it with a whole fraction of the study's rate."""
     study = str(STUDIES / "passive_vs_active.toml")
     out = tmp_path / "mpc"
     assert main(["control", "export", "mpc-osqp", "--study", study, "--controller", "mpc", "--format", "c",
                  "--out", str(out)]) == 0
-    assert _c_constants(out) == (0.004, 13)  # 0.05 s (ACTIVE_HORIZON_S) since issue 23; 63 (0.25 s) before
+    assert _c_constants(out) == (0.002, 25)  # 0.05 s (ACTIVE_HORIZON_S) at 500 Hz since issue 23; 250 Hz, 63 steps before
     for rate, ts in ((None, 0.002), (250.0, 0.004)):
         path = tmp_path / f"lqg-{rate}.json"
         extra = [] if rate is None else ["--controller-rate-hz", f"{rate:g}"]

@@ -5,7 +5,7 @@ study's record: seed 1, 250 Hz, 1 s fade-in) on the ``realistic`` truth (40 N
 friction, 20 Hz / 5 ms actuator, end-stops at +-50 mm, the preset's sensor
 noise and bias, +-1 kN saturation), run as a study runs a truth case at 500 Hz.
 The LQG is exported as JSON by ``workbench control export`` and run by the
-docs' reader; the OSQP MPC as C at its default 250 Hz, compiled and run
+docs' reader; the OSQP MPC as C at its default 500 Hz (250 Hz before issue 23), compiled and run
 through ctypes.  Each exported force is compared with the Python controller
 it was written from, run on the same truth with the same sensor errors: the
 JSON law to 1e-9 of the force r.m.s. (the reader does the same products, so
@@ -74,10 +74,10 @@ def test_exported_lqg_json_on_the_realistic_rig(runs):
 
 
 def test_exported_mpc_c_on_the_realistic_rig(runs):
-    """The compiled MPC (250 Hz, held over two 500 Hz samples): stable, no stop contact, no fallback, and
-    within 1 N of the Python mpc-osqp on the same truth."""
+    """The compiled MPC (500 Hz since issue 23, the study's rate; 250 Hz, held over two samples, before): stable,
+    no stop contact, no fallback, and within 1 N of the Python mpc-osqp on the same truth."""
     compiled, row, ref = runs["mpc-osqp-c"]
-    assert compiled.sample_time_s == 0.004
+    assert compiled.sample_time_s == 0.002
     assert row["status"] == "ok" and row["samples"] == ref["samples"] >= DURATION_S * 500.0 - 1  # whole record
     assert row["stop_contact_samples"] == 0 and row["fallbacks"] == 0
     assert np.isfinite(row["seat"])
@@ -85,7 +85,8 @@ def test_exported_mpc_c_on_the_realistic_rig(runs):
 
 
 def test_exported_mpc_meets_the_seat_bound(runs):
-    """At its default 250 Hz (N = 63) the exported MPC meets SEAT <= 0.35 (measured 0.329 on this 20 s record;
-    0.322 over 60 s with benchmarks/export_acceptance.py; at 100 Hz it was 0.398 / 0.387)."""
+    """At its default rate the exported MPC meets SEAT <= 0.35 (500 Hz, N = 25 since issue 23: measured in the
+    report of this change; at 250 Hz, N = 63 it was 0.329 on this 20 s record and 0.322 over 60 s with
+    benchmarks/export_acceptance.py; at 100 Hz 0.398 / 0.387)."""
     _, row, _ = runs["mpc-osqp-c"]
     assert row["seat"] <= acc.SEAT_BOUND

@@ -260,6 +260,8 @@ def test_speed_mps_refused_without_a_road(tmp_path):
 
 
 def test_shipped_shocks_study_loads():
+    """The shipped shocks study as written; its MPC runs at 500 Hz since issue 23's rate change (250 Hz before:
+    the MPC's law was then 1.15-1.28x the 500 Hz LQG's seat VDV on the bumps and the pothole)."""
     spec = load_study(shipped_studies()["shocks"])
     assert spec.duration_s == 60.0
     assert [(i.name, i.kind) for i in spec.inputs] == [("shock-ride", "shocks"), ("bigbump", "bump"),
@@ -272,7 +274,7 @@ def test_shipped_shocks_study_loads():
     assert [t.name for t in spec.truths] == ["ideal", "realistic"]
     assert {c.name: (c.family, c.controller_rate_hz) for c in spec.controllers} == {
         "passive": ("passive", None), "skyhook": ("skyhook", None), "lqg": ("lqg", None),
-        "mpc": ("mpc-osqp", 250.0), "semi-mpc": ("semi-mpc", 125.0)}
+        "mpc": ("mpc-osqp", 500.0), "semi-mpc": ("semi-mpc", 125.0)}
 
 
 def _fake_cases(fs_hz=500.0):
