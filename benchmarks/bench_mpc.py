@@ -3,10 +3,11 @@
 Usage::
 
     python3 benchmarks/bench_mpc.py [--json PATH] [--steps 1200] [--peer-steps 40] [--optimal-steps 5]
-        [--rate 100] [--skip-peers]
+        [--rate 100] [--horizon 25] [--skip-peers]
 
 The design model: the default context (fitted occupant, default seat, +-1 kN,
-EM1 shaping filter, Wk on the head: 28 states), 100 Hz, N = 25 (0.25 s).
+the realism design model: 39 states), 100 Hz, N = 25 (0.25 s; ``--horizon``, passed to every MPC:
+the families' own default is 0.05 s since issue 23, 5 steps at 100 Hz, 25 at their 500 Hz).
 Each of ``casadi-qp`` (DAQP through CasADi ``conic``), ``osqp`` and
 ``casadi-nlp`` (IPOPT with the end-stop prediction) runs ``--steps``
 closed-loop steps of the simulator on EM1 at twice its level, and the wall
@@ -301,8 +302,9 @@ def main(argv=None) -> int:
     parser.add_argument("--optimal-steps", type=int, default=5,
                         help="states solved by control.optimal (about 5 s each on this machine)")
     parser.add_argument("--level", type=float, default=2.0, help="EM1 level of the closed-loop runs")
-    parser.add_argument("--rate", type=float, default=100.0,
-                        help="controller rate, Hz (the horizon is then max(25, 0.25 s x rate) steps)")
+    parser.add_argument("--rate", type=float, default=100.0, help="controller rate, Hz")
+    parser.add_argument("--horizon", type=int, default=25,
+                        help="horizon N of the active MPCs, steps (0: each family's default, 0.05 s x rate)")
     parser.add_argument("--skip-peers", action="store_true", help="time the workbench's MPCs only")
     parser.add_argument("--c-solvers", default="daqp",
                         help="QP solvers of the exported MPC, comma-separated (daqp, qrqp); the first is casadi-qp-c")
@@ -328,9 +330,10 @@ def main(argv=None) -> int:
     results = []
     seen = None
     qp_ref = None
+    horizon = {} if args.horizon == 0 else {"horizon": args.horizon}
     for name, factory in (("casadi-qp", design_mpc_casadi), ("osqp", design_mpc_osqp),
                           ("casadi-nlp", design_mpc_casadi_nlp)):
-        ctl = factory(ctx)
+        ctl = factory(ctx, **horizon)
         if name == "casadi-qp":
             seen = _record_states(ctl)
             qp_ref = ctl
@@ -344,9 +347,10 @@ def main(argv=None) -> int:
 
     results += bench_lqg_c(ctx, plant, ex.time_s, w, settings)
     for solver in args.c_solvers.split(","):
-        results += bench_casadi_qp_c(design_mpc_casadi(ctx), plant, ex.time_s, w, settings, solver.strip())
+        results += bench_casadi_qp_c(design_mpc_casadi(ctx, **horizon), plant, ex.time_s, w, settings, solver.strip())
     if args.c_daqp_only:
-        results += bench_casadi_qp_c(design_mpc_casadi(ctx), plant, ex.time_s, w, settings, "daqp", guess=False)
+        results += bench_casadi_qp_c(design_mpc_casadi(ctx, **horizon), plant, ex.time_s, w, settings, "daqp",
+                                     guess=False)
     results.append(bench_semi_mpc(rate, args.steps, args.level))
     if not args.skip_peers:
         _bench_peers(args, qp_ref, seen, results)
