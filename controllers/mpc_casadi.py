@@ -2,10 +2,21 @@
 
 ``mpc-casadi`` solves :mod:`controllers.mpc`'s condensed QP with a dense
 solver through CasADi's ``conic`` interface (DAQP by default; ``qpoases``,
-``osqp``, ``qrqp``, ``hpipm`` ... selectable).  The fixed matrices are baked
+``osqp``, ``qrqp``, ``hpipm`` ... selectable).  Each step first tries the
+unconstrained shortcut and a guessed active set
+(:class:`controllers.mpc_active_set.ActiveSetMpc`, as ``mpc-osqp`` and the C
+export do), which answer most steps exactly without a solver call; only the
+rest call CasADi.  The fixed matrices are baked
 into one CasADi ``Function`` as constants when the controller is built, so a
 step hands CasADi only the filtered state and the last force; the linear term
-and the constraint bounds are computed inside the function.  The solver's own
+and the constraint bounds are computed inside the function.  The conic's
+multipliers (``lam_x``, ``lam_a``: the rows of ``ActiveSetMpc``'s ``A`` in its
+order) give the next step's guess.  Measured with
+``benchmarks/bench_mpc.py --skip-peers`` (100 Hz, N = 25, 2x EM1, 1200 steps,
+two runs each at load average 9-15), ``_solve``'s thread CPU median / p99:
+0.21 / 0.60 and 0.20 / 0.62 ms before (DAQP on every constrained step), 0.014 /
+0.26 and 0.023 / 0.36 ms after; the guess answered every constrained step of
+those runs.  The solver's own
 success flag is read from ``stats()`` of the conic object; with
 ``error_on_fail`` off, a failed solve returns its iterate, which is rejected
 (fallback) when the flag is false or the plan is not finite.
@@ -30,6 +41,7 @@ from workbench.validation import positive_number
 from .base import declare_options
 from .endstop import attach_guard, split_guard_options
 from .mpc import CONIC_SOLVERS, DEFAULT_RATE_HZ, MPC_OPTION_NAMES, MpcController, conic_options, mpc_design
+from .mpc_active_set import ActiveSetMpc
 
 __all__ = [
     "CasadiQpMpc",
@@ -38,8 +50,8 @@ __all__ = [
     "design_mpc_casadi_nlp",
 ]
 
-class CasadiQpMpc(MpcController):
-    """:class:`~controllers.mpc.MpcController` on a CasADi ``conic`` QP solver.
+class CasadiQpMpc(ActiveSetMpc):
+    """:class:`~controllers.mpc_active_set.ActiveSetMpc` on a CasADi ``conic`` QP solver.
 
     Parameters
     ----------
@@ -47,9 +59,18 @@ class CasadiQpMpc(MpcController):
         From :func:`controllers.mpc.mpc_design`.
     solver : str
         CasADi conic plugin (default ``"daqp"``).
+    active_set_guess : bool
+        Try the guessed active set before the conic (default); ``False``: the conic on every
+        constrained step (the unconstrained shortcut stays).
+
+    Attributes
+    ----------
+    qp_count : int
+        Steps since :meth:`reset` on which the conic ran.
     """
 
-    def __init__(self, design, qp, options, *, solver: str = "daqp", name: str = "mpc-casadi"):
+    def __init__(self, design, qp, options, *, solver: str = "daqp", active_set_guess: bool = True,
+                 name: str = "mpc-casadi"):
         if solver not in CONIC_SOLVERS or not ca.has_conic(solver):
             raise InputError(f"controller '{name}': QP solver {solver!r} is not available "
                              f"(choose one of {', '.join(s for s in CONIC_SOLVERS if ca.has_conic(s))})")
@@ -89,12 +110,27 @@ class CasadiQpMpc(MpcController):
         self._cuts = [(0, cuts[0])] + [(cuts[i], cuts[i + 1]) for i in range(4)] + [(cuts[4], cuts[4] + na)]
         self._h, self._amat = qp.h, amat
         self._lbx, self._ubx = np.asarray(lbx).ravel(), np.asarray(ubx).ravel()
+        self._active_set_init(qp, active_set_guess)
         super().__init__(design, qp, options, name)
 
+    def reset(self) -> None:
+        """As :meth:`ActiveSetMpc.reset`; also zero ``qp_count``."""
+        self.qp_count = 0
+        super().reset()
+
     def _solve(self, x0, u_prev_kn):
+        plan, _ = self._guessed(x0, u_prev_kn)
+        if plan is not None:
+            return True, plan
+        self.qp_count += 1
         out = self._function(x0, u_prev_kn).full().ravel()
         z, lam_a, lam_x, g, lba, uba = (out[i:j] for i, j in self._cuts)
-        return self._kkt_ok(z, lam_a, lam_x, g, lba, uba), z[:-1]
+        ok = self._kkt_ok(z, lam_a, lam_x, g, lba, uba)
+        if ok:  # the multipliers of [force bounds, e' >= 0] then of the rows: ActiveSetMpc's order
+            self._remember(z, np.concatenate([lam_x, lam_a]))
+        else:
+            self._last = self._mask = None
+        return ok, z[:-1]
 
     def _kkt_ok(self, z, lam_a, lam_x, g, lba, uba, tol: float = 1e-6, feas_tol: float = 1e-5) -> bool:
         """Stationarity (``tol``, relative) and primal feasibility (``feas_tol``) of the returned point.

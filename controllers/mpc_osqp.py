@@ -58,32 +58,22 @@ import numpy as np
 import osqp
 import scipy.linalg as sla
 import scipy.sparse as sp
-from scipy.linalg.lapack import dposv as _posv
 
 from workbench.validation import number_in_interval
 
 from .base import declare_options
 from .endstop import attach_guard, split_guard_options
-from .mpc import DEFAULT_RATE_HZ, MPC_OPTION_NAMES, MpcController, mpc_design
+from .mpc import DEFAULT_RATE_HZ, MPC_OPTION_NAMES, mpc_design
+from .mpc_active_set import ActiveSetMpc
 
 __all__ = [
     "OsqpMpc",
     "design_mpc_osqp",
 ]
 
-_INF = 1e30
-#: Feasibility tolerance of the shortcut and of the active-set solves, on rows in kN and in
-#: fractions of the stroke limit.
-_FEAS_TOL = 1e-9
-#: Sign tolerance of a guessed active set's multipliers (normalised cost; the slack's price is 10).
-_DUAL_TOL = 1e-9
-#: An OSQP multiplier beyond this marks its row active for the next step's guess.
-_ACTIVE_Y = 1e-6
-#: Repairs of a guessed active set before OSQP is called (measured in the module docstring).
-_REPAIRS = 6
 
 
-class OsqpMpc(MpcController):
+class OsqpMpc(ActiveSetMpc):
     """:class:`~controllers.mpc.MpcController` on OSQP.
 
     Parameters
@@ -120,14 +110,7 @@ class OsqpMpc(MpcController):
     def __init__(self, design, qp, options, *, eps: float = 1e-3, eps_refine: float = 1e-5,
                  unit_hessian: bool = True, active_set_guess: bool = True, name: str = "mpc-osqp"):
         nz = qp.h.shape[0]
-        N = nz - 1
-        rows = [np.hstack([np.eye(N), np.zeros((N, 1))]),                    # force bounds
-                np.eye(1, nz, N),                                            # e' >= 0
-                np.hstack([qp.g, -qp.slack_coef * np.ones((N, 1))]),        # G U - e'/kappa <= 1 - Gx X0
-                np.hstack([-qp.g, -qp.slack_coef * np.ones((N, 1))])]       # -G U - e'/kappa <= 1 + Gx X0
-        if qp.slew_max is not None:
-            rows.append(np.hstack([np.eye(N) - np.eye(N, k=-1), np.zeros((N, 1))]))
-        self._a = np.vstack(rows)
+        self._active_set_init(qp, active_set_guess)
         if unit_hessian:
             chol = np.linalg.cholesky(qp.h)                   # H = L L'
             self._ltinv = sla.solve_triangular(chol, np.eye(nz), lower=True).T   # z = L^-T w
@@ -141,68 +124,7 @@ class OsqpMpc(MpcController):
         self._qw_0 = self._ltinv.T @ qp.g0
         self._eps = eps
         self._eps_refine = eps_refine
-        self._active_set_guess = bool(active_set_guess)
-        self._blocks = [0, N + 1, 2 * N + 1] + ([3 * N + 1] if qp.slew_max is not None else [])
-        self._reduced_kkt_setup(qp)
-        # The unconstrained optimum of U (e' = 0 there): U* = -Huu^-1 Fx_U X0.
-        self._k_free = self._z_x[:N]
         super().__init__(design, qp, options, name)
-
-    def _reduced_kkt_setup(self, qp) -> None:
-        """Matrices of the reduced KKT solves, built once.
-
-        On an active set W (rows at one of their bounds b_W) the minimiser is
-        ``z = z* - H^-1 A_W' y_W`` with ``(A H^-1 A')_WW y_W = A_W z* - b_W``
-        and ``z* = -H^-1 q`` the unconstrained one.  Every row's distance to
-        its bounds, ``v = [u - A z; A z - l]`` (>= 0 when feasible), is affine
-        in X0 and u_-1 at ``z*`` and moves by ``[G; -G] y_W`` from there
-        (``G = A H^-1 A'``): one matrix-vector product per step checks a guess.
-        """
-        a = self._a
-        m, nz = a.shape
-        N = nz - 1
-        hinv = np.linalg.inv(qp.h)
-        hinv = 0.5 * (hinv + hinv.T)
-        self._z_x, self._z_0 = -hinv @ qp.fx, -hinv @ qp.g0
-        self._hinv_at = hinv @ a.T
-        self._gram = a @ self._hinv_at
-        self._gram2 = np.vstack([self._gram, -self._gram])
-        self._lo0, self._hi0 = lo0, hi0 = self._fixed_bounds(qp)
-        lo_x = np.zeros((m, qp.fx.shape[1]))            # only the stroke rows' upper bounds move with X0
-        hi_x = np.zeros_like(lo_x)
-        hi_x[N + 1:2 * N + 1] = -qp.gx
-        hi_x[2 * N + 1:3 * N + 1] = qp.gx
-        az_x, az_0 = a @ self._z_x, a @ self._z_0
-        self._v_x = np.vstack([hi_x - az_x, az_x - lo_x])
-        self._v_0 = np.concatenate([hi0 - az_0, az_0 - lo0])
-        # v's rows that u_-1 moves (the first slew row's two bounds), and v's bounded rows.
-        self._v_slew = (3 * N + 1, m + 3 * N + 1) if qp.slew_max is not None else None
-        self._finite2 = np.abs(np.concatenate([hi0, lo0])) < 0.5 * _INF
-        self._sign2 = np.concatenate([np.ones(m), -np.ones(m)])
-        # Rows indexed by step k move one step earlier at the next sample (the last one repeated):
-        # the index map that shifts a plan's duals, and (on both halves of v) an active set.
-        shift = np.arange(m)
-        for k0 in self._blocks:
-            shift[k0:k0 + N - 1] += 1
-        self._shift = shift
-        self._shift2 = np.concatenate([shift, shift + m])
-        # The free step: e' >= 0 (v's row m + N) the only active row.  Its solve is one
-        # pivot, v_free = v + G2[:, N] v[m + N] / G[N, N], folded into the affine map
-        # (u_-1 enters v only on the slew rows, which the pivot leaves alone).
-        pivot = np.eye(2 * m)
-        pivot[:, m + N] += self._gram2[:, N] / self._gram[N, N]
-        self._vf_x, self._vf_0 = pivot @ self._v_x, pivot @ self._v_0
-        self._slack2 = m + N
-
-    def _fixed_bounds(self, qp):
-        """The parts of l and u that do not depend on the state."""
-        N = qp.h.shape[0] - 1
-        lo = [-qp.u_max * np.ones(N), [0.0], -_INF * np.ones(2 * N)]
-        hi = [qp.u_max * np.ones(N), [_INF], np.ones(N), np.ones(N)]
-        if qp.slew_max is not None:
-            lo.append(-np.full(N, qp.slew_max))
-            hi.append(np.full(N, qp.slew_max))
-        return np.concatenate(lo), np.concatenate(hi)
 
     def _bounds(self, x0: np.ndarray, u_prev_kn: float):
         """OSQP's l and u at this step."""
@@ -221,9 +143,6 @@ class OsqpMpc(MpcController):
         """As :meth:`MpcController.reset`; also zero the counters."""
         self.osqp_count = 0
         self.refine_count = 0
-        self.active_set_count = 0
-        self._last = None
-        self._mask = None
         super().reset()
 
     def _reset_solver(self) -> None:
@@ -233,45 +152,6 @@ class OsqpMpc(MpcController):
         self._solver.setup(sp.triu(sp.csc_matrix(self._pw), format="csc"), self._qw_0.copy(), sp.csc_matrix(self._aw), l, u,
                            verbose=False, warm_starting=True, polishing=True, eps_abs=self._eps, eps_rel=self._eps,
                            max_iter=4000, delta=1e-8, polish_refine_iter=10, check_termination=10)
-
-    def _active_set_search(self, idx, v_unc):
-        """The QP's solution by reduced KKT solves from a guessed active set, or ``None``.
-
-        ``idx`` indexes ``v = [u - A z; A z - l]``: row i at its upper bound is
-        ``i``, at its lower bound ``m + i``.  The equality-constrained
-        minimiser with those rows at their bound is the QP's solution (to
-        round-off) when it meets every row (``_FEAS_TOL``) and its multipliers
-        have the right signs (``_DUAL_TOL``).  When it does not, the guess is
-        repaired (the row whose multiplier has the most wrong sign leaves; with
-        none, the most violated row enters) and solved again, at most
-        ``_REPAIRS`` times.
-        Returns ``(idx, y_W, rows)``; ``None`` when no repaired guess verifies
-        or the active rows are linearly dependent.
-        """
-        m = self._a.shape[0]
-        for _ in range(_REPAIRS + 1):
-            if idx.size == 0:
-                return None
-            rows = idx % m
-            sgn = self._sign2[idx]
-            # LAPACK's Cholesky solve directly: a fifth of np.linalg.solve's call overhead on
-            # these 2x2 - 8x8 systems, and it tells linearly dependent rows (not positive definite).
-            _, y, info = _posv(self._gram[rows][:, rows], -sgn * v_unc[idx])
-            if info != 0:
-                return None
-            sy = sgn * y
-            k = int(sy.argmin())
-            if sy[k] < -_DUAL_TOL:  # one row at a time: dropping all of them cycles more often
-                idx = np.delete(idx, k)
-                continue
-            v = v_unc + self._gram2[:, rows] @ y
-            j = int(v.argmin())
-            if v[j] >= -_FEAS_TOL:
-                return (idx, y, rows) if np.abs(v[idx]).max() <= _FEAS_TOL else None
-            if j in idx:  # an active row off its bound: a near-singular solve
-                return None
-            idx = np.append(idx, j)
-        return None
 
     def _warm_start(self, x0) -> None:
         """Previous plan and duals shifted by one step, or this step's unconstrained plan after a free step."""
@@ -284,46 +164,11 @@ class OsqpMpc(MpcController):
         zs = np.concatenate([zp[1:N], zp[N - 1:N], zp[N:]])
         self._solver.warm_start(x=self._chol_t @ zs, y=yp[self._shift])
 
-    def _accept(self, x0, idx, y, rows):
-        """Keep a reduced-KKT answer (plan, duals, active set) for the next step; return the plan U."""
-        m = self._a.shape[0]
-        z = self._z_x @ x0 + self._z_0 - self._hinv_at[:, rows] @ y
-        y_full = np.zeros(m)
-        y_full[rows] = y
-        self._last = (z, y_full)
-        mask = np.zeros(2 * m, dtype=bool)
-        mask[idx] = True
-        self._mask = mask
-        return z[:-1]
-
-    def _v(self, v_x, v_0, x0, u_prev_kn):
-        """A distance-to-bounds vector affine in X0, with u_-1 on the first slew row."""
-        v = v_x @ x0 + v_0
-        if self._v_slew is not None:
-            v[self._v_slew[0]] += u_prev_kn
-            v[self._v_slew[1]] -= u_prev_kn
-        return v
-
     def _solve(self, x0, u_prev_kn):
-        # 1. Nothing active but e' >= 0: U = U*, e' = 0.  That row's multiplier is minus the
-        #    slack's price, -rho/kappa, whatever the state: always the right sign for a lower bound.
-        v_free = self._v(self._vf_x, self._vf_0, x0, u_prev_kn)
-        j = int(v_free.argmin())
-        if v_free[j] >= -_FEAS_TOL:
-            self._last = self._mask = None
-            return True, self._k_free @ x0
-        v_unc = self._v(self._v_x, self._v_0, x0, u_prev_kn)
-        # 2. Reduced KKT solves from the last step's active set shifted by one step, then
-        #    (or after a free step) from e' >= 0 and the row the free plan violates most.
-        if self._active_set_guess:
-            starts = [np.array([self._slack2, j])]
-            if self._mask is not None:
-                starts.insert(0, np.flatnonzero(self._mask[self._shift2]))
-            for idx in starts:
-                hit = self._active_set_search(idx, v_unc)
-                if hit is not None:
-                    self.active_set_count += 1
-                    return True, self._accept(x0, *hit)
+        # 1., 2. The shortcut and the guessed active sets (controllers.mpc_active_set).
+        plan, v_unc = self._guessed(x0, u_prev_kn)
+        if plan is not None:
+            return True, plan
         # 3. OSQP.
         l, u = self._bounds(x0, u_prev_kn)
         self.osqp_count += 1
@@ -352,17 +197,8 @@ class OsqpMpc(MpcController):
             self._last = self._mask = None
             return False, np.full(self.qp.h.shape[0] - 1, np.nan)
         zz = np.asarray(self._ltinv @ res.x, dtype=float)
-        y = np.asarray(res.y, dtype=float)
-        self._last = (zz, y)
-        mask = np.zeros(2 * y.size, dtype=bool)
-        mask[self._active_idx(y)] = True
-        self._mask = mask
+        self._remember(zz, np.asarray(res.y, dtype=float))
         return True, zz[:-1]
-
-    def _active_idx(self, y):
-        """Rows of ``v`` an OSQP answer's multipliers mark active (beyond ``_ACTIVE_Y``, finite bounds only)."""
-        idx = np.concatenate([np.flatnonzero(y > _ACTIVE_Y), y.size + np.flatnonzero(y < -_ACTIVE_Y)])
-        return idx[self._finite2[idx]]
 
     def _kkt_ok(self, w, y, qw, l, u, tol: float = 1e-6, feas_tol: float = 1e-5) -> bool:
         """Stationarity, feasibility and dual signs of a polished point (``w`` space)."""

@@ -31,6 +31,14 @@ def mpcs(ctx):
     return design_mpc_casadi(ctx, endstop_guard=False, **OPTS), design_mpc_osqp(ctx, endstop_guard=False, **OPTS)
 
 
+def _daqp_only(ctx):
+    """mpc-casadi with DAQP on every constrained step (no guessed active set; the unconstrained shortcut
+    stays): the reference the active-set answers are checked against."""
+    from controllers.mpc_casadi import CasadiQpMpc
+    m = design_mpc_casadi(ctx, endstop_guard=False, **OPTS)
+    return CasadiQpMpc(m.design, m.qp, m.options, active_set_guess=False)
+
+
 def _states(ctl, force_rms_n, count, seed):
     """Random filter states scaled so the LQR force is about ``force_rms_n``.
 
@@ -112,9 +120,12 @@ def test_osqp_variables_agree(ctx, mpcs):
     assert z.osqp_count == 4 and w.osqp_count == 4
 
 
-def test_constrained_solutions_agree(mpcs):
-    """Force bound and stroke slack active: DAQP (through CasADi) and OSQP agree to their tolerance (1e-5 kN)."""
-    a, b = mpcs
+def test_constrained_solutions_agree(ctx, mpcs):
+    """Force bound and stroke slack active: DAQP (through CasADi) and OSQP agree to their tolerance (1e-5 kN).
+
+    The DAQP side is now ``active_set_guess=False``: mpc-casadi's default tries the guessed active set
+    first (as mpc-osqp does), which would compare the active-set solve with itself."""
+    a, b = _daqp_only(ctx), mpcs[1]
     n_saturated = 0
     for x0 in _states(a, 3000.0, 6, 2):
         ua, ub = a.first_move(x0), b.first_move(x0)
@@ -244,7 +255,7 @@ def test_osqp_active_set_answers_are_daqps(ctx):
     limit) the first moves equal DAQP's to 1e-6 N (measured 2e-11 N; both solvers are exact on the
     active set, so only round-off at cond(H) ~ 1e4 in kN separates them)."""
     ex = iso7096_excitation("EM1", duration_s=4.0, fs_hz=100.0, seed=4)
-    qp_mpc = design_mpc_casadi(ctx, endstop_guard=False, **OPTS)
+    qp_mpc = _daqp_only(ctx)  # DAQP itself, not mpc-casadi's own guessed active set
     seen = _record_first_moves(qp_mpc)
     simulate(ctx.plant(), qp_mpc, ex.time_s, 3.0 * ex.acc_mps2, SimulationSettings(controller_rate_hz=100.0))
     m = design_mpc_osqp(ctx, endstop_guard=False, **OPTS)
@@ -260,7 +271,7 @@ def test_osqp_wrong_active_set_guesses_are_rejected_or_repaired(ctx):
     equals DAQP's to 1e-6 N (7 of 40 guesses accepted after repairs, 4.5e-13 N off; the rest rejected),
     and a reset controller's own first move (free start, repairs, OSQP if they fail) to 1e-2 N, the
     tolerance of the OSQP path (measured 1.1e-11 N: the repairs found all 8)."""
-    qp_mpc = design_mpc_casadi(ctx, endstop_guard=False, **OPTS)
+    qp_mpc = _daqp_only(ctx)  # DAQP itself, not mpc-casadi's own guessed active set
     m = design_mpc_osqp(ctx, endstop_guard=False, **OPTS)
     rng = np.random.default_rng(8)
     rows = m._a.shape[0]
@@ -280,3 +291,21 @@ def test_osqp_wrong_active_set_guesses_are_rejected_or_repaired(ctx):
         m.reset()
         assert m.first_move(x0) == pytest.approx(ref, abs=1e-2)
     assert accepted > 0 and rejected > 0  # both branches were exercised
+
+
+def test_casadi_guessed_active_set_is_daqps_closed_loop(ctx):
+    """mpc-casadi's default step (the shortcut, then the guessed active set, then DAQP) gives DAQP's forces:
+    4 s of EM1 x3 (seed 4, 100 Hz, N = 25, no guard), the same closed loop run with DAQP on every constrained
+    step, forces equal to 1e-6 N (measured 8e-11 N: both are the QP's solution, exact on its active set; only
+    round-off at cond(H) ~ 1e4 in kN separates them), and the guess answered most of the constrained steps
+    (measured all 229: DAQP ran on none) so that DAQP ran on at most a tenth as many."""
+    ex = iso7096_excitation("EM1", duration_s=4.0, fs_hz=100.0, seed=4)
+    st = SimulationSettings(controller_rate_hz=100.0)
+    guess = design_mpc_casadi(ctx, endstop_guard=False, **OPTS)
+    ref = _daqp_only(ctx)
+    fg = np.asarray(simulate(ctx.plant(), guess, ex.time_s, 3.0 * ex.acc_mps2, st).channels["force"])
+    fr = np.asarray(simulate(ctx.plant(), ref, ex.time_s, 3.0 * ex.acc_mps2, st).channels["force"])
+    assert ref.qp_count >= 20 and ref.active_set_count == 0  # the run was constrained
+    assert guess.active_set_count >= 0.9 * ref.qp_count and guess.qp_count <= 0.1 * ref.qp_count
+    assert guess.fallback_count == ref.fallback_count == 0
+    assert np.abs(fg - fr).max() < 1e-6
