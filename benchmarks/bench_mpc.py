@@ -8,7 +8,8 @@ Usage::
 The design model: the default context (fitted occupant, default seat, +-1 kN,
 the realism design model: 39 states), 100 Hz, N = 25 (0.25 s; ``--horizon``, passed to every MPC:
 the families' own default is 0.05 s since issue 23, 5 steps at 100 Hz, 25 at their 500 Hz).
-Each of ``casadi-qp`` (DAQP through CasADi ``conic``), ``osqp`` and
+Each of ``casadi-qp`` (the unconstrained shortcut and the guessed active set of
+:mod:`controllers.mpc_active_set`, then DAQP through CasADi ``conic``), ``osqp`` (the same, then OSQP) and
 ``casadi-nlp`` (IPOPT with the end-stop prediction) runs ``--steps``
 closed-loop steps of the simulator on EM1 at twice its level, and the wall
 time of each solve is recorded (``solve_times_s``); ``semi-mpc`` runs the same number of steps on the seat
@@ -342,8 +343,13 @@ def main(argv=None) -> int:
         cmed, cp99 = _percentiles(ctl.solve_cpu_times_s)
         results.append({"name": name, "median_ms": med, "p99_ms": p99, "steps": len(ctl.solve_times_s),
                         "fallbacks": ctl.fallback_count, "cpu_median_ms": cmed, "cpu_p99_ms": cp99})
+        solver_steps = getattr(ctl, "qp_count", getattr(ctl, "osqp_count", None))
+        split = "" if solver_steps is None else \
+            f"; {ctl.active_set_count} answered by the guessed active set, {solver_steps} by the solver"
+        results[-1].update({} if solver_steps is None else
+                           {"active_set_steps": ctl.active_set_count, "solver_steps": solver_steps})
         print(f"{name:16s} median {med:8.3f} ms   p99 {p99:8.3f} ms   (thread CPU: {cmed:.3f} / {cp99:.3f} ms; "
-              f"{len(ctl.solve_times_s)} steps, {ctl.fallback_count} fallbacks)", flush=True)
+              f"{len(ctl.solve_times_s)} steps, {ctl.fallback_count} fallbacks{split})", flush=True)
 
     results += bench_lqg_c(ctx, plant, ex.time_s, w, settings)
     for solver in args.c_solvers.split(","):
