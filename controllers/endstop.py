@@ -66,15 +66,21 @@ __all__ = [
     "pop_guard",
 ]
 
-#: Defaults of the guard's options (docs/controllers.md, "Shocks", for the measurements behind them).
-GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.005, "endstop_onset_mps2": 1.0,
+#: Defaults of the guard's options (docs/controllers.md, "Shocks", for the measurements behind them).  The margin
+#: was 5 mm: 2 mm lets the brake use 3 mm more of the travel, which on the 60 s shock ride (studies/shocks.toml)
+#: took the LQG's seat VDV from 4.387 to 3.852 (ideal truth, passive 4.195) and 4.343 to 3.455 (realistic,
+#: passive 5.189), peaks 9.54 -> 8.39 and 9.57 -> 7.58, with no stop contact (stroke max 49.1 / 47.0 mm).
+GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_onset_mps2": 1.0,
                   "endstop_full_mps2": 4.0, "endstop_velocity_hz": 20.0,
                   "friction_compensation_n": 0.0, "friction_velocity_mps": 0.01}
 #: The skyhook's own onset and full-authority decelerations: measured on the probe (docs/controllers.md,
 #: "Shocks"), 0.7 / 3.5 m/s^2 took its 15 m/s^2 pulse from VDV 1.134 (peak 2.95) to 1.011 (2.49) on the ideal
 #: truth, below passive's 1.120 (2.73), and kept its bumps and EM1; the LQG's pulse went above passive's
 #: with later braking and its bumps worse with earlier braking, so lqg and the MPCs keep 1 / 4.
-SKYHOOK_GUARD_DEFAULTS = {"endstop_onset_mps2": 0.7, "endstop_full_mps2": 3.5}
+#: Its stroke-velocity filter is 40 Hz (20 for the others): the skyhook's pulse and shock ride gain from the
+#: earlier detection (60 s ride, VDV 3.290 -> 2.738 ideal, 3.663 -> 2.888 realistic, with the 2 mm margin),
+#: where the LQG's realistic pulse went above passive's with it (1.463 at 40 Hz against 1.123 at 20 Hz).
+SKYHOOK_GUARD_DEFAULTS = {"endstop_onset_mps2": 0.7, "endstop_full_mps2": 3.5, "endstop_velocity_hz": 40.0}
 #: Every option the guard takes (``endstop_mass_kg`` defaults to the frame and occupant mass).
 GUARD_OPTION_NAMES = (*GUARD_DEFAULTS, "endstop_mass_kg")
 #: Smallest distance to the stop used in a_req, m (beyond it a_req stays finite; the force is clipped).

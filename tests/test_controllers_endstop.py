@@ -50,18 +50,21 @@ def test_defaults_come_from_the_context(context, params):
 @given(st.floats(-900.0, 900.0), st.floats(-0.02, 0.02), st.floats(-0.1, 0.1))
 def test_inactive_far_from_the_stops(params, force_n, stroke_m, velocity_mps):
     """Stroke within 20 mm and 0.1 m/s: a_req <= 0.01 / (2 * 0.025) = 0.2 m/s^2 < a_on = 1 and outside the
-    zone (|s| < 40 mm): the force is the law's, exactly."""
+    zone (|s| < 43 mm with the 2 mm margin): the force is the law's, exactly."""
     assert guard_force(force_n, stroke_m, velocity_mps, params) == force_n
 
 
 def test_brakes_at_the_documented_deceleration(params):
     """A constructed approach to the lower stop, outside the zone, with the law pushing toward the stop:
-    s = -20 mm, v = -0.6 m/s, d = 50 - 5 - 20 = 25 mm, a_req = 0.36 / 0.05 = 7.2 m/s^2 > a_full, so w = 1 and
+    s = -20 mm, v = -0.6 m/s, d = 50 - 2 - 20 = 28 mm (the default margin moved from 5 to 2 mm: the brake
+    uses 3 mm more travel, docs/controllers.md "Shocks"; it was 25 mm and 7.2 m/s^2),
+    a_req = 0.36 / 0.056 = 6.43 m/s^2 > a_full, so w = 1 and
     the suspension's net force on the frame (F - ks s - cs v) is m_eff a_req away from the stop (closed form)."""
     s, v, f = -0.02, -0.6, -500.0
     d = params.travel_m - params.margin_m - abs(s)
     a_req = v * v / (2 * d)
-    assert a_req == pytest.approx(7.2, rel=1e-12)
+    assert params.margin_m == 0.002
+    assert a_req == pytest.approx(0.36 / 0.056, rel=1e-12)
     out = guard_force(f, s, v, params)
     net = out - params.stiffness_n_per_m * s - params.damping_n_s_per_m * v
     assert net == pytest.approx(params.mass_kg * a_req, rel=1e-12)
@@ -74,7 +77,7 @@ def test_law_that_brakes_enough_is_left_alone(params):
     the gap is negative and the force is the law's."""
     s, v = -0.02, -0.6
     passive = params.stiffness_n_per_m * s + params.damping_n_s_per_m * v
-    f = passive + params.mass_kg * (7.2 + 1.5)  # net deceleration 8.7 m/s^2 > a_req
+    f = passive + params.mass_kg * (0.36 / 0.056 + 1.5)  # net deceleration a_req + 1.5 m/s^2
     assert guard_force(f, s, v, params) == f
 
 
