@@ -64,7 +64,8 @@ ACTIVE_DEFAULTS = {"seat_weight": 100.0}
 #: the pulse 1.121 -> 1.120 (1.138), EM1 SEAT 0.221 -> 0.204; the ideal truth (no friction) does not move.
 #: The price is delay margin (loop broken at the force, 500 Hz, the nominal plant): 13.5 ms at 20 N, 9.5 ms at
 #: 25 N, 1.8 ms at 30 N (20 Hz + 5 ms actuator: 15.3, 5.7, 2.6 ms); 40 N with a 0.3 or 1 s correlation time,
-#: and 60 N, drove the realistic truth into a limit cycle (SEAT 6-9).
+#: and 60 N, drove the realistic truth into a limit cycle (SEAT 6-9).  On an unmodelled 8 Hz + 30 ms actuator
+#: the default occupant's loop is stable up to 23 N and unstable at 25 N (docs/controllers.md, "Shocks").
 LQG_DEFAULTS = {**ACTIVE_DEFAULTS, "force_disturbance_n": 25.0}
 #: Options of DEFAULTS that must be > 0 (the others >= 0; force_weight is checked by CostWeights).
 _POSITIVE = ("floor_drift_time_s", "force_disturbance_time_s", "sensor_bias_time_s")
