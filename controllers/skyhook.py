@@ -76,7 +76,7 @@ def design_skyhook(context, **options) -> Skyhook:
         Gives the controller rate.
     **options
         ``damping_n_s_per_m`` (default 1500 N s/m), ``cutoff_hz`` (default 0.15 Hz), and the end-stop
-        guard's (:mod:`controllers.endstop`; on by default, onset 0.7 and full authority 3.5 m/s^2
+        guard's (:mod:`controllers.endstop`; on by default, onset 0.7 and full authority 3.5 m/s^2, a 40 Hz stroke-velocity filter
         (:data:`~controllers.endstop.SKYHOOK_GUARD_DEFAULTS`), clipped to the context's force limit;
         ``endstop_guard = false`` turns it off).
 
