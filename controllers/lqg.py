@@ -30,7 +30,7 @@ from .base import declare_options
 from .endstop import GUARD_OPTION_NAMES, GUARD_OPTION_SPECS, attach_guard, split_guard_options
 from .linear import LinearController
 from .observer import DEFAULT_SENSORS, build_observer_controller
-from .options import (COMMON_OPTION_NAMES, COMMON_OPTION_SPECS, LQG_DEFAULTS, NOISE_OPTION_NAMES, NOISE_OPTION_SPECS,
+from .options import (ACTIVE_DEFAULTS, COMMON_OPTION_NAMES, COMMON_OPTION_SPECS, NOISE_OPTION_NAMES, NOISE_OPTION_SPECS,
                       pop_common_options, pop_noise_options)
 
 __all__ = [
@@ -50,7 +50,7 @@ def design_lqg(context, **options) -> LinearController:
         ``stroke_weight``, ``force_weight``, ``stroke_rms_target_m``,
         ``emphasis_weight``, ``broadband_psd_m2ps4_per_hz`` (see
         :class:`controllers.options.CommonOptions`; the defaults are
-        :data:`controllers.options.LQG_DEFAULTS`: seat weight 100, force disturbance 25 N), and ``floor_noise_mps2``, ``seat_noise_mps2``,
+        :data:`controllers.options.ACTIVE_DEFAULTS`: seat weight 100), and ``floor_noise_mps2``, ``seat_noise_mps2``,
         ``stroke_noise_m`` (sensor noise levels, defaults :data:`controllers.options.DEFAULT_NOISE`), and the
         end-stop guard's (:mod:`controllers.endstop`; on by default, ``endstop_guard = false`` turns it off).
 
@@ -66,7 +66,7 @@ def design_lqg(context, **options) -> LinearController:
         For an unknown or invalid option, or a plant the design rejects.
     """
     opts, guard = split_guard_options(options)
-    common = pop_common_options(opts, "lqg", LQG_DEFAULTS)
+    common = pop_common_options(opts, "lqg", ACTIVE_DEFAULTS)
     noise = pop_noise_options(opts, "lqg", context)
     model = common.model(context)
     controller = build_observer_controller(model, DEFAULT_SENSORS, noise, common, name="lqg")

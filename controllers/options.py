@@ -25,7 +25,6 @@ __all__ = [
     "DEFAULTS",
     "DEFAULT_NOISE",
     "IDEAL_MODEL_OPTIONS",
-    "LQG_DEFAULTS",
     "NOISE_OPTION_NAMES",
     "CommonOptions",
     "pop_common_options",
@@ -60,16 +59,6 @@ IDEAL_MODEL_OPTIONS = {"force_weight": 0.01, "emphasis_weight": 1000.0, "floor_d
 #: realistic EM1 SEAT 0.303 -> 0.229 (20 s), and on the robustness map (15 s) every cell stable
 #: with no stop contact, worst SEAT 0.623 -> 0.485 (docs/controllers.md, "Shocks").
 ACTIVE_DEFAULTS = {"seat_weight": 100.0}
-#: The lqg family's own defaults over :data:`ACTIVE_DEFAULTS`: a 25 N force-disturbance state (20 N for the
-#: MPCs): the observer follows the realistic truth's 40 N friction more closely.  Measured on the shocks probe
-#: (docs/controllers.md, "Shocks"; 10 s, realistic truth) 20 -> 25 N took the seat VDV on the 10 cm bump from
-#: 1.199 to 1.131 (passive 1.621), the 5 cm bump 0.694 -> 0.630 (1.005), the pothole 0.738 -> 0.668 (0.997),
-#: the pulse 1.121 -> 1.120 (1.138), EM1 SEAT 0.221 -> 0.204; the ideal truth (no friction) does not move.
-#: The price is delay margin (loop broken at the force, 500 Hz, the nominal plant): 13.5 ms at 20 N, 9.5 ms at
-#: 25 N, 1.8 ms at 30 N (20 Hz + 5 ms actuator: 15.3, 5.7, 2.6 ms); 40 N with a 0.3 or 1 s correlation time,
-#: and 60 N, drove the realistic truth into a limit cycle (SEAT 6-9).  On an unmodelled 8 Hz + 30 ms actuator
-#: the default occupant's loop is stable up to 23 N and unstable at 25 N (docs/controllers.md, "Shocks").
-LQG_DEFAULTS = {**ACTIVE_DEFAULTS, "force_disturbance_n": 25.0}
 #: Options of DEFAULTS that must be > 0 (the others >= 0; force_weight is checked by CostWeights).
 _POSITIVE = ("floor_drift_time_s", "force_disturbance_time_s", "sensor_bias_time_s")
 #: Names of the common options (:func:`pop_common_options`).

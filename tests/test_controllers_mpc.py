@@ -136,10 +136,7 @@ def test_constrained_solutions_agree(ctx, mpcs):
 
 
 def test_small_signal_law_is_the_lqg(ctx, mpcs):
-    """The MPC's small-signal law is the LQG's on the same options.  The lqg family's default force
-    disturbance moved to 25 N (controllers.options.LQG_DEFAULTS, docs/controllers.md "Shocks"); the MPCs keep
-    20 N, so the LQG is built with 20 N here."""
-    lqg = design_lqg(ctx, endstop_guard=False, stroke_weight=0.3, force_disturbance_n=20.0).linear_law()
+    lqg = design_lqg(ctx, endstop_guard=False, stroke_weight=0.3).linear_law()
     law = mpcs[0].small_signal_law()
     for name in ("a", "b", "c", "d"):
         assert np.allclose(getattr(law, name), getattr(lqg, name), rtol=1e-12, atol=1e-12 * np.abs(getattr(lqg, name)).max())
@@ -149,9 +146,8 @@ def test_small_signal_law_is_the_lqg(ctx, mpcs):
 
 
 def test_design_and_predictions_are_declared_not_attached(ctx, mpcs):
-    """lqg and the MPCs are built with their design; ``predicted`` is the design's, read through the class
-    (the LQG on the MPCs' 20 N force disturbance: lqg's own default is 25 N, LQG_DEFAULTS)."""
-    lqg = design_lqg(ctx, endstop_guard=False, stroke_weight=0.3, force_disturbance_n=20.0)
+    """lqg and the MPCs are built with their design; ``predicted`` is the design's, read through the class."""
+    lqg = design_lqg(ctx, endstop_guard=False, stroke_weight=0.3)
     for ctl in (lqg, *mpcs):
         assert "predicted" not in vars(ctl)
         assert ctl.predicted is ctl.design.predicted

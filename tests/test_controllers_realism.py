@@ -129,8 +129,8 @@ def test_law_saturates_flags_commands_beyond_the_limit():
 
 
 def test_delay_margin_and_unmodelled_actuators(ctx, lqg, lqg_ideal_model):
-    """Loop broken at the force command, 500 Hz: the default LQG's delay margin is 9.5 ms (13.5 ms with a 20 N
-    force disturbance, before LQG_DEFAULTS' 25 N; bound 5 ms) with no phase crossover below |L| = 1 (never conditionally stable, so a
+    """Loop broken at the force command, 500 Hz: the default LQG's delay margin is 5.8 ms (PM 83 deg at the
+    40 Hz crossover; bound 5 ms) with no phase crossover below |L| = 1 (never conditionally stable, so a
     saturating actuator's drop in gain cannot destabilise it).  With an actuator it was not told about --
     20 Hz + 5 ms or 10 Hz + 10 ms (3rd-order Pade), on the 55, 75 and 100 kg occupants -- the loop is stable
     with at least 3.3 ms of delay margin left (bound 2 ms).  The ideal-model LQG is conditionally stable:
@@ -151,17 +151,16 @@ def test_delay_margin_and_unmodelled_actuators(ctx, lqg, lqg_ideal_model):
 def test_design_on_a_lagging_actuator_with_its_sensor_noise(ctx):
     """``design_on``: a context whose actuator is the truth's linear part (20 Hz + 5 ms) and the truth's
     sensor noise designs a stable loop on that plant, whose controller reads the same sensors, with a
-    delay margin left of at least 1.8 ms beyond the 5 ms it models (measured 1.88 ms with the default
-    ``seat_weight = 100`` and lqg's 25 N force disturbance, controllers.options.LQG_DEFAULTS; it was 2.4 ms
-    at 20 N, the bound 2 ms; 4.7 ms with the head-only cost, 5.3 ms at ``seat_weight = 30``: the seat weight
-    and the force disturbance buy their shock and EM1 figures with this design's margin, while the default
-    design on the nominal model keeps 9.5 ms, docs/controllers.md "Shocks")."""
+    delay margin left of at least 2 ms beyond the 5 ms it models (measured 2.4 ms with the default
+    ``seat_weight = 100``; 4.7 ms with the head-only cost, 5.3 ms at ``seat_weight = 30``: the seat weight
+    buys its shock and EM1 figures with this design's margin, while the default design on the nominal
+    model gains margin, 5.8 -> 13.5 ms, docs/controllers.md "Shocks")."""
     truth = dataclasses.replace(ctx, actuator=DelayedActuator(bandwidth_hz=20.0, delay_s=0.005))
     ctl = design_lqg(truth, endstop_guard=False, seat_noise_mps2=0.05, floor_noise_mps2=0.02, stroke_noise_m=1e-4)
     assert ctl.predicted["stable"]
     assert ctl.design.model.context.actuator == truth.actuator
     r = loop_margins(truth.plant(), ctl.linear_law(), ctl.measurement_names, RATE_HZ)
-    assert r["stable"] and r["delay_margin_s"] >= 1.8e-3
+    assert r["stable"] and r["delay_margin_s"] >= 2e-3
 
 
 def test_design_model_realism_states(ctx):

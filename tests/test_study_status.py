@@ -33,8 +33,7 @@ from workbench.study.setup import study_setup
 # the default LQG now prices the seat's acceleration (seat_weight = 100) and is stable on the notes'
 # 8 Hz + 30 ms truth (SEAT 0.157 against passive's 0.986, 20 s), so the issue's "show a truth on which
 # it does [oscillate], and that it is flagged": at 8 Hz + 50 ms its loop on the truth's linear part is
-# unstable (radius 1.00273 at 20 N of force disturbance, 1.01334 at lqg's 25 N), its record a limit cycle at
-# 6.5 Hz at the force limit (SEAT 7.63, 20 s, at 20 N).
+# unstable (radius 1.00273), its record a limit cycle at 6.5 Hz at the force limit (SEAT 7.63, 20 s).
 SLOW = """\
 [study]
 name = "slowprobe"
@@ -76,9 +75,6 @@ def _cli(capsys, *argv):
 
 
 def test_slow_truth_lqg_is_unstable_and_fail_on_gates_it(tmp_path, capsys):
-    """The default LQG on the slow truth (8 Hz + 50 ms actuator) is unstable.  Its spectral radius moved
-    1.00273 -> 1.01334 when the lqg family's force disturbance went 20 -> 25 N (controllers.options.LQG_DEFAULTS:
-    less delay margin, docs/controllers.md "Shocks")."""
     path = _study(tmp_path)
     status, out, err = _cli(capsys, path, "--out", tmp_path / "a")
     assert status == 0, err
@@ -87,7 +83,7 @@ def test_slow_truth_lqg_is_unstable_and_fail_on_gates_it(tmp_path, capsys):
     assert by["passive"]["status"] == by["skyhook"]["status"] == "ok"
     assert by["lqg"]["status"] == "unstable"
     # Every case on the truth has its radius: the LQG's loop on the truth's linear part is unstable.
-    assert by["lqg"]["closed_loop_spectral_radius"] == pytest.approx(1.01334, abs=5e-5)
+    assert by["lqg"]["closed_loop_spectral_radius"] == pytest.approx(1.00273, abs=5e-5)
     assert by["passive"]["closed_loop_spectral_radius"] < 1.0 and by["skyhook"]["closed_loop_spectral_radius"] < 1.0
     # Its record keeps its numbers (a saturated limit cycle), far worse than passive.
     assert by["lqg"]["seat_value"] > 3.0 * by["passive"]["seat_value"]
