@@ -53,6 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.errors import InputError
+from workbench.physics.guard import D_MIN_M, GUARD_ARGUMENTS, guarded_force_n, smoothstep, stroke_velocity_mps
 from workbench.validation import positive_number
 
 __all__ = [
@@ -77,8 +78,6 @@ GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.005, "endstop_ons
 SKYHOOK_GUARD_DEFAULTS = {"endstop_onset_mps2": 0.7, "endstop_full_mps2": 3.5}
 #: Every option the guard takes (``endstop_mass_kg`` defaults to the frame and occupant mass).
 GUARD_OPTION_NAMES = (*GUARD_DEFAULTS, "endstop_mass_kg")
-#: Smallest distance to the stop used in a_req, m (beyond it a_req stays finite; the force is clipped).
-D_MIN_M = 1e-3
 
 
 @dataclass(frozen=True)
@@ -112,6 +111,10 @@ class GuardParameters:
     zone_m: float = 0.005
     """Width of the zone before the margin in which the guard takes over from the law, m."""
 
+    def arguments(self) -> tuple:
+        """The parameters :func:`workbench.physics.guard.guarded_force_n` reads, in the order of
+        :data:`~workbench.physics.guard.GUARD_ARGUMENTS`."""
+        return tuple(float(getattr(self, name)) for name in GUARD_ARGUMENTS)
 
     @property
     def alpha(self) -> float:
@@ -121,12 +124,14 @@ class GuardParameters:
 
 def blend_weight(a_req, onset_mps2: float, full_mps2: float):
     """The smoothstep weight w(a_req) of the module docstring (scalar or array)."""
-    x = np.clip((np.asarray(a_req, dtype=float) - onset_mps2) / (full_mps2 - onset_mps2), 0.0, 1.0)
-    return x * x * (3.0 - 2.0 * x)
+    return smoothstep(np.asarray(a_req, dtype=float), onset_mps2, full_mps2)
 
 
 def guard_force(force_n, stroke_m, velocity_mps, p: GuardParameters):
     """The guarded force from the law's force, the stroke and the estimated stroke velocity (vectorised).
+
+    The arithmetic is :func:`workbench.physics.guard.guarded_force_n`, the one the compiled truth
+    stepper runs.
 
     Parameters
     ----------
@@ -139,26 +144,8 @@ def guard_force(force_n, stroke_m, velocity_mps, p: GuardParameters):
     float or ndarray
         F of the module docstring, N.
     """
-    f = np.asarray(force_n, dtype=float)
-    s = np.asarray(stroke_m, dtype=float)
-    v = np.asarray(velocity_mps, dtype=float)
-    if p.friction_n > 0:
-        f = f + p.friction_n * np.tanh(v / p.friction_velocity_mps)
-    sv = np.sign(v)
-    d = np.maximum(p.travel_m - p.margin_m - sv * s, D_MIN_M)
-    a_req = v * v / (2.0 * d)
-    passive = p.stiffness_n_per_m * s + p.damping_n_s_per_m * v  # what the spring and damper take off the frame
-    # deceleration of the relative motion the law and the suspension give (>= 0 counted), and the gap
-    a_law = np.maximum(-sv * (f - passive) / p.mass_kg, 0.0)
-    w_gap = blend_weight(a_req - a_law, p.onset_mps2, p.full_mps2)
-    # inside the last zone_m before the margin the guard takes over, whichever way the seat moves
-    start = p.travel_m - p.margin_m - p.zone_m
-    w_pos = blend_weight(np.abs(s), start, p.travel_m - p.margin_m)
-    w = np.maximum(w_gap, w_pos)
-    # the brake, and a return spring ks beyond the zone's start (so the seat leaves the zone)
-    brake = passive - p.mass_kg * v * np.abs(v) / (2.0 * d) \
-        - np.sign(s) * p.stiffness_n_per_m * np.maximum(np.abs(s) - start, 0.0)
-    out = np.clip(f + w * (brake - f), -p.force_limit_n, p.force_limit_n)
+    out = guarded_force_n(np.asarray(force_n, dtype=float), np.asarray(stroke_m, dtype=float),
+                          np.asarray(velocity_mps, dtype=float), p.arguments())
     return float(out) if out.ndim == 0 else out
 
 
@@ -189,7 +176,7 @@ class EndstopGuard:
         s = float(measurement[self.stroke_index])
         if self._s_prev is not None:
             p = self.params
-            self._v = self._alpha * self._v + (1.0 - self._alpha) * (s - self._s_prev) / p.sample_time_s
+            self._v = stroke_velocity_mps(self._v, s, self._s_prev, self._alpha, p.sample_time_s)
         self._s_prev = s
         out = guard_force(force_n, s, self._v, self.params)
         if out != force_n:

@@ -218,6 +218,18 @@ class LinearController(Controller):
             return None
         return self._law()
 
+    def guarded_law(self):
+        """``(the law, the end-stop guard after it)`` when :meth:`step` is the linear law followed by
+        the guard (the truth simulator then runs both compiled), else None.
+
+        Returns
+        -------
+        tuple of (LinearLaw, controllers.endstop.EndstopGuard) or None
+        """
+        if not self.step_is_linear_law or self.guard is None:
+            return None
+        return self._law(), self.guard
+
     def _law(self) -> LinearLaw:
         return LinearLaw(self.a, self.b, self.c, self.d, self.initial_state, self.force_limit_n,
                          self.antiwindup if np.any(self.antiwindup) else None)

@@ -28,12 +28,13 @@ compiled in every process (with a warning).
 from __future__ import annotations
 
 import math
+import types
 import warnings
 
 import numba
 import numpy as np
 
-from workbench.physics import laws
+from workbench.physics import guard, laws
 
 __all__ = [
     "FRAME_END_STOP",
@@ -69,6 +70,18 @@ _friction = _jit(laws.friction_force_n)
 _end_stop = _jit(laws.end_stop_force_n)
 _cushion = _jit(laws.cushion_force_n)
 _saturate = _jit(laws.saturate)
+
+
+def _jit_calling(fn, **compiled):
+    """:func:`_jit` of ``fn`` with the named module globals it calls bound to their compiled versions."""
+    clone = types.FunctionType(fn.__code__, {**fn.__globals__, **compiled}, fn.__name__, fn.__defaults__,
+                               fn.__closure__)
+    clone.__module__, clone.__qualname__, clone.__doc__ = fn.__module__, fn.__qualname__, fn.__doc__
+    return _jit(clone)
+
+
+_guarded_force = _jit_calling(guard.guarded_force_n, smoothstep=_jit(guard.smoothstep))
+_stroke_velocity = _jit(guard.stroke_velocity_mps)
 
 
 @_jit
@@ -136,9 +149,9 @@ def _state_forces(c_nl, x, frame_kind, frame_law, frame_par, cush_law, cush_par,
 
 @_jit
 def truth_loop(step_map, out_map, d_force, c_nl, wj, substeps, delay_sub, off_meas, pick,
-               law_a, law_b, law_c, law_d, law_x0, law_limit_n, law_antiwindup, every, force_limit_n,
-               frame_kind, frame_law, frame_par, cush_law, cush_par, k1, stroke_bound_m, force_bound_n,
-               index):
+               law_a, law_b, law_c, law_d, law_x0, law_limit_n, law_antiwindup, guard_stroke, guard_par,
+               guard_filter, every, force_limit_n, frame_kind, frame_law, frame_par, cush_law, cush_par, k1,
+               stroke_bound_m, force_bound_n, index):
     """Run the truth loop of :func:`workbench.rig.truth.run_truth` for a linear controller.
 
     Parameters
@@ -162,6 +175,13 @@ def truth_loop(step_map, out_map, d_force, c_nl, wj, substeps, delay_sub, off_me
     law_a, law_b, law_c, law_d, law_x0, law_limit_n, law_antiwindup :
         The controller's :class:`~workbench.simulation.interface.LinearLaw` (``law_c``,
         ``law_d`` as rows; ``law_antiwindup`` zeros for none).
+    guard_stroke : int
+        The end-stop guard after the law (:mod:`workbench.physics.guard`) reads the controller's
+        measurement ``guard_stroke`` as the stroke; -1: no guard.
+    guard_par : ndarray
+        The guard's parameters (:data:`workbench.physics.guard.GUARD_ARGUMENTS`).
+    guard_filter : ndarray, shape (2,)
+        ``(alpha, sample_time_s)`` of its stroke-velocity filter.
     every : int
         The law steps on every ``every``-th sample and its command is held in between.
     force_limit_n : float
@@ -190,6 +210,8 @@ def truth_loop(step_map, out_map, d_force, c_nl, wj, substeps, delay_sub, off_me
     status : int
         :data:`STATUS_OK`, :data:`STATUS_NONFINITE` (``u[samples]`` is the command) or
         :data:`STATUS_DIVERGED` (row ``samples`` of ``y`` and ``u`` hold the values that crossed).
+    guard_active : int
+        Controller steps on which the guard changed the law's force.
     """
     K = off_meas.shape[0]
     nm = pick.size
@@ -201,6 +223,7 @@ def truth_loop(step_map, out_map, d_force, c_nl, wj, substeps, delay_sub, off_me
     xc = law_x0.copy()
     xcn = np.zeros(nc)
     held = 0.0
+    s_prev, v_est, guard_active = 0.0, 0.0, 0
     for k in range(K):
         _measure(k, substeps, plant, effects, k1, state, seen)
         # The controller: its law on its own samples, the command held in between.
@@ -213,6 +236,15 @@ def truth_loop(step_map, out_map, d_force, c_nl, wj, substeps, delay_sub, off_me
             for i in range(nm):
                 uu += law_d[i] * meas[i]
             cmd = _saturate(uu, law_limit_n)
+            if guard_stroke >= 0:  # the end-stop guard after the law (controllers.endstop.EndstopGuard.apply)
+                s_now = meas[guard_stroke]
+                if k > 0:
+                    v_est = _stroke_velocity(v_est, s_now, s_prev, guard_filter[0], guard_filter[1])
+                s_prev = s_now
+                guarded = _guarded_force(cmd, s_now, v_est, guard_par)
+                if guarded != cmd:
+                    guard_active += 1
+                cmd = guarded
             if nc > 0:
                 for r in range(nc):
                     acc = 0.0
@@ -227,11 +259,11 @@ def truth_loop(step_map, out_map, d_force, c_nl, wj, substeps, delay_sub, off_me
         uk = held
         if not math.isfinite(uk):
             u[k] = uk
-            return y, seen, u, k, 1
+            return y, seen, u, k, 1, guard_active
         if _advance(k, uk, substeps, delay_sub, force_limit_n, stroke_bound_m, force_bound_n, plant, effects, k1,
                     state, y, u) != 0:
-            return y, seen, u, k, 2
-    return y, seen, u, K, 0
+            return y, seen, u, k, 2, guard_active
+    return y, seen, u, K, 0, guard_active
 
 
 @_jit

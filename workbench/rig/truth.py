@@ -252,20 +252,32 @@ def _coded_effects(nonlinear):
 
 
 def _linear_law_of_run(ctrl):
-    """(the controller's LinearLaw, samples between its steps), or (None, 1) when it has none.
+    """(the controller's LinearLaw, samples between its steps, the end-stop guard after it or None),
+    or (None, 1, None) when it has none.
 
     A :class:`~workbench.simulation.multirate.HeldController` around a linear
-    controller is that law stepped every ``every`` samples, its command held.
+    controller is that law stepped every ``every`` samples, its command held.  A
+    controller whose step is a linear law followed by the end-stop guard says so
+    through ``guarded_law()`` (``(LinearLaw, EndstopGuard)`` or None, as
+    :class:`controllers.linear.LinearController` does); the guard object gives
+    ``params.arguments()``, ``params.alpha``, ``params.sample_time_s`` and
+    ``stroke_index`` (:class:`controllers.endstop.EndstopGuard`).
     """
     if ctrl is None:
-        return None, 1
+        return None, 1, None
     if isinstance(ctrl, HeldController):
-        law, every = _linear_law_of_run(ctrl.inner)
-        return (law, ctrl.every) if law is not None and every == 1 else (None, 1)
+        law, every, guard = _linear_law_of_run(ctrl.inner)
+        return (law, ctrl.every, guard) if law is not None and every == 1 else (None, 1, None)
+    guard = None
     law = linear_law_of(ctrl)
+    if law is None:
+        method = getattr(ctrl, "guarded_law", None)
+        pair = method() if callable(method) else None
+        if pair is not None:
+            law, guard = pair
     if law is None or law.n_measurements != len(tuple(getattr(ctrl, "measurement_names", ()))):
-        return None, 1
-    return law, 1
+        return None, 1, None
+    return law, 1, guard
 
 
 def substep_map(model: RunModel, fs: float, substeps: int):
@@ -402,7 +414,7 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
     stroke_bound, force_bound = DIVERGENCE_STROKE_M, DIVERGENCE_FORCE_N
     stop = None
     coded = _coded_effects(nonlinear)
-    law, law_every = _linear_law_of_run(ctrl)
+    law, law_every, guard = _linear_law_of_run(ctrl)
     if coded is not None and not damped and (ctrl is None or law is not None):
         # A linear controller (or none): the whole loop runs compiled (workbench.physics.stepper).
         from workbench.physics.stepper import STATUS_NONFINITE, truth_loop
@@ -419,14 +431,21 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
                         np.ascontiguousarray(law.d, dtype=float).reshape(len(pick)),
                         np.asarray(law.initial_state, dtype=float).reshape(nc).copy(),
                         float(law.force_limit_n), e)
+        if guard is None:
+            guard_args = (-1, np.zeros(0), np.zeros(2))
+        else:
+            guard_args = (int(guard.stroke_index), np.array(guard.params.arguments(), dtype=float),
+                          np.array([guard.params.alpha, guard.params.sample_time_s], dtype=float))
         if ctrl is not None:
             ctrl.reset()  # as the loop leaves it: reset, then stepped (here, by the compiled law)
         index = np.array([o_floor - nx, o_force - nx, o_frame - nx, o_cush - nx, r_stroke, r_force], dtype=np.int64)
-        y, seen, u, K, status = truth_loop(
+        y, seen, u, K, status, guard_active = truth_loop(
             np.ascontiguousarray(step_map), np.ascontiguousarray(out_map), np.ascontiguousarray(d_force, dtype=float),
             np.ascontiguousarray(c_nl), wj, M, delay_sub, np.ascontiguousarray(off_meas, dtype=float),
-            np.asarray(pick, dtype=np.int64), *law_mats, law_every, float(force_limit_n), *coded, k1,
+            np.asarray(pick, dtype=np.int64), *law_mats, *guard_args, law_every, float(force_limit_n), *coded, k1,
             float(stroke_bound), float(force_bound), index)
+        if guard is not None:
+            guard.active_steps = int(guard_active)  # as the stepped guard counts them
         if status == STATUS_NONFINITE:
             raise InputError(f"truth simulator: controller returned {u[K]} at sample {K}")
         if K < w.size:

@@ -1,0 +1,109 @@
+"""The end-stop guard's arithmetic, written once (the law is stated in :mod:`controllers.endstop`).
+
+Two functions, plain arithmetic over NumPy ufuncs like :mod:`workbench.physics.laws`, so one source
+evaluates on floats in Python, on NumPy arrays and, compiled by ``numba.njit``, inside the truth
+stepper (:mod:`workbench.physics.stepper`):
+
+* :func:`stroke_velocity_mps`: one step of the guard's stroke-velocity filter;
+* :func:`guarded_force_n`: the guarded force from the law's force, the stroke and that velocity.
+
+:class:`controllers.endstop.EndstopGuard` calls both, so the controller stepped from Python and the
+compiled loop run the same law.  The guard's parameters travel as one float sequence in the order of
+:data:`GUARD_ARGUMENTS` (:meth:`controllers.endstop.GuardParameters.arguments` builds it): a change
+to the law is a change to this file (and, for a new parameter, to that tuple and the dataclass).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "D_MIN_M",
+    "GUARD_ARGUMENTS",
+    "guarded_force_n",
+    "smoothstep",
+    "stroke_velocity_mps",
+]
+
+#: Smallest distance to the stop used in a_req, m (beyond it a_req stays finite; the force is clipped).
+D_MIN_M = 1e-3
+#: The guard's parameters in the order :func:`guarded_force_n` reads them
+#: (the fields of :class:`controllers.endstop.GuardParameters` of the same names).
+GUARD_ARGUMENTS = ("travel_m", "margin_m", "zone_m", "mass_kg", "onset_mps2", "full_mps2", "friction_n",
+                   "friction_velocity_mps", "stiffness_n_per_m", "damping_n_s_per_m", "force_limit_n")
+(_TRAVEL, _MARGIN, _ZONE, _MASS, _ONSET, _FULL, _FRICTION, _FRICTION_V, _KS, _CS,
+ _LIMIT) = range(len(GUARD_ARGUMENTS))
+
+
+def smoothstep(x, lo, hi):
+    """``S(x; lo, hi)``: 0 below ``lo``, 1 above ``hi``, ``t^2 (3 - 2 t)`` between (``t`` the position).
+
+    Parameters
+    ----------
+    x : float or ndarray
+    lo, hi : float
+        ``lo < hi``.
+
+    Returns
+    -------
+    float or ndarray
+    """
+    t = np.minimum(np.maximum((x - lo) / (hi - lo), 0.0), 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def stroke_velocity_mps(velocity_mps, stroke_m, previous_stroke_m, alpha, sample_time_s):
+    """One step of the filtered stroke difference: ``alpha v + (1 - alpha) (s - s_prev) / T``, m/s.
+
+    Parameters
+    ----------
+    velocity_mps : float
+        The estimate at the previous sample, m/s.
+    stroke_m, previous_stroke_m : float
+        The measured stroke now and at the previous sample, m.
+    alpha : float
+        The filter's pole ``exp(-2 pi f_v T)``.
+    sample_time_s : float
+        ``T``, s.
+
+    Returns
+    -------
+    float
+    """
+    return alpha * velocity_mps + (1.0 - alpha) * (stroke_m - previous_stroke_m) / sample_time_s
+
+
+def guarded_force_n(force_n, stroke_m, velocity_mps, par):
+    """The guarded force ``F`` of :mod:`controllers.endstop` (scalar or array), N.
+
+    Parameters
+    ----------
+    force_n, stroke_m, velocity_mps : float or ndarray
+        The law's force (N), the measured stroke (m) and the filtered stroke velocity (m/s).
+    par : sequence of float
+        The guard's parameters in the order of :data:`GUARD_ARGUMENTS`.
+
+    Returns
+    -------
+    float or ndarray
+    """
+    travel, margin, zone, mass = par[_TRAVEL], par[_MARGIN], par[_ZONE], par[_MASS]
+    ks, cs = par[_KS], par[_CS]
+    f = force_n
+    if par[_FRICTION] > 0:
+        f = f + par[_FRICTION] * np.tanh(velocity_mps / par[_FRICTION_V])
+    s, v = stroke_m, velocity_mps
+    sv = np.sign(v)
+    d = np.maximum(travel - margin - sv * s, D_MIN_M)
+    a_req = v * v / (2.0 * d)
+    passive = ks * s + cs * v  # what the spring and damper take off the frame
+    # deceleration of the relative motion the law and the suspension give (>= 0 counted), and the gap
+    a_law = np.maximum(-sv * (f - passive) / mass, 0.0)
+    w_gap = smoothstep(a_req - a_law, par[_ONSET], par[_FULL])
+    # inside the last zone before the margin the guard takes over, whichever way the seat moves
+    start = travel - margin - zone
+    w_pos = smoothstep(np.abs(s), start, travel - margin)
+    w = np.maximum(w_gap, w_pos)
+    # the brake, and a return spring ks beyond the zone's start (so the seat leaves the zone)
+    brake = passive - mass * v * np.abs(v) / (2.0 * d) - np.sign(s) * ks * np.maximum(np.abs(s) - start, 0.0)
+    return np.minimum(np.maximum(f + w * (brake - f), -par[_LIMIT]), par[_LIMIT])
