@@ -221,15 +221,31 @@ def truth_paths() -> None:
     print(f"import numba + stepper: {import_cpu:.2f} s CPU ({import_wall:.2f} s wall); first call: "
           f"{first_cpu:.2f} s CPU ({first_wall:.2f} s wall), machine code "
           f"{'loaded from the cache' if stats.cache_hits else 'compiled (no cache yet)'}")
+    plain = controller_factory("lqg")(ctx, endstop_guard=False)
     for label, (model, nl, offsets) in cases.items():
-        t_new, c_new, new = _timed(lambda: run_truth(model, rig, nl, lqg, w, fs, 4, offsets, TRUTH_FORCE_LIMIT_N),
-                                   REPEATS)
-        t_ref, c_ref, ref = _timed(lambda: reference_run_truth(model, rig, nl, lqg, w, fs, 4, offsets,
-                                                               TRUTH_FORCE_LIMIT_N), 1)
-        print(f"{label:16s} compiled: {t_new * 1e3:7.1f} ms wall {DURATION_S / t_new:6.0f}x, {c_new * 1e3:7.1f} ms CPU "
-              f"{DURATION_S / c_new:6.0f}x real time | today's loop: {t_ref * 1e3:7.0f} ms wall, {c_ref * 1e3:7.0f} ms "
-              f"CPU ({DURATION_S / c_ref:4.0f}x) | ratio {c_ref / c_new:5.0f}x CPU | max rel. diff {_max_rel(new, ref):.1e}"
-              + ("  (target >= 500x)" if label == "realistic truth" else ""))
+        # The default LQG carries the end-stop guard (compiled with the law); the unguarded law for comparison.
+        for tag, ctrl in (("", lqg), (", no guard", plain)):
+            t_new, c_new, new = _timed(lambda: run_truth(model, rig, nl, ctrl, w, fs, 4, offsets,
+                                                         TRUTH_FORCE_LIMIT_N), REPEATS)
+            t_ref, c_ref, ref = _timed(lambda: reference_run_truth(model, rig, nl, ctrl, w, fs, 4, offsets,
+                                                                   TRUTH_FORCE_LIMIT_N), 1)
+            print(f"{label + tag:16s} compiled: {t_new * 1e3:7.1f} ms wall {DURATION_S / t_new:6.0f}x, "
+                  f"{c_new * 1e3:7.1f} ms CPU {DURATION_S / c_new:6.0f}x real time | today's loop: {t_ref * 1e3:7.0f} "
+                  f"ms wall, {c_ref * 1e3:7.0f} ms CPU ({DURATION_S / c_ref:4.0f}x) | ratio {c_ref / c_new:5.0f}x CPU | "
+                  f"max rel. diff {_max_rel(new, ref):.1e}"
+                  + ("  (target >= 500x)" if label == "realistic truth" and not tag else ""))
+    # The guarded LQG stepped from Python (its guarded_law() hidden): the driven loop it took before.
+    model, nl, offsets = cases["realistic truth"]
+
+    class Hidden:
+        measurement_names, sample_time_s, name = lqg.measurement_names, lqg.sample_time_s, "hidden"
+        reset, step = lqg.reset, lqg.step
+
+    t_new, c_new, new = _timed(lambda: run_truth(model, rig, nl, Hidden(), w, fs, 4, offsets, TRUTH_FORCE_LIMIT_N), 2)
+    t_ref, c_ref, ref = _timed(lambda: run_truth(model, rig, nl, lqg, w, fs, 4, offsets, TRUTH_FORCE_LIMIT_N), 2)
+    print(f"{'realistic, LQG':16s} driven:   {t_new * 1e3:7.1f} ms wall {DURATION_S / t_new:6.0f}x, {c_new * 1e3:7.1f} ms "
+          f"CPU {DURATION_S / c_new:6.0f}x real time (the guarded LQG stepped from Python) | compiled / driven "
+          f"{c_new / c_ref:4.0f}x CPU | max rel. diff {_max_rel(ref, new):.1e}")
 
     # A QP controller, stepped from Python (the driven loop): the OSQP MPC at 250 Hz, its force held 2 samples.
     mpc = controller_factory("mpc-osqp")(dataclasses.replace(ctx, controller_rate_hz=fs / 2))
