@@ -335,7 +335,8 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
     fs : float
         Sample rate, Hz.
     substeps : int
-        Sub-steps per sample for the nonlinear effects (1 when there are none).
+        Sub-steps per sample for the nonlinear effects (1 when there are none and the actuator's
+        delay is a whole number of samples); the delay is carried to the nearest sub-step.
     offsets : dict, optional
         :meth:`Sensors.offsets` for the samples (the controller reads true +
         offset); exact sensors when omitted.
@@ -376,7 +377,12 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
     if every > 1:
         ctrl = HeldController(ctrl, every, 1.0 / fs)
     damped = semi_active is not None and ctrl is not None
-    M = max(1, int(substeps)) if (nonlinear or damped) else 1
+    # Sub-steps: M with a nonlinear effect or a damper, else 1; also M when the actuator's delay is not
+    # a whole number of samples, so a linear truth carries the delay at the nonlinear path's resolution
+    # h = 1 / (fs M) (one sub-step would round a 5 ms delay at 500 Hz to 4 ms).
+    periods = model.delay_s * fs
+    fractional_delay = abs(periods - round(periods)) > 1e-9 * max(1.0, periods)
+    M = max(1, int(substeps)) if (nonlinear or damped or fractional_delay) else 1
     h = 1.0 / (fs * M)
     nx = model.a.shape[0]
     nin = model.b.shape[1]
