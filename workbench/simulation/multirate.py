@@ -180,19 +180,21 @@ def held_frequency_response(loops, frequency_hz, sample_time_s: float, labels) -
     nz = loops[0][0].shape[0]
     n = len(loops)
     eye = np.eye(nz)
-    p = eye.astype(complex)[None].repeat(f.size, 0)          # xi_j = P_j xi_0 + q_j
+    # xi_j = P_j xi_0 + q_j with P_j = M_{j-1} ... M_0 / z^j: the real product once, the frequency a scalar.
+    prod = eye
     q = np.zeros((f.size, nz), dtype=complex)
-    ps, qs = [p], [q]
+    prods, qs, zpow = [prod], [q], [np.ones_like(z)]
     for m, e, _, _ in loops:
         fj = e[None, :, 0] + e[None, :, 1] * z[:, None]
-        p = np.einsum("ab,fbc->fac", m, p) / z[:, None, None]
+        prod = m @ prod
         q = (q @ m.T + fj) / z[:, None]
-        ps.append(p)
+        prods.append(prod)
         qs.append(q)
-    xi0 = np.linalg.solve(eye[None] - ps[n], qs[n][..., None])[..., 0]
+        zpow.append(zpow[-1] * z)
+    xi0 = np.linalg.solve(eye[None] - prods[n][None] / zpow[n][:, None, None], qs[n][..., None])[..., 0]
     out = 0.0
     for j, (_, _, c_out, d_out) in enumerate(loops):
-        xi = np.einsum("fab,fb->fa", ps[j], xi0) + qs[j]
+        xi = (xi0 @ prods[j].T) / zpow[j][:, None] + qs[j]
         out = out + xi @ c_out.T + (d_out[None, :, 0] + d_out[None, :, 1] * z[:, None])
     out = out / n
     return {name: out[:, i] for i, name in enumerate(labels)}
