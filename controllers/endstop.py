@@ -149,6 +149,18 @@ def guard_force(force_n, stroke_m, velocity_mps, p: GuardParameters):
     return float(out) if out.ndim == 0 else out
 
 
+_COMPILED = []
+
+
+def _compiled_guard():
+    """:func:`workbench.physics.guard.guarded_force_n` compiled (the truth stepper's), imported on first use."""
+    if not _COMPILED:
+        from workbench.physics.stepper import guarded_force_n as compiled
+
+        _COMPILED.append(compiled)
+    return _COMPILED[0]
+
+
 class EndstopGuard:
     """The guard's state (the velocity filter) and its per-sample step.
 
@@ -163,6 +175,7 @@ class EndstopGuard:
         self.params = params
         self.stroke_index = int(stroke_index)
         self._alpha = params.alpha
+        self._arguments = np.array(params.arguments(), dtype=float)
         self.reset()
 
     def reset(self) -> None:
@@ -178,7 +191,7 @@ class EndstopGuard:
             p = self.params
             self._v = stroke_velocity_mps(self._v, s, self._s_prev, self._alpha, p.sample_time_s)
         self._s_prev = s
-        out = guard_force(force_n, s, self._v, self.params)
+        out = float(_compiled_guard()(float(force_n), s, self._v, self._arguments))
         if out != force_n:
             self.active_steps += 1
         return out

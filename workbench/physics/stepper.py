@@ -46,6 +46,7 @@ __all__ = [
     "driven_start",
     "driven_step",
     "frame_force_sum",
+    "guarded_force_n",
     "truth_loop",
 ]
 
@@ -81,6 +82,9 @@ def _jit_calling(fn, **compiled):
 
 
 _guarded_force = _jit_calling(guard.guarded_force_n, smoothstep=_jit(guard.smoothstep))
+#: :func:`workbench.physics.guard.guarded_force_n` compiled, on floats and a parameter array (what
+#: :meth:`controllers.endstop.EndstopGuard.apply` calls per sample: a few microseconds less than NumPy's).
+guarded_force_n = _guarded_force
 _stroke_velocity = _jit(guard.stroke_velocity_mps)
 
 
