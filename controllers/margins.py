@@ -86,11 +86,39 @@ def loop_margins(plant, law, measurement_names, rate_hz: float, n_points: int = 
         closed loop's spectral radius < 1).
     """
     lg = loop_gain(plant, law, measurement_names, rate_hz)
+    w = _grid(rate_hz, n_points)
+    return _margins_of(lg, w, _response(lg, w))
+
+
+def _grid(rate_hz: float, n_points: int) -> np.ndarray:
+    """The margins' log frequency grid up to the Nyquist frequency, rad/s."""
+    return np.geomspace(1e-3 * 2 * math.pi, math.pi * float(rate_hz) * (1 - 1e-6), int(n_points))
+
+
+def _response(lg, w) -> np.ndarray:
+    """``lg`` at ``z = exp(j w dt)``: python-control's per-point solve (without slycot), batched.
+
+    ``solve(z I - A, B)`` then ``C x + D`` at each point, as ``control.frequency_response`` does it,
+    in blocks of points instead of a Python loop over them (the report's margins spent most of their
+    time in that loop).
+    """
+    a, b, c, d = (np.asarray(m, dtype=float) for m in (lg.A, lg.B, lg.C, lg.D))
+    if a.shape[0] < 2 or b.shape[1] != 1 or c.shape[0] != 1:
+        return np.squeeze(control.frequency_response(lg, w).complex)
+    z = np.exp(1j * np.asarray(w) * float(lg.dt))
+    eye = np.eye(a.shape[0])
+    out = np.empty(z.size, dtype=complex)
+    for lo in range(0, z.size, 250):
+        zz = z[lo:lo + 250]
+        x = np.linalg.solve(zz[:, None, None] * eye - a, np.broadcast_to(b, (zz.size,) + b.shape))
+        out[lo:lo + 250] = (c @ x)[:, 0, 0] + d[0, 0]
+    return out
+
+
+def _margins_of(lg, w, resp) -> dict:
+    """:func:`loop_margins` from the loop gain and its response on the grid ``w``."""
     closed = control.feedback(lg, 1)
     rho = float(np.max(np.abs(np.linalg.eigvals(np.asarray(closed.A))))) if closed.nstates else 0.0
-    nyq = math.pi * float(rate_hz)
-    w = np.geomspace(1e-3 * 2 * math.pi, nyq * (1 - 1e-6), int(n_points))
-    resp = np.squeeze(control.frequency_response(lg, w).complex)
     mag, ph = np.abs(resp), np.angle(resp)
     out = {"stable": rho < 1.0, "spectral_radius": rho}
     cross = np.nonzero(np.diff(np.sign(mag - 1.0)) != 0)[0]
@@ -143,10 +171,10 @@ def margin_summary(plant, law, measurement_names, rate_hz: float, n_points: int 
         ``stable`` and ``spectral_radius`` of the closed loop.  On an
         unstable loop the margins are ``None`` (not defined).
     """
-    m = loop_margins(plant, law, measurement_names, rate_hz, n_points=n_points)
     lg = loop_gain(plant, law, measurement_names, rate_hz)
-    w = np.geomspace(1e-3 * 2 * math.pi, math.pi * float(rate_hz) * (1 - 1e-6), int(n_points))
-    resp = np.squeeze(control.frequency_response(lg, w).complex)
+    w = _grid(rate_hz, n_points)
+    resp = _response(lg, w)  # once, for the margins and the sensitivity peak
+    m = _margins_of(lg, w, resp)
     s_peak = float(np.max(np.abs(1.0 / (1.0 + resp))))
     above = [g for g in m["gain_margins"] if g > 1.0]
 
