@@ -40,7 +40,11 @@ reads the stroke sensor.  Per controller sample ``k`` (period ``T``):
 seat is far from the stops (``a_req - a_law <= a_on`` and outside the zone) and ``F_c = 0`` the force
 is the law's exactly.  A
 controller with the guard has no ``linear_law()`` (it is not linear), but its
-``small_signal_law()`` is the law's: near the operating point the guard is inactive.  The C export
+``small_signal_law()`` is the law's: near the operating point the guard is inactive.  A linear law
+with the guard offers ``guarded_law()`` (:meth:`controllers.linear.LinearController.guarded_law`), so
+the truth simulator runs both compiled.  The arithmetic is written once, in
+:mod:`workbench.physics.guard` (``guarded_force_n``, ``stroke_velocity_mps``); :func:`guard_force` and
+:meth:`EndstopGuard.apply` call it, with the parameters of :meth:`GuardParameters.arguments`.  The C export
 runs the same arithmetic after the law (:func:`controllers.export.c_common.endstop_c`); the
 version-1 JSON cannot carry it and is refused (turn the guard off with ``endstop_guard = false``).
 """
