@@ -46,6 +46,7 @@ __all__ = [
     "LinearLaw",
     "SampledController",
     "LinearLawProvider",
+    "GuardedLawProvider",
     "SmallSignalProvider",
     "FallbackCounter",
     "CommandDeclarer",
@@ -165,6 +166,22 @@ class LinearLawProvider(Protocol):
         Returns
         -------
         LinearLaw or None
+        """
+
+
+@runtime_checkable
+class GuardedLawProvider(Protocol):
+    """Optional: a controller whose step is a linear law followed by the end-stop guard.
+
+    The truth stepper then runs both compiled (:func:`workbench.rig.truth.run_truth`).
+    """
+
+    def guarded_law(self):
+        """``(LinearLaw, EndstopGuard)`` (:class:`controllers.endstop.EndstopGuard`), or ``None``.
+
+        Returns
+        -------
+        tuple or None
         """
 
 
