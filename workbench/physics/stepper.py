@@ -23,13 +23,22 @@ beside this file, or, where that is not writable (a read-only install), to
 Numba's per-user cache (``NUMBA_CACHE_DIR``, else ``~/.cache/numba``); later
 processes load it in about 0.3 s.  Where neither is writable, the functions are
 compiled in every process (with a warning).
+
+Numba keys each cached function on its own source file only, so the compiled loop,
+which inlines the laws of ``laws.py`` and ``guard.py``, would keep an edited law's old
+machine code.  :func:`_drop_stale_cache` keeps the SHA-256 of every module of this
+package beside the cache and removes the package's cached machine code when it changes
+(an install writes every file anew, so a per-user cache is refreshed by the stamps
+Numba checks itself).
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 import types
 import warnings
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -55,6 +64,32 @@ FRAME_FRICTION, FRAME_END_STOP = 0, 1
 #: :func:`truth_loop` return codes: ran to the end, the controller returned a non-finite
 #: command, a true value crossed a divergence bound.
 STATUS_OK, STATUS_NONFINITE, STATUS_DIVERGED = 0, 1, 2
+
+
+def _drop_stale_cache() -> None:
+    """Remove this package's cached machine code when any of its modules changed since it was written.
+
+    The stamp ``__pycache__/physics-sources.sha256`` holds the SHA-256 of the package's
+    ``*.py`` files; on a mismatch every ``*.nbi``/``*.nbc`` there goes and the new stamp is
+    written.  Nothing is raised: where the folder is not writable Numba uses the per-user
+    cache, which an install refreshes.
+    """
+    here = Path(__file__).resolve().parent
+    cache = here / "__pycache__"
+    stamp = cache / "physics-sources.sha256"
+    try:
+        digest = hashlib.sha256(b"".join(f.read_bytes() for f in sorted(here.glob("*.py")))).hexdigest()
+        if stamp.is_file() and stamp.read_text().strip() == digest:
+            return
+        for f in (*cache.glob("*.nbi"), *cache.glob("*.nbc")):
+            f.unlink(missing_ok=True)
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(digest + "\n")
+    except OSError:
+        pass
+
+
+_drop_stale_cache()
 
 
 def _jit(fn):
