@@ -5,9 +5,14 @@ on a seat; it is estimated from the seat-frame accelerometer (``seat_acc``)
 with a leaky integrator ``1/(s + 2 pi f_c)``, discretised exactly for a held
 acceleration: ``v[k] = alpha v[k-1] + beta a[k]``, ``alpha = exp(-w_c T)``,
 ``beta = (1 - alpha)/w_c``.  The leak removes the accelerometer's offset
-(a pure integrator would drift without bound); at the seat's 1.5 Hz the
-default 0.15 Hz corner costs about 6 degrees of phase.  The law is linear, so
-the simulator's fast path and the frequency response apply.
+(a pure integrator would drift without bound).  The default corner is
+:data:`CUTOFF_HZ` = 1 Hz (0.15 Hz until issue 23's third shock pass): at the
+seat's 1.5 Hz it costs about 34 degrees of phase (0.15 Hz: 6), which the ideal
+EM1 pays (SEAT 0.265 -> 0.302), but after a floor velocity step the estimate
+forgets the step in 0.16 s in place of 1.1 s, so the law stops pushing the seat
+against the floor's new velocity and the end-stop guard needs less braking
+(docs/controllers.md, "Shocks", third pass).  The law is linear, so the
+simulator's fast path and the frequency response apply.
 """
 
 from __future__ import annotations
@@ -22,9 +27,19 @@ from .endstop import GUARD_OPTION_NAMES, GUARD_OPTION_SPECS, SKYHOOK_GUARD_DEFAU
 from .linear import LinearController
 
 __all__ = [
+    "CUTOFF_HZ",
     "Skyhook",
     "design_skyhook",
 ]
+
+
+#: Default leak corner of the velocity estimate, Hz.  Measured on the 60 s shocks study's inputs (studies/shocks.toml,
+#: passive and skyhook only, --workers 1; docs/controllers.md "Shocks", third pass), 0.15 -> 1.0 Hz: realistic pulse
+#: VDV 0.903 -> 0.845 (passive 1.138), Dz 4.43 -> 3.58 (passive 4.15); realistic 10 cm bump peak 4.15 -> 3.94 and
+#: pothole peak 2.67 -> 2.55 (passive 4.00, 2.62: both were above); realistic shock ride 2.888 -> 2.853; the
+#: ideal shock ride 2.738 -> 3.210 (peak 5.70 -> 6.31, passive 4.19 / 4.79) and the default study's EM1 SEAT
+#: 0.265 -> 0.302 ideal, 0.426 -> 0.435 realistic are the price.
+CUTOFF_HZ = 1.0
 
 
 class Skyhook(LinearController):
@@ -77,7 +92,7 @@ def design_skyhook(context, **options) -> Skyhook:
     context : workbench.seat.design_context.DesignContext
         Gives the controller rate.
     **options
-        ``damping_n_s_per_m`` (default 1500 N s/m), ``cutoff_hz`` (default 0.15 Hz), and the end-stop
+        ``damping_n_s_per_m`` (default 1500 N s/m), ``cutoff_hz`` (default :data:`CUTOFF_HZ`, 1 Hz), and the end-stop
         guard's (:mod:`controllers.endstop`; on by default, onset 0.7 and full authority 3.5 m/s^2, a 40 Hz stroke-velocity filter
         (:data:`~controllers.endstop.SKYHOOK_GUARD_DEFAULTS`), clipped to the context's force limit;
         ``endstop_guard = false`` turns it off).
@@ -95,7 +110,7 @@ def design_skyhook(context, **options) -> Skyhook:
     """
     opts, guard = split_guard_options(options)
     c = opts.pop("damping_n_s_per_m", 1500.0)
-    fc = opts.pop("cutoff_hz", 0.15)
+    fc = opts.pop("cutoff_hz", CUTOFF_HZ)
     on = guard.get("endstop_guard", True)
     return attach_guard(Skyhook(c, fc, 1.0 / context.controller_rate_hz, read_stroke=on is True), guard, "skyhook",
                         context, defaults=SKYHOOK_GUARD_DEFAULTS)

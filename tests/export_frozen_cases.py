@@ -2,6 +2,10 @@
 tests/data/export_frozen/ (written at 5ed17b5, before the C moved into controllers/export/templates,
 issue 24).
 
+The skyhook cases pin ``cutoff_hz = 0.15``, the skyhook's default when the text was frozen: the default moved
+to 1 Hz (issue 23's third shock pass, ``controllers.skyhook.CUTOFF_HZ``), a change of two coefficients, not of
+the C; pinning the old corner keeps the frozen text and hashes what they were.
+
 Per case and file, two things are frozen: the text with every floating-point constant written as ``#``
 (``<case>.<file>``, a list of them ``#, ...``: the C's structure, diffable, independent of the last digit a LAPACK build gives a
 design) and the SHA-256 of the exact text (``sha256.json``: the numbers too, on this project's
@@ -45,9 +49,9 @@ def cases():
     return {
         "lqg-double": lambda: c_sources(_linear("lqg"), "double"),
         "lqg-single-noguard": lambda: c_sources(_linear("lqg", endstop_guard=False), "single"),
-        "skyhook-friction": lambda: c_sources(_linear("skyhook", friction_compensation_n=40.0), "double"),
-        "skyhook-unclipped": lambda: c_sources(_linear("skyhook", endstop_guard=False), "double"),
-        "skyhook-limit": lambda: c_sources(_linear("skyhook"), "single", force_limit_n=800.0),
+        "skyhook-friction": lambda: c_sources(_linear("skyhook", cutoff_hz=0.15, friction_compensation_n=40.0), "double"),
+        "skyhook-unclipped": lambda: c_sources(_linear("skyhook", cutoff_hz=0.15, endstop_guard=False), "double"),
+        "skyhook-limit": lambda: c_sources(_linear("skyhook", cutoff_hz=0.15), "single", force_limit_n=800.0),
         "passive": lambda: c_sources(_linear("passive"), "double", force_limit_n=1000.0),
         "mpc-double": lambda: mpc_c_sources(_mpc(), "double"),
         "mpc-single-slew": lambda: mpc_c_sources(_mpc(endstop_guard=False, slew_limit_n_per_s=2e4), "single"),
