@@ -37,6 +37,19 @@ variables and only bounds: a dense active-set solver (DAQP through CasADi's
 ``conic``) solves it in a few hundred microseconds; one QP per step keeps it
 inside the real-time budget (median <= 1 ms, p99 <= 5 ms; benchmarks/bench_mpc.py).
 
+The floor forecast is bounded (option ``forecast_sigma``, :func:`bounded_forecast`).  The
+prediction carries the design class's stationary shaping filter (EM1 unless the input says
+otherwise): its estimated state forecasts the floor over the horizon.  On random vibration that
+forecast is what the MPC lives on (without it, 20 s of EM1 on the realistic truth went from SEAT
+0.635 to 0.903), but after a shock the filter's state lies far outside the stationary process's
+distribution (Mahalanobis radius of the filter block, under its stationary covariance: 7-35 on a
+10 cm bump, a pothole or a 15 m/s^2 pulse against at most 3.6 on 10 s of EM1) and its forecast is a
+large, phantom 1.5-2.5 Hz floor oscillation: the plan stiffens the damper against strokes that never
+come and transmits the shock (10 cm bump at 8 m/s, 10 s, seat VDV 1.792 against passive's 1.370).
+The filter block's part of the state the QP starts from is scaled back onto the radius
+``forecast_sigma`` (default 2.5) when it lies outside: the filter itself and the plant's state are
+untouched.  Measured in docs/semi-active.md ("Shocks").
+
 No stroke constraint: a damper can only slow the stroke, and the LQR's cost
 already prices it (``stroke_weight``); the end-stops are left to the cost as
 in the clipped LQG.  ``eps`` (1e-8 on a Hessian scaled to a largest entry
@@ -52,28 +65,41 @@ or a non-finite plan the previous plan shifted by one is applied and
 
 from __future__ import annotations
 
+import math
 import time
 
 import casadi as ca
 import numpy as np
+import scipy.linalg
 
 from workbench.errors import InputError
 
 from .base import OptionSpec, declare_options
+from .design_model import NOISE_INTENSITY
 from .mpc import condense, conic_options, pop_horizon
 from .options import COMMON_OPTION_NAMES, COMMON_OPTION_SPECS, NOISE_OPTION_NAMES, NOISE_OPTION_SPECS
 from .semi_base import CoefficientTracker, SemiActiveController, require_damper, semi_observer_controller
 
 __all__ = [
+    "DEFAULT_FORECAST_SIGMA",
     "SEMI_MPC_DEFAULTS",
     "SEMI_MPC_NOISE_DEFAULTS",
     "SEMI_MPC_OPTION_NAMES",
     "SemiMpc",
+    "bounded_forecast",
     "design_semi_mpc",
+    "stationary_filter_covariance",
 ]
 
 #: Options of ``semi-mpc``: the LQG's, and the horizon, the sequential iterations and the QP solver.
-SEMI_MPC_OPTION_NAMES = COMMON_OPTION_NAMES + NOISE_OPTION_NAMES + ("horizon", "blocks", "iterations", "solver")
+SEMI_MPC_OPTION_NAMES = COMMON_OPTION_NAMES + NOISE_OPTION_NAMES + ("horizon", "blocks", "iterations", "solver",
+                                                                   "forecast_sigma")
+#: Mahalanobis radius the floor forecast is bounded to (:func:`bounded_forecast`).  Measured on
+#: studies/shocks.toml cut to 10 s (semi-mpc, both truths) and passive_semi_active.toml cut to 20 s:
+#: 2.5 is the largest radius tried that keeps every bump, pothole and pulse below passive's seat VDV
+#: and peak (3: the ideal pothole's peak 1.78 against passive's 1.67; 4: its VDV 0.710 against 0.685);
+#: its price on EM1 (realistic, 20 s) is SEAT 0.635 -> 0.644 (docs/semi-active.md, "Shocks").
+DEFAULT_FORECAST_SIGMA = 2.5
 #: The cost semi-mpc designs with, over the LQG's (:data:`controllers.options.DEFAULTS`): what SEAT
 #: measures.  The LQG's cost prices head aw only, with a 4-6 Hz head emphasis of 100 and the force at
 #: 10 (an actuator's force costs power; a damper's does not).  Measured with
@@ -97,6 +123,58 @@ _KN = 1000.0
 #: Regularisation of the QP's Hessian (scaled to a largest entry of 1).
 _EPS = 1e-8
 _SOLVERS = ("daqp", "qpoases", "osqp", "qrqp", "hpipm")
+
+
+def stationary_filter_covariance(model) -> np.ndarray:
+    """Stationary covariance of the design model's floor shaping filter (block ``"filter"``).
+
+    The filter block is driven by its white noises only (it is upstream of every other block), so
+    its stationary covariance solves ``A_f P + P A_f' + q B_f B_f' = 0`` with ``q`` the noises'
+    intensity (:data:`controllers.design_model.NOISE_INTENSITY`).
+
+    Parameters
+    ----------
+    model : DesignModel
+
+    Returns
+    -------
+    ndarray, shape (n_f, n_f)
+        On the model's (scaled) filter states.
+    """
+    f = model.blocks["filter"]
+    af, bf = model.a[f, f], model.b_noise[f, :]
+    p = scipy.linalg.solve_continuous_lyapunov(af, -NOISE_INTENSITY * (bf @ bf.T))
+    return 0.5 * (p + p.T)
+
+
+def bounded_forecast(x0: np.ndarray, filter_slice: slice, precision: np.ndarray, sigma: float) -> np.ndarray:
+    """The state with its floor-filter part scaled back onto the Mahalanobis radius ``sigma``.
+
+    ``r = sqrt(x_f' P^-1 x_f)`` of the filter block ``x_f`` under its stationary covariance ``P``;
+    where ``r > sigma`` the block is multiplied by ``sigma / r`` (same direction, radius ``sigma``),
+    else the state is returned unchanged.  The other states are never changed.
+
+    Parameters
+    ----------
+    x0 : ndarray, shape (n,)
+    filter_slice : slice
+        The filter block in ``x0``.
+    precision : ndarray
+        ``P^-1``.
+    sigma : float
+        Radius; ``inf`` leaves every state unchanged.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
+    xf = x0[filter_slice]
+    r = math.sqrt(max(float(xf @ precision @ xf), 0.0))
+    if not r > sigma:
+        return x0
+    out = np.array(x0, dtype=float)
+    out[filter_slice] = xf * (sigma / r)
+    return out
 
 
 def blocking_matrix(horizon: int, blocks: int) -> np.ndarray:
@@ -141,6 +219,11 @@ class SemiMpc(SemiActiveController):
         Sequential QPs per step (>= 1).
     solver : str
         CasADi conic plugin.
+    blocks : int, optional
+        Move blocking (:func:`blocking_matrix`); ``None``: one move per period.
+    forecast_sigma : float
+        Mahalanobis radius the floor filter's state is bounded to in the plan
+        (:func:`bounded_forecast`); ``math.inf`` keeps the whole forecast.
 
     Attributes
     ----------
@@ -149,7 +232,8 @@ class SemiMpc(SemiActiveController):
         Wall and thread CPU time of each step's QPs (the benchmark's figures; never asserted in tests).
     """
 
-    def __init__(self, damper, lqg, horizon: int, iterations: int, solver: str = "daqp", blocks: int | None = None):
+    def __init__(self, damper, lqg, horizon: int, iterations: int, solver: str = "daqp", blocks: int | None = None,
+                 forecast_sigma: float = DEFAULT_FORECAST_SIGMA):
         design = lqg.design
         super().__init__(damper, (*design.measurements, "stroke_vel"), lqg.sample_time_s, "semi-mpc")
         if solver not in _SOLVERS or not ca.has_conic(solver):
@@ -185,6 +269,9 @@ class SemiMpc(SemiActiveController):
         self._conic = ca.conic("semi_mpc_qp", solver, {"h": hs, "a": ca.Sparsity(0, nm)}, conic_options(solver))
         self._lb, self._ub = np.zeros(nm), np.ones(nm)
         self._n = n
+        self.forecast_sigma = float(forecast_sigma)
+        self._filter = design.model.blocks["filter"]
+        self._filter_precision = np.linalg.inv(stationary_filter_covariance(design.model))
         self.reset()
 
     def reset(self) -> None:
@@ -241,6 +328,7 @@ class SemiMpc(SemiActiveController):
         u_guess_kn : ndarray, shape (N,)
             Forces of the first velocity prediction.
         """
+        x0 = bounded_forecast(x0, self._filter, self._filter_precision, self.forecast_sigma)
         vbar = self._gx @ x0 + self._gv @ u_guess_kn
         w, u = self._plan_w, u_guess_kn
         for _ in range(self.iterations):
@@ -286,7 +374,7 @@ class SemiMpc(SemiActiveController):
 @declare_options("semi-mpc", SEMI_MPC_OPTION_NAMES, command="damper_coefficient",
                  specs={**COMMON_OPTION_SPECS, **NOISE_OPTION_SPECS, "horizon": OptionSpec("int", 1, 500),
                         "blocks": OptionSpec("int", 1, 500), "iterations": OptionSpec("int", 1, 5),
-                        "solver": OptionSpec("str")})
+                        "solver": OptionSpec("str"), "forecast_sigma": OptionSpec("float", 0.5, 1.0e3, "log")})
 def design_semi_mpc(context, **options) -> SemiMpc:
     """Factory of the ``semi-mpc`` entry point.
 
@@ -303,7 +391,9 @@ def design_semi_mpc(context, **options) -> SemiMpc:
         number of held moves over the horizon, 1..horizon, :func:`blocking_matrix`; default none: one
         move per period; measured on issue 17's realistic truth it did not pay, docs/semi-active.md), ``iterations``
         (sequential QPs per step, default 1, 1..5), ``solver`` (CasADi conic
-        plugin, default ``"daqp"``).
+        plugin, default ``"daqp"``), ``forecast_sigma`` (the Mahalanobis radius the floor forecast is
+        bounded to, :func:`bounded_forecast`; default :data:`DEFAULT_FORECAST_SIGMA`, > 0; a large
+        value keeps the whole stationary forecast, the behaviour before issue 23).
 
     Returns
     -------
@@ -328,6 +418,9 @@ def design_semi_mpc(context, **options) -> SemiMpc:
         raise InputError(f"controller 'semi-mpc': option blocks must be an integer in 1..horizon ({horizon}), "
                          f"got {blocks!r}")
     solver = opts.pop("solver", "daqp")
+    sigma = opts.pop("forecast_sigma", DEFAULT_FORECAST_SIGMA)
+    if isinstance(sigma, bool) or not isinstance(sigma, (int, float, np.integer, np.floating)) or not sigma > 0:
+        raise InputError(f"controller 'semi-mpc': option forecast_sigma must be a positive number, got {sigma!r}")
     # A design_on truth's noisier sensor raises these defaults (pop_noise_options).
     lqg = semi_observer_controller(context, opts, "semi-mpc", SEMI_MPC_DEFAULTS, SEMI_MPC_NOISE_DEFAULTS)
-    return SemiMpc(damper, lqg, int(horizon), int(iterations), solver, blocks)
+    return SemiMpc(damper, lqg, int(horizon), int(iterations), solver, blocks, float(sigma))
