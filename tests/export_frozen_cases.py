@@ -4,12 +4,16 @@ issue 24).
 
 The skyhook cases pin ``cutoff_hz = 0.15``, the skyhook's default when the text was frozen: the default moved
 to 1 Hz (issue 23's third shock pass, ``controllers.skyhook.CUTOFF_HZ``), a change of two coefficients, not of
-the C; pinning the old corner keeps the frozen text and hashes what they were.
+the C; pinning the old corner keeps the frozen text and hashes what they were.  Likewise the guarded cases pin
+the end-stop guard's margin of 5 mm (``endstop_margin_m = 0.005``; the default is 2 mm since issue 23's
+second shock pass) and the skyhook's 20 Hz stroke-velocity filter (``endstop_velocity_hz = 20``; default
+40 Hz): constants of the C, not its text.
 
-Per case and file, two things are frozen: the text with every floating-point constant written as ``#``
+Per case and file, three things are frozen: the text with every floating-point constant written as ``#``
 (``<case>.<file>``, a list of them ``#, ...``: the C's structure, diffable, independent of the last digit a LAPACK build gives a
-design) and the SHA-256 of the exact text (``sha256.json``: the numbers too, on this project's
-environment).  ``python tests/export_frozen_cases.py`` rewrites both from the current code: do it only
+design), the constants themselves (``numbers.json``, compared to a relative 1e-6: a multithreaded BLAS moves a design's
+last digits) and the SHA-256 of the
+exact text as written (``sha256.json``, single-threaded BLAS; a record, not compared).  ``python tests/export_frozen_cases.py`` rewrites both from the current code: do it only
 for a change of the C that is meant.
 """
 
@@ -47,16 +51,16 @@ def cases():
     from controllers.export.c_mpc_mcu import mcu_c_sources
 
     return {
-        "lqg-double": lambda: c_sources(_linear("lqg"), "double"),
+        "lqg-double": lambda: c_sources(_linear("lqg", endstop_margin_m=0.005), "double"),
         "lqg-single-noguard": lambda: c_sources(_linear("lqg", endstop_guard=False), "single"),
-        "skyhook-friction": lambda: c_sources(_linear("skyhook", cutoff_hz=0.15, friction_compensation_n=40.0), "double"),
+        "skyhook-friction": lambda: c_sources(_linear("skyhook", cutoff_hz=0.15, friction_compensation_n=40.0, endstop_margin_m=0.005, endstop_velocity_hz=20.0), "double"),
         "skyhook-unclipped": lambda: c_sources(_linear("skyhook", cutoff_hz=0.15, endstop_guard=False), "double"),
-        "skyhook-limit": lambda: c_sources(_linear("skyhook", cutoff_hz=0.15), "single", force_limit_n=800.0),
+        "skyhook-limit": lambda: c_sources(_linear("skyhook", cutoff_hz=0.15, endstop_margin_m=0.005, endstop_velocity_hz=20.0), "single", force_limit_n=800.0),
         "passive": lambda: c_sources(_linear("passive"), "double", force_limit_n=1000.0),
-        "mpc-double": lambda: mpc_c_sources(_mpc(), "double"),
+        "mpc-double": lambda: mpc_c_sources(_mpc(endstop_margin_m=0.005), "double"),
         "mpc-single-slew": lambda: mpc_c_sources(_mpc(endstop_guard=False, slew_limit_n_per_s=2e4), "single"),
         "mpc-qrqp": lambda: mpc_c_sources(_mpc(endstop_guard=False), "double", solver="qrqp"),
-        "mcu-single": lambda: mcu_c_sources(_mpc(), "single"),
+        "mcu-single": lambda: mcu_c_sources(_mpc(endstop_margin_m=0.005), "single"),
         "mcu-double-slew": lambda: mcu_c_sources(_mpc(endstop_guard=False, slew_limit_n_per_s=2e4), "double"),
     }
 
@@ -75,6 +79,11 @@ def masked(text: str) -> str:
     return RUN.sub("#, ...", FLOAT.sub("#", text))
 
 
+def numbers(text: str) -> list[float]:
+    """The floating-point constants of ``text`` in order (what :func:`masked` hides)."""
+    return [float(m.rstrip("fF")) for m in FLOAT.findall(text)]
+
+
 def sha256(text: str) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
@@ -86,12 +95,14 @@ def frozen_files(sources: dict) -> dict:
 
 def write_all(folder: Path = FROZEN) -> None:
     folder.mkdir(parents=True, exist_ok=True)
-    digests = {}
+    digests, values = {}, {}
     for case, make in cases().items():
         for name, text in frozen_files(make()).items():
             (folder / f"{case}.{name}").write_text(masked(text), encoding="utf-8")
             digests[f"{case}.{name}"] = sha256(text)
+            values[f"{case}.{name}"] = [repr(v) for v in numbers(text)]
     (folder / "sha256.json").write_text(json.dumps(digests, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    (folder / "numbers.json").write_text(json.dumps(values, indent=0, sort_keys=True) + "\n", encoding="utf-8")
 
 
 if __name__ == "__main__":

@@ -15,15 +15,18 @@ import json
 
 import pytest
 
-from export_frozen_cases import FROZEN, cases, frozen_files, masked, sha256
+import numpy as np
+
+from export_frozen_cases import FROZEN, cases, frozen_files, masked, numbers
 
 DIGESTS = json.loads((FROZEN / "sha256.json").read_text(encoding="utf-8"))
+NUMBERS = {k: [float(v) for v in vs] for k, vs in json.loads((FROZEN / "numbers.json").read_text(encoding="utf-8")).items()}
 CASES = cases()
 
 
 def test_every_frozen_file_has_a_case():
-    names = {p.name for p in FROZEN.iterdir() if p.name != "sha256.json"}
-    assert names == set(DIGESTS)
+    names = {p.name for p in FROZEN.iterdir() if p.name not in ("sha256.json", "numbers.json")}
+    assert names == set(DIGESTS) == set(NUMBERS)
     assert {n.split(".seat_")[0] for n in names} == set(CASES)
 
 
@@ -37,6 +40,12 @@ def test_generated_c_is_the_frozen_text(case):
         got = masked(text)
         diff = "".join(list(difflib.unified_diff(want.splitlines(True), got.splitlines(True), key, "generated"))[:40])
         assert got == want, diff
-        # The numbers too: the exact text's digest (on this project's environment; a LAPACK build that moves
-        # a design's last digit changes it while the masked text above stays equal).
-        assert sha256(text) == DIGESTS[key], f"{key}: same structure, other numbers"
+        # The numbers too, to what a BLAS build or its thread count may move in a design's last digits:
+        # 1e-6 relative (measured: multithreaded OpenBLAS moves 6 of the MPC's ~4100 constants by 2.2e-8;
+        # a changed design moves them by orders more).  The exact text's digest, sha256.json, holds on
+        # single-threaded BLAS.
+        got_n, want_n = np.array(numbers(text)), np.array(NUMBERS[key])
+        assert got_n.shape == want_n.shape, f"{key}: {got_n.size} constants, frozen {want_n.size}"
+        rtol = 1e-6
+        np.testing.assert_allclose(got_n, want_n, rtol=rtol, atol=1e-12 * max(1.0, float(np.max(np.abs(want_n), initial=0))),
+                                   err_msg=f"{key}: same structure, other numbers")
