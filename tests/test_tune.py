@@ -236,6 +236,30 @@ def test_every_metric_a_tune_may_name_is_in_a_real_case_entry(tmp_path):
             want = {"number": (int, float), "string": str, "bool": bool}[kind]
             assert isinstance(value, want) or (path in ("closed_loop_spectral_radius", "fallback_count")
                                                and value is None), path
+    # the head against the passive seat on the same case: 20 log10 of the two 4-6 Hz maxima (computed here)
+    by = {e["controller"]: e for e in case_entries(run, timeseries=False)}
+    key = "head_transmissibility_4_6hz_max"
+    assert by["passive"]["head_transmissibility_4_6hz_db_below_passive"] == 0.0
+    assert by["lqg"]["head_transmissibility_4_6hz_db_below_passive"] == pytest.approx(
+        20.0 * math.log10(by["passive"][key] / by["lqg"][key]), rel=1e-12)
+    assert by["lqg"]["head_transmissibility_4_6hz_db_below_passive"] > 0.0  # the LQG damps the 4-6 Hz head
+
+
+def test_db_below_passive_is_none_without_two_positive_finite_values_and_needs_the_passive_seat(tmp_path):
+    from workbench.report.metrics import db_below_passive
+
+    key = "head_transmissibility_4_6hz_max"
+    passive = {key: 0.3}
+    assert db_below_passive({key: 0.03}, passive) == pytest.approx(20.0, rel=1e-12)  # a tenth: 20 dB
+    assert db_below_passive({key: 0.6}, passive) == pytest.approx(-20.0 * math.log10(2.0), rel=1e-12)
+    assert db_below_passive(passive, passive) == 0.0
+    for bad in ({key: None}, {key: 0.0}, {key: math.inf}, {}):
+        assert db_below_passive(bad, passive) is None
+        assert db_below_passive({key: 0.1}, bad) is None
+    assert db_below_passive({key: 0.1}, None) is None
+    path = write_study(tmp_path / "s.toml", controller="lqg", parameters=LQG_PARAMS,
+                       replace=[('"status == \'ok\'"', '"head_transmissibility_4_6hz_db_below_passive >= 12"')])
+    assert load_study(path).tune.needs_passive
 
 
 def test_a_tiny_passive_tune_end_to_end_writes_its_outputs(tmp_path, capsys):

@@ -28,7 +28,8 @@ Two cross-case steps follow (:func:`assess_cases`, called where metrics.json's
 case list is assembled): the record tests of a sustained oscillation or growth
 the passive seat on the same input, occupant and truth does not show
 (:func:`record_instability`, thresholds :data:`OSCILLATION_BAND_HZ` ...
-:data:`GROWTH_RATIO`), and ``worse_than_passive`` (:func:`worse_than_passive`).
+:data:`GROWTH_RATIO`), ``worse_than_passive`` (:func:`worse_than_passive`) and
+``head_transmissibility_4_6hz_db_below_passive`` (:func:`db_below_passive`).
 """
 
 from __future__ import annotations
@@ -54,6 +55,7 @@ __all__ = [
     "SPINE_KEYS",
     "assess_cases",
     "case_metrics",
+    "db_below_passive",
     "has_metrics",
     "head_transmissibility_max",
     "record_instability",
@@ -362,6 +364,26 @@ def worse_than_passive(entry: dict, passive: dict | None) -> bool | None:
                 or entry["seat_value"] > passive["seat_value"])
 
 
+def db_below_passive(entry: dict, passive: dict | None) -> float | None:
+    """How far a case's 4-6 Hz head transmissibility is below the passive seat's on the same case, dB.
+
+    ``20 log10(T_passive / T_case)`` of ``head_transmissibility_4_6hz_max``
+    (positive: below passive); 0 for the passive case itself.  ``None`` when
+    either value is missing, not finite or not positive, or there is no
+    passive case.
+    """
+    key = "head_transmissibility_4_6hz_max"
+    if passive is None:
+        return None
+    if entry is passive:
+        return 0.0
+    t, tp = entry.get(key), passive.get(key)
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0
+               for v in (t, tp)):
+        return None
+    return float(20.0 * math.log10(tp / t))
+
+
 def assess_cases(case_runs, entries: list, setup) -> list:
     """The cross-case steps on metrics.json's cases: the record tests, then ``worse_than_passive``.
 
@@ -382,7 +404,8 @@ def assess_cases(case_runs, entries: list, setup) -> list:
         and keeps its numbers; its ``unstable`` holds the test's reason and
         values.  Passive and semi-active seats are not tested for oscillation
         at a force limit (they command no force); every case gets
-        ``worse_than_passive``.
+        ``worse_than_passive`` and ``head_transmissibility_4_6hz_db_below_passive``
+        (:func:`db_below_passive`).
     """
     key = lambda e: (e["input"], e["occupant"], e["truth"])  # noqa: E731
     passive_runs, passive_entries = {}, {}
@@ -404,6 +427,7 @@ def assess_cases(case_runs, entries: list, setup) -> list:
     for e in entries:
         p = passive_entries.get(key(e))
         e["worse_than_passive"] = worse_than_passive(e, p if p is not None and "seat_value" in p else None)
+        e["head_transmissibility_4_6hz_db_below_passive"] = db_below_passive(e, p)
     return entries
 
 

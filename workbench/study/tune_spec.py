@@ -39,6 +39,7 @@ __all__ = [
     "AGGREGATES",
     "CONSTRAINT_OPS",
     "METRIC_PATHS",
+    "PASSIVE_METRICS",
     "PASSIVE_PARAMETERS",
     "TUNE_METHODS",
     "Constraint",
@@ -63,7 +64,8 @@ _SPINE = ("dz_mps2", "dzd_mps2", "sd_mpa", "r_factor", "injury_probability")
 METRIC_PATHS: dict[str, str] = {
     **{k: "number" for k in ("seat_value", "seat_value_vdv", "stroke_rms_m", "stroke_max_m", "force_rms_n",
                              "force_max_n", "force_cmd_rms_n", "power_mean_w", "power_peak_w",
-                             "head_transmissibility_4_6hz_max", "fallback_count", "endstop_contact_samples",
+                             "head_transmissibility_4_6hz_max", "head_transmissibility_4_6hz_db_below_passive",
+                             "fallback_count", "endstop_contact_samples",
                              "closed_loop_spectral_radius", "limit_violations.stroke_samples",
                              "limit_violations.force_samples")},
     **{f"{where}.{k}": "number" for where in ("seat", "head", "floor") for k in _EVALUATION},
@@ -71,6 +73,8 @@ METRIC_PATHS: dict[str, str] = {
     "status": "string",
     "worse_than_passive": "bool",
 }
+#: Metrics measured against the passive seat on the same case: a trial naming one also runs the passive seat.
+PASSIVE_METRICS = ("worse_than_passive", "head_transmissibility_4_6hz_db_below_passive")
 #: A passive label's tuned parameters: the seat's stiffness and damping, within their plausible ranges.
 PASSIVE_PARAMETERS = {"ks": RANGES["seat_stiffness"], "cs": RANGES["seat_damping"]}
 
@@ -142,9 +146,9 @@ class TuneSpec:
 
     @property
     def needs_passive(self) -> bool:
-        """Whether a trial must also run the passive seat (a ``worse_than_passive`` constraint or objective)."""
-        return self.family != "passive" and (self.objective == "worse_than_passive"
-                                             or any(c.metric == "worse_than_passive" for c in self.constraints))
+        """Whether a trial must also run the passive seat (a constraint or objective of :data:`PASSIVE_METRICS`)."""
+        return self.family != "passive" and (self.objective in PASSIVE_METRICS
+                                             or any(c.metric in PASSIVE_METRICS for c in self.constraints))
 
     def to_dict(self) -> dict:
         """The table as JSON (``tune.json``'s ``tune``)."""
