@@ -133,3 +133,23 @@ def test_differential_evolution_resumes_from_its_stored_points(tmp_path, capsys,
     whole = tuner.run_tune(spec, tmp_path / "whole", progress=False)
     assert [t["params"] for t in whole["trials"]] == [t["params"] for t in result["trials"]]
     assert [t["value"] for t in whole["trials"]] == [t["value"] for t in result["trials"]]
+
+
+
+def test_cmaes_continued_after_a_clean_stop_equals_the_uninterrupted_tune(tmp_path, capsys):
+    """CMA-ES keeps its search state in the database (Optuna's CmaEsSampler), and the sampler is re-created
+    from the finished trials before each ask: a tune stopped between trials (its budget spent, then raised)
+    asks the same trials as one run through.  After a kill mid-trial it does not (docs/tuning.md): the trial
+    running at the kill keeps its number, and CmaEsSampler seeds each ask with the trial's number."""
+    import dataclasses
+
+    import workbench.tune.tuner as tuner
+
+    spec = load_study(write_study(tmp_path / "s.toml", method="cmaes", budget=8))
+    first = dataclasses.replace(spec, tune=dataclasses.replace(spec.tune, budget=5))
+    assert len(tuner.run_tune(first, tmp_path / "out", progress=False)["trials"]) == 5
+    resumed = tuner.run_tune(spec, tmp_path / "out", progress=False)
+    whole = tuner.run_tune(spec, tmp_path / "whole", progress=False)
+    assert len(resumed["trials"]) == 8 == len(whole["trials"])
+    assert [t["params"] for t in resumed["trials"]] == [t["params"] for t in whole["trials"]]
+    assert [t["value"] for t in resumed["trials"]] == [t["value"] for t in whole["trials"]]
