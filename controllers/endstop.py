@@ -40,7 +40,11 @@ reads the stroke sensor.  Per controller sample ``k`` (period ``T``):
 seat is far from the stops (``a_req - a_law <= a_on`` and outside the zone) and ``F_c = 0`` the force
 is the law's exactly.  A
 controller with the guard has no ``linear_law()`` (it is not linear), but its
-``small_signal_law()`` is the law's: near the operating point the guard is inactive.  The C export
+``small_signal_law()`` is the law's: near the operating point the guard is inactive.  A linear law
+with the guard offers ``guarded_law()`` (:meth:`controllers.linear.LinearController.guarded_law`), so
+the truth simulator runs both compiled.  The arithmetic is written once, in
+:mod:`workbench.physics.guard` (``guarded_force_n``, ``stroke_velocity_mps``); :func:`guard_force` and
+:meth:`EndstopGuard.apply` call it, with the parameters of :meth:`GuardParameters.arguments`.  The C export
 runs the same arithmetic after the law (:func:`controllers.export.c_common.endstop_c`); the
 version-1 JSON cannot carry it and is refused (turn the guard off with ``endstop_guard = false``).
 """
@@ -53,6 +57,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.errors import InputError
+from workbench.physics.guard import D_MIN_M, GUARD_ARGUMENTS, guarded_force_n, smoothstep, stroke_velocity_mps
 from workbench.validation import positive_number
 
 from .base import OptionSpec
@@ -95,8 +100,6 @@ GUARD_OPTION_SPECS = {"endstop_guard": OptionSpec("bool"), "endstop_margin_m": O
                       "friction_compensation_n": OptionSpec("float", 0.0, 500.0),
                       "friction_velocity_mps": OptionSpec("float", 1e-4, 1.0, "log"),
                       "endstop_mass_kg": OptionSpec("float", 1.0, 500.0)}
-#: Smallest distance to the stop used in a_req, m (beyond it a_req stays finite; the force is clipped).
-D_MIN_M = 1e-3
 
 
 @dataclass(frozen=True)
@@ -130,6 +133,10 @@ class GuardParameters:
     zone_m: float = 0.005
     """Width of the zone before the margin in which the guard takes over from the law, m."""
 
+    def arguments(self) -> tuple:
+        """The parameters :func:`workbench.physics.guard.guarded_force_n` reads, in the order of
+        :data:`~workbench.physics.guard.GUARD_ARGUMENTS`."""
+        return tuple(float(getattr(self, name)) for name in GUARD_ARGUMENTS)
 
     @property
     def alpha(self) -> float:
@@ -139,12 +146,14 @@ class GuardParameters:
 
 def blend_weight(a_req, onset_mps2: float, full_mps2: float):
     """The smoothstep weight w(a_req) of the module docstring (scalar or array)."""
-    x = np.clip((np.asarray(a_req, dtype=float) - onset_mps2) / (full_mps2 - onset_mps2), 0.0, 1.0)
-    return x * x * (3.0 - 2.0 * x)
+    return smoothstep(np.asarray(a_req, dtype=float), onset_mps2, full_mps2)
 
 
 def guard_force(force_n, stroke_m, velocity_mps, p: GuardParameters):
     """The guarded force from the law's force, the stroke and the estimated stroke velocity (vectorised).
+
+    The arithmetic is :func:`workbench.physics.guard.guarded_force_n`, the one the compiled truth
+    stepper runs.
 
     Parameters
     ----------
@@ -157,27 +166,21 @@ def guard_force(force_n, stroke_m, velocity_mps, p: GuardParameters):
     float or ndarray
         F of the module docstring, N.
     """
-    f = np.asarray(force_n, dtype=float)
-    s = np.asarray(stroke_m, dtype=float)
-    v = np.asarray(velocity_mps, dtype=float)
-    if p.friction_n > 0:
-        f = f + p.friction_n * np.tanh(v / p.friction_velocity_mps)
-    sv = np.sign(v)
-    d = np.maximum(p.travel_m - p.margin_m - sv * s, D_MIN_M)
-    a_req = v * v / (2.0 * d)
-    passive = p.stiffness_n_per_m * s + p.damping_n_s_per_m * v  # what the spring and damper take off the frame
-    # deceleration of the relative motion the law and the suspension give (>= 0 counted), and the gap
-    a_law = np.maximum(-sv * (f - passive) / p.mass_kg, 0.0)
-    w_gap = blend_weight(a_req - a_law, p.onset_mps2, p.full_mps2)
-    # inside the last zone_m before the margin the guard takes over, whichever way the seat moves
-    start = p.travel_m - p.margin_m - p.zone_m
-    w_pos = blend_weight(np.abs(s), start, p.travel_m - p.margin_m)
-    w = np.maximum(w_gap, w_pos)
-    # the brake, and a return spring ks beyond the zone's start (so the seat leaves the zone)
-    brake = passive - p.mass_kg * v * np.abs(v) / (2.0 * d) \
-        - np.sign(s) * p.stiffness_n_per_m * np.maximum(np.abs(s) - start, 0.0)
-    out = np.clip(f + w * (brake - f), -p.force_limit_n, p.force_limit_n)
+    out = guarded_force_n(np.asarray(force_n, dtype=float), np.asarray(stroke_m, dtype=float),
+                          np.asarray(velocity_mps, dtype=float), p.arguments())
     return float(out) if out.ndim == 0 else out
+
+
+_COMPILED = []
+
+
+def _compiled_guard():
+    """:func:`workbench.physics.guard.guarded_force_n` compiled (the truth stepper's), imported on first use."""
+    if not _COMPILED:
+        from workbench.physics.stepper import guarded_force_n as compiled
+
+        _COMPILED.append(compiled)
+    return _COMPILED[0]
 
 
 class EndstopGuard:
@@ -194,6 +197,7 @@ class EndstopGuard:
         self.params = params
         self.stroke_index = int(stroke_index)
         self._alpha = params.alpha
+        self._arguments = np.array(params.arguments(), dtype=float)
         self.reset()
 
     def reset(self) -> None:
@@ -207,9 +211,9 @@ class EndstopGuard:
         s = float(measurement[self.stroke_index])
         if self._s_prev is not None:
             p = self.params
-            self._v = self._alpha * self._v + (1.0 - self._alpha) * (s - self._s_prev) / p.sample_time_s
+            self._v = stroke_velocity_mps(self._v, s, self._s_prev, self._alpha, p.sample_time_s)
         self._s_prev = s
-        out = guard_force(force_n, s, self._v, self.params)
+        out = float(_compiled_guard()(float(force_n), s, self._v, self._arguments))
         if out != force_n:
             self.active_steps += 1
         return out
