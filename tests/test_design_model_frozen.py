@@ -6,6 +6,7 @@ the frozen copy of the index-arithmetic function (tests/legacy_design_model.py),
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 import pytest
@@ -37,8 +38,29 @@ EXTRA_OPTIONS = {"lqg": [{"design_lag_hz": 25.0, "design_delay_s": 0.004},
                  "lqr": [{"force_disturbance_n": 10.0, "sensor_bias_mps2": 0.02}]}
 
 
-def _recorded_calls():
-    """(label, context, kwargs) of every design_model call the shipped families make on the contexts above."""
+def _invocations():
+    """(label, family, context, options) of every factory call the tests make: cheap, at collection."""
+    out = []
+    for family in controller_names():
+        factory = controller_factory(family)
+        contexts = {"semi": SEMI_CONTEXT} if factory.command == COMMAND_DAMPER else ACTIVE_CONTEXTS
+        for label, context in contexts.items():
+            for options in [{}] + EXTRA_OPTIONS.get(family, []):
+                if family == "lqr" and context.axis != "vertical":
+                    continue
+                out.append((f"{family}/{label}/{options}", family, context, options))
+    return out
+
+
+#: The factory calls, collected without designing anything: the designs run in the tests (once each, cached
+#: per worker), not at import, so collection on every xdist worker stays cheap.
+INVOCATIONS = _invocations()
+
+
+@functools.cache
+def _recorded(label: str) -> tuple:
+    """(context, kwargs) of every design_model call the factory call ``label`` of INVOCATIONS makes."""
+    _, family, context, options = next(i for i in INVOCATIONS if i[0] == label)
     calls = []
 
     def record(context, **kwargs):
@@ -47,19 +69,11 @@ def _recorded_calls():
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(controllers.options, "design_model", record)
-        for family in controller_names():
-            factory = controller_factory(family)
-            contexts = {"semi": SEMI_CONTEXT} if factory.command == COMMAND_DAMPER else ACTIVE_CONTEXTS
-            for label, context in contexts.items():
-                for options in [{}] + EXTRA_OPTIONS.get(family, []):
-                    if family == "lqr" and context.axis != "vertical":
-                        continue
-                    n = len(calls)
-                    factory(context, **options)
-                    calls[n:] = [(f"{family}/{label}/{options}", c, k) for c, k in calls[n:]]
-    return calls
+        controller_factory(family)(context, **options)
+    return tuple(calls)
 
 
+@functools.cache
 def _extra_calls():
     f = np.geomspace(0.3, 30, 200)
     fitted = fit_shaping_filter(f, iso7096_psd("EM8", f), highpass_order=4, lowpass_order=2)
@@ -68,17 +82,28 @@ def _extra_calls():
                       force_disturbance_n=15.0, force_disturbance_time_s=2.0, sensor_bias_mps2=0.03,
                       sensor_bias_time_s=500.0, stroke_lowpass_hz=0.4, force_highpass_hz=8.0,
                       monitor=("seat_acc",))
-    return [("bare", ideal, {}), ("front", ideal, {"monitor": ("seat_acc",)}),
-            ("everything", ACTIVE_CONTEXTS["realistic"], everything),
-            ("everything/fore-aft", ACTIVE_CONTEXTS["fore-aft"], everything),
-            ("everything/semi", SEMI_CONTEXT, everything),
-            ("fitted shaping", ideal, {"shaping": fitted, "floor_drift_mps2": 0.01}),
-            ("two monitors", ideal, {"monitor": ("seat_acc", "pan_acc"), "emphasis": True}),
-            ("human", ideal, {"human": dataclasses.replace(ideal.human, m1=ideal.human.m1 * 1.2),
-                              "emphasis": True, "sensor_bias_mps2": 0.05})]
+    return {"bare": (ideal, {}), "front": (ideal, {"monitor": ("seat_acc",)}),
+            "everything": (ACTIVE_CONTEXTS["realistic"], everything),
+            "everything/fore-aft": (ACTIVE_CONTEXTS["fore-aft"], everything),
+            "everything/semi": (SEMI_CONTEXT, everything),
+            "fitted shaping": (ideal, {"shaping": fitted, "floor_drift_mps2": 0.01}),
+            "two monitors": (ideal, {"monitor": ("seat_acc", "pan_acc"), "emphasis": True}),
+            "human": (ideal, {"human": dataclasses.replace(ideal.human, m1=ideal.human.m1 * 1.2),
+                              "emphasis": True, "sensor_bias_mps2": 0.05})}
 
 
-CALLS = _recorded_calls() + _extra_calls()
+#: The shipped families whose factories design without a design model (they record no call).
+MODEL_FREE = {"passive", "skyhook", "semi-add", "semi-skyhook"}
+
+EXTRA_LABELS = ["bare", "front", "everything", "everything/fore-aft", "everything/semi", "fitted shaping",
+                "two monitors", "human"]
+
+
+def _calls(label: str) -> tuple:
+    """(context, kwargs) of the design_model calls behind one test id: a factory call's, or one extra call."""
+    if label in EXTRA_LABELS:
+        return (_extra_calls()[label],)
+    return _recorded(label)
 
 
 def _close(got, want):
@@ -89,13 +114,23 @@ def _close(got, want):
 
 
 def test_the_families_build_many_distinct_models():
-    assert len(CALLS) >= 40
-    sizes = {design_model(c, **k).n_states for _, c, k in CALLS}
+    calls = [call for label in [i[0] for i in INVOCATIONS] + EXTRA_LABELS for call in _calls(label)]
+    assert len(calls) >= 40
+    sizes = {design_model(c, **k).n_states for c, k in calls}
     assert len(sizes) >= 6  # the option sets really differ in the states they add
 
 
-@pytest.mark.parametrize("label, context, kwargs", CALLS, ids=[c[0] for c in CALLS])
-def test_named_interconnection_builds_todays_matrices(label, context, kwargs):
+@pytest.mark.parametrize("label", [i[0] for i in INVOCATIONS] + EXTRA_LABELS)
+def test_named_interconnection_builds_todays_matrices(label):
+    """Every design_model call of one factory call (or one extra call) against the frozen function."""
+    calls = _calls(label)
+    # A model-based family's factory builds at least one design model; the model-free ones build none.
+    assert bool(calls) != (label.split("/")[0] in MODEL_FREE), label
+    for context, kwargs in calls:
+        _check_against_legacy(context, kwargs)
+
+
+def _check_against_legacy(context, kwargs):
     new = design_model(context, **kwargs)
     old = legacy_design_model(context, **kwargs)
     _close(new.a, old["a"])
