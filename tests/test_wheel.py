@@ -20,9 +20,14 @@ import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 
-pytestmark = pytest.mark.skipif(
-    importlib.util.find_spec("build") is None,
-    reason="the 'build' package is not installed: pip install build to test the wheel install")
+pytestmark = [
+    pytest.mark.skipif(
+        importlib.util.find_spec("build") is None,
+        reason="the 'build' package is not installed: pip install build to test the wheel install"),
+    # One xdist worker runs every test here (`--dist loadgroup`, pyproject): one wheel build and one venv
+    # per suite run, not one per worker.
+    pytest.mark.xdist_group("wheel"),
+]
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +42,8 @@ def installed(tmp_path_factory):
     wheels = list(dist.glob("*.whl"))
     assert len(wheels) == 1
     venv = root / "venv"
-    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    # No pip in the venv (ensurepip costs seconds): the test interpreter's pip installs into it.
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
     py = venv / "bin" / "python"
     # The dependencies come from the test interpreter's own package folders (no
     # download), whatever that interpreter is: the system's, a venv's or a
@@ -49,7 +55,8 @@ def installed(tmp_path_factory):
     site = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
                           capture_output=True, text=True, check=True).stdout.strip()
     Path(site, "_test_interpreter_packages.pth").write_text("".join(f"{d}\n" for d in _package_folders()))
-    subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", str(wheels[0])], check=True)
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "-q", "--no-deps",
+                    "--no-compile", str(wheels[0])], check=True)
     run = root / "run"
     run.mkdir()
     return py, venv / "bin" / "workbench", run
