@@ -80,3 +80,20 @@ def extended_parameters(draw):
     return ExtendedForeAftParameters(ct=draw(log_uniform(0.5, 300.0)),
                                      kt=masses["m5"] * 9.80665 * ln * draw(log_uniform(1.2, 100.0)),
                                      ln=ln, **springs, **dampers, **masses)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under xdist (``--dist loadgroup``, pyproject), every test of a file that uses a module-scoped
+    fixture runs on one worker, so that fixture (a study run, a design, the wheel) is built once per
+    suite run rather than once per worker.  xdist queues the largest groups first (loadscopereorder),
+    which balances the two workers; the tests' order is not changed."""
+    grouped = set()
+    for item in items:
+        info = getattr(item, "_fixtureinfo", None)
+        defs = info.name2fixturedefs.values() if info is not None else ()
+        if any(d.scope == "module" for chain in defs for d in chain):
+            grouped.add(item.nodeid.split("::")[0])
+    for item in items:
+        path = item.nodeid.split("::")[0]
+        if path in grouped:
+            item.add_marker(pytest.mark.xdist_group(path))
