@@ -209,5 +209,8 @@ def shock_bounds_figure(bounds: dict, styles: dict | None = None) -> Figure:
         ax.set_ylabel("seat VDV (m/s^1.75)", fontsize=8)
         ax.set_title(f"input {name}", fontsize=9)
         ax.grid(True, axis="y", which="both", alpha=0.3)
-        ax.legend(fontsize=7, ncol=2, loc="lower left")
+    # One legend for every panel, below them: inside a panel it covers the bumps' bounds, decades down.
+    handles, labels = axes[0].get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=7)
     return fig
