@@ -109,7 +109,8 @@ def report_metrics(run) -> dict:
     Returns
     -------
     dict
-        ``{"study", "cases", "truths", "redesigns", "fronts", "inputs", "provenance", "warnings"}``
+        ``{"study", "cases", "truths", "redesigns", "fronts", "inputs", "provenance", "warnings"}``,
+        and ``"shock_bounds"`` with ``[report] shock_bounds`` (:func:`_shock_bounds_block`)
         (``docs/studies.md``); ``warnings`` is the study's (``StudySpec.warnings``), one line each.
     """
     spec = run.spec
