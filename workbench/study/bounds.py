@@ -159,7 +159,7 @@ def shock_bounds(spec, *, inputs=None, truths=None, rate_hz: float | None = None
     from workbench.rig.clairvoyant_active import ReplayForce, active_bound
     from workbench.rig.truth import run_truth
     from workbench.simulation.settings import controller_grid
-    from workbench.study.inputs import floor_record
+    from workbench.study.inputs import study_records
     from workbench.study.occupants import resolve_occupants
     from workbench.study.setup import study_setup
     from workbench.study.truths import SUBSTEPS, truth_parts
@@ -169,9 +169,7 @@ def shock_bounds(spec, *, inputs=None, truths=None, rate_hz: float | None = None
     setup = study_setup(spec)
     occupant = next(o for o in resolve_occupants(spec.occupants, spec.axis, spec.folder, spec.path) if o.nominal)
     index = {inp.name: i for i, inp in enumerate(spec.inputs)}
-    records = {inp.name: floor_record(inp, i, duration_s=spec.duration_s, fs_hz=spec.floor_rate_hz,
-                                      seed=spec.seed, folder=spec.folder, fade_in_s=spec.fade_in_s)
-               for i, inp in enumerate(spec.inputs)}
+    records = study_records(spec)
     if inputs is None:
         inputs = [i.name for i in spec.inputs if onsets_s(i, records[i.name]) is not None]
     by_truth = {t.name: t for t in spec.truths}

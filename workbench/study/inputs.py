@@ -32,6 +32,7 @@ __all__ = [
     "FloorRecord",
     "fade_in",
     "floor_record",
+    "study_records",
 ]
 
 
@@ -149,3 +150,21 @@ def _shocks(kind: str, spec, ex, acc: np.ndarray) -> tuple[ShockEvent, ...]:
         k = int(np.argmax(np.abs(acc)))
         return (ShockEvent(float(v.get("start_s", 1.0)), float(acc[k])),)
     return ()
+
+
+def study_records(spec) -> dict:
+    """Every input's record of a study, as its cases run on it.
+
+    Parameters
+    ----------
+    spec : workbench.study.schema.StudySpec
+
+    Returns
+    -------
+    dict
+        ``input name -> FloorRecord`` (:func:`floor_record` at the study's duration, floor rate,
+        seed, folder and fade-in; each record's seed follows its input's place in the study).
+    """
+    return {inp.name: floor_record(inp, i, duration_s=spec.duration_s, fs_hz=spec.floor_rate_hz, seed=spec.seed,
+                                   folder=spec.folder, fade_in_s=spec.fade_in_s)
+            for i, inp in enumerate(spec.inputs)}

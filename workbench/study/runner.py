@@ -51,7 +51,7 @@ from workbench.simulation.settings import SimulationSettings, controller_grid
 from workbench.simulation.result import SimulationResult
 from workbench.simulation.simulator import Simulator
 from workbench.study.cases import Case, Design, expand_cases
-from workbench.study.inputs import FloorRecord, floor_record
+from workbench.study.inputs import FloorRecord, study_records
 from workbench.study.occupants import Occupant, draw_population, resolve_occupants
 from workbench.study.schema import check_controllers, controller_command
 from workbench.study.truths import design_actuator, design_occupant, simulate_on_truth, truth_parts
@@ -590,10 +590,7 @@ def run_study(spec, *, workers: int = 1, scheduler: str | None = None, progress:
     if spec.monte_carlo is not None:
         base = {o.name: o for o in occupants}[spec.monte_carlo.base]
         occupants = occupants + draw_population(base, spec.monte_carlo)
-    floor_fs = spec.floor_rate_hz
-    records = {inp.name: floor_record(inp, i, duration_s=spec.duration_s, fs_hz=floor_fs, seed=spec.seed,
-                                      folder=spec.folder, fade_in_s=spec.fade_in_s)
-               for i, inp in enumerate(spec.inputs)}
+    records = study_records(spec)
     designs, cases = expand_cases(spec, occupants)
     freq = frequency_grid_hz(setup.controller_rate_hz)
 
