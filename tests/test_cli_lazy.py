@@ -7,6 +7,8 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
+
 from workbench.cli import main as cli_main
 
 
@@ -43,3 +45,65 @@ def test_command_of_argv():
     assert cli_main._command_of(["--help"]) == ""
     assert cli_main._command_of(["study", "run", "x.toml"]) == "study"
     assert cli_main._command_of([]) == ""
+
+
+#: What ``--help`` must not import (issue 24): each costs seconds, and only a subcommand that runs needs it.
+HEAVY_MODULES = ("control", "scipy", "scipy.signal", "matplotlib", "casadi", "osqp", "numba", "numpy")
+
+#: Every ``--help`` of the workbench's own subcommands, down to their actions.
+HELP_ARGVS = [[], ["fit"], ["iso"], ["iso", "evaluate"], ["seat"], ["seat", "design"], ["seat", "bode"],
+              ["study"], ["study", "run"], ["study", "bounds"], ["study", "tune"], ["study", "list"],
+              ["rig"], ["rig", "simulate"], ["diagnose"]]
+
+
+def test_help_argvs_cover_every_workbench_subcommand():
+    action, _ = _choices(cli_main.build_parser())
+    listed = {tuple(a) for a in HELP_ARGVS}
+    for name in cli_main.SUBCOMMANDS:
+        assert (name,) in listed, name
+        for sub_action in action.choices[name]._actions:
+            for sub in getattr(sub_action, "_name_parser_map", {}):
+                assert (name, sub) in listed, (name, sub)
+
+
+@pytest.mark.parametrize("argv", HELP_ARGVS, ids=lambda a: " ".join(a) or "top")
+def test_help_imports_no_heavy_module(argv):
+    code = ("import contextlib, io, sys\n"
+            "from workbench.cli.main import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()) as text:\n"
+            "    try:\n"
+            f"        main({argv!r} + ['--help'])\n"
+            "    except SystemExit as exc:\n"
+            "        assert exc.code == 0, exc.code\n"
+            "assert 'usage: workbench' in text.getvalue(), text.getvalue()\n"
+            f"print(sorted(m for m in {HEAVY_MODULES!r} if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]", argv
+
+
+def test_kept_choices_are_the_libraries():
+    from workbench.cli import fit as cli_fit
+    from workbench.cli import iso as cli_iso
+    from workbench.cli import rig as cli_rig
+    from workbench.fitting.identification import AXES
+    from workbench.iso.spine import DEFAULT_SHOCK_EXPOSURE, SEXES
+    from workbench.rig.effects import EFFECTS
+
+    assert cli_fit.AXIS_CHOICES == tuple(AXES)
+    assert cli_iso.SEX_CHOICES == tuple(SEXES)
+    assert (cli_iso.DEFAULT_START_AGE_Y, cli_iso.DEFAULT_YEARS, cli_iso.DEFAULT_DAYS_PER_YEAR) == (
+        DEFAULT_SHOCK_EXPOSURE.start_age_y, DEFAULT_SHOCK_EXPOSURE.years, DEFAULT_SHOCK_EXPOSURE.days_per_year)
+    assert cli_rig.EFFECT_NAMES == tuple(EFFECTS)
+
+
+def test_python_m_workbench_is_the_script(capsys):
+    with pytest.raises(SystemExit) as exc:
+        cli_main.main(["iso", "--help"])
+    assert exc.value.code == 0
+    expected = capsys.readouterr().out
+    run = subprocess.run([sys.executable, "-m", "workbench", "iso", "--help"], capture_output=True, text=True)
+    assert (run.returncode, run.stdout) == (0, expected)
+    bad = subprocess.run([sys.executable, "-m", "workbench", "iso", "evaluate", "no-such-file.csv", "--column", "a"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2
+    assert bad.stderr.startswith("error: no-such-file.csv") and "Traceback" not in bad.stderr, bad.stderr

@@ -13,8 +13,6 @@ import argparse
 import sys
 from pathlib import Path
 
-from workbench.cli.output import emit, json_text
-
 __all__ = ["add_parser", "run"]
 
 
@@ -33,6 +31,7 @@ def add_parser(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Diagnose the case and write the outputs."""
+    from workbench.cli.output import emit, json_text
     from workbench.provenance import provenance
     from workbench.rig.diagnosis import diagnose
     from workbench.rig.log import read_case

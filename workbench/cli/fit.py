@@ -8,27 +8,13 @@ from dataclasses import replace
 import time
 from pathlib import Path
 
-import numpy as np
-
-from workbench.cli.output import emit
 from workbench.errors import InputError
-from workbench.fileio import OutputSet
-from workbench.fitting.bounds import parameters_on_bounds
-from workbench.fitting.goodness_of_fit import CURVES
-from workbench.fitting.identification import (
-    AXES,
-    SECTION_OF_AXIS,
-    comparison_rows,
-    default_settings,
-    evaluate,
-    identify,
-    model_response,
-)
-from workbench.human.parameter_files import format_parameter_file, resolve_parameter_file
-from workbench.human.parameters import MASS_SYMBOLS
-from workbench.fitting.targets import load_targets, paper_targets
 
 __all__ = ["add_parser", "run"]
+
+#: The models ``--axis`` takes: the keys of :data:`workbench.fitting.identification.AXES`, kept here so
+#: that ``workbench fit --help`` imports no fitting (nor numpy, python-control ...); a test holds them equal.
+AXIS_CHOICES = ("vertical", "fore-aft", "fore-aft-extended")
 
 
 def add_parser(subparsers) -> None:
@@ -37,7 +23,7 @@ def add_parser(subparsers) -> None:
         "fit", help="fit the seated-human model to the paper's tables, or evaluate a parameter set",
         description="Fit (without --params) or evaluate (with --params) the seated-human model of one axis "
                     "against the paper's Table 1 (vertical) or Table 2 (fore-and-aft).")
-    p.add_argument("--axis", choices=list(AXES), default="vertical",
+    p.add_argument("--axis", choices=list(AXIS_CHOICES), default="vertical",
                    help="model: vertical, fore-aft, or fore-aft-extended (the fore-and-aft model with "
                         "backrest elements); default vertical")
     p.add_argument("--params", metavar="paper|default|FILE",
@@ -57,6 +43,8 @@ def add_parser(subparsers) -> None:
 
 
 def _parameters_json(axis: str, params) -> dict[str, float]:
+    from workbench.human.parameters import MASS_SYMBOLS
+
     values = params.as_dict()
     if axis == "vertical":
         return values
@@ -82,6 +70,13 @@ def _check_flags(args: argparse.Namespace) -> dict[str, float] | None:
 
 def run(args: argparse.Namespace) -> int:
     """Fit or evaluate; print the GOF table; write --json and --out outputs."""
+    from workbench.cli.output import emit
+    from workbench.fitting.bounds import parameters_on_bounds
+    from workbench.fitting.identification import (AXES, SECTION_OF_AXIS, comparison_rows, default_settings,
+                                                  evaluate, identify)
+    from workbench.fitting.targets import load_targets, paper_targets
+    from workbench.human.parameter_files import format_parameter_file, resolve_parameter_file
+
     t0 = time.perf_counter()
     weights = _check_flags(args)
     if args.out and Path(args.out).exists() and not Path(args.out).is_dir():
@@ -132,6 +127,10 @@ def run(args: argparse.Namespace) -> int:
 
 def _parse_weights(items: list[str]) -> dict[str, float]:
     """``["stht_phase=2", ...]`` -> curve weights; bad entries are InputErrors."""
+    import numpy as np
+
+    from workbench.fitting.goodness_of_fit import CURVES
+
     weights = {}
     for item in items:
         curve, sep, value = item.partition("=")
@@ -160,9 +159,13 @@ def _table_text(rows, params, on_bounds, seconds) -> str:
     return "\n".join(lines)
 
 
-def _stage_figure(out: OutputSet, path: Path, axis: str, targets, params, label: str) -> None:
+def _stage_figure(out, path: Path, axis: str, targets, params, label: str) -> None:
+    import numpy as np
+
     from workbench.cli.figures import stage_figure
+    from workbench.fitting.identification import SECTION_OF_AXIS, model_response
     from workbench.fitting.report import plot_fit
+    from workbench.human.parameter_files import resolve_parameter_file
 
     f = np.geomspace(targets.frequency_hz[0], targets.frequency_hz[-1], 200)
     paper = resolve_parameter_file("paper")

@@ -18,20 +18,7 @@ import argparse
 import math
 from pathlib import Path
 
-import numpy as np
-
-from workbench.cli.output import emit
 from workbench.errors import InputError
-from workbench.fileio import read_numeric_csv
-from workbench.iso.evaluation import (
-    MTVV_RATIO_THRESHOLD,
-    VDV_RATIO_THRESHOLD,
-    evaluate_acceleration,
-    seat_effective_amplitude_transmissibility,
-)
-from workbench.iso.spine import DEFAULT_SHOCK_EXPOSURE, SEXES, ShockExposure, check_shock_exposure, evaluate_spine
-from workbench.iso.weighting import get_weighting
-from workbench.validation import positive_number, uniform_sample_rate_hz
 
 __all__ = ["add_parser", "format_table", "run", "run_evaluate"]
 
@@ -40,6 +27,12 @@ __all__ = ["add_parser", "format_table", "run", "run_evaluate"]
 DEFAULT_EXPOSURE_HOURS = 8.0
 
 DEFAULT_WEIGHTING = {"x": "Wd", "y": "Wd", "z": "Wk"}
+
+#: ``--sex`` choices and the exposure-history defaults: :data:`workbench.iso.spine.SEXES` and
+#: :data:`workbench.iso.spine.DEFAULT_SHOCK_EXPOSURE`, kept here so that ``workbench iso --help``
+#: imports no ISO module (nor numpy, SciPy ...); a test holds them equal.
+SEX_CHOICES = ("male", "female")
+DEFAULT_START_AGE_Y, DEFAULT_YEARS, DEFAULT_DAYS_PER_YEAR = 20.0, 40, 240.0
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -64,16 +57,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     ev.add_argument("--exposure-hours", type=float, default=None, metavar="H",
                     help=f"daily exposure duration in hours for A(8) and the daily VDV "
                          f"(default: {DEFAULT_EXPOSURE_HOURS:g} h)")
-    ev.add_argument("--sex", choices=SEXES, default="male",
+    ev.add_argument("--sex", choices=SEX_CHOICES, default="male",
                     help="occupant's sex for ISO 2631-5 (mz, strength by age, Weibull; default: male)")
-    ev.add_argument("--start-age-y", type=float, default=DEFAULT_SHOCK_EXPOSURE.start_age_y, metavar="Y",
+    ev.add_argument("--start-age-y", type=float, default=DEFAULT_START_AGE_Y, metavar="Y",
                     help=f"ISO 2631-5 exposure history: age at its start, years "
-                         f"(default: {DEFAULT_SHOCK_EXPOSURE.start_age_y:g})")
-    ev.add_argument("--years", type=int, default=DEFAULT_SHOCK_EXPOSURE.years, metavar="N",
-                    help=f"ISO 2631-5 exposure history: years of exposure (default: {DEFAULT_SHOCK_EXPOSURE.years})")
-    ev.add_argument("--days-per-year", type=float, default=DEFAULT_SHOCK_EXPOSURE.days_per_year, metavar="D",
+                         f"(default: {DEFAULT_START_AGE_Y:g})")
+    ev.add_argument("--years", type=int, default=DEFAULT_YEARS, metavar="N",
+                    help=f"ISO 2631-5 exposure history: years of exposure (default: {DEFAULT_YEARS})")
+    ev.add_argument("--days-per-year", type=float, default=DEFAULT_DAYS_PER_YEAR, metavar="D",
                     help=f"ISO 2631-5 exposure history: days of exposure per year "
-                         f"(default: {DEFAULT_SHOCK_EXPOSURE.days_per_year:g})")
+                         f"(default: {DEFAULT_DAYS_PER_YEAR:g})")
     ev.add_argument("--json", dest="json_path", default=None, metavar="PATH|-",
                     help="write the result as JSON to PATH, or to stdout with '-'")
     ev.set_defaults(run=run)
@@ -82,6 +75,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def _clean(value):
     """JSON-safe value: NaN/inf become null, numpy scalars become Python."""
+    import numpy as np
+
     if isinstance(value, (float, np.floating)):
         v = float(value)
         return v if math.isfinite(v) else None
@@ -94,6 +89,12 @@ def _clean(value):
 
 def run_evaluate(args) -> dict:
     """Do the evaluation and return the result dictionary (no output)."""
+    from workbench.fileio import read_numeric_csv
+    from workbench.iso.evaluation import evaluate_acceleration, seat_effective_amplitude_transmissibility
+    from workbench.iso.spine import ShockExposure, check_shock_exposure, evaluate_spine
+    from workbench.iso.weighting import get_weighting
+    from workbench.validation import positive_number, uniform_sample_rate_hz
+
     path = Path(args.file)
     weighting = get_weighting(args.weighting or DEFAULT_WEIGHTING[args.axis]).name
     required = [args.time_column, args.column]
@@ -178,6 +179,8 @@ def _fmt(value, spec: str = ".4g") -> str:
 
 def format_table(r: dict) -> str:
     """Human-readable table of a result dictionary."""
+    from workbench.iso.evaluation import MTVV_RATIO_THRESHOLD, VDV_RATIO_THRESHOLD
+
     lines = [
         f"{r['file']}  column {r['column']}  weighting {r['weighting']}  axis {r['axis']}  "
         f"fs {_fmt(r['fs_hz'], '.6g')} Hz  duration {_fmt(r['duration_s'], '.6g')} s",
@@ -215,6 +218,8 @@ def format_table(r: dict) -> str:
 
 def run(args) -> int:
     """Entry point for ``workbench iso evaluate``; returns the exit status."""
+    from workbench.cli.output import emit
+
     result = run_evaluate(args)
     emit(result, format_table(result), args.json_path)
     return 0

@@ -14,10 +14,13 @@ from __future__ import annotations
 
 import argparse
 
-from workbench.fileio import OutputSet
-from workbench.rig.effects import EFFECTS, parse_effect
-
 __all__ = ["add_parser", "run_simulate", "resolve_controller"]
+
+#: The effects ``--effect`` takes, in :data:`workbench.rig.effects.EFFECTS`' order: kept here so that
+#: ``workbench rig --help`` imports no rig module (nor numpy, python-control, CasADi ...); a test holds
+#: them equal.
+EFFECT_NAMES = ("actuator-lag", "suspension-friction", "end-stop", "occupant-softening", "occupant-mass",
+                "cushion-hardening", "backrest-contact")
 
 
 def add_parser(subparsers) -> None:
@@ -29,7 +32,7 @@ def add_parser(subparsers) -> None:
                                    "NAME.json per run into CASE_DIR.")
     s.add_argument("config", metavar="CONFIG", help="virtual-rig TOML (rig sections plus [virtual])")
     s.add_argument("--effect", action="append", default=[], metavar="NAME:param=value,...",
-                   help=f"unmodelled effect, repeatable; one of {', '.join(EFFECTS)}")
+                   help=f"unmodelled effect, repeatable; one of {', '.join(EFFECT_NAMES)}")
     s.add_argument("--out", required=True, metavar="CASE_DIR", help="case folder to write")
     s.add_argument("--seed", type=int, default=None, help="base seed (overrides the config's)")
     s.set_defaults(run=run_simulate)
@@ -56,6 +59,8 @@ def run_simulate(args: argparse.Namespace) -> int:
     """Simulate and write the case."""
     from dataclasses import replace
 
+    from workbench.fileio import OutputSet
+    from workbench.rig.effects import parse_effect
     from workbench.rig.virtual import load_virtual_rig, simulate_case, write_case
 
     effects = [parse_effect(text) for text in args.effect]

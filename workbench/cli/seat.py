@@ -11,11 +11,6 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
-from workbench.cli.output import emit
-from workbench.fileio import OutputSet
-
 __all__ = ["add_parser", "run_design", "run_bode"]
 
 
@@ -48,6 +43,7 @@ def add_parser(subparsers) -> None:
 
 def run_design(args: argparse.Namespace) -> int:
     """Design the passive seat, print it, optionally write JSON."""
+    from workbench.cli.output import emit
     from workbench.seat.passive_design import design_passive_seat_for_class
 
     r = design_passive_seat_for_class(args.em, human=args.human, stroke_budget_m=args.stroke_budget_m)
@@ -73,7 +69,10 @@ def run_design(args: argparse.Namespace) -> int:
 
 def run_bode(args: argparse.Namespace) -> int:
     """Compute the rigid and passive responses, then plot them to ``--out``."""
+    import numpy as np
+
     from workbench.cli.figures import figure_format, stage_figure
+    from workbench.fileio import OutputSet
     from workbench.seat.response import plot_bode, reference_responses
 
     figure_format(args.out)  # refuse a suffix matplotlib cannot write before any work
