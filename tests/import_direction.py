@@ -38,7 +38,11 @@ FORBIDDEN_TOP = ("controllers",)
 
 
 def _stage_of_module(parts: tuple[str, ...]) -> str:
-    """Stage of a module given its dotted path under the package (``('seat', 'coupling')``)."""
+    """Stage of a module given its dotted path under the package (``('seat', 'coupling')``).
+
+    ``__main__`` (``python -m workbench``) is the console script's other door: it stands with the CLI."""
+    if parts == ("__main__",):
+        return "cli"
     return parts[0] if len(parts) > 1 else BASE
 
 
