@@ -37,6 +37,7 @@ from workbench.errors import InputError
 from workbench.iso.weighting import weighting_ss
 from workbench.physics import laws
 from workbench.rig.model import SIGNAL_ROW
+from workbench.rig.replay import Replay
 from workbench.rig.truth import substep_map
 from workbench.simulation.interface import COMMAND_DAMPER
 
@@ -62,8 +63,10 @@ class ClairvoyantResult:
     """Wall time of the optimisations, s."""
 
 
-class ReplayDamper:
+class ReplayDamper(Replay):
     """A semi-active 'controller' that plays a fixed list of coefficient commands (one per period).
+
+    :class:`~workbench.rig.replay.Replay` commanding the damper.
 
     Parameters
     ----------
@@ -74,23 +77,10 @@ class ReplayDamper:
     """
 
     command = COMMAND_DAMPER
-    measurement_names = ()
     name = "clairvoyant"
 
     def __init__(self, commands_ns_per_m, sample_time_s: float):
-        self.commands = np.asarray(commands_ns_per_m, dtype=float)
-        self.sample_time_s = float(sample_time_s)
-        self._k = 0
-
-    def reset(self) -> None:
-        """Back to the first command."""
-        self._k = 0
-
-    def step(self, measurement) -> float:
-        """The next command (the measurement is not read)."""
-        k = min(self._k, self.commands.size - 1)
-        self._k += 1
-        return float(self.commands[k])
+        super().__init__(commands_ns_per_m, sample_time_s)
 
 
 def effect_frame_force(effects, s, v):

@@ -67,8 +67,8 @@ from workbench.iso.weighting import weighting_ss
 from workbench.physics.laws import delay_substeps
 from workbench.rig.clairvoyant import effect_frame_force, refuse_unmodelled
 from workbench.rig.model import INPUT_COLUMN, SIGNAL_ROW
+from workbench.rig.replay import Replay
 from workbench.rig.truth import substep_map
-from workbench.simulation.interface import COMMAND_FORCE
 
 __all__ = ["ActiveBound", "ReplayForce", "active_bound", "active_sweep", "free_periods"]
 
@@ -95,8 +95,10 @@ class ActiveBound:
     """Wall time of the optimisation, s."""
 
 
-class ReplayForce:
+class ReplayForce(Replay):
     """An active 'controller' that plays a fixed list of force commands (one per period).
+
+    :class:`~workbench.rig.replay.Replay` commanding the actuator force.
 
     Parameters
     ----------
@@ -106,24 +108,15 @@ class ReplayForce:
         The period they are held over, s.
     """
 
-    command = COMMAND_FORCE
-    measurement_names = ()
     name = "active-bound"
 
     def __init__(self, force_n, sample_time_s: float):
-        self.force_n = np.asarray(force_n, dtype=float)
-        self.sample_time_s = float(sample_time_s)
-        self._k = 0
+        super().__init__(force_n, sample_time_s)
 
-    def reset(self) -> None:
-        """Back to the first command."""
-        self._k = 0
-
-    def step(self, measurement) -> float:
-        """The next command (the measurement is not read)."""
-        k = min(self._k, self.force_n.size - 1)
-        self._k += 1
-        return float(self.force_n[k])
+    @property
+    def force_n(self) -> np.ndarray:
+        """The commands, N."""
+        return self.commands
 
 
 def _every(fs: float, rate_hz: float) -> int:

@@ -35,6 +35,7 @@ import scipy.optimize
 from workbench.rig.candidates import RunData, _frf
 from workbench.rig.effects import Effect
 from workbench.rig.gap import _segments
+from workbench.rig.replay import Replay
 
 __all__ = [
     "NOISE_BAND_LO_HZ",
@@ -79,26 +80,6 @@ def power_excess(run: RunData, y_hat: np.ndarray) -> np.ndarray:
     return residual_power(run, run.y - y_hat) / noise_expectation(run) - 1.0
 
 
-class _Replay:
-    """A 'controller' that returns a run's recorded command, sample by sample."""
-
-    measurement_names = ()
-
-    def __init__(self, command: np.ndarray, sample_time_s: float):
-        # not `command`: that attribute names a controller's command kind (simulation.interface)
-        self.force_cmd_n = command
-        self.sample_time_s = sample_time_s
-        self.k = 0
-
-    def reset(self):
-        self.k = 0
-
-    def step(self, measurement):
-        u = float(self.force_cmd_n[self.k])
-        self.k += 1
-        return u
-
-
 class SimulatedCushion:
     """``cushion-hardening`` fitted with the nonlinear simulation: the ratio searched, the law picked.
 
@@ -124,7 +105,7 @@ class SimulatedCushion:
             fs = run.log.sample_rate_hz
             eff = Effect("cushion-hardening", {"ratio": float(ratio)}, law)
             with np.errstate(all="ignore"):
-                rep = run_truth(run.model, run.log.rig, [eff], _Replay(run.log.force_cmd_n, 1.0 / fs),
+                rep = run_truth(run.model, run.log.rig, [eff], Replay(run.log.force_cmd_n, 1.0 / fs),
                                 run.log.floor_acc_mps2, fs, self.substeps)
             y = np.column_stack([rep.seat_acc, rep.head_acc, rep.stroke])
             if rep.divergence is not None or not np.all(np.isfinite(y)):  # a replay that runs away: worst cost
