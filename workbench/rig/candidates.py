@@ -214,10 +214,31 @@ class ActuatorLag(_LinearCandidate):
         return self.params(t)
 
 
-class OccupantMass(_LinearCandidate):
+class _ScalarCandidate(_LinearCandidate):
+    """A linear candidate of one parameter ``theta``, reported as ``{parameter: theta}`` and fitted by a
+    bounded scalar search over :attr:`bounds`."""
+
+    parameter: str = ""
+    bounds: tuple[float, float] = (0.0, 1.0)
+
+    def params(self, theta):
+        return {self.parameter: float(theta)}
+
+    def theta_of(self, p):
+        return p[self.parameter]
+
+    def fit(self, runs):
+        res = scipy.optimize.minimize_scalar(lambda t: self.cost(runs, t), bounds=self.bounds, method="bounded",
+                                             options={"xatol": 1e-4})
+        return self.params(res.x)
+
+
+class OccupantMass(_ScalarCandidate):
     """Every occupant mass scaled by one factor."""
 
     name = "occupant-mass"
+    parameter = "factor"
+    bounds = (0.5, 2.0)
 
     def model(self, run, theta):
         h = run.log.rig.human.as_dict()
@@ -225,41 +246,24 @@ class OccupantMass(_LinearCandidate):
             h[k] *= theta
         return RunModel.from_rig(run.log.rig, human=VerticalParameters(**h))
 
-    def params(self, theta):
-        return {"factor": float(theta)}
 
-    def theta_of(self, p):
-        return p["factor"]
-
-    def fit(self, runs):
-        res = scipy.optimize.minimize_scalar(lambda t: self.cost(runs, t), bounds=(0.5, 2.0), method="bounded",
-                                             options={"xatol": 1e-4})
-        return self.params(res.x)
-
-
-class OccupantSoftening(_LinearCandidate):
+class OccupantSoftening(_ScalarCandidate):
     """Occupant stiffness and damping times ``a^-exponent`` (``a`` the run's floor r.m.s.)."""
 
     name = "occupant-softening"
+    parameter = "exponent"
+    bounds = (-0.6, 1.0)
 
     def model(self, run, theta):
         s = run.level_mps2 ** (-theta)
         h = {k: (v * s if k[0] in "kc" else v) for k, v in run.log.rig.human.as_dict().items()}
         return RunModel.from_rig(run.log.rig, human=VerticalParameters(**h))
 
-    def params(self, theta):
-        return {"exponent": float(theta)}
-
-    def theta_of(self, p):
-        return p["exponent"]
-
     def fit(self, runs):
         levels = [r.level_mps2 for r in runs]
         if max(levels) / min(levels) < 1.2:
             return None  # one magnitude cannot show a dependence on magnitude
-        res = scipy.optimize.minimize_scalar(lambda t: self.cost(runs, t), bounds=(-0.6, 1.0), method="bounded",
-                                             options={"xatol": 1e-4})
-        return self.params(res.x)
+        return super().fit(runs)
 
 
 class BackrestContact(_LinearCandidate):
