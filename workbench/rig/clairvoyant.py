@@ -112,6 +112,19 @@ def _frame_force(effects, damper, s, v, c):
     return f + effect_frame_force(effects, s, v)
 
 
+def command_period(fs: float, rate_hz: float, who: str, what: str = "command") -> int:
+    """Samples per command period, ``fs / rate_hz``, when it is a whole number of at least one.
+
+    ``who`` and ``what`` name the bound and its command in the :class:`~workbench.errors.InputError`
+    raised otherwise: ``"<who>: the <what> rate R Hz does not divide the sample rate F Hz"``
+    (``fs`` and ``rate_hz`` in Hz).
+    """
+    every = fs / rate_hz
+    if abs(every - round(every)) > 1e-9 * every or round(every) < 1:
+        raise InputError(f"{who}: the {what} rate {rate_hz:g} Hz does not divide the sample rate {fs:g} Hz")
+    return int(round(every))
+
+
 def truth_sweep(model, nonlinear, damper, floor_acc_mps2, fs: float, rate_hz: float, substeps: int = 4,
                 weighting: str = "Wk") -> ca.Function:
     """The truth's record as a CasADi function of the command shares.
@@ -148,10 +161,7 @@ def truth_sweep(model, nonlinear, damper, floor_acc_mps2, fs: float, rate_hz: fl
         shorter than two samples.
     """
     refuse_unmodelled(nonlinear)
-    every = fs / rate_hz
-    if abs(every - round(every)) > 1e-9 * every or round(every) < 1:
-        raise InputError(f"clairvoyant seat: the command rate {rate_hz:g} Hz does not divide the sample rate {fs:g} Hz")
-    every = int(round(every))
+    every = command_period(fs, rate_hz, "clairvoyant seat")
     w = np.asarray(floor_acc_mps2, dtype=float)
     K = w.size
     if K < 2:

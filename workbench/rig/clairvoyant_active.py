@@ -65,7 +65,7 @@ import scipy.optimize
 from workbench.errors import InputError
 from workbench.iso.weighting import weighting_ss
 from workbench.physics.laws import delay_substeps
-from workbench.rig.clairvoyant import effect_frame_force, refuse_unmodelled
+from workbench.rig.clairvoyant import command_period, effect_frame_force, refuse_unmodelled
 from workbench.rig.model import INPUT_COLUMN, SIGNAL_ROW
 from workbench.rig.replay import Replay
 from workbench.rig.truth import substep_map
@@ -119,13 +119,6 @@ class ReplayForce(Replay):
         return self.commands
 
 
-def _every(fs: float, rate_hz: float) -> int:
-    every = fs / rate_hz
-    if abs(every - round(every)) > 1e-9 * every or round(every) < 1:
-        raise InputError(f"{_WHO}: the force rate {rate_hz:g} Hz does not divide the sample rate {fs:g} Hz")
-    return int(round(every))
-
-
 def _function(name, ins, outs, folder: str | None) -> ca.Function:
     """A CasADi function, compiled to C in ``folder`` when one is given and a compiler works, else interpreted."""
     if folder is not None:
@@ -155,7 +148,7 @@ def free_periods(samples: int, fs: float, rate_hz: float, onsets_s=None) -> np.n
     -------
     ndarray of bool, shape (periods,)
     """
-    every = _every(fs, rate_hz)
+    every = command_period(fs, rate_hz, _WHO, "force")
     periods = -(-int(samples) // every)
     if onsets_s is None:
         return np.ones(periods, dtype=bool)
@@ -203,7 +196,7 @@ def active_sweep(model, nonlinear, floor_acc_mps2, fs: float, rate_hz: float, fo
         shorter than two samples, a force limit that is not positive and finite.
     """
     refuse_unmodelled(nonlinear, _WHO)
-    every = _every(fs, rate_hz)
+    every = command_period(fs, rate_hz, _WHO, "force")
     w = np.asarray(floor_acc_mps2, dtype=float)
     K = w.size
     if K < 2:
