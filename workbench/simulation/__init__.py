@@ -3,19 +3,21 @@ discretisation, the fast and per-sample engines, nonlinear elements and results.
 Builds on the plants of :mod:`workbench.seat` and states what it asks of a
 controller in :mod:`workbench.simulation.interface`.
 """
-# Each whole module's names are the package's: its own __all__ lists them, once.
-# (the modules first: a star import below rebinds a name such as ``fit`` to the function)
-from workbench.simulation import (
-    discretisation as _discretisation,
-    elements as _elements,
-    plant as _plant,
-)
 from workbench.simulation.interface import STATE
 from workbench.simulation.interface import LinearLaw
 from workbench.simulation.interface import linear_law_of
 from workbench.simulation.interface import small_signal_law_of
-from workbench.simulation.discretisation import *  # noqa: F401,F403
-from workbench.simulation.elements import *  # noqa: F401,F403
+from workbench.simulation.discretisation import HeldPlant
+from workbench.simulation.discretisation import discretise_held
+from workbench.simulation.discretisation import split_delay
+from workbench.simulation.discretisation import hold_integral
+from workbench.simulation.discretisation import propagate
+from workbench.simulation.discretisation import default_block_length
+from workbench.simulation.discretisation import MAX_BLOCK_LENGTH
+from workbench.simulation.elements import NonlinearElement
+from workbench.simulation.elements import CoulombFriction
+from workbench.simulation.elements import EndStop
+from workbench.simulation.elements import CubicStiffness
 from workbench.simulation.result import UNIT_SUFFIXES
 from workbench.simulation.result import NonFiniteChannelError
 from workbench.simulation.result import SimulationResult
@@ -25,7 +27,9 @@ from workbench.simulation.settings import PATHS
 from workbench.simulation.settings import SimulationSettings
 from workbench.simulation.settings import controller_grid
 from workbench.simulation.settings import output_unit
-from workbench.simulation.plant import *  # noqa: F401,F403
+from workbench.simulation.plant import PlantMatrices
+from workbench.simulation.plant import read_plant
+from workbench.simulation.plant import measurement_map
 from workbench.simulation.nonlinear import ElementIntegrator
 from workbench.simulation.nonlinear import element_outputs
 from workbench.simulation.simulator import ControllerOutputError
@@ -37,8 +41,17 @@ __all__ = [
     "LinearLaw",
     "linear_law_of",
     "small_signal_law_of",
-    *_discretisation.__all__,
-    *_elements.__all__,
+    "HeldPlant",
+    "discretise_held",
+    "split_delay",
+    "hold_integral",
+    "propagate",
+    "default_block_length",
+    "MAX_BLOCK_LENGTH",
+    "NonlinearElement",
+    "CoulombFriction",
+    "EndStop",
+    "CubicStiffness",
     "UNIT_SUFFIXES",
     "NonFiniteChannelError",
     "SimulationResult",
@@ -48,7 +61,9 @@ __all__ = [
     "SimulationSettings",
     "controller_grid",
     "output_unit",
-    *_plant.__all__,
+    "PlantMatrices",
+    "read_plant",
+    "measurement_map",
     "ElementIntegrator",
     "element_outputs",
     "ControllerOutputError",

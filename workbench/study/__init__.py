@@ -3,10 +3,15 @@
 Builds on :mod:`workbench.seat` (design contexts, plants), :mod:`workbench.simulation`
 and :mod:`workbench.iso` (inputs); reaches the controllers through :mod:`workbench.plugins`.
 """
-# Each whole module's names are the package's: its own __all__ lists them, once.
-# (the modules first: a star import below rebinds a name such as ``fit`` to the function)
-from workbench.study import schema as _schema
-from workbench.study.schema import *  # noqa: F401,F403
+from workbench.study.schema import INPUT_KINDS
+from workbench.study.schema import ControllerSpec
+from workbench.study.schema import InputSpec
+from workbench.study.schema import MonteCarloSpec
+from workbench.study.schema import OccupantSpec
+from workbench.study.schema import SeatSpec
+from workbench.study.schema import StudySpec
+from workbench.study.schema import load_study
+from workbench.study.schema import parse_study
 from workbench.study.occupants import Occupant
 from workbench.study.occupants import draw_population
 from workbench.study.occupants import resolve_occupants
@@ -26,7 +31,15 @@ from workbench.study.shipped import resolve_study_path
 from workbench.study.wan_schimmels_plant import wan_schimmels_vertical_plant
 
 __all__ = [
-    *_schema.__all__,
+    "INPUT_KINDS",
+    "ControllerSpec",
+    "InputSpec",
+    "MonteCarloSpec",
+    "OccupantSpec",
+    "SeatSpec",
+    "StudySpec",
+    "load_study",
+    "parse_study",
     "Occupant",
     "draw_population",
     "resolve_occupants",
