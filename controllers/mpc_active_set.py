@@ -24,9 +24,12 @@ tables built here.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from scipy.linalg.lapack import dposv as _posv
 
+from . import mpc_kernel
 from .mpc import ActiveSetTables, MpcController
 
 __all__ = [
@@ -55,7 +58,17 @@ class ActiveSetMpc(MpcController):
     ----------
     active_set_count : int
         Constrained steps since :meth:`reset` answered by a reduced KKT solve on a guessed active set.
+    fast_path : bool
+        Step 1 (the unconstrained optimum), the clips, the guard and the filter in one compiled call
+        (:mod:`controllers.mpc_kernel`), and on a truth whole blocks of such samples
+        (:meth:`truth_block`); the Python step (:meth:`controllers.mpc.MpcController.step`) runs
+        where it does not answer.  ``False``: the Python step on every sample (the reference the tests
+        compare the compiled one with).  An instance whose ``_solve`` was replaced (the tests' recording
+        and failing solvers) always takes the Python step.  On the compiled step ``solve_times_s`` holds
+        the compiled call's time; :meth:`truth_block`'s samples are not timed.
     """
+
+    fast_path = True
 
     def _active_set_init(self, qp, active_set_guess: bool = True) -> None:
         """Build ``A`` and the reduced KKT solve's matrices of ``qp`` (once)."""
@@ -80,6 +93,100 @@ class ActiveSetMpc(MpcController):
         self._last = None
         self._mask = None
         super().reset()
+
+    def set_guard(self, guard) -> None:
+        """As :meth:`MpcController.set_guard`; the compiled step's tables are rebuilt with the guard."""
+        super().set_guard(guard)
+        self._kernel = None
+
+    def _kernel_tables(self):
+        """``(table, layout)`` of :mod:`controllers.mpc_kernel`: the fixed matrices packed once."""
+        qp = self.qp
+        n, ny, N = self._ad.shape[0], self._cm.shape[0], qp.h.shape[0] - 1
+        g = self.guard
+        scalars = [self._u_max_n, np.inf if self._slew_n is None else self._slew_n,
+                   0.0 if g is None else g._alpha, 0.0 if g is None else g.params.sample_time_s]
+        blocks = [self._cm.T, self._dm, self._l.T, self._vf_x.T, self._vf_0, self._k_free.T, self._ad.T, self._bd,
+                  np.array(scalars), np.zeros(0) if g is None else g._arguments]  # matrices column by column
+        offsets = np.cumsum([0] + [b.size for b in blocks])[:-1]
+        slew = (-1, -1) if self._v_slew is None else self._v_slew
+        layout = np.array([n, ny, N, self._vf_x.shape[0], *slew, -1 if g is None else g.stroke_index, *offsets],
+                          dtype=np.int64)
+        assert layout.size == len(mpc_kernel.LAYOUT)
+        table = np.ascontiguousarray(np.concatenate([np.asarray(b, dtype=float).ravel() for b in blocks]))
+        self._kernel = (table, layout, np.zeros(N), np.zeros(n + ny + N + self._vf_x.shape[0]))
+        return self._kernel
+
+    def _compiled(self):
+        """The compiled step's data, or ``None`` where the Python step must run (see :attr:`fast_path`)."""
+        if not self.fast_path or "_solve" in self.__dict__:
+            return None
+        return self._kernel if getattr(self, "_kernel", None) is not None else self._kernel_tables()
+
+    def step(self, measurement) -> float:
+        """:meth:`controllers.mpc.MpcController.step`, through the compiled shortcut where it answers."""
+        kern = self._compiled()
+        if kern is None:
+            return super().step(measurement)
+        table, layout, plan, scratch = kern
+        g = self.guard
+        meas = np.asarray(measurement, dtype=float)
+        c0, t0 = time.thread_time(), time.perf_counter()
+        if g is None:
+            answered, u, gv, changed = mpc_kernel.shortcut_step(meas, self._x_pred, plan, scratch, table, layout,
+                                                                self._u_prev, 0.0, 0.0, 0.0)
+        else:  # the guard's velocity filter in and out (controllers.endstop.EndstopGuard.apply's state)
+            s_prev = g._s_prev
+            answered, u, gv, changed = mpc_kernel.shortcut_step(
+                meas, self._x_pred, plan, scratch, table, layout, self._u_prev, g._v,
+                0.0 if s_prev is None else s_prev, 0.0 if s_prev is None else 1.0)
+        if not answered:
+            return super().step(measurement)
+        self.solve_times_s.append(time.perf_counter() - t0)
+        self.solve_cpu_times_s.append(time.thread_time() - c0)
+        if g is not None:
+            g._v, g._s_prev = gv, float(meas[g.stroke_index])
+            g.active_steps += changed
+        self._plan = plan
+        self._last = self._mask = None
+        self._u_prev = u
+        return u
+
+    def truth_block(self, k0, *driven):
+        """Samples from ``k0`` of a truth's driven loop in compiled code (:func:`controllers.mpc_kernel.truth_block`).
+
+        Parameters
+        ----------
+        k0 : int
+            The first sample; ``driven`` are :func:`workbench.physics.stepper.driven_step`'s arguments
+            after ``uk`` (``meas`` holds sample ``k0``'s measurement).
+
+        Returns
+        -------
+        k : int
+            The sample the block stopped at (the run's end, or a sample this controller must be stepped
+            from Python for: ``k0`` itself when :attr:`fast_path` is off).
+        status : int
+            0, or 2 when sample ``k`` crossed a divergence bound.
+        """
+        kern = self._compiled()
+        if kern is None:
+            return k0, 0
+        table, layout, plan, scratch = kern
+        g = self.guard
+        seen_stroke = g is not None and g._s_prev is not None
+        ctl = np.array([self._u_prev, 0.0 if g is None else g._v, g._s_prev if seen_stroke else 0.0,
+                        1.0 if seen_stroke else 0.0, 0.0])
+        k, status = mpc_kernel.truth_block(k0, *driven, self._x_pred, plan, scratch, table, layout, ctl)
+        if k > k0 or status != 0:  # at least one sample answered (the diverged one included)
+            self._u_prev = float(ctl[0])
+            self._plan = plan
+            self._last = self._mask = None
+            if g is not None:
+                g._v = float(ctl[1])
+                g._s_prev = float(ctl[2]) if ctl[3] > 0.0 else None
+                g.active_steps += int(ctl[4])
+        return k, status
 
     def _reduced_kkt_setup(self, qp) -> None:
         """Matrices of the reduced KKT solves, built once.

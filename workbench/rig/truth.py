@@ -465,15 +465,28 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
         ctrl.reset()
         step = ctrl.step
         limit, s_bound, f_bound = float(force_limit_n), float(stroke_bound), float(force_bound)
-        for k in range(K):
+        # A controller with a compiled step (the force MPCs' unconstrained shortcut) runs blocks of samples
+        # with it: truth_block(k, *driven_step's arguments after uk) -> (the sample it stopped at, status).
+        block = getattr(ctrl, "truth_block", None)
+        driven = (M, delay_sub, limit, s_bound, f_bound, plant, coded, k1, state, y, seen, u, off_c, pick_c, meas)
+        k = 0
+        while k < K:
+            if block is not None:
+                k, status = block(k, *driven)
+                if status == STATUS_DIVERGED:
+                    stop = _diverged(k, fs, y[k, r_stroke], u[k], y[k, r_force])
+                    K = k
+                    break
+                if k >= K:
+                    break
             uk = step(meas.copy())
             if not math.isfinite(uk):
                 raise InputError(f"truth simulator: controller returned {uk} at sample {k}")
-            if driven_step(k, float(uk), M, delay_sub, limit, s_bound, f_bound, plant, coded, k1, state, y, seen, u,
-                           off_c, pick_c, meas) == STATUS_DIVERGED:
+            if driven_step(k, float(uk), *driven) == STATUS_DIVERGED:
                 stop = _diverged(k, fs, y[k, r_stroke], u[k], y[k, r_force])
                 K = k
                 break
+            k += 1
     else:  # a semi-active law on the damper, or an effect with its own law: the Python loop
         u = np.zeros(K)
         ucmd_sub = np.zeros(K * M + delay_sub + 1)                  # delivered command acting in sub-step j
