@@ -1,0 +1,241 @@
+"""The force MPCs' compiled step (controllers/mpc_kernel.py) computes what the Python step computes.
+
+The reference is the same controller with ``fast_path = False`` (every sample through
+:meth:`controllers.mpc.MpcController.step`), and numbers recorded from the Python step before the
+compiled one existed (commit eee2a24e957189bbd9258e8e28a0435a65fa7e87, main).  The compiled dot
+products sum in another order than BLAS's, so channels agree to rounding: 1e-9 of each channel's peak
+(the runs show ~3e-14); the counters (guessed active sets, solver calls, fallbacks, guard steps) agree
+exactly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from controllers import mpc_kernel
+from controllers.mpc_casadi import design_mpc_casadi
+from controllers.mpc_osqp import design_mpc_osqp
+from workbench.iso.excitation import bump_excitation, iso7096_excitation
+from workbench.rig.description import build_rig
+from workbench.rig.effects import parse_effect
+from workbench.rig.truth import Sensors, run_truth, truth_model
+from workbench.seat.design_context import DesignContext
+from workbench.simulation import SimulationSettings, simulate
+
+RATE_HZ = 500.0
+RTOL = 1e-9
+REALISTIC = ("suspension-friction:force_n=40", "actuator-lag:bandwidth_hz=20,delay_s=0.005", "end-stop:travel_m=0.05")
+CHANNELS = ("seat_acc", "head_acc", "stroke", "stroke_vel", "force", "force_cmd")
+CASES = {"osqp": (design_mpc_osqp, {}),
+         "osqp-n40-slew": (design_mpc_osqp, {"horizon": 40, "slew_limit_n_per_s": 1e5}),
+         "casadi": (design_mpc_casadi, {})}
+#: From the Python step at eee2a24 (main, before the compiled step): force (N) and stroke (m) at samples
+#: 0, 1000, 2000, 2100, 2200, 2500, 3000, 4999 of the 10 s EM1 + 10 cm bump run of :func:`_truth_run`,
+#: then sum(force), sum(stroke), max|force|, max|stroke|; and (active-set steps, solver steps, guard steps).
+RECORDED = {
+    "osqp": ([0.0, 15.089704145616682, 36.36658021765057, -61.1861544160872, 127.5200541809531,
+              -35.52099355836903, 56.24971620828275, -186.1715708414238],
+             [0.0, -0.017948120633510055, -0.0011203742216995387, -0.012629937751828291, 0.0061705655086000365,
+              0.004198459398546415, -0.01555345685559052, -0.015097536279273948],
+             [-47675.357254643495, -6.868460968366934, 347.5442006268776, 0.047248158739383206], (41, 0, 355)),
+    "osqp-n40-slew": ([0.0, 14.399311345347167, 36.34129011454489, 65.28675695110213, 232.9806198359362,
+                       -42.627514883993065, 66.24340318424976, -186.1629548544713],
+                      [0.0, -0.01808037859108955, -0.0011247991140930218, 0.0008038058015258427, 0.0274409354739609,
+                       0.0034170353903090612, -0.013471181229434387, -0.01509624505755293],
+                      [-17007.493766484746, -1.8854034338874301, 373.7564393172214, 0.047101496970851454],
+                      (127, 2, 323)),
+}
+SAMPLES = [0, 1000, 2000, 2100, 2200, 2500, 3000, 4999]
+
+
+@pytest.fixture(scope="module")
+def rig():
+    return build_rig(name="t", axis="vertical", human="default", human_source="default",
+                     seat_values={"ms": 20.0, "ks": 6662.0, "cs": 424.1, "stroke_limit_m": 0.05},
+                     cushion_values=None, actuator_model="ideal", actuator_values={},
+                     controller_rate_hz=RATE_HZ, source="test", where="test")
+
+
+_BUILT = {}
+
+
+def _controller(case, fast, copy=0):
+    """The case's controller (built once per ``copy``: run_truth resets it), with ``fast_path = fast``."""
+    if (case, copy) not in _BUILT:
+        factory, opts = CASES[case]
+        _BUILT[case, copy] = factory(DesignContext(controller_rate_hz=RATE_HZ, force_limit_n=1000.0), **opts)
+    ctl = _BUILT[case, copy]
+    ctl.fast_path = fast
+    return ctl
+
+
+def _solver_steps(ctl):
+    return getattr(ctl, "osqp_count", getattr(ctl, "qp_count", None))
+
+
+def _truth_run(rig, ctl):
+    """10 s of EM1 with a 10 cm bump at 4 s on the realistic truth, noisy and biased sensors."""
+    w = (iso7096_excitation("EM1", 10.0, RATE_HZ, seed=1).acc_mps2
+         + bump_excitation(0.10, duration_s=10.0, fs_hz=RATE_HZ, start_s=4.0).acc_mps2)
+    off = Sensors(acc_noise_mps2=0.02, acc_bias_mps2=0.02, stroke_noise_m=1e-4).offsets(
+        w.size, np.random.default_rng([1, 2631]))
+    effs = [parse_effect(e) for e in REALISTIC]
+    model = truth_model(rig, effs, float(np.sqrt(np.mean(w ** 2))))
+    return run_truth(model, rig, [e for e in effs if e.is_nonlinear], ctl, w, RATE_HZ, 4, off, 1000.0)
+
+
+def _assert_close(a, b):
+    scale = max(float(np.max(np.abs(b))), 1e-300)
+    assert np.max(np.abs(a - b)) <= RTOL * scale
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_truth_run_equals_the_python_step(rig, case):
+    """EM1 + bump on the realistic truth (the constraints active on tens of samples around the bump, the
+    solver on two with N = 40 and a 100 kN/s slew limit): the compiled blocks and the Python step give the same
+    channels to 1e-9 of their peaks and the same counts."""
+    fast, slow = _controller(case, True), _controller(case, False, copy=1)
+    new, ref = _truth_run(rig, fast), _truth_run(rig, slow)
+    assert new.samples == ref.samples == 5000 and new.divergence is None and ref.divergence is None
+    for name in CHANNELS:
+        _assert_close(getattr(new, name), getattr(ref, name))
+    for m in ref.measured:
+        _assert_close(new.measured[m], ref.measured[m])
+    assert fast.active_set_count == slow.active_set_count > 0
+    assert _solver_steps(fast) == _solver_steps(slow)
+    assert fast.fallback_count == slow.fallback_count == 0
+    assert fast.guard.active_steps == slow.guard.active_steps > 0
+    # the fast controller's state after the run is the Python step's
+    np.testing.assert_allclose(fast._x_pred, slow._x_pred, rtol=0, atol=RTOL * np.abs(slow._x_pred).max())
+    assert fast._u_prev == pytest.approx(slow._u_prev, rel=RTOL)
+    assert fast.guard.velocity_mps == pytest.approx(slow.guard.velocity_mps, rel=RTOL, abs=1e-15)
+
+
+@pytest.mark.parametrize("case", list(RECORDED))
+@pytest.mark.parametrize("fast", [True, False])
+def test_truth_run_equals_the_recorded_python_step(rig, case, fast):
+    """Both paths against the Python step's numbers recorded at eee2a24 (before this work): 1e-9 of the peak."""
+    force, stroke, sums, counts = RECORDED[case]
+    ctl = _controller(case, fast)
+    r = _truth_run(rig, ctl)
+    f_peak, s_peak = sums[2], sums[3]
+    np.testing.assert_allclose(r.force[SAMPLES], force, rtol=0, atol=RTOL * f_peak)
+    np.testing.assert_allclose(r.stroke[SAMPLES], stroke, rtol=0, atol=RTOL * s_peak)
+    assert float(np.max(np.abs(r.force))) == pytest.approx(f_peak, rel=RTOL)
+    assert float(np.max(np.abs(r.stroke))) == pytest.approx(s_peak, rel=RTOL)
+    # sums of 5000 samples: rounding of each sample adds up, 1e-9 of the peak per sample
+    assert float(np.sum(r.force)) == pytest.approx(sums[0], abs=RTOL * f_peak * r.force.size)
+    assert float(np.sum(r.stroke)) == pytest.approx(sums[1], abs=RTOL * s_peak * r.stroke.size)
+    assert (ctl.active_set_count, _solver_steps(ctl), ctl.guard.active_steps) == counts
+
+
+def test_simulator_per_step_equals_the_python_step():
+    """The ideal plant's per-sample simulator steps the controller one call at a time: 3 s of EM1 x4 at
+    100 Hz, N = 25 and a 20 kN/s slew limit (constraints active, OSQP on some steps): the same force to
+    1e-9 of its peak, the same counts."""
+    ctx = DesignContext(controller_rate_hz=100.0)
+    ex = iso7096_excitation("EM1", duration_s=3.0, fs_hz=100.0, seed=4)
+    runs, ctls = [], []
+    for fast in (True, False):
+        ctl = design_mpc_osqp(ctx, endstop_guard=False, stroke_weight=0.3, horizon=25, slew_limit_n_per_s=2e4)
+        ctl.fast_path = fast
+        runs.append(simulate(ctx.plant(), ctl, ex.time_s, 4.0 * ex.acc_mps2, SimulationSettings(controller_rate_hz=100.0)))
+        ctls.append(ctl)
+    _assert_close(runs[0].channel("force"), runs[1].channel("force"))
+    _assert_close(runs[0].channel("stroke"), runs[1].channel("stroke"))
+    fast, slow = ctls
+    assert fast.active_set_count == slow.active_set_count > 0
+    assert fast.osqp_count == slow.osqp_count and fast.fallback_count == slow.fallback_count
+    # every step was timed once, compiled or not
+    assert len(fast.solve_times_s) == len(slow.solve_times_s) == ex.time_s.size
+
+
+_PAIR = []
+
+
+def _module_pair():
+    if not _PAIR:
+        ctx = DesignContext(controller_rate_hz=RATE_HZ, force_limit_n=1000.0)
+        for fast in (True, False):
+            ctl = design_mpc_osqp(ctx, slew_limit_n_per_s=2e5)
+            ctl.fast_path = fast
+            _PAIR.append(ctl)
+    return _PAIR
+
+
+@pytest.fixture(scope="module")
+def pair():
+    return _module_pair()
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2 ** 31 - 1), scale=st.floats(1e-3, 3.0), u_prev=st.floats(-1000.0, 1000.0),
+       guard_seen=st.booleans())
+def test_one_step_from_any_state_equals_the_python_step(seed, scale, u_prev, guard_seen):
+    """From a random filter state, last force and guard state (a few strokes inside the travel, velocities
+    to 1 m/s), one compiled step and one Python step give the same force, plan, prediction and guard state
+    to 1e-12 relative (rounding of ~50-term sums), whether the shortcut answered or the Python step ran."""
+    fast, slow = _module_pair()
+    rng = np.random.default_rng(seed)
+    n = fast._ad.shape[0]
+    x = rng.normal(size=n) * scale * 1e-2
+    meas = np.array([rng.normal() * scale, rng.normal() * scale, rng.uniform(-0.045, 0.045)])
+    v, s_prev = rng.uniform(-1.0, 1.0), rng.uniform(-0.045, 0.045)
+    for ctl in (fast, slow):
+        ctl.reset()
+        ctl._x_pred = x.copy()
+        ctl._u_prev = u_prev
+        if guard_seen:
+            ctl.guard._v, ctl.guard._s_prev = v, s_prev
+    counts = [(c.active_set_count, c.osqp_count, c.fallback_count) for c in (fast, slow)]
+    u_fast, u_slow = fast.step(meas), slow.step(meas)
+    assert u_fast == pytest.approx(u_slow, rel=1e-12, abs=1e-9)
+    np.testing.assert_allclose(fast._x_pred, slow._x_pred, rtol=1e-12, atol=1e-12 * np.abs(slow._x_pred).max())
+    np.testing.assert_allclose(fast._plan, slow._plan, rtol=1e-12, atol=1e-12 * np.abs(slow._plan).max())
+    assert fast.guard.velocity_mps == pytest.approx(slow.guard.velocity_mps, rel=1e-12, abs=1e-15)
+    assert fast.guard._s_prev == slow.guard._s_prev == meas[2]
+    assert fast.guard.active_steps == slow.guard.active_steps
+    after = [(c.active_set_count, c.osqp_count, c.fallback_count) for c in (fast, slow)]
+    assert after[0] == after[1] and counts[0] == counts[1]
+
+
+def test_a_step_the_shortcut_cannot_answer_writes_nothing(pair):
+    """A state whose unconstrained plan leaves the force bound: shortcut_step returns 0 and leaves the
+    prediction and the plan as they were (the Python step then runs from the same state)."""
+    fast, _ = pair
+    fast.reset()
+    table, layout, plan, scratch = fast._compiled()
+    k = fast.design.gain[0]
+    x = k / (k @ k) * -3000.0           # an LQR first move of 3 kN, three times the force bound
+    x_pred, plan[:] = x.copy(), 7.0
+    answered, u, gv, changed = mpc_kernel.shortcut_step(np.zeros(3), x_pred, plan, scratch, table, layout,
+                                                        0.0, 0.0, 0.0, 0.0)
+    assert answered == 0 and changed == 0
+    np.testing.assert_array_equal(x_pred, x)
+    np.testing.assert_array_equal(plan, 7.0)
+    # a small state is answered, with the LQR's first move to rounding (the slew and force clips inactive)
+    fast.reset()
+    x_small = x * 1e-3
+    x_pred = x_small.copy()
+    answered, u, _, _ = mpc_kernel.shortcut_step(np.zeros(3), x_pred, plan, scratch, table, layout, 0.0, 0.0, 0.0, 0.0)
+    x0 = x_small - fast._l @ (fast._cm @ x_small)        # the measurement update from y = 0, u_-1 = 0
+    assert answered == 1 and u == pytest.approx(float(-(k @ x0)), rel=1e-9)
+
+
+def test_fast_path_off_or_a_replaced_solver_take_the_python_step(pair):
+    """``fast_path = False``, or an instance ``_solve`` (the tests' recording and failing solvers), leave the
+    compiled step out: truth_block runs no sample and step() goes through ``_solve``."""
+    fast, slow = pair
+    assert slow.truth_block(3, *([None] * 15)) == (3, 0)
+    calls = []
+    solve = fast._solve
+    fast._solve = lambda x0, up: calls.append(1) or solve(x0, up)
+    try:
+        fast.reset()
+        fast.step(np.zeros(3))
+        assert calls == [1] and fast.truth_block(0, *([None] * 15)) == (0, 0)
+    finally:
+        del fast._solve
