@@ -3,7 +3,7 @@
 Usage::
 
     python3 benchmarks/bench_mpc.py [--json PATH] [--steps 1200] [--peer-steps 40] [--optimal-steps 5]
-        [--rate 100] [--horizon 25] [--skip-peers]
+        [--rate 100] [--horizon 25] [--skip-peers] [--truth [--truth-duration 60]]
 
 The design model: the default context (fitted occupant, default seat, +-1 kN,
 the realism design model: 39 states), 100 Hz, N = 25 (0.25 s; ``--horizon``, passed to every MPC:
@@ -12,7 +12,12 @@ Each of ``casadi-qp`` (the unconstrained shortcut and the guessed active set of
 :mod:`controllers.mpc_active_set`, then DAQP through CasADi ``conic``), ``osqp`` (the same, then OSQP) and
 ``casadi-nlp`` (IPOPT with the end-stop prediction) runs ``--steps``
 closed-loop steps of the simulator on EM1 at twice its level, and the wall
-time of each solve is recorded (``solve_times_s``); ``semi-mpc`` runs the same number of steps on the seat
+time of each solve is recorded (``solve_times_s``).  ``casadi-qp`` and ``osqp-python-step`` take the Python
+step on every sample (``fast_path = False``); ``casadi-qp-compiled`` and ``osqp`` the compiled one
+(:mod:`controllers.mpc_kernel`), where an unconstrained sample's time is the whole compiled call (filter,
+shortcut, clips, guard, prediction) and a constrained one's the Python solve as before.  ``--truth`` adds
+run_truth's CPU time per sample with ``mpc-osqp`` at its defaults on the realistic truth (:func:`bench_truth`).
+``semi-mpc`` runs the same number of steps on the seat
 with the default controllable damper (:func:`bench_semi_mpc`).  The same problem (same
 prediction model, cost with cross term and DARE terminal cost, force bounds,
 softened stroke limit) is then posed to python-control's ``control.optimal``
@@ -311,6 +316,9 @@ def main(argv=None) -> int:
                         help="QP solvers of the exported MPC, comma-separated (daqp, qrqp); the first is casadi-qp-c")
     parser.add_argument("--c-daqp-only", action="store_true",
                         help="also time the exported MPC without its guessed active set (casadi-qp-c-daqp-only)")
+    parser.add_argument("--truth", action="store_true",
+                        help="also time run_truth per sample on the realistic truth with mpc-osqp at its defaults")
+    parser.add_argument("--truth-duration", type=float, default=60.0, help="seconds of EM1 of the --truth case")
     args = parser.parse_args(argv)
 
     from workbench.iso.excitation import iso7096_excitation
@@ -332,9 +340,15 @@ def main(argv=None) -> int:
     seen = None
     qp_ref = None
     horizon = {} if args.horizon == 0 else {"horizon": args.horizon}
-    for name, factory in (("casadi-qp", design_mpc_casadi), ("osqp", design_mpc_osqp),
-                          ("casadi-nlp", design_mpc_casadi_nlp)):
+    # The Python step (fast_path = False: every sample through MpcController.step, the solve timed) and the
+    # compiled one (controllers.mpc_kernel: the unconstrained steps timed as the whole compiled call) of each
+    # QP family; casadi-qp records the states it solves (for the peers), which keeps it on the Python step.
+    for name, factory, fast in (("casadi-qp", design_mpc_casadi, False), ("casadi-qp-compiled", design_mpc_casadi, True),
+                                ("osqp", design_mpc_osqp, True), ("osqp-python-step", design_mpc_osqp, False),
+                                ("casadi-nlp", design_mpc_casadi_nlp, None)):
         ctl = factory(ctx, **horizon)
+        if fast is not None:
+            ctl.fast_path = fast
         if name == "casadi-qp":
             seen = _record_states(ctl)
             qp_ref = ctl
@@ -351,6 +365,8 @@ def main(argv=None) -> int:
         print(f"{name:16s} median {med:8.3f} ms   p99 {p99:8.3f} ms   (thread CPU: {cmed:.3f} / {cp99:.3f} ms; "
               f"{len(ctl.solve_times_s)} steps, {ctl.fallback_count} fallbacks{split})", flush=True)
 
+    if args.truth:
+        results += bench_truth(args.truth_duration)
     results += bench_lqg_c(ctx, plant, ex.time_s, w, settings)
     for solver in args.c_solvers.split(","):
         results += bench_casadi_qp_c(design_mpc_casadi(ctx, **horizon), plant, ex.time_s, w, settings, solver.strip())
@@ -368,6 +384,65 @@ def main(argv=None) -> int:
         with OutputSet() as out:
             out.write_text(args.json, json.dumps(doc, indent=2) + "\n")
     return 0
+
+
+def bench_truth(duration_s: float = 60.0, repeats: int = 3) -> list[dict]:
+    """run_truth's CPU time per sample with ``mpc-osqp`` at its defaults (500 Hz, N = 25, the guard) on the
+    realistic truth of ``benchmarks/bench_simulation.py`` (EM1, seed 1, noisy sensors), in this process:
+    the compiled blocks (:meth:`controllers.mpc_active_set.ActiveSetMpc.truth_block`), the compiled step
+    called per sample from the driven loop (``truth_block`` hidden), and the Python step
+    (``fast_path = False``).  Best of ``repeats`` CPU times; the largest force difference to the Python
+    step.  Returns the rows of the ``solvers`` list."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from bench_simulation import TRUTH_FORCE_LIMIT_N, TRUTH_RATE_HZ, TRUTH_REALISTIC
+
+    from workbench.iso.excitation import iso7096_excitation
+    from workbench.plugins import controller_factory
+    from workbench.rig.description import build_rig
+    from workbench.rig.effects import parse_effect
+    from workbench.rig.truth import Sensors, run_truth, truth_model
+    from workbench.seat.design_context import DesignContext
+
+    fs = TRUTH_RATE_HZ
+    rig = build_rig(name="bench", axis="vertical", human="default", human_source="default",
+                    seat_values={"ms": 20.0, "ks": 6662.0, "cs": 424.1, "stroke_limit_m": 0.05},
+                    cushion_values=None, actuator_model="ideal", actuator_values={}, controller_rate_hz=fs,
+                    source="bench", where="bench")
+    ctl = controller_factory("mpc-osqp")(DesignContext(human="default", input_name="EM1",
+                                                       force_limit_n=TRUTH_FORCE_LIMIT_N, controller_rate_hz=fs))
+    w = iso7096_excitation("EM1", duration_s, fs, seed=1).acc_mps2
+    offsets = Sensors(acc_noise_mps2=0.02, acc_bias_mps2=0.02, stroke_noise_m=1e-4).offsets(
+        w.size, np.random.default_rng([1, 2631]))
+    effs = [parse_effect(e) for e in TRUTH_REALISTIC]
+    model = truth_model(rig, effs, float(np.sqrt(np.mean(w ** 2))))
+    nl = [e for e in effs if e.is_nonlinear]
+
+    def run():
+        return run_truth(model, rig, nl, ctl, w, fs, 4, offsets, TRUTH_FORCE_LIMIT_N)
+
+    run()  # compile (or load) the loops
+    rows, forces = [], {}
+    for label in ("truth-mpc-osqp-blocks", "truth-mpc-osqp-compiled-step", "truth-mpc-osqp-python-step"):
+        ctl.fast_path = label != "truth-mpc-osqp-python-step"
+        if label == "truth-mpc-osqp-compiled-step":
+            ctl.truth_block = None  # run_truth then steps it per sample
+        best = np.inf
+        for _ in range(repeats):
+            c0 = time.process_time()
+            forces[label] = run().force
+            best = min(best, time.process_time() - c0)
+        vars(ctl).pop("truth_block", None)
+        per = best / w.size * 1e6
+        rows.append({"name": label, "cpu_per_sample_us": per, "real_time_ratio": duration_s / best,
+                     "samples": int(w.size), "active_set_steps": ctl.active_set_count, "solver_steps": ctl.osqp_count})
+    ref = forces["truth-mpc-osqp-python-step"]
+    for row in rows:
+        row["max_force_difference_n"] = float(np.max(np.abs(forces[row["name"]] - ref)))
+        print(f"{row['name']:30s} {row['cpu_per_sample_us']:7.2f} us CPU per sample ({row['real_time_ratio']:5.0f}x "
+              f"real time; {w.size} samples, {row['active_set_steps']} guessed active sets, {row['solver_steps']} "
+              f"OSQP; force differs from the Python step's by {row['max_force_difference_n']:.2g} N at most)",
+              flush=True)
+    return rows
 
 
 def bench_semi_mpc(rate_hz: float, steps: int, level: float) -> dict:

@@ -15,6 +15,11 @@ answers a step without a solver where it can (:meth:`ActiveSetMpc._guessed`):
    (1e-9), it is the QP's solution to round-off; otherwise the guess is repaired at most ``_REPAIRS``
    times.
 
+Step 1 with the Kalman update, the clips, the guard and the prediction runs compiled
+(:mod:`controllers.mpc_kernel`, :attr:`ActiveSetMpc.fast_path`): one call per sample, and on a truth
+whole blocks of samples (:meth:`ActiveSetMpc.truth_block`); a sample it does not answer takes the Python
+step, from the same state.
+
 Only then does the family's own solver run: OSQP (:class:`controllers.mpc_osqp.OsqpMpc`, whose docstring
 has the measurements) or a CasADi ``conic`` solver (:class:`controllers.mpc_casadi.CasadiQpMpc`); the
 solver's multipliers, in this row order, give the next step's guess (:meth:`ActiveSetMpc._remember`).
