@@ -105,7 +105,8 @@ class ActiveSetMpc(MpcController):
         self._kernel = None
 
     def _kernel_tables(self):
-        """``(table, layout)`` of :mod:`controllers.mpc_kernel`: the fixed matrices packed once."""
+        """``(table, layout, plan, scratch)`` of :mod:`controllers.mpc_kernel`: the fixed matrices packed once
+        (for the guard attached now), the plan buffer and the work space."""
         qp = self.qp
         n, ny, N = self._ad.shape[0], self._cm.shape[0], qp.h.shape[0] - 1
         g = self.guard
@@ -120,13 +121,17 @@ class ActiveSetMpc(MpcController):
         assert layout.size == len(mpc_kernel.LAYOUT)
         table = np.ascontiguousarray(np.concatenate([np.asarray(b, dtype=float).ravel() for b in blocks]))
         self._kernel = (table, layout, np.zeros(N), np.zeros(n + ny + N + self._vf_x.shape[0]))
+        self._kernel_guard = g
         return self._kernel
 
     def _compiled(self):
         """The compiled step's data, or ``None`` where the Python step must run (see :attr:`fast_path`)."""
         if not self.fast_path or "_solve" in self.__dict__:
             return None
-        return self._kernel if getattr(self, "_kernel", None) is not None else self._kernel_tables()
+        kern = getattr(self, "_kernel", None)
+        if kern is None or self._kernel_guard is not self.guard:  # built for another guard (or none)
+            kern = self._kernel_tables()
+        return kern
 
     def step(self, measurement) -> float:
         """:meth:`controllers.mpc.MpcController.step`, through the compiled shortcut where it answers."""
