@@ -162,7 +162,7 @@ class ActiveSetMpc(MpcController):
         self._u_prev = u
         return u
 
-    def truth_block(self, k0, *driven):
+    def truth_block(self, k0, every, *driven):
         """Samples from ``k0`` of a truth's driven loop in compiled code (:func:`controllers.mpc_kernel.truth_block`).
 
         Parameters
@@ -170,12 +170,15 @@ class ActiveSetMpc(MpcController):
         k0 : int
             The first sample; ``driven`` are :func:`workbench.physics.stepper.driven_step`'s arguments
             after ``uk`` (``meas`` holds sample ``k0``'s measurement).
+        every : int
+            This controller steps on the samples ``k % every == 0``, its force held in between (a
+            controller at a whole fraction of the truth's rate); 1: every sample.
 
         Returns
         -------
         k : int
-            The sample the block stopped at (the run's end, or a sample this controller must be stepped
-            from Python for: ``k0`` itself when :attr:`fast_path` is off).
+            The sample the block stopped at (the run's end, or one of this controller's instants it must
+            be stepped from Python for: ``k0`` itself when :attr:`fast_path` is off).
         status : int
             0, or 2 when sample ``k`` crossed a divergence bound.
         """
@@ -187,7 +190,7 @@ class ActiveSetMpc(MpcController):
         seen_stroke = g is not None and g._s_prev is not None
         ctl = np.array([self._u_prev, 0.0 if g is None else g._v, g._s_prev if seen_stroke else 0.0,
                         1.0 if seen_stroke else 0.0, 0.0])
-        k, status = mpc_kernel.truth_block(k0, *driven, self._x_pred, plan, scratch, table, layout, ctl)
+        k, status = mpc_kernel.truth_block(k0, int(every), *driven, self._x_pred, plan, scratch, table, layout, ctl)
         if k > k0 or status != 0:  # at least one sample answered (the diverged one included)
             self._u_prev = float(ctl[0])
             self._plan = plan

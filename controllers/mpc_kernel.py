@@ -200,10 +200,12 @@ def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v,
 
 
 @numba.njit(cache=True)
-def truth_block(k0, substeps, delay_sub, force_limit_n, stroke_bound_m, force_bound_n, plant, effects, k1, state, y,
+def truth_block(k0, every, substeps, delay_sub, force_limit_n, stroke_bound_m, force_bound_n, plant, effects, k1, state, y,
                 seen, u, off_meas, pick, meas, x_pred, plan, scratch, table, layout, ctl):
     """Samples ``k0, k0 + 1, ...`` of the truth's driven loop with :func:`shortcut_step` as the controller.
 
+    The controller steps on the samples ``k`` with ``k % every == 0`` and its force is held in between
+    (:class:`workbench.simulation.multirate.HeldController`'s rule, ``every`` = 1: every sample).
     The arguments from ``substeps`` to ``meas`` are :func:`workbench.physics.stepper.driven_step`'s;
     ``x_pred`` to ``layout`` are :func:`shortcut_step`'s; ``ctl`` is the controller's float state
     (:data:`STATE`), read and updated.
@@ -212,7 +214,8 @@ def truth_block(k0, substeps, delay_sub, force_limit_n, stroke_bound_m, force_bo
     -------
     k : int
         The sample the loop stopped at: the end of the run, the first sample the controller must be
-        stepped from Python for (``meas`` is its measurement), or the one that crossed a divergence bound.
+        stepped from Python for (one of its instants; ``meas`` is its measurement), or the one that
+        crossed a divergence bound.
     status : int
         0: ran to the end or stopped for the Python step; 2: ``k`` crossed a divergence bound
         (:data:`workbench.physics.stepper.STATUS_DIVERGED`).
@@ -220,16 +223,18 @@ def truth_block(k0, substeps, delay_sub, force_limit_n, stroke_bound_m, force_bo
     K = off_meas.shape[0]
     gi = layout[6]
     for k in range(k0, K):
-        answered, uk, gv, changed = shortcut_step(meas, x_pred, plan, scratch, table, layout, ctl[0], ctl[1],
-                                                  ctl[2], ctl[3])
-        if answered == 0:
-            return k, 0
-        ctl[0] = uk
-        if gi >= 0:
-            ctl[1] = gv
-            ctl[2] = meas[gi]
-            ctl[3] = 1.0
-            ctl[4] += changed
+        if k % every == 0:  # the controller's instants; its force held in between (HeldController)
+            answered, uk, gv, changed = shortcut_step(meas, x_pred, plan, scratch, table, layout, ctl[0], ctl[1],
+                                                      ctl[2], ctl[3])
+            if answered == 0:
+                return k, 0
+            ctl[0] = uk
+            if gi >= 0:
+                ctl[1] = gv
+                ctl[2] = meas[gi]
+                ctl[3] = 1.0
+                ctl[4] += changed
+        uk = ctl[0]
         if driven_step(k, uk, substeps, delay_sub, force_limit_n, stroke_bound_m, force_bound_n, plant, effects, k1,
                        state, y, seen, u, off_meas, pick, meas) != 0:
             return k, 2

@@ -29,9 +29,11 @@ RATE_HZ = 500.0
 RTOL = 1e-9
 REALISTIC = ("suspension-friction:force_n=40", "actuator-lag:bandwidth_hz=20,delay_s=0.005", "end-stop:travel_m=0.05")
 CHANNELS = ("seat_acc", "head_acc", "stroke", "stroke_vel", "force", "force_cmd")
-CASES = {"osqp": (design_mpc_osqp, {}),
-         "osqp-n40-slew": (design_mpc_osqp, {"horizon": 40, "slew_limit_n_per_s": 1e5}),
-         "casadi": (design_mpc_casadi, {})}
+#: (factory, options, controller rate): at 250 Hz the truth (500 Hz) holds the force over two samples.
+CASES = {"osqp": (design_mpc_osqp, {}, RATE_HZ),
+         "osqp-n40-slew": (design_mpc_osqp, {"horizon": 40, "slew_limit_n_per_s": 1e5}, RATE_HZ),
+         "casadi": (design_mpc_casadi, {}, RATE_HZ),
+         "osqp-250hz-held": (design_mpc_osqp, {"horizon": 25}, 250.0)}
 #: From the Python step at eee2a24 (main, before the compiled step): force (N) and stroke (m) at samples
 #: 0, 1000, 2000, 2100, 2200, 2500, 3000, 4999 of the 10 s EM1 + 10 cm bump run of :func:`_truth_run`,
 #: then sum(force), sum(stroke), max|force|, max|stroke|; and (active-set steps, solver steps, guard steps).
@@ -47,6 +49,12 @@ RECORDED = {
                        0.0034170353903090612, -0.013471181229434387, -0.01509624505755293],
                       [-17007.493766484746, -1.8854034338874301, 373.7564393172214, 0.047101496970851454],
                       (127, 2, 323)),
+    "osqp-250hz-held": ([0.0, 3.399435324631871, 27.027394496141685, -63.55823993992497, 127.08120281992258,
+                         -39.33848851525683, 42.92141894639227, -182.98003391603532],
+                        [0.0, -0.017966679487082873, -0.002033694305985053, -0.0027048236567787185,
+                         0.005365231284391944, 0.0034063511707763377, -0.015421229525061286, -0.01450139256868687],
+                        [-48044.28203481452, -7.519729259036808, 510.1815888705012, 0.04722245952566208],
+                        (48, 0, 141)),
 }
 SAMPLES = [0, 1000, 2000, 2100, 2200, 2500, 3000, 4999]
 
@@ -65,8 +73,8 @@ _BUILT = {}
 def _controller(case, fast, copy=0):
     """The case's controller (built once per ``copy``: run_truth resets it), with ``fast_path = fast``."""
     if (case, copy) not in _BUILT:
-        factory, opts = CASES[case]
-        _BUILT[case, copy] = factory(DesignContext(controller_rate_hz=RATE_HZ, force_limit_n=1000.0), **opts)
+        factory, opts, rate = CASES[case]
+        _BUILT[case, copy] = factory(DesignContext(controller_rate_hz=rate, force_limit_n=1000.0), **opts)
     ctl = _BUILT[case, copy]
     ctl.fast_path = fast
     return ctl
@@ -95,8 +103,8 @@ def _assert_close(a, b):
 @pytest.mark.parametrize("case", list(CASES))
 def test_truth_run_equals_the_python_step(rig, case):
     """EM1 + bump on the realistic truth (the constraints active on tens of samples around the bump, the
-    solver on two with N = 40 and a 100 kN/s slew limit): the compiled blocks and the Python step give the same
-    channels to 1e-9 of their peaks and the same counts."""
+    solver on two with N = 40 and a 100 kN/s slew limit; at 250 Hz the force held over two truth samples):
+    the compiled blocks and the Python step give the same channels to 1e-9 of their peaks and the same counts."""
     fast, slow = _controller(case, True), _controller(case, False, copy=1)
     new, ref = _truth_run(rig, fast), _truth_run(rig, slow)
     assert new.samples == ref.samples == 5000 and new.divergence is None and ref.divergence is None
@@ -229,13 +237,13 @@ def test_fast_path_off_or_a_replaced_solver_take_the_python_step(pair):
     """``fast_path = False``, or an instance ``_solve`` (the tests' recording and failing solvers), leave the
     compiled step out: truth_block runs no sample and step() goes through ``_solve``."""
     fast, slow = pair
-    assert slow.truth_block(3, *([None] * 15)) == (3, 0)
+    assert slow.truth_block(3, 1, *([None] * 15)) == (3, 0)
     calls = []
     solve = fast._solve
     fast._solve = lambda x0, up: calls.append(1) or solve(x0, up)
     try:
         fast.reset()
         fast.step(np.zeros(3))
-        assert calls == [1] and fast.truth_block(0, *([None] * 15)) == (0, 0)
+        assert calls == [1] and fast.truth_block(0, 1, *([None] * 15)) == (0, 0)
     finally:
         del fast._solve

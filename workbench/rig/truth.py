@@ -466,20 +466,26 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
         step = ctrl.step
         limit, s_bound, f_bound = float(force_limit_n), float(stroke_bound), float(force_bound)
         # A controller with a compiled step (the force MPCs' unconstrained shortcut) runs blocks of samples
-        # with it: truth_block(k, *driven_step's arguments after uk) -> (the sample it stopped at, status).
-        block = getattr(ctrl, "truth_block", None)
+        # with it, held between its instants: truth_block(k, every, *driven_step's arguments after uk) ->
+        # (the sample it stopped at, status); it stops on an instant the controller must take from Python.
+        inner = ctrl.inner if every > 1 else ctrl
+        block = getattr(inner, "truth_block", None)
         driven = (M, delay_sub, limit, s_bound, f_bound, plant, coded, k1, state, y, seen, u, off_c, pick_c, meas)
-        k = 0
+        k, held = 0, 0.0
         while k < K:
             if block is not None:
-                k, status = block(k, *driven)
+                k, status = block(k, every, *driven)
                 if status == STATUS_DIVERGED:
                     stop = _diverged(k, fs, y[k, r_stroke], u[k], y[k, r_force])
                     K = k
                     break
                 if k >= K:
                     break
-            uk = step(meas.copy())
+                if k % every == 0:  # an instant: the block stops only on one, unless it ran no sample
+                    held = inner.step(meas.copy())
+                uk = held  # HeldController's hold; the block holds the force after it itself
+            else:
+                uk = step(meas.copy())
             if not math.isfinite(uk):
                 raise InputError(f"truth simulator: controller returned {uk} at sample {k}")
             if driven_step(k, float(uk), *driven) == STATUS_DIVERGED:
