@@ -91,10 +91,20 @@ def _drop_stale_cache() -> None:
 
 
 _drop_stale_cache()
-_stroke_velocity = numba.njit(cache=True)(_guard.stroke_velocity_mps)
 
 
-@numba.njit(cache=True)
+def _compiled(fn):
+    """``numba.njit(cache=True)``, or without the cache where Numba finds nowhere to write it (as the stepper)."""
+    try:
+        return numba.njit(cache=True)(fn)
+    except RuntimeError:  # "cannot cache function ...: no locator available"
+        return numba.njit(fn)
+
+
+_stroke_velocity = _compiled(_guard.stroke_velocity_mps)
+
+
+@_compiled
 def _product(table, offset, rows, x, out):
     """``out = A x`` for the matrix ``A`` (``rows`` rows) stored transposed (column by column) at ``offset``.
 
@@ -110,7 +120,7 @@ def _product(table, offset, rows, x, out):
             o[r] += col[r] * xj
 
 
-@numba.njit(cache=True)
+@_compiled
 def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v, guard_s, guard_seen):
     """One MPC step when the unconstrained optimum meets every row (steps 1-4 of the module docstring).
 
@@ -199,7 +209,7 @@ def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v,
     return 1, u, guard_v, changed
 
 
-@numba.njit(cache=True)
+@_compiled
 def truth_block(k0, every, substeps, delay_sub, force_limit_n, stroke_bound_m, force_bound_n, plant, effects, k1, state, y,
                 seen, u, off_meas, pick, meas, x_pred, plan, scratch, table, layout, ctl):
     """Samples ``k0, k0 + 1, ...`` of the truth's driven loop with :func:`shortcut_step` as the controller.
