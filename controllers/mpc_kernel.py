@@ -3,9 +3,9 @@
 On random vibration an MPC's constraints are rarely active: step 1 of
 :mod:`controllers.mpc_active_set` (the unconstrained optimum meets every row) answers nearly every
 sample, and that step is a few small matrix-vector products.  Written with NumPy from Python it cost
-about 45 us per sample at 500 Hz (39 states, N = 25), almost all of it call overhead: the Kalman
+about 45 us per sample at 500 Hz (47 filter states, N = 25), almost all of it call overhead: the Kalman
 update, the affine distance-to-bounds vector and its minimum, the plan, the clips, the end-stop guard
-and the prediction are a dozen NumPy and Python calls on arrays of 3 to 130 entries.
+and the prediction are a dozen NumPy and Python calls on arrays of 3 to 152 entries.
 :func:`shortcut_step` does the same arithmetic in one compiled call, in the same order:
 
 1. ``x0 = x_pred + L (y - Cm x_pred - Dm u_-1)`` (:meth:`controllers.mpc.MpcController.estimate`);
