@@ -465,15 +465,34 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
         ctrl.reset()
         step = ctrl.step
         limit, s_bound, f_bound = float(force_limit_n), float(stroke_bound), float(force_bound)
-        for k in range(K):
-            uk = step(meas.copy())
+        # A controller with a compiled step (the force MPCs' unconstrained shortcut) runs blocks of samples
+        # with it, held between its instants: truth_block(k, every, *driven_step's arguments after uk) ->
+        # (the sample it stopped at, status); it stops on an instant the controller must take from Python.
+        inner = ctrl.inner if every > 1 else ctrl
+        block = getattr(inner, "truth_block", None)
+        driven = (M, delay_sub, limit, s_bound, f_bound, plant, coded, k1, state, y, seen, u, off_c, pick_c, meas)
+        k, held = 0, 0.0
+        while k < K:
+            if block is not None:
+                k, status = block(k, every, *driven)
+                if status == STATUS_DIVERGED:
+                    stop = _diverged(k, fs, y[k, r_stroke], u[k], y[k, r_force])
+                    K = k
+                    break
+                if k >= K:
+                    break
+                if k % every == 0:  # an instant: the block stops only on one, unless it ran no sample
+                    held = inner.step(meas.copy())
+                uk = held  # HeldController's hold; the block holds the force after it itself
+            else:
+                uk = step(meas.copy())
             if not math.isfinite(uk):
                 raise InputError(f"truth simulator: controller returned {uk} at sample {k}")
-            if driven_step(k, float(uk), M, delay_sub, limit, s_bound, f_bound, plant, coded, k1, state, y, seen, u,
-                           off_c, pick_c, meas) == STATUS_DIVERGED:
+            if driven_step(k, float(uk), *driven) == STATUS_DIVERGED:
                 stop = _diverged(k, fs, y[k, r_stroke], u[k], y[k, r_force])
                 K = k
                 break
+            k += 1
     else:  # a semi-active law on the damper, or an effect with its own law: the Python loop
         u = np.zeros(K)
         ucmd_sub = np.zeros(K * M + delay_sub + 1)                  # delivered command acting in sub-step j
