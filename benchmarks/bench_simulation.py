@@ -13,7 +13,11 @@ the ratio against peers run in the same process on the same closed loop:
   the realistic truth, stepped from Python: the driven loop): the compiled stepper
   (``workbench.physics.stepper``) against today's Python loop
   (``benchmarks/reference_truth_loop.py``) in the same process, wall and CPU
-  time, and the first call's cost (Numba's cache load, or its compile).
+  time, and the first call's cost (Numba's cache load, or its compile);
+* the simulator's per-sample path on the design model (``Simulator.run``, what a study's ideal
+  truth runs) with the guarded default LQG and skyhook and a clipping linear law, 60 s of EM1 at
+  500 Hz: compiled (``workbench.physics.stepper.simulator_loop``) against the Python loop
+  (``path="per_sample_python"``) in the same process (``--ideal`` prints these alone).
 
 The plant is the project's coupled seat-human plant (fitted human, default
 seat, ideal actuator) under a python-control LQR gain.
@@ -24,7 +28,7 @@ Small matrix products use the BLAS thread pool; on a loaded machine set
 Targets from the issues: fast path >= 1000x real time, per-sample path >= 50x;
 the realistic LQG truth case >= 500x real time on one core (<= 0.12 s for 60 s).
 Run: ``python3 benchmarks/bench_simulation.py`` (no assertions; figures only);
-``--truth`` prints the truth paths alone.
+``--truth`` prints the truth paths alone, ``--ideal`` the design model's per-sample paths alone.
 """
 
 from __future__ import annotations
@@ -278,7 +282,48 @@ def truth_paths() -> None:
           f"CPU ({DURATION_S / c_ref:4.0f}x) | ratio {c_ref / c_new:5.0f}x CPU | max rel. diff {diff:.1e}")
 
 
+def ideal_paths() -> None:
+    """The design model's per-sample path (a study's ideal truth): compiled vs the Python loop, in this process."""
+    from controllers import LinearController
+    from controllers.lqg import design_lqg
+    from controllers.skyhook import design_skyhook
+    from workbench.iso.excitation import iso7096_excitation
+    from workbench.seat.design_context import DesignContext
+
+    fs = TRUTH_RATE_HZ
+    plant = coupled_vertical_plant()
+    ctx = DesignContext(input_name="EM1", force_limit_n=TRUTH_FORCE_LIMIT_N, controller_rate_hz=fs)
+    w = iso7096_excitation("EM1", DURATION_S, fs, seed=1).acc_mps2
+    t = np.arange(w.size) / fs
+    clipping = LinearController([[0.99]], [[1e-3]], [[-2e4]], [[-1500.0]], ("stroke_vel",), 1.0 / fs,
+                                force_limit_n=40.0, antiwindup=[1e-4], name="clipping")
+    cases = (("guarded LQG", design_lqg(ctx), w), ("guarded skyhook", design_skyhook(ctx), w),
+             ("clipping law (saturated)", clipping, 4.0 * w))
+    print(f"\ndesign model, per-sample path: {DURATION_S:g} s of EM1 at {fs:g} Hz ({w.size} samples)")
+    c0, w0 = time.process_time(), time.perf_counter()
+    Simulator(plant, cases[0][1], SimulationSettings(controller_rate_hz=fs)).run(t[:10], w[:10])
+    print(f"first call (Numba's cache load or compile, with the import): {time.process_time() - c0:.2f} s CPU "
+          f"({time.perf_counter() - w0:.2f} s wall)")
+    for label, ctrl, floor in cases:
+        for delay_s in (0.0, 0.005):
+            st = dict(controller_rate_hz=fs, actuator_delay_s=delay_s)
+            new_sim = Simulator(plant, ctrl, SimulationSettings(**st))
+            ref_sim = Simulator(plant, ctrl, SimulationSettings(path="per_sample_python", **st))
+            t_new, c_new, new = _timed(lambda: new_sim.run(t, floor), REPEATS)
+            t_ref, c_ref, ref = _timed(lambda: ref_sim.run(t, floor), 2)
+            diff = max(float(np.max(np.abs(new.channels[k] - ref.channels[k])) / max(np.max(np.abs(ref.channels[k])),
+                                                                                      1e-300)) for k in ref.channels)
+            print(f"{label + (f', delay {delay_s * 1e3:g} ms' if delay_s else ''):36s} compiled: {t_new * 1e3:6.1f} ms "
+                  f"wall, {c_new * 1e3:6.1f} ms CPU ({DURATION_S / c_new:5.0f}x real time) | Python loop: "
+                  f"{t_ref * 1e3:6.0f} ms wall, {c_ref * 1e3:6.0f} ms CPU ({DURATION_S / c_ref:4.0f}x) | ratio "
+                  f"{c_ref / c_new:4.0f}x CPU | path {new.path} | max rel. diff {diff:.1e}")
+
+
 if __name__ == "__main__":
-    if "--truth" not in sys.argv[1:]:
+    args = sys.argv[1:]
+    if "--truth" not in args and "--ideal" not in args:
         main()
-    truth_paths()
+    if "--ideal" not in args:
+        truth_paths()
+    if "--truth" not in args:
+        ideal_paths()

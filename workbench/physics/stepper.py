@@ -11,6 +11,11 @@ held over each sub-step, in the order and with the conventions of the Python
 loop it replaces.  Nothing here knows the rig: the caller passes matrices,
 index positions and coded effects.
 
+:func:`simulator_loop` is the same for the simulator on the design model
+(:meth:`workbench.simulation.simulator.Simulator.run`'s per-sample path): its
+held-force recurrence with the law and the guard, through the same law step
+(:func:`_law_step`) as :func:`truth_loop`.
+
 A controller that is not linear (an MPC, a replay) is stepped from Python:
 :func:`driven_start` gives the first measurement, and each
 :func:`driven_step` runs the rest of a sample from the controller's command
@@ -55,7 +60,10 @@ __all__ = [
     "driven_start",
     "driven_step",
     "frame_force_sum",
+    "guard_arguments",
     "guarded_force_n",
+    "law_arguments",
+    "simulator_loop",
     "truth_loop",
 ]
 
@@ -258,51 +266,65 @@ def truth_loop(step_map, out_map, d_force, c_nl, wj, substeps, delay_sub, off_me
     plant = (step_map, out_map, d_force, c_nl, wj, index)
     effects = (frame_kind, frame_law, frame_par, cush_law, cush_par)
     y, seen, u, state = _allocate(K, substeps, delay_sub, step_map, out_map, d_force)
+    law = (law_a, law_b, law_c, law_d, law_limit_n, law_antiwindup, guard_stroke, guard_par, guard_filter)
     meas = np.zeros(nm)
-    xc = law_x0.copy()
-    xcn = np.zeros(nc)
+    xc, xcn, guard_state = law_x0.copy(), np.zeros(nc), np.zeros(3)
     held = 0.0
-    s_prev, v_est, guard_active = 0.0, 0.0, 0
     for k in range(K):
         _measure(k, substeps, plant, effects, k1, state, seen)
         # The controller: its law on its own samples, the command held in between.
         if k % every == 0:
             for i in range(nm):
                 meas[i] = seen[k, pick[i]] + off_meas[k, pick[i]]
-            uu = 0.0
-            for i in range(nc):
-                uu += law_c[i] * xc[i]
-            for i in range(nm):
-                uu += law_d[i] * meas[i]
-            cmd = _saturate(uu, law_limit_n)
-            if guard_stroke >= 0:  # the end-stop guard after the law (controllers.endstop.EndstopGuard.apply)
-                s_now = meas[guard_stroke]
-                if k > 0:
-                    v_est = _stroke_velocity(v_est, s_now, s_prev, guard_filter[0], guard_filter[1])
-                s_prev = s_now
-                guarded = _guarded_force(cmd, s_now, v_est, guard_par)
-                if guarded != cmd:
-                    guard_active += 1
-                cmd = guarded
-            if nc > 0:
-                for r in range(nc):
-                    acc = 0.0
-                    for i in range(nc):
-                        acc += law_a[r, i] * xc[i]
-                    for i in range(nm):
-                        acc += law_b[r, i] * meas[i]
-                    xcn[r] = acc + law_antiwindup[r] * (cmd - uu)
-                for r in range(nc):
-                    xc[r] = xcn[r]
-            held = cmd
+            held = _law_step(law, meas, xc, xcn, guard_state, k == 0)
         uk = held
         if not math.isfinite(uk):
             u[k] = uk
-            return y, seen, u, k, 1, guard_active
+            return y, seen, u, k, 1, int(guard_state[2])
         if _advance(k, uk, substeps, delay_sub, force_limit_n, stroke_bound_m, force_bound_n, plant, effects, k1,
                     state, y, u) != 0:
-            return y, seen, u, k, 2, guard_active
-    return y, seen, u, K, 0, guard_active
+            return y, seen, u, k, 2, int(guard_state[2])
+    return y, seen, u, K, 0, int(guard_state[2])
+
+
+@_jit
+def _law_step(law, meas, xc, xcn, guard_state, first):
+    """One step of a controller's :class:`~workbench.simulation.interface.LinearLaw` and the end-stop guard after
+    it, as :meth:`controllers.linear.LinearController.step` and :meth:`controllers.endstop.EndstopGuard.apply` run
+    them: the command (N); ``xc`` advanced (``xcn`` is scratch).
+
+    ``law`` is ``(a, b, c, d, force_limit_n, antiwindup, guard_stroke, guard_par, guard_filter)`` (the
+    :func:`truth_loop` arguments of those names); ``guard_state`` is ``[previous stroke, velocity estimate,
+    steps on which the guard changed the force]``; ``first``: the guard's first step (no previous stroke).
+    """
+    law_a, law_b, law_c, law_d, law_limit_n, law_antiwindup, guard_stroke, guard_par, guard_filter = law
+    nm, nc = meas.size, xc.size
+    uu = 0.0
+    for i in range(nc):
+        uu += law_c[i] * xc[i]
+    for i in range(nm):
+        uu += law_d[i] * meas[i]
+    cmd = _saturate(uu, law_limit_n)
+    if guard_stroke >= 0:  # the end-stop guard after the law (controllers.endstop.EndstopGuard.apply)
+        s_now = meas[guard_stroke]
+        if not first:
+            guard_state[1] = _stroke_velocity(guard_state[1], s_now, guard_state[0], guard_filter[0], guard_filter[1])
+        guard_state[0] = s_now
+        guarded = _guarded_force(cmd, s_now, guard_state[1], guard_par)
+        if guarded != cmd:
+            guard_state[2] += 1.0
+        cmd = guarded
+    if nc > 0:
+        for r in range(nc):
+            acc = 0.0
+            for i in range(nc):
+                acc += law_a[r, i] * xc[i]
+            for i in range(nm):
+                acc += law_b[r, i] * meas[i]
+            xcn[r] = acc + law_antiwindup[r] * (cmd - uu)
+        for r in range(nc):
+            xc[r] = xcn[r]
+    return cmd
 
 
 @_jit
@@ -419,3 +441,147 @@ def driven_step(k, uk, substeps, delay_sub, force_limit_n, stroke_bound_m, force
         for i in range(pick.size):
             meas[i] = seen[k + 1, pick[i]] + off_meas[k + 1, pick[i]]
     return 0
+
+
+@_jit
+def simulator_loop(phi, floor_now, floor_next, force_late, force_early, delay_periods, has_early, meas_c, meas_dw,
+                   meas_du, is_state, w, x0, law_a, law_b, law_c, law_d, law_x0, law_limit_n, law_antiwindup,
+                   guard_stroke, guard_par, guard_filter, every, state_bound, watch_block):
+    """The per-sample loop of :meth:`workbench.simulation.simulator.Simulator.run` for a linear law, compiled.
+
+    The held-force recurrence of the simulator's Python loop (``Simulator._run_per_sample``, the reference)
+    with the controller's law and the end-stop guard after it (:func:`_law_step`) in place of
+    ``controller.step``: per sample ``k`` the measurement ``cm x + dw w[k] (+ du u[k-n-1])``, the law's
+    command (stepped every ``every`` samples and held in between), then
+    ``x <- phi x + floor_now w[k] + floor_next w[k+1] + force_late u[k-n] (+ force_early u[k-n-1])``.
+
+    Parameters
+    ----------
+    phi, floor_now, floor_next, force_late, force_early : ndarray
+        The plant's one-period map (:class:`workbench.simulation.discretisation.HeldPlant`).
+    delay_periods : int
+        Whole periods ``n`` of actuator delay.
+    has_early : bool
+        A fractional period of delay (``force_early`` acts).
+    meas_c : ndarray, shape (nm, nx)
+    meas_dw, meas_du : ndarray, shape (nm,)
+        Measurement ``meas_c x + meas_dw w + meas_du u`` (``meas_du`` zeros: no force term).
+    is_state : bool
+        The measurement is the state itself.
+    w : ndarray, shape (K + 1,)
+        The floor on the controller grid, m/s^2.
+    x0 : ndarray, shape (nx,)
+        The plant's initial state.
+    law_a, law_b, law_c, law_d, law_x0, law_limit_n, law_antiwindup, guard_stroke, guard_par, guard_filter, every :
+        The law and its guard, as for :func:`truth_loop`.
+    state_bound : float
+        The state backstop (``DIVERGENCE_STATE``).
+    watch_block : int
+        The backstop looks at the states once per this many samples, as the Python loop does.
+
+    Returns
+    -------
+    xs : ndarray, shape (K + 1, nx)
+        The plant state at every sample (rows from ``samples`` on are undefined when the run stopped).
+    upad : ndarray, shape (K + n + 2,)
+        The commands with ``n + 1`` leading zeros (``u[k]`` at ``upad[k + n + 1]``).
+    meas : ndarray, shape (nm,)
+        The last measurement (that of sample ``samples`` when the command there was not finite).
+    samples : int
+        ``K + 1`` when the run ended; the non-finite command's sample; or the samples run before the backstop.
+    status : int
+        :data:`STATUS_OK`, :data:`STATUS_NONFINITE` or :data:`STATUS_DIVERGED` (the state backstop).
+    guard_active : int
+        Controller steps on which the guard changed the law's force.
+    """
+    K = w.size - 1
+    nx, nm, nc = x0.size, meas_dw.size, law_x0.size
+    n = delay_periods
+    law = (law_a, law_b, law_c, law_d, law_limit_n, law_antiwindup, guard_stroke, guard_par, guard_filter)
+    use_du = False
+    for i in range(nm):
+        if meas_du[i] != 0.0:
+            use_du = True
+    xs = np.empty((K + 1, nx))
+    upad = np.zeros(K + n + 2)
+    x, xn = x0.copy(), np.zeros(nx)
+    meas = np.zeros(nm)
+    xc, xcn, guard_state = law_x0.copy(), np.zeros(nc), np.zeros(3)
+    held = 0.0
+    beyond = False
+    for k in range(K + 1):
+        if k % every == 0:
+            if is_state:
+                for i in range(nx):
+                    meas[i] = x[i]
+            else:
+                for r in range(nm):
+                    acc = 0.0
+                    for i in range(nx):
+                        acc += meas_c[r, i] * x[i]
+                    acc = acc + w[k] * meas_dw[r]
+                    if use_du:
+                        acc = acc + meas_du[r] * upad[k]
+                    meas[r] = acc
+            held = _law_step(law, meas, xc, xcn, guard_state, k == 0)
+        if not math.isfinite(held):
+            upad[k + n + 1] = held
+            return xs, upad, meas, k, 1, int(guard_state[2])
+        upad[k + n + 1] = held
+        for i in range(nx):
+            xs[k, i] = x[i]
+            if not abs(x[i]) <= state_bound:  # nan too
+                beyond = True
+        if k % watch_block == watch_block - 1:
+            if beyond:
+                return xs, upad, meas, k + 1, 2, int(guard_state[2])
+            beyond = False
+        if k < K:
+            for r in range(nx):
+                acc = 0.0
+                for i in range(nx):
+                    acc += phi[r, i] * x[i]
+                acc = acc + (w[k] * floor_now[r] + w[k + 1] * floor_next[r])
+                acc = acc + force_late[r] * upad[k + 1]
+                if has_early:
+                    acc = acc + force_early[r] * upad[k]
+                xn[r] = acc
+            for r in range(nx):
+                x[r] = xn[r]
+    return xs, upad, meas, K + 1, 0, int(guard_state[2])
+
+
+def law_arguments(law, n_measurements: int) -> tuple:
+    """A :class:`~workbench.simulation.interface.LinearLaw` as the compiled loops' ``law_*`` arguments.
+
+    Parameters
+    ----------
+    law : LinearLaw or None
+        ``None``: a passive run (no state, no measurement, command 0).
+    n_measurements : int
+        Its measurement vector's length.
+
+    Returns
+    -------
+    tuple
+        ``(law_a, law_b, law_c, law_d, law_x0, law_limit_n, law_antiwindup)`` of :func:`truth_loop`.
+    """
+    if law is None:
+        return (np.zeros((0, 0)), np.zeros((0, 0)), np.zeros(0), np.zeros(0), np.zeros(0), math.inf, np.zeros(0))
+    nc = law.n_states
+    e = np.zeros(nc) if law.antiwindup is None else np.asarray(law.antiwindup, dtype=float).reshape(nc)
+    return (np.ascontiguousarray(law.a, dtype=float).reshape(nc, nc),
+            np.ascontiguousarray(law.b, dtype=float).reshape(nc, n_measurements),
+            np.ascontiguousarray(law.c, dtype=float).reshape(nc),
+            np.ascontiguousarray(law.d, dtype=float).reshape(n_measurements),
+            np.asarray(law.initial_state, dtype=float).reshape(nc).copy(),
+            float(law.force_limit_n), np.ascontiguousarray(e))
+
+
+def guard_arguments(guard) -> tuple:
+    """An end-stop guard (:class:`controllers.endstop.EndstopGuard`, or None) as the compiled loops'
+    ``(guard_stroke, guard_par, guard_filter)`` arguments."""
+    if guard is None:
+        return -1, np.zeros(0), np.zeros(2)
+    return (int(guard.stroke_index), np.array(guard.params.arguments(), dtype=float),
+            np.array([guard.params.alpha, guard.params.sample_time_s], dtype=float))

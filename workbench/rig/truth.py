@@ -41,8 +41,7 @@ from workbench.rig.description import RigDescription
 from workbench.physics.laws import CUSHION_LAWS, FRICTION_LAWS, SCALAR, delay_substeps, lag_decay, lag_toward, saturate
 from workbench.rig.effects import Effect, softening_scale
 from workbench.rig.model import INPUT_COLUMN, SIGNAL_ROW, RunModel
-from workbench.simulation.interface import GuardedLawProvider, linear_law_of
-from workbench.simulation.multirate import HeldController
+from workbench.simulation.multirate import HeldController, compiled_law_of
 from workbench.simulation.result import Divergence
 from workbench.simulation.settings import DIVERGENCE_FORCE_N, DIVERGENCE_STROKE_M
 from workbench.simulation.simulator import check_command
@@ -248,34 +247,6 @@ def _coded_effects(nonlinear):
             np.array(cush_par, dtype=float).reshape(-1, 2))
 
 
-def _linear_law_of_run(ctrl):
-    """(the controller's LinearLaw, samples between its steps, the end-stop guard after it or None),
-    or (None, 1, None) when it has none.
-
-    A :class:`~workbench.simulation.multirate.HeldController` around a linear
-    controller is that law stepped every ``every`` samples, its command held.  A
-    controller whose step is a linear law followed by the end-stop guard says so
-    through ``guarded_law()`` (``(LinearLaw, EndstopGuard)`` or None, as
-    :class:`controllers.linear.LinearController` does); the guard object gives
-    ``params.arguments()``, ``params.alpha``, ``params.sample_time_s`` and
-    ``stroke_index`` (:class:`controllers.endstop.EndstopGuard`).
-    """
-    if ctrl is None:
-        return None, 1, None
-    if isinstance(ctrl, HeldController):
-        law, every, guard = _linear_law_of_run(ctrl.inner)
-        return (law, ctrl.every, guard) if law is not None and every == 1 else (None, 1, None)
-    guard = None
-    law = linear_law_of(ctrl)
-    if law is None and isinstance(ctrl, GuardedLawProvider):
-        pair = ctrl.guarded_law()
-        if pair is not None:
-            law, guard = pair
-    if law is None or law.n_measurements != len(tuple(ctrl.measurement_names)):
-        return None, 1, None
-    return law, 1, guard
-
-
 def substep_map(model: RunModel, fs: float, substeps: int):
     """The truth simulator's exact sub-step of the linear part: floor triangle hold, other inputs held.
 
@@ -416,28 +387,13 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
     stroke_bound, force_bound = DIVERGENCE_STROKE_M, DIVERGENCE_FORCE_N
     stop = None
     coded = _coded_effects(nonlinear)
-    law, law_every, guard = _linear_law_of_run(ctrl)
+    law, law_every, guard = compiled_law_of(ctrl, len(names))
     if coded is not None and not damped and (ctrl is None or law is not None):
         # A linear controller (or none): the whole loop runs compiled (workbench.physics.stepper).
-        from workbench.physics.stepper import STATUS_NONFINITE, truth_loop
+        from workbench.physics.stepper import STATUS_NONFINITE, guard_arguments, law_arguments, truth_loop
 
-        if law is None:  # passive: no controller state, no measurement, command 0
-            law_mats = (np.zeros((0, 0)), np.zeros((0, 0)), np.zeros(0), np.zeros(0), np.zeros(0), math.inf,
-                        np.zeros(0))
-        else:
-            nc = law.n_states
-            e = np.zeros(nc) if law.antiwindup is None else np.asarray(law.antiwindup, dtype=float).reshape(nc)
-            law_mats = (np.ascontiguousarray(law.a, dtype=float).reshape(nc, nc),
-                        np.ascontiguousarray(law.b, dtype=float).reshape(nc, len(pick)),
-                        np.ascontiguousarray(law.c, dtype=float).reshape(nc),
-                        np.ascontiguousarray(law.d, dtype=float).reshape(len(pick)),
-                        np.asarray(law.initial_state, dtype=float).reshape(nc).copy(),
-                        float(law.force_limit_n), e)
-        if guard is None:
-            guard_args = (-1, np.zeros(0), np.zeros(2))
-        else:
-            guard_args = (int(guard.stroke_index), np.array(guard.params.arguments(), dtype=float),
-                          np.array([guard.params.alpha, guard.params.sample_time_s], dtype=float))
+        law_mats = law_arguments(law, len(pick))  # passive (law None): no state, no measurement, command 0
+        guard_args = guard_arguments(guard)
         if ctrl is not None:
             ctrl.reset()  # as the loop leaves it: reset, then stepped (here, by the compiled law)
         index = np.array([o_floor - nx, o_force - nx, o_frame - nx, o_cush - nx, r_stroke, r_force], dtype=np.int64)

@@ -27,11 +27,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.simulation.interface import LinearLaw, command_of, controller_name, fallback_count_of, small_signal_law_of
+from workbench.simulation.interface import (GuardedLawProvider, LinearLaw, command_of, controller_name,
+                                            fallback_count_of, linear_law_of, small_signal_law_of)
 
 __all__ = [
     "HeldController",
     "HeldLaw",
+    "compiled_law_of",
     "held_closed_loop",
     "held_frequency_response",
     "held_spectral_radius",
@@ -262,3 +264,42 @@ class HeldController:
     def fallback_count(self):
         """The wrapped controller's fallback count (``None`` when it keeps none)."""
         return fallback_count_of(self.inner)
+
+
+def compiled_law_of(controller, n_measurements: int):
+    """What a compiled loop runs for a controller: ``(law, every, guard)``, or ``(None, 1, None)``.
+
+    ``law`` is the controller's :class:`~workbench.simulation.interface.LinearLaw`: its
+    ``linear_law()``, or the law of its ``guarded_law()`` (a linear law followed by the end-stop
+    guard, as :class:`controllers.linear.LinearController` offers it), with ``guard`` that guard
+    (:class:`controllers.endstop.EndstopGuard`: ``params.arguments()``, ``params.alpha``,
+    ``params.sample_time_s``, ``stroke_index``, ``active_steps``) or None.  A :class:`HeldController`
+    around such a controller is its law stepped every ``every`` samples, its command held.  The
+    truth simulator (:func:`workbench.rig.truth.run_truth`) and the simulator's per-sample path
+    (:meth:`workbench.simulation.simulator.Simulator.run`) ask this one function.
+
+    Parameters
+    ----------
+    controller : object or None
+        Anything the simulator accepts.
+    n_measurements : int
+        The length of the measurement vector the loop gives it; a law of another length is not run.
+
+    Returns
+    -------
+    (LinearLaw or None, int, object or None)
+    """
+    if controller is None:
+        return None, 1, None
+    if isinstance(controller, HeldController):
+        law, every, guard = compiled_law_of(controller.inner, n_measurements)
+        return (law, controller.every, guard) if law is not None and every == 1 else (None, 1, None)
+    guard = None
+    law = linear_law_of(controller)
+    if law is None and isinstance(controller, GuardedLawProvider):
+        pair = controller.guarded_law()
+        if pair is not None:
+            law, guard = pair
+    if law is None or law.n_measurements != n_measurements:
+        return None, 1, None
+    return law, 1, guard

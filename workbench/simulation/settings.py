@@ -35,7 +35,7 @@ __all__ = [
 ]
 
 #: Accepted values of :attr:`SimulationSettings.path`.
-PATHS = ("auto", "fast", "per_sample")
+PATHS = ("auto", "fast", "per_sample", "per_sample_python")
 
 # The controller grid t0 + k / rate must stay on the floor signal's times to the
 # same tolerance as the times themselves (workbench.validation.TIME_STEP_TOLERANCE
@@ -83,7 +83,8 @@ class SimulationSettings:
     controller_rate_hz: float = 1000.0
     """Controller rate, Hz.  Must be n x the floor signal rate (n >= 1 integer)."""
     path: str = "auto"
-    """``"auto"`` (fast path when possible), ``"fast"`` or ``"per_sample"``."""
+    """``"auto"`` (fast path when possible), ``"fast"``, ``"per_sample"`` (compiled for a linear or guarded
+    law) or ``"per_sample_python"`` (the per-sample loop stepping the controller from Python: the reference)."""
     actuator_delay_s: float = 0.0
     """Exact pure delay of the actuator force, s (any value >= 0, also fractions of a period)."""
     rk4_substeps: int = 4

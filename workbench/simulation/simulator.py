@@ -17,7 +17,13 @@ Two engines give the same numbers (tested to 1e-9):
 * **per-sample path** (any controller with ``reset()``/``step()``, and
   nonlinear elements): a loop calling ``controller.step`` once per period; the
   linear part of the plant is advanced exactly, nonlinear element forces with
-  fourth-order Lawson Runge-Kutta sub-steps.
+  fourth-order Lawson Runge-Kutta sub-steps.  Without elements or a damper, a
+  controller whose step is a linear law (``linear_law()``, e.g. one that
+  saturates), a linear law followed by the end-stop guard (``guarded_law()``,
+  the default LQG and skyhook) or such a law held over several samples runs
+  the same loop compiled (:func:`workbench.physics.stepper.simulator_loop`,
+  tested equal to the Python loop to 1e-10); ``path="per_sample_python"``
+  forces the Python loop (the reference).
 
 Module layout (one concept per module; the public names are all importable
 from here):
@@ -45,6 +51,7 @@ from workbench.simulation.interface import (LinearLaw, SampledController, check_
 from workbench.simulation.discretisation import HeldPlant, discretise_held, propagate
 from workbench.errors import InputError
 from workbench.simulation.elements import NonlinearElement
+from workbench.simulation.multirate import compiled_law_of
 from workbench.simulation.nonlinear import DAMPER_VELOCITY_OUTPUT, ElementIntegrator, element_outputs
 from workbench.simulation.plant import measurement_map, read_plant
 from workbench.simulation.result import Divergence, NonFiniteChannelError, SimulationResult
@@ -194,6 +201,13 @@ class Simulator:
                    f"controller '{self.controller_name}' offers no linear_law() (its step is not an exact linear law)")
             raise InputError(f"path='fast' is not possible: {why}")
         self.path = "fast" if (s.path == "fast" or (s.path == "auto" and linear_ok)) else "per_sample"
+        # The per-sample path without elements or a damper runs compiled for a (guarded, held) linear law.
+        compiled = (None, 1, None) if (self.elements or semi_active is not None or s.path == "per_sample_python") \
+            else compiled_law_of(controller, self._meas_c.shape[0])
+        self._compiled_law = compiled if compiled[0] is not None else None
+        #: ``"compiled"`` when the per-sample path runs :func:`workbench.physics.stepper.simulator_loop`,
+        #: ``"python"`` when it steps the controller from Python.
+        self.per_sample_engine = "python" if self._compiled_law is None else "compiled"
         self.held: HeldPlant = discretise_held(p.a, p.b_floor, p.b_force, s.period_s, s.actuator_delay_s)
         self.has_delay = self.held.delay_periods > 0 or self.held.delay_fraction > 0
         self._nonlinear = (ElementIntegrator(p, self.elements, element_rows, self.held, s, damper=semi_active)
@@ -444,6 +458,8 @@ class Simulator:
         return value
 
     def _run_per_sample(self, t, w, x0) -> dict[str, np.ndarray]:
+        if self._compiled_law is not None:
+            return self._run_compiled(t, w, x0)
         held = self.held
         ctrl = self.controller
         K = t.size - 1
@@ -483,6 +499,35 @@ class Simulator:
                 x = phi @ x + floor_term[k] + late * upad[k + 1]
                 if has_early:
                     x = x + early * upad[k]
+        return self._sampled_channels(xs, w, upad), xs
+
+    def _run_compiled(self, t, w, x0):
+        """:meth:`_run_per_sample` for a (guarded, held) linear law: the same loop, compiled.
+
+        The controller is reset and left so (its law ran compiled, not its ``step``); a guard's
+        ``active_steps`` is set to the run's count, as the stepped guard counts them.
+        """
+        from workbench.physics.stepper import (STATUS_DIVERGED, STATUS_NONFINITE, guard_arguments, law_arguments,
+                                               simulator_loop)
+
+        law, every, guard = self._compiled_law
+        held = self.held
+        self.controller.reset()
+        xs, upad, meas, n_run, status, guard_active = simulator_loop(
+            np.ascontiguousarray(held.phi, dtype=float), np.ascontiguousarray(held.floor_now, dtype=float),
+            np.ascontiguousarray(held.floor_next, dtype=float), np.ascontiguousarray(held.force_late, dtype=float),
+            np.ascontiguousarray(held.force_early, dtype=float), int(held.delay_periods), bool(held.delay_fraction > 0),
+            np.ascontiguousarray(self._meas_c, dtype=float), np.ascontiguousarray(self._meas_dw, dtype=float),
+            np.ascontiguousarray(self._meas_du, dtype=float), bool(self._meas_is_state),
+            np.ascontiguousarray(w, dtype=float), np.ascontiguousarray(x0, dtype=float),
+            *law_arguments(law, self._meas_c.shape[0]), *guard_arguments(guard), int(every),
+            float(DIVERGENCE_STATE), _WATCH_BLOCK)
+        if guard is not None:
+            guard.active_steps = int(guard_active)
+        if status == STATUS_NONFINITE:  # raises what the Python loop raises for it, naming the sample
+            self._check_output(float(upad[n_run + held.delay_periods + 1]), n_run, t[n_run], meas)
+        if status == STATUS_DIVERGED:
+            return self._stopped(xs, w, upad, n_run)
         return self._sampled_channels(xs, w, upad), xs
 
     def _stopped(self, xs, w, upad, n_run: int, element_force=None, damper=None):
