@@ -202,8 +202,10 @@ class Simulator:
             raise InputError(f"path='fast' is not possible: {why}")
         self.path = "fast" if (s.path == "fast" or (s.path == "auto" and linear_ok)) else "per_sample"
         # The per-sample path without elements or a damper runs compiled for a (guarded, held) linear law.
-        compiled = (None, 1, None) if (self.elements or semi_active is not None or s.path == "per_sample_python") \
-            else compiled_law_of(controller, self._meas_c.shape[0])
+        if self.elements or semi_active is not None or s.path == "per_sample_python":
+            compiled = (None, 1, None)
+        else:  # (a linear law is its own: no second look at the controller)
+            compiled = (law, 1, None) if law is not None else compiled_law_of(controller, self._meas_c.shape[0])
         self._compiled_law = compiled if compiled[0] is not None else None
         #: ``"compiled"`` when the per-sample path runs :func:`workbench.physics.stepper.simulator_loop`,
         #: ``"python"`` when it steps the controller from Python.
