@@ -28,8 +28,10 @@ know the whole record), so each is a lower bound for every controller, causal or
     read just after the force update.  The decision is the force sequence ``|F_k| <= F_max``; the
     seat-frame acceleration and the stroke at the samples are exact linear functions of it, so the
     LP's value is the least peak the study's sampled seat acceleration can have on that truth,
-    with the stroke in the limit at every sample.  Tighter than (a): the seat must carry the
-    occupant, and the force is limited.  On a window ``[start, stop)`` of the record the plant's
+    with the stroke in the limit at every sample.  It has what (a) leaves out (the seat carries the
+    occupant, the force is limited), but it constrains the samples only, where (a) also fixes the
+    motion between them, so it is not always above (a) (on 1.5 s of the shocks study's ride, 0.141
+    against 0.248 m/s^2).  On a window ``[start, stop)`` of the record the plant's
     state at ``start`` is left free (the stroke there within the limit): that contains every
     state a controller can bring the seat to, so the window's value is still a lower bound on the
     peak over the window, hence over the record.  :func:`kinematic_peak_bound` takes a window the
@@ -41,17 +43,18 @@ know the whole record), so each is a lower bound for every controller, causal or
 Formulation.  Both are the epigraph LP ``min t`` s.t. ``-t <= y_k <= t``, solved by HiGHS
 (``scipy.optimize.linprog``).  (a) keeps the states of every sample as variables and the recurrence as
 sparse equality rows (``scipy.sparse``; interior point): the 60 s ride at 500 Hz, 90 000 variables,
-took 318 s unweighted on the loaded 2-core machine, 0.25 s for 1 500 samples.  (b) is condensed: the force
+took 318 s unweighted on the loaded 2-core machine, about 2 s for 1 500 samples; weighted, the dense
+block makes it slow (213 s for 1 000 samples, 3 s for 300).  (b) is condensed: the force
 sequence (and the free start state) are the only variables, the outputs dense Toeplitz rows of the
-plant's impulse response (:func:`workbench.simulation.discretisation.propagate`), interior point  The
+plant's impulse response (:func:`workbench.simulation.discretisation.propagate`), interior point.  The
 sparse form of (b) did not solve (the 12-state occupant's stiff modes: HiGHS's interior point stopped
 on a solve error, its simplex took 88 s for 750 samples); condensed, it is meant for windows of a few
 seconds (``n^2`` dense entries).
 
 What the bound is, exactly.  (a) bounds the peak over trajectories whose acceleration is
 piecewise linear between the samples; a real trajectory's samples are joined otherwise, so (a) is
-the continuum bound up to ``O(T)`` (well below a percent at the study's 500 Hz on the ride's
-60 ms shocks).  (b) is exact for the sampled output of the ideal truth.  Weighted values use the
+the continuum bound up to ``O(T)`` (on a velocity step the discrete optimum is
+``dv^2 / (2 (L + dv T))``, 4 % below the continuum at 500 Hz for 1 m/s within 50 mm).  (b) is exact for the sampled output of the ideal truth.  Weighted values use the
 study's FFT weighting exactly, not the causal IIR cascade (:func:`workbench.iso.weighting.weighting_ss`):
 the LP exploits any gap between two weightings (measured: the Wk-IIR optimum on a 15 m/s^2 pulse,
 IIR peak 0.208 m/s^2, has an FFT-weighted peak of 0.347), so a bound through the IIR form is no
