@@ -54,11 +54,12 @@ seconds (``n^2`` dense entries).
 What the bound is, exactly.  (a) bounds the peak over trajectories whose acceleration is
 piecewise linear between the samples; a real trajectory's samples are joined otherwise, so (a) is
 the continuum bound up to ``O(T)`` (on a velocity step the discrete optimum is
-``dv^2 / (2 (L + dv T))``, 4 % below the continuum at 500 Hz for 1 m/s within 50 mm).  (b) is exact for the sampled output of the ideal truth.  Weighted values use the
-study's FFT weighting exactly, not the causal IIR cascade (:func:`workbench.iso.weighting.weighting_ss`):
-the LP exploits any gap between two weightings (measured: the Wk-IIR optimum on a 15 m/s^2 pulse,
-IIR peak 0.208 m/s^2, has an FFT-weighted peak of 0.347), so a bound through the IIR form is no
-bound on the study's ``seat.peak_mps2``.
+``dv^2 / (2 (L + dv T))``, 4 % below the continuum at 500 Hz for 1 m/s within 50 mm).  (b) is
+exact for the sampled output of the ideal truth.  Weighted values use the study's FFT weighting
+exactly, not the causal IIR cascade (:func:`workbench.iso.weighting.weighting_ss`): the LP
+exploits any gap between two weightings (measured: the Wk-IIR optimum on a 15 m/s^2 pulse, IIR
+peak 0.208 m/s^2, has an FFT-weighted peak of 0.347), so a bound through the IIR form is no bound
+on the study's ``seat.peak_mps2``.
 """
 
 from __future__ import annotations
@@ -74,7 +75,8 @@ import scipy.sparse as sp
 
 from workbench.errors import InputError
 
-__all__ = ["MAX_WEIGHTED_SAMPLES", "PeakBound", "floor_motion", "kinematic_peak_bound", "plant_peak_bound", "replay_force"]
+__all__ = ["MAX_WEIGHTED_SAMPLES", "PeakBound", "floor_motion", "kinematic_peak_bound", "plant_peak_bound",
+           "replay_force"]
 
 _WHO = "peak bound"
 
