@@ -95,17 +95,39 @@ def _grid(rate_hz: float, n_points: int) -> np.ndarray:
     return np.geomspace(1e-3 * 2 * math.pi, math.pi * float(rate_hz) * (1 - 1e-6), int(n_points))
 
 
-def _response(lg, w) -> np.ndarray:
-    """``lg`` at ``z = exp(j w dt)``: python-control's per-point solve (without slycot), batched.
+#: Largest condition number of the (balanced) loop matrix's eigenvector basis for which
+#: :func:`_response` sums partial fractions; above it, a dense solve at every point.  The error of
+#: the sum grows as about ``eps * cond``: at 1e6, 1e-10 relative, inside the 1e-9 the margins keep.
+EIG_COND_MAX = 1e6
 
-    ``solve(z I - A, B)`` then ``C x + D`` at each point, as ``control.frequency_response`` does it,
-    in blocks of points instead of a Python loop over them (the report's margins spent most of their
-    time in that loop).
+
+def _response(lg, w) -> np.ndarray:
+    """``lg`` at ``z = exp(j w dt)``: ``C (z I - A)^-1 B + D`` at every point of ``w``.
+
+    ``A`` balanced (:func:`scipy.linalg.matrix_balance`, a diagonal similarity by powers of 2:
+    exact) and diagonalised once, ``A = V diag(lam) V^-1``; the response is then the partial-fraction
+    sum ``sum_i (C V)_i (V^-1 B)_i / (z - lam_i) + D``, one matrix product over all points (O(n) per
+    point instead of a dense O(n^3) solve).  When ``V`` is ill-conditioned (cond > :data:`EIG_COND_MAX`,
+    a nearly defective ``A``) it falls back to python-control's per-point solve ``solve(z I - A, B)``,
+    batched in blocks of points.  Either agrees with the per-point solve to 1e-10 relative
+    (``tests/test_margins_response.py``, the per-point loop kept there as the reference).
     """
+    from scipy.linalg import matrix_balance
+
     a, b, c, d = (np.asarray(m, dtype=float) for m in (lg.A, lg.B, lg.C, lg.D))
     if a.shape[0] < 2 or b.shape[1] != 1 or c.shape[0] != 1:
         return np.squeeze(control.frequency_response(lg, w).complex)
-    z = np.exp(1j * np.asarray(w) * float(lg.dt))
+    z = np.exp(1j * np.asarray(w, dtype=float) * float(lg.dt))
+    ab, (scale, _) = matrix_balance(a, permute=False, separate=True)
+    lam, v = np.linalg.eig(ab)
+    if np.all(np.isfinite(v)) and np.linalg.cond(v) <= EIG_COND_MAX:
+        residue = ((c[0] * scale) @ v) * np.linalg.solve(v, b[:, 0] / scale)
+        return residue @ (1.0 / (z[None, :] - lam[:, None])) + d[0, 0]
+    return _response_dense(a, b, c, d, z)
+
+
+def _response_dense(a, b, c, d, z) -> np.ndarray:
+    """``C (z I - A)^-1 B + D`` by a dense solve at each point of ``z``, in blocks of points."""
     eye = np.eye(a.shape[0])
     out = np.empty(z.size, dtype=complex)
     for lo in range(0, z.size, 250):
