@@ -95,10 +95,10 @@ def _grid(rate_hz: float, n_points: int) -> np.ndarray:
     return np.geomspace(1e-3 * 2 * math.pi, math.pi * float(rate_hz) * (1 - 1e-6), int(n_points))
 
 
-#: Largest condition number of the (balanced) loop matrix's eigenvector basis for which
-#: :func:`_response` sums partial fractions; above it, a dense solve at every point.  The error of
-#: the sum grows as about ``eps * cond``: at 1e6, 1e-10 relative, inside the 1e-9 the margins keep.
-EIG_COND_MAX = 1e6
+#: Largest a-priori error, relative to the peak, for which :func:`_response` keeps the partial-fraction
+#: sum: ``eps cond(V) max_z sum_i |r_i| / |z - lam_i|`` over ``max |G|``.  Above it (a nearly defective
+#: loop matrix), a dense solve at every point.  The report's loops estimate at most 8e-12.
+EIG_ERROR_MAX = 1e-10
 
 
 def _response(lg, w) -> np.ndarray:
@@ -106,11 +106,12 @@ def _response(lg, w) -> np.ndarray:
 
     ``A`` balanced (:func:`scipy.linalg.matrix_balance`, a diagonal similarity by powers of 2:
     exact) and diagonalised once, ``A = V diag(lam) V^-1``; the response is then the partial-fraction
-    sum ``sum_i (C V)_i (V^-1 B)_i / (z - lam_i) + D``, one matrix product over all points (O(n) per
-    point instead of a dense O(n^3) solve).  When ``V`` is ill-conditioned (cond > :data:`EIG_COND_MAX`,
-    a nearly defective ``A``) it falls back to python-control's per-point solve ``solve(z I - A, B)``,
-    batched in blocks of points.  Either agrees with the per-point solve to 1e-10 relative
-    (``tests/test_margins_response.py``, the per-point loop kept there as the reference).
+    sum ``sum_i r_i / (z - lam_i) + D``, ``r = (C V) * (V^-1 B)``, one matrix product over all points
+    (O(n) per point instead of a dense O(n^3) solve).  When that sum's rounding could exceed
+    :data:`EIG_ERROR_MAX` of the peak (``V`` ill-conditioned: a nearly defective ``A``) it falls back to
+    python-control's per-point solve ``solve(z I - A, B)``, batched in blocks of points.  Either agrees
+    with the per-point solve to 1e-9 of the peak (``tests/test_margins_response.py``, the per-point loop
+    kept there as the reference).
     """
     from scipy.linalg import matrix_balance
 
@@ -120,9 +121,15 @@ def _response(lg, w) -> np.ndarray:
     z = np.exp(1j * np.asarray(w, dtype=float) * float(lg.dt))
     ab, (scale, _) = matrix_balance(a, permute=False, separate=True)
     lam, v = np.linalg.eig(ab)
-    if np.all(np.isfinite(v)) and np.linalg.cond(v) <= EIG_COND_MAX:
-        residue = ((c[0] * scale) @ v) * np.linalg.solve(v, b[:, 0] / scale)
-        return residue @ (1.0 / (z[None, :] - lam[:, None])) + d[0, 0]
+    if np.all(np.isfinite(v)):
+        cond = np.linalg.cond(v)
+        if np.isfinite(cond):
+            residue = ((c[0] * scale) @ v) * np.linalg.solve(v, b[:, 0] / scale)
+            pole = 1.0 / (z[None, :] - lam[:, None])
+            out = residue @ pole + d[0, 0]
+            bound = np.finfo(float).eps * cond * np.max(np.abs(residue) @ np.abs(pole))
+            if np.all(np.isfinite(out)) and bound <= EIG_ERROR_MAX * np.max(np.abs(out)):
+                return out
     return _response_dense(a, b, c, d, z)
 
 
