@@ -207,6 +207,12 @@ def _plain(value, _pos=None) -> str:
     return f"{value:g}"
 
 
+def _plain_two_five(value, _pos=None) -> str:
+    """A minor log tick's label: 2 and 5 of a decade as plain text, the others blank (a module-level function:
+    a figure pickles, to be drawn in another process)."""
+    return _plain(value) if value > 0 and round(value / 10 ** math.floor(math.log10(value) + 1e-9)) in (2, 5) else ""
+
+
 def plain_log_ticks(ax, axis: str = "x") -> None:
     """Plain-text tick labels on a log axis: the decades, and 2 and 5 within them when it spans under 2.5 decades.
 
@@ -229,8 +235,6 @@ def plain_log_ticks(ax, axis: str = "x") -> None:
     span = math.log10(hi / lo) if lo > 0 and hi > 0 else math.inf
     target.set_minor_locator(LogLocator(base=10.0, subs=tuple(range(2, 10))))
     if span < 2.5:
-        target.set_minor_formatter(FuncFormatter(
-            lambda v, pos=None: _plain(v) if v > 0 and round(v / 10 ** math.floor(math.log10(v) + 1e-9)) in (2, 5)
-            else ""))
+        target.set_minor_formatter(FuncFormatter(_plain_two_five))
     else:
         target.set_minor_formatter(NullFormatter())

@@ -149,7 +149,7 @@ def run_study_command(args: argparse.Namespace) -> int:
     check_output_folder(args.out, spec.name, args.force)  # before anything runs
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     run = run_study(spec, workers=workers, scheduler=args.scheduler, progress=not args.no_progress)
-    metrics, paths = write_report(run, args.out, force=args.force)
+    metrics, paths = write_report(run, args.out, force=args.force, workers=1 if args.scheduler else workers)
     failed = sum(1 for c in metrics["cases"] if c["status"] == "failed")
     unstable = sum(1 for c in metrics["cases"] if c["status"] == "unstable")
     worse = sum(1 for c in metrics["cases"] if c.get("worse_than_passive"))

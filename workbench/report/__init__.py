@@ -1,37 +1,41 @@
 """Study reports: ISO 2631-1 metrics per case, figures, metrics.json and a self-contained index.html.
 
-Builds on :mod:`workbench.study` (the run) and :mod:`workbench.iso` (the metrics).
+Builds on :mod:`workbench.study` (the run) and :mod:`workbench.iso` (the metrics).  The names below are
+imported on first use (PEP 562), so that a submodule (``workbench.report.render``, which a figure-drawing
+worker process imports) does not pull in SciPy and python-control through the metrics.
 """
-from workbench.report.metrics import BAND_HZ
-from workbench.report.metrics import EVALUATION_KEYS
-from workbench.report.metrics import case_metrics
-from workbench.report.metrics import head_transmissibility_max
-from workbench.report.figures import bode_figure
-from workbench.report.figures import distribution_figure
-from workbench.report.figures import front_figure
-from workbench.report.figures import time_history_figure
-from workbench.report.figures import usage_figure
-from workbench.report.html import format_number
-from workbench.report.html import render_html
-from workbench.report.document import check_output_folder
-from workbench.report.document import report_figures
-from workbench.report.document import report_metrics
-from workbench.report.document import write_report
+from __future__ import annotations
 
-__all__ = [
-    "BAND_HZ",
-    "EVALUATION_KEYS",
-    "case_metrics",
-    "head_transmissibility_max",
-    "bode_figure",
-    "distribution_figure",
-    "front_figure",
-    "time_history_figure",
-    "usage_figure",
-    "format_number",
-    "render_html",
-    "check_output_folder",
-    "report_figures",
-    "report_metrics",
-    "write_report",
-]
+import importlib
+
+_WHERE = {
+    "BAND_HZ": "metrics",
+    "EVALUATION_KEYS": "metrics",
+    "case_metrics": "metrics",
+    "head_transmissibility_max": "metrics",
+    "bode_figure": "figures",
+    "distribution_figure": "figures",
+    "front_figure": "figures",
+    "time_history_figure": "figures",
+    "usage_figure": "figures",
+    "format_number": "html",
+    "render_html": "html",
+    "check_output_folder": "document",
+    "report_figures": "document",
+    "report_metrics": "document",
+    "write_report": "document",
+}
+
+__all__ = list(_WHERE)
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        value = getattr(importlib.import_module(f"workbench.report.{_WHERE[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'workbench.report' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 import gzip
-import io
 import json
 import math
 from pathlib import Path
@@ -31,6 +30,7 @@ from workbench.report.figures import (bode_figure, controller_styles, distributi
                                       usage_figure, waterfall_figure)
 from workbench.report.html import render_html
 from workbench.report.metrics import assess_cases, case_metrics, has_metrics
+from workbench.report.render import png_bytes, render_pngs
 from workbench.report.shock_figures import shock_bounds_figure, shock_figure, worst_event
 
 __all__ = [
@@ -74,9 +74,15 @@ def timeseries_path(spec, case_run) -> str | None:
     return f"timeseries/{case_run.case.case_id}.csv.gz"
 
 
+#: gzip level of the time-series CSVs: 1 compresses the default study's 39.5 MB of CSV text to 17.0 MB in
+#: 0.56 s, 6 to 15.6 MB in 2.8 s (9: 15.6 MB, 5.4 s).
+CSV_GZIP_LEVEL = 1
+
+
 def _csv_gz(result) -> bytes:
     """A result's CSV text at :data:`CSV_DIGITS` digits, gzip-compressed (reproducible: no time stamp)."""
-    return gzip.compress(result.to_csv_text(digits=CSV_DIGITS).encode("utf-8"), compresslevel=6, mtime=0)
+    return gzip.compress(result.to_csv_text(digits=CSV_DIGITS).encode("utf-8"), compresslevel=CSV_GZIP_LEVEL,
+                         mtime=0)
 
 
 def _jsonable(value):
@@ -534,9 +540,28 @@ def _truth_figures(run, metrics: dict, styles: dict | None = None) -> dict:
 
 
 def _png(fig) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    return buf.getvalue()
+    return png_bytes(fig)
+
+
+def _figure_pool(workers: int, n_figures: int):
+    """(pool or None, close): local processes to draw the figures on, when more than one is asked for."""
+    n = min(int(workers), n_figures)
+    if n <= 1:
+        return None, lambda: None
+    from workbench.study.runner import _process_pool
+
+    try:
+        return _process_pool(n, "spawn")
+    except (OSError, ValueError):  # no processes to be had: draw here
+        return None, lambda: None
+
+
+def _drawn(future, fig) -> bytes:
+    """A figure's PNG from its worker, or drawn here when the trip failed (a figure that does not pickle)."""
+    try:
+        return future.result()
+    except Exception:
+        return png_bytes(fig)
 
 
 def check_output_folder(out_dir, study_name: str, force: bool = False) -> list[str]:
@@ -584,7 +609,7 @@ def check_output_folder(out_dir, study_name: str, force: bool = False) -> list[s
     return []
 
 
-def write_report(run, out_dir, *, force: bool = False) -> tuple[dict, list[Path]]:
+def write_report(run, out_dir, *, force: bool = False, workers: int = 1) -> tuple[dict, list[Path]]:
     """Write the report of a study run into ``out_dir``, all or none.
 
     Parameters
@@ -593,6 +618,10 @@ def write_report(run, out_dir, *, force: bool = False) -> tuple[dict, list[Path]
     out_dir : path-like
     force : bool
         Replace another study's report.
+    workers : int
+        Local processes to draw the figures on (:func:`workbench.report.render.render_pngs`) while
+        this process computes the margins and compresses the time series; 1: all in this process.
+        The files are the same either way.
 
     Returns
     -------
@@ -612,22 +641,27 @@ def write_report(run, out_dir, *, force: bool = False) -> tuple[dict, list[Path]
     out = Path(out_dir)
     old_files = check_output_folder(out, run.spec.name, force)
     metrics = report_metrics(run)
-    margins = report_margins(run)
-    for entry in metrics["cases"]:
-        entry["margins"] = _jsonable(margins.get(entry["case_id"]))
-    if "__note__" in margins:
-        metrics["provenance"]["margins_note"] = margins["__note__"]
-    figs = report_figures(run, metrics)
-    pngs = {stem: (_png(fig), caption) for stem, (fig, caption) in figs.items()}
-    csvs = {path: c.result for c in run.cases if (path := timeseries_path(run.spec, c)) is not None}
+    figs = report_figures(run, metrics)  # from the cases' metrics; the margins are not drawn
+    pool, close = _figure_pool(workers, len(figs))
+    try:
+        drawing = render_pngs({stem: fig for stem, (fig, _) in figs.items()}, pool)
+        margins = report_margins(run)
+        for entry in metrics["cases"]:
+            entry["margins"] = _jsonable(margins.get(entry["case_id"]))
+        if "__note__" in margins:
+            metrics["provenance"]["margins_note"] = margins["__note__"]
+        csvs = {path: _csv_gz(c.result) for c in run.cases if (path := timeseries_path(run.spec, c)) is not None}
+        pngs = {stem: (_drawn(drawing[stem], fig), caption) for stem, (fig, caption) in figs.items()}
+    finally:
+        close()
     files = ["index.html", "metrics.json"] + [f"figures/{s}.png" for s in pngs] + list(csvs)
     metrics["provenance"]["report_files"] = files
     html = render_html(metrics, pngs)
     with OutputSet() as outputs:
         for stem, (data, _) in pngs.items():
             outputs.write_bytes(out / "figures" / f"{stem}.png", data)
-        for path, result in csvs.items():
-            outputs.write_bytes(out / path, _csv_gz(result))
+        for path, data in csvs.items():
+            outputs.write_bytes(out / path, data)
         outputs.write_text(out / "index.html", html)
         outputs.write_text(out / "metrics.json", json.dumps(metrics, indent=1, allow_nan=False) + "\n")
         written = list(outputs.paths)

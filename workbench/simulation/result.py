@@ -308,7 +308,9 @@ class SimulationResult:
             buf.write(f"# divergence: {json.dumps(self.divergence.to_dict())}\n")
         buf.write(",".join(self.column_names) + "\n")
         table = np.column_stack([self.time_s, *self.channels.values()])
-        np.savetxt(buf, table, fmt=f"%.{int(digits)}g", delimiter=",")
+        # np.savetxt's text (one '%.Ng' per number), formatted in one operation instead of a row at a time.
+        row = ",".join([f"%.{int(digits)}g"] * table.shape[1]) + "\n"
+        buf.write((row * table.shape[0]) % tuple(table.ravel().tolist()))
         return buf.getvalue()
 
     def to_csv(self, path: str | os.PathLike) -> Path:
