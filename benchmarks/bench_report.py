@@ -1,0 +1,163 @@
+"""The study report's parts timed, today's way against the way before it, in one process.
+
+    python3 benchmarks/bench_report.py [--study studies/passive_vs_active.toml] [--duration-s 20] [--workers 2]
+
+Runs the study's cases once (in this process, the record shortened to ``--duration-s``), then times:
+- ``report_margins`` with the partial-fraction response (today), the dense solve in blocks of points (before)
+  and a dense solve per point (the reference), and checks every margin against the reference (1e-9 relative);
+- the figures: built, then drawn in this process and on ``--workers`` processes (the PNG bytes compared);
+- the CSVs: ``np.savetxt`` (before) against one format operation (today), the texts compared; gzip at
+  level 6 (before) and :data:`~workbench.report.document.CSV_GZIP_LEVEL` (today), with the sizes;
+- ``write_report`` whole, with 1 and ``--workers`` processes.
+CPU seconds of this process and wall seconds are printed; on a loaded machine only the CPU column compares.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import gzip
+import io
+import math
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+class _Clock:
+    def __init__(self, rows: list, name: str):
+        self.rows, self.name = rows, name
+
+    def __enter__(self):
+        self.c0, self.w0 = time.process_time(), time.perf_counter()
+        return self
+
+    def __exit__(self, *exc):
+        self.rows.append((self.name, time.process_time() - self.c0, time.perf_counter() - self.w0))
+
+
+def _per_point(lg, w):
+    """Reference: one dense solve per frequency point (python-control's frequency_response without slycot)."""
+    a, b, c, d = (np.asarray(m, dtype=float) for m in (lg.A, lg.B, lg.C, lg.D))
+    eye = np.eye(a.shape[0])
+    return np.array([(c @ np.linalg.solve(z * eye - a, b))[0, 0] + d[0, 0]
+                     for z in np.exp(1j * np.asarray(w) * float(lg.dt))])
+
+
+def _savetxt_csv(result, digits: int) -> str:
+    """The CSV text as ``SimulationResult.to_csv_text`` wrote it before: the same header, ``np.savetxt`` rows."""
+    text = result.to_csv_text(digits=digits)
+    header = text[:text.index(",".join(result.column_names) + "\n")] + ",".join(result.column_names) + "\n"
+    buf = io.StringIO()
+    buf.write(header)
+    np.savetxt(buf, np.column_stack([result.time_s, *result.channels.values()]), fmt=f"%.{digits}g", delimiter=",")
+    return buf.getvalue()
+
+
+def _margins_equal(got: dict, want: dict) -> float:
+    """Largest relative difference of two report_margins results (asserting the same None / bool pattern)."""
+    worst = 0.0
+    for case_id, entry in want.items():
+        if entry is None or case_id == "__note__":
+            assert got.get(case_id) == entry, case_id
+            continue
+        for key, value in entry.items():
+            other = got[case_id][key]
+            if value is None or isinstance(value, bool):
+                assert other == value, (case_id, key)
+            else:
+                worst = max(worst, abs(other - value) / abs(value) if value else abs(other))
+    return worst
+
+
+def main() -> None:
+    import controllers.margins as margins_module
+    from workbench.report import document
+    from workbench.report.render import png_bytes, render_pngs
+    from workbench.study.runner import _process_pool, run_study
+    from workbench.study.schema import load_study
+    from workbench.study.shipped import resolve_study_path
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--study", default="studies/passive_vs_active.toml")
+    parser.add_argument("--duration-s", type=float, default=20.0)
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args()
+
+    spec = load_study(resolve_study_path(args.study))
+    spec = dataclasses.replace(spec, duration_s=args.duration_s)
+    t0 = time.perf_counter()
+    run = run_study(spec, workers=1, progress=False)
+    print(f"{spec.name}: {len(run.cases)} cases of {args.duration_s:g} s run in {time.perf_counter() - t0:.1f} s")
+    rows: list = []
+
+    with _Clock(rows, "report_metrics"):
+        metrics = document.report_metrics(run)
+    with _Clock(rows, "report_margins, partial fractions (today)"):
+        new = document.report_margins(run)
+    saved = margins_module.EIG_ERROR_MAX
+    margins_module.EIG_ERROR_MAX = -1.0  # always the dense fallback: the blocked solve of before
+    try:
+        with _Clock(rows, "report_margins, dense solve in blocks (before)"):
+            blocked = document.report_margins(run)
+    finally:
+        margins_module.EIG_ERROR_MAX = saved
+    fast = margins_module._response
+    margins_module._response = _per_point
+    try:
+        with _Clock(rows, "report_margins, dense solve per point (reference)"):
+            reference = document.report_margins(run)
+    finally:
+        margins_module._response = fast
+    worst = max(_margins_equal(new, reference), _margins_equal(blocked, reference))
+    assert worst <= 1e-9, worst
+    print(f"margins of {sum(v is not None for k, v in new.items() if k != '__note__')} cases: largest relative "
+          f"difference to the per-point reference {worst:.1e}")
+
+    with _Clock(rows, "report_figures (built)"):
+        figs = document.report_figures(run, metrics)
+    with _Clock(rows, f"{len(figs)} PNGs drawn here"):
+        here = {stem: png_bytes(fig) for stem, (fig, _) in figs.items()}
+    figs = document.report_figures(run, metrics)  # afresh: a drawn figure keeps its layout and ticks
+    pool, close = _process_pool(args.workers, "spawn")
+    try:
+        with _Clock(rows, f"{len(figs)} PNGs on {args.workers} processes (start included)"):
+            futures = render_pngs({stem: fig for stem, (fig, _) in figs.items()}, pool)
+            there = {stem: f.result() for stem, f in futures.items()}
+    finally:
+        close()
+    print(f"PNGs identical here and on the pool: {sum(here[s] == there[s] for s in here)} of {len(here)}")
+
+    results = [c.result for c in run.cases if document.timeseries_path(run.spec, c) is not None]
+    with _Clock(rows, f"{len(results)} CSV texts, np.savetxt (before)"):
+        before = [_savetxt_csv(r, document.CSV_DIGITS) for r in results]
+    with _Clock(rows, f"{len(results)} CSV texts, one format (today)"):
+        today = [r.to_csv_text(digits=document.CSV_DIGITS) for r in results]
+    assert before == today
+    data = [t.encode("utf-8") for t in today]
+    sizes = {}
+    for level in (6, document.CSV_GZIP_LEVEL):
+        with _Clock(rows, f"gzip level {level}"):
+            sizes[level] = sum(len(gzip.compress(d, compresslevel=level, mtime=0)) for d in data)
+    print(f"CSV text {sum(map(len, data)) / 1e6:.1f} MB; gzip level 6 {sizes[6] / 1e6:.2f} MB, level "
+          f"{document.CSV_GZIP_LEVEL} {sizes[document.CSV_GZIP_LEVEL] / 1e6:.2f} MB")
+
+    with tempfile.TemporaryDirectory() as tmp:
+        for workers in (1, args.workers):
+            with _Clock(rows, f"write_report, workers={workers}"):
+                document.write_report(run, Path(tmp) / f"w{workers}", workers=workers)
+        same = all((Path(tmp) / "w1" / p.relative_to(Path(tmp) / f"w{args.workers}")).read_bytes() == p.read_bytes()
+                   for p in (Path(tmp) / f"w{args.workers}").rglob("*") if p.is_file())
+        print(f"write_report's files identical with 1 and {args.workers} workers: {same}")
+
+    width = max(len(r[0]) for r in rows)
+    print(f"\n{'part':{width}}  {'CPU s':>7}  {'wall s':>7}")
+    for name, cpu, wall in rows:
+        print(f"{name:{width}}  {cpu:7.2f}  {wall:7.2f}")
+    assert math.isfinite(worst)
+
+
+if __name__ == "__main__":
+    main()
