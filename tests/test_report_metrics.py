@@ -261,3 +261,37 @@ def test_fallback_count_in_metrics_json(tmp_path, monkeypatch):
     res = SimulationResult.from_csv(tmp_path / "out" / cases["flaky-mpc"]["timeseries"])
     assert res.fallback_count == mpc.fallback_count
     assert SimulationResult.from_csv(tmp_path / "out" / cases["damper"]["timeseries"]).fallback_count is None
+
+
+def test_figures_drawn_on_workers_write_the_same_report(report, tmp_path, monkeypatch):
+    """write_report(workers=2) draws the figures on two processes: every file byte for byte the one-process
+    report's; a figure that does not pickle (a lambda formatter) is drawn here instead, the same bytes."""
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import FuncFormatter
+
+    from workbench.report.document import _drawn
+    from workbench.report.render import png_bytes, render_pngs
+    from workbench.study.runner import _process_pool
+
+    out, _, paths, run, _ = report
+    study_fakes.install(monkeypatch, front=study_fakes.fake_front)  # the report reads the damper's command kind
+    _, paths2 = write_report(run, tmp_path / "out2", workers=2)
+    assert sorted(p.relative_to(tmp_path / "out2") for p in paths2) == sorted(p.relative_to(out) for p in paths)
+    for p in paths:
+        assert (tmp_path / "out2" / p.relative_to(out)).read_bytes() == p.read_bytes(), p.name
+
+    def local_figure():
+        fig = Figure(figsize=(3, 2))
+        ax = fig.subplots()
+        ax.plot([1, 2, 3], [3, 1, 2])
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, pos=None: f"<{v:g}>"))
+        return fig
+
+    pool, close = _process_pool(1, "spawn")
+    try:
+        futures = render_pngs({"local": local_figure()}, pool)
+        with pytest.raises(Exception):
+            futures["local"].result()  # the lambda does not pickle
+        assert _drawn(futures["local"], local_figure()) == png_bytes(local_figure())
+    finally:
+        close()
