@@ -30,7 +30,7 @@ from workbench.report.figures import (bode_figure, controller_styles, distributi
                                       usage_figure, waterfall_figure)
 from workbench.report.html import render_html
 from workbench.report.metrics import assess_cases, case_metrics, has_metrics
-from workbench.report.render import png_bytes, render_pngs
+from workbench.report.render import png_bytes, render_pngs, warm_up
 from workbench.report.shock_figures import shock_bounds_figure, shock_figure, worst_event
 
 __all__ = [
@@ -640,10 +640,13 @@ def write_report(run, out_dir, *, force: bool = False, workers: int = 1) -> tupl
 
     out = Path(out_dir)
     old_files = check_output_folder(out, run.spec.name, force)
-    metrics = report_metrics(run)
-    figs = report_figures(run, metrics)  # from the cases' metrics; the margins are not drawn
-    pool, close = _figure_pool(workers, len(figs))
+    pool, close = _figure_pool(workers, len(run.cases))
     try:
+        if pool is not None:  # the workers start and import matplotlib while the figures are built here
+            for _ in range(int(workers)):
+                pool.submit(warm_up)
+        metrics = report_metrics(run)
+        figs = report_figures(run, metrics)  # from the cases' metrics; the margins are not drawn
         drawing = render_pngs({stem: fig for stem, (fig, _) in figs.items()}, pool)
         margins = report_margins(run)
         for entry in metrics["cases"]:

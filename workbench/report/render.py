@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import io
 
-__all__ = ["PNG_DPI", "png_bytes", "render_pngs"]
+__all__ = ["PNG_DPI", "png_bytes", "render_pngs", "warm_up"]
 
 #: Resolution of the report's figures.
 PNG_DPI = 90
@@ -30,6 +30,12 @@ def png_bytes(fig) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=PNG_DPI)
     return buf.getvalue()
+
+
+def warm_up() -> None:
+    """Import what drawing needs (submitted to a fresh pool while the caller still builds the figures)."""
+    import matplotlib.backends.backend_agg  # noqa: F401
+    import matplotlib.figure  # noqa: F401
 
 
 #: Figure stems drawn first on a pool (the slowest: log axes with many ticks, many panels).
