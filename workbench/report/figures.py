@@ -115,6 +115,10 @@ _BODE_ROWS = (("head_acc", "floor → head", "|H| (m/s² per m/s²)"),
               ("stroke", "floor → stroke", "|H| (m per m/s²)"))
 
 
+#: The Bode figure's margins (figure fractions of its 12 x 6.5 in), room for the tick labels, axis labels and title.
+_BODE_GRID = {"left": 0.062, "right": 0.99, "bottom": 0.085, "top": 0.9, "wspace": 0.26, "hspace": 0.07}
+
+
 def bode_figure(frequency_hz, responses: dict, title: str = "", styles: dict | None = None,
                 sources: dict | None = None) -> Figure:
     """Magnitude and phase of floor→head, floor→seat and floor→stroke, one line per controller.
@@ -136,8 +140,10 @@ def bode_figure(frequency_hz, responses: dict, title: str = "", styles: dict | N
     -------
     matplotlib.figure.Figure
     """
-    fig = Figure(figsize=(12, 6.5), layout="constrained")
-    axes = fig.subplots(2, 3, sharex=True)
+    # Fixed margins, not a layout engine: every Bode figure has the same labels, and constrained layout
+    # (two passes over six log axes' tick labels) was half of its drawing time.
+    fig = Figure(figsize=(12, 6.5))
+    axes = fig.subplots(2, 3, sharex=True, gridspec_kw=_BODE_GRID)
     f = np.asarray(frequency_hz)
     sources = sources or {}
     for col, (chan, name, unit) in enumerate(_BODE_ROWS):
