@@ -147,6 +147,26 @@ def test_bad_constraints_are_one_line_errors(text, words):
     assert "\n" not in msg and msg.startswith("s.toml: [tune] 'constraints' #2") and words in msg
 
 
+def test_a_constraint_on_named_inputs_is_asked_of_their_cases_only():
+    c = parse_constraint("seat_value <= 0.25 on EM1, EM3", "s.toml: [tune] 'constraints' #1", ["EM1", "EM3", "pulse"])
+    assert (c.metric, c.op, c.value, c.inputs) == ("seat_value", "<=", 0.25, ("EM1", "EM3"))
+    assert c.violation({"input": "EM3", "seat_value": 0.30}) == pytest.approx(0.05, rel=1e-9)
+    assert c.violation({"input": "EM1", "seat_value": 0.25}) == 0.0
+    assert c.violation({"input": "pulse", "seat_value": 0.40}) == 0.0 and not c.applies({"input": "pulse"})
+    assert c.violation({"input": "EM1"}) == 1.0  # a named input's case without the metric breaks it
+    # a quoted literal may hold the word; without `on` every case is asked
+    q = parse_constraint("status == 'on ok' on pulse", "w", ["pulse"])
+    assert (q.value, q.inputs) == ("on ok", ("pulse",))
+    assert parse_constraint("seat_value <= 0.25", "w", ["EM1"]).inputs == ()
+    for text, words in (("seat_value <= 0.25 on EM2", "'on' names no [[inputs]] of the study: 'EM2'"),
+                        ("seat_value <= 0.25 on EM1,", "input names separated by commas"),
+                        ("seat_value <= 0.25 on", "does not parse")):
+        with pytest.raises(InputError) as exc:
+            parse_constraint(text, "s.toml: [tune] 'constraints' #3", ["EM1"])
+        assert "\n" not in str(exc.value) and str(exc.value).startswith("s.toml: [tune] 'constraints' #3")
+        assert words in str(exc.value)
+
+
 BAD = [
     ("unknown label", dict(replace=[('controller = "passive"', 'controller = "lqr"')]),
      ["[tune] 'controller'", "'lqr'"]),
@@ -164,6 +184,8 @@ BAD = [
     ("constraint", dict(replace=[('"status == \'ok\'"', '"status is ok"')]),
      ["[tune] 'constraints' #2", "does not parse"]),
     ("budget", dict(budget=0), ["[tune] 'budget'", "integer >= 1"]),
+    ("constraint on no input", dict(replace=[('"status == \'ok\'"', '"seat_value <= 0.3 on EM3"')]),
+     ["[tune] 'constraints' #2", "'on' names no [[inputs]] of the study: 'EM3'"]),
     ("method", dict(method="ga"), ["[tune] 'method'", "'ga'"]),
     ("passive outside plausible", dict(parameters="[tune.parameters]\ncs = { low = 10.0, high = 100.0 }\n"),
      ["[tune.parameters] 'cs'", "leaves the range"]),
@@ -243,6 +265,11 @@ def test_every_metric_a_tune_may_name_is_in_a_real_case_entry(tmp_path):
     assert by["lqg"]["head_transmissibility_4_6hz_db_below_passive"] == pytest.approx(
         20.0 * math.log10(by["passive"][key] / by["lqg"][key]), rel=1e-12)
     assert by["lqg"]["head_transmissibility_4_6hz_db_below_passive"] > 0.0  # the LQG damps the 4-6 Hz head
+    # the seat's VDV and Dz against the passive seat's on the same case: the two seat blocks' quotient
+    for metric, key in (("seat_vdv_ratio_to_passive", "vdv_mps175"), ("seat_dz_ratio_to_passive", "dz_mps2")):
+        assert by["passive"][metric] == 1.0
+        assert by["lqg"][metric] == pytest.approx(by["lqg"]["seat"][key] / by["passive"]["seat"][key], rel=1e-12)
+    assert 0.0 < by["lqg"]["seat_vdv_ratio_to_passive"] < 1.0  # the LQG isolates EM1 better than passive
 
 
 def test_db_below_passive_is_none_without_two_positive_finite_values_and_needs_the_passive_seat(tmp_path):
@@ -259,6 +286,25 @@ def test_db_below_passive_is_none_without_two_positive_finite_values_and_needs_t
     assert db_below_passive({key: 0.1}, None) is None
     path = write_study(tmp_path / "s.toml", controller="lqg", parameters=LQG_PARAMS,
                        replace=[('"status == \'ok\'"', '"head_transmissibility_4_6hz_db_below_passive >= 12"')])
+    assert load_study(path).tune.needs_passive
+
+
+def test_ratio_to_passive_is_none_without_two_finite_values_and_a_positive_passive_one(tmp_path):
+    from workbench.report.metrics import ratio_to_passive
+
+    passive = {"seat": {"vdv_mps175": 2.0, "dz_mps2": 4.0}}
+    assert ratio_to_passive({"seat": {"vdv_mps175": 0.5}}, passive, "vdv_mps175") == 0.25
+    assert ratio_to_passive({"seat": {"dz_mps2": 6.0}}, passive, "dz_mps2") == 1.5
+    assert ratio_to_passive({"seat": {"dz_mps2": 0.0}}, passive, "dz_mps2") == 0.0  # no spinal peak: Dz 0
+    assert ratio_to_passive(passive, passive, "vdv_mps175") == 1.0
+    assert ratio_to_passive({"seat": {"vdv_mps175": 0.5}}, None, "vdv_mps175") is None
+    for bad in ({}, {"seat": {}}, {"seat": {"vdv_mps175": None}}, {"seat": {"vdv_mps175": math.nan}},
+                {"seat": {"vdv_mps175": True}}):
+        assert ratio_to_passive(bad, passive, "vdv_mps175") is None
+        assert ratio_to_passive({"seat": {"vdv_mps175": 0.5}}, bad, "vdv_mps175") is None
+    assert ratio_to_passive({"seat": {"vdv_mps175": 0.5}}, {"seat": {"vdv_mps175": 0.0}}, "vdv_mps175") is None
+    path = write_study(tmp_path / "s.toml", controller="lqg", parameters=LQG_PARAMS,
+                       replace=[('objective = "seat_value"', 'objective = "seat_vdv_ratio_to_passive"')])
     assert load_study(path).tune.needs_passive
 
 

@@ -29,7 +29,8 @@ case list is assembled): the record tests of a sustained oscillation or growth
 the passive seat on the same input, occupant and truth does not show
 (:func:`record_instability`, thresholds :data:`OSCILLATION_BAND_HZ` ...
 :data:`GROWTH_RATIO`), ``worse_than_passive`` (:func:`worse_than_passive`) and
-``head_transmissibility_4_6hz_db_below_passive`` (:func:`db_below_passive`).
+``head_transmissibility_4_6hz_db_below_passive`` (:func:`db_below_passive`),
+``seat_vdv_ratio_to_passive`` and ``seat_dz_ratio_to_passive`` (:func:`ratio_to_passive`).
 """
 
 from __future__ import annotations
@@ -56,6 +57,7 @@ __all__ = [
     "assess_cases",
     "case_metrics",
     "db_below_passive",
+    "ratio_to_passive",
     "has_metrics",
     "head_transmissibility_max",
     "record_instability",
@@ -384,6 +386,35 @@ def db_below_passive(entry: dict, passive: dict | None) -> float | None:
     return float(20.0 * math.log10(tp / t))
 
 
+def ratio_to_passive(entry: dict, passive: dict | None, key: str) -> float | None:
+    """A case's ``seat`` metric over the passive seat's on the same case (input, occupant, truth).
+
+    Parameters
+    ----------
+    entry, passive : dict
+        metrics.json case entries (``passive`` None when the study has no passive case there).
+    key : str
+        A key of the ``seat`` block: ``"vdv_mps175"`` (``seat_vdv_ratio_to_passive``) or ``"dz_mps2"``
+        (``seat_dz_ratio_to_passive``).
+
+    Returns
+    -------
+    float or None
+        ``entry["seat"][key] / passive["seat"][key]`` (below 1: better than passive; 1 for the passive case
+        itself); ``None`` when either value is missing or not finite, the passive one is not positive, or
+        there is no passive case.
+    """
+    if passive is None:
+        return None
+    if entry is passive:
+        return 1.0
+    x, xp = (e.get("seat", {}).get(key) if isinstance(e.get("seat"), dict) else None for e in (entry, passive))
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in (x, xp)) \
+            or xp <= 0:
+        return None
+    return float(x / xp)
+
+
 def assess_cases(case_runs, entries: list, setup) -> list:
     """The cross-case steps on metrics.json's cases: the record tests, then ``worse_than_passive``.
 
@@ -404,8 +435,9 @@ def assess_cases(case_runs, entries: list, setup) -> list:
         and keeps its numbers; its ``unstable`` holds the test's reason and
         values.  Passive and semi-active seats are not tested for oscillation
         at a force limit (they command no force); every case gets
-        ``worse_than_passive`` and ``head_transmissibility_4_6hz_db_below_passive``
-        (:func:`db_below_passive`).
+        ``worse_than_passive``, ``head_transmissibility_4_6hz_db_below_passive``
+        (:func:`db_below_passive`), ``seat_vdv_ratio_to_passive`` and ``seat_dz_ratio_to_passive``
+        (:func:`ratio_to_passive`).
     """
     key = lambda e: (e["input"], e["occupant"], e["truth"])  # noqa: E731
     passive_runs, passive_entries = {}, {}
@@ -428,6 +460,8 @@ def assess_cases(case_runs, entries: list, setup) -> list:
         p = passive_entries.get(key(e))
         e["worse_than_passive"] = worse_than_passive(e, p if p is not None and "seat_value" in p else None)
         e["head_transmissibility_4_6hz_db_below_passive"] = db_below_passive(e, p)
+        e["seat_vdv_ratio_to_passive"] = ratio_to_passive(e, p, "vdv_mps175")
+        e["seat_dz_ratio_to_passive"] = ratio_to_passive(e, p, "dz_mps2")
     return entries
 
 

@@ -503,7 +503,8 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
     truths = parse_truths(path, top.pop_tables("truths"), axis, seat.force_limit_n)
     report_timeseries, report_shock_bounds = _report(path, top.pop_table("report"))
     from workbench.study.tune_spec import parse_tune  # [tune]: workbench study tune (docs/tuning.md)
-    tune = parse_tune(path, top.pop_table("tune") if top.has("tune") else None, controllers, seat)
+    tune = parse_tune(path, top.pop_table("tune") if top.has("tune") else None, controllers, seat,
+                      [i.name for i in inputs])
     study_rate = common["controller_rate_hz"]
     for c in controllers:
         if c.controller_rate_hz is not None:

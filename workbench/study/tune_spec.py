@@ -19,7 +19,7 @@
 options a family can tune, their types and ranges come from its factory's
 ``option_specs`` (:func:`controllers.base.declare_options`); a ``bool`` or
 ``str`` option is refused, an ``int`` one is tuned as an integer.  A
-constraint is ``METRIC OP LITERAL`` (ops ``<= < >= > == !=``; a number, a
+constraint is ``METRIC OP LITERAL [on INPUT, ...]`` (ops ``<= < >= > == !=``; a number, a
 quoted string or ``true``/``false``), read by a small parser, never
 evaluated as Python.  The tuner itself is :mod:`workbench.tune`.
 """
@@ -65,6 +65,7 @@ METRIC_PATHS: dict[str, str] = {
     **{k: "number" for k in ("seat_value", "seat_value_vdv", "stroke_rms_m", "stroke_max_m", "force_rms_n",
                              "force_max_n", "force_cmd_rms_n", "power_mean_w", "power_peak_w",
                              "head_transmissibility_4_6hz_max", "head_transmissibility_4_6hz_db_below_passive",
+                             "seat_vdv_ratio_to_passive", "seat_dz_ratio_to_passive",
                              "fallback_count", "endstop_contact_samples",
                              "closed_loop_spectral_radius", "limit_violations.stroke_samples",
                              "limit_violations.force_samples")},
@@ -74,13 +75,15 @@ METRIC_PATHS: dict[str, str] = {
     "worse_than_passive": "bool",
 }
 #: Metrics measured against the passive seat on the same case: a trial naming one also runs the passive seat.
-PASSIVE_METRICS = ("worse_than_passive", "head_transmissibility_4_6hz_db_below_passive")
+PASSIVE_METRICS = ("worse_than_passive", "head_transmissibility_4_6hz_db_below_passive",
+                   "seat_vdv_ratio_to_passive", "seat_dz_ratio_to_passive")
 #: A passive label's tuned parameters: the seat's stiffness and damping, within their plausible ranges.
 PASSIVE_PARAMETERS = {"ks": RANGES["seat_stiffness"], "cs": RANGES["seat_damping"]}
 
 _TUNE_KEYS = ("controller", "aggregate", "objective", "constraints", "budget", "method", "seed", "parameters")
 _PARAMETER_KEYS = ("low", "high", "scale")
 _PATH_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_][A-Za-z0-9_]*)*")
+_SCOPE_RE = re.compile(r"(?P<literal>'[^']*'|\"[^\"]*\"|\S+)(?:\s+on\s+(?P<names>.*))?\Z", re.S)
 _NUMBER_RE = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 
 
@@ -96,13 +99,22 @@ class Constraint:
     """One of :data:`CONSTRAINT_OPS`."""
     value: float | str | bool
     """The literal."""
+    inputs: tuple[str, ...] = ()
+    """The ``[[inputs]]`` names it applies to (``... on EM1, EM3``); empty: every case."""
+
+    def applies(self, entry: dict) -> bool:
+        """Whether the constraint is asked of a case (its input is in :attr:`inputs`, or none are named)."""
+        return not self.inputs or entry.get("input") in self.inputs
 
     def violation(self, entry: dict) -> float:
         """How far a case's metrics.json entry breaks the constraint: 0 when it holds.
 
         A number: the distance to the bound (at least 1e-12 when broken, so a strict bound met with
-        equality counts); a string or boolean, or a metric the case does not have: 1.
+        equality counts); a string or boolean, or a metric the case does not have: 1.  A case on an
+        input the constraint does not name (:meth:`applies`): 0.
         """
+        if not self.applies(entry):
+            return 0.0
         x = metric_value(entry, self.metric)
         if x is None or (isinstance(x, float) and not math.isfinite(x)):
             return 1.0
@@ -169,20 +181,23 @@ def metric_value(entry: dict, path: str):
     return value
 
 
-def parse_constraint(text, where: str) -> Constraint:
-    """Parse ``METRIC OP LITERAL`` (no Python is evaluated).
+def parse_constraint(text, where: str, inputs=None) -> Constraint:
+    """Parse ``METRIC OP LITERAL`` or ``METRIC OP LITERAL on INPUT, INPUT`` (no Python is evaluated).
 
     Parameters
     ----------
     text : str
     where : str
         ``"FILE: [tune] 'constraints' #N"``, for the message.
+    inputs : sequence of str, optional
+        The study's ``[[inputs]]`` names: an ``on`` list must name only these (``None``: not checked).
 
     Raises
     ------
     InputError
         Not a string, no operator, an unknown metric, a literal that is no finite number, quoted
-        string or ``true``/``false``, or one of the wrong kind for the metric.
+        string or ``true``/``false``, or one of the wrong kind for the metric; an empty ``on`` list or
+        one naming no input of the study.
     """
     if not isinstance(text, str):
         raise InputError(f"{where} must be a string 'METRIC OP VALUE', got {text!r}")
@@ -194,6 +209,17 @@ def parse_constraint(text, where: str) -> Constraint:
         raise InputError(f"{where} does not parse: {text!r} (expected 'METRIC OP VALUE', OP one of "
                          f"{' '.join(CONSTRAINT_OPS)})")
     metric, literal = m.group(0), rest[len(op):].strip()
+    scope = ()
+    on = _SCOPE_RE.match(literal)
+    if on is not None and on.group("names") is not None:
+        literal = on.group("literal")
+        scope = tuple(n.strip() for n in on.group("names").split(","))
+        if not all(scope):
+            raise InputError(f"{where} does not parse: {text!r} (after 'on': input names separated by commas)")
+        unknown = [n for n in scope if inputs is not None and n not in inputs]
+        if unknown:
+            raise InputError(f"{where}: 'on' names no [[inputs]] of the study: {unknown[0]!r} in {text!r} "
+                             f"(inputs: {', '.join(inputs) or 'none'})")
     kind = METRIC_PATHS.get(metric)
     if kind is None:
         raise InputError(f"{where}: unknown metric {metric!r} in {text!r} (known: {', '.join(METRIC_PATHS)})")
@@ -210,7 +236,7 @@ def parse_constraint(text, where: str) -> Constraint:
         raise InputError(f"{where}: {metric!r} is a {kind}, compared with a {got} in {text!r}")
     if kind != "number" and op not in ("==", "!="):
         raise InputError(f"{where}: a {kind} metric takes == or !=, not {op!r}, in {text!r}")
-    return Constraint(text=text, metric=metric, op=op, value=value)
+    return Constraint(text=text, metric=metric, op=op, value=value, inputs=scope)
 
 
 def _number(where: str, value) -> float:
@@ -248,7 +274,7 @@ def _parameter(path: Path, name: str, raw, declared, family: str) -> ParameterSp
     return ParameterSpec(name, low, high, scale, kind)
 
 
-def parse_tune(path, raw: dict | None, controllers, seat) -> TuneSpec | None:
+def parse_tune(path, raw: dict | None, controllers, seat, inputs=None) -> TuneSpec | None:
     """Validate a study's ``[tune]`` table.
 
     Parameters
@@ -261,6 +287,8 @@ def parse_tune(path, raw: dict | None, controllers, seat) -> TuneSpec | None:
         The study's controllers (the label must be one of them).
     seat : SeatSpec
         The study's seat (a passive tune needs its parameters, not a rig).
+    inputs : sequence of str, optional
+        The study's ``[[inputs]]`` names, which a constraint's ``on`` list must name.
 
     Returns
     -------
@@ -313,7 +341,8 @@ def parse_tune(path, raw: dict | None, controllers, seat) -> TuneSpec | None:
     texts = raw.get("constraints", [])
     if not isinstance(texts, list):
         raise InputError(f"{path}: [tune] 'constraints' must be an array of strings, got {texts!r}")
-    constraints = tuple(parse_constraint(t, f"{path}: [tune] 'constraints' #{i + 1}") for i, t in enumerate(texts))
+    constraints = tuple(parse_constraint(t, f"{path}: [tune] 'constraints' #{i + 1}", inputs)
+                        for i, t in enumerate(texts))
     params_raw = raw.get("parameters", {})
     if not isinstance(params_raw, dict):
         raise InputError(f"{path}: [tune] 'parameters' must be a table ([tune.parameters])")
