@@ -158,8 +158,16 @@ def test_a_constraint_on_named_inputs_is_asked_of_their_cases_only():
     q = parse_constraint("status == 'on ok' on pulse", "w", ["pulse"])
     assert (q.value, q.inputs) == ("on ok", ("pulse",))
     assert parse_constraint("seat_value <= 0.25", "w", ["EM1"]).inputs == ()
-    for text, words in (("seat_value <= 0.25 on EM2", "'on' names no [[inputs]] of the study: 'EM2'"),
-                        ("seat_value <= 0.25 on EM1,", "input names separated by commas"),
+    # a truth's name scopes it to that truth's cases (the inputs too when both are named)
+    t = parse_constraint("seat_vdv_ratio_to_passive <= 0.9 on pulse, realistic", "w", ["EM1", "pulse"],
+                         ["ideal", "realistic"])
+    assert (t.inputs, t.truths) == (("pulse",), ("realistic",))
+    assert t.violation({"input": "pulse", "truth": "realistic", "seat_vdv_ratio_to_passive": 1.0}) == \
+        pytest.approx(0.1, rel=1e-9)
+    for other in ({"input": "pulse", "truth": "ideal"}, {"input": "EM1", "truth": "realistic"}):
+        assert t.violation({**other, "seat_vdv_ratio_to_passive": 1.0}) == 0.0
+    for text, words in (("seat_value <= 0.25 on EM2", "'on' names no [[inputs]] or [[truths]] of the study: 'EM2'"),
+                        ("seat_value <= 0.25 on EM1,", "input or truth names separated by commas"),
                         ("seat_value <= 0.25 on", "does not parse")):
         with pytest.raises(InputError) as exc:
             parse_constraint(text, "s.toml: [tune] 'constraints' #3", ["EM1"])
@@ -185,7 +193,9 @@ BAD = [
      ["[tune] 'constraints' #2", "does not parse"]),
     ("budget", dict(budget=0), ["[tune] 'budget'", "integer >= 1"]),
     ("constraint on no input", dict(replace=[('"status == \'ok\'"', '"seat_value <= 0.3 on EM3"')]),
-     ["[tune] 'constraints' #2", "'on' names no [[inputs]] of the study: 'EM3'"]),
+     ["[tune] 'constraints' #2", "'on' names no [[inputs]] or [[truths]] of the study: 'EM3'"]),
+    ("objective on no input", dict(replace=[('objective = "seat_value"', 'objective = "seat_value on EM1, realistic"')]),
+     ["[tune] 'objective'", "'on' names no [[inputs]] or [[truths]] of the study: 'realistic'"]),
     ("method", dict(method="ga"), ["[tune] 'method'", "'ga'"]),
     ("passive outside plausible", dict(parameters="[tune.parameters]\ncs = { low = 10.0, high = 100.0 }\n"),
      ["[tune.parameters] 'cs'", "leaves the range"]),
@@ -287,6 +297,23 @@ def test_db_below_passive_is_none_without_two_positive_finite_values_and_needs_t
     path = write_study(tmp_path / "s.toml", controller="lqg", parameters=LQG_PARAMS,
                        replace=[('"status == \'ok\'"', '"head_transmissibility_4_6hz_db_below_passive >= 12"')])
     assert load_study(path).tune.needs_passive
+
+
+def test_an_objective_on_named_inputs_aggregates_their_cases_only(tmp_path):
+    from workbench.tune.evaluate import evaluate
+
+    two = [("[[controllers]]\nname = \"passive\"", "[[inputs]]\nname = \"EM3\"\nkind = \"iso7096\"\nclass = \"EM3\"\n\n"
+            "[[controllers]]\nname = \"passive\"")]
+    spec = load_study(write_study(tmp_path / "all.toml", replace=two))
+    scoped = load_study(write_study(tmp_path / "em3.toml", replace=two + [
+        ('objective = "seat_value"', 'objective = "seat_value on EM3, ideal"')]))
+    assert (scoped.tune.objective, scoped.tune.objective_inputs, scoped.tune.objective_truths) == \
+        ("seat_value", ("EM3",), ("ideal",))
+    params = {"ks": 2.0e4, "cs": 800.0}
+    every, em3 = evaluate(spec, params), evaluate(scoped, params)
+    by = {c["input"]: c["objective"] for c in every["cases"]}
+    assert every["objective"] == max(by.values()) and em3["objective"] == by["EM3"] != by["EM1"]
+    assert em3["feasible"] and len(em3["cases"]) == 2  # every case still runs and is constrained
 
 
 def test_ratio_to_passive_is_none_without_two_finite_values_and_a_positive_passive_one(tmp_path):

@@ -504,7 +504,7 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
     report_timeseries, report_shock_bounds = _report(path, top.pop_table("report"))
     from workbench.study.tune_spec import parse_tune  # [tune]: workbench study tune (docs/tuning.md)
     tune = parse_tune(path, top.pop_table("tune") if top.has("tune") else None, controllers, seat,
-                      [i.name for i in inputs])
+                      [i.name for i in inputs], [t.name for t in truths] or ["ideal"])
     study_rate = common["controller_rate_hz"]
     for c in controllers:
         if c.controller_rate_hz is not None:

@@ -48,6 +48,8 @@ __all__ = [
     "metric_value",
     "parse_constraint",
     "parse_tune",
+    "scope_applies",
+    "split_scope",
 ]
 
 #: ``[tune] method`` values: Optuna's TPE, Optuna's CMA-ES (the ``cmaes`` package), SciPy's differential evolution.
@@ -100,11 +102,13 @@ class Constraint:
     value: float | str | bool
     """The literal."""
     inputs: tuple[str, ...] = ()
-    """The ``[[inputs]]`` names it applies to (``... on EM1, EM3``); empty: every case."""
+    """The ``[[inputs]]`` names it applies to (``... on EM1, EM3``); empty: every input."""
+    truths: tuple[str, ...] = ()
+    """The ``[[truths]]`` names it applies to (``... on pulse, realistic``); empty: every truth."""
 
     def applies(self, entry: dict) -> bool:
-        """Whether the constraint is asked of a case (its input is in :attr:`inputs`, or none are named)."""
-        return not self.inputs or entry.get("input") in self.inputs
+        """Whether the constraint is asked of a case (see :func:`scope_applies`)."""
+        return scope_applies(entry, self.inputs, self.truths)
 
     def violation(self, entry: dict) -> float:
         """How far a case's metrics.json entry breaks the constraint: 0 when it holds.
@@ -155,6 +159,14 @@ class TuneSpec:
     budget: int = 200
     method: str = "tpe"
     seed: int = 1
+    objective_inputs: tuple[str, ...] = ()
+    """``objective = "METRIC on NAME, ..."``: the inputs the objective aggregates over (empty: every one)."""
+    objective_truths: tuple[str, ...] = ()
+    """... and the truths (empty: every one)."""
+
+    def objective_applies(self, entry: dict) -> bool:
+        """Whether a case counts in the objective (:func:`scope_applies`)."""
+        return scope_applies(entry, self.objective_inputs, self.objective_truths)
 
     @property
     def needs_passive(self) -> bool:
@@ -165,10 +177,55 @@ class TuneSpec:
     def to_dict(self) -> dict:
         """The table as JSON (``tune.json``'s ``tune``)."""
         return {"controller": self.controller, "family": self.family, "objective": self.objective,
+                "objective_on": [*self.objective_inputs, *self.objective_truths],
                 "aggregate": self.aggregate, "constraints": [c.text for c in self.constraints],
                 "budget": self.budget, "method": self.method, "seed": self.seed,
                 "parameters": {p.name: {"low": p.low, "high": p.high, "scale": p.scale, "type": p.type}
                                for p in self.parameters}}
+
+
+def scope_applies(entry: dict, inputs=(), truths=()) -> bool:
+    """Whether a case is in an ``on`` list's scope: its input among ``inputs`` and its truth among ``truths``.
+
+    An empty tuple names every input (truth).  A case of the study's own design model has the truth
+    ``"ideal"`` when the study declares no ``[[truths]]``.
+    """
+    return (not inputs or entry.get("input") in inputs) and (not truths or entry.get("truth") in truths)
+
+
+def split_scope(text: str, where: str, inputs=None, truths=None):
+    """Split ``NAME, NAME`` (what follows ``on``) into input and truth names.
+
+    Parameters
+    ----------
+    text : str
+        The names, comma-separated.
+    where : str
+        For the message.
+    inputs, truths : sequence of str, optional
+        The study's ``[[inputs]]`` and ``[[truths]]`` names (``None``: every name counts as an input, unchecked).
+
+    Returns
+    -------
+    (tuple of str, tuple of str)
+        The input names and the truth names (a name that is both counts as an input).
+
+    Raises
+    ------
+    InputError
+        An empty name, or one that is no input or truth of the study.
+    """
+    names = tuple(n.strip() for n in text.split(","))
+    if not all(names):
+        raise InputError(f"{where} does not parse: {text!r} (after 'on': input or truth names separated by commas)")
+    if inputs is None:
+        return names, ()
+    truths = tuple(truths or ())
+    unknown = [n for n in names if n not in inputs and n not in truths]
+    if unknown:
+        raise InputError(f"{where}: 'on' names no [[inputs]] or [[truths]] of the study: {unknown[0]!r} "
+                         f"(inputs: {', '.join(inputs) or 'none'}; truths: {', '.join(truths) or 'none'})")
+    return tuple(n for n in names if n in inputs), tuple(n for n in names if n not in inputs)
 
 
 def metric_value(entry: dict, path: str):
@@ -181,7 +238,7 @@ def metric_value(entry: dict, path: str):
     return value
 
 
-def parse_constraint(text, where: str, inputs=None) -> Constraint:
+def parse_constraint(text, where: str, inputs=None, truths=None) -> Constraint:
     """Parse ``METRIC OP LITERAL`` or ``METRIC OP LITERAL on INPUT, INPUT`` (no Python is evaluated).
 
     Parameters
@@ -189,8 +246,9 @@ def parse_constraint(text, where: str, inputs=None) -> Constraint:
     text : str
     where : str
         ``"FILE: [tune] 'constraints' #N"``, for the message.
-    inputs : sequence of str, optional
-        The study's ``[[inputs]]`` names: an ``on`` list must name only these (``None``: not checked).
+    inputs, truths : sequence of str, optional
+        The study's ``[[inputs]]`` and ``[[truths]]`` names: an ``on`` list must name only these
+        (:func:`split_scope`; ``None``: not checked, every name an input).
 
     Raises
     ------
@@ -209,17 +267,11 @@ def parse_constraint(text, where: str, inputs=None) -> Constraint:
         raise InputError(f"{where} does not parse: {text!r} (expected 'METRIC OP VALUE', OP one of "
                          f"{' '.join(CONSTRAINT_OPS)})")
     metric, literal = m.group(0), rest[len(op):].strip()
-    scope = ()
+    scope = ((), ())
     on = _SCOPE_RE.match(literal)
     if on is not None and on.group("names") is not None:
         literal = on.group("literal")
-        scope = tuple(n.strip() for n in on.group("names").split(","))
-        if not all(scope):
-            raise InputError(f"{where} does not parse: {text!r} (after 'on': input names separated by commas)")
-        unknown = [n for n in scope if inputs is not None and n not in inputs]
-        if unknown:
-            raise InputError(f"{where}: 'on' names no [[inputs]] of the study: {unknown[0]!r} in {text!r} "
-                             f"(inputs: {', '.join(inputs) or 'none'})")
+        scope = split_scope(on.group("names"), f"{where} ({text!r})", inputs, truths)
     kind = METRIC_PATHS.get(metric)
     if kind is None:
         raise InputError(f"{where}: unknown metric {metric!r} in {text!r} (known: {', '.join(METRIC_PATHS)})")
@@ -236,7 +288,7 @@ def parse_constraint(text, where: str, inputs=None) -> Constraint:
         raise InputError(f"{where}: {metric!r} is a {kind}, compared with a {got} in {text!r}")
     if kind != "number" and op not in ("==", "!="):
         raise InputError(f"{where}: a {kind} metric takes == or !=, not {op!r}, in {text!r}")
-    return Constraint(text=text, metric=metric, op=op, value=value, inputs=scope)
+    return Constraint(text=text, metric=metric, op=op, value=value, inputs=scope[0], truths=scope[1])
 
 
 def _number(where: str, value) -> float:
@@ -274,7 +326,7 @@ def _parameter(path: Path, name: str, raw, declared, family: str) -> ParameterSp
     return ParameterSpec(name, low, high, scale, kind)
 
 
-def parse_tune(path, raw: dict | None, controllers, seat, inputs=None) -> TuneSpec | None:
+def parse_tune(path, raw: dict | None, controllers, seat, inputs=None, truths=None) -> TuneSpec | None:
     """Validate a study's ``[tune]`` table.
 
     Parameters
@@ -287,8 +339,8 @@ def parse_tune(path, raw: dict | None, controllers, seat, inputs=None) -> TuneSp
         The study's controllers (the label must be one of them).
     seat : SeatSpec
         The study's seat (a passive tune needs its parameters, not a rig).
-    inputs : sequence of str, optional
-        The study's ``[[inputs]]`` names, which a constraint's ``on`` list must name.
+    inputs, truths : sequence of str, optional
+        The study's ``[[inputs]]`` and ``[[truths]]`` names, which an ``on`` list must name.
 
     Returns
     -------
@@ -326,6 +378,11 @@ def parse_tune(path, raw: dict | None, controllers, seat, inputs=None) -> TuneSp
     if aggregate not in AGGREGATES:
         raise InputError(f"{path}: [tune] 'aggregate' must be one of {', '.join(AGGREGATES)}, got {aggregate!r}")
     objective = string("objective", "seat_value")
+    objective_scope = ((), ())
+    on = re.fullmatch(r"(\S+)\s+on(?:\s+(.*))?", objective.strip(), re.S)
+    if on is not None:
+        objective = on.group(1)
+        objective_scope = split_scope(on.group(2) or "", f"{path}: [tune] 'objective'", inputs, truths)
     if METRIC_PATHS.get(objective) != "number":
         what = "is not a number" if objective in METRIC_PATHS else "is no metric of a case"
         numbers = ", ".join(k for k, v in METRIC_PATHS.items() if v == "number")
@@ -341,7 +398,7 @@ def parse_tune(path, raw: dict | None, controllers, seat, inputs=None) -> TuneSp
     texts = raw.get("constraints", [])
     if not isinstance(texts, list):
         raise InputError(f"{path}: [tune] 'constraints' must be an array of strings, got {texts!r}")
-    constraints = tuple(parse_constraint(t, f"{path}: [tune] 'constraints' #{i + 1}", inputs)
+    constraints = tuple(parse_constraint(t, f"{path}: [tune] 'constraints' #{i + 1}", inputs, truths)
                         for i, t in enumerate(texts))
     params_raw = raw.get("parameters", {})
     if not isinstance(params_raw, dict):
@@ -370,7 +427,8 @@ def parse_tune(path, raw: dict | None, controllers, seat, inputs=None) -> TuneSp
                              f"(known: {', '.join(known) or 'none'})")
         parameters.append(_parameter(path, name, entry, declared[name], family))
     return TuneSpec(controller=label, family=family, parameters=tuple(parameters), objective=objective,
-                    aggregate=aggregate, constraints=constraints, budget=budget, method=method, seed=seed)
+                    aggregate=aggregate, constraints=constraints, budget=budget, method=method, seed=seed,
+                    objective_inputs=objective_scope[0], objective_truths=objective_scope[1])
 
 
 @dataclass(frozen=True)

@@ -99,7 +99,7 @@ def evaluate(spec, params: dict) -> dict:
     tune = spec.tune
     run = run_study(trial_study(spec, params), workers=1, progress=False)
     entries = [e for e in case_entries(run, timeseries=False) if e["controller"] == tune.controller]
-    values = [metric_value(e, tune.objective) for e in entries]
+    values = [metric_value(e, tune.objective) for e in entries if tune.objective_applies(e)]
     finite = [float(v) for v in values if isinstance(v, (int, float)) and not isinstance(v, bool)
               and math.isfinite(v)]
     if finite:
@@ -108,7 +108,7 @@ def evaluate(spec, params: dict) -> dict:
         objective = FAILED_OBJECTIVE
     violations = [max((c.violation(e) for e in entries), default=0.0) for c in tune.constraints]
     bad = sum(1 for e in entries if e["status"] != "ok")
-    feasible = bad == 0 and len(finite) == len(entries) and not any(violations)
+    feasible = bad == 0 and len(finite) == len(values) and not any(violations)
     return {"objective": objective, "feasible": bool(feasible), "violations": violations, "bad_cases": bad,
             "cases": [_case_summary(e, tune) for e in entries], "duration_s": time.perf_counter() - t0}
 
