@@ -43,7 +43,12 @@ SEAT_RATIO_BOUND = {"passive_vs_active": {"EM1": 0.63, "bump": 1.48}, "closing_t
                     "shocks": {"shock-ride": 1.14, "bigbump": 2.08, "pothole": 1.85, "pulse": 1.39},
                     # the tune studies (issue 25) run as written: the default LQG, measured 0.263 (EM1) and
                     # 0.305 (EM3) x 4/3; tune_passive has the passive seat alone (no active case to bound)
-                    "tune_lqg_realistic": {"EM1": 0.35, "EM3": 0.41}, "tune_passive": 1.0}
+                    "tune_lqg_realistic": {"EM1": 0.35, "EM3": 0.41}, "tune_passive": 1.0,
+                    # the shocks tune (issue 23) as written: the default LQG, measured worst per input x 4/3
+                    # (2 s: the ride's background only): shock-ride 0.245, bigbump 0.699, pothole 0.747,
+                    # pulse 0.978, EM1 0.318, EM3 0.286 (all realistic)
+                    "tune_lqg_shocks": {"shock-ride": 0.33, "bigbump": 0.93, "pothole": 1.0, "pulse": 1.3,
+                                        "EM1": 0.42, "EM3": 0.38}}
 #: (study, controller, input) -> bound, for known defects kept under watch rather than hidden.
 SEAT_RATIO_DEFECTS = {("passive_vs_active", "mpc", "bump"): 4.15,
                       # the OSQP MPC chatters on shocks (issue 23, item 4): measured 6.28, 3.85, 4.14 x 4/3
