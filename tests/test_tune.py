@@ -276,7 +276,8 @@ def test_every_metric_a_tune_may_name_is_in_a_real_case_entry(tmp_path):
         20.0 * math.log10(by["passive"][key] / by["lqg"][key]), rel=1e-12)
     assert by["lqg"]["head_transmissibility_4_6hz_db_below_passive"] > 0.0  # the LQG damps the 4-6 Hz head
     # the seat's VDV and Dz against the passive seat's on the same case: the two seat blocks' quotient
-    for metric, key in (("seat_vdv_ratio_to_passive", "vdv_mps175"), ("seat_dz_ratio_to_passive", "dz_mps2")):
+    for metric, key in (("seat_vdv_ratio_to_passive", "vdv_mps175"), ("seat_dz_ratio_to_passive", "dz_mps2"),
+                        ("seat_peak_ratio_to_passive", "peak_mps2")):
         assert by["passive"][metric] == 1.0
         assert by["lqg"][metric] == pytest.approx(by["lqg"]["seat"][key] / by["passive"]["seat"][key], rel=1e-12)
     assert 0.0 < by["lqg"]["seat_vdv_ratio_to_passive"] < 1.0  # the LQG isolates EM1 better than passive

@@ -30,7 +30,8 @@ the passive seat on the same input, occupant and truth does not show
 (:func:`record_instability`, thresholds :data:`OSCILLATION_BAND_HZ` ...
 :data:`GROWTH_RATIO`), ``worse_than_passive`` (:func:`worse_than_passive`) and
 ``head_transmissibility_4_6hz_db_below_passive`` (:func:`db_below_passive`),
-``seat_vdv_ratio_to_passive`` and ``seat_dz_ratio_to_passive`` (:func:`ratio_to_passive`).
+``seat_vdv_ratio_to_passive``, ``seat_dz_ratio_to_passive`` and ``seat_peak_ratio_to_passive``
+(:func:`ratio_to_passive`).
 """
 
 from __future__ import annotations
@@ -394,8 +395,8 @@ def ratio_to_passive(entry: dict, passive: dict | None, key: str) -> float | Non
     entry, passive : dict
         metrics.json case entries (``passive`` None when the study has no passive case there).
     key : str
-        A key of the ``seat`` block: ``"vdv_mps175"`` (``seat_vdv_ratio_to_passive``) or ``"dz_mps2"``
-        (``seat_dz_ratio_to_passive``).
+        A key of the ``seat`` block: ``"vdv_mps175"`` (``seat_vdv_ratio_to_passive``), ``"dz_mps2"``
+        (``seat_dz_ratio_to_passive``) or ``"peak_mps2"`` (``seat_peak_ratio_to_passive``).
 
     Returns
     -------
@@ -436,8 +437,8 @@ def assess_cases(case_runs, entries: list, setup) -> list:
         values.  Passive and semi-active seats are not tested for oscillation
         at a force limit (they command no force); every case gets
         ``worse_than_passive``, ``head_transmissibility_4_6hz_db_below_passive``
-        (:func:`db_below_passive`), ``seat_vdv_ratio_to_passive`` and ``seat_dz_ratio_to_passive``
-        (:func:`ratio_to_passive`).
+        (:func:`db_below_passive`), ``seat_vdv_ratio_to_passive``, ``seat_dz_ratio_to_passive`` and
+        ``seat_peak_ratio_to_passive`` (:func:`ratio_to_passive`).
     """
     key = lambda e: (e["input"], e["occupant"], e["truth"])  # noqa: E731
     passive_runs, passive_entries = {}, {}
@@ -462,6 +463,7 @@ def assess_cases(case_runs, entries: list, setup) -> list:
         e["head_transmissibility_4_6hz_db_below_passive"] = db_below_passive(e, p)
         e["seat_vdv_ratio_to_passive"] = ratio_to_passive(e, p, "vdv_mps175")
         e["seat_dz_ratio_to_passive"] = ratio_to_passive(e, p, "dz_mps2")
+        e["seat_peak_ratio_to_passive"] = ratio_to_passive(e, p, "peak_mps2")
     return entries
 
 

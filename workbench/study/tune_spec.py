@@ -67,7 +67,7 @@ METRIC_PATHS: dict[str, str] = {
     **{k: "number" for k in ("seat_value", "seat_value_vdv", "stroke_rms_m", "stroke_max_m", "force_rms_n",
                              "force_max_n", "force_cmd_rms_n", "power_mean_w", "power_peak_w",
                              "head_transmissibility_4_6hz_max", "head_transmissibility_4_6hz_db_below_passive",
-                             "seat_vdv_ratio_to_passive", "seat_dz_ratio_to_passive",
+                             "seat_vdv_ratio_to_passive", "seat_dz_ratio_to_passive", "seat_peak_ratio_to_passive",
                              "fallback_count", "endstop_contact_samples",
                              "closed_loop_spectral_radius", "limit_violations.stroke_samples",
                              "limit_violations.force_samples")},
@@ -78,7 +78,7 @@ METRIC_PATHS: dict[str, str] = {
 }
 #: Metrics measured against the passive seat on the same case: a trial naming one also runs the passive seat.
 PASSIVE_METRICS = ("worse_than_passive", "head_transmissibility_4_6hz_db_below_passive",
-                   "seat_vdv_ratio_to_passive", "seat_dz_ratio_to_passive")
+                   "seat_vdv_ratio_to_passive", "seat_dz_ratio_to_passive", "seat_peak_ratio_to_passive")
 #: A passive label's tuned parameters: the seat's stiffness and damping, within their plausible ranges.
 PASSIVE_PARAMETERS = {"ks": RANGES["seat_stiffness"], "cs": RANGES["seat_damping"]}
 
