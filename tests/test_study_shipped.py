@@ -48,7 +48,11 @@ SEAT_RATIO_BOUND = {"passive_vs_active": {"EM1": 0.63, "bump": 1.48}, "closing_t
                     # (2 s: the ride's background only): shock-ride 0.245, bigbump 0.699, pothole 0.747,
                     # pulse 0.978, EM1 0.318, EM3 0.286 (all realistic)
                     "tune_lqg_shocks": {"shock-ride": 0.33, "bigbump": 0.93, "pothole": 1.0, "pulse": 1.3,
-                                        "EM1": 0.42, "EM3": 0.38}}
+                                        "EM1": 0.42, "EM3": 0.38},
+                    # ... and the skyhook's: shock-ride 0.475, bigbump 0.871, pothole 0.910, EM1 0.559, EM3
+                    # 0.551 (realistic), pulse 0.843 (ideal)
+                    "tune_skyhook_shocks": {"shock-ride": 0.63, "bigbump": 1.16, "pothole": 1.21, "pulse": 1.12,
+                                            "EM1": 0.74, "EM3": 0.73}}
 #: (study, controller, input) -> bound, for known defects kept under watch rather than hidden.
 SEAT_RATIO_DEFECTS = {("passive_vs_active", "mpc", "bump"): 4.15,
                       # the OSQP MPC chatters on shocks (issue 23, item 4): measured 6.28, 3.85, 4.14 x 4/3
