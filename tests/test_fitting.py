@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import io
 import importlib.util
 import os
 import subprocess
@@ -89,11 +91,13 @@ def test_default_extended_mean_at_least_085(default_file):
     _within_bounds(default_file.sets["fore_aft_extended"])
 
 
-def test_vertical_fit_reproduces_the_committed_set(default_file):
-    """Rerunning the default fit (seeded) lands on the committed GOFs."""
-    t0 = time.perf_counter()
-    result = identify("vertical", progress=False)
-    elapsed = time.perf_counter() - t0
+def test_vertical_fit_reproduces_the_committed_set(default_file, study_run):
+    """Rerunning the default fit (seeded) lands on the committed GOFs.
+
+    The fit is the study's own ``identify("vertical")`` call (``study_run``: the same call with the
+    same default settings, run once for this module), timed around the call.
+    """
+    result, elapsed = study_run["vertical"]
     committed = evaluate("vertical", default_file.vertical).as_array()
     assert np.allclose(result.gof.as_array(), committed, atol=2e-3)
     assert abs(result.parameters.total_mass_kg - TOTAL_MASS_KG) < 1e-6
@@ -102,8 +106,14 @@ def test_vertical_fit_reproduces_the_committed_set(default_file):
     assert 0.5 * elapsed <= result.seconds <= elapsed
 
 
-def test_fore_aft_fit_is_seeded_and_reproducible(default_file):
-    a = identify("fore-aft", progress=False)
+@pytest.fixture(scope="module")
+def fore_aft_fit():
+    """``identify("fore-aft")`` at its defaults, run once for the tests that read it."""
+    return identify("fore-aft", progress=False)
+
+
+def test_fore_aft_fit_is_seeded_and_reproducible(default_file, fore_aft_fit):
+    a = fore_aft_fit
     b = identify("fore-aft", progress=False)
     assert a.parameters == b.parameters
     committed = evaluate("fore-aft", default_file.fore_aft).as_array()
@@ -113,12 +123,12 @@ def test_fore_aft_fit_is_seeded_and_reproducible(default_file):
     assert np.allclose(c.gof.as_array(), committed, atol=2e-3)
 
 
-def test_shared_masses_are_the_vertical_sets(paper_file):
+def test_shared_masses_are_the_vertical_sets(paper_file, fore_aft_fit):
     """From Table 3 they are its printed masses; by default the ones the fore-and-aft fit uses."""
     assert shared_masses(paper_file) == [10.0, 9.2, 8.0, 20.3, 5.6]  # m1..m5, paper's Table 3
     default = shared_masses()
     assert sum(default) == pytest.approx(TOTAL_MASS_KG, abs=1e-9)
-    fitted = identify("fore-aft", progress=False).parameters
+    fitted = fore_aft_fit.parameters
     assert [getattr(fitted, m) for m in MASS_SYMBOLS] == default
 
 
@@ -134,7 +144,7 @@ def test_floors_hold_a_curve_up():
     assert np.sum((1 - held.as_array()) ** 2) > np.sum((1 - free.as_array()) ** 2)
 
 
-def test_fore_aft_floors_come_from_table3_on_the_fitted_targets(paper_file):
+def test_fore_aft_floors_come_from_table3_on_the_fitted_targets(paper_file, fore_aft_fit):
     """Each floor is Table 3's GOF on the targets being fitted, 5 % of its error above it.
 
     Checked on Table 2 and on a copy with a 10 % heavier APM (custom targets):
@@ -152,7 +162,7 @@ def test_fore_aft_floors_come_from_table3_on_the_fitted_targets(paper_file):
     assert settings.floor_vector(replace(problem, targets=heavier))[4] != pytest.approx(
         settings.floor_vector(problem)[4], abs=1e-3)  # the APM magnitude's floor moved
     # The committed fit holds every floor (to the penalty's 1e-4).
-    result = identify("fore-aft", progress=False)
+    result = fore_aft_fit
     assert list(result.floors) == list(CURVES)
     assert all(result.gof.as_dict()[c] >= f - 2e-4 for c, f in result.floors.items())
 
@@ -204,21 +214,54 @@ def _load_study():
     return module
 
 
-def test_study_writes_the_default_sets_to_out(tmp_path, default_file):
-    """``studies/fit_default_parameters.py --out`` reproduces the committed sets and leaves data/ alone."""
+@pytest.fixture(scope="module")
+def study_run(tmp_path_factory):
+    """``studies/fit_default_parameters.py --out`` run once (its ``main``, in this process), with each
+    ``identify`` call it makes recorded as (result, wall seconds around the call), keyed by axis; and
+    its exit status, stdout, the --out path and the committed file's hash before and after."""
+    study = _load_study()
+    calls = {}
+
+    def timed(axis, **kw):
+        t0 = time.perf_counter()
+        result = identify(axis, **kw)
+        calls[axis] = (result, time.perf_counter() - t0)
+        return result
+
+    out = tmp_path_factory.mktemp("fit_study") / "fitted.toml"
     before = hashlib.sha256(DEFAULT_PARAMETER_FILE.read_bytes()).hexdigest()
-    out = tmp_path / "fitted.toml"
-    run = subprocess.run([sys.executable, str(STUDY), "--out", str(out)], capture_output=True, text=True,
-                         timeout=300, env={**os.environ, "MPLBACKEND": "Agg"})
-    assert run.returncode == 0, run.stderr
-    assert hashlib.sha256(DEFAULT_PARAMETER_FILE.read_bytes()).hexdigest() == before
-    assert f"wrote {out}" in run.stdout
+    study.identify = timed
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer), contextlib.redirect_stderr(io.StringIO()):
+        status = study.main(["--out", str(out)])
+    after = hashlib.sha256(DEFAULT_PARAMETER_FILE.read_bytes()).hexdigest()
+    return {**calls, "status": status, "stdout": buffer.getvalue(), "out": out, "hashes": (before, after)}
+
+
+def test_study_writes_the_default_sets_to_out(default_file, study_run):
+    """``studies/fit_default_parameters.py --out`` reproduces the committed sets and leaves data/ alone."""
+    out = study_run["out"]
+    assert study_run["status"] == 0
+    before, after = study_run["hashes"]
+    assert after == before
+    assert f"wrote {out}" in study_run["stdout"]
     written = load_parameter_file(out)
     for axis, section in SECTION_OF_AXIS.items():
         mine = evaluate(axis, written.sets[section]).as_array()
         committed = evaluate(axis, default_file.sets[section]).as_array()
         assert np.allclose(mine, committed, atol=2e-3), axis
     assert written.meta["name"] == "default" and written.meta["version_scipy"]
+
+
+def test_study_script_runs_as_a_command(tmp_path):
+    """The script's own entry (``python3 studies/fit_default_parameters.py``) parses its arguments and
+    exits with ``main``'s status: ``--help`` exits 0 naming --out; an unknown flag exits 2."""
+    ok = subprocess.run([sys.executable, str(STUDY), "--help"], capture_output=True, text=True,
+                        timeout=120, env={**os.environ, "MPLBACKEND": "Agg"})
+    assert ok.returncode == 0 and "--out" in ok.stdout
+    bad = subprocess.run([sys.executable, str(STUDY), "--no-such-flag"], capture_output=True, text=True,
+                         timeout=120, env={**os.environ, "MPLBACKEND": "Agg"})
+    assert bad.returncode == 2 and "--no-such-flag" in bad.stderr
 
 
 def test_study_write_failure_is_one_line_and_leaves_nothing(tmp_path, monkeypatch, capsys):
