@@ -24,7 +24,7 @@ from hypothesis import strategies as st
 from workbench.cli.main import main
 from workbench.rig.effects import parse_effect
 from workbench.rig.model import INPUT_COLUMN, SIGNAL_ROW
-from workbench.report.document import write_report
+from workbench.report.document import report_metrics, write_report
 from workbench.study.occupants import resolve_occupants
 from workbench.study.runner import run_study
 from workbench.study.schema import load_study
@@ -101,17 +101,25 @@ def test_a_truths_actuator_lag_is_the_seats_actuator_not_one_in_series(tmp_path)
     assert act.delay_s == pytest.approx(setup.actuator.delay_s, abs=1e-15)
 
 
-def _same_actuator_run(tmp, delay_s: float, duration_s: float):
-    """Default LQG and passive seat, EM1, seat actuator 20 Hz with ``delay_s``; truths 'ideal', 'exact' (the
-    truth simulator with nothing but a force limit no command reaches), 'sameact' (the seat's actuator as the
-    truth's actuator-lag) and 'friction' (a truth with no actuator-lag)."""
+def _same_actuator_run(tmp, delay_s: float, duration_s: float, *, report: bool = True,
+                       names=("ideal", "exact", "sameact", "friction")):
+    """Default LQG and passive seat, EM1, seat actuator 20 Hz with ``delay_s``; truths (those in ``names``)
+    'ideal', 'exact' (the truth simulator with nothing but a force limit no command reaches), 'sameact' (the
+    seat's actuator as the truth's actuator-lag) and 'friction' (a truth with no actuator-lag).  With
+    ``report`` the report is written (metrics from ``write_report``); without, the same metrics document
+    from ``report_metrics`` and no folder."""
     lag = f"actuator-lag:bandwidth_hz=20,delay_s={delay_s:g}"
-    truths = (f'[[truths]]\nname = "ideal"\n\n[[truths]]\nname = "exact"\nforce_limit_n = 1e9\n\n'
-              f'[[truths]]\nname = "sameact"\neffects = ["{lag}"]\n\n'
-              '[[truths]]\nname = "friction"\neffects = ["suspension-friction:force_n=40"]\n')
+    blocks = {"ideal": '[[truths]]\nname = "ideal"\n',
+              "exact": '[[truths]]\nname = "exact"\nforce_limit_n = 1e9\n',
+              "sameact": f'[[truths]]\nname = "sameact"\neffects = ["{lag}"]\n',
+              "friction": '[[truths]]\nname = "friction"\neffects = ["suspension-friction:force_n=40"]\n'}
+    truths = "\n".join(blocks[n] for n in names)
     path = _study(tmp, truths, controllers=("passive", "lqg"), duration_s=duration_s,
                   actuator=f'{{ model = "delayed", bandwidth_hz = 20.0, delay_s = {delay_s} }}')
     run = run_study(load_study(path), progress=False)
+    if not report:
+        metrics = report_metrics(run)
+        return {(c["controller"], c["truth"]): c for c in metrics["cases"]}, metrics, None
     metrics, _ = write_report(run, tmp / "out")
     return {(c["controller"], c["truth"]): c for c in metrics["cases"]}, metrics, tmp / "out"
 
@@ -148,7 +156,7 @@ def test_the_default_lqg_on_the_seats_own_actuator_declared_as_a_truth_adds_noth
 def test_on_a_whole_period_delay_the_same_actuator_truth_is_the_ideal_truth_to_round_off(tmp_path):
     """With the delay a whole number of periods (4 ms at 500 Hz) the exact fast path and the truth simulator
     are one discretisation: the LQG's SEAT on 'sameact' equals the ideal truth's to 1e-9."""
-    by, _, _ = _same_actuator_run(tmp_path, 0.004, 2.0)
+    by, _, _ = _same_actuator_run(tmp_path, 0.004, 2.0, report=False, names=("ideal", "sameact"))
     for ctrl in ("passive", "lqg"):
         _close(by[(ctrl, "sameact")], by[(ctrl, "ideal")], 1e-9, ctrl)
 
