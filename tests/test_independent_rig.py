@@ -89,7 +89,8 @@ def test_case_is_written_in_the_rig_log_format(rig, tmp_path):
 
 def test_each_alternative_law_changes_the_record(rig):
     # Every law the candidates lack, as the benchmark draws it, moves the noise-free record by
-    # more than the sensor noise's r.m.s. (0.02 m/s^2, 20 um) on some channel.
+    # more than the sensor noise's r.m.s. (0.02 m/s^2, 20 um) on some channel.  2 s records: the
+    # smallest ratio is the piecewise cushion's, 4.6 (6.5 on 4 s records); the others 10 to 590.
     from bench_diagnosis import draw_independent_case
 
     rng = np.random.default_rng(0)
@@ -100,13 +101,13 @@ def test_each_alternative_law_changes_the_record(rig):
         if eff is not None and not eff.candidate_form:
             seen.setdefault((eff.name, eff.law), eff)
     runs = [ir.Run("p", "EM1", 1.0, seed=1), ir.Run("a", "EM1", 1.0, skyhook_like(), "skyhook-like", seed=1)]
-    base = ir.simulate_runs(rig, [], runs, 4.0, noise=ir.Noise(0.0, 0.0, 0.0), substeps=2)
+    base = ir.simulate_runs(rig, [], runs, 2.0, noise=ir.Noise(0.0, 0.0, 0.0), substeps=2)
     peak = max(float(np.max(np.abs(b["stroke_m"]))) for b in base)
     for eff in seen.values():
         if eff.name == "end-stop":  # travel drawn as a fraction of the peak stroke (as the benchmark scales it)
             eff = ir.IndependentEffect(eff.name, eff.law, {**eff.parameters,
                                                            "travel_m": eff.parameters["travel_m"] * peak})
-        rec = ir.simulate_runs(rig, [eff], runs, 4.0, noise=ir.Noise(0.0, 0.0, 0.0), substeps=2)
+        rec = ir.simulate_runs(rig, [eff], runs, 2.0, noise=ir.Noise(0.0, 0.0, 0.0), substeps=2)
         diff = max(np.sqrt(np.mean((r[c] - b[c]) ** 2)) / scale for r, b in zip(rec, base)
                    for c, scale in (("seat_acc_mps2", 0.02), ("head_acc_mps2", 0.02), ("stroke_m", 2e-5)))
         assert diff > 1.0, (eff.name, eff.law, diff)
