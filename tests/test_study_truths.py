@@ -57,16 +57,28 @@ def _csv(out, case) -> SimulationResult:
     return SimulationResult.from_csv(out / case["timeseries"])
 
 
-def test_a_seat_without_effects_on_the_truth_simulator_equals_the_exact_simulator(tmp_path):
+@pytest.fixture(scope="module")
+def two_engines(tmp_path_factory):
+    """One study, two truths ('ideal': the exact fast path; 'exact': the truth simulator with nothing declared
+    but a force limit no command reaches) and two skyhooks: 'skyhook' (its linear law, without the end-stop
+    guard: a nonlinear law has no exact fast path) and 'slow' (controller_rate_hz = 100 in the 500 Hz study).
+    Cases are independent: each test reads its controller's two cases.  (out folder, metrics)"""
+    tmp = tmp_path_factory.mktemp("two_engines")
+    extra = ('\n[[controllers]]\nname = "skyhook"\noptions = { endstop_guard = false }\n'
+             '\n[[controllers]]\nname = "slow"\nfamily = "skyhook"\ncontroller_rate_hz = 100.0\n')
+    path = _study(tmp, '[[truths]]\nname = "ideal"\n\n[[truths]]\nname = "exact"\nforce_limit_n = 1e9\n',
+                  controllers=(), extra=extra)
+    _, metrics = _run(path, tmp / "out")
+    return tmp / "out", metrics
+
+
+def test_a_seat_without_effects_on_the_truth_simulator_equals_the_exact_simulator(two_engines):
     """Two engines: the ideal truth (exact fast path) and the truth simulator with nothing declared but a
     force limit no command reaches; the skyhook's records agree to round-off."""
-    # The skyhook's linear law, without the end-stop guard (a nonlinear law has no exact fast path).
-    path = _study(tmp_path, '[[truths]]\nname = "ideal"\n\n[[truths]]\nname = "exact"\nforce_limit_n = 1e9\n',
-                  controllers=(), extra='\n[[controllers]]\nname = "skyhook"\noptions = { endstop_guard = false }\n')
-    run, metrics = _run(path, tmp_path / "out")
-    by_truth = {c["truth"]: c for c in metrics["cases"]}
+    out, metrics = two_engines
+    by_truth = {c["truth"]: c for c in metrics["cases"] if c["controller"] == "skyhook"}
     assert by_truth["ideal"]["status"] == by_truth["exact"]["status"] == "ok"
-    a, b = _csv(tmp_path / "out", by_truth["ideal"]), _csv(tmp_path / "out", by_truth["exact"])
+    a, b = _csv(out, by_truth["ideal"]), _csv(out, by_truth["exact"])
     assert a.path == "fast" and b.path == "truth"
     for name in ("seat_acc", "head_acc", "stroke", "stroke_vel", "force", "force_cmd", "seat_acc_meas"):
         scale = np.max(np.abs(a.channels[name]))
@@ -212,13 +224,11 @@ def test_a_diagnosis_truth_takes_the_best_candidate(tmp_path):
     assert truth.effects[0].parameters == {"bandwidth_hz": 12.5, "delay_s": 0.007}
 
 
-def test_a_controller_at_a_fraction_of_the_study_rate_holds_its_command(tmp_path):
+def test_a_controller_at_a_fraction_of_the_study_rate_holds_its_command(two_engines):
     """controller_rate_hz = 100 in a 500 Hz study: a force every 5th sample, held; the same on both engines."""
-    extra = '\n[[controllers]]\nname = "slow"\nfamily = "skyhook"\ncontroller_rate_hz = 100.0\n'
-    path = _study(tmp_path, '[[truths]]\nname = "ideal"\n\n[[truths]]\nname = "exact"\nforce_limit_n = 1e9\n',
-                  controllers=(), extra=extra)
-    _, metrics = _run(path, tmp_path / "out")
-    by_truth = {c["truth"]: _csv(tmp_path / "out", c) for c in metrics["cases"]}
+    out, metrics = two_engines
+    by_truth = {c["truth"]: _csv(out, c) for c in metrics["cases"] if c["controller"] == "slow"}
+    assert set(by_truth) == {"ideal", "exact"}
     cmd = by_truth["ideal"].channels["force_cmd"]
     blocks = cmd[: cmd.size // 5 * 5].reshape(-1, 5)
     assert np.all(blocks == blocks[:, :1]) and np.ptp(blocks[:, 0]) > 10.0
