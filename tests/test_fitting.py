@@ -253,15 +253,12 @@ def test_study_writes_the_default_sets_to_out(default_file, study_run):
     assert written.meta["name"] == "default" and written.meta["version_scipy"]
 
 
-def test_study_script_runs_as_a_command(tmp_path):
-    """The script's own entry (``python3 studies/fit_default_parameters.py``) parses its arguments and
-    exits with ``main``'s status: ``--help`` exits 0 naming --out; an unknown flag exits 2."""
+def test_study_script_runs_as_a_command():
+    """The script's own entry (``python3 studies/fit_default_parameters.py``) imports, parses its
+    arguments and exits: ``--help`` exits 0 naming --out (``study_run`` runs its ``main`` in-process)."""
     ok = subprocess.run([sys.executable, str(STUDY), "--help"], capture_output=True, text=True,
                         timeout=120, env={**os.environ, "MPLBACKEND": "Agg"})
-    assert ok.returncode == 0 and "--out" in ok.stdout
-    bad = subprocess.run([sys.executable, str(STUDY), "--no-such-flag"], capture_output=True, text=True,
-                         timeout=120, env={**os.environ, "MPLBACKEND": "Agg"})
-    assert bad.returncode == 2 and "--no-such-flag" in bad.stderr
+    assert ok.returncode == 0 and "--out" in ok.stdout and "fit_default_parameters.py" in ok.stdout
 
 
 def test_study_write_failure_is_one_line_and_leaves_nothing(tmp_path, monkeypatch, capsys):
