@@ -170,19 +170,15 @@ def _assert_drawn(image: np.ndarray, width_px: int, height_px: int):
     assert rgb.std() > 0.05
 
 
-@pytest.mark.parametrize("axis", ["vertical", "fore-aft"])
-def test_bode_png_decodes_with_drawn_curves(tmp_path, capsys, axis):
-    out = tmp_path / "bode.png"
-    assert main(["seat", "bode", "--human", "paper", "--axis", axis, "--out", str(out)]) == 0
-    # plot_bode draws two panels of 4.2 x 6 in each.
-    _assert_drawn(_decoded(out), round(8.4 * FIGURE_DPI), round(6.0 * FIGURE_DPI))
-
-
-def test_bode_axes_differ(tmp_path, capsys):
-    """The fore-aft Bode plot is a different figure, not the vertical one relabelled."""
+def test_bode_pngs_decode_with_drawn_curves_and_the_axes_differ(tmp_path, capsys):
+    """Each axis' Bode PNG decodes to its size with drawn curves, and the fore-aft Bode plot is a different
+    figure, not the vertical one relabelled (one test: the same two files checked for both)."""
     v, x = tmp_path / "v.png", tmp_path / "x.png"
     assert main(["seat", "bode", "--human", "paper", "--axis", "vertical", "--out", str(v)]) == 0
     assert main(["seat", "bode", "--human", "paper", "--axis", "fore-aft", "--out", str(x)]) == 0
+    # plot_bode draws two panels of 4.2 x 6 in each.
+    for out in (v, x):
+        _assert_drawn(_decoded(out), round(8.4 * FIGURE_DPI), round(6.0 * FIGURE_DPI))
     assert np.mean(np.abs(_decoded(v) - _decoded(x))) > 0.005
 
 
