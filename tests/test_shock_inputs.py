@@ -185,7 +185,7 @@ def test_road_background_takes_speed_mps(tmp_path):
 
 def test_metrics_inputs_block_lists_the_shocks(tmp_path, monkeypatch):
     study_fakes.install(monkeypatch)
-    import workbench.report.document as document
+    import workbench.report.render as render
 
     drawn = {}  # rendering every figure to PNG takes most of a report's time: only the shock figure here
 
@@ -193,7 +193,7 @@ def test_metrics_inputs_block_lists_the_shocks(tmp_path, monkeypatch):
         drawn[id(fig)] = fig
         return b"PNG"
 
-    monkeypatch.setattr(document, "_png", png)
+    monkeypatch.setattr(render, "png_bytes", png)
     ride = ('name = "ride"\nkind = "shocks"\nbackground = "none"\nrate_per_min = 45.0\npeak_mps2 = 12.0\n'
             'pulse_s = 0.06\npolarity = "down"')
     study_fakes.write_study(tmp_path / "s.toml", controllers=("passive",), duration_s=8.0,

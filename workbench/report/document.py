@@ -539,10 +539,6 @@ def _truth_figures(run, metrics: dict, styles: dict | None = None) -> dict:
     return figs
 
 
-def _png(fig) -> bytes:
-    return png_bytes(fig)
-
-
 def _figure_pool(workers: int, n_figures: int):
     """(pool or None, close): local processes to draw the figures on, when more than one is asked for."""
     n = min(int(workers), n_figures)
