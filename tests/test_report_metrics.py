@@ -269,7 +269,7 @@ def test_figures_drawn_on_workers_write_the_same_report(report, tmp_path, monkey
     from matplotlib.figure import Figure
     from matplotlib.ticker import FuncFormatter
 
-    from workbench.report.document import _drawn
+    from workbench.report.document import _made
     from workbench.report.render import png_bytes, render_pngs
     from workbench.study.runner import _process_pool
 
@@ -292,6 +292,6 @@ def test_figures_drawn_on_workers_write_the_same_report(report, tmp_path, monkey
         futures = render_pngs({"local": local_figure()}, pool)
         with pytest.raises(Exception):
             futures["local"].result()  # the lambda does not pickle
-        assert _drawn(futures["local"], local_figure()) == png_bytes(local_figure())
+        assert _made(futures["local"], png_bytes, local_figure()) == png_bytes(local_figure())
     finally:
         close()

@@ -30,6 +30,7 @@ no module under ``workbench/`` imports them:
 
 from __future__ import annotations
 
+import functools
 from importlib import metadata
 
 from workbench.errors import InputError
@@ -53,7 +54,15 @@ ANALYSES_GROUP = "seat_workbench.analyses"
 
 
 def _entries(group: str) -> dict[str, metadata.EntryPoint]:
-    return {ep.name: ep for ep in metadata.entry_points(group=group)}
+    return dict(_entry_points(group))
+
+
+@functools.lru_cache(maxsize=None)
+def _entry_points(group: str) -> tuple[tuple[str, metadata.EntryPoint], ...]:
+    # Read once per process: metadata.entry_points scans every installed distribution (about 24 ms
+    # a call on the 2-core machine, and a study asks once per design), and what is installed does
+    # not change while the process runs.
+    return tuple((ep.name, ep) for ep in metadata.entry_points(group=group))
 
 
 def command_names() -> dict[str, str]:

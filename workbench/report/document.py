@@ -552,12 +552,15 @@ def _figure_pool(workers: int, n_figures: int):
         return None, lambda: None
 
 
-def _drawn(future, fig) -> bytes:
-    """A figure's PNG from its worker, or drawn here when the trip failed (a figure that does not pickle)."""
-    try:
-        return future.result()
-    except Exception:
-        return png_bytes(fig)
+def _made(future, make, arg) -> bytes:
+    """``make(arg)`` from its worker's ``future``, or made here (no pool, or the trip failed: e.g. a figure that
+    does not pickle)."""
+    if future is not None:
+        try:
+            return future.result()
+        except Exception:
+            pass
+    return make(arg)
 
 
 def check_output_folder(out_dir, study_name: str, force: bool = False) -> list[str]:
@@ -644,13 +647,17 @@ def write_report(run, out_dir, *, force: bool = False, workers: int = 1) -> tupl
         metrics = report_metrics(run)
         figs = report_figures(run, metrics)  # from the cases' metrics; the margins are not drawn
         drawing = render_pngs({stem: fig for stem, (fig, _) in figs.items()}, pool)
+        # The time series' text and compression go to the pool behind the figures (this process computes
+        # the margins meanwhile); without a pool they are made here when asked for.
+        csv_jobs = {path: (pool.submit(_csv_gz, c.result) if pool is not None else None, c.result)
+                    for c in run.cases if (path := timeseries_path(run.spec, c)) is not None}
         margins = report_margins(run)
         for entry in metrics["cases"]:
             entry["margins"] = _jsonable(margins.get(entry["case_id"]))
         if "__note__" in margins:
             metrics["provenance"]["margins_note"] = margins["__note__"]
-        csvs = {path: _csv_gz(c.result) for c in run.cases if (path := timeseries_path(run.spec, c)) is not None}
-        pngs = {stem: (_drawn(drawing[stem], fig), caption) for stem, (fig, caption) in figs.items()}
+        csvs = {path: _made(job, _csv_gz, result) for path, (job, result) in csv_jobs.items()}
+        pngs = {stem: (_made(drawing[stem], png_bytes, fig), caption) for stem, (fig, caption) in figs.items()}
     finally:
         close()
     files = ["index.html", "metrics.json"] + [f"figures/{s}.png" for s in pngs] + list(csvs)
