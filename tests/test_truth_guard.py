@@ -1,8 +1,8 @@
 """A linear law followed by the end-stop guard runs in the compiled truth loop (workbench.physics.stepper).
 
 The reference is the same controller stepped from Python (its ``guarded_law()`` hidden, so run_truth takes
-its driven loop, which steps ``LinearController.step`` and ``EndstopGuard.apply`` per sample) and the
-pre-stepper Python loop of ``benchmarks/reference_truth_loop.py``.  Both do the guard's arithmetic through
+its driven loop, which steps ``LinearController.step`` and ``EndstopGuard.apply`` per sample) and run_truth's
+NumPy loop of the same scheme (``tests/truth_reference.py``; on the ideal truth the pre-stepper loop).  Both do the guard's arithmetic through
 ``workbench.physics.guard``; the compiled loop does the controller's dot products in another order, so the
 channels agree to rounding: 1e-9 of each channel's peak (the runs show ~1e-13).
 """
@@ -28,7 +28,8 @@ from controllers.lqg import design_lqg
 from controllers.skyhook import design_skyhook
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-from reference_truth_loop import reference_run_truth  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from truth_reference import python_run_truth as reference_run_truth  # noqa: E402
 
 RATE_HZ = 500.0
 FORCE_LIMIT_N = 1000.0
@@ -86,7 +87,7 @@ def _assert_same(new, ref):
 
 
 def _runs(rig, effect_texts, ctrl, w, offsets, force_limit_n=FORCE_LIMIT_N):
-    """(compiled, stepped from Python, the pre-stepper loop) and the guard's active steps of each."""
+    """(compiled, stepped from Python, the NumPy loop) and the guard's active steps of each."""
     effs = [parse_effect(e) for e in effect_texts]
     model = truth_model(rig, effs, float(np.sqrt(np.mean(w ** 2))))
     nl = [e for e in effs if e.is_nonlinear]

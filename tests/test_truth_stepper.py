@@ -1,11 +1,13 @@
-"""The compiled truth stepper (workbench.physics.stepper) against today's Python loop, and the laws it runs.
+"""The compiled truth stepper (workbench.physics.stepper) against the same scheme in NumPy, and the laws it runs.
 
-The reference is ``benchmarks/reference_truth_loop.py``: a copy of ``run_truth``'s per-sample loop as it
-was before the stepper, with the effect laws it used then.  A linear controller (or none) now runs in the
-compiled loop, so every channel of a run there must equal the reference's.  The two do the same
-arithmetic in another order (a hand-written dot product against BLAS, ``-k p_ref sign(p) |p/p_ref|^e``
-against ``-k p |p/p_ref|^(e-1)``), so they agree to rounding: the tolerance, 1e-9 of each channel's
+The reference is ``tests/truth_reference.py``: ``run_truth``'s NumPy loop (the effects duck-typed, the
+controller stepped in Python), the one scheme (Lawson-RK4 sub-steps on the exact linear part) written with
+NumPy products; a linear truth's reference is still the pre-stepper loop ``benchmarks/reference_truth_loop.py``
+(the linear part did not change).  A linear controller (or none) runs in the compiled loop, so every channel
+of a run there must equal the reference's.  The two do the same arithmetic in another order (a
+hand-written dot product against BLAS), so they agree to rounding: the tolerance, 1e-9 of each channel's
 peak, is some thousand times the ~1e-12 the runs below show, and far below any figure a study prints.
+How close the scheme is to an independent solve is ``test_the_scheme_is_fourth_order_against_the_independent_rig``.
 """
 
 from __future__ import annotations
@@ -34,12 +36,16 @@ from controllers.lqg import design_lqg
 from controllers.skyhook import Skyhook
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-from reference_truth_loop import _cushion_force_today, _frame_force_today, reference_run_truth  # noqa: E402
+from reference_truth_loop import _cushion_force_today, _frame_force_today  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from truth_reference import python_run_truth as reference_run_truth  # noqa: E402
 
 RATE_HZ = 500.0
 FORCE_LIMIT_N = 1000.0
 SUBSTEPS = 4
 RTOL = 1e-9
+ERR_4_BOUND = 6e-5  # twice the 3.1e-5 measured on the 1 s run (test_the_scheme_is_fourth_order...)
 REALISTIC = ("suspension-friction:force_n=40", "actuator-lag:bandwidth_hz=20,delay_s=0.005", "end-stop:travel_m=0.05")
 CHANNELS = ("seat_acc", "head_acc", "stroke", "stroke_vel", "force", "force_cmd")
 
@@ -248,10 +254,9 @@ def test_any_effect_parameters_equal_reference(rig, floor, lqg, friction_n, smoo
                                                stiffness, exponent, delay_s, bandwidth, cushion):
     """Property: for any friction, stop, lag and cushion parameters, compiled = reference (1 s of EM1).
 
-    The friction's slope ``F / v_s`` is kept below 40 kN s/m, where the held-force scheme damps it
-    (``F / v_s * h / m_s <= 1`` with h = 0.5 ms and the 20 kg frame).  Steeper, the explicit friction
-    chatters from sub-step to sub-step and amplifies any rounding difference: there two correct
-    orderings of the same sums part by 1e-8 of the seat acceleration, in either loop.
+    The friction's slope ``F / v_s`` is kept below 40 kN s/m (``F / v_s * h / m_s <= 1`` with h = 0.5 ms
+    and the 20 kg frame), well inside explicit RK4's stability interval (2.78); steeper, the explicit
+    stages amplify any rounding difference between two correct orderings of the same sums.
     """
     smoothing = smoothing_factor * max(friction_n, 1.0) / 4e4
     effects = [f"actuator-lag:bandwidth_hz={bandwidth!r},delay_s={delay_s!r}",
@@ -318,3 +323,29 @@ def test_one_source_three_evaluations(s, v, friction_law, force_n, smoothing, tr
         return
     scale_c = max(abs(today_c), 1e-300)
     assert abs(arrays_c - today_c) <= 1e-12 * scale_c and abs(compiled_c - today_c) <= 1e-12 * scale_c
+
+
+# ---- the scheme against an independent solve
+
+def test_the_scheme_is_fourth_order_against_the_independent_rig(rig, lqg):
+    """The realistic truth under the LQG, 1 s of EM1, exact sensors, against benchmarks/independent_rig.py
+    (explicit M, C, K model, classical RK4 with its own laws) at 32 sub-steps (h = 62.5 us).  Measured (benchmarks/one_stepper_scheme.py,
+    3 s): the stroke's error is 9.3e-5 of its peak at 4 sub-steps and 5.9e-6 at 8 (16x: fourth order),
+    where the pre-stepper scheme, the forces held over each sub-step, was 3.0e-3 and 1.5e-3 (first order).
+    On this 1 s run: 3.1e-5 at 4 sub-steps, 2.0e-6 at 8 (ratio 15.8).  Bounds: twice the error at 4
+    sub-steps; the 4 -> 8 ratio at least 10 (a first-order scheme gives 2)."""
+    import independent_rig as ir
+
+    w = iso7096_excitation("EM1", 1.0, RATE_HZ, seed=1).acc_mps2
+    effs = [parse_effect(e) for e in REALISTIC]
+    model = truth_model(rig, effs, float(np.sqrt(np.mean(w ** 2))))
+    nl = [e for e in effs if e.is_nonlinear]
+    ind = (ir.IndependentEffect("suspension-friction", "tanh", {"force_n": 40.0, "smoothing_mps": 0.005}),
+           ir.IndependentEffect("actuator-lag", "lag", {"bandwidth_hz": 20.0, "delay_s": 0.005}),
+           ir.IndependentEffect("end-stop", "linear", {"travel_m": 0.05, "stiffness_n_per_m": 5e4}))
+    ref = ir.simulate_runs(rig, ind, [ir.Run("r", "EM1", 1.0, lqg, "lqg", seed=1)], 1.0,
+                           noise=ir.Noise(0.0, 0.0, 0.0), substeps=32)[0]["stroke_m"]
+    peak = np.max(np.abs(ref))
+    err = {m: np.max(np.abs(run_truth(model, rig, nl, lqg, w, RATE_HZ, m, None, FORCE_LIMIT_N).stroke - ref)) / peak
+           for m in (4, 8)}
+    assert err[4] <= ERR_4_BOUND and err[4] / err[8] >= 10.0

@@ -1,21 +1,31 @@
-"""The truth simulator's per-sample loop, compiled (Numba).
+"""The truth simulator's per-sample loop, compiled (Numba): one stepper, one integration scheme.
 
 :func:`workbench.rig.truth.run_truth` runs a controller that is a
 :class:`~workbench.simulation.interface.LinearLaw` (the LQG, skyhook, a static
 gain), the same law held over several samples (a slower controller), or none
 (passive) entirely here: the controller's discrete state update with its force
 limit and anti-windup, the sensors' errors, the actuator's saturation and
-delay, the linear part's exact sub-step map and the nonlinear frame and
-cushion forces (:mod:`workbench.physics.laws`, compiled from the same source),
-held over each sub-step, in the order and with the conventions of the Python
-loop it replaces.  Nothing here knows the rig: the caller passes matrices,
-index positions and coded effects.
+delay, and the plant's sub-steps.  Nothing here knows the rig: the caller
+passes matrices, index positions and coded effects.
 
-A controller that is not linear (an MPC, a replay) is stepped from Python:
-:func:`driven_start` gives the first measurement, and each
-:func:`driven_step` runs the rest of a sample from the controller's command
-and returns the next measurement, through the same compiled parts
-(:func:`_measure`, :func:`_advance`) as :func:`truth_loop`.
+The scheme (docs/simulation.md, "One stepper"): each of the ``M`` sub-steps of
+a sample is one step of fourth-order Lawson (integrating-factor) Runge-Kutta,
+``x' = A x + B_w w(t) + B_u u + B_g g(x, t)``: the linear part, the floor's
+triangle hold and the held command are the exact flow (``expm``), and only the
+nonlinear forces ``g`` (frame friction and end-stops, the cushion's hardening,
+a semi-active damper's force beyond its ``c_min`` part,
+:mod:`workbench.physics.laws` compiled from the same source) are sampled, at
+the classical RK4 stages ``t, t + h/2, t + h``.  Without a nonlinear force the
+step is the exact sub-step map alone (the linear fast path, unchanged).  A
+semi-active damper's delivered coefficient follows its command with the exact
+first-order lag, evaluated at each stage's time.
+
+A controller that is not linear (an MPC, a replay, a semi-active law) is
+stepped from Python: :func:`driven_start` gives the first measurement, and each
+:func:`driven_step` (:func:`driven_damper_step` for a damper's coefficient)
+runs the rest of a sample from the controller's command and returns the next
+measurement, through the same compiled parts (:func:`_measure`,
+:func:`_advance`) as :func:`truth_loop`.
 
 Compiled with ``cache=True``: the first process compiles (about 6 s of CPU,
 measured in docs/simulation.md) and writes the machine code to ``__pycache__``
@@ -51,7 +61,10 @@ __all__ = [
     "STATUS_DIVERGED",
     "STATUS_NONFINITE",
     "STATUS_OK",
+    "FRAME_DAMPER",
+    "LAWSON_COLUMNS",
     "cushion_force_sum",
+    "driven_damper_step",
     "driven_start",
     "driven_step",
     "frame_force_sum",
@@ -59,8 +72,17 @@ __all__ = [
     "truth_loop",
 ]
 
-#: Frame-effect codes in :func:`truth_loop`'s ``frame_kind``.
-FRAME_FRICTION, FRAME_END_STOP = 0, 1
+#: Frame-effect codes in :func:`truth_loop`'s ``frame_kind``: friction, end-stop, a semi-active damper
+#: (its row of ``frame_par``: ``(c_min, c_max, yield_force_n, substep_s / time_constant_s)``).
+FRAME_FRICTION, FRAME_END_STOP, FRAME_DAMPER = 0, 1, 2
+#: Columns of the Lawson-RK4 block that follows the sub-step map in ``step_map`` (beyond its ``nx + 5``):
+#: the half sub-step map over ``[x, floor_now, floor_next, command]`` (``nx + 3``), then, each as
+#: (frame, cushion) columns of the force inputs ``B_g``, ``h/2 expm(A h/2) B_g``, ``h/2 B_g``,
+#: ``h/6 expm(A h) B_g``, ``h/6 B_g`` (8).  ``step_map`` has ``nx + 5 + LAWSON_COLUMNS(nx)`` columns
+#: where a nonlinear force acts, ``nx + 5`` (the exact map alone) where none does.
+def LAWSON_COLUMNS(nx):  # noqa: N802 - a derived constant
+    """Columns of the Lawson block for ``nx`` states: ``nx + 3 + 8``."""
+    return nx + 11
 #: :func:`truth_loop` return codes: ran to the end, the controller returned a non-finite
 #: command, a true value crossed a divergence bound.
 STATUS_OK, STATUS_NONFINITE, STATUS_DIVERGED = 0, 1, 2
@@ -106,6 +128,8 @@ _friction = _jit(laws.friction_force_n)
 _end_stop = _jit(laws.end_stop_force_n)
 _cushion = _jit(laws.cushion_force_n)
 _saturate = _jit(laws.saturate)
+_damper_force = _jit(laws.damper_force_n)
+_lag_toward = _jit(laws.lag_toward)
 
 
 def _jit_calling(fn, **compiled):
@@ -133,8 +157,9 @@ def frame_force_sum(frame_kind, frame_law, frame_par, stroke_m, stroke_vel_mps):
         :data:`FRAME_FRICTION` or :data:`FRAME_END_STOP` per effect.
     frame_law : ndarray of int64, shape (n,)
         The friction law's code (:data:`workbench.physics.laws.FRICTION_LAWS`); unused for a stop.
-    frame_par : ndarray, shape (n, 3)
-        ``(force_n, smoothing_mps, 0)`` or ``(travel_m, stiffness_n_per_m, exponent)``.
+    frame_par : ndarray, shape (n, 3) or (n, 4)
+        ``(force_n, smoothing_mps, 0)`` or ``(travel_m, stiffness_n_per_m, exponent)``; a
+        :data:`FRAME_DAMPER` row is skipped here (its force needs the coefficient: :func:`_state_forces`).
     stroke_m, stroke_vel_mps : float
 
     Returns
@@ -145,7 +170,7 @@ def frame_force_sum(frame_kind, frame_law, frame_par, stroke_m, stroke_vel_mps):
     for i in range(frame_kind.size):
         if frame_kind[i] == 0:
             total += _friction(stroke_vel_mps, frame_par[i, 0], frame_par[i, 1], frame_law[i])
-        else:
+        elif frame_kind[i] == 1:
             total += _end_stop(stroke_m, frame_par[i, 0], frame_par[i, 1], frame_par[i, 2])
     return total
 
@@ -175,15 +200,86 @@ def cushion_force_sum(cush_law, cush_par, compression_m, k1):
 
 
 @_jit
-def _state_forces(c_nl, x, frame_kind, frame_law, frame_par, cush_law, cush_par, k1):
-    """(frame force, cushion force) at the state ``x``: stroke, velocity and compression are ``c_nl @ x``."""
+def _state_forces(c_nl, x, frame_kind, frame_law, frame_par, cush_law, cush_par, k1, coefficient=0.0):
+    """(frame force, cushion force) at the state ``x``: stroke, velocity and compression are ``c_nl @ x``.
+
+    A :data:`FRAME_DAMPER` effect adds the damper's force beyond its ``c_min`` part
+    (:meth:`workbench.seat.semi_active.SemiActiveDamper.extra_force_n`) at the delivered ``coefficient``.
+    """
     s, v, dc = 0.0, 0.0, 0.0
     for i in range(x.size):
         s += c_nl[0, i] * x[i]
         v += c_nl[1, i] * x[i]
         dc += c_nl[2, i] * x[i]
-    return (frame_force_sum(frame_kind, frame_law, frame_par, s, v),
-            cushion_force_sum(cush_law, cush_par, dc, k1))
+    f_frame = frame_force_sum(frame_kind, frame_law, frame_par, s, v)
+    for i in range(frame_kind.size):
+        if frame_kind[i] == 2:
+            f_frame += _damper_force(coefficient, v, frame_par[i, 0], frame_par[i, 1], frame_par[i, 2]) \
+                + frame_par[i, 0] * v
+    return f_frame, cushion_force_sum(cush_law, cush_par, dc, k1)
+
+
+@_jit
+def _damper_row(frame_kind):
+    """The row of the semi-active damper in the coded frame effects, or -1."""
+    for i in range(frame_kind.size):
+        if frame_kind[i] == 2:
+            return i
+    return -1
+
+
+@_jit
+def _coefficient_at(frame_kind, frame_par, f0, elapsed_substeps):
+    """The damper's delivered coefficient ``elapsed_substeps`` sub-steps into the sample (0 without one).
+
+    ``f0[2]`` is the coefficient at the sample's start, ``f0[3]`` the (clipped) command it lags toward.
+    """
+    i = _damper_row(frame_kind)
+    if i < 0:
+        return 0.0
+    return _lag_toward(f0[3], f0[2], math.exp(-elapsed_substeps * frame_par[i, 3]))
+
+
+@_jit
+def _lawson_substep(step_map, c_nl, x, xn, w_now, w_next, u, g1f, g1c, elapsed, effects, k1, f0, stage):
+    """One Lawson-RK4 sub-step of the state ``x`` into ``xn``, from the forces ``(g1f, g1c)`` at ``x``.
+
+    ``step_map`` carries the exact map (first ``nx + 5`` columns) and the Lawson block
+    (:data:`LAWSON_COLUMNS`); ``stage`` is scratch of shape ``(3, nx)``.  ``elapsed``: sub-steps since the
+    sample's start; the damper's coefficient is taken at each stage's time from ``f0[2:4]``
+    (:func:`_coefficient_at`).
+    """
+    frame_kind, frame_law, frame_par, cush_law, cush_par = effects
+    nx = x.size
+    L0 = nx + 5
+    L1 = L0 + nx + 3
+    ez, hz, xs = stage[0], stage[1], stage[2]
+    for r in range(nx):
+        a = step_map[r, nx] * w_now + step_map[r, nx + 1] * w_next + step_map[r, nx + 2] * u
+        b = step_map[r, L0 + nx] * w_now + step_map[r, L0 + nx + 1] * w_next + step_map[r, L0 + nx + 2] * u
+        for i in range(nx):
+            a += step_map[r, i] * x[i]
+            b += step_map[r, L0 + i] * x[i]
+        ez[r], hz[r] = a, b
+    # Stage 2: C (H z + h/2 H b g1), at t + h/2.
+    for r in range(nx):
+        xs[r] = hz[r] + step_map[r, L1] * g1f + step_map[r, L1 + 1] * g1c
+    c_half = _coefficient_at(frame_kind, frame_par, f0, elapsed + 0.5)
+    g2f, g2c = _state_forces(c_nl, xs, frame_kind, frame_law, frame_par, cush_law, cush_par, k1, c_half)
+    # Stage 3: C (H z + h/2 b g2), at t + h/2.
+    for r in range(nx):
+        xs[r] = hz[r] + step_map[r, L1 + 2] * g2f + step_map[r, L1 + 3] * g2c
+    g3f, g3c = _state_forces(c_nl, xs, frame_kind, frame_law, frame_par, cush_law, cush_par, k1, c_half)
+    # Stage 4: C (E z + h H b g3), at t + h.
+    for r in range(nx):
+        xs[r] = ez[r] + 2.0 * (step_map[r, L1] * g3f + step_map[r, L1 + 1] * g3c)
+    c_end = _coefficient_at(frame_kind, frame_par, f0, elapsed + 1.0)
+    g4f, g4c = _state_forces(c_nl, xs, frame_kind, frame_law, frame_par, cush_law, cush_par, k1, c_end)
+    # x+ = E z + h/6 (E b g1 + 2 H b (g2 + g3) + b g4).
+    for r in range(nx):
+        xn[r] = ez[r] + step_map[r, L1 + 4] * g1f + step_map[r, L1 + 5] * g1c \
+            + (2.0 / 3.0) * (step_map[r, L1] * (g2f + g3f) + step_map[r, L1 + 1] * (g2c + g3c)) \
+            + step_map[r, L1 + 6] * g4f + step_map[r, L1 + 7] * g4c
 
 
 @_jit
@@ -307,10 +403,14 @@ def truth_loop(step_map, out_map, d_force, c_nl, wj, substeps, delay_sub, off_me
 
 @_jit
 def _allocate(K, substeps, delay_sub, step_map, out_map, d_force):
-    """The records (y, seen, u) and the loop's state (x, x next, zo, yk, delivered command per sub-step, forces)."""
+    """The records (y, seen, u) and the loop's state (x, x next, zo, yk, delivered command per sub-step, f0).
+
+    ``f0``: the frame and cushion forces at the sample's start, then a semi-active damper's delivered
+    coefficient there and the (clipped) coefficient it was commanded.
+    """
     nx, nrec = step_map.shape[0], out_map.shape[0]
     state = (np.zeros(nx), np.zeros(nx), np.zeros(out_map.shape[1]), np.zeros(nrec),
-             np.zeros(K * substeps + delay_sub + 1), np.zeros(2))
+             np.zeros(K * substeps + delay_sub + 1), np.zeros(4))
     return np.zeros((K, nrec)), np.zeros((K, 1 + d_force.size)), np.zeros(K), state
 
 
@@ -333,7 +433,7 @@ def _measure(k, M, plant, effects, k1, state, seen):
     j0 = k * M
     f0[0], f0[1] = 0.0, 0.0
     if frame_kind.size + cush_law.size > 0:
-        f0[0], f0[1] = _state_forces(c_nl, x, frame_kind, frame_law, frame_par, cush_law, cush_par, k1)
+        f0[0], f0[1] = _state_forces(c_nl, x, frame_kind, frame_law, frame_par, cush_law, cush_par, k1, f0[2])
     acting_before = ucmd_sub[j0 - 1] if j0 >= 1 else 0.0
     for i in range(nx):
         zo[i] = x[i]
@@ -367,25 +467,37 @@ def _advance(k, uk, M, delay_sub, force_limit_n, stroke_bound_m, force_bound_n, 
     if not (abs(yk[index[4]]) <= stroke_bound_m and abs(uk) <= force_bound_n
             and abs(yk[index[5]]) <= force_bound_n):
         return 2
-    f_frame, f_cush = f0[0], f0[1]
-    nonlinear = frame_kind.size + cush_law.size > 0
+    if frame_kind.size + cush_law.size == 0:  # linear: the exact sub-step map alone
+        for j in range(j0, j0 + M):
+            for r in range(nx):
+                acc = step_map[r, nx] * wj[j] + step_map[r, nx + 1] * wj[j + 1] + step_map[r, nx + 2] * ucmd_sub[j]
+                for i in range(nx):
+                    acc += step_map[r, i] * x[i]
+                xn[r] = acc
+            for r in range(nx):
+                x[r] = xn[r]
+        return 0
+    stage = np.empty((3, nx))
+    g1f, g1c = f0[0], f0[1]
     for j in range(j0, j0 + M):
-        if j > j0 and nonlinear:
-            f_frame, f_cush = _state_forces(c_nl, x, frame_kind, frame_law, frame_par, cush_law, cush_par, k1)
-        for r in range(nx):
-            acc = step_map[r, nx] * wj[j] + step_map[r, nx + 1] * wj[j + 1] + step_map[r, nx + 2] * ucmd_sub[j] \
-                + step_map[r, nx + 3] * f_frame + step_map[r, nx + 4] * f_cush
-            for i in range(nx):
-                acc += step_map[r, i] * x[i]
-            xn[r] = acc
+        if j > j0:
+            g1f, g1c = _state_forces(c_nl, x, frame_kind, frame_law, frame_par, cush_law, cush_par, k1,
+                                     _coefficient_at(frame_kind, frame_par, f0, j - j0))
+        _lawson_substep(step_map, c_nl, x, xn, wj[j], wj[j + 1], ucmd_sub[j], g1f, g1c, j - j0, effects, k1, f0,
+                        stage)
         for r in range(nx):
             x[r] = xn[r]
+    i = _damper_row(frame_kind)
+    if i >= 0:  # the exact first-order response over the sample (a convex combination: stays in range)
+        f0[2] = _lag_toward(f0[3], f0[2], math.exp(-M * frame_par[i, 3]))
     return 0
 
 
 @_jit
-def driven_start(K, substeps, delay_sub, plant, effects, k1, off_meas, pick):
+def driven_start(K, substeps, delay_sub, plant, effects, k1, off_meas, pick, coefficient=0.0):
     """A loop driven from Python (a controller stepped there): the records, the state, sample 0's measurement.
+
+    ``coefficient``: a semi-active damper's delivered coefficient at rest (its ``c_min``; unused without one).
 
     Returns
     -------
@@ -394,6 +506,8 @@ def driven_start(K, substeps, delay_sub, plant, effects, k1, off_meas, pick):
     """
     step_map, out_map, d_force = plant[0], plant[1], plant[2]
     y, seen, u, state = _allocate(K, substeps, delay_sub, step_map, out_map, d_force)
+    state[5][2] = coefficient
+    state[5][3] = coefficient
     _measure(0, substeps, plant, effects, k1, state, seen)
     meas = np.zeros(pick.size)
     for i in range(pick.size):
@@ -419,3 +533,21 @@ def driven_step(k, uk, substeps, delay_sub, force_limit_n, stroke_bound_m, force
         for i in range(pick.size):
             meas[i] = seen[k + 1, pick[i]] + off_meas[k + 1, pick[i]]
     return 0
+
+
+@_jit
+def driven_damper_step(k, coefficient_cmd, substeps, delay_sub, stroke_bound_m, force_bound_n, plant, effects, k1,
+                       state, y, seen, u, off_meas, pick, meas):
+    """:func:`driven_step` for a semi-active damper: the controller commanded a coefficient, not a force.
+
+    ``coefficient_cmd`` is the command clipped to the damper's range; the delivered coefficient lags toward
+    it over the sample (exactly, at every stage of every sub-step) and the actuator's command is 0.
+
+    Returns
+    -------
+    int
+        :data:`STATUS_OK` or :data:`STATUS_DIVERGED`.
+    """
+    state[5][3] = coefficient_cmd
+    return driven_step(k, 0.0, substeps, delay_sub, math.inf, stroke_bound_m, force_bound_n, plant, effects, k1,
+                       state, y, seen, u, off_meas, pick, meas)

@@ -214,8 +214,9 @@ def _controller_every(ctrl, fs: float) -> int:
     return every
 
 
-def _coded_effects(nonlinear):
-    """The nonlinear effects as the compiled stepper's arrays, or None if one is not a known law.
+def _coded_effects(nonlinear, damper=None, substep_s=0.0):
+    """The nonlinear effects (and a semi-active damper) as the compiled stepper's arrays, or None if one
+    is not a known law.
 
     Returns
     -------
@@ -224,6 +225,9 @@ def _coded_effects(nonlinear):
         :func:`workbench.physics.stepper.truth_loop`; ``None`` for an effect
         that is not an :class:`~workbench.rig.effects.Effect` of a known law (a
         duck-typed one runs through its own ``frame_force_n`` in the Python loop).
+        ``frame_par`` has four columns; a damper's row (code
+        :data:`~workbench.physics.stepper.FRAME_DAMPER`) is ``(c_min, c_max,
+        yield_force_n, substep_s / time_constant_s)``.
     """
     kind, law, par, cush_law, cush_par = [], [], [], [], []
     for e in nonlinear:
@@ -233,18 +237,23 @@ def _coded_effects(nonlinear):
         if e.name == "suspension-friction":
             kind.append(0)
             law.append(FRICTION_LAWS.index(e.law))
-            par.append((p["force_n"], p["smoothing_mps"], 0.0))
+            par.append((p["force_n"], p["smoothing_mps"], 0.0, 0.0))
         elif e.name == "end-stop":
             kind.append(1)
             law.append(0)
-            par.append((p["travel_m"], p["stiffness_n_per_m"], p["exponent"]))
+            par.append((p["travel_m"], p["stiffness_n_per_m"], p["exponent"], 0.0))
         elif e.name == "cushion-hardening":
             cush_law.append(CUSHION_LAWS.index(e.law))
             cush_par.append((p["ratio"], p["exponent"]))
         else:
             return None
+    if damper is not None:
+        kind.append(2)
+        law.append(0)
+        par.append((damper.c_min_ns_per_m, damper.c_max_ns_per_m, damper.law_yield_force_n,
+                    substep_s / damper.time_constant_s))
     return (np.array(kind, dtype=np.int64), np.array(law, dtype=np.int64),
-            np.array(par, dtype=float).reshape(-1, 3), np.array(cush_law, dtype=np.int64),
+            np.array(par, dtype=float).reshape(-1, 4), np.array(cush_law, dtype=np.int64),
             np.array(cush_par, dtype=float).reshape(-1, 2))
 
 
@@ -310,6 +319,35 @@ def substep_map(model: RunModel, fs: float, substeps: int):
     return ex[:nx, :nx], {name: g[:, i] for name, i in INPUT_COLUMN.items()}, ex[:nx, nx + nin]
 
 
+def lawson_block(model: RunModel, fs: float, substeps: int, phi: np.ndarray) -> np.ndarray:
+    """The Lawson-RK4 columns of the compiled stepper's ``step_map`` (:data:`workbench.physics.stepper.LAWSON_COLUMNS`).
+
+    With ``h = 1 / (fs substeps)``, ``H = expm(A h/2)`` and ``B_g`` the frame- and cushion-force input
+    columns: the half sub-step map over ``[x, floor_now, floor_next, command]`` (the floor rising to its
+    mid-sub-step value), then ``h/2 H B_g``, ``h/2 B_g``, ``h/6 phi B_g``, ``h/6 B_g``.
+
+    Parameters
+    ----------
+    model : RunModel
+    fs : float
+        Sample rate, Hz.
+    substeps : int
+    phi : ndarray
+        The full sub-step's ``expm(A h)`` (:func:`substep_map`).
+
+    Returns
+    -------
+    ndarray, shape (nx, nx + 11)
+    """
+    M = max(1, int(substeps))
+    h = 1.0 / (fs * M)
+    half_phi, half_in, half_slope = substep_map(model, fs, 2 * M)
+    b_g = model.b[:, [INPUT_COLUMN["frame_force"], INPUT_COLUMN["cushion_force"]]]
+    half = np.column_stack([half_phi, half_in["floor_acc"] - 0.5 * half_slope, 0.5 * half_slope,
+                            half_in["force_cmd"]])
+    return np.hstack([half, 0.5 * h * (half_phi @ b_g), 0.5 * h * b_g, (h / 6.0) * (phi @ b_g), (h / 6.0) * b_g])
+
+
 def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs: float, substeps: int = 4,
               offsets: dict | None = None, force_limit_n: float = math.inf, semi_active=None) -> TruthRun:
     """Run a controller on a truth, one sample at a time.
@@ -343,8 +381,8 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
         linear part, its damper at ``c_min``: :meth:`RunModel.from_rig` of a
         rig with ``semi_active``).  The controller commands its coefficient;
         the delivered coefficient follows with the exact first-order lag, taken
-        at the start of every sub-step (the sub-step rule of the nonlinear
-        effects), and the damper's extra force acts on the frame with theirs.
+        at every Runge-Kutta stage's time, and the damper's extra force acts on
+        the frame with the nonlinear effects' forces.
         The actuator's command is zero and ``force_limit_n`` does not apply.
         A passive run (``controller=None``) keeps the damper at ``c_min``.
 
@@ -389,7 +427,8 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
     step_cols = {"floor_now": g_in["floor_acc"] - g_slope, "floor_next": g_slope, "force_cmd": g_in["force_cmd"],
                  "frame_force": g_in["frame_force"], "cushion_force": g_in["cushion_force"]}
     step_map = np.column_stack([phi] + [step_cols[name] for name in step_inputs])
-    zs = {name: nx + i for i, name in enumerate(step_inputs)}
+    if nonlinear or damped:  # the Lawson-RK4 block the compiled stepper reads where a nonlinear force acts
+        step_map = np.hstack([step_map, lawson_block(model, fs, M, phi)])
     # Recorded rows: what a controller may read from the model (MEASURABLE but the floor, which
     # is the input), and the delivered force; one product gives them over [x, the model's inputs].
     readable = MEASURABLE[1:]
@@ -415,7 +454,7 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
     r_stroke, r_force, r_vel = rec.index("stroke"), rec.index("delivered_force"), rec.index("stroke_vel")
     stroke_bound, force_bound = DIVERGENCE_STROKE_M, DIVERGENCE_FORCE_N
     stop = None
-    coded = _coded_effects(nonlinear)
+    coded = _coded_effects(nonlinear, semi_active if damped else None, h)
     law, law_every, guard = _linear_law_of_run(ctrl)
     if coded is not None and not damped and (ctrl is None or law is not None):
         # A linear controller (or none): the whole loop runs compiled (workbench.physics.stepper).
@@ -452,29 +491,42 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
             raise InputError(f"truth simulator: controller returned {u[K]} at sample {K}")
         if K < w.size:
             stop = _diverged(K, fs, y[K, r_stroke], u[K], y[K, r_force])
-    elif coded is not None and not damped:
-        # A non-linear controller (an MPC, a replay) stepped from Python; the rest of each sample compiled.
-        from workbench.physics.stepper import STATUS_DIVERGED, driven_start, driven_step
+    elif coded is not None:
+        # A non-linear controller (an MPC, a replay, a semi-active law) stepped from Python; the rest compiled.
+        from workbench.physics.stepper import STATUS_DIVERGED, driven_damper_step, driven_start, driven_step
 
         plant = (np.ascontiguousarray(step_map), np.ascontiguousarray(out_map),
                  np.ascontiguousarray(d_force, dtype=float), np.ascontiguousarray(c_nl), wj,
                  np.array([o_floor - nx, o_force - nx, o_frame - nx, o_cush - nx, r_stroke, r_force], dtype=np.int64))
         off_c = np.ascontiguousarray(off_meas, dtype=float)
         pick_c = np.asarray(pick, dtype=np.int64)
-        y, seen, u, state, meas = driven_start(K, M, delay_sub, plant, coded, k1, off_c, pick_c)
+        c_rest = semi_active.c_min_ns_per_m if damped else 0.0  # at rest the damper is at its fail-safe coefficient
+        y, seen, u, state, meas = driven_start(K, M, delay_sub, plant, coded, k1, off_c, pick_c, c_rest)
         ctrl.reset()
         step = ctrl.step
         limit, s_bound, f_bound = float(force_limit_n), float(stroke_bound), float(force_bound)
+        if damped:
+            sa_coef, sa_cmd = np.zeros(K), np.zeros(K)
+            c_lo, c_hi = semi_active.c_min_ns_per_m, semi_active.c_max_ns_per_m
+            damper_state = state[5]  # [.., .., delivered coefficient at the sample's start, its clipped command]
         for k in range(K):
             uk = step(meas.copy())
             if not math.isfinite(uk):
                 raise InputError(f"truth simulator: controller returned {uk} at sample {k}")
-            if driven_step(k, float(uk), M, delay_sub, limit, s_bound, f_bound, plant, coded, k1, state, y, seen, u,
-                           off_c, pick_c, meas) == STATUS_DIVERGED:
+            if damped:  # a coefficient, not a force: the damper takes it (clipped), the actuator stays at zero
+                sa_cmd[k], sa_coef[k] = uk, damper_state[2]
+                status = driven_damper_step(k, float(SCALAR.clip(float(uk), c_lo, c_hi)), M, delay_sub, s_bound,
+                                            f_bound, plant, coded, k1, state, y, seen, u, off_c, pick_c, meas)
+            else:
+                status = driven_step(k, float(uk), M, delay_sub, limit, s_bound, f_bound, plant, coded, k1, state,
+                                     y, seen, u, off_c, pick_c, meas)
+            if status == STATUS_DIVERGED:
                 stop = _diverged(k, fs, y[k, r_stroke], u[k], y[k, r_force])
                 K = k
                 break
-    else:  # a semi-active law on the damper, or an effect with its own law: the Python loop
+        if damped:
+            sa_force = np.asarray(semi_active.force_n(sa_coef, y[:, r_vel]), dtype=float)
+    else:  # an effect with its own law (duck-typed): the same scheme, in NumPy
         u = np.zeros(K)
         ucmd_sub = np.zeros(K * M + delay_sub + 1)                  # delivered command acting in sub-step j
         y = np.zeros((K, len(rec)))
@@ -486,60 +538,41 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
             step = ctrl.step
         frame_effects = [e for e in nonlinear if e.name != "cushion-hardening"]
         cushion_effects = [e for e in nonlinear if e.name == "cushion-hardening"]
-
         if damped:
             sa_coef, sa_force, sa_cmd = np.zeros(K), np.zeros(K), np.zeros(K)
             c_lo, c_hi = semi_active.c_min_ns_per_m, semi_active.c_max_ns_per_m
-            # Delivered coefficient at each sub-step start of a sample: cmd + (c_k - cmd) * decay[i].
-            decay = lag_decay(np.arange(M + 1) * h, semi_active.time_constant_s).tolist()
             c_k = c_lo  # at rest the damper is at its fail-safe coefficient
-        damper_c = [0.0]  # the coefficient acting in the current sub-step (read by forces())
+        coef = [0.0, 0.0]  # the damper's (coefficient at the sample's start, command) read by forces()
 
-        if coded is not None and nonlinear:  # the compiled laws: one call for all frame, one for all cushion forces
-            from workbench.physics.stepper import cushion_force_sum, frame_force_sum
-
-            def frame_sum(s, v):
-                return frame_force_sum(coded[0], coded[1], coded[2], s, v)
-
-            def cushion_sum(dc):
-                return cushion_force_sum(coded[3], coded[4], dc, k1)
-        else:  # an effect that brings its own law (duck-typed)
-            def frame_sum(s, v):
-                f = 0.0
-                for e in frame_effects:
-                    f += e.frame_force_n(s, v)
-                return f
-
-            def cushion_sum(dc):
-                f = 0.0
-                for e in cushion_effects:
-                    f += float(e.cushion_force_n(dc, k1))
-                return f
-
-        def forces(xv):
-            if not (nonlinear or damped):
-                return 0.0, 0.0
+        def forces(xv, elapsed_substeps):
+            """(frame, cushion) force at the state, ``elapsed_substeps`` into the sample (the damper's lag)."""
             s, v, dc = (c_nl @ xv).tolist()
-            f_frame = frame_sum(s, v)
+            f_frame = 0.0
+            for e in frame_effects:
+                f_frame += e.frame_force_n(s, v)
             if damped:
-                f_frame += semi_active.extra_force_n(damper_c[0], v)
-            return f_frame, cushion_sum(dc)
+                c_now = lag_toward(coef[1], coef[0], lag_decay(elapsed_substeps * h, semi_active.time_constant_s))
+                f_frame += semi_active.extra_force_n(float(c_now), v)
+            f_cush = 0.0
+            for e in cushion_effects:
+                f_cush += float(e.cushion_force_n(dc, k1))
+            return np.array([f_frame, f_cush])
 
-        z = np.zeros(nx + len(step_inputs))   # [x, step inputs]: what step_map advances
+        e_in, half, lw = step_map[:, :nx + 3], step_map[:, nx + 5:2 * nx + 8], step_map[:, 2 * nx + 8:]
+        hb_half, b_half, eb_sixth, b_sixth = lw[:, 0:2], lw[:, 2:4], lw[:, 4:6], lw[:, 6:8]
         zo = np.zeros(nx + nin)               # [x, the model's inputs (the force acting)]: what out_map reads
-        x = z[:nx]
-        z_now, z_next, z_cmd, z_frame, z_cush = (zs[name] for name in step_inputs)
+        x = np.zeros(nx)
         n_read = len(readable)
         m_floor = MEASURABLE.index("floor_acc")
         m_read = slice(MEASURABLE.index(readable[0]), MEASURABLE.index(readable[-1]) + 1)
         for k in range(K):
             j0 = k * M
             if damped:
-                damper_c[0] = c_k
-            f_frame, f_cush = forces(x)
+                coef[0] = coef[1] = c_k
+            g = forces(x, 0.0)
             acting_before = ucmd_sub[j0 - 1] if j0 >= 1 else 0.0
             zo[:nx] = x
-            zo[o_floor], zo[o_force], zo[o_frame], zo[o_cush] = wj[j0], ucmd_sub[j0], f_frame, f_cush
+            zo[o_floor], zo[o_force], zo[o_frame], zo[o_cush] = wj[j0], ucmd_sub[j0], g[0], g[1]
             # Outputs just after the update need the command of this sample; the
             # measurement just before it differs only by the force acting then.
             yk = out_map @ zo
@@ -550,10 +583,9 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
                 raise InputError(f"truth simulator: controller returned {uk} at sample {k}")
             uk = float(uk)
             if damped:
-                # A coefficient, not a force: the damper takes it (clipped), the actuator stays at zero.
                 sa_cmd[k], sa_coef[k] = uk, c_k
                 sa_force[k] = semi_active.force_n(c_k, float(yk[r_vel]))
-                cmd = SCALAR.clip(uk, c_lo, c_hi)
+                coef[1] = float(SCALAR.clip(uk, c_lo, c_hi))
                 uk = 0.0
             u[k] = uk
             # The actuator saturates: it delivers the command clipped to its limit.
@@ -567,14 +599,17 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
                 K = k
                 break
             for j in range(j0, j0 + M):
-                if j > j0:
-                    if damped:
-                        damper_c[0] = lag_toward(cmd, c_k, decay[j - j0])
-                    f_frame, f_cush = forces(x)
-                z[z_now], z[z_next], z[z_cmd], z[z_frame], z[z_cush] = wj[j], wj[j + 1], ucmd_sub[j], f_frame, f_cush
-                z[:nx] = step_map @ z
+                i = j - j0
+                if i > 0:
+                    g = forces(x, i)
+                zin = np.concatenate([x, (wj[j], wj[j + 1], ucmd_sub[j])])
+                ez, hz = e_in @ zin, half @ zin
+                g2 = forces(hz + hb_half @ g, i + 0.5)
+                g3 = forces(hz + b_half @ g2, i + 0.5)
+                g4 = forces(ez + 2.0 * (hb_half @ g3), i + 1.0)
+                x = ez + eb_sixth @ g + (2.0 / 3.0) * (hb_half @ (g2 + g3)) + b_sixth @ g4
             if damped:
-                c_k = lag_toward(cmd, c_k, decay[M])  # exact over the sample: stays in [c_min, c_max]
+                c_k = float(lag_toward(coef[1], c_k, lag_decay(M * h, semi_active.time_constant_s)))
     y, seen, u = y[:K], seen[:K], u[:K]
     measured = {m: seen[:, MEASURABLE.index(m)] + off[m][:K] for m in ("floor_acc", "seat_acc", "stroke")}
     true = {name: y[:, i] for i, name in enumerate(rec)}

@@ -1,0 +1,45 @@
+"""The truth's reference for the compiled stepper's tests: run_truth's NumPy loop, the same scheme stepped in Python.
+
+:func:`python_run_truth` hands :func:`workbench.rig.truth.run_truth` the nonlinear effects wrapped as
+duck-typed effects (objects with their own ``frame_force_n`` / ``cushion_force_n``, which the compiled
+stepper cannot code), so it takes its NumPy loop: the one scheme (Lawson-RK4 sub-steps on the exact linear
+part) written with NumPy products, the laws evaluated by :data:`workbench.physics.laws.SCALAR`, the
+controller stepped in Python.  Without a nonlinear effect the truth is linear, unchanged by the one stepper,
+and the reference is still the pre-stepper loop (``benchmarks/reference_truth_loop.py``).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+from workbench.physics import laws
+from workbench.rig.truth import run_truth
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+from reference_truth_loop import reference_run_truth  # noqa: E402
+
+
+class DuckEffect:
+    """An :class:`~workbench.rig.effects.Effect` hidden behind its two force methods (floats in, float out)."""
+
+    is_nonlinear = True
+
+    def __init__(self, effect):
+        self.effect, self.name = effect, effect.name
+
+    def frame_force_n(self, stroke_m, stroke_vel_mps):
+        return float(self.effect.frame_force_n(stroke_m, stroke_vel_mps, ops=laws.SCALAR))
+
+    def cushion_force_n(self, compression_m, k1):
+        return float(self.effect.cushion_force_n(compression_m, k1, ops=laws.SCALAR))
+
+
+def python_run_truth(model, rig, nonlinear, controller, w, fs, substeps=4, offsets=None, force_limit_n=math.inf,
+                     semi_active=None):
+    """:func:`run_truth` through its NumPy loop (see the module's docstring); the same arguments."""
+    if not nonlinear and semi_active is None:
+        return reference_run_truth(model, rig, nonlinear, controller, w, fs, substeps, offsets, force_limit_n)
+    return run_truth(model, rig, [DuckEffect(e) for e in nonlinear], controller, w, fs, substeps, offsets,
+                     force_limit_n, semi_active)
