@@ -9,9 +9,10 @@ passivity and the truth's friction).
 
 Formulation.  Single shooting on the truth simulator's own recurrence
 (:func:`workbench.rig.truth.run_truth`): its sub-steps, the floor's triangle
-hold, the friction, end-stop and damper forces held over each sub-step at its
-start's state, the damper's coefficient following the command with the exact
-first-order lag.  The commands are held over a controller period and boxed
+hold, the friction, end-stop and damper forces integrated by the stepper's
+Lawson-RK4 (:func:`lawson_substep`, the scheme of :mod:`workbench.physics.stepper`),
+the damper's coefficient following the command with the exact first-order lag
+at every stage's time.  The commands are held over a controller period and boxed
 in ``[c_min, c_max]``.  The cost is the mean square of the head acceleration
 through the causal IIR frequency weighting (:func:`workbench.iso.weighting.weighting_ss`),
 the study's head aw squared up to the FFT-against-IIR weighting difference.  The
@@ -37,7 +38,7 @@ from workbench.errors import InputError
 from workbench.iso.weighting import weighting_ss
 from workbench.physics import laws
 from workbench.rig.model import SIGNAL_ROW
-from workbench.rig.truth import substep_map
+from workbench.rig.truth import lawson_block, substep_map
 from workbench.simulation.interface import COMMAND_DAMPER
 
 __all__ = ["ClairvoyantResult", "ReplayDamper", "clairvoyant_commands", "truth_sweep"]
@@ -107,6 +108,57 @@ def effect_frame_force(effects, s, v):
     return f
 
 
+def lawson_parts(model, fs: float, substeps: int) -> dict:
+    """The truth stepper's Lawson-RK4 sub-step matrices for the frame force (:func:`workbench.rig.truth.lawson_block`).
+
+    Returns
+    -------
+    dict
+        ``full``, ``half``: ``(phi, floor_now, floor_next, command)`` of the exact map over a sub-step
+        and over its first half; ``hb_half``, ``b_half``, ``eb_sixth``, ``b_sixth``: the frame-force columns
+        ``h/2 expm(A h/2) b``, ``h/2 b``, ``h/6 expm(A h) b``, ``h/6 b``.
+    """
+    M = max(1, int(substeps))
+    phi, g_in, g1 = substep_map(model, fs, M)
+    lw = lawson_block(model, fs, M, phi)
+    nx = phi.shape[0]
+    return {"full": (phi, g_in["floor_acc"] - g1, g1, g_in["force_cmd"]),
+            "half": (lw[:, :nx], lw[:, nx], lw[:, nx + 1], lw[:, nx + 2]),
+            "hb_half": lw[:, nx + 3], "b_half": lw[:, nx + 5], "eb_sixth": lw[:, nx + 7], "b_sixth": lw[:, nx + 9]}
+
+
+def lawson_substep(parts: dict, x, w_now, w_next, u, g1, force):
+    """One sub-step of the truth stepper's Lawson-RK4 on CasADi expressions (the frame force only).
+
+    Parameters
+    ----------
+    parts : dict
+        :func:`lawson_parts`.
+    x : casadi expression
+        The state at the sub-step's start.
+    w_now, w_next, u : casadi expressions or floats
+        The floor at the sub-step's ends (triangle hold) and the command acting over it.
+    g1 : casadi expression
+        The frame force at ``x``.
+    force : callable
+        ``force(x_stage, theta)``: the frame force at a stage's state, ``theta`` (0.5 or 1) of the sub-step in.
+
+    Returns
+    -------
+    casadi expression
+        The state at the sub-step's end (:func:`workbench.physics.stepper._lawson_substep`'s arithmetic).
+    """
+    phi, a0, a1, au = parts["full"]
+    hphi, h0, h1, hu = parts["half"]
+    hb, b_half, eb6, b6 = parts["hb_half"], parts["b_half"], parts["eb_sixth"], parts["b_sixth"]
+    ez = ca.mtimes(phi, x) + a0 * w_now + a1 * w_next + au * u
+    hz = ca.mtimes(hphi, x) + h0 * w_now + h1 * w_next + hu * u
+    g2 = force(hz + hb * g1, 0.5)
+    g3 = force(hz + b_half * g2, 0.5)
+    g4 = force(ez + 2.0 * (hb * g3), 1.0)
+    return ez + eb6 * g1 + (2.0 / 3.0) * (hb * (g2 + g3)) + b6 * g4
+
+
 def refuse_unmodelled(nonlinear, who: str = "clairvoyant seat") -> None:
     """Raise InputError naming the first effect the recurrences do not model."""
     bad = [e.name for e in nonlinear if e.name not in MODELLED_EFFECTS]
@@ -169,25 +221,30 @@ def truth_sweep(model, nonlinear, damper, floor_acc_mps2, fs: float, rate_hz: fl
     if np.any(model.d[SIGNAL_ROW["head_acc"]] != 0.0):
         raise InputError("clairvoyant seat: the head acceleration has a feedthrough in the truth model")
     M = max(1, int(substeps))
-    phi, g_in, g1 = substep_map(model, fs, M)
-    g0, gf = g_in["floor_acc"] - g1, g_in["frame_force"]
-    nx = phi.shape[0]
+    parts = lawson_parts(model, fs, M)
+    nx = parts["full"][0].shape[0]
     c_head, c_s, c_v = (model.c[SIGNAL_ROW[n]] for n in ("head_acc", "stroke", "stroke_vel"))
     wf = weighting_ss(weighting, fs_hz=fs)
     aw, bw, cw, dw = (np.asarray(m, dtype=float) for m in (wf.A, wf.B, wf.C, wf.D))
     nq = aw.shape[0]
-    decay = laws.lag_decay(np.arange(M + 1) / (fs * M), damper.time_constant_s)
+    h = 1.0 / (fs * M)
+    decay = laws.lag_decay(np.arange(M + 1) * h, damper.time_constant_s)
     c_lo, c_hi = damper.c_min_ns_per_m, damper.c_max_ns_per_m
     # One sample: [state, weighting filter, delivered coefficient] -> the same after it, its cost and head.
     x, q, c, cmd = ca.SX.sym("x", nx), ca.SX.sym("q", nq), ca.SX.sym("c"), ca.SX.sym("cmd")
     wj = ca.SX.sym("w", M + 1)
     head = ca.dot(c_head, x)
     y = ca.mtimes(cw, q) + dw[0, 0] * head
+
+    def force_at(xx, elapsed_substeps):
+        """Frame force at a state, ``elapsed_substeps`` into the sample (the damper's coefficient lags)."""
+        ci = laws.lag_toward(cmd, c, math.exp(-elapsed_substeps * (h / damper.time_constant_s)))
+        return _frame_force(nonlinear, damper, ca.dot(c_s, xx), ca.dot(c_v, xx), ci)
+
     xs = x
     for i in range(M):
-        ci = laws.lag_toward(cmd, c, decay[i])
-        xs = ca.mtimes(phi, xs) + g0 * wj[i] + g1 * wj[i + 1] + gf * _frame_force(nonlinear, damper, ca.dot(c_s, xs),
-                                                                                  ca.dot(c_v, xs), ci)
+        xs = lawson_substep(parts, xs, wj[i], wj[i + 1], 0.0, force_at(xs, i),
+                            lambda xx, theta, i=i: force_at(xx, i + theta))
     sample = ca.Function("sample", [ca.vertcat(x, q, c), ca.vertcat(cmd, wj)],
                          [ca.vertcat(xs, ca.mtimes(aw, q) + bw[:, 0] * head, laws.lag_toward(cmd, c, decay[M])),
                           ca.vertcat(ca.sumsqr(y), head)])

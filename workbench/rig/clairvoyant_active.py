@@ -30,8 +30,8 @@ coming: still a lower bound, looser than one per shock.
 Formulation.  Single shooting on :func:`workbench.rig.truth.run_truth`'s recurrence
 (its sub-steps, the floor's triangle hold, the actuator's lag as states of the truth's
 linear part, its delay as a shift by whole sub-steps, friction and end-stop forces
-held over each sub-step at its start's state: :func:`workbench.rig.clairvoyant.effect_frame_force`,
-the laws the semi-active bound shares).  The force command is held over a period and
+integrated by the truth stepper's Lawson-RK4 (:func:`workbench.rig.clairvoyant.lawson_substep`) through
+:func:`workbench.rig.clairvoyant.effect_frame_force`, the laws the semi-active bound shares).  The force command is held over a period and
 boxed in ``[-force_limit_n, force_limit_n]``, so the truth's saturation never acts.
 The cost is the mean of the fourth power of the seat-frame acceleration (the study's
 ``seat.vdv_mps175`` signal) through the causal IIR Wk weighting
@@ -65,7 +65,7 @@ import scipy.optimize
 from workbench.errors import InputError
 from workbench.iso.weighting import weighting_ss
 from workbench.physics.laws import delay_substeps
-from workbench.rig.clairvoyant import effect_frame_force, refuse_unmodelled
+from workbench.rig.clairvoyant import effect_frame_force, lawson_parts, lawson_substep, refuse_unmodelled
 from workbench.rig.model import INPUT_COLUMN, SIGNAL_ROW
 from workbench.rig.truth import substep_map
 from workbench.simulation.interface import COMMAND_FORCE
@@ -219,7 +219,7 @@ def active_sweep(model, nonlinear, floor_acc_mps2, fs: float, rate_hz: float, fo
         raise InputError(f"{_WHO}: the force limit must be positive and finite, got {force_limit_n!r} N")
     M = max(1, int(substeps)) if nonlinear else 1      # run_truth's rule
     phi, g_in, g1 = substep_map(model, fs, M)
-    g0, gu, gf = g_in["floor_acc"] - g1, g_in["force_cmd"], g_in["frame_force"]
+    g0, gu = g_in["floor_acc"] - g1, g_in["force_cmd"]
     nx = phi.shape[0]
     delay_sub = delay_substeps(model.delay_s, 1.0 / (fs * M))   # run_truth's delay
     c_s, c_v = (model.c[SIGNAL_ROW[n]] for n in ("stroke", "stroke_vel"))
@@ -239,9 +239,18 @@ def active_sweep(model, nonlinear, floor_acc_mps2, fs: float, rate_hz: float, fo
     seat, stroke = y[0], y[1]
     yw = ca.mtimes(cw, q) + dw[0, 0] * seat
     xs = x
-    for i in range(M):
-        fi = f0 if i == 0 else effect_frame_force(nonlinear, ca.dot(c_s, xs), ca.dot(c_v, xs))
-        xs = ca.mtimes(phi, xs) + g0 * wj[i] + g1 * wj[i + 1] + gu * uj[i] + gf * fi
+    if nonlinear:  # the truth stepper's Lawson-RK4 sub-steps
+        parts = lawson_parts(model, fs, M)
+
+        def force(xx, theta):
+            return effect_frame_force(nonlinear, ca.dot(c_s, xx), ca.dot(c_v, xx))
+
+        for i in range(M):
+            fi = f0 if i == 0 else effect_frame_force(nonlinear, ca.dot(c_s, xs), ca.dot(c_v, xs))
+            xs = lawson_substep(parts, xs, wj[i], wj[i + 1], uj[i], fi, force)
+    else:  # a linear truth: the exact sub-step map
+        for i in range(M):
+            xs = ca.mtimes(phi, xs) + g0 * wj[i] + g1 * wj[i + 1] + gu * uj[i]
     sample = ca.Function("sample", [ca.vertcat(x, q), ca.vertcat(wj, uj)],
                          [ca.vertcat(xs, ca.mtimes(aw, q) + bw[:, 0] * seat),
                           ca.vertcat((yw ** 2) ** 2, seat, stroke)])
