@@ -8,9 +8,12 @@ Usage::
 This script runs the study the same way (shortened, one worker) with
 :func:`workbench.study.truths.run_truth` replaced, for every case whose truth the independent rig can
 express, by :func:`benchmarks.independent_rig.simulate_runs` on the same rig, floor record and controller
-(RK4 on an explicit M, C, K model with its own force laws, ``--substeps`` sub-steps per sample); a truth it
-cannot express (a friction law other than tanh, a stop exponent other than 1, sensor errors, a force limit,
-a semi-active damper, ...) keeps the workbench's truth and is left out.  For every case where BEFORE and AFTER
+(RK4 on an explicit M, C, K model with its own force laws, ``--substeps`` sub-steps per sample).  The
+truth's sensor errors and force limit act through :class:`_OnTheTruthsSensors`: the controller reads the
+true signals plus the very offsets run_truth would have added, and its command is clipped to the limit
+(what run_truth's actuator delivers).  A truth the independent rig cannot express (a friction law other
+than tanh, a stop exponent other than 1, a semi-active damper, ...) keeps the workbench's truth and is
+left out.  For every case where BEFORE and AFTER
 differ by more than 1e-6 (relative), it prints the three values of each metric and says which dump is
 nearer the independent one; the summary counts them.
 """
@@ -57,6 +60,26 @@ def _independent_effects(nonlinear, model_effects):
     return out
 
 
+class _OnTheTruthsSensors:
+    """A controller reading true signals plus the truth's sensor offsets, its command clipped to the force limit."""
+
+    def __init__(self, inner, offsets, names, every, force_limit_n):
+        self.inner, self.offsets, self.every, self.limit = inner, offsets, every, force_limit_n
+        self.measurement_names = tuple(inner.measurement_names)
+        self.sample_time_s = inner.sample_time_s
+        self.rows = [names.index(m) for m in self.measurement_names]
+
+    def reset(self):
+        self.k = 0
+        self.inner.reset()
+
+    def step(self, meas):
+        off = np.array([self.offsets[m][self.k] for m in self.measurement_names]) if self.offsets else 0.0
+        self.k += self.every
+        u = float(self.inner.step(np.asarray(meas, dtype=float) + off))
+        return min(max(u, -self.limit), self.limit) if math.isfinite(u) else u
+
+
 def patch_truths(substeps: int):
     """Replace the study's run_truth by the independent rig where it can express the truth; returns the counts."""
     original = truths.run_truth
@@ -65,14 +88,17 @@ def patch_truths(substeps: int):
     def run_truth(model, rig, nonlinear, controller, w, fs, sub=4, offsets=None, force_limit_n=math.inf,
                   semi_active=None):
         effects = getattr(run_truth, "effects", None)
-        exact = offsets is None or all(not np.any(v) for v in offsets.values())
         ind = None if effects is None else _independent_effects(nonlinear, effects)
-        if ind is None or semi_active is not None or not exact or math.isfinite(force_limit_n):
+        if ind is None or semi_active is not None:
             used["workbench"] += 1
             return original(model, rig, nonlinear, controller, w, fs, sub, offsets, force_limit_n, semi_active)
         used["independent"] += 1
         used["truths"].add(run_truth.truth_name)
         n = w.size
+        if controller is not None:
+            ts = controller.sample_time_s
+            every = 1 if ts is None else max(1, int(round(float(ts) * fs)))
+            controller = _OnTheTruthsSensors(controller, offsets, ir.MEASURABLE, every, force_limit_n)
         saved = ir.iso7096_excitation
         ir.iso7096_excitation = lambda *a, **k: type("R", (), {"acc_mps2": np.asarray(w, dtype=float)})()
         try:

@@ -37,19 +37,20 @@ def test_active_linear_run_matches_the_simulator():
 
 
 def test_friction_matches_the_simulators_coulomb_element():
-    """tanh friction (ideal actuator): the rig's held-force sub-steps against Lawson-RK4.
+    """tanh friction (ideal actuator): the rig's sub-steps against the simulator's Lawson-RK4 element.
 
-    The rig holds the friction force over 1/8 ms sub-steps (first order in the
-    element force); the simulator integrates it to fourth order.  Measured:
-    stroke within 0.5 % of its peak, seat acceleration (which carries the
-    friction force directly, 2 m/s^2 of it) within 1.5 %.
+    Both integrate the friction by the same scheme, fourth-order Lawson-RK4 on the exact linear part (the
+    rig's compiled stepper at 8 sub-steps, the simulator's ElementIntegrator at 4).  Measured: stroke
+    within 6.2e-8 of its peak, seat acceleration (which carries the friction force directly, 2 m/s^2 of it)
+    within 1.8e-6 (with the forces held over each sub-step, before the one stepper: 0.5 % and 1.5 %).
+    Bounds: about three times those.
     """
     rig = nominal_rig()
     eff = Effect("suspension-friction", {"force_n": 40.0, "smoothing_mps": 0.01})
     cols = simulate_run(rig, [eff], RunSpec("p", "EM1", 0.6, None, seed=4), 4.0, noise=QUIET, substeps=8)
     zero = skyhook_like(c_sky_ns_per_m=0.0)
     ref = _sim_reference(rig, zero, cols["floor_acc_mps2"], [CoulombFriction(40.0, 0.01)])
-    for ours, theirs, tol in (("stroke_m", "stroke", 5e-3), ("seat_acc_mps2", "seat_acc", 1.5e-2)):
+    for ours, theirs, tol in (("stroke_m", "stroke", 2e-7), ("seat_acc_mps2", "seat_acc", 5e-6)):
         scale = np.max(np.abs(ref.channels[theirs]))
         assert np.max(np.abs(cols[ours] - ref.channels[theirs])) <= tol * scale
     free = simulate_run(rig, [], RunSpec("p", "EM1", 0.6, None, seed=4), 4.0, noise=QUIET)
