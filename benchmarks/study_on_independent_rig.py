@@ -63,11 +63,10 @@ def _independent_effects(nonlinear, model_effects):
 class _OnTheTruthsSensors:
     """A controller reading true signals plus the truth's sensor offsets, its command clipped to the force limit."""
 
-    def __init__(self, inner, offsets, names, every, force_limit_n):
+    def __init__(self, inner, offsets, every, force_limit_n):
         self.inner, self.offsets, self.every, self.limit = inner, offsets, every, force_limit_n
         self.measurement_names = tuple(inner.measurement_names)
         self.sample_time_s = inner.sample_time_s
-        self.rows = [names.index(m) for m in self.measurement_names]
 
     def reset(self):
         self.k = 0
@@ -98,7 +97,7 @@ def patch_truths(substeps: int):
         if controller is not None:
             ts = controller.sample_time_s
             every = 1 if ts is None else max(1, int(round(float(ts) * fs)))
-            controller = _OnTheTruthsSensors(controller, offsets, ir.MEASURABLE, every, force_limit_n)
+            controller = _OnTheTruthsSensors(controller, offsets, every, force_limit_n)
         saved = ir.iso7096_excitation
         ir.iso7096_excitation = lambda *a, **k: type("R", (), {"acc_mps2": np.asarray(w, dtype=float)})()
         try:

@@ -349,3 +349,32 @@ def test_the_scheme_is_fourth_order_against_the_independent_rig(rig, lqg):
     err = {m: np.max(np.abs(run_truth(model, rig, nl, lqg, w, RATE_HZ, m, None, FORCE_LIMIT_N).stroke - ref)) / peak
            for m in (4, 8)}
     assert err[4] <= ERR_4_BOUND and err[4] / err[8] >= 10.0
+
+
+@pytest.mark.parametrize("damper_law", [("viscous", 0.0), ("bingham", 60.0)])
+def test_semi_active_damper_runs_compiled_and_equals_the_numpy_loop(damper_law):
+    """A semi-active damper on the realistic truth, its coefficient replayed at 125 Hz from random commands
+    (some beyond the range, clipped): the compiled driven loop (driven_damper_step) equals run_truth's NumPy
+    loop of the same scheme (the effects duck-typed) on every channel and the damper's records."""
+    from workbench.rig.clairvoyant import ReplayDamper
+    from workbench.seat.semi_active import SemiActiveDamper
+
+    damper = SemiActiveDamper(150.0, 3000.0, 0.015, *damper_law)
+    rig = build_rig(name="t", axis="vertical", human="default", human_source="default",
+                    seat_values={"ms": 20.0, "ks": 4275.0, "cs": 432.2, "stroke_limit_m": 0.05},
+                    cushion_values=None, actuator_model="ideal", actuator_values={},
+                    controller_rate_hz=RATE_HZ, source="test", where="test", semi_active=damper)
+    effs = [parse_effect(e) for e in ("suspension-friction:force_n=40", "end-stop:travel_m=0.01")]
+    w = 3.0 * iso7096_excitation("EM1", 1.0, RATE_HZ, seed=3).acc_mps2
+    model = truth_model(rig, effs, float(np.sqrt(np.mean(w ** 2))))
+    nl = [e for e in effs if e.is_nonlinear]
+    cmd = np.random.default_rng(5).uniform(0.0, 3500.0, w.size // 4 + 1)
+    new = run_truth(model, rig, nl, ReplayDamper(cmd, 1.0 / 125.0), w, RATE_HZ, SUBSTEPS, semi_active=damper)
+    ref = reference_run_truth(model, rig, nl, ReplayDamper(cmd, 1.0 / 125.0), w, RATE_HZ, SUBSTEPS,
+                              semi_active=damper)
+    assert np.max(np.abs(ref.stroke)) > 0.01  # the stops were struck
+    _assert_same(new, ref)
+    for name in ("damper_coefficient", "damper_force", "damper_command"):
+        a, b = getattr(new, name), getattr(ref, name)
+        assert np.max(np.abs(a - b)) <= RTOL * np.max(np.abs(b)), name
+    assert np.min(new.damper_coefficient) >= 150.0 and np.max(new.damper_coefficient) <= 3000.0

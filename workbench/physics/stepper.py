@@ -62,13 +62,13 @@ __all__ = [
     "STATUS_NONFINITE",
     "STATUS_OK",
     "FRAME_DAMPER",
-    "LAWSON_COLUMNS",
     "cushion_force_sum",
     "driven_damper_step",
     "driven_start",
     "driven_step",
     "frame_force_sum",
     "guarded_force_n",
+    "lawson_columns",
     "truth_loop",
 ]
 
@@ -78,9 +78,9 @@ FRAME_FRICTION, FRAME_END_STOP, FRAME_DAMPER = 0, 1, 2
 #: Columns of the Lawson-RK4 block that follows the sub-step map in ``step_map`` (beyond its ``nx + 5``):
 #: the half sub-step map over ``[x, floor_now, floor_next, command]`` (``nx + 3``), then, each as
 #: (frame, cushion) columns of the force inputs ``B_g``, ``h/2 expm(A h/2) B_g``, ``h/2 B_g``,
-#: ``h/6 expm(A h) B_g``, ``h/6 B_g`` (8).  ``step_map`` has ``nx + 5 + LAWSON_COLUMNS(nx)`` columns
+#: ``h/6 expm(A h) B_g``, ``h/6 B_g`` (8).  ``step_map`` has ``nx + 5 + lawson_columns(nx)`` columns
 #: where a nonlinear force acts, ``nx + 5`` (the exact map alone) where none does.
-def LAWSON_COLUMNS(nx):  # noqa: N802 - a derived constant
+def lawson_columns(nx):
     """Columns of the Lawson block for ``nx`` states: ``nx + 3 + 8``."""
     return nx + 11
 #: :func:`truth_loop` return codes: ran to the end, the controller returned a non-finite
@@ -245,7 +245,7 @@ def _lawson_substep(step_map, c_nl, x, xn, w_now, w_next, u, g1f, g1c, elapsed, 
     """One Lawson-RK4 sub-step of the state ``x`` into ``xn``, from the forces ``(g1f, g1c)`` at ``x``.
 
     ``step_map`` carries the exact map (first ``nx + 5`` columns) and the Lawson block
-    (:data:`LAWSON_COLUMNS`); ``stage`` is scratch of shape ``(3, nx)``.  ``elapsed``: sub-steps since the
+    (:func:`lawson_columns`); ``stage`` is scratch of shape ``(3, nx)``.  ``elapsed``: sub-steps since the
     sample's start; the damper's coefficient is taken at each stage's time from ``f0[2:4]``
     (:func:`_coefficient_at`).
     """

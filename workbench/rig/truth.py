@@ -320,7 +320,7 @@ def substep_map(model: RunModel, fs: float, substeps: int):
 
 
 def lawson_block(model: RunModel, fs: float, substeps: int, phi: np.ndarray) -> np.ndarray:
-    """The Lawson-RK4 columns of the compiled stepper's ``step_map`` (:data:`workbench.physics.stepper.LAWSON_COLUMNS`).
+    """The Lawson-RK4 columns of the compiled stepper's ``step_map`` (:func:`workbench.physics.stepper.lawson_columns`).
 
     With ``h = 1 / (fs substeps)``, ``H = expm(A h/2)`` and ``B_g`` the frame- and cushion-force input
     columns: the half sub-step map over ``[x, floor_now, floor_next, command]`` (the floor rising to its
