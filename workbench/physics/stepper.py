@@ -200,23 +200,30 @@ def cushion_force_sum(cush_law, cush_par, compression_m, k1):
 
 
 @_jit
-def _state_forces(c_nl, x, frame_kind, frame_law, frame_par, cush_law, cush_par, k1, coefficient=0.0):
-    """(frame force, cushion force) at the state ``x``: stroke, velocity and compression are ``c_nl @ x``.
+def _output_forces(s, v, dc, frame_kind, frame_law, frame_par, cush_law, cush_par, k1, coefficient):
+    """(frame force, cushion force) at the stroke ``s``, stroke velocity ``v`` and cushion compression ``dc``.
 
     A :data:`FRAME_DAMPER` effect adds the damper's force beyond its ``c_min`` part
     (:meth:`workbench.seat.semi_active.SemiActiveDamper.extra_force_n`) at the delivered ``coefficient``.
     """
-    s, v, dc = 0.0, 0.0, 0.0
-    for i in range(x.size):
-        s += c_nl[0, i] * x[i]
-        v += c_nl[1, i] * x[i]
-        dc += c_nl[2, i] * x[i]
     f_frame = frame_force_sum(frame_kind, frame_law, frame_par, s, v)
     for i in range(frame_kind.size):
         if frame_kind[i] == 2:
             f_frame += _damper_force(coefficient, v, frame_par[i, 0], frame_par[i, 1], frame_par[i, 2]) \
                 + frame_par[i, 0] * v
     return f_frame, cushion_force_sum(cush_law, cush_par, dc, k1)
+
+
+@_jit
+def _state_forces(c_nl, x, frame_kind, frame_law, frame_par, cush_law, cush_par, k1, coefficient=0.0):
+    """(frame force, cushion force) at the state ``x``: stroke, velocity and compression are ``c_nl[:, :nx] @ x``
+    (:func:`_output_forces`)."""
+    s, v, dc = 0.0, 0.0, 0.0
+    for i in range(x.size):
+        s += c_nl[0, i] * x[i]
+        v += c_nl[1, i] * x[i]
+        dc += c_nl[2, i] * x[i]
+    return _output_forces(s, v, dc, frame_kind, frame_law, frame_par, cush_law, cush_par, k1, coefficient)
 
 
 @_jit
@@ -245,36 +252,45 @@ def _lawson_substep(step_map, c_nl, x, xn, w_now, w_next, u, g1f, g1c, elapsed, 
     """One Lawson-RK4 sub-step of the state ``x`` into ``xn``, from the forces ``(g1f, g1c)`` at ``x``.
 
     ``step_map`` carries the exact map (first ``nx + 5`` columns) and the Lawson block
-    (:func:`lawson_columns`); ``stage`` is scratch of shape ``(3, nx)``.  ``elapsed``: sub-steps since the
-    sample's start; the damper's coefficient is taken at each stage's time from ``f0[2:4]``
-    (:func:`_coefficient_at`).
+    (:func:`lawson_columns`: its last six columns, ``h/2 H B_g``, ``h/6 E B_g``, ``h/6 B_g``, are read
+    here).  The stages need only the forces' inputs, so ``c_nl`` carries, after its ``nx`` columns, their
+    projections: ``c_nl`` times the half sub-step map (``nx + 3``), times ``h/2 H B_g`` and ``h/2 B_g``
+    (2 each).  ``stage`` is scratch of shape ``(3, nx)``.  ``elapsed``: sub-steps since the sample's
+    start; the damper's coefficient is taken at each stage's time from ``f0[2:4]`` (:func:`_coefficient_at`).
     """
     frame_kind, frame_law, frame_par, cush_law, cush_par = effects
     nx = x.size
-    L0 = nx + 5
-    L1 = L0 + nx + 3
-    ez, hz, xs = stage[0], stage[1], stage[2]
-    for r in range(nx):
+    L1 = nx + 5 + nx + 3   # h/2 H B_g (2), h/2 B_g (2), h/6 E B_g (2), h/6 B_g (2) in step_map
+    P0 = nx                # c_nl @ the half sub-step map
+    P1 = nx + nx + 3       # c_nl @ h/2 H B_g (2), c_nl @ h/2 B_g (2)
+    ez, ph, yo = stage[0], stage[1], stage[2]
+    for r in range(nx):  # E z: the exact flow over the sub-step
         a = step_map[r, nx] * w_now + step_map[r, nx + 1] * w_next + step_map[r, nx + 2] * u
-        b = step_map[r, L0 + nx] * w_now + step_map[r, L0 + nx + 1] * w_next + step_map[r, L0 + nx + 2] * u
         for i in range(nx):
             a += step_map[r, i] * x[i]
-            b += step_map[r, L0 + i] * x[i]
-        ez[r], hz[r] = a, b
+        ez[r] = a
+    for k in range(3):  # C H z: the forces' inputs after the exact flow over half the sub-step
+        b = c_nl[k, P0 + nx] * w_now + c_nl[k, P0 + nx + 1] * w_next + c_nl[k, P0 + nx + 2] * u
+        for i in range(nx):
+            b += c_nl[k, P0 + i] * x[i]
+        ph[k] = b
     # Stage 2: C (H z + h/2 H b g1), at t + h/2.
-    for r in range(nx):
-        xs[r] = hz[r] + step_map[r, L1] * g1f + step_map[r, L1 + 1] * g1c
+    for k in range(3):
+        yo[k] = ph[k] + c_nl[k, P1] * g1f + c_nl[k, P1 + 1] * g1c
     c_half = _coefficient_at(frame_kind, frame_par, f0, elapsed + 0.5)
-    g2f, g2c = _state_forces(c_nl, xs, frame_kind, frame_law, frame_par, cush_law, cush_par, k1, c_half)
+    g2f, g2c = _output_forces(yo[0], yo[1], yo[2], frame_kind, frame_law, frame_par, cush_law, cush_par, k1, c_half)
     # Stage 3: C (H z + h/2 b g2), at t + h/2.
-    for r in range(nx):
-        xs[r] = hz[r] + step_map[r, L1 + 2] * g2f + step_map[r, L1 + 3] * g2c
-    g3f, g3c = _state_forces(c_nl, xs, frame_kind, frame_law, frame_par, cush_law, cush_par, k1, c_half)
+    for k in range(3):
+        yo[k] = ph[k] + c_nl[k, P1 + 2] * g2f + c_nl[k, P1 + 3] * g2c
+    g3f, g3c = _output_forces(yo[0], yo[1], yo[2], frame_kind, frame_law, frame_par, cush_law, cush_par, k1, c_half)
     # Stage 4: C (E z + h H b g3), at t + h.
-    for r in range(nx):
-        xs[r] = ez[r] + 2.0 * (step_map[r, L1] * g3f + step_map[r, L1 + 1] * g3c)
+    for k in range(3):
+        acc = 2.0 * (c_nl[k, P1] * g3f + c_nl[k, P1 + 1] * g3c)
+        for i in range(nx):
+            acc += c_nl[k, i] * ez[i]
+        yo[k] = acc
     c_end = _coefficient_at(frame_kind, frame_par, f0, elapsed + 1.0)
-    g4f, g4c = _state_forces(c_nl, xs, frame_kind, frame_law, frame_par, cush_law, cush_par, k1, c_end)
+    g4f, g4c = _output_forces(yo[0], yo[1], yo[2], frame_kind, frame_law, frame_par, cush_law, cush_par, k1, c_end)
     # x+ = E z + h/6 (E b g1 + 2 H b (g2 + g3) + b g4).
     for r in range(nx):
         xn[r] = ez[r] + step_map[r, L1 + 4] * g1f + step_map[r, L1 + 5] * g1c \

@@ -427,8 +427,12 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
     step_cols = {"floor_now": g_in["floor_acc"] - g_slope, "floor_next": g_slope, "force_cmd": g_in["force_cmd"],
                  "frame_force": g_in["frame_force"], "cushion_force": g_in["cushion_force"]}
     step_map = np.column_stack([phi] + [step_cols[name] for name in step_inputs])
+    c_nl = model.c[[SIGNAL_ROW["stroke"], SIGNAL_ROW["stroke_vel"], SIGNAL_ROW["cushion_compression"]]]
+    c_nl_step = c_nl  # what the compiled stepper reads: with the Lawson block, also the stages' projections
     if nonlinear or damped:  # the Lawson-RK4 block the compiled stepper reads where a nonlinear force acts
-        step_map = np.hstack([step_map, lawson_block(model, fs, M, phi)])
+        lw = lawson_block(model, fs, M, phi)
+        step_map = np.hstack([step_map, lw])
+        c_nl_step = np.hstack([c_nl, c_nl @ lw[:, :nx + 3], c_nl @ lw[:, nx + 3:nx + 7]])
     # Recorded rows: what a controller may read from the model (MEASURABLE but the floor, which
     # is the input), and the delivered force; one product gives them over [x, the model's inputs].
     readable = MEASURABLE[1:]
@@ -438,7 +442,6 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
     zi = {name: nx + i for name, i in INPUT_COLUMN.items()}
     # How the force acting now enters each readable row.
     d_force = model.d[[SIGNAL_ROW[s] for s in readable], INPUT_COLUMN["force_cmd"]]
-    c_nl = model.c[[SIGNAL_ROW["stroke"], SIGNAL_ROW["stroke_vel"], SIGNAL_ROW["cushion_compression"]]]
     k1 = float(rig.human.k1)  # the cushion law scales with the nominal interface stiffness
     delay_sub = delay_substeps(model.delay_s, h)
     K = w.size
@@ -482,7 +485,7 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
         index = np.array([o_floor - nx, o_force - nx, o_frame - nx, o_cush - nx, r_stroke, r_force], dtype=np.int64)
         y, seen, u, K, status, guard_active = truth_loop(
             np.ascontiguousarray(step_map), np.ascontiguousarray(out_map), np.ascontiguousarray(d_force, dtype=float),
-            np.ascontiguousarray(c_nl), wj, M, delay_sub, np.ascontiguousarray(off_meas, dtype=float),
+            np.ascontiguousarray(c_nl_step), wj, M, delay_sub, np.ascontiguousarray(off_meas, dtype=float),
             np.asarray(pick, dtype=np.int64), *law_mats, *guard_args, law_every, float(force_limit_n), *coded, k1,
             float(stroke_bound), float(force_bound), index)
         if guard is not None:
@@ -496,7 +499,7 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
         from workbench.physics.stepper import STATUS_DIVERGED, driven_damper_step, driven_start, driven_step
 
         plant = (np.ascontiguousarray(step_map), np.ascontiguousarray(out_map),
-                 np.ascontiguousarray(d_force, dtype=float), np.ascontiguousarray(c_nl), wj,
+                 np.ascontiguousarray(d_force, dtype=float), np.ascontiguousarray(c_nl_step), wj,
                  np.array([o_floor - nx, o_force - nx, o_frame - nx, o_cush - nx, r_stroke, r_force], dtype=np.int64))
         off_c = np.ascontiguousarray(off_meas, dtype=float)
         pick_c = np.asarray(pick, dtype=np.int64)
