@@ -178,7 +178,12 @@ def _max_rel(a, b) -> float:
 
 
 def truth_paths() -> None:
-    """The truth simulator and the virtual rig: compiled stepper vs today's loop, in this process."""
+    """The truth simulator and the virtual rig: compiled stepper vs today's loop, in this process.
+
+    Today's loop holds the nonlinear forces over each sub-step; the stepper integrates them by Lawson-RK4
+    (docs/simulation.md, "One stepper"), so on the realistic truth "max rel. diff" is that scheme's change
+    (about 1e-2 of a channel's peak: the held scheme's error), on the ideal truth rounding.
+    """
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from reference_truth_loop import reference_run_truth
 
