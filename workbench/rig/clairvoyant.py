@@ -38,6 +38,7 @@ from workbench.errors import InputError
 from workbench.iso.weighting import weighting_ss
 from workbench.physics import laws
 from workbench.rig.model import SIGNAL_ROW
+from workbench.rig.replay import Replay
 from workbench.rig.truth import lawson_block, substep_map
 from workbench.simulation.interface import COMMAND_DAMPER
 
@@ -63,8 +64,10 @@ class ClairvoyantResult:
     """Wall time of the optimisations, s."""
 
 
-class ReplayDamper:
+class ReplayDamper(Replay):
     """A semi-active 'controller' that plays a fixed list of coefficient commands (one per period).
+
+    :class:`~workbench.rig.replay.Replay` commanding the damper.
 
     Parameters
     ----------
@@ -75,23 +78,10 @@ class ReplayDamper:
     """
 
     command = COMMAND_DAMPER
-    measurement_names = ()
     name = "clairvoyant"
 
     def __init__(self, commands_ns_per_m, sample_time_s: float):
-        self.commands = np.asarray(commands_ns_per_m, dtype=float)
-        self.sample_time_s = float(sample_time_s)
-        self._k = 0
-
-    def reset(self) -> None:
-        """Back to the first command."""
-        self._k = 0
-
-    def step(self, measurement) -> float:
-        """The next command (the measurement is not read)."""
-        k = min(self._k, self.commands.size - 1)
-        self._k += 1
-        return float(self.commands[k])
+        super().__init__(commands_ns_per_m, sample_time_s)
 
 
 def effect_frame_force(effects, s, v):
@@ -174,6 +164,19 @@ def _frame_force(effects, damper, s, v, c):
     return f + effect_frame_force(effects, s, v)
 
 
+def command_period(fs: float, rate_hz: float, who: str, what: str = "command") -> int:
+    """Samples per command period, ``fs / rate_hz``, when it is a whole number of at least one.
+
+    ``who`` and ``what`` name the bound and its command in the :class:`~workbench.errors.InputError`
+    raised otherwise: ``"<who>: the <what> rate R Hz does not divide the sample rate F Hz"``
+    (``fs`` and ``rate_hz`` in Hz).
+    """
+    every = fs / rate_hz
+    if abs(every - round(every)) > 1e-9 * every or round(every) < 1:
+        raise InputError(f"{who}: the {what} rate {rate_hz:g} Hz does not divide the sample rate {fs:g} Hz")
+    return int(round(every))
+
+
 def truth_sweep(model, nonlinear, damper, floor_acc_mps2, fs: float, rate_hz: float, substeps: int = 4,
                 weighting: str = "Wk") -> ca.Function:
     """The truth's record as a CasADi function of the command shares.
@@ -210,10 +213,7 @@ def truth_sweep(model, nonlinear, damper, floor_acc_mps2, fs: float, rate_hz: fl
         shorter than two samples.
     """
     refuse_unmodelled(nonlinear)
-    every = fs / rate_hz
-    if abs(every - round(every)) > 1e-9 * every or round(every) < 1:
-        raise InputError(f"clairvoyant seat: the command rate {rate_hz:g} Hz does not divide the sample rate {fs:g} Hz")
-    every = int(round(every))
+    every = command_period(fs, rate_hz, "clairvoyant seat")
     w = np.asarray(floor_acc_mps2, dtype=float)
     K = w.size
     if K < 2:

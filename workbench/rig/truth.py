@@ -41,8 +41,7 @@ from workbench.rig.description import RigDescription
 from workbench.physics.laws import CUSHION_LAWS, FRICTION_LAWS, SCALAR, delay_substeps, lag_decay, lag_toward, saturate
 from workbench.rig.effects import Effect, softening_scale
 from workbench.rig.model import INPUT_COLUMN, SIGNAL_ROW, RunModel
-from workbench.simulation.interface import GuardedLawProvider, linear_law_of
-from workbench.simulation.multirate import HeldController
+from workbench.simulation.multirate import HeldController, compiled_law_of
 from workbench.simulation.result import Divergence
 from workbench.simulation.settings import DIVERGENCE_FORCE_N, DIVERGENCE_STROKE_M
 from workbench.simulation.simulator import check_command
@@ -257,34 +256,6 @@ def _coded_effects(nonlinear, damper=None, substep_s=0.0):
             np.array(cush_par, dtype=float).reshape(-1, 2))
 
 
-def _linear_law_of_run(ctrl):
-    """(the controller's LinearLaw, samples between its steps, the end-stop guard after it or None),
-    or (None, 1, None) when it has none.
-
-    A :class:`~workbench.simulation.multirate.HeldController` around a linear
-    controller is that law stepped every ``every`` samples, its command held.  A
-    controller whose step is a linear law followed by the end-stop guard says so
-    through ``guarded_law()`` (``(LinearLaw, EndstopGuard)`` or None, as
-    :class:`controllers.linear.LinearController` does); the guard object gives
-    ``params.arguments()``, ``params.alpha``, ``params.sample_time_s`` and
-    ``stroke_index`` (:class:`controllers.endstop.EndstopGuard`).
-    """
-    if ctrl is None:
-        return None, 1, None
-    if isinstance(ctrl, HeldController):
-        law, every, guard = _linear_law_of_run(ctrl.inner)
-        return (law, ctrl.every, guard) if law is not None and every == 1 else (None, 1, None)
-    guard = None
-    law = linear_law_of(ctrl)
-    if law is None and isinstance(ctrl, GuardedLawProvider):
-        pair = ctrl.guarded_law()
-        if pair is not None:
-            law, guard = pair
-    if law is None or law.n_measurements != len(tuple(ctrl.measurement_names)):
-        return None, 1, None
-    return law, 1, guard
-
-
 def substep_map(model: RunModel, fs: float, substeps: int):
     """The truth simulator's exact sub-step of the linear part: floor triangle hold, other inputs held.
 
@@ -458,28 +429,13 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
     stroke_bound, force_bound = DIVERGENCE_STROKE_M, DIVERGENCE_FORCE_N
     stop = None
     coded = _coded_effects(nonlinear, semi_active if damped else None, h)
-    law, law_every, guard = _linear_law_of_run(ctrl)
+    law, law_every, guard = compiled_law_of(ctrl, len(names))
     if coded is not None and not damped and (ctrl is None or law is not None):
         # A linear controller (or none): the whole loop runs compiled (workbench.physics.stepper).
-        from workbench.physics.stepper import STATUS_NONFINITE, truth_loop
+        from workbench.physics.stepper import STATUS_NONFINITE, guard_arguments, law_arguments, truth_loop
 
-        if law is None:  # passive: no controller state, no measurement, command 0
-            law_mats = (np.zeros((0, 0)), np.zeros((0, 0)), np.zeros(0), np.zeros(0), np.zeros(0), math.inf,
-                        np.zeros(0))
-        else:
-            nc = law.n_states
-            e = np.zeros(nc) if law.antiwindup is None else np.asarray(law.antiwindup, dtype=float).reshape(nc)
-            law_mats = (np.ascontiguousarray(law.a, dtype=float).reshape(nc, nc),
-                        np.ascontiguousarray(law.b, dtype=float).reshape(nc, len(pick)),
-                        np.ascontiguousarray(law.c, dtype=float).reshape(nc),
-                        np.ascontiguousarray(law.d, dtype=float).reshape(len(pick)),
-                        np.asarray(law.initial_state, dtype=float).reshape(nc).copy(),
-                        float(law.force_limit_n), e)
-        if guard is None:
-            guard_args = (-1, np.zeros(0), np.zeros(2))
-        else:
-            guard_args = (int(guard.stroke_index), np.array(guard.params.arguments(), dtype=float),
-                          np.array([guard.params.alpha, guard.params.sample_time_s], dtype=float))
+        law_mats = law_arguments(law, len(pick))  # passive (law None): no state, no measurement, command 0
+        guard_args = guard_arguments(guard)
         if ctrl is not None:
             ctrl.reset()  # as the loop leaves it: reset, then stepped (here, by the compiled law)
         index = np.array([o_floor - nx, o_force - nx, o_frame - nx, o_cush - nx, r_stroke, r_force], dtype=np.int64)
@@ -508,27 +464,50 @@ def run_truth(model: RunModel, rig: RigDescription, nonlinear, controller, w, fs
         ctrl.reset()
         step = ctrl.step
         limit, s_bound, f_bound = float(force_limit_n), float(stroke_bound), float(force_bound)
-        if damped:
+        if damped:  # a coefficient, not a force: the damper takes it (clipped), the actuator stays at zero
             sa_coef, sa_cmd = np.zeros(K), np.zeros(K)
             c_lo, c_hi = semi_active.c_min_ns_per_m, semi_active.c_max_ns_per_m
             damper_state = state[5]  # [.., .., delivered coefficient at the sample's start, its clipped command]
-        for k in range(K):
-            uk = step(meas.copy())
-            if not math.isfinite(uk):
-                raise InputError(f"truth simulator: controller returned {uk} at sample {k}")
-            if damped:  # a coefficient, not a force: the damper takes it (clipped), the actuator stays at zero
+            for k in range(K):
+                uk = step(meas.copy())
+                if not math.isfinite(uk):
+                    raise InputError(f"truth simulator: controller returned {uk} at sample {k}")
                 sa_cmd[k], sa_coef[k] = uk, damper_state[2]
-                status = driven_damper_step(k, float(SCALAR.clip(float(uk), c_lo, c_hi)), M, delay_sub, s_bound,
-                                            f_bound, plant, coded, k1, state, y, seen, u, off_c, pick_c, meas)
-            else:
-                status = driven_step(k, float(uk), M, delay_sub, limit, s_bound, f_bound, plant, coded, k1, state,
-                                     y, seen, u, off_c, pick_c, meas)
-            if status == STATUS_DIVERGED:
-                stop = _diverged(k, fs, y[k, r_stroke], u[k], y[k, r_force])
-                K = k
-                break
-        if damped:
+                if driven_damper_step(k, float(SCALAR.clip(float(uk), c_lo, c_hi)), M, delay_sub, s_bound, f_bound,
+                                      plant, coded, k1, state, y, seen, u, off_c, pick_c, meas) == STATUS_DIVERGED:
+                    stop = _diverged(k, fs, y[k, r_stroke], u[k], y[k, r_force])
+                    K = k
+                    break
             sa_force = np.asarray(semi_active.force_n(sa_coef, y[:, r_vel]), dtype=float)
+        else:
+            # A controller with a compiled step (the force MPCs' unconstrained shortcut) runs blocks of samples
+            # with it, held between its instants: truth_block(k, every, *driven_step's arguments after uk) ->
+            # (the sample it stopped at, status); it stops on an instant the controller must take from Python.
+            inner = ctrl.inner if every > 1 else ctrl
+            block = getattr(inner, "truth_block", None)
+            driven = (M, delay_sub, limit, s_bound, f_bound, plant, coded, k1, state, y, seen, u, off_c, pick_c, meas)
+            k, held = 0, 0.0
+            while k < K:
+                if block is not None:
+                    k, status = block(k, every, *driven)
+                    if status == STATUS_DIVERGED:
+                        stop = _diverged(k, fs, y[k, r_stroke], u[k], y[k, r_force])
+                        K = k
+                        break
+                    if k >= K:
+                        break
+                    if k % every == 0:  # an instant: the block stops only on one, unless it ran no sample
+                        held = inner.step(meas.copy())
+                    uk = held  # HeldController's hold; the block holds the force after it itself
+                else:
+                    uk = step(meas.copy())
+                if not math.isfinite(uk):
+                    raise InputError(f"truth simulator: controller returned {uk} at sample {k}")
+                if driven_step(k, float(uk), *driven) == STATUS_DIVERGED:
+                    stop = _diverged(k, fs, y[k, r_stroke], u[k], y[k, r_force])
+                    K = k
+                    break
+                k += 1
     else:  # an effect with its own law (duck-typed): the same scheme, in NumPy
         u = np.zeros(K)
         ucmd_sub = np.zeros(K * M + delay_sub + 1)                  # delivered command acting in sub-step j
