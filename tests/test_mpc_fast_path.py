@@ -1,8 +1,9 @@
 """The force MPCs' compiled step (controllers/mpc_kernel.py) computes what the Python step computes.
 
 The reference is the same controller with ``fast_path = False`` (every sample through
-:meth:`controllers.mpc.MpcController.step`), and numbers recorded from the Python step before the
-compiled one existed (commit eee2a24e957189bbd9258e8e28a0435a65fa7e87, main).  The compiled dot
+:meth:`controllers.mpc.MpcController.step`), and numbers recorded from the Python step (first recorded
+before the compiled one existed, commit eee2a24e957189bbd9258e8e28a0435a65fa7e87, main; re-recorded on the
+one stepper's Lawson-RK4 truth, whose friction and end-stop moved them by up to 2.8 %).  The compiled dot
 products sum in another order than BLAS's, so channels agree to rounding: 1e-9 of each channel's peak
 (the runs show ~3e-14); the counters (guessed active sets, solver calls, fallbacks, guard steps) agree
 exactly.
@@ -34,26 +35,30 @@ CASES = {"osqp": (design_mpc_osqp, {}, RATE_HZ),
          "osqp-n40-slew": (design_mpc_osqp, {"horizon": 40, "slew_limit_n_per_s": 1e5}, RATE_HZ),
          "casadi": (design_mpc_casadi, {}, RATE_HZ),
          "osqp-250hz-held": (design_mpc_osqp, {"horizon": 25}, 250.0)}
-#: From the Python step at eee2a24 (main, before the compiled step): force (N) and stroke (m) at samples
+#: From the Python step (``fast_path = False``) on the one stepper's Lawson-RK4 scheme (merge of main into
+#: one-stepper; at eee2a24 the truth held friction and the end-stop over each sub-step, and these numbers were
+#: up to 2.8 % of the force different, e.g. osqp force at sample 1000: 15.0897 -> 14.6732 N; the scheme's
+#: move, shown closer to benchmarks/independent_rig.py in docs/simulation.md "One stepper"): force (N) and
+#: stroke (m) at samples
 #: 0, 1000, 2000, 2100, 2200, 2500, 3000, 4999 of the 10 s EM1 + 10 cm bump run of :func:`_truth_run`,
 #: then sum(force), sum(stroke), max|force|, max|stroke|; and (active-set steps, solver steps, guard steps).
 RECORDED = {
-    "osqp": ([0.0, 15.089704145616682, 36.36658021765057, -61.1861544160872, 127.5200541809531,
-              -35.52099355836903, 56.24971620828275, -186.1715708414238],
-             [0.0, -0.017948120633510055, -0.0011203742216995387, -0.012629937751828291, 0.0061705655086000365,
-              0.004198459398546415, -0.01555345685559052, -0.015097536279273948],
-             [-47675.357254643495, -6.868460968366934, 347.5442006268776, 0.047248158739383206], (41, 0, 355)),
-    "osqp-n40-slew": ([0.0, 14.399311345347167, 36.34129011454489, 65.28675695110213, 232.9806198359362,
-                       -42.627514883993065, 66.24340318424976, -186.1629548544713],
-                      [0.0, -0.01808037859108955, -0.0011247991140930218, 0.0008038058015258427, 0.0274409354739609,
-                       0.0034170353903090612, -0.013471181229434387, -0.01509624505755293],
-                      [-17007.493766484746, -1.8854034338874301, 373.7564393172214, 0.047101496970851454],
-                      (127, 2, 323)),
-    "osqp-250hz-held": ([0.0, 3.399435324631871, 27.027394496141685, -63.55823993992497, 127.08120281992258,
-                         -39.33848851525683, 42.92141894639227, -182.98003391603532],
-                        [0.0, -0.017966679487082873, -0.002033694305985053, -0.0027048236567787185,
-                         0.005365231284391944, 0.0034063511707763377, -0.015421229525061286, -0.01450139256868687],
-                        [-48044.28203481452, -7.519729259036808, 510.1815888705012, 0.04722245952566208],
+    "osqp": ([0.0, 14.673217934780622, 35.74889405964915, -61.38556212016077, 127.40838762848924,
+              -34.82667666791754, 55.3501323709105, -185.86906915047118],
+             [0.0, -0.017958088102347395, -0.0011813431753943562, -0.012620801449816752, 0.00615573643354934,
+              0.004319374707288283, -0.015673191172392593, -0.015057173066900204],
+             [-47742.14714456925, -6.905449317200919, 347.40667925008387, 0.04724572051745351], (41, 0, 355)),
+    "osqp-n40-slew": ([0.0, 13.973463162862126, 35.73028462093324, 64.58281606671518, 232.29709357377874,
+                       -41.88699434302242, 65.34349919132194, -185.85811737198105],
+                      [0.0, -0.01809221106051264, -0.0011846517789869653, 0.0007617905049170993,
+                       0.02729005785869219, 0.0035533233451666164, -0.013613848137652795, -0.015055555914057106],
+                      [-17113.791673363925, -1.9194201894815492, 376.0276506155112, 0.04710053146130421],
+                      (127, 2, 319)),
+    "osqp-250hz-held": ([0.0, 3.1789657096765804, 26.61865333918604, -65.18053416322589, 126.14253050364566,
+                         -38.93728118420059, 42.28846979817072, -182.73873987865707],
+                        [0.0, -0.017957084740635683, -0.002080750997269379, -0.0027315948283307082,
+                         0.005212297652904111, 0.003461582998894776, -0.015503270503712767, -0.014468004848720885],
+                        [-48233.96068690026, -7.5770324039662595, 512.6958300190288, 0.04721986598227895],
                         (48, 0, 141)),
 }
 SAMPLES = [0, 1000, 2000, 2100, 2200, 2500, 3000, 4999]
@@ -125,7 +130,7 @@ def test_truth_run_equals_the_python_step(rig, case):
 @pytest.mark.parametrize("case", list(RECORDED))
 @pytest.mark.parametrize("fast", [True, False])
 def test_truth_run_equals_the_recorded_python_step(rig, case, fast):
-    """Both paths against the Python step's numbers recorded at eee2a24 (before this work): 1e-9 of the peak."""
+    """Both paths against the Python step's recorded numbers (:data:`RECORDED`): 1e-9 of the peak."""
     force, stroke, sums, counts = RECORDED[case]
     ctl = _controller(case, fast)
     r = _truth_run(rig, ctl)
