@@ -132,6 +132,41 @@ def _jit(fn):
         return numba.njit(fn)
 
 
+#: LLVM may reorder (and fuse) the additions of a dot product, so it vectorises them: a row of the law's
+#: 48-state update is then a few SIMD instructions instead of 48 dependent additions.  Only the order of
+#: the rounding changes (about 1e-16 of each sum); no NaN or infinity assumption is made, so the loops'
+#: finiteness checks keep their meaning.
+_REORDER = {"reassoc", "contract", "nsz"}
+
+
+def _row_dot(m, r, x, n):
+    """``sum(m[r, i] * x[i] for i < n)``, its additions reordered (:data:`_REORDER`)."""
+    acc = 0.0
+    for i in range(n):
+        acc += m[r, i] * x[i]
+    return acc
+
+
+def _dot(a, x, n):
+    """``sum(a[i] * x[i] for i < n)``, its additions reordered (:data:`_REORDER`)."""
+    acc = 0.0
+    for i in range(n):
+        acc += a[i] * x[i]
+    return acc
+
+
+def _jit_reordered(fn):
+    """:func:`_jit` with :data:`_REORDER`."""
+    try:
+        return numba.njit(cache=True, fastmath=_REORDER)(fn)
+    except RuntimeError:  # no cache locator (as _jit)
+        return numba.njit(fastmath=_REORDER)(fn)
+
+
+_row_dot = _jit_reordered(_row_dot)
+_dot = _jit_reordered(_dot)
+
+
 _friction = _jit(laws.friction_force_n)
 _end_stop = _jit(laws.end_stop_force_n)
 _cushion = _jit(laws.cushion_force_n)
@@ -273,10 +308,8 @@ def _lawson_substep(step_map, c_nl, x, xn, w_now, w_next, u, g1f, g1c, elapsed, 
     P1 = nx + nx + 3       # c_nl @ h/2 H B_g (2), c_nl @ h/2 B_g (2)
     ez, ph, yo = stage[0], stage[1], stage[2]
     for r in range(nx):  # E z: the exact flow over the sub-step
-        a = step_map[r, nx] * w_now + step_map[r, nx + 1] * w_next + step_map[r, nx + 2] * u
-        for i in range(nx):
-            a += step_map[r, i] * x[i]
-        ez[r] = a
+        ez[r] = _row_dot(step_map, r, x, nx) + (step_map[r, nx] * w_now + step_map[r, nx + 1] * w_next
+                                                 + step_map[r, nx + 2] * u)
     for k in range(3):  # C H z: the forces' inputs after the exact flow over half the sub-step
         b = c_nl[k, P0 + nx] * w_now + c_nl[k, P0 + nx + 1] * w_next + c_nl[k, P0 + nx + 2] * u
         for i in range(nx):
@@ -411,9 +444,7 @@ def _law_step(law, meas, xc, xcn, guard_state, first):
     """
     law_a, law_b, law_c, law_d, law_limit_n, law_antiwindup, guard_stroke, guard_par, guard_filter = law
     nm, nc = meas.size, xc.size
-    uu = 0.0
-    for i in range(nc):
-        uu += law_c[i] * xc[i]
+    uu = _dot(law_c, xc, nc)
     for i in range(nm):
         uu += law_d[i] * meas[i]
     cmd = _saturate(uu, law_limit_n)
@@ -428,9 +459,7 @@ def _law_step(law, meas, xc, xcn, guard_state, first):
         cmd = guarded
     if nc > 0:
         for r in range(nc):
-            acc = 0.0
-            for i in range(nc):
-                acc += law_a[r, i] * xc[i]
+            acc = _row_dot(law_a, r, xc, nc)
             for i in range(nm):
                 acc += law_b[r, i] * meas[i]
             xcn[r] = acc + law_antiwindup[r] * (cmd - uu)
@@ -455,10 +484,7 @@ def _allocate(K, substeps, delay_sub, step_map, out_map, d_force):
 @_jit
 def _outputs(out_map, zo, yk):
     for r in range(out_map.shape[0]):
-        acc = 0.0
-        for i in range(out_map.shape[1]):
-            acc += out_map[r, i] * zo[i]
-        yk[r] = acc
+        yk[r] = _row_dot(out_map, r, zo, out_map.shape[1])
 
 
 @_jit
@@ -508,10 +534,8 @@ def _advance(k, uk, M, delay_sub, force_limit_n, stroke_bound_m, force_bound_n, 
     if frame_kind.size + cush_law.size == 0:  # linear: the exact sub-step map alone
         for j in range(j0, j0 + M):
             for r in range(nx):
-                acc = step_map[r, nx] * wj[j] + step_map[r, nx + 1] * wj[j + 1] + step_map[r, nx + 2] * ucmd_sub[j]
-                for i in range(nx):
-                    acc += step_map[r, i] * x[i]
-                xn[r] = acc
+                xn[r] = _row_dot(step_map, r, x, nx) + (step_map[r, nx] * wj[j] + step_map[r, nx + 1] * wj[j + 1]
+                                                        + step_map[r, nx + 2] * ucmd_sub[j])
             for r in range(nx):
                 x[r] = xn[r]
         return 0
@@ -686,9 +710,7 @@ def simulator_loop(phi, floor_now, floor_next, force_late, force_early, delay_pe
             beyond = False
         if k < K:
             for r in range(nx):
-                acc = 0.0
-                for i in range(nx):
-                    acc += phi[r, i] * x[i]
+                acc = _row_dot(phi, r, x, nx)
                 acc = acc + (w[k] * floor_now[r] + w[k + 1] * floor_next[r])
                 acc = acc + force_late[r] * upad[k + 1]
                 if has_early:
