@@ -378,3 +378,27 @@ def test_semi_active_damper_runs_compiled_and_equals_the_numpy_loop(damper_law):
         a, b = getattr(new, name), getattr(ref, name)
         assert np.max(np.abs(a - b)) <= RTOL * np.max(np.abs(b)), name
     assert np.min(new.damper_coefficient) >= 150.0 and np.max(new.damper_coefficient) <= 3000.0
+
+
+@settings(max_examples=60, deadline=None)
+@given(n=st.integers(0, 64), seed=st.integers(0, 2 ** 32 - 1), scale=st.floats(1e-6, 1e6))
+def test_reordered_dot_products_are_dot_products(n, seed, scale):
+    """The stepper's vectorised dot products (additions reordered, products possibly fused): within the
+    summation error bound of any order, (n + 1) eps sum|m_i x_i|, of the exactly rounded sum (math.fsum of
+    the products); and a NaN or an infinity in the data still reaches the result (no fast-math assumption
+    on them), so the loops' finiteness checks keep their meaning."""
+    from workbench.physics import stepper
+
+    rng = np.random.default_rng(seed)
+    m, x = rng.normal(size=(3, n)) * scale, rng.normal(size=n)
+    eps = np.finfo(float).eps
+    for r in range(3):
+        exact = math.fsum((m[r] * x).tolist())
+        bound = (n + 1) * eps * float(np.sum(np.abs(m[r] * x))) + 1e-300
+        assert abs(stepper._row_dot(m, r, x, n) - exact) <= bound
+        assert abs(stepper._dot(m[r].copy(), x, n) - exact) <= bound
+    if n:
+        x[n // 2] = math.nan
+        assert math.isnan(stepper._row_dot(m, 0, x, n)) and math.isnan(stepper._dot(m[0].copy(), x, n))
+        x[n // 2] = math.inf
+        assert not math.isfinite(stepper._row_dot(m, 1, x, n))
