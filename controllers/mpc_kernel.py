@@ -40,16 +40,14 @@ module's cached machine code when one of them changes.
 
 from __future__ import annotations
 
-import hashlib
 import math
 from pathlib import Path
 
-import numba
 import numpy as np
 
 import workbench.physics as _physics
 from workbench.physics import guard as _guard
-from workbench.physics.stepper import driven_step, guarded_force_n
+from workbench.physics.stepper import driven_step, guarded_force_n, jit, refresh_cache
 
 __all__ = [
     "FEAS_TOL",
@@ -74,32 +72,13 @@ _KN = 1000.0
 def _drop_stale_cache() -> None:
     """Remove this module's cached machine code when it or a module of ``workbench.physics`` changed."""
     here = Path(__file__).resolve()
-    cache = here.parent / "__pycache__"
-    stamp = cache / "mpc-kernel-sources.sha256"
     physics = Path(_physics.__file__).resolve().parent
-    try:
-        files = [here, *sorted(physics.glob("*.py"))]
-        digest = hashlib.sha256(b"".join(f.read_bytes() for f in files)).hexdigest()
-        if stamp.is_file() and stamp.read_text().strip() == digest:
-            return
-        for f in cache.glob(f"{here.stem}.*.nb[ic]"):
-            f.unlink(missing_ok=True)
-        cache.mkdir(exist_ok=True)
-        stamp.write_text(digest + "\n")
-    except OSError:
-        pass
+    refresh_cache(here.parent / "__pycache__", "mpc-kernel-sources.sha256", [here, *sorted(physics.glob("*.py"))],
+                  (f"{here.stem}.*.nbi", f"{here.stem}.*.nbc"))
 
 
 _drop_stale_cache()
-
-
-def _compiled(fn):
-    """``numba.njit(cache=True)``, or without the cache where Numba finds nowhere to write it (as the stepper)."""
-    try:
-        return numba.njit(cache=True)(fn)
-    except RuntimeError:  # "cannot cache function ...: no locator available"
-        return numba.njit(fn)
-
+_compiled = jit  # numba.njit(cache=True), as the stepper compiles
 
 _stroke_velocity = _compiled(_guard.stroke_velocity_mps)
 

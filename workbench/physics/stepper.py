@@ -74,8 +74,10 @@ __all__ = [
     "frame_force_sum",
     "guard_arguments",
     "guarded_force_n",
+    "jit",
     "law_arguments",
     "lawson_columns",
+    "refresh_cache",
     "simulator_loop",
     "truth_loop",
 ]
@@ -96,40 +98,66 @@ def lawson_columns(nx):
 STATUS_OK, STATUS_NONFINITE, STATUS_DIVERGED = 0, 1, 2
 
 
-def _drop_stale_cache() -> None:
-    """Remove this package's cached machine code when any of its modules changed since it was written.
+def refresh_cache(cache: Path, stamp_name: str, sources, machine_code=("*.nbi", "*.nbc")) -> None:
+    """Remove cached machine code in ``cache`` when any of ``sources`` changed since it was written.
 
-    The stamp ``__pycache__/physics-sources.sha256`` holds the SHA-256 of the package's
-    ``*.py`` files; on a mismatch every ``*.nbi``/``*.nbc`` there goes and the new stamp is
-    written.  Nothing is raised: where the folder is not writable Numba uses the per-user
-    cache, which an install refreshes.
+    The stamp ``cache/stamp_name`` holds the SHA-256 of the ``sources`` files' bytes; on a mismatch every
+    file matching a glob of ``machine_code`` there goes and the new stamp is written.  Nothing is
+    raised: where the folder is not writable Numba uses the per-user cache, which an install refreshes.
+
+    Parameters
+    ----------
+    cache : Path
+        The ``__pycache__`` folder Numba writes to.
+    stamp_name : str
+        The stamp's file name there.
+    sources : sequence of Path
+        The files whose edit makes the machine code stale, in a fixed order.
+    machine_code : sequence of str
+        Globs of the cached machine code to drop.
     """
-    here = Path(__file__).resolve().parent
-    cache = here / "__pycache__"
-    stamp = cache / "physics-sources.sha256"
+    stamp = cache / stamp_name
     try:
-        digest = hashlib.sha256(b"".join(f.read_bytes() for f in sorted(here.glob("*.py")))).hexdigest()
+        digest = hashlib.sha256(b"".join(Path(f).read_bytes() for f in sources)).hexdigest()
         if stamp.is_file() and stamp.read_text().strip() == digest:
             return
-        for f in (*cache.glob("*.nbi"), *cache.glob("*.nbc")):
-            f.unlink(missing_ok=True)
+        for pattern in machine_code:
+            for f in cache.glob(pattern):
+                f.unlink(missing_ok=True)
         cache.mkdir(exist_ok=True)
         stamp.write_text(digest + "\n")
     except OSError:
         pass
 
 
+def _drop_stale_cache() -> None:
+    """Remove this package's cached machine code when any of its modules changed (:func:`refresh_cache`,
+    stamp ``__pycache__/physics-sources.sha256`` over the package's ``*.py`` files)."""
+    here = Path(__file__).resolve().parent
+    refresh_cache(here / "__pycache__", "physics-sources.sha256", sorted(here.glob("*.py")))
+
+
 _drop_stale_cache()
 
 
-def _jit(fn):
-    """``numba.njit(cache=True)``, or without the cache where Numba finds nowhere to write it."""
+def jit(fn):
+    """``numba.njit(cache=True)``, or without the cache where Numba finds nowhere to write it.
+
+    Parameters
+    ----------
+    fn : callable
+
+    Returns
+    -------
+    numba dispatcher
+    """
     try:
         return numba.njit(cache=True)(fn)
     except RuntimeError as exc:  # "cannot cache function ...: no locator available"
         warnings.warn(f"numba cannot cache {fn.__name__} ({exc}); compiling it in every process",
                       RuntimeWarning, stacklevel=2)
         return numba.njit(fn)
+
 
 
 #: LLVM may reorder (and fuse) the additions of a dot product, so it vectorises them: a row of the law's
@@ -156,10 +184,10 @@ def _dot(a, x, n):
 
 
 def _jit_reordered(fn):
-    """:func:`_jit` with :data:`_REORDER`."""
+    """:func:`jit` with :data:`_REORDER`."""
     try:
         return numba.njit(cache=True, fastmath=_REORDER)(fn)
-    except RuntimeError:  # no cache locator (as _jit)
+    except RuntimeError:  # no cache locator (as jit)
         return numba.njit(fastmath=_REORDER)(fn)
 
 
@@ -167,30 +195,30 @@ _row_dot = _jit_reordered(_row_dot)
 _dot = _jit_reordered(_dot)
 
 
-_friction = _jit(laws.friction_force_n)
-_end_stop = _jit(laws.end_stop_force_n)
-_cushion = _jit(laws.cushion_force_n)
-_saturate = _jit(laws.saturate)
-_damper_force = _jit(laws.damper_force_n)
-_lag_toward = _jit(laws.lag_toward)
+_friction = jit(laws.friction_force_n)
+_end_stop = jit(laws.end_stop_force_n)
+_cushion = jit(laws.cushion_force_n)
+_saturate = jit(laws.saturate)
+_damper_force = jit(laws.damper_force_n)
+_lag_toward = jit(laws.lag_toward)
 
 
 def _jit_calling(fn, **compiled):
-    """:func:`_jit` of ``fn`` with the named module globals it calls bound to their compiled versions."""
+    """:func:`jit` of ``fn`` with the named module globals it calls bound to their compiled versions."""
     clone = types.FunctionType(fn.__code__, {**fn.__globals__, **compiled}, fn.__name__, fn.__defaults__,
                                fn.__closure__)
     clone.__module__, clone.__qualname__, clone.__doc__ = fn.__module__, fn.__qualname__, fn.__doc__
-    return _jit(clone)
+    return jit(clone)
 
 
-_guarded_force = _jit_calling(guard.guarded_force_n, smoothstep=_jit(guard.smoothstep))
+_guarded_force = _jit_calling(guard.guarded_force_n, smoothstep=jit(guard.smoothstep))
 #: :func:`workbench.physics.guard.guarded_force_n` compiled, on floats and a parameter array (what
 #: :meth:`controllers.endstop.EndstopGuard.apply` calls per sample: a few microseconds less than NumPy's).
 guarded_force_n = _guarded_force
-_stroke_velocity = _jit(guard.stroke_velocity_mps)
+_stroke_velocity = jit(guard.stroke_velocity_mps)
 
 
-@_jit
+@jit
 def frame_force_sum(frame_kind, frame_law, frame_par, stroke_m, stroke_vel_mps):
     """Sum of the coded frame forces (friction, end-stop) at one stroke and velocity, N.
 
@@ -218,7 +246,7 @@ def frame_force_sum(frame_kind, frame_law, frame_par, stroke_m, stroke_vel_mps):
     return total
 
 
-@_jit
+@jit
 def cushion_force_sum(cush_law, cush_par, compression_m, k1):
     """Sum of the coded cushion-hardening forces at one compression, N.
 
@@ -242,7 +270,7 @@ def cushion_force_sum(cush_law, cush_par, compression_m, k1):
     return total
 
 
-@_jit
+@jit
 def _output_forces(s, v, dc, frame_kind, frame_law, frame_par, cush_law, cush_par, k1, coefficient):
     """(frame force, cushion force) at the stroke ``s``, stroke velocity ``v`` and cushion compression ``dc``.
 
@@ -257,7 +285,7 @@ def _output_forces(s, v, dc, frame_kind, frame_law, frame_par, cush_law, cush_pa
     return f_frame, cushion_force_sum(cush_law, cush_par, dc, k1)
 
 
-@_jit
+@jit
 def _state_forces(c_nl, x, frame_kind, frame_law, frame_par, cush_law, cush_par, k1, coefficient=0.0):
     """(frame force, cushion force) at the state ``x``: stroke, velocity and compression are ``c_nl[:, :nx] @ x``
     (:func:`_output_forces`)."""
@@ -269,7 +297,7 @@ def _state_forces(c_nl, x, frame_kind, frame_law, frame_par, cush_law, cush_par,
     return _output_forces(s, v, dc, frame_kind, frame_law, frame_par, cush_law, cush_par, k1, coefficient)
 
 
-@_jit
+@jit
 def _damper_row(frame_kind):
     """The row of the semi-active damper in the coded frame effects, or -1."""
     for i in range(frame_kind.size):
@@ -278,7 +306,7 @@ def _damper_row(frame_kind):
     return -1
 
 
-@_jit
+@jit
 def _coefficient_at(frame_kind, frame_par, f0, elapsed_substeps):
     """The damper's delivered coefficient ``elapsed_substeps`` sub-steps into the sample (0 without one).
 
@@ -290,7 +318,7 @@ def _coefficient_at(frame_kind, frame_par, f0, elapsed_substeps):
     return _lag_toward(f0[3], f0[2], math.exp(-elapsed_substeps * frame_par[i, 3]))
 
 
-@_jit
+@jit
 def _lawson_substep(step_map, c_nl, x, xn, w_now, w_next, u, g1f, g1c, elapsed, effects, k1, f0, stage):
     """One Lawson-RK4 sub-step of the state ``x`` into ``xn``, from the forces ``(g1f, g1c)`` at ``x``.
 
@@ -339,7 +367,7 @@ def _lawson_substep(step_map, c_nl, x, xn, w_now, w_next, u, g1f, g1c, elapsed, 
             + step_map[r, L1 + 6] * g4f + step_map[r, L1 + 7] * g4c
 
 
-@_jit
+@jit
 def truth_loop(step_map, out_map, d_force, c_nl, wj, substeps, delay_sub, off_meas, pick,
                law_a, law_b, law_c, law_d, law_x0, law_limit_n, law_antiwindup, guard_stroke, guard_par,
                guard_filter, every, force_limit_n, frame_kind, frame_law, frame_par, cush_law, cush_par, k1,
@@ -432,7 +460,7 @@ def truth_loop(step_map, out_map, d_force, c_nl, wj, substeps, delay_sub, off_me
     return y, seen, u, K, 0, int(guard_state[2])
 
 
-@_jit
+@jit
 def _law_step(law, meas, xc, xcn, guard_state, first):
     """One step of a controller's :class:`~workbench.simulation.interface.LinearLaw` and the end-stop guard after
     it, as :meth:`controllers.linear.LinearController.step` and :meth:`controllers.endstop.EndstopGuard.apply` run
@@ -468,7 +496,7 @@ def _law_step(law, meas, xc, xcn, guard_state, first):
     return cmd
 
 
-@_jit
+@jit
 def _allocate(K, substeps, delay_sub, step_map, out_map, d_force):
     """The records (y, seen, u) and the loop's state (x, x next, zo, yk, delivered command per sub-step, f0).
 
@@ -481,13 +509,13 @@ def _allocate(K, substeps, delay_sub, step_map, out_map, d_force):
     return np.zeros((K, nrec)), np.zeros((K, 1 + d_force.size)), np.zeros(K), state
 
 
-@_jit
+@jit
 def _outputs(out_map, zo, yk):
     for r in range(out_map.shape[0]):
         yk[r] = _row_dot(out_map, r, zo, out_map.shape[1])
 
 
-@_jit
+@jit
 def _measure(k, M, plant, effects, k1, state, seen):
     """Sample ``k`` up to the controller: the forces at the state, the outputs, what the sensors see."""
     step_map, out_map, d_force, c_nl, wj, index = plant
@@ -511,7 +539,7 @@ def _measure(k, M, plant, effects, k1, state, seen):
         seen[k, 1 + r] = yk[r] + d_force[r] * (acting_before - zo[nx + index[1]])
 
 
-@_jit
+@jit
 def _advance(k, uk, M, delay_sub, force_limit_n, stroke_bound_m, force_bound_n, plant, effects, k1, state, y, u):
     """Sample ``k`` from the command ``uk`` on: record, check the bounds, step the sub-steps; 0, or 2 past a bound."""
     step_map, out_map, d_force, c_nl, wj, index = plant
@@ -555,7 +583,7 @@ def _advance(k, uk, M, delay_sub, force_limit_n, stroke_bound_m, force_bound_n, 
     return 0
 
 
-@_jit
+@jit
 def driven_start(K, substeps, delay_sub, plant, effects, k1, off_meas, pick, coefficient=0.0):
     """A loop driven from Python (a controller stepped there): the records, the state, sample 0's measurement.
 
@@ -577,7 +605,7 @@ def driven_start(K, substeps, delay_sub, plant, effects, k1, off_meas, pick, coe
     return y, seen, u, state, meas
 
 
-@_jit
+@jit
 def driven_step(k, uk, substeps, delay_sub, force_limit_n, stroke_bound_m, force_bound_n, plant, effects, k1, state,
                 y, seen, u, off_meas, pick, meas):
     """Sample ``k`` from the controller's command ``uk`` on, then sample ``k + 1``'s measurement into ``meas``.
@@ -597,7 +625,7 @@ def driven_step(k, uk, substeps, delay_sub, force_limit_n, stroke_bound_m, force
     return 0
 
 
-@_jit
+@jit
 def driven_damper_step(k, coefficient_cmd, substeps, delay_sub, stroke_bound_m, force_bound_n, plant, effects, k1,
                        state, y, seen, u, off_meas, pick, meas):
     """:func:`driven_step` for a semi-active damper: the controller commanded a coefficient, not a force.
@@ -615,7 +643,7 @@ def driven_damper_step(k, coefficient_cmd, substeps, delay_sub, stroke_bound_m, 
                        state, y, seen, u, off_meas, pick, meas)
 
 
-@_jit
+@jit
 def simulator_loop(phi, floor_now, floor_next, force_late, force_early, delay_periods, has_early, meas_c, meas_dw,
                    meas_du, is_state, w, x0, law_a, law_b, law_c, law_d, law_x0, law_limit_n, law_antiwindup,
                    guard_stroke, guard_par, guard_filter, every, state_bound, watch_block):
