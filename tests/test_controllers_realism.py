@@ -14,7 +14,6 @@ import dataclasses
 import numpy as np
 import pytest
 
-from workbench.rig.description import build_rig
 from workbench.rig.truth import run_truth, truth_model
 from workbench.seat.actuator import DelayedActuator
 from workbench.seat.design_context import DesignContext
@@ -24,6 +23,7 @@ from workbench.study.occupants import _scaled
 from controllers.lqg import design_lqg
 from controllers.margins import loop_margins
 from controllers.options import IDEAL_MODEL_OPTIONS
+from truth_reference import default_rig
 
 RATE_HZ = 500.0
 
@@ -45,10 +45,7 @@ def lqg_ideal_model(ctx):
 
 @pytest.fixture(scope="module")
 def rig():
-    return build_rig(name="t", axis="vertical", human="default", human_source="default",
-                     seat_values={"ms": 20.0, "ks": 6662.0, "cs": 424.1, "stroke_limit_m": 0.05},
-                     cushion_values=None, actuator_model="ideal", actuator_values={},
-                     controller_rate_hz=RATE_HZ, source="test", where="test")
+    return default_rig(RATE_HZ)
 
 
 class _ConstantFrameForce:

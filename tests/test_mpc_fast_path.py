@@ -20,11 +20,11 @@ from controllers import mpc_kernel
 from controllers.mpc_casadi import design_mpc_casadi
 from controllers.mpc_osqp import design_mpc_osqp
 from workbench.iso.excitation import bump_excitation, iso7096_excitation
-from workbench.rig.description import build_rig
 from workbench.rig.effects import parse_effect
 from workbench.rig.truth import Sensors, run_truth, truth_model
 from workbench.seat.design_context import DesignContext
 from workbench.simulation import SimulationSettings, simulate
+from truth_reference import default_rig
 
 RATE_HZ = 500.0
 RTOL = 1e-9
@@ -66,10 +66,7 @@ SAMPLES = [0, 1000, 2000, 2100, 2200, 2500, 3000, 4999]
 
 @pytest.fixture(scope="module")
 def rig():
-    return build_rig(name="t", axis="vertical", human="default", human_source="default",
-                     seat_values={"ms": 20.0, "ks": 6662.0, "cs": 424.1, "stroke_limit_m": 0.05},
-                     cushion_values=None, actuator_model="ideal", actuator_values={},
-                     controller_rate_hz=RATE_HZ, source="test", where="test")
+    return default_rig(RATE_HZ)
 
 
 _BUILT = {}

@@ -15,10 +15,10 @@ import control
 import numpy as np
 import pytest
 
-from workbench.rig.description import build_rig
 from workbench.rig.effects import parse_effect
 from workbench.rig.model import INPUT_COLUMN, SIGNAL_ROW
 from workbench.rig.truth import run_truth, truth_model
+from truth_reference import default_rig
 
 RATE_HZ = 500.0
 FINE = 20  # the reference's grid: 10 kHz
@@ -45,10 +45,7 @@ class Replay:
 
 @pytest.fixture(scope="module")
 def rig():
-    return build_rig(name="t", axis="vertical", human="default", human_source="default",
-                     seat_values={"ms": 20.0, "ks": 6662.0, "cs": 424.1, "stroke_limit_m": 0.05},
-                     cushion_values=None, actuator_model="ideal", actuator_values={},
-                     controller_rate_hz=RATE_HZ, source="test", where="test")
+    return default_rig(RATE_HZ)
 
 
 def _reference(model, commands_n, delay_s):

@@ -18,7 +18,6 @@ import pytest
 
 import workbench.physics.stepper as stepper
 from workbench.iso.excitation import half_sine_shock, iso7096_excitation
-from workbench.rig.description import build_rig
 from workbench.rig.effects import parse_effect
 from workbench.rig.truth import Sensors, run_truth, truth_model
 from workbench.seat.design_context import DesignContext
@@ -29,6 +28,7 @@ from controllers.skyhook import design_skyhook
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from truth_reference import default_rig, stepped_in_python  # noqa: E402
 from truth_reference import python_run_truth as reference_run_truth  # noqa: E402
 
 RATE_HZ = 500.0
@@ -41,10 +41,7 @@ CHANNELS = ("seat_acc", "head_acc", "stroke", "stroke_vel", "force", "force_cmd"
 
 @pytest.fixture(scope="module")
 def rig():
-    return build_rig(name="t", axis="vertical", human="default", human_source="default",
-                     seat_values={"ms": 20.0, "ks": 6662.0, "cs": 424.1, "stroke_limit_m": 0.05},
-                     cushion_values=None, actuator_model="ideal", actuator_values={},
-                     controller_rate_hz=RATE_HZ, source="test", where="test")
+    return default_rig(RATE_HZ)
 
 
 def _controller(family):
@@ -53,23 +50,6 @@ def _controller(family):
     ctrl = design_skyhook(context) if family == "skyhook" else design_lqg(context)
     assert ctrl.guard is not None and ctrl.linear_law() is None and ctrl.guarded_law() is not None
     return HeldController(ctrl, 2, 1.0 / RATE_HZ) if family == "lqg-250" else ctrl
-
-
-def _hidden(controller):
-    """The same controller without guarded_law(): run_truth steps it from Python."""
-
-    class Hidden:
-        measurement_names = controller.measurement_names
-        sample_time_s = controller.sample_time_s
-        name = "hidden"
-
-        def reset(self):
-            controller.reset()
-
-        def step(self, m):
-            return controller.step(m)
-
-    return Hidden()
 
 
 def _guard_of(ctrl):
@@ -95,7 +75,7 @@ def _runs(rig, effect_texts, ctrl, w, offsets, force_limit_n=FORCE_LIMIT_N):
     with pytest.MonkeyPatch.context() as mp:  # the guarded law must not take the driven loop
         mp.setattr(stepper, "driven_start", _not_called)
         out = [(run_truth(model, rig, nl, ctrl, w, RATE_HZ, SUBSTEPS, offsets, force_limit_n), guard.active_steps)]
-    for c, run in ((_hidden(ctrl), run_truth), (ctrl, reference_run_truth)):
+    for c, run in ((stepped_in_python(ctrl), run_truth), (ctrl, reference_run_truth)):
         out.append((run(model, rig, nl, c, w, RATE_HZ, SUBSTEPS, offsets, force_limit_n), guard.active_steps))
     return out
 

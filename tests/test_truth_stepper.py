@@ -39,6 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 from reference_truth_loop import _cushion_force_today, _frame_force_today  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from truth_reference import default_rig, stepped_in_python  # noqa: E402
 from truth_reference import python_run_truth as reference_run_truth  # noqa: E402
 
 RATE_HZ = 500.0
@@ -52,10 +53,7 @@ CHANNELS = ("seat_acc", "head_acc", "stroke", "stroke_vel", "force", "force_cmd"
 
 @pytest.fixture(scope="module")
 def rig():
-    return build_rig(name="t", axis="vertical", human="default", human_source="default",
-                     seat_values={"ms": 20.0, "ks": 6662.0, "cs": 424.1, "stroke_limit_m": 0.05},
-                     cushion_values=None, actuator_model="ideal", actuator_values={},
-                     controller_rate_hz=RATE_HZ, source="test", where="test")
+    return default_rig(RATE_HZ)
 
 
 @pytest.fixture(scope="module")
@@ -99,23 +97,6 @@ def _assert_same(new, ref):
     for name, a, b in pairs:
         scale = max(float(np.max(np.abs(b))) if b.size else 0.0, 1e-300)
         assert np.max(np.abs(a - b), initial=0.0) <= RTOL * scale, name
-
-
-def _stepped_in_python(controller):
-    """The same controller with its linear law hidden: run_truth then takes its Python loop."""
-
-    class Hidden:
-        measurement_names = controller.measurement_names
-        sample_time_s = controller.sample_time_s
-        name = "hidden"
-
-        def reset(self):
-            controller.reset()
-
-        def step(self, m):
-            return controller.step(m)
-
-    return Hidden()
 
 
 @pytest.mark.parametrize("family", ["passive", "skyhook", "lqg", "lqg-250"])
@@ -209,7 +190,7 @@ def test_divergence_stops_at_the_same_sample(rig, floor):
     assert ref.divergence is not None and 0 < ref.samples < floor.size
     _assert_same(new, ref)
     assert new.divergence.value == pytest.approx(ref.divergence.value, rel=RTOL)
-    driven, _ = _both(rig, REALISTIC, _stepped_in_python(ctrl), floor, None, math.inf)  # stepped from Python
+    driven, _ = _both(rig, REALISTIC, stepped_in_python(ctrl), floor, None, math.inf)  # stepped from Python
     _assert_same(driven, ref)
 
 
@@ -223,7 +204,7 @@ def test_non_finite_command_is_refused_as_before(rig, floor):
     effs = []
     model = truth_model(rig, effs, 1.0)
     with pytest.raises(InputError, match=r"truth simulator: controller returned inf at sample 1$"):
-        run_truth(model, rig, effs, _stepped_in_python(ctrl), floor, RATE_HZ, 1)
+        run_truth(model, rig, effs, stepped_in_python(ctrl), floor, RATE_HZ, 1)
 
 
 def test_python_driven_loop_for_a_non_linear_controller(rig, floor, lqg, lqg_250):
@@ -233,12 +214,12 @@ def test_python_driven_loop_for_a_non_linear_controller(rig, floor, lqg, lqg_250
     model = truth_model(rig, effs, float(np.sqrt(np.mean(floor ** 2))))
     nl = [e for e in effs if e.is_nonlinear]
     off = _sensors(floor.size)
-    hidden = run_truth(model, rig, nl, _stepped_in_python(lqg), floor, RATE_HZ, SUBSTEPS, off, FORCE_LIMIT_N)
+    hidden = run_truth(model, rig, nl, stepped_in_python(lqg), floor, RATE_HZ, SUBSTEPS, off, FORCE_LIMIT_N)
     ref = reference_run_truth(model, rig, nl, lqg, floor, RATE_HZ, SUBSTEPS, off, FORCE_LIMIT_N)
     compiled = run_truth(model, rig, nl, lqg, floor, RATE_HZ, SUBSTEPS, off, FORCE_LIMIT_N)
     _assert_same(hidden, ref)
     _assert_same(compiled, ref)
-    held = HeldController(_stepped_in_python(lqg_250), 2, 1.0 / RATE_HZ)
+    held = HeldController(stepped_in_python(lqg_250), 2, 1.0 / RATE_HZ)
     _assert_same(run_truth(model, rig, nl, held, floor, RATE_HZ, SUBSTEPS, off, FORCE_LIMIT_N),
                  reference_run_truth(model, rig, nl, HeldController(lqg_250, 2, 1.0 / RATE_HZ), floor, RATE_HZ,
                                      SUBSTEPS, off, FORCE_LIMIT_N))

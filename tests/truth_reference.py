@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 from workbench.physics import laws
+from workbench.rig.description import build_rig
 from workbench.rig.truth import run_truth
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
@@ -43,3 +44,28 @@ def python_run_truth(model, rig, nonlinear, controller, w, fs, substeps=4, offse
         return reference_run_truth(model, rig, nonlinear, controller, w, fs, substeps, offsets, force_limit_n)
     return run_truth(model, rig, [DuckEffect(e) for e in nonlinear], controller, w, fs, substeps, offsets,
                      force_limit_n, semi_active)
+
+
+def default_rig(rate_hz: float):
+    """The default seat as a rig (20 kg frame, ks 6662 N/m, cs 424.1 N*s/m, +-50 mm; ideal actuator) at ``rate_hz``."""
+    return build_rig(name="t", axis="vertical", human="default", human_source="default",
+                     seat_values={"ms": 20.0, "ks": 6662.0, "cs": 424.1, "stroke_limit_m": 0.05},
+                     cushion_values=None, actuator_model="ideal", actuator_values={},
+                     controller_rate_hz=rate_hz, source="test", where="test")
+
+
+def stepped_in_python(controller):
+    """The same controller with its linear and guarded laws hidden: run_truth then steps it from Python."""
+
+    class Hidden:
+        measurement_names = controller.measurement_names
+        sample_time_s = controller.sample_time_s
+        name = "hidden"
+
+        def reset(self):
+            controller.reset()
+
+        def step(self, m):
+            return controller.step(m)
+
+    return Hidden()
