@@ -80,20 +80,57 @@ def _env():
     return env
 
 
-def _installed_json(installed, code: str):
-    """What ``code`` prints as JSON, run by the venv's python outside the checkout."""
+#: Exports run from the wheel and from the checkout (every template: the linear law's, the guard's and
+#: end-stop guard's, the pc MPC's with its arena, the MCU MPC's).
+_WHEEL_EXPORTS = {
+    "lqg": ["lqg", "--input", "EM1", "--format", "c"],
+    "mpc": ["mpc-osqp", "--input", "EM1", "--controller-rate-hz", "100", "--option", "horizon=4", "--format", "c"],
+    "mcu": ["mpc-osqp", "--input", "EM1", "--controller-rate-hz", "100", "--option", "horizon=4", "--format", "c",
+            "--precision", "single", "--target", "mcu"],
+}
+
+#: One run of the wheel's python outside the checkout gathers every fact the tests below check (one
+#: interpreter start and one import of the package instead of one per test): where the data files and
+#: the export templates are loaded from, and `workbench control export` (the installed package's CLI
+#: entry, ``workbench.cli.main.main``) run for each of ``_WHEEL_EXPORTS``.  The console script itself is
+#: run by test_fit_with_the_paper_parameters_runs_outside_the_checkout.
+_FACTS = """
+import contextlib, io, json, sys
+from importlib import resources
+import workbench.data_files as d, workbench.human.parameter_files as p
+import controllers.export.templates as t
+from workbench.cli.main import main
+exports, out = json.loads(sys.argv[1]), sys.argv[2]
+status = {}
+for case, args in exports.items():
+    with contextlib.redirect_stdout(io.StringIO()):
+        status[case] = main(["control", "export", *args, "--out", f"{out}/export-{case}"])
+print(json.dumps({
+    "data_dir": str(d.DATA_DIR),
+    "data_names": sorted(f.name for f in d.DATA_DIR.iterdir() if f.name != "__pycache__"),
+    "paper": str(p.PAPER_PARAMETER_FILE),
+    "templates_file": t.__file__,
+    "mcu_fields": sorted(t.fields("mpc_mcu.c.in")),
+    "templates": sorted(f.name for f in resources.files("controllers.export.templates").iterdir()
+                        if f.name.endswith(".in")),
+    "export_status": status,
+}))
+"""
+
+
+@pytest.fixture(scope="module")
+def facts(installed):
+    """The facts ``_FACTS`` prints, run once by the venv's python in the run folder."""
     py, _, run = installed
-    proc = subprocess.run([str(py), "-c", code], capture_output=True, text=True, cwd=run, env=_env())
+    proc = subprocess.run([str(py), "-c", _FACTS, json.dumps(_WHEEL_EXPORTS), str(run)],
+                          capture_output=True, text=True, cwd=run, env=_env())
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout)
 
 
-def test_data_files_come_from_the_installed_package(installed):
+def test_data_files_come_from_the_installed_package(installed, facts):
     py = installed[0]
-    code = ("import json, workbench.data_files as d, workbench.human.parameter_files as p; "
-            "print(json.dumps([str(d.DATA_DIR), sorted(f.name for f in d.DATA_DIR.iterdir() if f.name != '__pycache__'), "
-            "str(p.PAPER_PARAMETER_FILE)]))")
-    data_dir, names, paper = _installed_json(installed, code)
+    data_dir, names, paper = facts["data_dir"], facts["data_names"], facts["paper"]
     venv = str(py.parent.parent)
     assert data_dir.startswith(venv) and not data_dir.startswith(str(REPO))
     assert data_dir.endswith(os.path.join("site-packages", "workbench", "data"))
@@ -117,41 +154,24 @@ def test_fit_with_the_paper_parameters_runs_outside_the_checkout(installed, pape
     assert data["parameters"]["k41"] == 128198.6
 
 
-def test_export_templates_ship_in_the_wheel(installed):
+def test_export_templates_ship_in_the_wheel(installed, facts):
     """The MCU MPC's C template (controllers/export/templates, package data) renders from the wheel."""
     py = installed[0]
-    code = ("import controllers.export.templates as t; import json; "
-            "print(json.dumps([t.__file__, sorted(t.fields('mpc_mcu.c.in'))]))")
-    path, names = _installed_json(installed, code)
+    path, names = facts["templates_file"], facts["mcu_fields"]
     assert path.startswith(str(py.parent.parent)) and {"NX", "ARRAYS", "GUARD"} <= set(names)
 
 
-#: Exports run from the wheel and from the checkout (every template: the linear law's, the guard's and
-#: end-stop guard's, the pc MPC's with its arena, the MCU MPC's).
-_WHEEL_EXPORTS = {
-    "lqg": ["lqg", "--input", "EM1", "--format", "c"],
-    "mpc": ["mpc-osqp", "--input", "EM1", "--controller-rate-hz", "100", "--option", "horizon=4", "--format", "c"],
-    "mcu": ["mpc-osqp", "--input", "EM1", "--controller-rate-hz", "100", "--option", "horizon=4", "--format", "c",
-            "--precision", "single", "--target", "mcu"],
-}
-
-
-def test_every_export_template_ships_and_exports_from_the_wheel(installed, tmp_path):
+def test_every_export_template_ships_and_exports_from_the_wheel(installed, facts, tmp_path):
     """Every file of controllers/export/templates is in the wheel, and C exported by the installed
     `workbench control export` (three exports that use all of them) is the checkout's, file for file."""
     from workbench.cli.main import main
 
     _, workbench, run = installed
-    code = ("import json; from importlib import resources; "
-            "print(json.dumps(sorted(p.name for p in resources.files('controllers.export.templates').iterdir() "
-            "if p.name.endswith('.in'))))")
     shipped = sorted(p.name for p in (REPO / "controllers" / "export" / "templates").glob("*.in"))
-    assert _installed_json(installed, code) == shipped and "linear.c.in" in shipped and "mpc.c.in" in shipped
+    assert facts["templates"] == shipped and "linear.c.in" in shipped and "mpc.c.in" in shipped
     for case, args in _WHEEL_EXPORTS.items():
         wheel_out, here_out = run / f"export-{case}", tmp_path / case
-        proc = subprocess.run([str(workbench), "control", "export", *args, "--out", str(wheel_out)],
-                              capture_output=True, text=True, cwd=run, env=_env())
-        assert proc.returncode == 0, proc.stderr
+        assert facts["export_status"][case] == 0, case
         assert main(["control", "export", *args, "--out", str(here_out)]) == 0
         names = sorted(p.name for p in here_out.iterdir())
         assert sorted(p.name for p in wheel_out.iterdir()) == names and "seat_controller.c" in names
