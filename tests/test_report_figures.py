@@ -22,7 +22,7 @@ from workbench.cli.main import main
 from workbench.errors import InputError
 from workbench.iso import seat_effective_amplitude_transmissibility
 from workbench.naming import literal_text
-from workbench.report import write_report
+from workbench.report import document, write_report
 from workbench.report.document import CSV_DIGITS, MARGIN_KEYS, report_figures, timeseries_path
 from workbench.report.figures import (MAX_LEGEND_ENTRIES, bode_figure, controller_styles, front_figure, psd_figure,
                                       style_of, time_history_figure, usage_figure)
@@ -60,11 +60,20 @@ def report(tmp_path_factory):
                                 extra='\n[[truths]]\nname = "ideal"\n\n[[truths]]\nname = "rough"\n'
                                       'effects = ["suspension-friction:force_n=20"]\n')
         run = run_study(load_study(folder / "s.toml"), progress=False)
+        # The figures the report drew and saved as its PNGs are the ones inspected (kept as write_report
+        # builds them, rather than built and drawn a second time: drawing is most of a report's cost).
+        figs = {}
+
+        def kept(run, metrics):
+            figs.update(report_figures(run, metrics))
+            return figs
+
+        mp.setattr(document, "report_figures", kept)
         metrics, paths = write_report(run, folder / "out")
-        with literal_text():
-            figs = report_figures(run, json.loads((folder / "out" / "metrics.json").read_text()))
-            for fig, _ in figs.values():
-                FigureCanvasAgg(fig).draw()
+    assert figs and {f"figures/{stem}.png" for stem in figs} <= {p.relative_to(folder / "out").as_posix()
+                                                                   for p in paths}
+    for fig, _ in figs.values():
+        FigureCanvasAgg(fig)  # an Agg canvas, for a renderer to measure text with
     return SimpleNamespace(out=folder / "out", metrics=metrics, paths=paths, run=run, figs=figs)
 
 
@@ -195,7 +204,7 @@ def test_psd_figure_matches_welch_and_marks_the_band():
 
 
 def test_usage_chart_labels_do_not_overlap(report):
-    fig = report.figs["usage"][0]
+    fig = _draw(report.figs["usage"][0])  # laid out as a reader's screen draws it
     renderer = fig.canvas.get_renderer()
     labels = [t for t in fig.axes[0].get_yticklabels() if t.get_text()]
     boxes = [t.get_window_extent(renderer) for t in labels]
