@@ -66,19 +66,31 @@ def test_help_argvs_cover_every_workbench_subcommand():
                 assert (name, sub) in listed, (name, sub)
 
 
-@pytest.mark.parametrize("argv", HELP_ARGVS, ids=lambda a: " ".join(a) or "top")
-def test_help_imports_no_heavy_module(argv):
-    code = ("import contextlib, io, sys\n"
+def test_help_imports_no_heavy_module():
+    """Every ``--help`` of HELP_ARGVS, in turn in one fresh interpreter, exits 0 with the usage and has imported
+    none of HEAVY_MODULES after it (a module, once imported, stays: the first ``--help`` that imports one is
+    the one named)."""
+    import json
+
+    code = ("import contextlib, io, json, sys\n"
             "from workbench.cli.main import main\n"
-            "with contextlib.redirect_stdout(io.StringIO()) as text:\n"
-            "    try:\n"
-            f"        main({argv!r} + ['--help'])\n"
-            "    except SystemExit as exc:\n"
-            "        assert exc.code == 0, exc.code\n"
-            "assert 'usage: workbench' in text.getvalue(), text.getvalue()\n"
-            f"print(sorted(m for m in {HEAVY_MODULES!r} if m in sys.modules))")
+            "seen = []\n"
+            f"for argv in {HELP_ARGVS!r}:\n"
+            "    with contextlib.redirect_stdout(io.StringIO()) as text:\n"
+            "        try:\n"
+            "            main(argv + ['--help'])\n"
+            "            code = None\n"
+            "        except SystemExit as exc:\n"
+            "            code = exc.code\n"
+            f"    heavy = sorted(m for m in {HEAVY_MODULES!r} if m in sys.modules)\n"
+            "    seen.append([argv, code, 'usage: workbench' in text.getvalue(), heavy])\n"
+            "print(json.dumps(seen))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "[]", argv
+    seen = json.loads(out)
+    assert [argv for argv, *_ in seen] == HELP_ARGVS
+    for argv, code, usage, heavy in seen:
+        assert code == 0 and usage, argv
+        assert heavy == [], argv
 
 
 def test_kept_choices_are_the_libraries():
