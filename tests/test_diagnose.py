@@ -32,7 +32,7 @@ def _coherent_over_noise(u, r, y, fs_hz, segment_s=4.0):
     kw = dict(fs=fs_hz, window=np.hanning(nper), nperseg=nper, noverlap=nper // 2, detrend="constant")
     f, suu = signal.welch(u, **kw)
     _, sur = signal.csd(u[:, None, :], r, **kw)
-    _, suy = signal.csd(u[:, None, :], y, **kw)
+    suy = sur if y is r else signal.csd(u[:, None, :], y, **kw)[1]  # the noise draws pass y as r
     _, syy = signal.welch(y, **kw)
     n_seg = (u.shape[-1] - nper) // (nper // 2) + 1
     coherent = np.abs(sur) ** 2 / suu[:, None, :]
