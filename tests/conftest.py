@@ -3,12 +3,19 @@
 from __future__ import annotations
 
 import os
+import sys
 
-import matplotlib
-import numpy as np
-import pytest
-from hypothesis import settings
-from hypothesis import strategies as st
+# Bytecode caches are written even where PYTHONDONTWRITEBYTECODE is set (as in some sandboxes and CI images):
+# without them every xdist worker, subprocess and spawned pool worker compiles the workbench's modules again
+# and pytest rewrites every test module's asserts again (collection 8.4 s -> 2.2 s of one worker's wall
+# time on this 2-core machine once they exist).  They go to __pycache__, beside Numba's (gitignored).
+sys.dont_write_bytecode = False
+
+import matplotlib  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from hypothesis import settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
 
 matplotlib.use("Agg")
 os.environ.setdefault("MPLBACKEND", "Agg")
