@@ -26,8 +26,10 @@ def _rel_rms(a, b):
 
 @pytest.fixture(scope="module")
 def linear_records(rig):
+    # 3 s records: the two tests' numbers are those of 6 s records (measured: worst relative r.m.s. 2.22e-6 on
+    # the active run, error ratio 22.8 between 2 and 4 sub-steps, on 2, 3 and 6 s alike).
     runs = [ir.Run("p05", "EM1", 0.5, seed=1), ir.Run("a08", "EM3", 0.8, skyhook_like(), "skyhook-like", seed=2)]
-    return {m: ir.simulate_runs(rig, [], runs, 6.0, noise=ir.Noise(0.0, 0.0, 0.0), substeps=m) for m in (2, 4)}
+    return {m: ir.simulate_runs(rig, [], runs, 3.0, noise=ir.Noise(0.0, 0.0, 0.0), substeps=m) for m in (2, 4)}
 
 
 def test_no_effect_matches_the_workbench_linear_simulation(rig, linear_records):
@@ -35,7 +37,7 @@ def test_no_effect_matches_the_workbench_linear_simulation(rig, linear_records):
     # command) driven by the generator's own floor and recorded command.  RK4 at 0.25 ms: the
     # fastest mode has |lambda h| = 0.41, local error (lambda h)^5 / 120 ~ 1e-4 on a mode that
     # decays within a few steps; measured 2e-6 relative r.m.s. on the active seat acceleration
-    # (the command's steps excite the fast modes), 1e-9 on the passive one.  1e-5 is five
+    # (the command's steps excite the fast modes), below 1e-8 on the passive one.  1e-5 is five
     # times the measured worst and 2000x below the sensor noise (2 %-ish of the signal).
     model = RunModel.from_rig(rig)
     for rec in linear_records[4]:
@@ -78,7 +80,7 @@ def test_case_is_written_in_the_rig_log_format(rig, tmp_path):
 
     runs = [ir.Run("p03", "EM1", 0.3, seed=1), ir.Run("p06", "EM1", 0.6, seed=2)]
     eff = ir.IndependentEffect("cushion-hardening", "piecewise", {"ratio": 3.0, "knee_m": 0.0005})
-    records = ir.simulate_runs(rig, [eff], runs, 3.0, seed=5)
+    records = ir.simulate_runs(rig, [eff], runs, 1.0, seed=5)  # the format's digits do not depend on the length
     with OutputSet() as out:
         ir.write_case(out, tmp_path, rig, runs, records)
     logs, skipped = read_case(tmp_path)
