@@ -50,6 +50,7 @@ __all__ = [
     "ScalarOps",
     "YIELD_SMOOTHING_MPS",
     "clip",
+    "cubic_stiffness_force_n",
     "cushion_force_n",
     "damper_force_n",
     "delay_substeps",
@@ -206,6 +207,25 @@ def cushion_force_n(compression_m, k1_n_per_m, ratio, exponent, law):
     return force
 
 
+def cubic_stiffness_force_n(stroke_m, cubic_stiffness_n_per_m3):
+    """A hardening (cubic) suspension spring's force beyond its linear part, N: ``-k3 s^3``.
+
+    Written ``-k3 s s s`` (products, no power), so it is the same float in every namespace.
+
+    Parameters
+    ----------
+    stroke_m : float, ndarray or casadi expression
+        Stroke ``s``, m.
+    cubic_stiffness_n_per_m3 : float
+        Cubic coefficient ``k3``, N/m^3 (> 0: hardening).
+
+    Returns
+    -------
+    float, ndarray or casadi expression
+    """
+    return -cubic_stiffness_n_per_m3 * stroke_m * stroke_m * stroke_m
+
+
 def saturate(value, limit):
     """``value`` clipped to ``[-limit, limit]`` (an actuator's or a controller's force limit).
 
@@ -353,8 +373,8 @@ def delay_substeps(delay_s, substep_s):
 
 
 #: The laws :func:`over` re-binds (every function above).
-LAWS = ("friction_force_n", "end_stop_force_n", "cushion_force_n", "saturate", "clip", "lag_decay",
-        "lag_toward", "damper_force_n", "lag_rate_per_s", "delay_substeps")
+LAWS = ("friction_force_n", "end_stop_force_n", "cushion_force_n", "cubic_stiffness_force_n", "saturate", "clip",
+        "lag_decay", "lag_toward", "damper_force_n", "lag_rate_per_s", "delay_substeps")
 
 
 def over(ops) -> types.SimpleNamespace:

@@ -225,6 +225,5 @@ class CubicStiffness(NonlinearElement):
         return (self.stroke_output,)
 
     def force_n(self, outputs):
-        """Return ``-k3 s^3``, N."""
-        s = outputs[self.stroke_output]
-        return -self.cubic_stiffness_n_per_m3 * s * s * s
+        """Return ``-k3 s^3``, N (:func:`workbench.physics.laws.cubic_stiffness_force_n`)."""
+        return laws.cubic_stiffness_force_n(outputs[self.stroke_output], self.cubic_stiffness_n_per_m3)

@@ -27,6 +27,18 @@ and the damper's force beyond the linear seat's ``c_min`` damper
 (:meth:`~workbench.seat.semi_active.SemiActiveDamper.extra_force_n`, reading
 ``stroke_vel``) acts at the force input beside the elements' forces; the
 actuator force is zero.
+
+Engines.  With the built-in elements only (:class:`~workbench.simulation.elements.CoulombFriction`,
+:class:`~workbench.simulation.elements.EndStop`, :class:`~workbench.simulation.elements.CubicStiffness`,
+exactly these classes) and a damper or not, the integration runs compiled in
+:mod:`workbench.physics.element_stepper` (the one stepper's scheme, the laws of
+:mod:`workbench.physics.laws`): a controller whose step is a linear law, a guarded one or one held over
+samples (:func:`workbench.simulation.multirate.compiled_law_of`, given as ``law``) runs there entirely
+(engine ``"compiled"``), any other controller is stepped from this module's loop, each period advanced
+compiled (``"driven"``).  The fallback: a user-defined element (any other ``NonlinearElement``
+subclass, whose ``force_n`` and ``switching_values`` are Python) keeps the Python path of this module
+(``"python"``), the same scheme in NumPy; ``python=True`` forces it (the reference,
+``SimulationSettings(path="per_sample_python")``).
 """
 
 from __future__ import annotations
@@ -39,13 +51,14 @@ import scipy.linalg
 
 from workbench.simulation.discretisation import HeldPlant
 from workbench.errors import InputError
-from workbench.physics.laws import SCALAR
-from workbench.simulation.elements import NonlinearElement
+from workbench.physics.laws import FRICTION_LAWS, SCALAR
+from workbench.simulation.elements import CoulombFriction, CubicStiffness, EndStop, NonlinearElement
 from workbench.simulation.plant import PlantMatrices
 from workbench.simulation.settings import SimulationSettings
 
 __all__ = [
     "DAMPER_VELOCITY_OUTPUT",
+    "ENGINES",
     "DamperRecord",
     "ElementIntegrator",
     "check_force_free_output",
@@ -57,6 +70,11 @@ DAMPER_VELOCITY_OUTPUT = "stroke_vel"
 
 # A module global, not an attribute lookup, in the per-sample loop.
 _FLOAT64 = np.float64
+#: :meth:`ElementIntegrator.engine` values: the whole loop compiled, the controller stepped from Python with
+#: each period compiled, everything in Python (the reference and the fallback for a user-defined element).
+ENGINES = ("compiled", "driven", "python")
+# The elements the compiled stepper codes (exactly these classes: a subclass may change the law).
+_CODED = (CoulombFriction, EndStop, CubicStiffness)
 
 
 def element_outputs(plant: PlantMatrices, elements: Sequence[NonlinearElement]) -> tuple[str, ...]:
@@ -156,10 +174,18 @@ class ElementIntegrator:
     damper : SemiActiveDamper, optional
         A controllable damper driven by the controller's commanded coefficient
         (the actuator force is then zero); it reads :data:`DAMPER_VELOCITY_OUTPUT`.
+    python : bool
+        Run the Python path even where the compiled stepper could (the reference).
+
+    Attributes
+    ----------
+    compiled : bool
+        The integration runs in :mod:`workbench.physics.element_stepper` (built-in elements only, and
+        not ``python``).
     """
 
     def __init__(self, plant: PlantMatrices, elements: Sequence[NonlinearElement], rows: tuple[str, ...],
-                 held: HeldPlant, settings: SimulationSettings, damper=None):
+                 held: HeldPlant, settings: SimulationSettings, damper=None, *, python: bool = False):
         self.elements = tuple(elements)
         self.damper = damper
         if damper is not None:
@@ -177,6 +203,65 @@ class ElementIntegrator:
         # The damper's coefficient over the current period: c(tau) = cmd + (c0 - cmd) exp(-tau / time_constant).
         self._c0 = self._cmd = 0.0
         self._lawson_matrices(plant, settings, held)
+        self.compiled = not python and all(type(el) in _CODED for el in self.elements)
+        if self.compiled:
+            self._coded = self._coded_model()
+
+    def engine(self, law=None) -> str:
+        """The engine :meth:`run` takes for a controller with this compiled law (one of :data:`ENGINES`).
+
+        Parameters
+        ----------
+        law : tuple or None
+            :func:`workbench.simulation.multirate.compiled_law_of`'s ``(law, every, guard)``.
+
+        Returns
+        -------
+        str
+        """
+        if not self.compiled:
+            return "python"
+        return "compiled" if law is not None and law[0] is not None else "driven"
+
+    def _coded_model(self) -> tuple:
+        """The elements, the damper and the sub-step matrices as :mod:`workbench.physics.element_stepper` takes
+        them, and the number of switching values."""
+        from workbench.physics import element_stepper as es
+
+        rows = self._element_rows
+        n = len(self.elements)
+        kind, law = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+        el_rows, par = np.zeros((n, 2), dtype=np.int64), np.zeros((n, 5))
+        n_switch = 0
+        for i, el in enumerate(self.elements):
+            if type(el) is CoulombFriction:
+                kind[i], law[i] = es.ELEMENT_FRICTION, FRICTION_LAWS.index(el.law)
+                el_rows[i, 1] = rows.index(el.velocity_output)
+                par[i, :2] = el.friction_force_n, el.smoothing_velocity_mps
+            elif type(el) is EndStop:
+                kind[i] = es.ELEMENT_END_STOP
+                el_rows[i, 0] = rows.index(el.stroke_output)
+                if el.damping_n_s_per_m > 0:
+                    el_rows[i, 1] = rows.index(el.velocity_output)
+                par[i] = (el.stroke_limit_m, el.stiffness_n_per_m, el.exponent, el.damping_n_s_per_m,
+                          el.damping_depth_m)
+                n_switch += len(el.switching_values({el.stroke_output: 0.0}))
+            else:
+                kind[i] = es.ELEMENT_CUBIC
+                el_rows[i, 0] = rows.index(el.stroke_output)
+                par[i, 0] = el.cubic_stiffness_n_per_m3
+        segs = self._segments
+        d = self.damper
+        dpar = (np.zeros(4) if d is None else
+                np.array([d.c_min_ns_per_m, d.c_max_ns_per_m, d.law_yield_force_n, d.time_constant_s]))
+        model = (np.ascontiguousarray(self._ce),
+                 np.ascontiguousarray(np.stack([m["stack"] for _, m in segs])),
+                 np.ascontiguousarray(np.stack([np.vstack([m["eb"], m["hb"], m["b"]]) for _, m in segs])),
+                 np.ascontiguousarray(np.stack([np.vstack([m["ce_hb"], m["ce_b"]]) for _, m in segs])),
+                 np.array([m["h"] for _, m in segs]), np.array([c for c, _ in segs], dtype=np.int64),
+                 np.ascontiguousarray(self._a_aug), np.ascontiguousarray(self._b_hat),
+                 kind, law, el_rows, par, dpar, -1 if d is None else int(self._vel_row))
+        return model, n_switch
 
     # ------------------------------------------------------------ set-up
     def _lawson_matrices(self, plant: PlantMatrices, settings: SimulationSettings, held: HeldPlant) -> None:
@@ -223,7 +308,8 @@ class ElementIntegrator:
     def run(self, t: np.ndarray, w: np.ndarray, x0: np.ndarray, controller,
             measurement: tuple[np.ndarray, np.ndarray, np.ndarray, bool],
             check_output: Callable[[object, int, float, np.ndarray], float],
-            stop: Callable[[np.ndarray, int], bool] | None = None,
+            stop: Callable[[np.ndarray, int], bool] | None = None, *, law=None,
+            backstop: tuple[float, int] | None = None,
             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, DamperRecord | None]:
         """Run the controller and the plant with elements over the controller grid.
 
@@ -246,6 +332,14 @@ class ElementIntegrator:
             ``stop(xs, k) -> bool`` after instant ``k``: True ends the run
             there (a diverging state); the arrays returned then hold the
             instants ``0..k`` only.
+        law : tuple, optional
+            :func:`workbench.simulation.multirate.compiled_law_of`'s ``(law, every, guard)`` for the
+            controller: with a law (and the compiled stepper), the whole loop runs compiled, the
+            controller reset and not stepped (a guard's ``active_steps`` set to the run's count).
+        backstop : (float, int), optional
+            ``stop`` as the compiled loop takes it: a state bound and the instants per look (the
+            loop stops after the block in which a state exceeded the bound or was not finite).
+            Without it, a given ``stop`` keeps the controller stepped from Python.
 
         Returns
         -------
@@ -260,6 +354,76 @@ class ElementIntegrator:
             The damper's command, delivered coefficient and extra force at
             each instant (``None`` without a damper).
         """
+        engine = self.engine(law)
+        if engine == "compiled" and (backstop is not None or stop is None):
+            return self._run_loop(t, w, x0, controller, measurement, check_output, law, backstop)
+        if engine != "python":
+            return self._run_driven(t, w, x0, controller, measurement, check_output, stop)
+        return self._run_python(t, w, x0, controller, measurement, check_output, stop)
+
+    def _records(self, rec, n_run: int):
+        """:meth:`run`'s return value from the compiled records, their first ``n_run`` instants."""
+        xs, gs, upad, d_cmd, d_coef, d_extra = rec
+        damper = None if self.damper is None else DamperRecord(d_cmd, d_coef, d_extra).head(n_run)
+        if n_run == xs.shape[0]:
+            return xs, gs, upad, damper
+        return xs[:n_run], gs[:n_run], upad[:n_run + self._held.delay_periods + 1], damper
+
+    def _compiled_parts(self, w, measurement):
+        """The measurement map, the floor and the damper's coefficient at rest for the compiled stepper."""
+        cm, dmw, dmu, is_state = measurement
+        meas_map = (np.ascontiguousarray(cm, dtype=float), np.ascontiguousarray(dmw, dtype=float),
+                    np.ascontiguousarray(dmu, dtype=float), bool(is_state), bool(np.any(dmu != 0)))
+        c_rest = 0.0 if self.damper is None else float(self.damper.c_min_ns_per_m)
+        return meas_map, np.ascontiguousarray(w, dtype=float), c_rest
+
+    def _run_driven(self, t, w, x0, controller, measurement, check_output, stop):
+        """:meth:`run` with the controller stepped here and each period advanced compiled."""
+        from workbench.physics.element_stepper import driven_sample, driven_start
+
+        (model, n_switch), held = self._coded, self._held
+        n, has_early, T = int(held.delay_periods), bool(held.delay_fraction > 0), float(self._period_s)
+        meas_map, w, c_rest = self._compiled_parts(w, measurement)
+        K = t.size - 1
+        controller.reset()
+        rec, z, dstate, meas_buf = driven_start(model, meas_map, w, np.ascontiguousarray(x0, dtype=float), n,
+                                                c_rest, meas_map[1].size)
+        xs = rec[0]
+        step = controller.step
+        for k in range(K + 1):
+            meas = meas_buf.copy()
+            u = step(meas)
+            tu = type(u)
+            if not ((tu is float or tu is _FLOAT64) and u - u == 0.0):
+                u = check_output(u, k, t[k], meas)
+            driven_sample(k, float(u), model, meas_map, w, z, rec, dstate, meas_buf, n, has_early, T, n_switch)
+            if stop is not None and stop(xs, k):
+                return self._records(rec, k + 1)
+        return self._records(rec, K + 1)
+
+    def _run_loop(self, t, w, x0, controller, measurement, check_output, law, backstop):
+        """:meth:`run` for a (guarded, held) linear law: the whole loop compiled."""
+        from workbench.physics.element_stepper import element_loop
+        from workbench.physics.stepper import guard_arguments, law_arguments
+
+        (model, n_switch), held = self._coded, self._held
+        n, has_early, T = int(held.delay_periods), bool(held.delay_fraction > 0), float(self._period_s)
+        meas_map, w, c_rest = self._compiled_parts(w, measurement)
+        lin, every, guard = law
+        bound, block = (math.inf, 1 << 62) if backstop is None else (float(backstop[0]), int(backstop[1]))
+        controller.reset()
+        rec, meas, n_run, status, guard_active = element_loop(
+            model, meas_map, w, np.ascontiguousarray(x0, dtype=float), n, has_early, T, n_switch, c_rest,
+            *law_arguments(lin, meas_map[1].size), *guard_arguments(guard), int(every), bound, block)
+        if guard is not None:
+            guard.active_steps = int(guard_active)
+        if status == 1:  # raises what the Python loop raises for it, naming the instant
+            u = rec[3][n_run] if self.damper is not None else rec[2][n_run + n + 1]
+            check_output(float(u), n_run, t[n_run], meas)
+        return self._records(rec, n_run)
+
+    def _run_python(self, t, w, x0, controller, measurement, check_output, stop):
+        """:meth:`run` in Python: the reference, and the path of a user-defined element."""
         held = self._held
         segs, ce, nz = self._segments, self._ce, self._nz
         nx = x0.size

@@ -201,19 +201,23 @@ class Simulator:
                    f"controller '{self.controller_name}' offers no linear_law() (its step is not an exact linear law)")
             raise InputError(f"path='fast' is not possible: {why}")
         self.path = "fast" if (s.path == "fast" or (s.path == "auto" and linear_ok)) else "per_sample"
-        # The per-sample path without elements or a damper runs compiled for a (guarded, held) linear law.
-        if self.elements or semi_active is not None or s.path == "per_sample_python":
+        # The per-sample path runs compiled for a (guarded, held) linear law.
+        if s.path == "per_sample_python":
             compiled = (None, 1, None)
         else:  # (a linear law is its own: no second look at the controller)
             compiled = (law, 1, None) if law is not None else compiled_law_of(controller, self._meas_c.shape[0])
         self._compiled_law = compiled if compiled[0] is not None else None
-        #: ``"compiled"`` when the per-sample path runs :func:`workbench.physics.stepper.simulator_loop`,
-        #: ``"python"`` when it steps the controller from Python.
-        self.per_sample_engine = "python" if self._compiled_law is None else "compiled"
         self.held: HeldPlant = discretise_held(p.a, p.b_floor, p.b_force, s.period_s, s.actuator_delay_s)
         self.has_delay = self.held.delay_periods > 0 or self.held.delay_fraction > 0
-        self._nonlinear = (ElementIntegrator(p, self.elements, element_rows, self.held, s, damper=semi_active)
+        self._nonlinear = (ElementIntegrator(p, self.elements, element_rows, self.held, s, damper=semi_active,
+                                             python=s.path == "per_sample_python")
                            if self.elements or semi_active is not None else None)
+        #: ``"compiled"`` when the per-sample path runs entirely compiled (:func:`workbench.physics.stepper.simulator_loop`,
+        #: or with elements or a damper :func:`workbench.physics.element_stepper.element_loop`), ``"driven"`` when
+        #: it steps the controller from Python and each period compiled (elements or a damper), ``"python"``
+        #: when all of it is Python (the reference, or a user-defined element).
+        self.per_sample_engine = (self._nonlinear.engine(self._compiled_law) if self._nonlinear is not None
+                                  else "python" if self._compiled_law is None else "compiled")
 
     # ------------------------------------------------------------ run
     def run(self, time_s, floor_acc_mps2, *, initial_state=None) -> SimulationResult:
@@ -545,7 +549,8 @@ class Simulator:
         meas = (self._meas_c, self._meas_dw, self._meas_du, self._meas_is_state)
         xs, gs, upad, damper = self._nonlinear.run(t, w, x0, self.controller, meas, self._check_output,
                                                    stop=lambda xs_, k: k % _WATCH_BLOCK == _WATCH_BLOCK - 1
-                                                   and _state_backstop(xs_, k + 1 - _WATCH_BLOCK, k + 1))
+                                                   and _state_backstop(xs_, k + 1 - _WATCH_BLOCK, k + 1),
+                                                   law=self._compiled_law, backstop=(DIVERGENCE_STATE, _WATCH_BLOCK))
         gs = gs if self.elements else None
         if xs.shape[0] < t.size:
             return self._stopped(xs, w, upad, xs.shape[0], gs, damper)
