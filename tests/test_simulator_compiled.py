@@ -208,7 +208,9 @@ def test_the_controller_is_left_reset_and_a_second_run_repeats_the_first(plant):
 
 
 def test_elements_and_python_controllers_keep_the_python_loop(plant):
-    """Nonlinear elements, a controller without a law, or path='per_sample_python': the Python loop."""
+    """A controller without a law, or path='per_sample_python': the Python loop.  With nonlinear elements
+    the loop is the element stepper's (workbench.physics.element_stepper; tests/test_element_stepper.py):
+    compiled for a guarded law, its Python reference under path='per_sample_python'."""
     from workbench.simulation.elements import CoulombFriction
 
     class Plain:
@@ -222,7 +224,9 @@ def test_elements_and_python_controllers_keep_the_python_loop(plant):
 
     s = SimulationSettings(controller_rate_hz=RATE_HZ)
     assert Simulator(plant, Plain(), s).per_sample_engine == "python"
-    assert Simulator(plant, _controller("lqg"), s, elements=[CoulombFriction(20.0)]).per_sample_engine == "python"
+    assert Simulator(plant, _controller("lqg"), s, elements=[CoulombFriction(20.0)]).per_sample_engine == "compiled"
+    assert Simulator(plant, _controller("lqg"), SimulationSettings(controller_rate_hz=RATE_HZ, path="per_sample_python"),
+                     elements=[CoulombFriction(20.0)]).per_sample_engine == "python"
     assert Simulator(plant, _controller("lqg"), SimulationSettings(controller_rate_hz=RATE_HZ,
                                                                    path="per_sample_python")).path == "per_sample"
 
