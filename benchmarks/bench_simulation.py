@@ -14,6 +14,10 @@ the ratio against peers run in the same process on the same closed loop:
   (``workbench.physics.stepper``) against today's Python loop
   (``benchmarks/reference_truth_loop.py``) in the same process, wall and CPU
   time, and the first call's cost (Numba's cache load, or its compile);
+* the simulator with nonlinear elements or a semi-active damper (``ElementIntegrator``: stops,
+  friction, the damper's lag), 20 s of EM1 at 500 Hz: the compiled element stepper
+  (``workbench.physics.element_stepper``; the whole loop for the guarded LQG, a Python controller driven
+  per period) against its Python reference (``path="per_sample_python"``) in the same process;
 * the simulator's per-sample path on the design model (``Simulator.run``, what a study's ideal
   truth runs) with the guarded default LQG and skyhook and a clipping linear law, 60 s of EM1 at
   500 Hz: compiled (``workbench.physics.stepper.simulator_loop``) against the Python loop
@@ -28,7 +32,8 @@ Small matrix products use the BLAS thread pool; on a loaded machine set
 Targets from the issues: fast path >= 1000x real time, per-sample path >= 50x;
 the realistic LQG truth case >= 500x real time on one core (<= 0.12 s for 60 s).
 Run: ``python3 benchmarks/bench_simulation.py`` (no assertions; figures only);
-``--truth`` prints the truth paths alone, ``--ideal`` the design model's per-sample paths alone.
+``--truth`` prints the truth paths alone, ``--ideal`` the design model's per-sample paths alone,
+``--elements`` the element paths alone (any of them together prints those).
 """
 
 from __future__ import annotations
@@ -324,11 +329,69 @@ def ideal_paths() -> None:
                   f"{c_ref / c_new:4.0f}x CPU | path {new.path} | max rel. diff {diff:.1e}")
 
 
+def element_paths() -> None:
+    """The simulator with nonlinear elements or a semi-active damper (``ElementIntegrator``): the compiled
+    element stepper (``workbench.physics.element_stepper``) against its Python reference
+    (``path="per_sample_python"``) in the same process, 20 s of EM1 at 500 Hz."""
+    from controllers.lqg import design_lqg
+    from workbench.iso.excitation import iso7096_excitation
+    from workbench.plugins import controller_factory
+    from workbench.seat.design_context import DesignContext
+    from workbench.seat.semi_active import SemiActiveDamper
+    from workbench.simulation.elements import CoulombFriction
+
+    fs, duration_s = TRUTH_RATE_HZ, 20.0
+    ctx = DesignContext(input_name="EM1", force_limit_n=TRUTH_FORCE_LIMIT_N, controller_rate_hz=fs)
+    plant = ctx.plant()
+    w = iso7096_excitation("EM1", duration_s, fs, seed=1).acc_mps2
+    t = np.arange(w.size) / fs
+    lqg = design_lqg(ctx)
+
+    class Hidden:  # the guarded LQG stepped from Python (its guarded_law() hidden): the driven engine
+        measurement_names, sample_time_s, name = lqg.measurement_names, lqg.sample_time_s, "hidden"
+        reset, step = lqg.reset, lqg.step
+
+    damper = SemiActiveDamper(150.0, 3000.0, 0.015)
+    semi_ctx = dataclasses.replace(ctx, semi_active=damper)
+    skyhook = controller_factory("semi-skyhook")(semi_ctx)
+    stops = [EndStop(0.01, 2e5, damping_n_s_per_m=500.0), CoulombFriction(40.0)]
+    cases = (("guarded LQG, stop + friction", plant, lqg, stops, None, 0.0),
+             ("guarded LQG, stop + friction, delay 5 ms", plant, lqg, stops, None, 0.005),
+             ("LQG from Python, stop + friction", plant, Hidden(), stops, None, 0.0),
+             ("semi-skyhook, damper", semi_ctx.plant(pade=False), skyhook, [], damper, 0.0),
+             ("semi-skyhook, damper + stop", semi_ctx.plant(pade=False), skyhook, stops[:1], damper, 0.0))
+    print(f"\nelements (ElementIntegrator): {duration_s:g} s of EM1 at {fs:g} Hz ({w.size} samples), "
+          f"4 Lawson-RK4 sub-steps")
+    c0, w0 = time.process_time(), time.perf_counter()
+    Simulator(plant, lqg, SimulationSettings(controller_rate_hz=fs), elements=stops).run(t[:10], w[:10])
+    print(f"first call (Numba's cache load or compile, with the import): {time.process_time() - c0:.2f} s CPU "
+          f"({time.perf_counter() - w0:.2f} s wall)")
+    for label, pl, ctrl, els, semi, delay_s in cases:
+        st = dict(controller_rate_hz=fs, actuator_delay_s=delay_s)
+        new_sim = Simulator(pl, ctrl, SimulationSettings(**st), elements=els, semi_active=semi)
+        ref_sim = Simulator(pl, ctrl, SimulationSettings(path="per_sample_python", **st), elements=els,
+                            semi_active=semi)
+        floor = 3.0 * w if els else w
+        new_sim.run(t[:10], floor[:10])  # each engine's first call (its specialisation) outside the timing
+        t_new, c_new, new = _timed(lambda: new_sim.run(t, floor), 3)
+        t_ref, c_ref, ref = _timed(lambda: ref_sim.run(t, floor), 1)
+        diff = max(float(np.max(np.abs(new.channels[k] - ref.channels[k])) / max(np.max(np.abs(ref.channels[k])),
+                                                                                  1e-300)) for k in ref.channels)
+        contact = (f", in stop contact {100 * np.mean(np.abs(ref.channels['stroke']) > els[0].stroke_limit_m):.1f} "
+                   f"% of samples" if els else "")
+        print(f"{label:42s} {new_sim.per_sample_engine:8s}: {t_new * 1e3:6.1f} ms wall, {c_new * 1e3:6.1f} ms CPU "
+              f"({duration_s / c_new:5.0f}x real time) | Python: {t_ref * 1e3:6.0f} ms wall, {c_ref * 1e3:6.0f} ms CPU "
+              f"({duration_s / c_ref:4.0f}x) | ratio {c_ref / c_new:4.0f}x CPU | max rel. diff {diff:.1e}{contact}")
+
+
 if __name__ == "__main__":
     args = sys.argv[1:]
-    if "--truth" not in args and "--ideal" not in args:
+    picked = {a for a in args if a in ("--truth", "--ideal", "--elements")}
+    if not picked:
         main()
-    if "--ideal" not in args:
+    if not picked or "--truth" in picked:
         truth_paths()
-    if "--truth" not in args:
+    if not picked or "--ideal" in picked:
         ideal_paths()
+    if not picked or "--elements" in picked:
+        element_paths()

@@ -84,6 +84,66 @@ _PADE[4] = (64764752532480000.0, 32382376266240000.0, 7771770303897600.0, 118735
 
 
 @jit
+def _matmul(a, b):
+    """``a @ b`` in plain loops (Numba compiles them in a fraction of the time of its BLAS-backed ``@``)."""
+    n, m, p = a.shape[0], a.shape[1], b.shape[1]
+    out = np.zeros((n, p))
+    for i in range(n):
+        for k in range(m):
+            aik = a[i, k]
+            for j in range(p):
+                out[i, j] += aik * b[k, j]
+    return out
+
+
+@jit
+def _add_scaled(out, weight, x):
+    """``out += weight * x`` over square matrices."""
+    n = out.shape[0]
+    for r in range(n):
+        for c in range(n):
+            out[r, c] += weight * x[r, c]
+
+
+@jit
+def _scaled_identity(n, weight):
+    out = np.zeros((n, n))
+    for r in range(n):
+        out[r, r] = weight
+    return out
+
+
+@jit
+def _solve(a, b):
+    """``a^-1 b`` by Gaussian elimination with partial pivoting (LAPACK's ``gesv`` algorithm), plain loops."""
+    n, m = a.shape[0], b.shape[1]
+    lu, x = a.copy(), b.copy()
+    for c in range(n):
+        p, big = c, abs(lu[c, c])
+        for r in range(c + 1, n):
+            if abs(lu[r, c]) > big:
+                p, big = r, abs(lu[r, c])
+        if p != c:
+            for j in range(n):
+                lu[c, j], lu[p, j] = lu[p, j], lu[c, j]
+            for j in range(m):
+                x[c, j], x[p, j] = x[p, j], x[c, j]
+        for r in range(c + 1, n):
+            f = lu[r, c] / lu[c, c]
+            for j in range(c + 1, n):
+                lu[r, j] -= f * lu[c, j]
+            for j in range(m):
+                x[r, j] -= f * x[c, j]
+    for c in range(n - 1, -1, -1):
+        for j in range(m):
+            acc = x[c, j]
+            for k in range(c + 1, n):
+                acc -= lu[c, k] * x[k, j]
+            x[c, j] = acc / lu[c, c]
+    return x
+
+
+@jit
 def expm(a):
     """The matrix exponential ``expm(a)``: Pade approximant with scaling and squaring (Higham 2005).
 
@@ -99,7 +159,6 @@ def expm(a):
     ndarray, shape (n, n)
     """
     n = a.shape[0]
-    eye = np.eye(n)
     norm = 0.0
     for j in range(n):
         col = 0.0
@@ -111,29 +170,46 @@ def expm(a):
         m = 0
         while norm > _THETA[m]:
             m += 1
-        b = _PADE[m]
-        a2 = a @ a
-        u_even = b[1] * eye
-        v = b[0] * eye
-        power = eye
-        for j in range(1, m + 2):  # degree 2 m + 3: b_0 .. b_(2 m + 3)
-            power = power @ a2
-            u_even = u_even + b[2 * j + 1] * power
-            v = v + b[2 * j] * power
-        u = a @ u_even
+        b = _PADE[m]  # degree 2 m + 3: b_0 .. b_(2 m + 3)
+        s = a
+        a2 = _matmul(a, a)
+        u_inner, v = _scaled_identity(n, b[1]), _scaled_identity(n, b[0])
+        power = a2
+        for j in range(m + 1):
+            if j > 0:
+                power = _matmul(power, a2)
+            _add_scaled(u_inner, b[2 * j + 3], power)
+            _add_scaled(v, b[2 * j + 2], power)
     else:
         if norm > _THETA[4]:
             squarings = int(math.ceil(math.log2(norm / _THETA[4])))
-        s = a / 2.0 ** squarings
+        s = a * (1.0 / 2.0 ** squarings)
         b = _PADE[4]
-        a2 = s @ s
-        a4 = a2 @ a2
-        a6 = a2 @ a4
-        u = s @ (a6 @ (b[13] * a6 + b[11] * a4 + b[9] * a2) + b[7] * a6 + b[5] * a4 + b[3] * a2 + b[1] * eye)
-        v = a6 @ (b[12] * a6 + b[10] * a4 + b[8] * a2) + b[6] * a6 + b[4] * a4 + b[2] * a2 + b[0] * eye
-    r = np.ascontiguousarray(np.linalg.solve(v - u, v + u))
+        a2 = _matmul(s, s)
+        a4 = _matmul(a2, a2)
+        a6 = _matmul(a2, a4)
+        high = np.zeros((n, n))
+        _add_scaled(high, b[13], a6)
+        _add_scaled(high, b[11], a4)
+        _add_scaled(high, b[9], a2)
+        u_inner = _matmul(a6, high)
+        _add_scaled(u_inner, b[7], a6)
+        _add_scaled(u_inner, b[5], a4)
+        _add_scaled(u_inner, b[3], a2)
+        _add_scaled(u_inner, b[1], _scaled_identity(n, 1.0))
+        high = np.zeros((n, n))
+        _add_scaled(high, b[12], a6)
+        _add_scaled(high, b[10], a4)
+        _add_scaled(high, b[8], a2)
+        v = _matmul(a6, high)
+        _add_scaled(v, b[6], a6)
+        _add_scaled(v, b[4], a4)
+        _add_scaled(v, b[2], a2)
+        _add_scaled(v, b[0], _scaled_identity(n, 1.0))
+    u = _matmul(s, u_inner)
+    r = _solve(v - u, v + u)
     for _ in range(squarings):
-        r = r @ r
+        r = _matmul(r, r)
     return r
 
 
@@ -151,20 +227,29 @@ def substep_matrices(a_aug, b_hat, ce, h):
         ``Ce H b, Ce b``.
     """
     nz, ne = a_aug.shape[0], ce.shape[0]
-    e_full = expm(a_aug * h)
     e_half = expm(a_aug * (h / 2.0))
+    e_full = _matmul(e_half, e_half)  # the half step squared: one exponential, not two
+    ce_half, ce_full = _matmul(ce, e_half), _matmul(ce, e_full)
     stack = np.empty((nz + 3 * ne, nz))
-    stack[:nz] = e_full
-    stack[nz:nz + ne] = ce
-    stack[nz + ne:nz + 2 * ne] = ce @ e_half
-    stack[nz + 2 * ne:] = ce @ e_full
+    for c in range(nz):
+        for r in range(nz):
+            stack[r, c] = e_full[r, c]
+        for r in range(ne):
+            stack[nz + r, c] = ce[r, c]
+            stack[nz + ne + r, c] = ce_half[r, c]
+            stack[nz + 2 * ne + r, c] = ce_full[r, c]
     vec = np.empty((3, nz))
-    vec[0] = e_full @ b_hat
-    vec[1] = e_half @ b_hat
-    vec[2] = b_hat
+    for r in range(nz):
+        vec[0, r] = _row_dot(e_full, r, b_hat, nz)
+        vec[1, r] = _row_dot(e_half, r, b_hat, nz)
+        vec[2, r] = b_hat[r]
     cev = np.empty((2, ne))
-    cev[0] = ce @ vec[1]
-    cev[1] = ce @ b_hat
+    for r in range(ne):
+        acc_h, acc_b = 0.0, 0.0
+        for c in range(nz):
+            acc_h += ce[r, c] * vec[1, c]
+            acc_b += ce[r, c] * b_hat[c]
+        cev[0, r], cev[1, r] = acc_h, acc_b
     return stack, vec, cev
 
 
