@@ -56,6 +56,8 @@ __all__ = [
     "element_force_sum",
     "element_loop",
     "expm",
+    "illinois_point",
+    "illinois_update",
     "substep_matrices",
 ]
 
@@ -144,6 +146,21 @@ def _solve(a, b):
 
 
 @jit
+def _pade13_part(a2, a4, a6, c6h, c4h, c2h, c6, c4, c2, c0):
+    """``a6 (c6h a6 + c4h a4 + c2h a2) + c6 a6 + c4 a4 + c2 a2 + c0 I``: half of the degree-13 Pade approximant."""
+    high = np.zeros(a2.shape)
+    _add_scaled(high, c6h, a6)
+    _add_scaled(high, c4h, a4)
+    _add_scaled(high, c2h, a2)
+    out = _matmul(a6, high)
+    _add_scaled(out, c6, a6)
+    _add_scaled(out, c4, a4)
+    _add_scaled(out, c2, a2)
+    _add_scaled(out, c0, _scaled_identity(a2.shape[0], 1.0))
+    return out
+
+
+@jit
 def expm(a):
     """The matrix exponential ``expm(a)``: Pade approximant with scaling and squaring (Higham 2005).
 
@@ -188,24 +205,9 @@ def expm(a):
         a2 = _matmul(s, s)
         a4 = _matmul(a2, a2)
         a6 = _matmul(a2, a4)
-        high = np.zeros((n, n))
-        _add_scaled(high, b[13], a6)
-        _add_scaled(high, b[11], a4)
-        _add_scaled(high, b[9], a2)
-        u_inner = _matmul(a6, high)
-        _add_scaled(u_inner, b[7], a6)
-        _add_scaled(u_inner, b[5], a4)
-        _add_scaled(u_inner, b[3], a2)
-        _add_scaled(u_inner, b[1], _scaled_identity(n, 1.0))
-        high = np.zeros((n, n))
-        _add_scaled(high, b[12], a6)
-        _add_scaled(high, b[10], a4)
-        _add_scaled(high, b[8], a2)
-        v = _matmul(a6, high)
-        _add_scaled(v, b[6], a6)
-        _add_scaled(v, b[4], a4)
-        _add_scaled(v, b[2], a2)
-        _add_scaled(v, b[0], _scaled_identity(n, 1.0))
+        # Higham's U = s (a6 (b13 a6 + b11 a4 + b9 a2) + b7 a6 + b5 a4 + b3 a2 + b1 I), V likewise on the even b.
+        u_inner = _pade13_part(a2, a4, a6, b[13], b[11], b[9], b[7], b[5], b[3], b[1])
+        v = _pade13_part(a2, a4, a6, b[12], b[10], b[8], b[6], b[4], b[2], b[0])
     u = _matmul(s, u_inner)
     r = _solve(v - u, v + u)
     for _ in range(squarings):
@@ -347,6 +349,63 @@ def _switch_values(model, z, out):
                 j += 2
 
 
+def illinois_point(lo, f_lo, hi, f_hi):
+    """The next point of the Illinois (modified regula falsi) iteration in the bracket ``[lo, hi]``.
+
+    The secant's zero of ``(lo, f_lo), (hi, f_hi)``, or the midpoint where that is not inside the bracket.
+    Plain Python on floats: the Python path of :class:`~workbench.simulation.nonlinear.ElementIntegrator`
+    calls it as it is, this module compiled.
+
+    Parameters
+    ----------
+    lo, f_lo, hi, f_hi : float
+        The bracket's ends (fractions of the sub-step) and the switching value there.
+
+    Returns
+    -------
+    float
+    """
+    theta = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+    if not lo < theta < hi:
+        theta = 0.5 * (lo + hi)
+    return theta
+
+
+def illinois_update(lo, f_lo, hi, f_hi, side, theta, f):
+    """The bracket after the switching value ``f`` at ``theta``: the end on ``f``'s side moves there.
+
+    Illinois: when the same end moves twice in a row, the stale end's value is halved, which keeps the
+    convergence superlinear.
+
+    Parameters
+    ----------
+    lo, f_lo, hi, f_hi : float
+        The bracket (:func:`illinois_point`).
+    side : int
+        The end that moved last: -1 (``lo``), 1 (``hi``), 0 (none yet).
+    theta, f : float
+        The point and its switching value.
+
+    Returns
+    -------
+    lo, f_lo, hi, f_hi : float
+    side : int
+    moved_hi : bool
+        ``hi`` moved to ``theta`` (the point is on the far side of the crossing).
+    """
+    if f * f_lo > 0:
+        if side == -1:
+            f_hi *= 0.5
+        return theta, f, hi, f_hi, -1, False
+    if side == 1:
+        f_lo *= 0.5
+    return lo, f_lo, theta, f, 1, True
+
+
+_illinois_point = jit(illinois_point)
+_illinois_update = jit(illinois_update)
+
+
 @jit
 def _split_at_switch(model, z0, s0, s1, seg, h, tau, dstate, zn):
     """Redo a sub-step that crosses a kink: ``ElementIntegrator._split_at_switch``, the same Illinois iteration."""
@@ -368,26 +427,15 @@ def _split_at_switch(model, z0, s0, s1, seg, h, tau, dstate, zn):
     for _ in range(100):
         if hi - lo <= 1e-10:
             break
-        theta = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
-        if not lo < theta < hi:
-            theta = 0.5 * (lo + hi)
+        theta = _illinois_point(lo, f_lo, hi, f_hi)
         stack, vec, cev = substep_matrices(a_aug, b_hat, ce, theta * h)
         _substep(model, z0, z_theta, stack, vec, cev, theta * h, tau, dstate)
         _switch_values(model, z_theta, vals)
-        f = vals[i]
-        if f * f_lo > 0:
-            lo, f_lo = theta, f
-            if side == -1:
-                f_hi *= 0.5
-            side = -1
-        else:
-            hi, f_hi = theta, f
+        lo, f_lo, hi, f_hi, side, moved_hi = _illinois_update(lo, f_lo, hi, f_hi, side, theta, vals[i])
+        if moved_hi:
             for r in range(nz):
                 z_hi[r] = z_theta[r]
             have_hi = True
-            if side == 1:
-                f_lo *= 0.5
-            side = 1
     if not have_hi:
         _substep(model, z0, zn, seg_stack[seg], seg_vec[seg], seg_cev[seg], h, tau, dstate)
         return

@@ -576,24 +576,18 @@ class ElementIntegrator:
         # Shrink the bracket to 1e-10 of the sub-step; continue from its far
         # end, so the remainder starts on the new side of a jump (a damped
         # stop) and its first RK stage sees the right law.
+        # The iteration's arithmetic is the compiled stepper's, in plain Python (one source).
+        from workbench.physics.element_stepper import illinois_point, illinois_update
+
         for _ in range(100):
             if hi - lo <= 1e-10:
                 break
-            theta = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
-            if not lo < theta < hi:
-                theta = 0.5 * (lo + hi)
+            theta = illinois_point(lo, f_lo, hi, f_hi)
             z_theta = self._lawson_step(z0, self._substep_matrices(theta * h), tau)
-            f = self._switch_values(z_theta)[i]
-            if f * f_lo > 0:
-                lo, f_lo = theta, f
-                if side == -1:
-                    f_hi *= 0.5  # Illinois: halve the stale end, keeps convergence superlinear
-                side = -1
-            else:
-                hi, f_hi, z_hi = theta, f, z_theta
-                if side == 1:
-                    f_lo *= 0.5
-                side = 1
+            lo, f_lo, hi, f_hi, side, moved_hi = illinois_update(lo, f_lo, hi, f_hi, side, theta,
+                                                                 self._switch_values(z_theta)[i])
+            if moved_hi:
+                z_hi = z_theta
         if z_hi is None:  # crossing within 1e-10 of the sub-step end
             return self._lawson_step(z0, self._substep_matrices(h), tau)
         return self._lawson_step(z_hi, self._substep_matrices((1.0 - hi) * h), tau + hi * h)

@@ -17,7 +17,9 @@ Two engines give the same numbers (tested to 1e-9):
 * **per-sample path** (any controller with ``reset()``/``step()``, and
   nonlinear elements): a loop calling ``controller.step`` once per period; the
   linear part of the plant is advanced exactly, nonlinear element forces with
-  fourth-order Lawson Runge-Kutta sub-steps.  Without elements or a damper, a
+  fourth-order Lawson Runge-Kutta sub-steps (compiled in
+  :mod:`workbench.physics.element_stepper` for the built-in elements and the
+  semi-active damper: :mod:`workbench.simulation.nonlinear`).  Without elements or a damper, a
   controller whose step is a linear law (``linear_law()``, e.g. one that
   saturates), a linear law followed by the end-stop guard (``guarded_law()``,
   the default LQG and skyhook) or such a law held over several samples runs
@@ -212,10 +214,11 @@ class Simulator:
         self._nonlinear = (ElementIntegrator(p, self.elements, element_rows, self.held, s, damper=semi_active,
                                              python=s.path == "per_sample_python")
                            if self.elements or semi_active is not None else None)
-        #: ``"compiled"`` when the per-sample path runs entirely compiled (:func:`workbench.physics.stepper.simulator_loop`,
-        #: or with elements or a damper :func:`workbench.physics.element_stepper.element_loop`), ``"driven"`` when
-        #: it steps the controller from Python and each period compiled (elements or a damper), ``"python"``
-        #: when all of it is Python (the reference, or a user-defined element).
+        #: ``"compiled"`` when the per-sample path runs entirely compiled
+        #: (:func:`workbench.physics.stepper.simulator_loop`, or with elements or a damper
+        #: :func:`workbench.physics.element_stepper.element_loop`), ``"driven"`` when it steps the controller
+        #: from Python and each period compiled (elements or a damper), ``"python"`` when all of it is Python
+        #: (the reference, or a user-defined element).
         self.per_sample_engine = (self._nonlinear.engine(self._compiled_law) if self._nonlinear is not None
                                   else "python" if self._compiled_law is None else "compiled")
 
@@ -550,7 +553,8 @@ class Simulator:
         xs, gs, upad, damper = self._nonlinear.run(t, w, x0, self.controller, meas, self._check_output,
                                                    stop=lambda xs_, k: k % _WATCH_BLOCK == _WATCH_BLOCK - 1
                                                    and _state_backstop(xs_, k + 1 - _WATCH_BLOCK, k + 1),
-                                                   law=self._compiled_law, backstop=(DIVERGENCE_STATE, _WATCH_BLOCK))
+                                                   law=self._compiled_law,
+                                                   backstop=(DIVERGENCE_STATE, _WATCH_BLOCK))
         gs = gs if self.elements else None
         if xs.shape[0] < t.size:
             return self._stopped(xs, w, upad, xs.shape[0], gs, damper)
