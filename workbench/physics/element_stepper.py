@@ -444,41 +444,6 @@ def _split_at_switch(model, z0, s0, s1, seg, h, tau, dstate, zn):
 
 
 @jit
-def _advance(model, z, nx, w_k, w_next, period_s, forces, dstate, n_switch):
-    """One controller period of ``z`` (``ElementIntegrator.run``'s inner loops): the segments, their
-    sub-steps, the located switches; ``forces`` holds the actuator force of each segment."""
-    seg_stack, seg_vec, seg_cev, seg_h, seg_count = model[1], model[2], model[3], model[4], model[5]
-    nz = z.size
-    z[nx] = w_k
-    z[nx + 1] = (w_next - w_k) / period_s
-    zn = np.empty(nz)
-    sw = np.empty(n_switch)
-    sw_new = np.empty(n_switch)
-    if n_switch > 0:
-        _switch_values(model, z, sw)
-    tau = 0.0
-    for seg in range(seg_h.size):
-        z[nx + 2] = forces[seg]
-        h = seg_h[seg]
-        for _ in range(seg_count[seg]):
-            _substep(model, z, zn, seg_stack[seg], seg_vec[seg], seg_cev[seg], h, tau, dstate)
-            if n_switch > 0:
-                _switch_values(model, zn, sw_new)
-                crossed = False
-                for j in range(n_switch):
-                    if sw[j] * sw_new[j] < 0:
-                        crossed = True
-                if crossed:
-                    _split_at_switch(model, z, sw, sw_new, seg, h, tau, dstate, zn)
-                    _switch_values(model, zn, sw_new)
-                for j in range(n_switch):
-                    sw[j] = sw_new[j]
-            for r in range(nz):
-                z[r] = zn[r]
-            tau += h
-
-
-@jit
 def _sample(k, model, meas_map, w, z, rec, dstate, meas):
     """Instant ``k``: record the state, the elements' force and the damper, and the controller's measurement."""
     ce, dpar, iv = model[0], model[12], model[13]
@@ -525,16 +490,45 @@ def _command(k, u, model, rec, dstate, n_delay):
 
 @jit
 def _period(k, model, w, z, rec, dstate, n_delay, has_early, period_s, n_switch):
-    """Advance ``z`` from instant ``k`` to ``k + 1`` and the damper's delivered coefficient with it."""
+    """Advance ``z`` from instant ``k`` to ``k + 1`` (``ElementIntegrator.run``'s inner loops: the segments,
+    their sub-steps, the located switches) and the damper's delivered coefficient with it."""
+    seg_stack, seg_vec, seg_cev, seg_h, seg_count = model[1], model[2], model[3], model[4], model[5]
     dpar, iv = model[12], model[13]
     upad = rec[2]
     nx = rec[0].shape[1]
-    forces = np.empty(2)
+    nz = z.size
+    forces = np.empty(2)  # the actuator force of each segment: old, new with a fractional delay
     if has_early:
         forces[0], forces[1] = upad[k], upad[k + 1]
     else:
         forces[0] = upad[k + 1]
-    _advance(model, z, nx, w[k], w[k + 1], period_s, forces, dstate, n_switch)
+    z[nx] = w[k]
+    z[nx + 1] = (w[k + 1] - w[k]) / period_s
+    zn = np.empty(nz)
+    sw = np.empty(n_switch)
+    sw_new = np.empty(n_switch)
+    if n_switch > 0:
+        _switch_values(model, z, sw)
+    tau = 0.0
+    for seg in range(seg_h.size):
+        z[nx + 2] = forces[seg]
+        h = seg_h[seg]
+        for _ in range(seg_count[seg]):
+            _substep(model, z, zn, seg_stack[seg], seg_vec[seg], seg_cev[seg], h, tau, dstate)
+            if n_switch > 0:
+                _switch_values(model, zn, sw_new)
+                crossed = False
+                for j in range(n_switch):
+                    if sw[j] * sw_new[j] < 0:
+                        crossed = True
+                if crossed:
+                    _split_at_switch(model, z, sw, sw_new, seg, h, tau, dstate, zn)
+                    _switch_values(model, zn, sw_new)
+                for j in range(n_switch):
+                    sw[j] = sw_new[j]
+            for r in range(nz):
+                z[r] = zn[r]
+            tau += h
     if iv >= 0:  # the exact first-order response over the period (a convex combination: stays in range)
         dstate[0] = _lag_toward(dstate[2], dstate[0], _lag_decay(period_s, dpar[3]))
 
