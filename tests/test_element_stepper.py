@@ -156,6 +156,7 @@ _KINDS = ("friction", "stop", "damped_stop", "cubic", "all")
 
 
 def _elements(kind, p):
+    """The elements of ``kind`` from the drawn parameters ``p`` (``limit_m`` in m)."""
     friction = CoulombFriction(p["friction_n"], p["smoothing_mps"], law=p["friction_law"])
     stop = EndStop(p["limit_m"], p["stiffness"], exponent=p["exponent"])
     damped = EndStop(p["limit_m"], p["stiffness"], damping_n_s_per_m=p["stop_damping"],
@@ -168,7 +169,7 @@ def _elements(kind, p):
 _params = st.fixed_dictionaries({
     "friction_n": st.floats(5.0, 80.0), "smoothing_mps": st.floats(1e-3, 2e-2),
     "friction_law": st.sampled_from(("tanh", "arctan", "sat")),
-    "limit_m": st.floats(0.002, 0.008), "stiffness": st.floats(2e4, 3e5), "exponent": st.floats(1.0, 2.5),
+    "limit_m": st.floats(0.3, 0.8), "stiffness": st.floats(2e4, 3e5), "exponent": st.floats(1.0, 2.5),
     "stop_damping": st.floats(50.0, 1500.0), "depth_m": st.floats(2e-4, 3e-3),
     "k3": st.floats(1e6, 1e8),
 })
@@ -183,9 +184,12 @@ def test_random_elements_compiled_equal_the_python_reference(plant, kind, p, amp
     and without an actuator delay of a fraction of a period; a linear law (the whole loop compiled) or a
     Python controller (driven): the compiled path equals the Python reference to 1e-9 of each channel's peak."""
     t, w = _floor(amplitude, frequency_hz)
-    els = _elements(kind, p)
     ctrl = Damping(gain) if driven else LinearController([[0.98]], [[1e-3]], [[5.0]], [[-gain]], ("stroke_vel",),
                                                           PERIOD_S, force_limit_n=400.0, antiwindup=[1e-4])
+    free = Simulator(plant, ctrl, SimulationSettings(controller_rate_hz=RATE_HZ)).run(t, w)
+    # The stops at a fraction of the free run's peak stroke: the run is in contact.
+    p = {**p, "limit_m": p["limit_m"] * float(np.max(np.abs(free.channels["stroke"])))}
+    els = _elements(kind, p)
     new, engine, ref = _pair(plant, ctrl, t, w, els, actuator_delay_s=delay * PERIOD_S)
     assert engine == ("driven" if driven else "compiled")
     _assert_same(new, ref)
@@ -201,7 +205,7 @@ def test_random_semi_active_runs_compiled_equal_the_python_reference(semi_plant,
     """A semi-active damper (its lag at every stage), alone or beside a damped stop and friction, under a Python
     on-off law (driven) or a linear coefficient law (compiled): equal to the Python reference to 1e-9."""
     t, w = _floor(amplitude, frequency_hz)
-    els = _elements("all", p)[1:] if with_elements else []
+    els = _elements("all", {**p, "limit_m": 0.01 * p["limit_m"]})[1:] if with_elements else []
     ctrl = SemiLinear(1500.0, gain) if linear else SemiOnOff(v0)
     new, engine, ref = _pair(semi_plant, ctrl, t, w, els, semi_active=DAMPER)
     assert engine == ("compiled" if linear else "driven")
