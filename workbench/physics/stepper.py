@@ -78,6 +78,7 @@ __all__ = [
     "law_arguments",
     "lawson_columns",
     "refresh_cache",
+    "replay_block",
     "simulator_loop",
     "truth_loop",
 ]
@@ -623,6 +624,36 @@ def driven_step(k, uk, substeps, delay_sub, force_limit_n, stroke_bound_m, force
         for i in range(pick.size):
             meas[i] = seen[k + 1, pick[i]] + off_meas[k + 1, pick[i]]
     return 0
+
+
+@jit
+def replay_block(k0, every, commands, substeps, delay_sub, force_limit_n, stroke_bound_m, force_bound_n, plant, effects,
+                 k1, state, y, seen, u, off_meas, pick, meas):
+    """Samples ``k0, k0 + 1, ...`` of the driven loop with a recorded command sequence as the controller.
+
+    The command at sample ``k`` is ``commands[min(k // every, n - 1)]``: the replay steps once per
+    controller instant (``every`` samples, :class:`workbench.simulation.multirate.HeldController`'s rule)
+    and holds its last command past the end, as :class:`workbench.rig.replay.Replay` does stepped from
+    Python.  The arguments from ``substeps`` to ``meas`` are :func:`driven_step`'s.
+
+    Returns
+    -------
+    k : int
+        The sample the loop stopped at: the end of the run, a non-finite command (left to the caller,
+        which reports it), or the sample that crossed a divergence bound.
+    status : int
+        :data:`STATUS_OK` or :data:`STATUS_DIVERGED`.
+    """
+    K = off_meas.shape[0]
+    last = commands.size - 1
+    for k in range(k0, K):
+        uk = commands[min(k // every, last)]
+        if not (uk - uk == 0.0):
+            return k, 0
+        if driven_step(k, uk, substeps, delay_sub, force_limit_n, stroke_bound_m, force_bound_n, plant, effects, k1,
+                       state, y, seen, u, off_meas, pick, meas) != 0:
+            return k, 2
+    return K, 0
 
 
 @jit

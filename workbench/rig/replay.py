@@ -37,7 +37,7 @@ class Replay:
     name = "replay"
 
     def __init__(self, commands, sample_time_s: float):
-        self.commands = np.asarray(commands, dtype=float)
+        self.commands = np.ascontiguousarray(np.asarray(commands, dtype=float).reshape(-1))
         self.sample_time_s = float(sample_time_s)
         self._k = 0
 
@@ -50,3 +50,23 @@ class Replay:
         k = min(self._k, self.commands.size - 1)
         self._k += 1
         return float(self.commands[k])
+
+    def truth_block(self, k, every, *driven):
+        """Run the truth's driven loop from sample ``k`` with these commands, compiled.
+
+        The truth simulator (:func:`workbench.rig.truth.run_truth`) calls it in place of one
+        :meth:`step` per sample (:func:`workbench.physics.stepper.replay_block`: the same commands,
+        the same :func:`~workbench.physics.stepper.driven_step`, so the same record to the bit).
+
+        Returns
+        -------
+        k : int
+            Where it stopped (the end, a non-finite command, a divergence).
+        status : int
+            :data:`~workbench.physics.stepper.STATUS_OK` or ``STATUS_DIVERGED``.
+        """
+        from workbench.physics.stepper import replay_block  # numba: only when a truth runs the replay
+
+        stopped, status = replay_block(k, every, self.commands, *driven)
+        self._k = -(-stopped // every)  # the instants run: the next step() plays the command after them
+        return stopped, status
