@@ -24,11 +24,12 @@ from workbench.rig.description import build_rig
 from workbench.rig.effects import parse_effect
 from workbench.rig.truth import run_truth, truth_model
 
+from truth_reference import REALISTIC
+
 FS = 500.0
 RATE = 125.0
 SUBSTEPS = 4
 LIMIT_N = 1000.0
-REALISTIC = ("suspension-friction:force_n=40", "actuator-lag:bandwidth_hz=20,delay_s=0.005", "end-stop:travel_m=0.05")
 
 
 def _setup(effects=REALISTIC):

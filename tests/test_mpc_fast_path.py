@@ -24,12 +24,11 @@ from workbench.rig.effects import parse_effect
 from workbench.rig.truth import Sensors, run_truth, truth_model
 from workbench.seat.design_context import DesignContext
 from workbench.simulation import SimulationSettings, simulate
+from truth_reference import CHANNELS, REALISTIC  # noqa: E402
 from truth_reference import default_rig
 
 RATE_HZ = 500.0
 RTOL = 1e-9
-REALISTIC = ("suspension-friction:force_n=40", "actuator-lag:bandwidth_hz=20,delay_s=0.005", "end-stop:travel_m=0.05")
-CHANNELS = ("seat_acc", "head_acc", "stroke", "stroke_vel", "force", "force_cmd")
 #: (factory, options, controller rate): at 250 Hz the truth (500 Hz) holds the force over two samples.
 CASES = {"osqp": (design_mpc_osqp, {}, RATE_HZ),
          "osqp-n40-slew": (design_mpc_osqp, {"horizon": 40, "slew_limit_n_per_s": 1e5}, RATE_HZ),

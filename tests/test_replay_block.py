@@ -24,11 +24,10 @@ from workbench.rig.replay import Replay
 from workbench.rig.truth import run_truth, truth_model
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from truth_reference import CHANNELS, REALISTIC  # noqa: E402
 from truth_reference import default_rig, stepped_in_python  # noqa: E402
 
 RATE_HZ = 500.0
-REALISTIC = ("suspension-friction:force_n=40", "actuator-lag:bandwidth_hz=20,delay_s=0.005", "end-stop:travel_m=0.05")
-CHANNELS = ("seat_acc", "head_acc", "stroke", "stroke_vel", "force", "force_cmd")
 
 
 @pytest.fixture(scope="module")

@@ -28,6 +28,7 @@ from controllers.skyhook import design_skyhook
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from truth_reference import CHANNELS, REALISTIC  # noqa: E402
 from truth_reference import default_rig, stepped_in_python  # noqa: E402
 from truth_reference import python_run_truth as reference_run_truth  # noqa: E402
 
@@ -35,8 +36,6 @@ RATE_HZ = 500.0
 FORCE_LIMIT_N = 1000.0
 SUBSTEPS = 4
 RTOL = 1e-9
-REALISTIC = ("suspension-friction:force_n=40", "actuator-lag:bandwidth_hz=20,delay_s=0.005", "end-stop:travel_m=0.05")
-CHANNELS = ("seat_acc", "head_acc", "stroke", "stroke_vel", "force", "force_cmd")
 
 
 @pytest.fixture(scope="module")

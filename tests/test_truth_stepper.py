@@ -39,6 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 from reference_truth_loop import _cushion_force_today, _frame_force_today  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from truth_reference import CHANNELS, REALISTIC  # noqa: E402
 from truth_reference import default_rig, stepped_in_python  # noqa: E402
 from truth_reference import python_run_truth as reference_run_truth  # noqa: E402
 
@@ -47,8 +48,6 @@ FORCE_LIMIT_N = 1000.0
 SUBSTEPS = 4
 RTOL = 1e-9
 ERR_4_BOUND = 6e-5  # twice the 3.1e-5 measured on the 1 s run (test_the_scheme_is_fourth_order...)
-REALISTIC = ("suspension-friction:force_n=40", "actuator-lag:bandwidth_hz=20,delay_s=0.005", "end-stop:travel_m=0.05")
-CHANNELS = ("seat_acc", "head_acc", "stroke", "stroke_vel", "force", "force_cmd")
 
 
 @pytest.fixture(scope="module")

@@ -22,6 +22,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 from reference_truth_loop import reference_run_truth  # noqa: E402
 
 
+#: The realistic truth's nonlinear and lagging effects as the truth tests write them (the preset's friction,
+#: actuator and stops).
+REALISTIC = ("suspension-friction:force_n=40", "actuator-lag:bandwidth_hz=20,delay_s=0.005", "end-stop:travel_m=0.05")
+#: The TruthRun channels the truth tests compare.
+CHANNELS = ("seat_acc", "head_acc", "stroke", "stroke_vel", "force", "force_cmd")
+
+
 class DuckEffect:
     """An :class:`~workbench.rig.effects.Effect` hidden behind its two force methods (floats in, float out)."""
 
