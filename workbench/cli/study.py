@@ -127,29 +127,49 @@ def summary_table(metrics: dict) -> str:
     return "\n".join(lines)
 
 
+def _early_pool(workers: int, scheduler):
+    """(pool or None, close): ``workers`` local processes started now (:mod:`workbench.pool`), for the study and
+    its report; none for one worker, a scheduler, or a bad count (the runner refuses it)."""
+    if scheduler or workers < 2:
+        return None, lambda abort=False: None
+    from workbench.pool import process_pool, start_workers
+
+    pool, close = process_pool(workers)
+    start_workers(pool, workers)
+    return pool, close
+
+
 def run_study_command(args: argparse.Namespace) -> int:
     """Load, check the folder, run, write, summarise."""
     import time
 
-    from workbench.errors import InputError
-    from workbench.report.document import check_output_folder, write_report
-    from workbench.study.runner import run_study
-    from workbench.study.schema import load_study
-    from workbench.study.shipped import resolve_study_path
-
     t0 = time.perf_counter()
-    spec = load_study(resolve_study_path(args.file))
-    if spec.warnings and args.strict:
-        for w in spec.warnings[1:]:
-            print(f"warning: {w}", file=sys.stderr)
-        more = f"; {len(spec.warnings) - 1} more above" if len(spec.warnings) > 1 else ""
-        raise InputError(f"{spec.warnings[0]} (--strict{more})")
-    for w in spec.warnings:
-        print(f"warning: {w}", file=sys.stderr)
-    check_output_folder(args.out, spec.name, args.force)  # before anything runs
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
-    run = run_study(spec, workers=workers, scheduler=args.scheduler, progress=not args.no_progress)
-    metrics, paths = write_report(run, args.out, force=args.force, workers=1 if args.scheduler else workers)
+    # The pool first: its workers start and import while this process imports and loads the study.
+    pool, close = _early_pool(workers, args.scheduler)
+    try:
+        from workbench.errors import InputError
+        from workbench.report.document import check_output_folder, write_report
+        from workbench.study.runner import run_study
+        from workbench.study.schema import load_study
+        from workbench.study.shipped import resolve_study_path
+
+        spec = load_study(resolve_study_path(args.file))
+        if spec.warnings and args.strict:
+            for w in spec.warnings[1:]:
+                print(f"warning: {w}", file=sys.stderr)
+            more = f"; {len(spec.warnings) - 1} more above" if len(spec.warnings) > 1 else ""
+            raise InputError(f"{spec.warnings[0]} (--strict{more})")
+        for w in spec.warnings:
+            print(f"warning: {w}", file=sys.stderr)
+        check_output_folder(args.out, spec.name, args.force)  # before anything runs
+        run = run_study(spec, workers=workers, scheduler=args.scheduler, progress=not args.no_progress, pool=pool)
+        metrics, paths = write_report(run, args.out, force=args.force, workers=1 if args.scheduler else workers,
+                                      pool=pool)
+    except BaseException:
+        close(abort=True)
+        raise
+    close()
     failed = sum(1 for c in metrics["cases"] if c["status"] == "failed")
     unstable = sum(1 for c in metrics["cases"] if c["status"] == "unstable")
     worse = sum(1 for c in metrics["cases"] if c.get("worse_than_passive"))

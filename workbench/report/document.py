@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench import plugins
+from workbench import plugins, timing
 from workbench.errors import InputError
 from workbench.fileio import OutputSet, read_text
 from workbench.naming import literal_text, unique_slugs
@@ -77,6 +77,11 @@ def timeseries_path(spec, case_run) -> str | None:
 #: gzip level of the time-series CSVs: 1 compresses the default study's 39.5 MB of CSV text to 17.0 MB in
 #: 0.56 s, 6 to 15.6 MB in 2.8 s (9: 15.6 MB, 5.4 s).
 CSV_GZIP_LEVEL = 1
+
+
+def _case_csv_gz(case_run) -> bytes:
+    """:func:`_csv_gz` of a case's result (a :class:`CaseRun` pickles to a worker; its result alone does not)."""
+    return _csv_gz(case_run.result)
 
 
 def _csv_gz(result) -> bytes:
@@ -557,9 +562,9 @@ def _made(future, make, arg) -> bytes:
     does not pickle)."""
     if future is not None:
         try:
-            return future.result()
+            return timing.unwrap(future.result())
         except Exception:
-            pass
+            timing.mark(f"made here: {getattr(make, '__name__', make)}")
     return make(arg)
 
 
@@ -608,7 +613,7 @@ def check_output_folder(out_dir, study_name: str, force: bool = False) -> list[s
     return []
 
 
-def write_report(run, out_dir, *, force: bool = False, workers: int = 1) -> tuple[dict, list[Path]]:
+def write_report(run, out_dir, *, force: bool = False, workers: int = 1, pool=None) -> tuple[dict, list[Path]]:
     """Write the report of a study run into ``out_dir``, all or none.
 
     Parameters
@@ -621,6 +626,9 @@ def write_report(run, out_dir, *, force: bool = False, workers: int = 1) -> tupl
         Local processes to draw the figures on (:func:`workbench.report.render.render_pngs`) while
         this process computes the margins and compresses the time series; 1: all in this process.
         The files are the same either way.
+    pool : concurrent.futures.Executor, optional
+        Draw on this pool (the study's: :func:`workbench.pool.process_pool`), which the caller closes,
+        instead of starting ``workers`` processes.
 
     Returns
     -------
@@ -637,29 +645,41 @@ def write_report(run, out_dir, *, force: bool = False, workers: int = 1) -> tupl
     """
     import matplotlib.pyplot as plt  # noqa: F401 - figures are Figure objects; pyplot only for backends
 
+    timing.mark("write_report")
     out = Path(out_dir)
     old_files = check_output_folder(out, run.spec.name, force)
-    pool, close = _figure_pool(workers, len(run.cases))
-    try:
+    if pool is not None:
+        close = lambda: None  # noqa: E731 - the caller's pool
+    else:
+        pool, close = _figure_pool(workers, len(run.cases))
         if pool is not None:  # the workers start and import matplotlib while the figures are built here
             for _ in range(int(workers)):
                 pool.submit(warm_up)
+    timing.mark("report pool made")
+    try:
         metrics = report_metrics(run)
+        timing.mark("report metrics")
         figs = report_figures(run, metrics)  # from the cases' metrics; the margins are not drawn
+        timing.mark("report figures built")
         drawing = render_pngs({stem: fig for stem, (fig, _) in figs.items()}, pool)
         # The time series' text and compression go to the pool behind the figures (this process computes
         # the margins meanwhile); without a pool they are made here when asked for.
-        csv_jobs = {path: (pool.submit(_csv_gz, c.result) if pool is not None else None, c.result)
+        csv_jobs = {path: (pool.submit(timing.timed_call, f"csv {path}", _case_csv_gz, c) if pool is not None
+                           else None, c.result)
                     for c in run.cases if (path := timeseries_path(run.spec, c)) is not None}
         margins = report_margins(run)
+        timing.mark("report margins")
         for entry in metrics["cases"]:
             entry["margins"] = _jsonable(margins.get(entry["case_id"]))
         if "__note__" in margins:
             metrics["provenance"]["margins_note"] = margins["__note__"]
         csvs = {path: _made(job, _csv_gz, result) for path, (job, result) in csv_jobs.items()}
+        timing.mark("report csvs")
         pngs = {stem: (_made(drawing[stem], png_bytes, fig), caption) for stem, (fig, caption) in figs.items()}
+        timing.mark("report pngs")
     finally:
         close()
+    timing.mark("report pool closed")
     files = ["index.html", "metrics.json"] + [f"figures/{s}.png" for s in pngs] + list(csvs)
     metrics["provenance"]["report_files"] = files
     html = render_html(metrics, pngs)
@@ -677,4 +697,5 @@ def write_report(run, out_dir, *, force: bool = False, workers: int = 1) -> tupl
         folder = out / sub
         if folder.is_dir() and not any(folder.iterdir()):
             folder.rmdir()
+    timing.mark("report written")
     return metrics, written

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import io
 
+from workbench import timing
+
 __all__ = ["PNG_DPI", "png_bytes", "render_pngs", "warm_up"]
 
 #: Resolution of the report's figures.
@@ -52,6 +54,16 @@ class _Inline:
         return png_bytes(self._fig)
 
 
+class _Unwrapped:
+    """A pool's future of a :func:`workbench.timing.timed_call`, its ``result()`` the task's value."""
+
+    def __init__(self, future):
+        self._future = future
+
+    def result(self):
+        return timing.unwrap(self._future.result())
+
+
 def render_pngs(figures: dict, pool=None) -> dict:
     """Start drawing every figure; ``stem -> object with result() -> PNG bytes``.
 
@@ -74,5 +86,6 @@ def render_pngs(figures: dict, pool=None) -> dict:
     def rank(stem: str) -> int:
         return next((i for i, p in enumerate(_SLOW_FIRST) if stem.startswith(p)), len(_SLOW_FIRST))
 
-    futures = {stem: pool.submit(png_bytes, figures[stem]) for stem in sorted(figures, key=rank)}
+    futures = {stem: _Unwrapped(pool.submit(timing.timed_call, f"png {stem}", png_bytes, figures[stem]))
+               for stem in sorted(figures, key=rank)}
     return {stem: futures[stem] for stem in figures}

@@ -33,7 +33,7 @@ import concurrent.futures as cf
 import dataclasses
 import hashlib
 import multiprocessing
-import os
+import pickle
 import sys
 import time
 from dataclasses import dataclass, field
@@ -41,7 +41,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workbench.errors import InputError
-from workbench import plugins
+from workbench import plugins, timing
+from workbench.pool import SINGLE_THREAD_ENV, process_pool
 from workbench.simulation.frequency import SmallSignal, closed_loop_frequency_response
 from workbench.simulation.interface import COMMAND_DAMPER, COMMAND_FORCE, command_of, fallback_count_of, linear_law_of
 from workbench.simulation.interface import LinearLaw
@@ -460,8 +461,53 @@ def record_level_rms(record: FloorRecord) -> float:
     return float(np.sqrt(np.mean(np.square(record.acc_mps2))))
 
 
-def _design_task(setup, design, level_rms_mps2=1.0):
-    return _design(setup, design, level_rms_mps2)
+def _pickles(obj) -> bool:
+    """Whether ``obj`` survives pickling (a controller holding e.g. a solver's handle does not)."""
+    try:
+        pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+        return True
+    except Exception:
+        return False
+
+
+def _design_task(setup, design, level_rms_mps2=1.0, cases=(), records=None, frequency_hz=None):
+    """Design once; ``(controller, error, seconds)``, or, when ``cases`` are given and the controller
+    does not pickle (it could not travel back), those cases run here with it: a list of :class:`CaseRun`."""
+    ctrl, error, secs = _design(setup, design, level_rms_mps2)
+    if error is None and cases and not _pickles(ctrl):
+        return [_run_case(setup, c, records[c.input.name], ctrl, frequency_hz, secs) for c in cases]
+    return ctrl, error, secs
+
+
+#: Cost factors of :func:`case_cost_estimate`: a truth other than the ideal one (friction, end-stops,
+#: the stepped loop) and a controller family that solves a QP each step from Python.
+_TRUTH_COST, _QP_COST = 4.0, 10.0
+
+
+def case_cost_estimate(case: Case, record: FloorRecord) -> float:
+    """A rough estimate of a case's run time (arbitrary units), to start the longest cases first.
+
+    The record's duration, times 4 on a truth other than the ideal one and times 10 for a controller
+    family that solves a QP each step (``mpc`` in its name).  Only the order the cases start in
+    depends on it, never a result.
+
+    Parameters
+    ----------
+    case : Case
+    record : FloorRecord
+        The case's input.
+
+    Returns
+    -------
+    float
+    """
+    t = np.asarray(record.time_s)
+    cost = float(t[-1] - t[0]) if t.size > 1 else 0.0
+    if case.truth is not None and not case.truth.is_ideal:
+        cost *= _TRUTH_COST
+    if "mpc" in case.controller.family:
+        cost *= _QP_COST
+    return cost
 
 
 def _group_task(setup, design, cases, records, frequency_hz):
@@ -484,29 +530,13 @@ class _InlineExecutor(cf.Executor):
         return future
 
 
-# Worker processes each run one case at a time on small matrices: a BLAS
-# thread pool per process only oversubscribes the cores (measured: 4x slower
-# on 2 cores).  Dask's nanny sets the same for its workers.
-_SINGLE_THREAD_ENV = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
+# Worker processes: one BLAS thread each (workbench.pool).
+_SINGLE_THREAD_ENV = SINGLE_THREAD_ENV
 
 
 def _process_pool(workers: int, start_method: str):
-    """A process pool whose children start with one BLAS thread; the parent's environment is restored on close."""
-    ctx = multiprocessing.get_context(start_method)
-    saved = {k: os.environ.get(k) for k in _SINGLE_THREAD_ENV}
-    for k, v in _SINGLE_THREAD_ENV.items():
-        os.environ.setdefault(k, v)  # a user's own setting wins
-    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
-
-    def close():
-        pool.shutdown(wait=True)
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-
-    return pool, close
+    """A process pool whose children start with one BLAS thread (:func:`workbench.pool.process_pool`)."""
+    return process_pool(workers, start_method)
 
 
 def _executor(workers: int, scheduler: str | None, start_method: str = "spawn"):
@@ -552,7 +582,7 @@ def _fronts(spec, setup, occupants) -> tuple[dict, str]:
 
 
 def run_study(spec, *, workers: int = 1, scheduler: str | None = None, progress: bool = True,
-              start_method: str = "spawn") -> StudyRun:
+              start_method: str = "spawn", pool=None) -> StudyRun:
     """Run every case of a study.
 
     Parameters
@@ -570,6 +600,10 @@ def run_study(spec, *, workers: int = 1, scheduler: str | None = None, progress:
         interpreters with one BLAS thread each; ``"fork"`` starts faster and
         sees this process's in-memory state (e.g. factories registered at run
         time), but inherits its BLAS thread pool.
+    pool : concurrent.futures.Executor, optional
+        Run the cases on this executor (e.g. :func:`workbench.pool.process_pool`'s, already started),
+        which the caller closes (``workbench study run`` draws the report's figures on it too);
+        ``workers`` then only labels it.
 
     Returns
     -------
@@ -584,6 +618,7 @@ def run_study(spec, *, workers: int = 1, scheduler: str | None = None, progress:
     """
     from tqdm import tqdm
 
+    timing.mark("run_study")
     check_controllers(spec)  # a spec built in code, not only one loaded from a file
     setup = study_setup(spec)
     occupants = resolve_occupants(spec.occupants, spec.axis, spec.folder, spec.path)
@@ -594,68 +629,85 @@ def run_study(spec, *, workers: int = 1, scheduler: str | None = None, progress:
     designs, cases = expand_cases(spec, occupants)
     freq = frequency_grid_hz(setup.controller_rate_hz)
 
-    executor, close, label = _executor(workers, scheduler, start_method)
+    if pool is not None:
+        executor, close, label = pool, (lambda: None), f"{workers} local processes"
+    else:
+        executor, close, label = _executor(workers, scheduler, start_method)
+    timing.mark("pool made")
     # The bar counts cases (what a user asked for), not tasks; designs only name the phase.
     bar = tqdm(total=len(cases), desc=f"{spec.name}: designing", unit="case", file=sys.stderr,
                disable=not progress, dynamic_ncols=True)
-    counted: set = set()
-
-    def advance(fut, n: int) -> None:
-        # The inline executor runs a task at submit time: count it then, not after every submit.
-        if fut not in counted and fut.done():
-            counted.add(fut)
-            bar.update(n)
     runs: dict[str, CaseRun] = {}
+    by_key: dict[tuple, list[Case]] = {}
+    for c in cases:
+        by_key.setdefault(c.design_key, []).append(c)
+    # Longest first (an estimate: case_cost_estimate), so that the pool does not wait for one long case
+    # at the end: the designs in order of their cases' total, each design's cases as soon as it is made.
+    cost = {c.case_id: case_cost_estimate(c, records[c.input.name]) for c in cases}
+    group_cost = {k: sum(cost[c.case_id] for c in group) for k, group in by_key.items()}
+    on_pool = not isinstance(executor, _InlineExecutor)
     try:
-        # 1. designs, once each
-        futures = {executor.submit(_design_task, setup, d, record_level_rms(records[d.input.name])): d for d in designs}
-        designed: dict[tuple, tuple] = {}
-        unshippable: list[Design] = []
-        for fut in cf.as_completed(futures):
-            d = futures[fut]
-            try:
-                designed[d.key] = fut.result()
-            except Exception:  # the controller did not survive the trip back (does not pickle)
-                unshippable.append(d)
-            bar.set_postfix_str(f"{len(designed) + len(unshippable)}/{len(designs)} designs", refresh=True)
-        bar.set_postfix_str("")
-        bar.set_description(f"{spec.name}: cases")
-        # 2. cases
-        case_futures = {}
-        by_key: dict[tuple, list[Case]] = {}
-        for c in cases:
-            by_key.setdefault(c.design_key, []).append(c)
-        for d in unshippable:
-            group = by_key[d.key]
-            fut = executor.submit(_group_task, setup, d, group, {c.input.name: records[c.input.name] for c in group},
-                                  freq)
-            case_futures[fut] = group
-            advance(fut, len(group))
-        for c in cases:
-            if c.design_key not in designed:
-                continue
-            ctrl, error, secs = designed[c.design_key]
-            if error:
-                runs[c.case_id] = CaseRun(c, error=error, design_s=secs)
-                bar.update(1)
-                continue
-            fut = executor.submit(_run_case, setup, c, records[c.input.name], ctrl, freq, secs)
-            case_futures[fut] = [c]
-            advance(fut, 1)
-        for fut in cf.as_completed(case_futures):
-            group = case_futures[fut]
-            try:
-                result = fut.result()
-                results = result if isinstance(result, list) else [result]
-            except Exception as exc:  # the worker itself failed (killed, unpicklable result)
-                results = [CaseRun(c, error=f"worker failed: {_error_text(exc)}") for c in group]
-            for r in results:
-                runs[r.case.case_id] = r
-            advance(fut, len(group))
+        # 1. designs, once each; on a pool, a design whose controller does not pickle runs its cases there
+        pending: dict = {}
+        for d in sorted(designs, key=lambda d: -group_cost.get(d.key, 0.0)):
+            group = by_key.get(d.key, [])
+            fut = executor.submit(timing.timed_call, f"design {d.controller.name}/{d.input.name}", _design_task,
+                                  setup, d, record_level_rms(records[d.input.name]), group if on_pool else (),
+                                  {c.input.name: records[c.input.name] for c in group}, freq)
+            pending[fut] = ("design", d)
+        # The front (this process's own work) while the pool designs and runs.
+        fronts, note = _fronts(spec, setup, occupants)
+        timing.mark("fronts done")
+        n_designed = 0
+        # 2. cases, submitted as their design arrives
+        while pending:
+            done, _ = cf.wait(list(pending), return_when=cf.FIRST_COMPLETED)
+            for fut in sorted(done, key=lambda f: list(pending).index(f)):
+                kind, what = pending.pop(fut)
+                if kind == "cases":
+                    try:
+                        result = timing.unwrap(fut.result())
+                        results = result if isinstance(result, list) else [result]
+                    except Exception as exc:  # the worker itself failed (killed, unpicklable result)
+                        results = [CaseRun(c, error=f"worker failed: {_error_text(exc)}") for c in what]
+                    for r in results:
+                        runs[r.case.case_id] = r
+                    bar.update(len(results))
+                    continue
+                d, group = what, by_key.get(what.key, [])
+                n_designed += 1
+                bar.set_postfix_str(f"{n_designed}/{len(designs)} designs", refresh=True)
+                if n_designed == len(designs):
+                    bar.set_postfix_str("")
+                    bar.set_description(f"{spec.name}: cases")
+                    timing.mark("designs done")
+                try:
+                    value = timing.unwrap(fut.result())
+                except Exception:  # the controller did not survive the trip back: design and run in one task
+                    f = executor.submit(timing.timed_call, f"group {d.controller.name}/{d.input.name}", _group_task,
+                                        setup, d, group, {c.input.name: records[c.input.name] for c in group}, freq)
+                    pending[f] = ("cases", group)
+                    continue
+                if isinstance(value, list):  # it did not pickle: its cases ran with the design
+                    for r in value:
+                        runs[r.case.case_id] = r
+                    bar.update(len(value))
+                    continue
+                ctrl, error, secs = value
+                if error:
+                    for c in group:
+                        runs[c.case_id] = CaseRun(c, error=error, design_s=secs)
+                    bar.update(len(group))
+                    continue
+                for c in sorted(group, key=lambda c: -cost[c.case_id]):
+                    f = executor.submit(timing.timed_call, f"case {c.case_id}", _run_case, setup, c,
+                                        records[c.input.name], ctrl, freq, secs)
+                    pending[f] = ("cases", [c])
+        timing.mark("last case done")
     finally:
         bar.close()
         close()
-    fronts, note = _fronts(spec, setup, occupants)
+    timing.mark("pool closed")
     return StudyRun(spec=spec, setup=setup, occupants=occupants, records=records,
                     cases=[runs[c.case_id] for c in cases], frequency_hz=freq, fronts=fronts, front_note=note,
                     executor=label)
