@@ -12,8 +12,10 @@ included) with the timing log on (:mod:`workbench.timing`) and prints:
   task times over the workers (the best a perfect schedule could do) and the longest task
   (a schedule cannot end before it);
 * the parent's seconds after the last study task (report: metrics, figures, margins, writing);
-* the CPU seconds of the parent and of each worker (the sum of its tasks; ``children`` also counts the
-  workers' start and imports), and the wall time.
+* the CPU seconds of the parent and of each worker (the sum of its tasks; for the pool of
+  ``workbench.pool.study_pool``, each worker's and the fork server's whole CPU read from ``/proc``
+  before the pool closes, their start, imports and warm-up included; for spawned workers
+  ``children``), and the wall time.
 
 The machine is shared: run it a few times and read ``uptime``'s load beside each figure.
 """
@@ -27,6 +29,16 @@ import sys
 import time
 
 
+def _proc_cpu_s(pid: int) -> float | None:
+    """User + system CPU seconds of a live process (``/proc/PID/stat``), or ``None``."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            fields = fh.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
+
+
 def main(argv=None) -> int:
     t_start = time.time()
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -37,10 +49,33 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     load = os.getloadavg()
 
+    from workbench import pool as pools
     from workbench import timing
 
     timing.enable()
     from workbench.cli.main import main as cli
+
+    pool_cpu = {}
+    made = pools.study_pool
+
+    def study_pool(workers):  # read the workers' and the fork server's CPU from /proc before they end
+        pool, close = made(workers)
+
+        def close_and_count(abort=False):
+            procs = {f"worker {pid}": pid for pid in (getattr(pool, "_processes", None) or {})}
+            try:
+                from multiprocessing import forkserver
+                server = getattr(forkserver._forkserver, "_forkserver_pid", None)
+                if server:
+                    procs["fork server"] = server
+            except Exception:
+                pass
+            for name, pid in procs.items():
+                pool_cpu[name] = _proc_cpu_s(pid)
+            close(abort)
+        return pool, close_and_count
+
+    pools.study_pool = study_pool
 
     rc = cli(["study", "run", args.study, "--out", args.out, "--workers", str(args.workers), "--no-progress",
               "--force"])
@@ -69,6 +104,7 @@ def main(argv=None) -> int:
         "report_task_sum_s": sum(t.end_s - t.start_s for t in report),
         "parent_cpu_s": cpu.user + cpu.system,
         "children_cpu_s": cpu.children_user + cpu.children_system,
+        "pool_process_cpu_s": pool_cpu,
         "worker_task_cpu_s": {str(pid): round(c, 3) for pid, (c, _) in per_pid.items()},
         "worker_task_wall_s": {str(pid): round(w, 3) for pid, (_, w) in per_pid.items()},
         "marks_s": [[label, round(t - t_start, 3), round(c, 3)] for label, t, c in marks],
@@ -84,6 +120,11 @@ def main(argv=None) -> int:
     print(f"CPU: parent {rec['parent_cpu_s']:.2f} s, workers' tasks "
           + ", ".join(f"{pid}: {c:.2f} s ({w:.2f} s wall)" for pid, (c, w) in per_pid.items())
           + f"; children in all {rec['children_cpu_s']:.2f} s")
+    if pool_cpu:
+        total = rec["parent_cpu_s"] + sum(v for v in pool_cpu.values() if v)
+        print("whole process CPU (start and imports included): " + ", ".join(
+            f"{k} {v:.2f} s" for k, v in pool_cpu.items() if v is not None) + f"; with the parent {total:.2f} s")
+        rec["total_cpu_s"] = total
     print("marks (s from start, parent CPU s): " + "; ".join(f"{m[0]} {m[1]:.2f} ({m[2]:.2f})"
                                                              for m in rec["marks_s"]))
     if args.json:

@@ -14,12 +14,12 @@ import concurrent.futures as cf
 import multiprocessing
 import os
 
-__all__ = ["SINGLE_THREAD_ENV", "process_pool", "warm_up", "start_workers"]
+__all__ = ["PRELOAD_MODULES", "SINGLE_THREAD_ENV", "WARM_MODULES", "process_pool", "start_workers", "study_pool", "warm_up"]
 
 SINGLE_THREAD_ENV = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
 
 
-def process_pool(workers: int, start_method: str = "spawn"):
+def process_pool(workers: int, start_method: str = "spawn", preload=()):
     """A process pool whose children start with one BLAS thread; the parent's environment is restored on close.
 
     Parameters
@@ -27,6 +27,11 @@ def process_pool(workers: int, start_method: str = "spawn"):
     workers : int
         Processes.
     start_method : {'spawn', 'forkserver', 'fork'}
+    preload : sequence of str
+        With ``"forkserver"``: modules the fork server imports once before it forks the workers, which
+        then start with them imported (:data:`WARM_MODULES`: about 3 s of CPU a worker saved).  The fork
+        server is this process's one (``multiprocessing.set_forkserver_preload``), started on the first
+        worker; a module that does not import is left out.
 
     Returns
     -------
@@ -37,6 +42,8 @@ def process_pool(workers: int, start_method: str = "spawn"):
         fails on bad input before its cases run).
     """
     ctx = multiprocessing.get_context(start_method)
+    if start_method == "forkserver" and preload:
+        ctx.set_forkserver_preload(list(preload))
     saved = {k: os.environ.get(k) for k in SINGLE_THREAD_ENV}
     for k, v in SINGLE_THREAD_ENV.items():
         os.environ.setdefault(k, v)  # a user's own setting wins
@@ -61,9 +68,31 @@ def process_pool(workers: int, start_method: str = "spawn"):
     return pool, close
 
 
-#: What a worker of a study and its report imports (:func:`warm_up`).
+#: What a worker of a study and its report imports (:func:`warm_up`; the fork server's preload).
 WARM_MODULES = ("workbench.study.runner", "workbench.report.render", "matplotlib.backends.backend_agg",
-                "matplotlib.figure")
+                "matplotlib.figure", "controllers")
+#: The fork server's preload (:func:`study_pool`): :data:`WARM_MODULES`, then a tiny study that compiles or
+#: loads the stepper's machine code once for every worker (:mod:`workbench.study.warm`).
+PRELOAD_MODULES = WARM_MODULES + ("workbench.study.warm_preload",)
+
+
+def study_pool(workers: int):
+    """The pool of ``workbench study run``: ``workers`` processes forked from a server that imported
+    :data:`PRELOAD_MODULES` once (``"forkserver"``; ``"spawn"`` where there is none), started now.
+
+    Parameters
+    ----------
+    workers : int
+
+    Returns
+    -------
+    pool, close
+        As :func:`process_pool`.
+    """
+    method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+    pool, close = process_pool(workers, method, preload=PRELOAD_MODULES)
+    start_workers(pool, workers)
+    return pool, close
 
 
 def warm_up(modules=WARM_MODULES) -> None:
@@ -76,7 +105,10 @@ def warm_up(modules=WARM_MODULES) -> None:
     import importlib
 
     for name in modules:
-        importlib.import_module(name)
+        try:
+            importlib.import_module(name)
+        except ImportError:  # e.g. no controllers package: the task that needs it says so
+            pass
 
 
 def start_workers(pool, workers: int, modules=WARM_MODULES) -> list:

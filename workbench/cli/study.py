@@ -132,11 +132,9 @@ def _early_pool(workers: int, scheduler):
     its report; none for one worker, a scheduler, or a bad count (the runner refuses it)."""
     if scheduler or workers < 2:
         return None, lambda abort=False: None
-    from workbench.pool import process_pool, start_workers
+    from workbench.pool import study_pool
 
-    pool, close = process_pool(workers)
-    start_workers(pool, workers)
-    return pool, close
+    return study_pool(workers)
 
 
 def run_study_command(args: argparse.Namespace) -> int:
@@ -149,7 +147,7 @@ def run_study_command(args: argparse.Namespace) -> int:
     pool, close = _early_pool(workers, args.scheduler)
     try:
         from workbench.errors import InputError
-        from workbench.report.document import check_output_folder, write_report
+        from workbench.report.document import ReportPrep, check_output_folder, write_report
         from workbench.study.runner import run_study
         from workbench.study.schema import load_study
         from workbench.study.shipped import resolve_study_path
@@ -163,9 +161,11 @@ def run_study_command(args: argparse.Namespace) -> int:
         for w in spec.warnings:
             print(f"warning: {w}", file=sys.stderr)
         check_output_folder(args.out, spec.name, args.force)  # before anything runs
-        run = run_study(spec, workers=workers, scheduler=args.scheduler, progress=not args.no_progress, pool=pool)
+        prep = ReportPrep()  # the report's per-case work, done here while the pool runs the cases
+        run = run_study(spec, workers=workers, scheduler=args.scheduler, progress=not args.no_progress, pool=pool,
+                        on_case=prep)
         metrics, paths = write_report(run, args.out, force=args.force, workers=1 if args.scheduler else workers,
-                                      pool=pool)
+                                      pool=pool, prep=prep)
     except BaseException:
         close(abort=True)
         raise

@@ -20,6 +20,7 @@ _WHERE = {
     "usage_figure": "figures",
     "format_number": "html",
     "render_html": "html",
+    "ReportPrep": "document",
     "check_output_folder": "document",
     "report_figures": "document",
     "report_metrics": "document",

@@ -40,6 +40,7 @@ __all__ = [
     "check_output_folder",
     "report_figures",
     "report_margins",
+    "ReportPrep",
     "report_metrics",
     "timeseries_path",
     "write_report",
@@ -110,12 +111,14 @@ def _setup_record(setup) -> dict:
             "controller_rate_hz": setup.controller_rate_hz, "rig": setup.rig}
 
 
-def report_metrics(run) -> dict:
+def report_metrics(run, prep=None) -> dict:
     """The metrics.json document of a study run.
 
     Parameters
     ----------
     run : workbench.study.runner.StudyRun
+    prep : ReportPrep, optional
+        The cases' metrics made while the study ran (the same numbers).
 
     Returns
     -------
@@ -125,7 +128,7 @@ def report_metrics(run) -> dict:
         (``docs/studies.md``); ``warnings`` is the study's (``StudySpec.warnings``), one line each.
     """
     spec = run.spec
-    cases = case_entries(run)
+    cases = case_entries(run, prep=prep)
     prov = dict(provenance())
     prov.update({
         "seed": spec.seed,
@@ -212,15 +215,18 @@ def _shock_bounds_block(run, cases: list) -> tuple[dict | None, list]:
     return out, warnings
 
 
-def case_entries(run, timeseries: bool = True) -> list:
+def case_entries(run, timeseries: bool = True, prep=None) -> list:
     """metrics.json's ``cases`` of a study run (without their ``margins``), in case order.
 
     Each case's :func:`~workbench.report.metrics.case_metrics`, then the cross-case steps
     (:func:`~workbench.report.metrics.assess_cases`: the record tests against the passive seat and
     ``worse_than_passive``).  ``timeseries=False``: no CSV paths (a tune's trials write none).
+    ``prep``: a :class:`ReportPrep` that made some cases' metrics while the study ran (with CSV paths).
     """
     spec = run.spec
-    cases = [case_metrics(c, run.setup, run.frequency_hz, spec.daily_exposure_h,
+    made = prep.metrics if prep is not None and timeseries else {}
+    cases = [made[c.case.case_id] if c.case.case_id in made else
+             case_metrics(c, run.setup, run.frequency_hz, spec.daily_exposure_h,
                           timeseries_path(spec, c) if timeseries else None, spec.shock_exposure) for c in run.cases]
     return assess_cases(run.cases, cases, run.setup)
 
@@ -276,7 +282,7 @@ def _redesigns(spec, cases: list) -> list:
     return out
 
 
-def report_margins(run) -> dict:
+def report_margins(run, prep=None) -> dict:
     """Margins of every active case's law at the actuator input, by case id (``metrics.json`` ``margins``).
 
     Each active case (the force-commanding families other than ``passive``,
@@ -296,6 +302,8 @@ def report_margins(run) -> dict:
     Parameters
     ----------
     run : workbench.study.runner.StudyRun
+    prep : ReportPrep, optional
+        The margins of the cases it made while the study ran.
 
     Returns
     -------
@@ -303,11 +311,7 @@ def report_margins(run) -> dict:
         ``case_id -> dict or None``; without the ``margins`` analysis also
         ``"__note__"``: why (``provenance.margins_note`` in metrics.json).
     """
-    from workbench.simulation.interface import COMMAND_FORCE, small_signal_law_of
     from workbench.study.cases import expand_cases
-    from workbench.study.runner import design_controller, record_level_rms
-    from workbench.study.schema import controller_command
-    from workbench.study.truths import design_actuator, design_occupant
 
     out = {c.case.case_id: None for c in run.cases}
     try:
@@ -317,42 +321,92 @@ def report_margins(run) -> dict:
         # every case's margins are null, and metrics.json's provenance says why.
         out["__note__"] = str(exc)
         return out
+    made = prep.margins if prep is not None else {}
     designs, _ = expand_cases(run.spec, run.occupants)
     by_key = {d.key: d for d in designs}
     laws: dict = {}
     for cr in run.cases:
-        case = cr.case
-        if (cr.result is None or case.controller.family == "passive" or not case.occupant.nominal
-                or controller_command(case.controller.family) != COMMAND_FORCE):
-            continue
-        design = by_key.get(case.design_key)
-        if design is None:
-            continue
-        if design.key not in laws:
-            try:
-                level = record_level_rms(run.records[design.input.name])
-                ctrl, ctx = design_controller(run.setup, design, level)
-                law = small_signal_law_of(ctrl)
-                laws[design.key] = None if law is None else (law, tuple(ctrl.measurement_names),
-                                                             float(ctx.controller_rate_hz))
-            except Exception:  # a design that fails here failed in the run too: its case says why
-                laws[design.key] = None
-        if laws[design.key] is None:
-            continue
-        law, names, rate_hz = laws[design.key]
-        context = run.setup.context(case.occupant, case.input)
-        truth = case.truth
-        if truth is not None and not truth.is_ideal:
-            occupant = design_occupant(run.setup, case.occupant, truth, record_level_rms(run.records[case.input.name]))
-            context = dataclasses.replace(context, human=occupant.parameters,
-                                          actuator=design_actuator(run.setup, truth))
-        try:
-            m = margins(context.plant(), law, names, rate_hz)
-        except Exception:
-            continue
-        out[cr.case.case_id] = {k: (float(m[k]) if m.get(k) is not None and math.isfinite(m[k]) else None)
-                                for k in MARGIN_KEYS} | {"stable": bool(m.get("stable"))}
+        cid = cr.case.case_id
+        out[cid] = made[cid] if cid in made else _case_margins(run, cr, by_key, laws, margins)
     return out
+
+
+def _case_margins(run, cr, by_key: dict, laws: dict, margins):
+    """:func:`report_margins` of one case (``None`` where it has none); ``laws`` caches each design's law."""
+    from workbench.simulation.interface import COMMAND_FORCE, small_signal_law_of
+    from workbench.study.runner import design_controller, record_level_rms
+    from workbench.study.schema import controller_command
+    from workbench.study.truths import design_actuator, design_occupant
+
+    case = cr.case
+    if (cr.result is None or case.controller.family == "passive" or not case.occupant.nominal
+            or controller_command(case.controller.family) != COMMAND_FORCE):
+        return None
+    design = by_key.get(case.design_key)
+    if design is None:
+        return None
+    if design.key not in laws:
+        try:
+            level = record_level_rms(run.records[design.input.name])
+            ctrl, ctx = design_controller(run.setup, design, level)
+            law = small_signal_law_of(ctrl)
+            laws[design.key] = None if law is None else (law, tuple(ctrl.measurement_names),
+                                                         float(ctx.controller_rate_hz))
+        except Exception:  # a design that fails here failed in the run too: its case says why
+            laws[design.key] = None
+    if laws[design.key] is None:
+        return None
+    law, names, rate_hz = laws[design.key]
+    context = run.setup.context(case.occupant, case.input)
+    truth = case.truth
+    if truth is not None and not truth.is_ideal:
+        occupant = design_occupant(run.setup, case.occupant, truth, record_level_rms(run.records[case.input.name]))
+        context = dataclasses.replace(context, human=occupant.parameters,
+                                      actuator=design_actuator(run.setup, truth))
+    try:
+        m = margins(context.plant(), law, names, rate_hz)
+    except Exception:
+        return None
+    return {k: (float(m[k]) if m.get(k) is not None and math.isfinite(m[k]) else None)
+            for k in MARGIN_KEYS} | {"stable": bool(m.get("stable"))}
+
+
+class ReportPrep:
+    """What :func:`write_report` needs of each case, made in this process as each case arrives.
+
+    Passed as ``run_study(spec, on_case=prep)`` and then ``write_report(run, out, prep=prep)``: while the
+    pool runs the other cases, this process (otherwise waiting) makes each finished case's metrics
+    (:func:`~workbench.report.metrics.case_metrics`) and margins (:func:`report_margins`), with the same
+    functions and arguments :func:`write_report` would call them with afterwards, so the report is the
+    same.  A case whose step raises is left to :func:`write_report`.
+    """
+
+    def __init__(self):
+        self.metrics: dict = {}
+        """Case id -> its :func:`~workbench.report.metrics.case_metrics` (with its CSV path)."""
+        self.margins: dict = {}
+        """Case id -> its margins (:func:`report_margins`' value)."""
+        self._laws: dict = {}
+        self._by_key = None
+        self._margins = None
+
+    def __call__(self, case_run, run) -> None:
+        """Make ``case_run``'s metrics and margins (``run``: the :class:`StudyRun` being made)."""
+        spec, cid = run.spec, case_run.case.case_id
+        try:
+            self.metrics[cid] = case_metrics(case_run, run.setup, run.frequency_hz, spec.daily_exposure_h,
+                                             timeseries_path(spec, case_run), spec.shock_exposure)
+        except Exception:
+            pass
+        try:
+            if self._by_key is None:
+                from workbench.study.cases import expand_cases
+
+                self._margins = plugins.analysis("margins")
+                self._by_key = {d.key: d for d in expand_cases(spec, run.occupants)[0]}
+            self.margins[cid] = _case_margins(run, case_run, self._by_key, self._laws, self._margins)
+        except Exception:
+            pass
 
 
 def _label(case_run, truth: bool = True) -> str:
@@ -613,7 +667,8 @@ def check_output_folder(out_dir, study_name: str, force: bool = False) -> list[s
     return []
 
 
-def write_report(run, out_dir, *, force: bool = False, workers: int = 1, pool=None) -> tuple[dict, list[Path]]:
+def write_report(run, out_dir, *, force: bool = False, workers: int = 1, pool=None,
+                 prep: ReportPrep | None = None) -> tuple[dict, list[Path]]:
     """Write the report of a study run into ``out_dir``, all or none.
 
     Parameters
@@ -629,6 +684,8 @@ def write_report(run, out_dir, *, force: bool = False, workers: int = 1, pool=No
     pool : concurrent.futures.Executor, optional
         Draw on this pool (the study's: :func:`workbench.pool.process_pool`), which the caller closes,
         instead of starting ``workers`` processes.
+    prep : ReportPrep, optional
+        The cases' metrics and margins made while the study ran (``run_study(on_case=prep)``).
 
     Returns
     -------
@@ -657,7 +714,7 @@ def write_report(run, out_dir, *, force: bool = False, workers: int = 1, pool=No
                 pool.submit(warm_up)
     timing.mark("report pool made")
     try:
-        metrics = report_metrics(run)
+        metrics = report_metrics(run, prep)
         timing.mark("report metrics")
         figs = report_figures(run, metrics)  # from the cases' metrics; the margins are not drawn
         timing.mark("report figures built")
@@ -667,7 +724,7 @@ def write_report(run, out_dir, *, force: bool = False, workers: int = 1, pool=No
         csv_jobs = {path: (pool.submit(timing.timed_call, f"csv {path}", _case_csv_gz, c) if pool is not None
                            else None, c.result)
                     for c in run.cases if (path := timeseries_path(run.spec, c)) is not None}
-        margins = report_margins(run)
+        margins = report_margins(run, prep)
         timing.mark("report margins")
         for entry in metrics["cases"]:
             entry["margins"] = _jsonable(margins.get(entry["case_id"]))

@@ -582,7 +582,7 @@ def _fronts(spec, setup, occupants) -> tuple[dict, str]:
 
 
 def run_study(spec, *, workers: int = 1, scheduler: str | None = None, progress: bool = True,
-              start_method: str = "spawn", pool=None) -> StudyRun:
+              start_method: str = "spawn", pool=None, on_case=None) -> StudyRun:
     """Run every case of a study.
 
     Parameters
@@ -604,6 +604,10 @@ def run_study(spec, *, workers: int = 1, scheduler: str | None = None, progress:
         Run the cases on this executor (e.g. :func:`workbench.pool.process_pool`'s, already started),
         which the caller closes (``workbench study run`` draws the report's figures on it too);
         ``workers`` then only labels it.
+    on_case : callable, optional
+        ``on_case(case_run, run)``, called in this process with each :class:`CaseRun` as it arrives
+        (``run``: the :class:`StudyRun` being made, its ``cases`` still empty), while the pool runs
+        the others: e.g. :class:`workbench.report.document.ReportPrep`, the report's per-case work.
 
     Returns
     -------
@@ -658,6 +662,16 @@ def run_study(spec, *, workers: int = 1, scheduler: str | None = None, progress:
         # The front (this process's own work) while the pool designs and runs.
         fronts, note = _fronts(spec, setup, occupants)
         timing.mark("fronts done")
+        current = StudyRun(spec=spec, setup=setup, occupants=occupants, records=records, cases=[],
+                           frequency_hz=freq, fronts=fronts, front_note=note, executor=label)
+
+        def arrived(results) -> None:
+            for r in results:
+                runs[r.case.case_id] = r
+                if on_case is not None:
+                    on_case(r, current)
+            bar.update(len(results))
+
         n_designed = 0
         # 2. cases, submitted as their design arrives
         while pending:
@@ -670,9 +684,7 @@ def run_study(spec, *, workers: int = 1, scheduler: str | None = None, progress:
                         results = result if isinstance(result, list) else [result]
                     except Exception as exc:  # the worker itself failed (killed, unpicklable result)
                         results = [CaseRun(c, error=f"worker failed: {_error_text(exc)}") for c in what]
-                    for r in results:
-                        runs[r.case.case_id] = r
-                    bar.update(len(results))
+                    arrived(results)
                     continue
                 d, group = what, by_key.get(what.key, [])
                 n_designed += 1
@@ -689,15 +701,11 @@ def run_study(spec, *, workers: int = 1, scheduler: str | None = None, progress:
                     pending[f] = ("cases", group)
                     continue
                 if isinstance(value, list):  # it did not pickle: its cases ran with the design
-                    for r in value:
-                        runs[r.case.case_id] = r
-                    bar.update(len(value))
+                    arrived(value)
                     continue
                 ctrl, error, secs = value
                 if error:
-                    for c in group:
-                        runs[c.case_id] = CaseRun(c, error=error, design_s=secs)
-                    bar.update(len(group))
+                    arrived([CaseRun(c, error=error, design_s=secs) for c in group])
                     continue
                 for c in sorted(group, key=lambda c: -cost[c.case_id]):
                     f = executor.submit(timing.timed_call, f"case {c.case_id}", _run_case, setup, c,
