@@ -89,10 +89,20 @@ def study_pool(workers: int):
     pool, close
         As :func:`process_pool`.
     """
+    import threading
+
     method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
     pool, close = process_pool(workers, method, preload=PRELOAD_MODULES)
-    start_workers(pool, workers)
-    return pool, close
+    # A worker's start waits for the fork server's preload (about 4 s of CPU, 17 s with a cold Numba
+    # cache): started from a thread, so that this process imports and loads the study meanwhile.
+    starter = threading.Thread(target=start_workers, args=(pool, workers), name="workbench-pool-start", daemon=True)
+    starter.start()
+
+    def close_started(abort: bool = False):
+        starter.join()
+        close(abort)
+
+    return pool, close_started
 
 
 def warm_up(modules=WARM_MODULES) -> None:
