@@ -76,6 +76,19 @@ WARM_MODULES = ("workbench.study.runner", "workbench.report.render", "matplotlib
 PRELOAD_MODULES = WARM_MODULES + ("workbench.study.warm_preload",)
 
 
+def _end_fork_server() -> None:
+    """Terminate this process's fork server, if it runs (it is started again when next needed)."""
+    import signal
+    from multiprocessing import forkserver
+
+    pid = getattr(getattr(forkserver, "_forkserver", None), "_forkserver_pid", None)
+    if pid:
+        try:
+            os.kill(pid, signal.SIGTERM)
+        except OSError:
+            pass
+
+
 def study_pool(workers: int):
     """The pool of ``workbench study run``: ``workers`` processes forked from a server that imported
     :data:`PRELOAD_MODULES` once (``"forkserver"``; ``"spawn"`` where there is none), started now.
@@ -95,10 +108,20 @@ def study_pool(workers: int):
     pool, close = process_pool(workers, method, preload=PRELOAD_MODULES)
     # A worker's start waits for the fork server's preload (about 4 s of CPU, 17 s with a cold Numba
     # cache): started from a thread, so that this process imports and loads the study meanwhile.
-    starter = threading.Thread(target=start_workers, args=(pool, workers), name="workbench-pool-start", daemon=True)
+    def start():
+        try:
+            start_workers(pool, workers)
+        except Exception:  # the fork server ended (close(abort=True)): nothing to start
+            pass
+
+    starter = threading.Thread(target=start, name="workbench-pool-start", daemon=True)
     starter.start()
 
     def close_started(abort: bool = False):
+        if abort and starter.is_alive() and method == "forkserver":
+            # Still waiting for the fork server's preload (a command that failed on bad input): end the
+            # server, which ends the wait, rather than wait for it.
+            _end_fork_server()
         starter.join()
         close(abort)
 
