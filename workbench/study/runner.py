@@ -8,8 +8,13 @@ processes (``workers=N``) or on a Dask cluster (``scheduler=ADDRESS``:
 Monte Carlo occupants are made in this process, so every executor runs the
 same numbers.  A design or case that fails is kept with its error; the others
 still run.  A design whose controller cannot be sent back from a worker (an
-object that does not pickle) is run with all its cases in one task instead,
-so it is still designed once.
+object that does not pickle) runs all its cases in its design's task instead,
+so it is still designed once.  The designs start in falling order of their
+cases' estimated cost (:func:`case_cost_estimate`) and each design's cases,
+longest first, as soon as it arrives, so that the pool does not end waiting
+for one long case; the order changes no result.  ``run_study(pool=...)`` runs
+on a caller's pool (``workbench study run``: :func:`workbench.pool.study_pool`)
+and ``on_case`` is called in this process with each case as it arrives.
 
 Each case returns its simulation (the channels of the report's CSV) and the
 frequency response and spectral radius of its sampled closed loop (floor
@@ -60,6 +65,7 @@ from workbench.study.setup import StudySetup, study_setup
 
 __all__ = [
     "CaseRun",
+    "case_cost_estimate",
     "KEPT_CHANNELS",
     "RESPONSE_CHANNELS",
     "StudyRun",
