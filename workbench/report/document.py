@@ -419,7 +419,7 @@ def _label(case_run, truth: bool = True) -> str:
 
 
 @literal_text()
-def report_figures(run, metrics: dict) -> dict:
+def report_figures(run, metrics: dict, sink=None) -> dict:
     """Figures of the report, by file stem.
 
     Every figure draws a controller in one colour and line style, from one
@@ -434,13 +434,16 @@ def report_figures(run, metrics: dict) -> dict:
     run : workbench.study.runner.StudyRun
     metrics : dict
         From :func:`report_metrics`.
+    sink : callable, optional
+        ``sink(stem, figure)``, called as each figure is built (the shock figures, the slowest to draw,
+        first), e.g. to start drawing it on a pool while the others are built.
 
     Returns
     -------
     dict of str to (Figure, str)
-        ``stem -> (figure, caption)``.
+        ``stem -> (figure, caption)``, in the report's order (whatever order ``sink`` saw).
     """
-    figs = {}
+    figs = _Sinking(sink) if sink is not None else {}
     styles = controller_styles(c.name for c in run.spec.controllers)
     ok = {m["case_id"]: m for m in metrics["cases"] if has_metrics(m)}
     nominal = [o for o in run.occupants if o.nominal]
@@ -452,6 +455,11 @@ def report_figures(run, metrics: dict) -> dict:
     study_truths = [t for t in run.spec.truths if t.ablation_of is None]
     truth_slug = unique_slugs(t.name for t in study_truths)
     first_truth = study_truths[0].name if study_truths else "ideal"
+    # The shock figures first (the slowest to draw: a sink starts them first), placed last as always.
+    shock = _shock_figures(run, metrics, ok, inp_slug, styles)
+    if sink is not None:
+        for stem, (fig, _) in shock.items():
+            figs.given(stem, fig)
 
     def truth_of(c) -> str:
         return c.case.truth.name if c.case.truth is not None else "ideal"
@@ -518,8 +526,30 @@ def report_figures(run, metrics: dict) -> dict:
     if drawn:
         figs["distribution"] = (distribution_figure(drawn, f"{len(drawn)} drawn occupants"),
                                 "Distributions over the occupant population (box: quartiles, triangle: mean)")
-    figs.update(_shock_figures(run, metrics, ok, inp_slug, styles))
-    return figs
+    figs.update(shock)
+    return dict(figs)
+
+
+class _Sinking(dict):
+    """:func:`report_figures`' figures, each given to ``sink`` as it is stored (once: :meth:`given`)."""
+
+    def __init__(self, sink):
+        super().__init__()
+        self._sink, self._given = sink, set()
+
+    def given(self, stem, fig) -> None:
+        """Give ``fig`` to the sink now, once."""
+        if id(fig) not in self._given:
+            self._given.add(id(fig))
+            self._sink(stem, fig)
+
+    def __setitem__(self, stem, value):
+        super().__setitem__(stem, value)
+        self.given(stem, value[0])
+
+    def update(self, other=(), **kwargs):
+        for stem, value in dict(other, **kwargs).items():
+            self[stem] = value
 
 
 @literal_text()
@@ -714,16 +744,23 @@ def write_report(run, out_dir, *, force: bool = False, workers: int = 1, pool=No
                 pool.submit(warm_up)
     timing.mark("report pool made")
     try:
-        metrics = report_metrics(run, prep)
-        timing.mark("report metrics")
-        figs = report_figures(run, metrics)  # from the cases' metrics; the margins are not drawn
-        timing.mark("report figures built")
-        drawing = render_pngs({stem: fig for stem, (fig, _) in figs.items()}, pool)
-        # The time series' text and compression go to the pool behind the figures (this process computes
-        # the margins meanwhile); without a pool they are made here when asked for.
+        # The time series' text and compression go to the pool first, while this process makes the metrics
+        # and builds the figures (the workers would wait for them otherwise); without a pool they are made
+        # here when asked for.
         csv_jobs = {path: (pool.submit(timing.timed_call, f"csv {path}", _case_csv_gz, c) if pool is not None
                            else None, c.result)
                     for c in run.cases if (path := timeseries_path(run.spec, c)) is not None}
+        metrics = report_metrics(run, prep)
+        timing.mark("report metrics")
+        # The figures behind them, each drawn on the pool as soon as it is built (from the cases' metrics; the
+        # margins are not drawn), while this process builds the next and then computes the margins (those
+        # ReportPrep did not make).
+        drawing = {}
+        figs = report_figures(run, metrics, sink=None if pool is None else
+                              lambda stem, fig: drawing.update(render_pngs({stem: fig}, pool)))
+        timing.mark("report figures built")
+        if pool is None:
+            drawing = render_pngs({stem: fig for stem, (fig, _) in figs.items()}, None)
         margins = report_margins(run, prep)
         timing.mark("report margins")
         for entry in metrics["cases"]:
