@@ -188,6 +188,26 @@ def test_study_pool_equals_inline(real_run):
     assert _same_series(_series(pooled), _series(inline))
 
 
+def test_study_pool_workers_import_this_workbench(tmp_path, monkeypatch):
+    """The fork server starts in a folder with another ``workbench`` in it: its workers still import this one."""
+    from multiprocessing import forkserver
+
+    import workbench
+    from workbench.pool import study_pool
+
+    (tmp_path / "workbench").mkdir()
+    (tmp_path / "workbench" / "__init__.py").write_text("OTHER = True  # not the workbench under test\n")
+    forkserver._forkserver._stop()  # a fork server started here, in that folder
+    monkeypatch.chdir(tmp_path)
+    pool, close = study_pool(1)
+    try:
+        where = pool.submit(eval, "__import__('workbench').__file__").result()
+    finally:
+        close()
+        forkserver._forkserver._stop()
+    assert where == workbench.__file__
+
+
 def test_timed_call_returns_the_value_and_where_it_ran():
     timing.enable()
     try:

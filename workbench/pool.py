@@ -13,6 +13,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing
 import os
+import sys
 
 __all__ = ["PRELOAD_MODULES", "SINGLE_THREAD_ENV", "WARM_MODULES", "process_pool", "start_workers", "study_pool", "warm_up"]
 
@@ -42,11 +43,19 @@ def process_pool(workers: int, start_method: str = "spawn", preload=()):
         fails on bad input before its cases run).
     """
     ctx = multiprocessing.get_context(start_method)
-    if start_method == "forkserver" and preload:
-        ctx.set_forkserver_preload(list(preload))
-    saved = {k: os.environ.get(k) for k in SINGLE_THREAD_ENV}
+    forced = {}
+    if start_method == "forkserver":
+        if preload:
+            ctx.set_forkserver_preload(list(preload))
+        # The fork server starts as `python -c ...`, which puts the current folder first on its path and
+        # (Python 3.11, 3.12) ignores this process's: a `workbench` folder there would be imported by the
+        # workers instead of this one.  Its path is this process's, and nothing is put before it.
+        forced = {"PYTHONSAFEPATH": "1",
+                  "PYTHONPATH": os.pathsep.join(p or os.getcwd() for p in sys.path)}
+    saved = {k: os.environ.get(k) for k in (*SINGLE_THREAD_ENV, *forced)}
     for k, v in SINGLE_THREAD_ENV.items():
         os.environ.setdefault(k, v)  # a user's own setting wins
+    os.environ.update(forced)
     pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
 
     def close(abort: bool = False):
