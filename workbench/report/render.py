@@ -3,7 +3,8 @@
 Drawing is most of a report's cost (tick labels and the constrained layout of 21 figures: about 12 s CPU
 for the default study), and each figure draws alone: :func:`render_pngs` sends the built
 :class:`~matplotlib.figure.Figure` objects (they pickle) to a process pool and draws them there, while the
-caller writes the rest of the report.  This module imports only matplotlib, so a worker starts quickly.
+caller writes the rest of the report.  This module imports only matplotlib (and :mod:`workbench.timing`, the
+standard library's), so a worker starts quickly.
 """
 
 from __future__ import annotations
