@@ -3,12 +3,15 @@
 Drawing is most of a report's cost (tick labels and the constrained layout of 21 figures: about 12 s CPU
 for the default study), and each figure draws alone: :func:`render_pngs` sends the built
 :class:`~matplotlib.figure.Figure` objects (they pickle) to a process pool and draws them there, while the
-caller writes the rest of the report.  This module imports only matplotlib, so a worker starts quickly.
+caller writes the rest of the report.  This module imports only matplotlib (and :mod:`workbench.timing`, the
+standard library's), so a worker starts quickly.
 """
 
 from __future__ import annotations
 
 import io
+
+from workbench import timing
 
 __all__ = ["PNG_DPI", "png_bytes", "render_pngs", "warm_up"]
 
@@ -52,6 +55,16 @@ class _Inline:
         return png_bytes(self._fig)
 
 
+class _Unwrapped:
+    """A pool's future of a :func:`workbench.timing.timed_call`, its ``result()`` the task's value."""
+
+    def __init__(self, future):
+        self._future = future
+
+    def result(self):
+        return timing.unwrap(self._future.result())
+
+
 def render_pngs(figures: dict, pool=None) -> dict:
     """Start drawing every figure; ``stem -> object with result() -> PNG bytes``.
 
@@ -74,5 +87,6 @@ def render_pngs(figures: dict, pool=None) -> dict:
     def rank(stem: str) -> int:
         return next((i for i, p in enumerate(_SLOW_FIRST) if stem.startswith(p)), len(_SLOW_FIRST))
 
-    futures = {stem: pool.submit(png_bytes, figures[stem]) for stem in sorted(figures, key=rank)}
+    futures = {stem: _Unwrapped(pool.submit(timing.timed_call, f"png {stem}", png_bytes, figures[stem]))
+               for stem in sorted(figures, key=rank)}
     return {stem: futures[stem] for stem in figures}
