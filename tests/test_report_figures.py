@@ -64,8 +64,8 @@ def report(tmp_path_factory):
         # builds them, rather than built and drawn a second time: drawing is most of a report's cost).
         figs = {}
 
-        def kept(run, metrics):
-            figs.update(report_figures(run, metrics))
+        def kept(run, metrics, **options):
+            figs.update(report_figures(run, metrics, **options))
             return figs
 
         mp.setattr(document, "report_figures", kept)
