@@ -157,7 +157,7 @@ def test_bad_shock_bounds_is_one_line_exit_2(tmp_path, capsys, value, what):
     (tmp_path / "bad.json").write_text("{")
     (tmp_path / "other.json").write_text('{"format": "x"}')
     path = _write(tmp_path, f"[report]\nshock_bounds = {value}")
-    assert main(["study", "run", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    assert main(["study", "run", str(path), "--out", str(tmp_path / "out"), "--workers", "1", "--no-progress"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "[report] shock_bounds" in err and what in err
     assert not (tmp_path / "out").exists()

@@ -184,7 +184,7 @@ def test_design_on_a_truth_designs_on_its_lagging_actuator(tmp_path):
 ])
 def test_bad_truths_are_one_line_exit_2_nothing_written(tmp_path, capsys, truths, words):
     path = _study(tmp_path, truths)
-    status = main(["study", "run", str(path), "--out", str(tmp_path / "out"), "--no-progress"])
+    status = main(["study", "run", str(path), "--out", str(tmp_path / "out"), "--workers", "1", "--no-progress"])
     err = capsys.readouterr().err.strip()
     assert status == 2 and "\n" not in err and err.startswith(f"error: {path}")
     for w in words:
@@ -195,7 +195,7 @@ def test_bad_truths_are_one_line_exit_2_nothing_written(tmp_path, capsys, truths
 def test_design_on_naming_no_truth_is_refused(tmp_path, capsys):
     extra = '\n[[controllers]]\nname = "x"\nfamily = "skyhook"\ndesign_on = "nowhere"\n'
     path = _study(tmp_path, '[[truths]]\nname = "real"\npreset = "realistic"\n', extra=extra)
-    assert main(["study", "run", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    assert main(["study", "run", str(path), "--out", str(tmp_path / "out"), "--workers", "1", "--no-progress"]) == 2
     err = capsys.readouterr().err.strip()
     assert "controller 'x': 'design_on' names no truth: 'nowhere'" in err and "\n" not in err
 
@@ -208,7 +208,7 @@ def test_design_on_naming_no_truth_is_refused(tmp_path, capsys):
 def test_a_diagnosis_that_names_no_effect_is_refused(tmp_path, capsys, doc, words):
     (tmp_path / "diag.json").write_text(json.dumps(doc))
     path = _study(tmp_path, '[[truths]]\nname = "d"\ndiagnosis = "diag.json"\n')
-    assert main(["study", "run", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    assert main(["study", "run", str(path), "--out", str(tmp_path / "out"), "--workers", "1", "--no-progress"]) == 2
     err = capsys.readouterr().err.strip()
     assert words in err and "truth 'd'" in err and "\n" not in err
 
@@ -240,7 +240,7 @@ def test_a_controller_at_a_fraction_of_the_study_rate_holds_its_command(two_engi
 def test_a_controller_rate_that_is_no_whole_fraction_is_refused(tmp_path, capsys):
     extra = '\n[[controllers]]\nname = "odd"\nfamily = "skyhook"\ncontroller_rate_hz = 300.0\n'
     path = _study(tmp_path, "", extra=extra)
-    assert main(["study", "run", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    assert main(["study", "run", str(path), "--out", str(tmp_path / "out"), "--workers", "1", "--no-progress"]) == 2
     err = capsys.readouterr().err.strip()
     assert "controller 'odd': 'controller_rate_hz' = 300 Hz is not a whole fraction of the study's 500 Hz" in err
 
