@@ -76,7 +76,8 @@ def main() -> None:
     import controllers.margins as margins_module
     from workbench.report import document
     from workbench.report.render import png_bytes, render_pngs
-    from workbench.study.runner import _process_pool, run_study
+    from workbench.pool import process_pool
+    from workbench.study.runner import run_study
     from workbench.study.schema import load_study
     from workbench.study.shipped import resolve_study_path
 
@@ -121,7 +122,7 @@ def main() -> None:
     with _Clock(rows, f"{len(figs)} PNGs drawn here"):
         here = {stem: png_bytes(fig) for stem, (fig, _) in figs.items()}
     figs = document.report_figures(run, metrics)  # afresh: a drawn figure keeps its layout and ticks
-    pool, close = _process_pool(args.workers, "spawn")
+    pool, close = process_pool(args.workers, "spawn")
     try:
         with _Clock(rows, f"{len(figs)} PNGs on {args.workers} processes (start included)"):
             futures = render_pngs({stem: fig for stem, (fig, _) in figs.items()}, pool)

@@ -271,7 +271,7 @@ def test_figures_drawn_on_workers_write_the_same_report(report, tmp_path, monkey
 
     from workbench.report.document import _made
     from workbench.report.render import png_bytes, render_pngs
-    from workbench.study.runner import _process_pool
+    from workbench.pool import process_pool
 
     out, _, paths, run, _ = report
     study_fakes.install(monkeypatch, front=study_fakes.fake_front)  # the report reads the damper's command kind
@@ -287,7 +287,7 @@ def test_figures_drawn_on_workers_write_the_same_report(report, tmp_path, monkey
         ax.xaxis.set_major_formatter(FuncFormatter(lambda v, pos=None: f"<{v:g}>"))
         return fig
 
-    pool, close = _process_pool(1, "spawn")
+    pool, close = process_pool(1, "spawn")
     try:
         futures = render_pngs({"local": local_figure()}, pool)
         with pytest.raises(Exception):

@@ -633,10 +633,10 @@ def _figure_pool(workers: int, n_figures: int):
     n = min(int(workers), n_figures)
     if n <= 1:
         return None, lambda: None
-    from workbench.study.runner import _process_pool
+    from workbench.pool import process_pool
 
     try:
-        return _process_pool(n, "spawn")
+        return process_pool(n, "spawn")
     except (OSError, ValueError):  # no processes to be had: draw here
         return None, lambda: None
 

@@ -370,20 +370,23 @@ class ElementIntegrator:
         return xs[:n_run], gs[:n_run], upad[:n_run + self._held.delay_periods + 1], damper
 
     def _compiled_parts(self, w, measurement):
-        """The measurement map, the floor and the damper's coefficient at rest for the compiled stepper."""
+        """What both compiled paths pass the stepper: the coded model and its switch count, the delay
+        (whole periods, a fractional part or not), the period, the measurement map, the floor and the
+        damper's coefficient at rest."""
+        held = self._held
         cm, dmw, dmu, is_state = measurement
         meas_map = (np.ascontiguousarray(cm, dtype=float), np.ascontiguousarray(dmw, dtype=float),
                     np.ascontiguousarray(dmu, dtype=float), bool(is_state), bool(np.any(dmu != 0)))
         c_rest = 0.0 if self.damper is None else float(self.damper.c_min_ns_per_m)
-        return meas_map, np.ascontiguousarray(w, dtype=float), c_rest
+        model, n_switch = self._coded
+        return (model, n_switch, int(held.delay_periods), bool(held.delay_fraction > 0), float(self._period_s),
+                meas_map, np.ascontiguousarray(w, dtype=float), c_rest)
 
     def _run_driven(self, t, w, x0, controller, measurement, check_output, stop):
         """:meth:`run` with the controller stepped here and each period advanced compiled."""
         from workbench.physics.element_stepper import driven_sample, driven_start
 
-        (model, n_switch), held = self._coded, self._held
-        n, has_early, T = int(held.delay_periods), bool(held.delay_fraction > 0), float(self._period_s)
-        meas_map, w, c_rest = self._compiled_parts(w, measurement)
+        model, n_switch, n, has_early, T, meas_map, w, c_rest = self._compiled_parts(w, measurement)
         K = t.size - 1
         controller.reset()
         rec, z, dstate, meas_buf = driven_start(model, meas_map, w, np.ascontiguousarray(x0, dtype=float), n,
@@ -406,9 +409,7 @@ class ElementIntegrator:
         from workbench.physics.element_stepper import element_loop
         from workbench.physics.stepper import guard_arguments, law_arguments
 
-        (model, n_switch), held = self._coded, self._held
-        n, has_early, T = int(held.delay_periods), bool(held.delay_fraction > 0), float(self._period_s)
-        meas_map, w, c_rest = self._compiled_parts(w, measurement)
+        model, n_switch, n, has_early, T, meas_map, w, c_rest = self._compiled_parts(w, measurement)
         lin, every, guard = law
         bound, block = (math.inf, 1 << 62) if backstop is None else (float(backstop[0]), int(backstop[1]))
         controller.reset()

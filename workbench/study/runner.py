@@ -47,7 +47,7 @@ import numpy as np
 
 from workbench.errors import InputError
 from workbench import plugins, timing
-from workbench.pool import SINGLE_THREAD_ENV, process_pool
+from workbench.pool import process_pool
 from workbench.simulation.frequency import SmallSignal, closed_loop_frequency_response
 from workbench.simulation.interface import COMMAND_DAMPER, COMMAND_FORCE, command_of, fallback_count_of, linear_law_of
 from workbench.simulation.interface import LinearLaw
@@ -536,15 +536,6 @@ class _InlineExecutor(cf.Executor):
         return future
 
 
-# Worker processes: one BLAS thread each (workbench.pool).
-_SINGLE_THREAD_ENV = SINGLE_THREAD_ENV
-
-
-def _process_pool(workers: int, start_method: str):
-    """A process pool whose children start with one BLAS thread (:func:`workbench.pool.process_pool`)."""
-    return process_pool(workers, start_method)
-
-
 def _executor(workers: int, scheduler: str | None, start_method: str = "spawn"):
     """(executor, closer, label)."""
     if scheduler:
@@ -564,7 +555,7 @@ def _executor(workers: int, scheduler: str | None, start_method: str = "spawn"):
     if start_method not in multiprocessing.get_all_start_methods():
         raise InputError(f"start method must be one of {', '.join(multiprocessing.get_all_start_methods())}, "
                          f"got {start_method!r}")
-    pool, close = _process_pool(workers, start_method)
+    pool, close = process_pool(workers, start_method)  # one BLAS thread per worker
     return pool, close, f"{workers} local processes"
 
 
