@@ -15,48 +15,17 @@ design context, model and cost weights, the shaping filters a user passes to
 :func:`design_model`, and the front.  Everything else (Riccati solves, the
 Kalman filter, the condensed QP, filter synthesis) is imported from its
 module, e.g. ``from controllers.observer import kalman_gain``.
+
+The names are imported on first use (PEP 562), not with the package: ``controllers.cli`` is the
+``workbench control`` subcommand, and building its parser for ``--help`` must not import python-control,
+CasADi, OSQP and Numba (issue 24).  ``from controllers import design_lqg`` works as before.
 """
 
-from workbench.seat.design_context import DesignContext
-from workbench.simulation.interface import LinearLaw
+from __future__ import annotations
 
-from .base import STATE
-from .base import CommandDeclarer
-from .base import Controller
-from .base import FallbackCounter
-from .base import Guarded
-from .base import LinearLawProvider
-from .base import Named
-from .base import SampledController
-from .base import SmallSignalProvider
-from .base import declare_options
-from .design_model import CostWeights
-from .design_model import DesignModel
-from .design_model import design_model
-from .filters import fit_shaping_filter
-from .filters import iso7096_shaping_filter
-from .filters import shaping_filter_from_record
-from .front import front
-from .linear import LinearController
-from .linear import StateFeedback
-from .lqg import design_lqg
-from .lqr import design_lqr
-from .mpc import MpcController
-from .mpc_casadi import CasadiNlpMpc
-from .mpc_casadi import CasadiQpMpc
-from .mpc_casadi import design_mpc_casadi
-from .mpc_casadi import design_mpc_casadi_nlp
-from .mpc_osqp import OsqpMpc
-from .mpc_osqp import design_mpc_osqp
-from .passive import ZeroForce
-from .passive import design_passive
-from .semi_add import design_semi_add
-from .semi_base import SemiActiveController
-from .semi_clipped_lqg import design_semi_clipped_lqg
-from .semi_mpc import design_semi_mpc
-from .semi_skyhook import design_semi_skyhook
-from .skyhook import Skyhook
-from .skyhook import design_skyhook
+import importlib
+import sys
+import types
 
 __all__ = [
     # the contract
@@ -103,3 +72,75 @@ __all__ = [
     "shaping_filter_from_record",
     "front",
 ]
+
+#: Where each public name is defined (a module of this package, or of the workbench below it).
+_SOURCES = {
+    "STATE": ".base",
+    "LinearLaw": "workbench.simulation.interface",
+    "Controller": ".base",
+    "SampledController": ".base",
+    "LinearLawProvider": ".base",
+    "SmallSignalProvider": ".base",
+    "FallbackCounter": ".base",
+    "CommandDeclarer": ".base",
+    "Named": ".base",
+    "Guarded": ".base",
+    "declare_options": ".base",
+    "LinearController": ".linear",
+    "StateFeedback": ".linear",
+    "ZeroForce": ".passive",
+    "Skyhook": ".skyhook",
+    "MpcController": ".mpc",
+    "CasadiQpMpc": ".mpc_casadi",
+    "CasadiNlpMpc": ".mpc_casadi",
+    "OsqpMpc": ".mpc_osqp",
+    "SemiActiveController": ".semi_base",
+    "design_passive": ".passive",
+    "design_skyhook": ".skyhook",
+    "design_lqr": ".lqr",
+    "design_lqg": ".lqg",
+    "design_mpc_casadi": ".mpc_casadi",
+    "design_mpc_casadi_nlp": ".mpc_casadi",
+    "design_mpc_osqp": ".mpc_osqp",
+    "design_semi_skyhook": ".semi_skyhook",
+    "design_semi_add": ".semi_add",
+    "design_semi_clipped_lqg": ".semi_clipped_lqg",
+    "design_semi_mpc": ".semi_mpc",
+    "DesignContext": "workbench.seat.design_context",
+    "DesignModel": ".design_model",
+    "CostWeights": ".design_model",
+    "design_model": ".design_model",
+    "fit_shaping_filter": ".filters",
+    "iso7096_shaping_filter": ".filters",
+    "shaping_filter_from_record": ".filters",
+    "front": ".front",
+}
+
+
+def __getattr__(name: str):
+    """Import a public name from its module on first use, and keep it."""
+    source = _SOURCES.get(name)
+    if source is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(source, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+
+
+class _Package(types.ModuleType):
+    """The package module, which keeps its exported ``front`` function when the submodule
+    ``controllers.front`` is imported (the import system would bind the package's ``front`` to the
+    submodule, as the eager imports this package used to make rebound it to the function)."""
+
+    def __setattr__(self, name: str, value) -> None:
+        if (name in _SOURCES and isinstance(value, types.ModuleType)
+                and value.__name__ == f"{__name__}.{name}"):
+            return  # the submodule stays reachable as sys.modules[f"controllers.{name}"]
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package

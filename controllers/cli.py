@@ -11,8 +11,8 @@ full-information LQR front (:func:`controllers.front.front`) as
 (:mod:`controllers.export`, ``docs/export.md``).  The controller runs at
 ``--controller-rate-hz``; by default at the rate its family declares
 (``default_rate_hz`` of the factory, :func:`controllers.base.declare_options`:
-250 Hz for the MPCs, :data:`controllers.mpc.DEFAULT_RATE_HZ`), else a study's
-default 500 Hz; with ``--study``, at the entry's ``controller_rate_hz`` (else
+500 Hz for the MPCs, :data:`controllers.mpc.DEFAULT_RATE_HZ`), else a study's
+default 500 Hz (both :data:`workbench.defaults.CONTROLLER_RATE_HZ`); with ``--study``, at the entry's ``controller_rate_hz`` (else
 the study's rate).  It prints what the export costs a board (code size, static
 data, worst-case operations per step: :func:`controllers.export.export_figures`);
 ``--json PATH|-`` writes them as JSON (``code_bytes``, ``ram_bytes``,
@@ -26,15 +26,12 @@ from __future__ import annotations
 
 import math
 
+from workbench.defaults import AXES, CONTROLLER_RATE_HZ
 from workbench.errors import InputError
-from workbench.cli.output import emit
-from workbench.seat.design_context import AXES, DesignContext
 
-from .export import DesignInfo, c_sources, export_figures, exportable_law, to_seat_json
-from .export.c_common import check_precision
-from .export.c_mpc_mcu import check_target
-from .export.seat_json import dumps_seat_json
-from .front import front
+# Nothing numerical is imported at module level: ``workbench control --help`` builds this parser, and a
+# subcommand's dependencies (python-control, CasADi, OSQP, Numba, the export) are imported by the
+# function that runs it (issue 24).
 
 __all__ = [
     "add_parser",
@@ -73,6 +70,11 @@ def run_front(args) -> int:
     int
         0 on success (bad input raises InputError: exit status 2).
     """
+    from workbench.cli.output import emit
+    from workbench.seat.design_context import DesignContext
+
+    from .front import front
+
     if args.axis not in AXES:
         raise InputError(f"--axis: must be one of {', '.join(AXES)}, got {args.axis!r}")
     ctx = DesignContext(axis=args.axis, human=args.human, input_name=args.input, input_level=args.input_level,
@@ -107,8 +109,8 @@ def _add_export_parser(sub) -> None:
     e.add_argument("--controller", metavar="LABEL", help="the label of the study's controller entry")
     e.add_argument("--controller-rate-hz", type=float, default=None, metavar="HZ",
                    help="the rate the exported controller runs at (its sample time is 1/HZ); default: the "
-                        f"family's declared rate ({_DEFAULT_MPC_RATE_HZ:g} Hz for mpc-osqp and mpc-casadi), else "
-                        f"{_STUDY_RATE_HZ():g} Hz (passive, skyhook, lqg, ...); with --study, the entry's "
+                        f"family's declared rate ({CONTROLLER_RATE_HZ:g} Hz for mpc-osqp and mpc-casadi), else "
+                        f"{CONTROLLER_RATE_HZ:g} Hz (passive, skyhook, lqg, ...); with --study, the entry's "
                         "controller_rate_hz (else the study's rate)")
     e.add_argument("--format", required=True, help="json or c")
     e.add_argument("--precision", default="double", help="C arithmetic: double (default) or single")
@@ -121,17 +123,6 @@ def _add_export_parser(sub) -> None:
                    help="write what the export costs a board (code_bytes, ram_bytes, ops_per_step) as JSON "
                         "to PATH, or '-' for stdout")
     e.set_defaults(run=run_export)
-
-
-#: The MPC families' declared rate, Hz (the help text states it).
-from controllers.mpc import DEFAULT_RATE_HZ as _DEFAULT_MPC_RATE_HZ  # noqa: E402 - beside its only use
-
-
-def _STUDY_RATE_HZ() -> float:  # noqa: N802 - a constant, read when the parser is built
-    """A study's default controller rate (``StudySpec.controller_rate_hz``), Hz."""
-    from workbench.study.schema import StudySpec
-
-    return float(StudySpec.controller_rate_hz)
 
 
 def parse_option(text: str):
@@ -336,6 +327,13 @@ def run_export(args) -> int:
         0 on success (bad input raises InputError: exit status 2, nothing written).
     """
     from pathlib import Path
+
+    from workbench.cli.output import emit
+
+    from .export import DesignInfo, c_sources, export_figures, exportable_law, to_seat_json
+    from .export.c_common import check_precision
+    from .export.c_mpc_mcu import check_target
+    from .export.seat_json import dumps_seat_json
 
     if args.format not in ("json", "c"):
         raise InputError(f"--format must be json or c, got {args.format!r}")

@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.defaults import CONTROLLER_RATE_HZ
 from workbench.errors import InputError
 from workbench.simulation.interface import LinearLaw
 from workbench.validation import integer, number_in_interval, positive_number
@@ -93,7 +94,7 @@ ACTIVE_HORIZON_S = 0.05
 #: 0.29 ms p99 per step (the period is 2 ms) and its C export at 0.005 / 0.014 ms.  Earlier (0.25 s
 #: horizon, before the guard): SEAT 0.398 at 100 Hz (N = 25), 0.329 at 250 Hz, 0.299 at 500 Hz on the
 #: realistic truth (EM1, 20 s, `benchmarks/export_acceptance.py`).
-DEFAULT_RATE_HZ = 500.0
+DEFAULT_RATE_HZ = CONTROLLER_RATE_HZ
 _KN = 1000.0
 #: The slack variable is e' = kappa e (e: worst stroke violation as a fraction of the limit).
 _SLACK_SCALE = 10.0

@@ -53,7 +53,9 @@ HEAVY_MODULES = ("control", "scipy", "scipy.signal", "matplotlib", "casadi", "os
 #: Every ``--help`` of the workbench's own subcommands, down to their actions.
 HELP_ARGVS = [[], ["fit"], ["iso"], ["iso", "evaluate"], ["seat"], ["seat", "design"], ["seat", "bode"],
               ["study"], ["study", "run"], ["study", "bounds"], ["study", "tune"], ["study", "list"],
-              ["rig"], ["rig", "simulate"], ["diagnose"]]
+              ["rig"], ["rig", "simulate"], ["diagnose"],
+              # the controllers' subcommand (an entry point of the seat_workbench.commands group)
+              ["control"], ["control", "front"], ["control", "export"]]
 
 
 def test_help_argvs_cover_every_workbench_subcommand():
@@ -119,3 +121,38 @@ def test_python_m_workbench_is_the_script(capsys):
                          capture_output=True, text=True)
     assert bad.returncode == 2
     assert bad.stderr.startswith("error: no-such-file.csv") and "Traceback" not in bad.stderr, bad.stderr
+
+
+def test_control_help_states_the_libraries_defaults():
+    """``control``'s parser reads the axes and rates from workbench.defaults; they are the ones the design
+    context, the rig loader, the study schema and the MPC families use."""
+    from controllers.mpc import DEFAULT_RATE_HZ
+    from workbench import defaults
+    from workbench.rig import description
+    from workbench.seat import design_context
+    from workbench.study.schema import StudySpec
+
+    assert design_context.AXES is description.AXES is defaults.AXES == ("vertical", "fore-aft")
+    assert DEFAULT_RATE_HZ == StudySpec.controller_rate_hz == defaults.CONTROLLER_RATE_HZ == 500.0
+    action, _ = _choices(cli_main.build_parser(only="control"))
+    export = action.choices["control"]._subparsers._group_actions[0].choices["export"]
+    assert f"{defaults.CONTROLLER_RATE_HZ:g} Hz for mpc-osqp" in " ".join(export.format_help().split())
+
+
+def test_controllers_package_names_resolve_to_their_modules():
+    """The package imports its public names on first use: each is the object its module defines (and the
+    functions ``front`` and ``design_model`` stay functions once their submodules are imported)."""
+    import importlib
+    import inspect
+
+    import controllers
+    import controllers.design_model
+    import controllers.front
+
+    for name in controllers.__all__:
+        source = controllers._SOURCES[name]
+        assert getattr(controllers, name) is getattr(importlib.import_module(source, "controllers"), name), name
+    assert inspect.isfunction(controllers.front) and inspect.isfunction(controllers.design_model)
+    assert set(controllers.__all__) <= set(dir(controllers))
+    with pytest.raises(AttributeError):
+        controllers.no_such_name  # noqa: B018

@@ -56,7 +56,16 @@ def test_the_import_graph_of_controllers_is_acyclic_and_riccati_is_its_leaf():
 
 
 def test_no_module_of_controllers_defers_an_import_of_another():
-    assert deferred_imports(CONTROLLERS_DIR) == []
+    """None but the command line: ``cli`` imports what a subcommand needs when it runs, so that ``workbench
+    control --help`` imports no numerical package (issue 24).  No module imports ``cli``, so an import it
+    defers cannot close a circle."""
+    deferred = deferred_imports(CONTROLLERS_DIR)
+    assert [d for d in deferred if not d.startswith("cli.py:")] == []
+    assert {d.split(" imports ")[1].split(" inside ")[0] for d in deferred} <= {
+        "controllers.front", "controllers.export", "controllers.export.c_common", "controllers.export.c_mpc_mcu",
+        "controllers.export.seat_json"}
+    graph = module_import_graph(CONTROLLERS_DIR)
+    assert not any("cli" in deps for deps in graph.values())
 
 
 def test_each_module_imports_in_a_fresh_interpreter_after_its_dependencies_alone():

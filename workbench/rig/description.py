@@ -48,6 +48,7 @@ import control
 from workbench.seat.actuator import Actuator, DelayedActuator, FirstOrderActuator, IdealActuator
 from workbench.seat.coupling import coupled_fore_aft_plant, coupled_vertical_plant
 from workbench.seat.semi_active import SemiActiveDamper
+from workbench.defaults import AXES
 from workbench.errors import InputError
 from workbench.fileio import read_text
 from workbench.naming import system_name
@@ -62,7 +63,6 @@ __all__ = [
     "load_rig",
 ]
 
-_AXES = ("vertical", "fore-aft")
 _ACTUATORS = {"ideal": IdealActuator, "first_order": FirstOrderActuator, "delayed": DelayedActuator}
 _ACTUATOR_UNITS = {"bandwidth_hz": "Hz", "delay_s": "s"}
 _RIG_KEYS = {"name", "axis", "human", "controller_rate_hz"}
@@ -186,8 +186,8 @@ def build_rig(*, name: str, axis: str, human, human_source: str, seat_values: di
         fore-and-aft rig.
     """
     path = where
-    if axis not in _AXES:
-        raise InputError(f"{path}: axis must be one of {', '.join(_AXES)}, got {axis!r}")
+    if axis not in AXES:
+        raise InputError(f"{path}: axis must be one of {', '.join(AXES)}, got {axis!r}")
     section = "vertical" if axis == "vertical" else "fore_aft"
     if isinstance(human, (str, os.PathLike)):
         human = resolve_parameter_file(human).require(section)
@@ -229,8 +229,8 @@ def description_from_document(doc: dict, path: Path, *, extra_sections: tuple[st
         raise InputError(f"{path}: missing section [rig]")
     Table(rig, path, "rig", keys=sorted(_RIG_KEYS))
     axis = rig.get("axis", "vertical")
-    if axis not in _AXES:
-        raise InputError(f"{path}: [rig] axis must be one of {', '.join(_AXES)}, got {axis!r}")
+    if axis not in AXES:
+        raise InputError(f"{path}: [rig] axis must be one of {', '.join(AXES)}, got {axis!r}")
     human_spec = str(rig.get("human", "default"))
     if human_spec not in ("paper", "default") and not Path(human_spec).is_absolute():
         human_spec = str(path.parent / human_spec)

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
+from workbench.defaults import AXES
 from workbench.errors import InputError
 from workbench.iso.excitation import iso7096_psd
 from workbench.seat.actuator import Actuator, IdealActuator
@@ -28,8 +29,6 @@ __all__ = [
     "DesignContext",
 ]
 
-#: Axes a design context can describe.
-AXES = ("vertical", "fore-aft")
 
 
 @dataclass(frozen=True)

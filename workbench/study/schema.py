@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from workbench import plugins
+from workbench.defaults import CONTROLLER_RATE_HZ
 from workbench.errors import InputError
 from workbench.fileio import read_text
 from workbench.iso.spine import ShockExposure, check_shock_exposure
@@ -175,7 +176,7 @@ class StudySpec:
     """Simulation length, s."""
     seed: int = 1
     """Seed of every random input."""
-    controller_rate_hz: float = 500.0
+    controller_rate_hz: float = CONTROLLER_RATE_HZ
     """Controller and simulation rate, Hz (a rig's own rate wins)."""
     floor_rate_hz: float = 250.0
     """Sample rate of the generated floor signals, Hz (the controller rate must be a multiple)."""
