@@ -69,7 +69,7 @@ def test_default_fore_aft_at_least_table3(default_file, paper_file):
         [getattr(default_file.vertical, m) for m in MASS_SYMBOLS]
 
 
-def test_measuring_against_table3_sacrifices_the_stht(default_file, paper_file):
+def test_measuring_against_table3_sacrifices_the_stht(default_file, paper_file, fore_aft_fit):
     """Why the previous default stopped short: each curve's error measured against Table 3's (p = 8).
 
     That objective maximises the smallest improvement over Table 3, whose STHT
@@ -80,7 +80,11 @@ def test_measuring_against_table3_sacrifices_the_stht(default_file, paper_file):
     problem = fore_aft_problem(paper_targets("fore-aft"), shared_masses(default_file))
     table3 = evaluate("fore-aft", paper_file.fore_aft).as_dict()
     old = fit(problem, FitSettings(norm_order=8.0, reference_gof=table3, progress=False)).gof
-    new = fit(problem, replace(default_settings("fore-aft"), progress=False)).gof
+    # The default objective's fit of this problem is ``fore_aft_fit``: identify("fore-aft") fits Table 2
+    # with these masses (its default, shared_masses(), reads the same file) at the default settings.
+    assert shared_masses(default_file) == shared_masses()
+    assert fore_aft_fit.settings == replace(default_settings("fore-aft"), progress=False)
+    new = fore_aft_fit.gof
     assert old.stht_mag < 0.70 and new.stht_mag > 0.90
     assert new.mean > old.mean + 0.03
 
@@ -132,11 +136,23 @@ def test_shared_masses_are_the_vertical_sets(paper_file, fore_aft_fit):
     assert [getattr(fitted, m) for m in MASS_SYMBOLS] == default
 
 
-def test_floors_hold_a_curve_up():
-    """The plain sum of squares leaves the APM magnitude at 81 %; a floor of 84 % lifts it there."""
+#: The small fore-and-aft screen of the floor and norm-order tests: 1500 candidates, 8 starts, 3 refined.
+_SMALL_SCREEN = FitSettings(progress=False, n_candidates=1500, n_starts=8, n_refine=3)
+
+
+@pytest.fixture(scope="module")
+def small_p2_fit():
+    """(problem, settings, gof) of the plain sum of squares (p = 2) on Table 2 at the shared masses with
+    ``_SMALL_SCREEN``: the unfloored fit of test_floors_hold_a_curve_up and the p = 2 fit of
+    test_high_norm_order_lifts_the_worst_curve, the same call, run once."""
     problem = fore_aft_problem(paper_targets("fore-aft"), shared_masses())
-    base = FitSettings(norm_order=2.0, progress=False, n_candidates=1500, n_starts=8, n_refine=3)
-    free = fit(problem, base).gof
+    base = replace(_SMALL_SCREEN, norm_order=2.0)
+    return problem, base, fit(problem, base).gof
+
+
+def test_floors_hold_a_curve_up(small_p2_fit):
+    """The plain sum of squares leaves the APM magnitude at 81 %; a floor of 84 % lifts it there."""
+    problem, base, free = small_p2_fit
     held = fit(problem, replace(base, floor_gof={"apm_mag": 0.84})).gof
     assert free.apm_mag < 0.82
     assert held.apm_mag >= 0.84 - 2e-4  # the quadratic penalty meets a floor to ~1e-4
@@ -167,11 +183,11 @@ def test_fore_aft_floors_come_from_table3_on_the_fitted_targets(paper_file, fore
     assert all(result.gof.as_dict()[c] >= f - 2e-4 for c, f in result.floors.items())
 
 
-def test_high_norm_order_lifts_the_worst_curve(default_file):
+def test_high_norm_order_lifts_the_worst_curve(default_file, small_p2_fit):
     """p = 8 raises the lowest GOF compared with the plain sum of squares (p = 2)."""
-    problem = fore_aft_problem(paper_targets("fore-aft"), shared_masses(default_file))
-    base = FitSettings(progress=False, n_candidates=1500, n_starts=8, n_refine=3)
-    worst_p2 = fit(problem, replace(base, norm_order=2.0)).gof.worst
+    problem, base, p2 = small_p2_fit
+    assert shared_masses(default_file) == shared_masses()  # the fixture's problem is this one
+    worst_p2 = p2.worst
     worst_p8 = fit(problem, replace(base, norm_order=8.0)).gof.worst
     assert worst_p8 > worst_p2 + 0.01
 

@@ -36,7 +36,12 @@ def installed(tmp_path_factory):
     root = tmp_path_factory.mktemp("wheel")
     dist = root / "dist"
     # sdist first, then the wheel from it (build's default): no stale build/ folder of the checkout.
-    proc = subprocess.run([sys.executable, "-m", "build", "--outdir", str(dist), str(REPO)],
+    # Without isolation when this interpreter already holds [build-system] requires (the test extra
+    # lists them): build then makes no two fresh venvs and installs setuptools and wheel into neither,
+    # which was 2/3 of the build (20.9 s -> 6.3 s wall at load 4.5; the same 204 files, byte for byte,
+    # in the wheel, and the same 332 in the sdist).  With isolation otherwise.  .ci/run builds with it.
+    isolation = ["--no-isolation"] if _build_requires_met() else []
+    proc = subprocess.run([sys.executable, "-m", "build", *isolation, "--outdir", str(dist), str(REPO)],
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     wheels = list(dist.glob("*.whl"))
@@ -62,6 +67,24 @@ def installed(tmp_path_factory):
     return py, venv / "bin" / "workbench", run
 
 
+def _build_requires_met() -> bool:
+    """Whether this interpreter holds every [build-system] requires of pyproject.toml, at its version."""
+    import tomllib
+    from importlib import metadata
+
+    from packaging.requirements import Requirement
+
+    for line in tomllib.loads((REPO / "pyproject.toml").read_text())["build-system"]["requires"]:
+        requirement = Requirement(line)
+        try:
+            version = metadata.version(requirement.name)
+        except metadata.PackageNotFoundError:
+            return False
+        if not requirement.specifier.contains(version, prereleases=True):
+            return False
+    return True
+
+
 def _package_folders() -> list[str]:
     """The test interpreter's package folders on sys.path, the checkout excluded."""
     folders = []
@@ -77,6 +100,9 @@ def _package_folders() -> list[str]:
 def _env():
     env = dict(os.environ, MPLBACKEND="Agg")
     env.pop("PYTHONPATH", None)
+    # The first run of the wheel's python writes the bytecode of its modules (pip installs it with
+    # --no-compile), the second reads it: as tests/conftest.py does for this interpreter.
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     return env
 
 
