@@ -16,7 +16,7 @@ import pytest
 import scipy.signal
 
 from workbench.cli.main import main
-from workbench.report.document import write_report
+from workbench.report.document import report_metrics
 from workbench.simulation.result import SimulationResult
 from workbench.study.runner import run_study
 from workbench.study.schema import load_study
@@ -47,14 +47,20 @@ def _study(tmp_path, truths: str, *, controllers=("passive", "skyhook"), duratio
     return path
 
 
-def _run(path, out):
+def _run(path):
+    """(run, metrics): the study run and its metrics.json document (``report_metrics``, the document
+    ``write_report`` writes less each case's margins, which no test here reads).  No report is written:
+    its figures were 4-6 s of each run here, and what these tests check is the simulation."""
     run = run_study(load_study(path), progress=False)
-    metrics, _ = write_report(run, out)
-    return run, metrics
+    return run, report_metrics(run)
 
 
-def _csv(out, case) -> SimulationResult:
-    return SimulationResult.from_csv(out / case["timeseries"])
+def _record(run, case) -> SimulationResult:
+    """The simulation of the metrics entry ``case``, as the run made it: the full-precision record behind
+    the report's time-series CSV (which rounds it to 9 significant digits), so every comparison below is
+    at least as tight as on the CSV."""
+    (made,) = [c for c in run.cases if c.case.case_id == case["case_id"]]
+    return made.result
 
 
 @pytest.fixture(scope="module")
@@ -62,23 +68,22 @@ def two_engines(tmp_path_factory):
     """One study, two truths ('ideal': the exact fast path; 'exact': the truth simulator with nothing declared
     but a force limit no command reaches) and two skyhooks: 'skyhook' (its linear law, without the end-stop
     guard: a nonlinear law has no exact fast path) and 'slow' (controller_rate_hz = 100 in the 500 Hz study).
-    Cases are independent: each test reads its controller's two cases.  (out folder, metrics)"""
+    Cases are independent: each test reads its controller's two cases.  (run, metrics)"""
     tmp = tmp_path_factory.mktemp("two_engines")
     extra = ('\n[[controllers]]\nname = "skyhook"\noptions = { endstop_guard = false }\n'
              '\n[[controllers]]\nname = "slow"\nfamily = "skyhook"\ncontroller_rate_hz = 100.0\n')
     path = _study(tmp, '[[truths]]\nname = "ideal"\n\n[[truths]]\nname = "exact"\nforce_limit_n = 1e9\n',
                   controllers=(), extra=extra)
-    _, metrics = _run(path, tmp / "out")
-    return tmp / "out", metrics
+    return _run(path)
 
 
 def test_a_seat_without_effects_on_the_truth_simulator_equals_the_exact_simulator(two_engines):
     """Two engines: the ideal truth (exact fast path) and the truth simulator with nothing declared but a
     force limit no command reaches; the skyhook's records agree to round-off."""
-    out, metrics = two_engines
+    run, metrics = two_engines
     by_truth = {c["truth"]: c for c in metrics["cases"] if c["controller"] == "skyhook"}
     assert by_truth["ideal"]["status"] == by_truth["exact"]["status"] == "ok"
-    a, b = _csv(out, by_truth["ideal"]), _csv(out, by_truth["exact"])
+    a, b = _record(run, by_truth["ideal"]), _record(run, by_truth["exact"])
     assert a.path == "fast" and b.path == "truth"
     for name in ("seat_acc", "head_acc", "stroke", "stroke_vel", "force", "force_cmd", "seat_acc_meas"):
         scale = np.max(np.abs(a.channels[name]))
@@ -98,12 +103,12 @@ def test_realistic_truth_is_simulated_as_declared(tmp_path):
         force_limit_n = 60.0
         """)
     path = _study(tmp_path, truths, controllers=("skyhook",), duration_s=8.0)
-    _, metrics = _run(path, tmp_path / "out")
+    run, metrics = _run(path)
     (case,) = metrics["cases"]
     assert case["truth"] == "real" and case["status"] == "ok"
     assert metrics["truths"]["real"]["source"] == "file"
     assert metrics["truths"]["real"]["effects"] == ["actuator-lag:bandwidth_hz=20,delay_s=0.004"]
-    res = _csv(tmp_path / "out", case)
+    res = _record(run, case)
     ch = res.channels
     cmd, delivered = ch["force_cmd"], ch["force"]
     # The skyhook asks for more than 60 N: the actuator delivers at most that.
@@ -117,8 +122,9 @@ def test_realistic_truth_is_simulated_as_declared(tmp_path):
     held = np.concatenate([np.zeros(2), np.clip(cmd, -60.0, 60.0)[:-2]])
     ref = scipy.signal.dlsim((ad, bd, cd, dd, 1.0 / fs), held)[1].ravel()
     # A lag's output cannot jump: at t_k (after the update) it is the state the held inputs left.
-    # Both from the report's CSV at 9 significant digits: half a unit of the 9th digit of a ~50 N force is
-    # 5e-8 N, in the delivered force and in the command the reference is built from.
+    # The bound was set for the report's CSV at 9 significant digits (half a unit of the 9th digit of a ~50 N
+    # force is 5e-8 N, in the delivered force and in the command the reference is built from); the record
+    # here is the unrounded one, so it holds with that margin to spare.
     np.testing.assert_allclose(delivered, ref, rtol=0, atol=2e-7)
     # Sensor errors: the biases by their means, the noise by its spread (N = 4000 samples:
     # the sample mean of N(0, s) is within 4 s / sqrt(N), the spread within 5 %).
@@ -135,7 +141,7 @@ def test_realistic_truth_is_simulated_as_declared(tmp_path):
 def test_ablation_runs_each_part_alone_and_records_every_truth(tmp_path):
     path = _study(tmp_path, '[[truths]]\nname = "realistic"\npreset = "realistic"\n', controllers=("passive",),
                   extra_study="ablation = true")
-    _, metrics = _run(path, tmp_path / "out")
+    _, metrics = _run(path)
     truths = [c["truth"] for c in metrics["cases"]]
     assert truths == ["realistic", "ideal", "realistic: suspension-friction only", "realistic: actuator-lag only",
                       "realistic: end-stop only", "realistic: sensors only", "realistic: force-limit only"]
@@ -226,8 +232,8 @@ def test_a_diagnosis_truth_takes_the_best_candidate(tmp_path):
 
 def test_a_controller_at_a_fraction_of_the_study_rate_holds_its_command(two_engines):
     """controller_rate_hz = 100 in a 500 Hz study: a force every 5th sample, held; the same on both engines."""
-    out, metrics = two_engines
-    by_truth = {c["truth"]: _csv(out, c) for c in metrics["cases"] if c["controller"] == "slow"}
+    run, metrics = two_engines
+    by_truth = {c["truth"]: _record(run, c) for c in metrics["cases"] if c["controller"] == "slow"}
     assert set(by_truth) == {"ideal", "exact"}
     cmd = by_truth["ideal"].channels["force_cmd"]
     blocks = cmd[: cmd.size // 5 * 5].reshape(-1, 5)

@@ -24,7 +24,8 @@ from hypothesis import strategies as st
 from workbench.cli.main import main
 from workbench.rig.effects import parse_effect
 from workbench.rig.model import INPUT_COLUMN, SIGNAL_ROW
-from workbench.report.document import report_metrics, write_report
+from workbench.report.document import report_metrics
+from workbench.report.html import render_html
 from workbench.study.occupants import resolve_occupants
 from workbench.study.runner import run_study
 from workbench.study.schema import load_study
@@ -101,13 +102,13 @@ def test_a_truths_actuator_lag_is_the_seats_actuator_not_one_in_series(tmp_path)
     assert act.delay_s == pytest.approx(setup.actuator.delay_s, abs=1e-15)
 
 
-def _same_actuator_run(tmp, delay_s: float, duration_s: float, *, report: bool = True,
+def _same_actuator_run(tmp, delay_s: float, duration_s: float, *,
                        names=("ideal", "exact", "sameact", "friction")):
     """Default LQG and passive seat, EM1, seat actuator 20 Hz with ``delay_s``; truths (those in ``names``)
     'ideal', 'exact' (the truth simulator with nothing but a force limit no command reaches), 'sameact' (the
-    seat's actuator as the truth's actuator-lag) and 'friction' (a truth with no actuator-lag).  With
-    ``report`` the report is written (metrics from ``write_report``); without, the same metrics document
-    from ``report_metrics`` and no folder."""
+    seat's actuator as the truth's actuator-lag) and 'friction' (a truth with no actuator-lag).  Returns
+    (case metrics by (controller, truth), the metrics.json document): ``report_metrics``, the document
+    ``write_report`` writes less the cases' margins, which no test here reads."""
     lag = f"actuator-lag:bandwidth_hz=20,delay_s={delay_s:g}"
     blocks = {"ideal": '[[truths]]\nname = "ideal"\n',
               "exact": '[[truths]]\nname = "exact"\nforce_limit_n = 1e9\n',
@@ -117,17 +118,18 @@ def _same_actuator_run(tmp, delay_s: float, duration_s: float, *, report: bool =
     path = _study(tmp, truths, controllers=("passive", "lqg"), duration_s=duration_s,
                   actuator=f'{{ model = "delayed", bandwidth_hz = 20.0, delay_s = {delay_s} }}')
     run = run_study(load_study(path), progress=False)
-    if not report:
-        metrics = report_metrics(run)
-        return {(c["controller"], c["truth"]): c for c in metrics["cases"]}, metrics, None
-    metrics, _ = write_report(run, tmp / "out")
-    return {(c["controller"], c["truth"]): c for c in metrics["cases"]}, metrics, tmp / "out"
+    metrics = report_metrics(run)
+    return {(c["controller"], c["truth"]): c for c in metrics["cases"]}, metrics
 
 
 @pytest.fixture(scope="module")
 def same_actuator_run(tmp_path_factory):
-    """The issue's case: the seat's actuator 20 Hz + 5 ms, declared again as a truth's actuator-lag."""
-    return _same_actuator_run(tmp_path_factory.mktemp("sameact"), 0.005, 3.0)
+    """The issue's case: the seat's actuator 20 Hz + 5 ms, declared again as a truth's actuator-lag.
+    (by (controller, truth), metrics, the report's index.html text).  The page is ``render_html`` of the
+    metrics, which is what ``write_report`` writes as index.html, without the figures (``write_report``'s
+    figures were 4-5 s of this fixture; the truth list the test reads is made from metrics["truths"] alone)."""
+    by, metrics = _same_actuator_run(tmp_path_factory.mktemp("sameact"), 0.005, 3.0)
+    return by, metrics, render_html(metrics, {})
 
 
 def _close(a: dict, b: dict, rel: float, what: str):
@@ -156,13 +158,13 @@ def test_the_default_lqg_on_the_seats_own_actuator_declared_as_a_truth_adds_noth
 def test_on_a_whole_period_delay_the_same_actuator_truth_is_the_ideal_truth_to_round_off(tmp_path):
     """With the delay a whole number of periods (4 ms at 500 Hz) the exact fast path and the truth simulator
     are one discretisation: the LQG's SEAT on 'sameact' equals the ideal truth's to 1e-9."""
-    by, _, _ = _same_actuator_run(tmp_path, 0.004, 2.0, report=False, names=("ideal", "sameact"))
+    by, _ = _same_actuator_run(tmp_path, 0.004, 2.0, names=("ideal", "sameact"))
     for ctrl in ("passive", "lqg"):
         _close(by[(ctrl, "sameact")], by[(ctrl, "ideal")], 1e-9, ctrl)
 
 
 def test_metrics_truths_show_the_resolved_actuator(same_actuator_run):
-    _, metrics, out = same_actuator_run
+    _, metrics, html = same_actuator_run
     truths = metrics["truths"]
     # the truth's own lag, in place of the seat's (one entry, not two)
     assert truths["sameact"]["effects"] == [SAME_ACT] and truths["sameact"]["actuator"] == "truth"
@@ -171,7 +173,6 @@ def test_metrics_truths_show_the_resolved_actuator(same_actuator_run):
     assert truths["friction"]["actuator"] == "seat"
     assert truths["ideal"]["effects"] == [SAME_ACT] and truths["ideal"]["actuator"] == "seat"
     # the report's truth table lists the same, and whose actuator it is
-    html = (out / "index.html").read_text(encoding="utf-8")
     assert "What each truth runs (resolved effects)" in html
     assert f"<b>sameact</b>: {SAME_ACT} (in place of the seat&#x27;s actuator)" in html or \
         f"<b>sameact</b>: {SAME_ACT} (in place of the seat's actuator)" in html
