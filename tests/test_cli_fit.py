@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
-import subprocess
-import sys
 
 import matplotlib.image
 import numpy as np
@@ -38,11 +38,32 @@ def test_fore_aft_json_lists_masses(capsys):
     assert {"cb", "ct", "kb", "kt", "ln", "m1", "m2", "m3", "m4", "m5"} == set(data["parameters"])
 
 
-def test_fit_writes_parameters_and_figure(tmp_path, capsys):
-    out_dir = tmp_path / "out"
-    js = tmp_path / "fit.json"
-    assert main(["fit", "--axis", "fore-aft", "--no-progress", "--out", str(out_dir), "--json", str(js)]) == 0
-    printed = capsys.readouterr().out
+@pytest.fixture(scope="module")
+def default_fore_aft_fit(tmp_path_factory):
+    """(out folder, JSON path, stdout) of ``workbench fit --axis fore-aft --no-progress --out DIR --json PATH``,
+    run once: the default fore-and-aft fit that test_fit_writes_parameters_and_figure checks the outputs of and
+    test_curve_weights_change_the_fit compares the weighted fit with (--out adds files, not another fit)."""
+    tmp = tmp_path_factory.mktemp("fit_fore_aft")
+    out_dir, js = tmp / "out", tmp / "fit.json"
+    stdout = io.StringIO()
+    with contextlib.redirect_stdout(stdout):
+        assert main(["fit", "--axis", "fore-aft", "--no-progress", "--out", str(out_dir), "--json", str(js)]) == 0
+    return out_dir, js, stdout.getvalue()
+
+
+@pytest.fixture(scope="module")
+def seed7_fit(tmp_path_factory):
+    """(JSON document, parameters.toml text) of ``workbench fit --axis fore-aft --no-progress --seed 7 --out DIR
+    --json PATH``, run once: the first seeded fit of test_seed_reproducibility_and_custom_targets and the
+    parameter file test_seed_is_recorded_in_the_parameter_file reads the seed in."""
+    tmp = tmp_path_factory.mktemp("fit_seed7")
+    with contextlib.redirect_stdout(io.StringIO()):
+        data = _fit_json(tmp, "a.json", "--axis", "fore-aft", "--seed", "7", "--out", str(tmp / "out"))
+    return data, (tmp / "out" / "parameters.toml").read_text()
+
+
+def test_fit_writes_parameters_and_figure(default_fore_aft_fit):
+    out_dir, js, printed = default_fore_aft_fit
     assert "paper Table 3" in printed and "this fit" in printed
     written = load_parameter_file(out_dir / "parameters.toml")
     data = json.loads(js.read_text())
@@ -105,20 +126,20 @@ def test_missing_section_is_reported(tmp_path, capsys):
     assert "no [fore_aft] section" in err
 
 
-def test_console_script_exit_status_and_no_traceback(tmp_path):
-    """Through a real process: exit 2 and a single stderr line."""
+def test_console_script_exit_status_and_no_traceback(tmp_path, capsys):
+    """A bad parameter file: exit 2 and a single stderr line, no traceback.  In this process (``main``, what
+    the console script returns as its exit status): the same command through a real process, its exit
+    status and stderr, is tests/test_cli_outputs.py::test_console_script_write_failure_has_no_traceback."""
     bad = tmp_path / "p.toml"
     bad.write_text("[vertical]\nm1 = 0\n")
-    proc = subprocess.run([sys.executable, "-m", "workbench.cli.main", "fit", "--params", str(bad)],
-                          capture_output=True, text=True)
-    assert proc.returncode == 2
-    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+    assert main(["fit", "--params", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("error: ") and "Traceback" not in err
 
 
-def test_curve_weights_change_the_fit(tmp_path):
+def test_curve_weights_change_the_fit(tmp_path, capsys, default_fore_aft_fit):
     """Weighting the DPMI phase heavily lifts it above the default fit's value."""
-    plain, heavy = tmp_path / "plain.json", tmp_path / "heavy.json"
-    assert main(["fit", "--axis", "fore-aft", "--no-progress", "--json", str(plain)]) == 0
+    plain, heavy = default_fore_aft_fit[1], tmp_path / "heavy.json"
     assert main(["fit", "--axis", "fore-aft", "--no-progress", "--weight", "dpmi_phase=20",
                  "--json", str(heavy)]) == 0
     g_plain = json.loads(plain.read_text())["gof"]
@@ -142,11 +163,11 @@ def _fit_json(tmp_path, name, *args):
     return json.loads(path.read_text())
 
 
-def test_seed_reproducibility_and_custom_targets(tmp_path, capsys):
+def test_seed_reproducibility_and_custom_targets(tmp_path, capsys, seed7_fit):
     """Same seed, same fit; a --targets copy of the paper's table fits exactly like the paper's."""
     copy = tmp_path / "targets.csv"
     copy.write_text((DATA_DIR / "gan2013_fore_aft_targets.csv").read_text())
-    a = _fit_json(tmp_path, "a.json", "--axis", "fore-aft", "--seed", "7")
+    a = seed7_fit[0]  # with --out as well: the same fit
     b = _fit_json(tmp_path, "b.json", "--axis", "fore-aft", "--seed", "7")
     c = _fit_json(tmp_path, "c.json", "--axis", "fore-aft", "--seed", "7", "--targets", str(copy))
     for key, value in a["parameters"].items():
@@ -156,10 +177,9 @@ def test_seed_reproducibility_and_custom_targets(tmp_path, capsys):
     capsys.readouterr()
 
 
-def test_seed_is_recorded_in_the_parameter_file(tmp_path, capsys):
-    out_dir = tmp_path / "out"
-    assert main(["fit", "--axis", "fore-aft", "--no-progress", "--seed", "11", "--out", str(out_dir)]) == 0
-    assert "seed = 11" in (out_dir / "parameters.toml").read_text()
+def test_seed_is_recorded_in_the_parameter_file(seed7_fit):
+    # seed 7 (it was 11): any seed other than the default 2013 is the same check
+    assert "seed = 7" in seed7_fit[1] and "seed = 2013" not in seed7_fit[1]
 
 
 def test_evaluate_against_custom_targets(tmp_path, capsys, paper_file):

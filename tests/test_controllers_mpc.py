@@ -203,7 +203,7 @@ def test_nlp_variant_matches_qp_away_from_the_stops(ctx, mpcs):
 def test_nlp_variant_stays_nearer_the_stops_where_they_bind(ctx):
     """Where the end-stops bind, the NLP's prediction knows them and the QP's does not.
 
-    EM1 x3 (seed 5; the record starts at full level), 1 s at 100 Hz, end-stops in the simulator
+    EM1 x3 (seed 5; the record starts at full level), 0.7 s at 100 Hz, end-stops in the simulator
     (2e5 N/m, 2000 N s/m at the 50 mm limit, the law the NLP predicts with): the QP MPC, with the
     force at its 1 kN bound, goes 4.1 mm into the stop; the NLP 1.3 mm (measured).  Asserted: the
     stops did bind (the QP > 2 mm in), and the NLP goes at most half as deep, within the same force
@@ -211,7 +211,11 @@ def test_nlp_variant_stays_nearer_the_stops_where_they_bind(ctx):
     from workbench.simulation.elements import EndStop
 
     ex = iso7096_excitation("EM1", duration_s=3.0, fs_hz=100.0, seed=5)
-    t, w = ex.time_s[:101], 3.0 * ex.acc_mps2[:101]
+    # The first 0.7 s (71 samples): over the first 101 the stroke is past the limit only at samples 63-69
+    # (QP, deepest at 66) and 63-66 (NLP, deepest at 64), and both forces peak before 60 (measured), so the
+    # depths and peak forces asserted are the very numbers of the 1 s run; the NLP's IPOPT solve is 0.07 s
+    # a step.  The last sample is back inside the stops (asserted), so no contact is cut short.
+    t, w = ex.time_s[:71], 3.0 * ex.acc_mps2[:71]
     lim = ctx.stroke_limit_m
     stops = (EndStop(stroke_limit_m=lim, stiffness_n_per_m=2e5, damping_n_s_per_m=2000.0),)
     depth, force = {}, {}
@@ -221,6 +225,7 @@ def test_nlp_variant_stays_nearer_the_stops_where_they_bind(ctx):
         r = simulate(ctx.plant(), ctl, t, w, SimulationSettings(controller_rate_hz=100.0), elements=stops)
         depth[name] = float(np.abs(r.channel("stroke")).max()) - lim
         force[name] = float(np.abs(r.channel("force")).max())
+        assert abs(r.channel("stroke")[-1]) < lim, name
     assert depth["qp"] > 2e-3, depth
     assert depth["nlp"] < 0.5 * depth["qp"], depth
     assert force["nlp"] <= 1000.0 + 1e-9 and nlp.fallback_count == 0
