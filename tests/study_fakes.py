@@ -8,7 +8,9 @@ law the simulator runs on its fast path.
 
 from __future__ import annotations
 
+import struct
 import textwrap
+import zlib
 
 import numpy as np
 
@@ -65,8 +67,10 @@ def install(monkeypatch, front=None):
 
 
 def write_study(path, *, extra: str = "", controllers=("passive", "damper"), inputs=None, occupants=None,
-                duration_s: float = 4.0, name: str = "tiny") -> str:
-    """A small study file: short records, the fitted occupant, EM1 (and optionally more)."""
+                duration_s: float = 4.0, name: str = "tiny", front_points: int = 5) -> str:
+    """A small study file: short records, the fitted occupant, EM1 (and optionally more).
+
+    ``front_points = 0``: no front, neither its analysis nor its figure (for a test that checks neither)."""
     inputs = inputs or ['kind = "iso7096"\nclass = "EM1"']
     occupants = occupants or ['name = "fitted"\nparameters = "default"']
     text = textwrap.dedent(f"""\
@@ -76,7 +80,7 @@ def write_study(path, *, extra: str = "", controllers=("passive", "damper"), inp
         seed = 3
         controller_rate_hz = 500.0
         floor_rate_hz = 250.0
-        front_points = 5
+        front_points = {front_points}
         """) + extra
     for o in occupants:
         text += f"\n[[occupants]]\n{o}\n"
@@ -86,6 +90,25 @@ def write_study(path, *, extra: str = "", controllers=("passive", "damper"), inp
         text += f'\n[[controllers]]\nname = "{c}"\n'
     path.write_text(text)
     return text
+
+
+#: A valid 1 x 1 PNG (what :func:`skip_drawing` writes for every figure).
+BLANK_PNG = (b"\x89PNG\r\n\x1a\n" + b"".join(
+    struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+    for kind, data in ((b"IHDR", struct.pack(">IIBBBBB", 1, 1, 8, 0, 0, 0, 0)),
+                       (b"IDAT", zlib.compress(b"\x00\x00")), (b"IEND", b""))))
+
+
+def skip_drawing(monkeypatch):
+    """Write every report figure as :data:`BLANK_PNG` instead of drawing it (the figures are still built).
+
+    Drawing (ticks, layout, rasterising) is most of a small report's cost: about 0.3-0.8 s a figure.  A test
+    of a report's metrics, files, time series or messages, whose figures are not what it checks, calls this;
+    the same kinds of figure are drawn for real (and checked) in test_report_figures, test_report_metrics
+    (byte for byte on worker processes) and test_report_browser (decoded by a browser)."""
+    import workbench.report.render as render
+
+    monkeypatch.setattr(render, "png_bytes", lambda fig: BLANK_PNG)
 
 
 def fake_front(context, n_points=5):

@@ -244,7 +244,10 @@ def test_metrics_come_from_the_records_not_the_csvs(report):
 
 def test_timeseries_none_writes_no_csv_and_null_paths(tmp_path, monkeypatch):
     study_fakes.install(monkeypatch)
-    study_fakes.write_study(tmp_path / "s.toml", duration_s=1.0, extra='\n[report]\ntimeseries = "none"\n')
+    # The time series' files, not the figures (built, not drawn: the module's report draws them) or a front.
+    study_fakes.skip_drawing(monkeypatch)
+    study_fakes.write_study(tmp_path / "s.toml", duration_s=1.0, extra='\n[report]\ntimeseries = "none"\n',
+                            front_points=0)
     spec = load_study(tmp_path / "s.toml")
     assert spec.report_timeseries == "none"
     metrics, paths = write_report(run_study(spec, progress=False), tmp_path / "out")
@@ -341,6 +344,7 @@ def test_progress_bar_counts_cases_and_advances_inline(tmp_path, monkeypatch):
 
 def test_no_front_line_when_the_study_asks_for_none(tmp_path, capsys, monkeypatch):
     study_fakes.install(monkeypatch)
+    study_fakes.skip_drawing(monkeypatch)  # what the command says, not its figures (drawn in the module's report)
     study_fakes.write_study(tmp_path / "s.toml", duration_s=1.0)
     text = (tmp_path / "s.toml").read_text().replace("front_points = 5", "front_points = 0")
     (tmp_path / "s.toml").write_text(text)

@@ -246,7 +246,11 @@ def test_fallback_count_in_metrics_json(tmp_path, monkeypatch):
 
     study_fakes.install(monkeypatch)
     monkeypatch.setitem(study_fakes.FACTORIES, "flaky-mpc", design_flaky_mpc)
-    study_fakes.write_study(tmp_path / "s.toml", controllers=("passive", "damper", "flaky-mpc"), duration_s=2.0)
+    # The count in metrics.json and the CSVs: the figures are built, not drawn (the module's report draws
+    # them), and there is no front (neither its analysis nor its figure).
+    study_fakes.skip_drawing(monkeypatch)
+    study_fakes.write_study(tmp_path / "s.toml", controllers=("passive", "damper", "flaky-mpc"), duration_s=2.0,
+                            front_points=0)
     write_report(run_study(load_study(tmp_path / "s.toml"), progress=False), tmp_path / "out")
     cases = {c["controller"]: c for c in json.loads((tmp_path / "out" / "metrics.json").read_text())["cases"]}
     assert all(c["status"] == "ok" for c in cases.values()), cases

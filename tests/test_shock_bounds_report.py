@@ -7,6 +7,7 @@ shows it only for the study it was computed for, and that bad input is one line,
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -111,7 +112,9 @@ def bounded_run(tmp_path_factory, bounds_doc):
     """The study run once, with ``[report] shock_bounds`` naming a copy of the document."""
     folder = tmp_path_factory.mktemp("report")
     (folder / "b.json").write_text(json.dumps(bounds_doc))
-    return folder, run_study(load_study(_write(folder, '[report]\nshock_bounds = "b.json"')), progress=False)
+    # No front (a 12-point analysis of em1 and its figure; the bounds do not depend on it: bound_fingerprint).
+    spec = dataclasses.replace(load_study(_write(folder, '[report]\nshock_bounds = "b.json"')), front_points=0)
+    return folder, run_study(spec, progress=False)
 
 
 def test_report_shows_the_bounds_beside_each_controller(bounded_run, bounds_doc):

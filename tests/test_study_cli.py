@@ -57,16 +57,20 @@ def test_unknown_controller_without_fakes_names_installed(tmp_path, capsys):
     _assert_refused(status, err, "no-such-family", "passive")
 
 
-def test_other_studys_report_is_refused_then_replaced_with_force(tmp_path, capsys, fakes):
+def test_other_studys_report_is_refused_then_replaced_with_force(tmp_path, capsys, monkeypatch, fakes):
+    # Which files a report holds, which it replaces and which it refuses: not its pictures.  Three reports of
+    # the passive seat on EM1 (and a bump) are written with their figures built but not drawn (the same
+    # figures are drawn in test_report_metrics), and without a front (neither its analysis nor its figure).
+    study_fakes.skip_drawing(monkeypatch)
     out = tmp_path / "out"
     study_fakes.write_study(tmp_path / "a.toml", name="first", inputs=['kind = "iso7096"\nclass = "EM1"',
                                                                        'kind = "bump"\nduration_s = 3.0'],
-                            controllers=("passive",))
+                            controllers=("passive",), front_points=0)
     assert _run(capsys, tmp_path / "a.toml", "--out", out)[0] == 0
     before = sorted(p.relative_to(out) for p in out.rglob("*"))
     old_csvs = sorted((out / "timeseries").iterdir())
     assert len(old_csvs) == 2
-    study_fakes.write_study(tmp_path / "b.toml", name="second", controllers=("passive",))
+    study_fakes.write_study(tmp_path / "b.toml", name="second", controllers=("passive",), front_points=0)
     status, _, err = _run(capsys, tmp_path / "b.toml", "--out", out)
     _assert_refused(status, err, "study 'first'", "--force")
     assert sorted(p.relative_to(out) for p in out.rglob("*")) == before
@@ -94,8 +98,10 @@ def test_folder_with_other_files_is_refused(tmp_path, capsys, fakes):
 
 
 def test_failed_cases_are_reported_and_the_rest_written(tmp_path, capsys, monkeypatch, fakes):
+    # No front: the failures are the cases' (its analysis and figure are the study's, checked elsewhere).
     text = study_fakes.write_study(tmp_path / "s.toml", controllers=("passive", "nan"),
-                                   inputs=['kind = "iso7096"\nclass = "EM1"', 'kind = "iso7096"\nclass = "EM6"'])
+                                   inputs=['kind = "iso7096"\nclass = "EM1"', 'kind = "iso7096"\nclass = "EM6"'],
+                                   front_points=0)
     text += '\n[[controllers]]\nname = "picky"\nfamily = "damper"\noptions = { fail_on = "EM6" }\n'
     # negative damping beyond the seat's own: a stable-looking record (finite for 4 s), an unstable loop
     text += '\n[[controllers]]\nname = "pusher"\nfamily = "damper"\noptions = { c_ns_per_m = -3000.0 }\n'

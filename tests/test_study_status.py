@@ -74,7 +74,7 @@ def _cli(capsys, *argv):
     return status, out, err
 
 
-def test_slow_truth_lqg_is_unstable_and_fail_on_gates_it(tmp_path, capsys):
+def test_slow_truth_lqg_is_unstable_and_fail_on_gates_it(tmp_path, capsys, monkeypatch):
     path = _study(tmp_path)
     status, out, err = _cli(capsys, path, "--out", tmp_path / "a")
     assert status == 0, err
@@ -93,7 +93,11 @@ def test_slow_truth_lqg_is_unstable_and_fail_on_gates_it(tmp_path, capsys):
     page = (tmp_path / "a" / "index.html").read_text()
     assert "3 cases, 1 unstable, 1 worse than passive, 0 failed" in page and "unstable: closed loop unstable" in page
     # The same study gated on the design (2 s: the radius does not depend on the record): the report
-    # is written, then exit 1, one line on stderr.
+    # is written, then exit 1, one line on stderr.  Its figures are built but not drawn: the gate is the
+    # subject here, and the same figures (of this study at 8 s) were drawn above.
+    import study_fakes
+
+    study_fakes.skip_drawing(monkeypatch)
     path = _study(tmp_path, duration=2.0, name="short.toml")
     status, out, err = _cli(capsys, path, "--out", tmp_path / "b", "--fail-on", "unstable")
     assert status == 1
