@@ -99,16 +99,26 @@ BLANK_PNG = (b"\x89PNG\r\n\x1a\n" + b"".join(
                        (b"IDAT", zlib.compress(b"\x00\x00")), (b"IEND", b""))))
 
 
-def skip_drawing(monkeypatch):
-    """Write every report figure as :data:`BLANK_PNG` instead of drawing it (the figures are still built).
+def skip_drawing(monkeypatch, keep=()):
+    """Write every report figure as :data:`BLANK_PNG` instead of drawing it (the figures are still built),
+    except those whose stem starts with one of ``keep``, drawn as ever.
 
     Drawing (ticks, layout, rasterising) is most of a small report's cost: about 0.3-0.8 s a figure.  A test
     of a report's metrics, files, time series or messages, whose figures are not what it checks, calls this;
     the same kinds of figure are drawn for real (and checked) in test_report_figures, test_report_metrics
     (byte for byte on worker processes) and test_report_browser (decoded by a browser)."""
-    import workbench.report.render as render
+    import workbench.report.document as document
+    from workbench.report.render import render_pngs
 
-    monkeypatch.setattr(render, "png_bytes", lambda fig: BLANK_PNG)
+    class _Blank:
+        def result(self):
+            return BLANK_PNG
+
+    def render(figures, pool=None):
+        drawn = render_pngs({s: f for s, f in figures.items() if s.startswith(tuple(keep))}, pool)
+        return {s: drawn.get(s, _Blank()) for s in figures}
+
+    monkeypatch.setattr(document, "render_pngs", render)
 
 
 def fake_front(context, n_points=5):

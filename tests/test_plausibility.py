@@ -99,7 +99,8 @@ def _run(capsys, *argv):
     return (status, *capsys.readouterr())
 
 
-def test_warnings_on_stderr_and_in_metrics_json_and_strict_refuses(tmp_path, capsys, fakes):
+def test_warnings_on_stderr_and_in_metrics_json_and_strict_refuses(tmp_path, capsys, monkeypatch, fakes):
+    study_fakes.skip_drawing(monkeypatch)  # the warnings, not the report's figures (built, not drawn)
     text = study_fakes.write_study(tmp_path / "x.toml", controllers=("passive",), duration_s=2.0,
                                    occupants=['name = "driver"\nparameters = "default"\nmass_kg = 98'])
     (tmp_path / "x.toml").write_text(text + "\n[seat]\nstroke_limit_m = 50\nks = 4.275\n")

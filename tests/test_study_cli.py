@@ -165,6 +165,8 @@ def test_list_and_shipped_names(capsys):
 
 def test_without_the_front_analysis_the_report_says_so(tmp_path, capsys, monkeypatch, fakes):
     import workbench.plugins as plugins
+
+    study_fakes.skip_drawing(monkeypatch, keep=("front_",))  # the front's figure (with the note) is drawn
     from workbench.errors import InputError
 
     def analysis(name):
