@@ -42,13 +42,15 @@ def fakes(monkeypatch):
 PUSHER = '\n[[controllers]]\nname = "pusher"\nfamily = "damper"\noptions = { c_ns_per_m = -150.0 }\n'
 
 
-def _study(path, *, seat=SEMI, controllers=("passive", "semi-const"), truths=True, duration_s=3.0, active=True):
+def _study(path, *, seat=SEMI, controllers=("passive", "semi-const"), truths=True, duration_s=3.0, active=True,
+           front_points=5):
     extra = f"\n[seat]\n{seat}\n" if seat else ""
     if active:
         extra += PUSHER
     if truths:
         extra += '\n[[truths]]\nname = "ideal"\npreset = "ideal"\n\n[[truths]]\nname = "realistic"\npreset = "realistic"\n'
-    study_fakes.write_study(path, extra=extra, controllers=controllers, duration_s=duration_s)
+    study_fakes.write_study(path, extra=extra, controllers=controllers, duration_s=duration_s,
+                            front_points=front_points)
 
 
 def _run(capsys, *argv):
@@ -65,8 +67,11 @@ def _refused(status, err, *words):
         assert w in lines[0], lines[0]
 
 
-def test_semi_active_study_runs_each_seat_and_reports_power(tmp_path, capsys, fakes):
-    _study(tmp_path / "s.toml")
+def test_semi_active_study_runs_each_seat_and_reports_power(tmp_path, capsys, monkeypatch, fakes):
+    # The cases' power, CSVs and the seats' table: the figures are built, not drawn (the report's figure code
+    # does not tell a semi-active seat from another: the same kinds are drawn in test_report_figures), no front.
+    study_fakes.skip_drawing(monkeypatch)
+    _study(tmp_path / "s.toml", front_points=0)
     status, out, err = _run(capsys, tmp_path / "s.toml", "--out", tmp_path / "out")
     assert status == 0, err
     doc = json.loads((tmp_path / "out" / "metrics.json").read_text())
