@@ -15,8 +15,6 @@ import numpy as np
 import pytest
 import scipy.signal
 
-import study_fakes
-
 from workbench.cli.main import main
 from workbench.report.document import write_report
 from workbench.simulation.result import SimulationResult
@@ -65,15 +63,12 @@ def two_engines(tmp_path_factory):
     but a force limit no command reaches) and two skyhooks: 'skyhook' (its linear law, without the end-stop
     guard: a nonlinear law has no exact fast path) and 'slow' (controller_rate_hz = 100 in the 500 Hz study).
     Cases are independent: each test reads its controller's two cases.  (out folder, metrics)"""
-    # The tests read the cases' metrics and CSVs: the figures are built, not drawn (drawn in test_report_figures).
     tmp = tmp_path_factory.mktemp("two_engines")
     extra = ('\n[[controllers]]\nname = "skyhook"\noptions = { endstop_guard = false }\n'
              '\n[[controllers]]\nname = "slow"\nfamily = "skyhook"\ncontroller_rate_hz = 100.0\n')
     path = _study(tmp, '[[truths]]\nname = "ideal"\n\n[[truths]]\nname = "exact"\nforce_limit_n = 1e9\n',
                   controllers=(), extra=extra)
-    with pytest.MonkeyPatch.context() as mp:
-        study_fakes.skip_drawing(mp)
-        _, metrics = _run(path, tmp / "out")
+    _, metrics = _run(path, tmp / "out")
     return tmp / "out", metrics
 
 
@@ -91,7 +86,7 @@ def test_a_seat_without_effects_on_the_truth_simulator_equals_the_exact_simulato
     assert by_truth["exact"]["seat_value"] == pytest.approx(by_truth["ideal"]["seat_value"], rel=1e-9)
 
 
-def test_realistic_truth_is_simulated_as_declared(tmp_path, monkeypatch):
+def test_realistic_truth_is_simulated_as_declared(tmp_path):
     """Saturation, actuator lag and delay, and the sensor errors, each against an independent reference."""
     truths = textwrap.dedent("""\
         [[truths]]
@@ -103,7 +98,6 @@ def test_realistic_truth_is_simulated_as_declared(tmp_path, monkeypatch):
         force_limit_n = 60.0
         """)
     path = _study(tmp_path, truths, controllers=("skyhook",), duration_s=8.0)
-    study_fakes.skip_drawing(monkeypatch)  # the case's CSV is checked, not its figures (built, not drawn)
     _, metrics = _run(path, tmp_path / "out")
     (case,) = metrics["cases"]
     assert case["truth"] == "real" and case["status"] == "ok"
