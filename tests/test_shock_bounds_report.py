@@ -13,6 +13,7 @@ import math
 
 import pytest
 
+import study_fakes
 from workbench.cli.main import main
 from workbench.report import write_report
 from workbench.report.document import report_metrics
@@ -117,8 +118,11 @@ def bounded_run(tmp_path_factory, bounds_doc):
     return folder, run_study(spec, progress=False)
 
 
-def test_report_shows_the_bounds_beside_each_controller(bounded_run, bounds_doc):
+def test_report_shows_the_bounds_beside_each_controller(bounded_run, bounds_doc, monkeypatch):
     folder, run = bounded_run
+    # The shock figures are drawn (the bounds' own and the pulse's); the others (Bode, time, PSD and usage of
+    # both inputs, the kinds test_report_figures draws and checks) are built, not drawn.
+    study_fakes.skip_drawing(monkeypatch, keep=("shock",))
     metrics, paths = write_report(run, folder / "out")
     row = metrics["shock_bounds"]["pulse"]["ideal"]
     entry = bounds_doc["bounds"]["pulse"]["ideal"]
