@@ -187,6 +187,10 @@ def _write_study(path, labels):
 
 def test_a_study_with_odd_labels_runs_and_keeps_them(tmp_path, monkeypatch):
     study_fakes.install(monkeypatch)
+    # The labels drawn as text: both inputs' time histories (titles and legends: every label) and the usage
+    # chart are drawn; the Bode and PSD figures (the same legends, drawn under the same literal-text switch)
+    # are built and written, not drawn.
+    study_fakes.skip_drawing(monkeypatch, keep=("time_", "usage"))
     _write_study(tmp_path / "odd.toml", STUDY)
     out = tmp_path / "out"
     assert main(["study", "run", str(tmp_path / "odd.toml"), "--out", str(out), "--workers", "1", "--no-progress"]) == 0
