@@ -106,7 +106,15 @@ def skip_drawing(monkeypatch, keep=()):
     Drawing (ticks, layout, rasterising) is most of a small report's cost: about 0.3-0.8 s a figure.  A test
     of a report's metrics, files, time series or messages, whose figures are not what it checks, calls this;
     the same kinds of figure are drawn for real (and checked) in test_report_figures, test_report_metrics
-    (byte for byte on worker processes) and test_report_browser (decoded by a browser)."""
+    (byte for byte on worker processes) and test_report_browser (decoded by a browser).
+
+    Parameters
+    ----------
+    monkeypatch : pytest.MonkeyPatch
+        Undoes it (``workbench.report.document.render_pngs`` is replaced).
+    keep : sequence of str
+        Stem prefixes of the figures still drawn (``("front_",)``, ``("shock",)``).
+    """
     import workbench.report.document as document
     from workbench.report.render import render_pngs
 
