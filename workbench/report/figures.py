@@ -22,6 +22,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
 from workbench.naming import plain_log_ticks
+from workbench.report.layout import fit_margins, fixed_title
 from workbench.report.metrics import BAND_HZ
 
 __all__ = [
@@ -159,7 +160,7 @@ def bode_figure(frequency_hz, responses: dict, title: str = "", styles: dict | N
             text = label if src in ("", "linear law") else f"{label} ({src})"
             mag.loglog(f, np.abs(h), label=text, **style)
             ph.semilogx(f, np.degrees(np.unwrap(np.angle(h))), **style)
-        mag.set_title(name)
+        fixed_title(mag, name)
         mag.set_ylabel(unit)
         ph.set_ylabel("phase (deg)")
         ph.set_xlabel("frequency (Hz)")
@@ -208,7 +209,7 @@ def front_figure(front: list | None, points: dict, title: str = "", note: str = 
     -------
     matplotlib.figure.Figure
     """
-    fig = Figure(figsize=(7.5, 5.2), layout="constrained")
+    fig = Figure(figsize=(7.5, 5.2))
     ax = fig.subplots()
     truths = truths or {}
     if front:
@@ -252,8 +253,8 @@ def front_figure(front: list | None, points: dict, title: str = "", note: str = 
     if handles:
         ax.legend(handles=handles, fontsize=8)
     if title:
-        ax.set_title(title)
-    return fig
+        fixed_title(ax, title)
+    return fit_margins(fig, [[ax]])
 
 
 def largest_seat_event(results: dict, runaway_factor: float = 10.0) -> tuple[float, str]:
@@ -315,7 +316,7 @@ def time_history_figure(results: dict, stroke_limit_m: float, force_limit_n: flo
     -------
     matplotlib.figure.Figure
     """
-    fig = Figure(figsize=(11, 8), layout="constrained")
+    fig = Figure(figsize=(11, 8))
     axes = fig.subplots(4, 1, sharex=True)
     rows = (("head_acc", "head acc (m/s²)", 1.0), ("seat_acc", "seat acc (m/s²)", 1.0),
             ("stroke", "stroke (mm)", 1e3), ("force", "force (N)", 1.0))
@@ -366,7 +367,7 @@ def time_history_figure(results: dict, stroke_limit_m: float, force_limit_n: flo
     event = f"largest |seat acc|: {who} at {t_event:.2f} s (dotted)" if who else ""
     centred = ", centred on the " if not whole else "; "
     fig.suptitle(f"{title + ': ' if title else ''}{shown} ({w0:.1f}–{w1:.1f} s){centred if who else ''}{event}")
-    return fig
+    return fit_margins(fig, axes[:, None])
 
 
 def psd_figure(panels: dict, title: str = "", styles: dict | None = None, nperseg_s: float = 8.0) -> Figure:
@@ -390,7 +391,7 @@ def psd_figure(panels: dict, title: str = "", styles: dict | None = None, nperse
     from scipy import signal as sg
 
     n = max(1, len(panels))
-    fig = Figure(figsize=(min(5.5 * n + 1.0, 16), 4.4), layout="constrained")
+    fig = Figure(figsize=(min(5.5 * n + 1.0, 16), 4.4))
     axes = fig.subplots(1, n, sharey=True, squeeze=False)[0]
     top_p = 0.0
     for k, (ax, (panel, results)) in enumerate(zip(axes, panels.items())):
@@ -408,7 +409,7 @@ def psd_figure(panels: dict, title: str = "", styles: dict | None = None, nperse
             ax.loglog(f[keep], pxx[keep], label=label, **{"lw": 1.1, **style_of(label, styles)})
             if keep.any():
                 top_f, top_p = max(top_f, float(f[keep][-1])), max(top_p, float(np.max(pxx[keep])))
-        ax.set_title(str(panel))
+        fixed_title(ax, str(panel))
         ax.set_xlabel("frequency (Hz)")
         ax.grid(True, which="both", alpha=0.3)
         if top_f > 0:
@@ -421,7 +422,7 @@ def psd_figure(panels: dict, title: str = "", styles: dict | None = None, nperse
     _legend(axes[0], fontsize=7, loc="lower left")
     if title:
         fig.suptitle(title)
-    return fig
+    return fit_margins(fig, axes[None, :])
 
 
 def usage_figure(cases: list, title: str = "", styles: dict | None = None) -> Figure:
@@ -443,7 +444,7 @@ def usage_figure(cases: list, title: str = "", styles: dict | None = None) -> Fi
     matplotlib.figure.Figure
     """
     n = len(cases)
-    fig = Figure(figsize=(11, max(3.0, 0.32 * n + 1.6)), layout="constrained")
+    fig = Figure(figsize=(11, max(3.0, 0.32 * n + 1.6)))
     axes = fig.subplots(1, 2, sharey=True)
     several = len({c["occupant"] for c in cases}) > 1
     labels = [f"{c['controller']} · {c['input']}" + (f" · {c['truth']}" if c.get("truth", "ideal") != "ideal" else "")
@@ -457,7 +458,7 @@ def usage_figure(cases: list, title: str = "", styles: dict | None = None) -> Fi
         ax.barh(y + 0.2, peak, 0.38, color=colours, alpha=0.35, edgecolor=colours)
         ax.barh(y - 0.2, rms, 0.38, color=colours)
         ax.axvline(1.0, color="r", ls="--", lw=1)
-        ax.set_title(f"{what} use (fraction of its limit)")
+        fixed_title(ax, f"{what} use (fraction of its limit)")
         top = float(np.max(peak, initial=0.0))
         if what == "stroke":
             for i, c in enumerate(cases):
@@ -475,7 +476,7 @@ def usage_figure(cases: list, title: str = "", styles: dict | None = None) -> Fi
                             Line2D([], [], color="r", ls="--", label="limit")], fontsize=7, loc="lower right")
     if title:
         fig.suptitle(title)
-    return fig
+    return fit_margins(fig, axes[None, :])
 
 
 def distribution_figure(cases: list, title: str = "") -> Figure:
@@ -491,7 +492,7 @@ def distribution_figure(cases: list, title: str = "") -> Figure:
     -------
     matplotlib.figure.Figure
     """
-    fig = Figure(figsize=(12, 4.5), layout="constrained")
+    fig = Figure(figsize=(12, 4.5))
     axes = fig.subplots(1, 3)
     groups: dict[str, list] = {}
     for c in cases:
@@ -508,7 +509,7 @@ def distribution_figure(cases: list, title: str = "") -> Figure:
         ax.grid(True, axis="y", alpha=0.3)
     if title:
         fig.suptitle(title)
-    return fig
+    return fit_margins(fig, axes[None, :])
 
 
 def waterfall_figure(steps: list, title: str = "", color=None) -> Figure:
@@ -528,7 +529,7 @@ def waterfall_figure(steps: list, title: str = "", color=None) -> Figure:
     -------
     matplotlib.figure.Figure
     """
-    fig = Figure(figsize=(max(6.0, 1.1 * len(steps) + 2), 4.2), layout="constrained")
+    fig = Figure(figsize=(max(6.0, 1.1 * len(steps) + 2), 4.2))
     ax = fig.subplots()
     ok = [e["seat_value"] for _, e in steps if e.get("status") == "ok"]
     top = max(ok + [1.0]) * 1.15
@@ -548,8 +549,8 @@ def waterfall_figure(steps: list, title: str = "", color=None) -> Figure:
     ax.set_ylabel("SEAT (Wk aw seat / floor)")
     ax.grid(True, axis="y", alpha=0.3)
     if title:
-        ax.set_title(title)
-    return fig
+        fixed_title(ax, title)
+    return fit_margins(fig, [[ax]])
 
 
 def robustness_figure(cells: dict, rows: list, cols: list, title: str = "") -> Figure:
@@ -569,7 +570,7 @@ def robustness_figure(cells: dict, rows: list, cols: list, title: str = "") -> F
         Green: stable without stop contact (SEAT written); orange: stable with
         stop contacts; red: unstable or failed.
     """
-    fig = Figure(figsize=(1.3 * len(cols) + 2.5, 0.55 * len(rows) + 1.8), layout="constrained")
+    fig = Figure(figsize=(1.3 * len(cols) + 2.5, 0.55 * len(rows) + 1.8))
     ax = fig.subplots()
     for i, r in enumerate(rows):
         for j, c in enumerate(cols):
@@ -589,6 +590,6 @@ def robustness_figure(cells: dict, rows: list, cols: list, title: str = "") -> F
     ax.set_xticks(np.arange(len(cols)) + 0.5, cols, fontsize=7, rotation=30, ha="right")
     ax.set_yticks(np.arange(len(rows)) + 0.5, rows, fontsize=7)
     if title:
-        ax.set_title(title)
-    return fig
+        fixed_title(ax, title)
+    return fit_margins(fig, [[ax]])
 

@@ -14,6 +14,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from workbench.report.figures import style_of
+from workbench.report.layout import fit_margins, fixed_title, legend_height_pt
 
 __all__ = [
     "WINDOW_S",
@@ -109,7 +110,7 @@ def shock_figure(columns: dict, event: dict, stroke_limit_m: float, title: str =
         stroke against the stops, ``seat.dz_mps2`` and ``seat.injury_probability``.
     """
     n_col = max(1, len(columns))
-    fig = Figure(figsize=(5.5 * n_col + 1, 12), layout="constrained")
+    fig = Figure(figsize=(5.5 * n_col + 1, 12))
     axes = np.asarray(fig.subplots(5, n_col, squeeze=False))
     t0 = float(event["time_s"])
     lo, hi = t0 + WINDOW_S[0], t0 + WINDOW_S[1]
@@ -131,7 +132,7 @@ def shock_figure(columns: dict, event: dict, stroke_limit_m: float, title: str =
                 t_az = t[0] + np.arange(len(az)) / fs_az
                 in_az = (t_az >= lo) & (t_az <= hi)
                 spine_ax.plot(t_az[in_az], az[in_az], lw=0.9, **look)
-        acc_ax.set_title(f"truth {truth}: event at {t0:g} s, floor peak {event['peak_mps2']:.3g} m/s²", fontsize=9)
+        fixed_title(acc_ax, f"truth {truth}: event at {t0:g} s, floor peak {event['peak_mps2']:.3g} m/s²", fontsize=9)
         acc_ax.set_ylabel("seat acc (m/s²)", fontsize=8)
         acc_ax.legend(fontsize=7)
         spine_ax.set_ylabel("spinal response Az (m/s²)", fontsize=8)
@@ -144,7 +145,7 @@ def shock_figure(columns: dict, event: dict, stroke_limit_m: float, title: str =
         contacts = ", ".join(f"{label}: {m.get('endstop_contact_samples', 0)}" for label, (_, m) in cases.items())
         stroke_ax.set_ylabel("stroke (mm)", fontsize=8)
         stroke_ax.set_xlabel("time (s)", fontsize=8)
-        stroke_ax.set_title(f"stop contact samples (whole record): {contacts}", fontsize=7)
+        fixed_title(stroke_ax, f"stop contact samples (whole record): {contacts}", fontsize=7)
         stroke_ax.legend(fontsize=7, loc="lower right")
         for ax in (acc_ax, spine_ax, stroke_ax):
             ax.set_xlim(lo, hi)
@@ -157,7 +158,7 @@ def shock_figure(columns: dict, event: dict, stroke_limit_m: float, title: str =
               "injury probability", "", colours)
     if title:
         fig.suptitle(title)
-    return fig
+    return fit_margins(fig, axes)
 
 
 def shock_bounds_figure(bounds: dict, styles: dict | None = None) -> Figure:
@@ -179,7 +180,7 @@ def shock_bounds_figure(bounds: dict, styles: dict | None = None) -> Figure:
         the clairvoyant bound (a) dotted and 0.70 x passive dashed over each group.
     """
     names = list(bounds)
-    fig = Figure(figsize=(6.5, 2.8 * max(1, len(names)) + 0.6), layout="constrained")
+    fig = Figure(figsize=(6.5, 2.8 * max(1, len(names)) + 0.6))
     axes = np.atleast_1d(fig.subplots(max(1, len(names)), 1, squeeze=False)[:, 0])
     for ax, name in zip(axes, names):
         per_truth = bounds[name]
@@ -207,10 +208,12 @@ def shock_bounds_figure(bounds: dict, styles: dict | None = None) -> Figure:
         ax.set_yscale("log")
         ax.set_xticks([g for g, _ in ticks], [f"truth {t}" for _, t in ticks], fontsize=8)
         ax.set_ylabel("seat VDV (m/s^1.75)", fontsize=8)
-        ax.set_title(f"input {name}", fontsize=9)
+        fixed_title(ax, f"input {name}", fontsize=9)
         ax.grid(True, axis="y", which="both", alpha=0.3)
     # One legend for every panel, below them: inside a panel it covers the bumps' bounds, decades down.
     handles, labels = axes[0].get_legend_handles_labels()
+    below_pt = 0.0
     if handles:
-        fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=7)
-    return fig
+        legend = fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=7)
+        below_pt = legend_height_pt(fig, legend)
+    return fit_margins(fig, axes[:, None], bottom_extra_pt=below_pt)
