@@ -22,7 +22,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
 from workbench.naming import plain_log_ticks
-from workbench.report.layout import fit_margins, fixed_title
+from workbench.report.layout import fit_margins, fixed_title, log_ticks
 from workbench.report.metrics import BAND_HZ
 
 __all__ = [
@@ -168,9 +168,8 @@ def bode_figure(frequency_hz, responses: dict, title: str = "", styles: dict | N
         ph.grid(True, which="both", alpha=0.3)
         if len(f):
             mag.set_xlim(f[0], f[-1])
-        plain_log_ticks(mag, "x")
-        plain_log_ticks(mag, "y")
-        plain_log_ticks(ph, "x")
+        log_ticks(mag, "y")
+    log_ticks(axes[0, 0], "x")  # one x axis, shared by the six
     _legend(axes[0, 0], fontsize=7)
     if title:
         fig.suptitle(title)
@@ -232,7 +231,6 @@ def front_figure(front: list | None, points: dict, title: str = "", note: str = 
             controllers[ctrl] = {"style": style, "at": (1e3 * stroke, aw)}
     if front or points:
         ax.set_xscale("log")  # fronts span decades of stroke, and a poor design may sit far off
-        plain_log_ticks(ax, "x")
     handles = [Line2D([], [], color="0.6", lw=2, label="full-information LQR front")] if front else []
     markers = [Line2D([], [], marker=marker_of[t], ls="none", color="0.3", label=f"truth: {t}") for t in study_truths
                if len(study_truths) > 1]
@@ -250,6 +248,8 @@ def front_figure(front: list | None, points: dict, title: str = "", note: str = 
     ax.set_xlabel("stroke r.m.s. (mm)")
     ax.set_ylabel("head aw (m/s²)")
     ax.grid(True, which="both", alpha=0.3)
+    if front or points:
+        log_ticks(ax, "x")
     if handles:
         ax.legend(handles=handles, fontsize=8)
     if title:
@@ -414,10 +414,10 @@ def psd_figure(panels: dict, title: str = "", styles: dict | None = None, nperse
         ax.grid(True, which="both", alpha=0.3)
         if top_f > 0:
             ax.set_xlim(0.25, top_f)
-            plain_log_ticks(ax, "x")
+            log_ticks(ax, "x")
     if top_p > 0:  # shared: seven decades below the highest peak, what a reader can compare
         axes[0].set_ylim(top_p * 1e-7, top_p * 3.0)
-        plain_log_ticks(axes[0], "y")
+        log_ticks(axes[0], "y")
     axes[0].set_ylabel("seat acc PSD ((m/s²)²/Hz)")
     _legend(axes[0], fontsize=7, loc="lower left")
     if title:

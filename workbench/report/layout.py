@@ -155,7 +155,8 @@ def _text_box_pt(ax, t, width_pt: float, height_pt: float):
         fx, fy = (ax.transScale + ax.transLimits).transform([xy])[0]
     else:
         return None
-    if isinstance(t, Annotation) and t.get_annotation_clip() is not False and not (0 <= fx <= 1 and 0 <= fy <= 1):
+    inside = -1e-6 <= fx <= 1 + 1e-6 and -1e-6 <= fy <= 1 + 1e-6
+    if isinstance(t, Annotation) and t.get_annotation_clip() is not False and not inside:
         return None  # annotation_clip: not drawn when its point is outside the axes
     w, h = text_extent_pt(t.get_text(), t)
     x, y = fx * width_pt + dx, fy * height_pt + dy
@@ -218,7 +219,9 @@ def _needs_pt(ax, width_pt: float, height_pt: float) -> dict:
             need["top"] = max(need["top"], y1 - height_pt)
     # the title, over the axes
     if ax.title.get_text():
-        _, h = text_extent_pt(ax.title.get_text(), ax.title)
+        w, h = text_extent_pt(ax.title.get_text(), ax.title)
+        need["left"] = max(need["left"], (w - width_pt) / 2)  # a title wider than its axes, centred on it
+        need["right"] = max(need["right"], (w - width_pt) / 2)
         pad_pt = ax.titleOffsetTrans.get_matrix()[1, 2] * 72.0 / ax.get_figure(root=True).dpi
         need["top"] = max(need["top"], pad_pt + h)
     return need
@@ -293,3 +296,77 @@ def fit_margins(fig, axes, pad_pt: float = PAD_PT, suptitle_gap_pt: float = 2.0,
             break
         best = margins
     return fig
+
+
+#: A log axis spanning this many decades or more has no minor ticks: its decades' grid is dense enough.
+MINOR_DECADES_MAX = 4.0
+
+_MINOR_GID = "workbench-minor-{}"
+
+
+def log_ticks(ax, axis: str = "x") -> None:
+    """Plain log tick labels (:func:`workbench.naming.plain_log_ticks`), the unlabelled minor ticks drawn cheaply.
+
+    matplotlib makes each tick an object of five artists (two marks, a grid line, two labels), measured and
+    drawn one by one.  Here the minor ticks that carry a label (2 and 5 of each decade, when the axis spans
+    under 2.5 decades) stay ticks; the others (3, 4, 6, 7, 8, 9, or all eight) are drawn as two collections
+    per axes, their marks and, when the axis' minor grid is on, their grid lines, in the style the ticks
+    had (:rc:`xtick.minor.size`, width, colour; the grid's colour, width, style and alpha).  An axis spanning
+    :data:`MINOR_DECADES_MAX` decades or more has no minor ticks.  Every axes sharing the axis gets them.
+
+    Call it after the axis' limits are final and after ``ax.grid`` (it reads both).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    axis : {"x", "y"}
+    """
+    import matplotlib as mpl
+    from matplotlib.collections import LineCollection, PathCollection
+    from matplotlib.path import Path
+    from matplotlib.ticker import LogLocator
+
+    from workbench.naming import plain_log_ticks
+
+    plain_log_ticks(ax, axis)
+    target = ax.xaxis if axis == "x" else ax.yaxis
+    lo, hi = sorted(ax.get_xlim() if axis == "x" else ax.get_ylim())
+    if not (lo > 0 and hi > lo and math.isfinite(hi)):
+        return
+    span = math.log10(hi / lo)
+    labelled = (2, 5) if span < 2.5 else ()
+    target.set_minor_locator(LogLocator(base=10.0, subs=labelled) if labelled else NullLocator())
+    if span >= MINOR_DECADES_MAX:
+        return
+    decades = np.arange(math.floor(math.log10(lo)) - 1, math.ceil(math.log10(hi)) + 1)
+    subs = np.array([m for m in range(2, 10) if m not in labelled], dtype=float)
+    locs = (subs[None, :] * 10.0 ** decades[:, None]).ravel()
+    locs = locs[(locs >= lo * (1 - 1e-12)) & (locs <= hi * (1 + 1e-12))]
+    kw = target._minor_tick_kw
+    grid_on = bool(kw.get("gridOn", False))
+    size = mpl.rcParams[f"{axis}tick.minor.size"]
+    width = mpl.rcParams[f"{axis}tick.minor.width"]
+    colour = mpl.rcParams[f"{axis}tick.color"]
+    mark = Path([[0.0, 0.0], [0.0, -1.0]] if axis == "x" else [[0.0, 0.0], [-1.0, 0.0]])
+    shared = (ax.get_shared_x_axes() if axis == "x" else ax.get_shared_y_axes()).get_siblings(ax)
+    for other in shared:
+        if any(c.get_gid() == _MINOR_GID.format(axis) for c in other.collections):
+            continue
+        where = other.get_xaxis_transform() if axis == "x" else other.get_yaxis_transform()
+        at = np.column_stack([locs, np.zeros_like(locs)] if axis == "x" else [np.zeros_like(locs), locs])
+        marks = PathCollection([mark], sizes=[size ** 2], offsets=at, offset_transform=where,
+                               facecolors="none", edgecolors=colour, linewidths=width, clip_on=False, zorder=2.5)
+        marks.set_transform(mpl.transforms.IdentityTransform())
+        marks.set_gid(_MINOR_GID.format(axis))
+        other.add_collection(marks, autolim=False)
+        if grid_on:
+            seg = (np.stack([np.column_stack([locs, np.zeros_like(locs)]), np.column_stack([locs, np.ones_like(locs)])],
+                            axis=1) if axis == "x" else
+                   np.stack([np.column_stack([np.zeros_like(locs), locs]), np.column_stack([np.ones_like(locs), locs])],
+                            axis=1))
+            other_kw = (other.xaxis if axis == "x" else other.yaxis)._minor_tick_kw
+            lines = LineCollection(seg, transform=where, colors=other_kw.get("grid_color", mpl.rcParams["grid.color"]),
+                                   linewidths=other_kw.get("grid_linewidth", mpl.rcParams["grid.linewidth"]),
+                                   linestyles=other_kw.get("grid_linestyle", mpl.rcParams["grid.linestyle"]),
+                                   alpha=other_kw.get("grid_alpha", mpl.rcParams["grid.alpha"]), zorder=1.5)
+            other.add_collection(lines, autolim=False)

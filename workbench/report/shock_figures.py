@@ -14,7 +14,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from workbench.report.figures import style_of
-from workbench.report.layout import fit_margins, fixed_title, legend_height_pt
+from workbench.report.layout import fit_margins, fixed_title, legend_height_pt, log_ticks
 
 __all__ = [
     "WINDOW_S",
@@ -206,10 +206,11 @@ def shock_bounds_figure(bounds: dict, styles: dict | None = None) -> Figure:
                 ax.hlines(0.7 * row["passive_vdv_mps175"], lo, hi, colors="0.4", lw=1.0, linestyles="--",
                           label="0.70 x passive" if g == 0 else None)
         ax.set_yscale("log")
+        ax.grid(True, axis="y", which="both", alpha=0.3)
+        log_ticks(ax, "y")  # plain labels (10, 0.01), as every log axis of the report
         ax.set_xticks([g for g, _ in ticks], [f"truth {t}" for _, t in ticks], fontsize=8)
         ax.set_ylabel("seat VDV (m/s^1.75)", fontsize=8)
         fixed_title(ax, f"input {name}", fontsize=9)
-        ax.grid(True, axis="y", which="both", alpha=0.3)
     # One legend for every panel, below them: inside a panel it covers the bumps' bounds, decades down.
     handles, labels = axes[0].get_legend_handles_labels()
     below_pt = 0.0
