@@ -6,6 +6,9 @@ Runs the study's cases once (in this process, the record shortened to ``--durati
 - ``report_margins`` with the partial-fraction response (today), the dense solve in blocks of points (before)
   and a dense solve per point (the reference), and checks every margin against the reference (1e-9 relative);
 - the figures: built, then drawn in this process and on ``--workers`` processes (the PNG bytes compared);
+- each figure built and drawn with today's figure modules and with those of ``--before`` (a commit: its
+  ``workbench/report/figures.py`` and ``shock_figures.py`` loaded from git into this process), CPU per figure,
+  the fastest of ``--repeat`` builds and draws (``--before ''`` leaves it out);
 - the CSVs: ``np.savetxt`` (before) against one format operation (today), the texts compared; gzip at
   level 6 (before) and :data:`~workbench.report.document.CSV_GZIP_LEVEL` (today), with the sizes;
 - ``write_report`` whole, with 1 and ``--workers`` processes.
@@ -24,6 +27,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+#: The commit before fixed margins and collection minor ticks (constrained layout, one tick object a minor tick).
+BEFORE_COMMIT = "2d4b9f5"
 
 
 class _Clock:
@@ -72,6 +78,69 @@ def _margins_equal(got: dict, want: dict) -> float:
     return worst
 
 
+def _modules_at(commit: str) -> dict:
+    """``{"figures": module, "shock_figures": module}``: the report's figure modules as they were at ``commit``."""
+    import subprocess
+    import sys
+    import types
+
+    root = Path(__file__).resolve().parents[1]
+    out = {}
+    for name in ("figures", "shock_figures"):
+        text = subprocess.run(["git", "-C", str(root), "show", f"{commit}:workbench/report/{name}.py"], check=True,
+                              capture_output=True, text=True).stdout
+        module = types.ModuleType(f"_before_{name}")
+        module.__file__ = f"{commit}:workbench/report/{name}.py"
+        sys.modules[module.__name__] = module  # dataclasses and pickling look a module up by name
+        if name == "shock_figures":  # it imports style_of from figures: the old one
+            text = text.replace("from workbench.report.figures import", "from _before_figures import")
+        exec(compile(text, module.__file__, "exec"), module.__dict__)
+        out[name] = module
+    return out
+
+
+def _figure_times(document, run, metrics, modules, repeat: int) -> dict:
+    """``stem -> (build CPU s, draw CPU s)`` of report_figures' figures built with ``modules``' functions."""
+    from workbench.report.render import png_bytes
+
+    names = ("bode_figure", "controller_styles", "distribution_figure", "front_figure", "psd_figure",
+             "robustness_figure", "style_of", "time_history_figure", "usage_figure", "waterfall_figure")
+    saved = {n: getattr(document, n) for n in names + ("shock_bounds_figure", "shock_figure")}
+    best: dict = {}
+    try:
+        if modules is not None:
+            for n in names:
+                setattr(document, n, getattr(modules["figures"], n))
+            for n in ("shock_bounds_figure", "shock_figure"):
+                setattr(document, n, getattr(modules["shock_figures"], n))
+        built: dict = {}
+        original = {n: getattr(document, n) for n in saved if n.endswith("_figure")}
+
+        def timed(fn):
+            def wrapper(*args, **kwargs):
+                c0 = time.process_time()
+                fig = fn(*args, **kwargs)
+                built[id(fig)] = time.process_time() - c0
+                return fig
+            return wrapper
+
+        for n, fn in original.items():
+            setattr(document, n, timed(fn))
+        for _ in range(repeat):
+            built.clear()
+            figs = document.report_figures(run, metrics)
+            for stem, (fig, _) in figs.items():
+                c0 = time.process_time()
+                png_bytes(fig)
+                draw = time.process_time() - c0
+                b, d = best.get(stem, (math.inf, math.inf))
+                best[stem] = (min(b, built.get(id(fig), 0.0)), min(d, draw))
+    finally:
+        for n, fn in saved.items():
+            setattr(document, n, fn)
+    return best
+
+
 def main() -> None:
     import controllers.margins as margins_module
     from workbench.report import document
@@ -85,6 +154,9 @@ def main() -> None:
     parser.add_argument("--study", default="studies/passive_vs_active.toml")
     parser.add_argument("--duration-s", type=float, default=20.0)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--before", default=BEFORE_COMMIT,
+                        help="the commit whose figure modules are timed against today's ('' for none)")
+    parser.add_argument("--repeat", type=int, default=2, help="builds and draws of each figure (the fastest kept)")
     args = parser.parse_args()
 
     spec = load_study(resolve_study_path(args.study))
@@ -130,6 +202,22 @@ def main() -> None:
     finally:
         close()
     print(f"PNGs identical here and on the pool: {sum(here[s] == there[s] for s in here)} of {len(here)}")
+
+    if args.before:
+        today = _figure_times(document, run, metrics, None, args.repeat)
+        before = _figure_times(document, run, metrics, _modules_at(args.before), args.repeat)
+        width = max(map(len, today))
+        print(f"\nper figure, CPU s (fastest of {args.repeat}): built and drawn with {args.before}'s figure modules, "
+              "then today's")
+        print(f"{'figure':{width}}  {'build':>6} {'draw':>6}  {'build':>6} {'draw':>6}  {'total x':>7}")
+        sums = np.zeros(4)
+        for stem, (b_now, d_now) in today.items():
+            b_old, d_old = before.get(stem, (math.nan, math.nan))
+            sums += (b_old, d_old, b_now, d_now)
+            print(f"{stem:{width}}  {b_old:6.3f} {d_old:6.3f}  {b_now:6.3f} {d_now:6.3f}  "
+                  f"{(b_old + d_old) / (b_now + d_now):7.2f}")
+        print(f"{'all ' + str(len(today)):{width}}  {sums[0]:6.2f} {sums[1]:6.2f}  {sums[2]:6.2f} {sums[3]:6.2f}  "
+              f"{(sums[0] + sums[1]) / (sums[2] + sums[3]):7.2f}\n")
 
     results = [c.result for c in run.cases if document.timeseries_path(run.spec, c) is not None]
     with _Clock(rows, f"{len(results)} CSV texts, np.savetxt (before)"):
