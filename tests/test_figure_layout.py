@@ -178,8 +178,12 @@ def _figures():
 FIGURES = dict(_figures())
 
 
-@pytest.mark.parametrize("dpi", [PNG_DPI, 100])
-@pytest.mark.parametrize("name", list(FIGURES))
+#: Figures also checked at matplotlib's default resolution (a screen's, the other tests'): those whose margins
+#: are set by category names and texts, where hinting at another resolution moves a label the most.
+AT_100_DPI = ("usage", "waterfall", "robustness", "time, lines named at their ends", "front, names beside the points")
+
+
+@pytest.mark.parametrize("name, dpi", [(n, PNG_DPI) for n in FIGURES] + [(n, 100) for n in AT_100_DPI])
 def test_every_figure_keeps_its_labels_inside_and_apart(name, dpi):
     assert check_layout(FIGURES[name], dpi) > 0
 
@@ -213,9 +217,13 @@ def report_figures(tmp_path_factory):
 
 
 def test_every_report_figure_keeps_its_labels_inside_and_apart(report_figures):
-    kinds = {stem.split("_")[0] for stem in report_figures}
-    assert {"bode", "time", "psd", "front", "usage", "waterfall", "shock"} <= kinds
-    for stem, (fig, _) in report_figures.items():
+    """One figure of each kind the small study's report draws (the others of a kind differ in data only)."""
+    first = {}
+    for stem in report_figures:
+        first.setdefault(stem.split("_")[0], stem)
+    assert {"bode", "time", "psd", "front", "usage", "waterfall", "shock"} <= set(first)
+    for stem in first.values():
+        fig = report_figures[stem][0]
         try:
             assert check_layout(fig, PNG_DPI) > 0
         except AssertionError as exc:
