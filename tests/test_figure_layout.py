@@ -268,13 +268,20 @@ def test_minor_log_ticks_are_collections_with_the_ticks_positions():
     assert ticks[2.0] == "2" and ticks[5.0] == "5" and ticks[1.0] == "1" and ticks[10.0] == "10"
 
 
-def test_fit_margins_refuses_labels_that_leave_no_room():
+def test_fit_margins_leaves_labels_that_leave_no_room_to_constrained_layout():
     fig = Figure(figsize=(1.0, 1.0))
     ax = fig.subplots()
-    ax.set_ylabel("a label far longer than the figure is wide " * 3)
     ax.set_yticks([0.0, 1.0], ["a tick label much wider than one inch", "x"])
-    with pytest.raises(ValueError, match="no room for the axes"):
-        layout.fit_margins(fig, [[ax]])
+    assert fig.get_layout_engine() is None
+    layout.fit_margins(fig, [[ax]])
+    assert type(fig.get_layout_engine()).__name__ == "ConstrainedLayoutEngine"
+    roomy = Figure(figsize=(6.0, 4.0))
+    ax = roomy.subplots()
+    ax.set_yticks([0.0, 1.0], ["a tick label much wider than one inch", "x"])
+    layout.fit_margins(roomy, [[ax]])
+    assert roomy.get_layout_engine() is None
+    assert ax.get_position().x0 * 6.0 * 72.0 >= layout.text_extent_pt("a tick label much wider than one inch",
+                                                                        ax.get_yticklabels()[0])[0]
 
 
 def test_text_extent_of_nothing_is_zero():

@@ -243,6 +243,12 @@ def fit_margins(fig, axes, pad_pt: float = PAD_PT, suptitle_gap_pt: float = 2.0,
     bottom_extra_pt : float
         Room kept at the figure's bottom for something drawn there (a figure legend).
 
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``fig``; laid out by constrained layout instead (as before fixed margins) when the labels leave the
+        axes no room at the figure's size (many panels side by side).
+
     Notes
     -----
     Call it after everything that sets labels, limits, scales and tick locators: it reads them.  The number
@@ -286,8 +292,9 @@ def fit_margins(fig, axes, pad_pt: float = PAD_PT, suptitle_gap_pt: float = 2.0,
         l_pt, r_pt, b_pt, t_pt, wgap, hgap = margins
         ax_w = (w_pt - l_pt - r_pt - (ncols - 1) * wgap) / ncols
         ax_h = (h_pt - b_pt - t_pt - (nrows - 1) * hgap) / nrows
-        if ax_w <= 0 or ax_h <= 0:
-            raise ValueError(f"fit_margins: labels leave no room for the axes ({ax_w:.0f} x {ax_h:.0f} pt)")
+        if ax_w <= 0 or ax_h <= 0:  # too many panels for the figure's size: let matplotlib squeeze them
+            fig.set_layout_engine("constrained")
+            return fig
         gs.update(left=l_pt / w_pt, right=1.0 - r_pt / w_pt, bottom=b_pt / h_pt, top=1.0 - t_pt / h_pt,
                   wspace=wgap / ax_w if ncols > 1 else None, hspace=hgap / ax_h if nrows > 1 else None)
         for ax in flat:  # GridSpec.update moves only pyplot's figures' axes
