@@ -146,7 +146,8 @@ def _figures():
         front, {n: (0.002 * (k + 1), 0.9 - 0.05 * k) for k, n in enumerate(MANY)}, "EM1", styles=many_styles,
         truths={n: ("ideal", False) for n in MANY})
     yield "time", time_history_figure(_records(NAMES), 0.05, 1000.0, "EM1, occupant fitted", styles=styles)
-    yield "time, lines named at their ends", time_history_figure(_records(MANY), 0.05, 1000.0, "EM1", styles=many_styles)
+    yield "time, lines named at their ends", time_history_figure(_records(MANY), 0.05, 1000.0, "EM1",
+                                                                 styles=many_styles)
     yield "psd", psd_figure({"truth ideal": _records(NAMES), "truth realistic": _records(NAMES[:2])},
                             "EM1, occupant fitted: seat acceleration PSD (Welch)", styles)
     cases = [_case(c, i, t, k=k) for k, (c, i, t) in
@@ -167,8 +168,8 @@ def _figures():
     columns = {truth: {n: (_result(t, bump(k), stroke=0.02 * bump(k) / 3.0),
                            {"endstop_contact_samples": k, "seat": {"dz_mps2": 1.0 + k, "injury_probability": 1e-3 * k}})
                        for k, n in enumerate(NAMES)} for truth in ("ideal", "realistic")}
-    yield "shock", shock_figure(columns, {"time_s": 1.0, "peak_mps2": -11.2}, 0.05, "bump, occupant fitted: worst event",
-                                styles)
+    yield "shock", shock_figure(columns, {"time_s": 1.0, "peak_mps2": -11.2}, 0.05,
+                                "bump, occupant fitted: worst event", styles)
     bounds = {inp: {truth: {"from_onset_vdv_mps175": 0.02, "clairvoyant_vdv_mps175": 0.004, "passive_vdv_mps175": 2.0,
                             "controllers": {n: {"vdv_mps175": 1.5 - 0.3 * k} for k, n in enumerate(NAMES)}}
                     for truth in ("ideal", "realistic")} for inp in ("bump", "pothole")}
@@ -248,7 +249,7 @@ def test_measured_extent_is_the_drawn_one():
 
 
 def test_minor_log_ticks_are_collections_with_the_ticks_positions():
-    """log_ticks: 2 and 5 of each decade stay labelled ticks; 3, 4, 6-9 are marks and grid lines; none past 4 decades."""
+    """log_ticks: 2 and 5 of a decade stay labelled ticks; 3, 4, 6-9 are marks and grid lines; none past 4 decades."""
     fig = Figure()
     ax, wide = fig.subplots(1, 2)
     ax.loglog([0.5, 20.0], [1.0, 10.0])

@@ -26,7 +26,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.text import Annotation, Text
-from matplotlib.ticker import FixedFormatter, NullFormatter, NullLocator
+from matplotlib.ticker import NullFormatter, NullLocator
 
 __all__ = ["MEASURE_DPI", "PAD_PT", "fit_margins", "fixed_title", "legend_height_pt", "text_extent_pt"]
 
@@ -98,7 +98,11 @@ def legend_height_pt(fig, legend) -> float:
 
 
 def _tick_labels(axis, which: str):
-    """(label Text like, [strings], [axes-fraction positions]) of the tick labels ``axis`` will draw."""
+    """(a label Text, [strings], [axes-fraction positions]) of the tick labels ``axis`` will draw.
+
+    The labels' font and rotation are the first tick's (``set_ticks(..., labels, **kwargs)`` gives every tick
+    the same); a side whose labels are off (``label1On``, as ``sharex``/``sharey`` turn the inner ones off) has none.
+    """
     group = axis.major if which == "major" else axis.minor
     kw = axis._major_tick_kw if which == "major" else axis._minor_tick_kw
     if isinstance(group.locator, NullLocator) or isinstance(group.formatter, NullFormatter):
@@ -110,26 +114,16 @@ def _tick_labels(axis, which: str):
     if not like.get_visible():
         return None, [], []
     locs = np.asarray(group.locator(), dtype=float)
-    if isinstance(group.formatter, FixedFormatter):
-        # set_ticks(..., labels): one label a tick, each tick's own properties (font size, rotation)
-        strings = list(group.formatter.format_ticks(locs))
-    else:
-        strings = list(group.formatter.format_ticks(locs))
+    strings = list(group.formatter.format_ticks(locs))  # as _update_ticks labels them at draw time
     lo, hi = sorted(axis.get_view_interval())
     transform = axis.get_transform()
-    t_lo, t_hi = transform.transform([lo, hi]) if np.isfinite([lo, hi]).all() else (lo, hi)
-    inside = []
-    for loc, s in zip(locs, strings):
-        if not s or not np.isfinite(loc):
-            continue
-        t = float(transform.transform([loc])[0])
-        span = t_hi - t_lo
-        if span <= 0:
-            continue
-        frac = (t - t_lo) / span
-        if -1e-9 <= frac <= 1 + 1e-9:
-            inside.append((s, frac))
-    return like, [s for s, _ in inside], [f for _, f in inside]
+    t_lo, t_hi = transform.transform([lo, hi])
+    if not (np.isfinite([t_lo, t_hi]).all() and t_hi > t_lo) or not len(locs):
+        return like, [], []
+    with np.errstate(invalid="ignore", divide="ignore"):
+        frac = (transform.transform(locs) - t_lo) / (t_hi - t_lo)
+    keep = [i for i, s in enumerate(strings) if s and np.isfinite(frac[i]) and -1e-9 <= frac[i] <= 1 + 1e-9]
+    return like, [strings[i] for i in keep], [float(frac[i]) for i in keep]
 
 
 def _tick_room_pt(axis, which: str) -> float:
