@@ -1,7 +1,8 @@
 """PNG rendering of the report's figures, in this process or on worker processes.
 
-Drawing is most of a report's cost (mostly tick labels, with fixed margins from :mod:`workbench.report.layout`:
-about 5.6 s CPU for the default study's 21 figures, 12.8 s under constrained layout), and each figure draws alone: :func:`render_pngs` sends the built
+Drawing is most of a report's cost (mostly tick labels, with the fixed margins of
+:mod:`workbench.report.layout`: about 5.6 s CPU for the default study's 21 figures, 12.8 s under constrained
+layout), and each figure draws alone: :func:`render_pngs` sends the built
 :class:`~matplotlib.figure.Figure` objects (they pickle) to a process pool and draws them there, while the
 caller writes the rest of the report.  This module imports only matplotlib (and :mod:`workbench.timing`, the
 standard library's), so a worker starts quickly.
