@@ -14,7 +14,9 @@ neighbouring axes; nothing is drawn.
 :func:`fixed_title` sets an axes title at its usual place (``pad`` points over
 the axes) with its position fixed: matplotlib otherwise looks, at every draw,
 for tick labels on the axes' top (measuring the y axis' ticks to do so),
-where the report's figures have none.
+where the report's figures have none.  :func:`log_ticks` labels a log axis
+in plain numbers and draws its unlabelled minor ticks as two collections
+rather than as a tick object each.
 """
 
 from __future__ import annotations
@@ -28,7 +30,8 @@ from matplotlib.figure import Figure
 from matplotlib.text import Annotation, Text
 from matplotlib.ticker import NullFormatter, NullLocator
 
-__all__ = ["MEASURE_DPI", "PAD_PT", "fit_margins", "fixed_title", "legend_height_pt", "text_extent_pt"]
+__all__ = ["MEASURE_DPI", "MINOR_DECADES_MAX", "PAD_PT", "fit_margins", "fixed_title", "legend_height_pt", "log_ticks",
+           "text_extent_pt"]
 
 #: Space kept between a label and the figure's edge or a neighbouring axes' labels, points.
 PAD_PT = 4.0
