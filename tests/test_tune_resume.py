@@ -4,16 +4,16 @@ end with the same trials as an uninterrupted run with the same seed."""
 from __future__ import annotations
 
 import json
+import multiprocessing
 import os
 import signal
 import sqlite3
-import subprocess
-import sys
 import time
 
 import pytest
 
 from test_tune import tune, write_study
+from workbench.cli.main import main
 from workbench.study.schema import load_study
 
 
@@ -44,27 +44,50 @@ def _params_sequence(out_dir) -> list[dict]:
     return [t["params"] for t in json.loads((out_dir / "tune.json").read_text())["trials"]]
 
 
+def _uninterrupted(path, out_dir) -> dict:
+    """The tune.json document of an uninterrupted tune of the study at ``path`` in ``out_dir``.
+
+    The reference each resumed tune is compared with: the same run_tune and tune_document as ``workbench study
+    tune`` (whose outputs the resumed runs and test_tune.py check), without drawing tune.html's four figures,
+    which no comparison here reads.
+    """
+    import workbench.tune.tuner as tuner
+    from workbench.tune.outputs import tune_document
+
+    spec = load_study(path)
+    return tune_document(spec, tuner.run_tune(spec, out_dir, progress=False))
+
+
+def _tune_in_this_process(path, out) -> None:
+    """The child of a fork: ``workbench study tune`` as the console script runs it, then exit with its status."""
+    os._exit(main(["study", "tune", str(path), "--out", str(out), "--no-progress"]))
+
+
 def test_kill_9_mid_run_then_resume_loses_no_trial_and_runs_none_twice(tmp_path, capsys):
     budget = 12  # TPE's 10 random start-up trials, then 2 of its own
     path = write_study(tmp_path / "s.toml", budget=budget)
+    # The uninterrupted run first: it is the reference below, and it loads in this process all that the killed
+    # tune needs, so the forked child below starts its trials at once instead of importing the workbench anew.
+    whole = _uninterrupted(path, tmp_path / "whole")
     out = tmp_path / "killed"
-    code = ("import sys; from workbench.cli.main import main; "
-            f"sys.exit(main(['study', 'tune', {str(path)!r}, '--out', {str(out)!r}, '--no-progress']))")
-    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    # A forked child, killed with SIGKILL as kill -9 does: it dies mid-run with no handler, finally or atexit.
+    proc = multiprocessing.get_context("fork").Process(target=_tune_in_this_process, args=(path, out))
+    proc.start()
     db = out / "tune.db"
     deadline = time.monotonic() + 300
     try:
-        while time.monotonic() < deadline and proc.poll() is None:
+        while time.monotonic() < deadline and proc.is_alive():
             try:
                 if len(_complete(db)) >= 3:
                     break
             except sqlite3.Error:
                 pass  # not created yet
             time.sleep(0.05)
-        assert proc.poll() is None, "the tune finished before it could be killed"
+        assert proc.is_alive(), "the tune finished before it could be killed"
         os.kill(proc.pid, signal.SIGKILL)
     finally:
-        proc.wait()
+        proc.join()
+    assert proc.exitcode == -signal.SIGKILL
     committed = _complete(db)
     assert 3 <= len(committed) < budget
     status, _, err = tune(capsys, path, "--out", out)
@@ -81,10 +104,8 @@ def test_kill_9_mid_run_then_resume_loses_no_trial_and_runs_none_twice(tmp_path,
     doc = json.loads((out / "tune.json").read_text())
     assert doc["finished_trials"] == budget and [t["number"] for t in doc["trials"]] == numbers
     # The same as an uninterrupted run with the same seed (TPE re-seeded from the finished-trial count).
-    status, _, err = tune(capsys, path, "--out", tmp_path / "whole")
-    assert status == 0, err
-    assert _params_sequence(tmp_path / "whole") == _params_sequence(out)
-    assert json.loads((tmp_path / "whole" / "tune.json").read_text())["best"]["params"] == doc["best"]["params"]
+    assert [t["params"] for t in whole["trials"]] == _params_sequence(out)
+    assert whole["best"]["params"] == doc["best"]["params"]
 
 
 def test_a_trial_left_running_is_marked_failed_and_not_counted(tmp_path, capsys):
@@ -102,8 +123,7 @@ def test_a_trial_left_running_is_marked_failed_and_not_counted(tmp_path, capsys)
     assert _states(out / "tune.db") == {"COMPLETE": 3, "FAIL": 1}
     doc = json.loads((out / "tune.json").read_text())
     assert [t["number"] for t in doc["trials"]] == [1, 2, 3]
-    assert tune(capsys, path, "--out", tmp_path / "whole")[0] == 0
-    assert _params_sequence(tmp_path / "whole") == _params_sequence(out)
+    assert [t["params"] for t in _uninterrupted(path, tmp_path / "whole")["trials"]] == _params_sequence(out)
 
 
 def test_differential_evolution_resumes_from_its_stored_points(tmp_path, capsys, monkeypatch):
