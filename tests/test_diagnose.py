@@ -25,23 +25,24 @@ def _coherent_over_noise(u, r, y, fs_hz, segment_s=4.0):
 
     ``C = |S_ru|^2 / S_uu`` is the residual's part coherent with the floor ``u``; ``N`` the
     incoherent part of ``y`` over ``L - 1`` segments (at least 1e-4 of its band power).
-    u (R, n), r and y (R, 3, n)."""
+    u (..., R, n), r and y (..., R, 3, n): any leading axes are a batch of independent cases
+    (each row's spectra are computed alone, so a batch equals its cases one by one); (..., 3) out."""
     from scipy import signal
 
     nper = int(round(segment_s * fs_hz))
     kw = dict(fs=fs_hz, window=np.hanning(nper), nperseg=nper, noverlap=nper // 2, detrend="constant")
     f, suu = signal.welch(u, **kw)
-    _, sur = signal.csd(u[:, None, :], r, **kw)
-    suy = sur if y is r else signal.csd(u[:, None, :], y, **kw)[1]  # the noise draws pass y as r
+    _, sur = signal.csd(u[..., None, :], r, **kw)
+    suy = sur if y is r else signal.csd(u[..., None, :], y, **kw)[1]  # the noise draws pass y as r
     _, syy = signal.welch(y, **kw)
     n_seg = (u.shape[-1] - nper) // (nper // 2) + 1
-    coherent = np.abs(sur) ** 2 / suu[:, None, :]
-    noise = (syy - np.abs(suy) ** 2 / suu[:, None, :]) / (n_seg - 1)
+    coherent = np.abs(sur) ** 2 / suu[..., None, :]
+    noise = (syy - np.abs(suy) ** 2 / suu[..., None, :]) / (n_seg - 1)
 
     def bands(x):
         return np.stack([x[..., (f >= lo) & (f < hi)].sum(-1) for lo, hi in band_edges_hz()], -1)
 
-    return np.mean(bands(coherent) / np.maximum(bands(noise), 1e-4 * bands(syy)), axis=(0, 2))
+    return np.mean(bands(coherent) / np.maximum(bands(noise), 1e-4 * bands(syy)), axis=(-3, -1))
 
 
 def test_null_case_is_none(null_case):
@@ -65,9 +66,11 @@ def test_null_case_is_none(null_case):
     assert result.gap_ratio == pytest.approx(float(_coherent_over_noise(u, r, y, fs).max()), rel=1e-9)
     rng = np.random.default_rng(11)
     draws = []
-    for _ in range(100):
-        noise = rng.standard_normal(r.shape)
-        draws.append(_coherent_over_noise(rng.standard_normal(u.shape), noise, noise, fs).max())
+    for _ in range(5):  # the same 100 draws in the same order as one at a time, spectra taken 20 at once
+        pairs = [(rng.standard_normal(r.shape), rng.standard_normal(u.shape)) for _ in range(20)]
+        noise = np.stack([n for n, _ in pairs])
+        draws.extend(_coherent_over_noise(np.stack([f for _, f in pairs]), noise, noise, fs).max(-1))
+    assert len(draws) == 100
     lo, hi = np.percentile(draws, [1, 99])
     assert lo <= float(_coherent_over_noise(u, r, r, fs).max()) <= hi, (lo, hi)
 
