@@ -89,7 +89,10 @@ def test_the_gradient_is_the_central_difference(seed):
 
 def test_the_optimum_is_in_range_and_better_than_its_starts_on_the_truth_simulator():
     damper, rig, model, nonlinear = _setup(effects=("suspension-friction:force_n=40",))
-    w = _floor(2.0)
+    # 1 s of EM1 (the shortest record the study's evaluation takes): the optimiser's cost and its replay agree
+    # to 1.6e-13 and the optimum's aw is 0.677 against the passive coefficient's 0.796 (measured; on 2 s records
+    # 1.4e-13, 0.665 against 0.814), at half the optimiser's cost.
+    w = _floor(1.0)
     starts = [("passive", [432.2]), ("soft", [150.0])]
     found = clairvoyant_commands(model, nonlinear, damper, w, FS, RATE, starts, SUBSTEPS, max_iter=40)
     c = found.commands_ns_per_m

@@ -309,11 +309,14 @@ def test_one_source_three_evaluations(s, v, friction_law, force_n, smoothing, tr
 
 def test_the_scheme_is_fourth_order_against_the_independent_rig(rig, lqg):
     """The realistic truth under the LQG, 1 s of EM1, exact sensors, against benchmarks/independent_rig.py
-    (explicit M, C, K model, classical RK4 with its own laws) at 32 sub-steps (h = 62.5 us).  Measured (benchmarks/one_stepper_scheme.py,
+    (explicit M, C, K model, classical RK4 with its own laws) at 16 sub-steps (h = 125 us).  Measured (benchmarks/one_stepper_scheme.py,
     3 s): the stroke's error is 9.3e-5 of its peak at 4 sub-steps and 5.9e-6 at 8 (16x: fourth order),
     where the pre-stepper scheme, the forces held over each sub-step, was 3.0e-3 and 1.5e-3 (first order).
     On this 1 s run: 3.1e-5 at 4 sub-steps, 2.0e-6 at 8 (ratio 15.8).  Bounds: twice the error at 4
-    sub-steps; the 4 -> 8 ratio at least 10 (a first-order scheme gives 2)."""
+    sub-steps; the 4 -> 8 ratio at least 10 (a first-order scheme gives 2).  The reference at 16 sub-steps
+    rather than 32 (measured on this run): its stroke is within 9e-9 of its peak of the 32-sub-step one, 0.5 % of
+    the error at 8 sub-steps it resolves; the errors are 3.089e-5 and 1.963e-6 (ratio 15.7) against it, 3.088e-5
+    and 1.954e-6 (15.8) against 32 sub-steps."""
     import independent_rig as ir
 
     w = iso7096_excitation("EM1", 1.0, RATE_HZ, seed=1).acc_mps2
@@ -324,7 +327,7 @@ def test_the_scheme_is_fourth_order_against_the_independent_rig(rig, lqg):
            ir.IndependentEffect("actuator-lag", "lag", {"bandwidth_hz": 20.0, "delay_s": 0.005}),
            ir.IndependentEffect("end-stop", "linear", {"travel_m": 0.05, "stiffness_n_per_m": 5e4}))
     ref = ir.simulate_runs(rig, ind, [ir.Run("r", "EM1", 1.0, lqg, "lqg", seed=1)], 1.0,
-                           noise=ir.Noise(0.0, 0.0, 0.0), substeps=32)[0]["stroke_m"]
+                           noise=ir.Noise(0.0, 0.0, 0.0), substeps=16)[0]["stroke_m"]
     peak = np.max(np.abs(ref))
     err = {m: np.max(np.abs(run_truth(model, rig, nl, lqg, w, RATE_HZ, m, None, FORCE_LIMIT_N).stroke - ref)) / peak
            for m in (4, 8)}
