@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import sys
 
@@ -44,8 +45,13 @@ def default_file():
     return resolve_parameter_file("default")
 
 
+@functools.lru_cache(maxsize=None)
 def log_uniform(lo: float, hi: float):
-    """A float strategy spread evenly in log space between lo and hi."""
+    """A float strategy spread evenly in log space between lo and hi.
+
+    One strategy object per range: the composites below draw from it 14 times an example, and a strategy
+    built afresh is validated afresh at its first draw (a third of a 60-example property's time, measured);
+    the values drawn are the same."""
     return st.floats(np.log(lo), np.log(hi)).map(np.exp)
 
 
