@@ -14,7 +14,6 @@ from __future__ import annotations
 import math
 
 import casadi as ca
-import numba
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -22,6 +21,7 @@ from hypothesis import strategies as st
 
 from workbench.errors import InputError
 from workbench.physics import laws
+from workbench.physics.stepper import jit
 from workbench.rig.effects import Effect
 from workbench.simulation.elements import CoulombFriction, EndStop
 
@@ -31,9 +31,11 @@ _JIT = {}
 
 
 def _jit(name):
-    """The law compiled by Numba (once per test session)."""
+    """The law compiled by Numba as the truth stepper compiles it (workbench.physics.stepper.jit:
+    ``numba.njit(cache=True)``), so a session loads it from Numba's cache instead of compiling it again
+    (half this file's time, measured)."""
     if name not in _JIT:
-        _JIT[name] = numba.njit(getattr(laws, name))
+        _JIT[name] = jit(getattr(laws, name))
     return _JIT[name]
 
 
