@@ -60,6 +60,9 @@ __all__ = [
     "MPC_OPTION_NAMES",
     "MPC_OPTION_SPECS",
     "MpcOptions",
+    "STROKE_FORECASTS",
+    "FLOOR_BLOCKS",
+    "floor_state_mask",
     "CondensedQp",
     "condense",
     "conic_options",
@@ -97,6 +100,33 @@ DEFAULT_RATE_HZ = 500.0
 _KN = 1000.0
 #: The slack variable is e' = kappa e (e: worst stroke violation as a fraction of the limit).
 _SLACK_SCALE = 10.0
+
+
+#: The stroke rows' predictions (:attr:`MpcOptions.stroke_forecast`).
+STROKE_FORECASTS = ("model", "floor-stops", "floor-stops-plan")
+#: The design model's blocks that are the floor's disturbance (:mod:`controllers.design_model`): the
+#: shaping filter of the floor class and the slow floor drift.  Neither has an input but white noise, so
+#: set to zero they stay zero over the whole prediction.
+FLOOR_BLOCKS = ("filter", "drift")
+
+
+def floor_state_mask(model) -> np.ndarray:
+    """1 on the design model's states that are not the floor's disturbance, 0 on those that are.
+
+    Parameters
+    ----------
+    model : controllers.design_model.DesignModel
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        ``mask * X`` is the state with the floor's shaping-filter and drift states (:data:`FLOOR_BLOCKS`) zeroed.
+    """
+    mask = np.ones(model.n_states)
+    for name in FLOOR_BLOCKS:
+        if name in model.blocks:
+            mask[model.blocks[name]] = 0.0
+    return mask
 
 
 #: CasADi ``conic`` plugins the MPCs may be built on.
@@ -143,6 +173,15 @@ class MpcOptions:
     stroke_margin: float = 0.95
     """The QP keeps |stroke| <= stroke_margin * s_max: room for what the prediction cannot see
     (the filter's estimate error, an unmodelled bump, the motion between samples)."""
+    stroke_forecast: str = "model"
+    """What the stroke rows predict from: ``"model"`` the design model's whole state (the floor's
+    shaping-filter and drift states forecast the floor's stationary motion), ``"floor-stops"`` the
+    same state with the floor's disturbance states set to zero (the stroke if the floor stopped
+    accelerating at this sample: what a causal controller can plan against), ``"floor-stops-plan"`` that
+    state with the unconstrained plan's answer to the floor's forecast also taken out of the force (the
+    rows see the plan's correction on a still floor).  The cost keeps the whole model either way, so with
+    no row active the first move is the LQR's (:data:`STROKE_FORECASTS`; docs/controllers.md, "Shocks",
+    sixth pass)."""
 
 
 @dataclass(frozen=True)
@@ -174,8 +213,16 @@ class CondensedQp:
 
 
 def condense(design: ObserverDesign, horizon: int, force_limit_n: float, stroke_limit_m: float,
-             slew_limit_n_per_s: float | None, stroke_penalty: float, stroke_margin: float = 1.0) -> CondensedQp:
+             slew_limit_n_per_s: float | None, stroke_penalty: float, stroke_margin: float = 1.0,
+             stroke_forecast: str = "model") -> CondensedQp:
     """Build the condensed QP of the sampled design model.
+
+    ``stroke_forecast = "floor-stops"`` builds the stroke rows' state part ``Gx`` on the state with the
+    floor's disturbance states zeroed (:func:`floor_state_mask`): ``Gx = Cs Sx diag(mask)``, the stroke the
+    model predicts if the floor stops accelerating at this sample; ``"floor-stops-plan"`` also subtracts
+    the unconstrained plan's answer to the floor's states, ``Gx = Cs Sx diag(mask) - G K_unc diag(1 - mask)``
+    (``U* = K_unc X0``); ``"model"`` (default) on the whole state.  The cost, ``G``, ``Sx`` and ``Su`` are the
+    same either way, and so is the QP's shape (the C export reads the same arrays).
 
     Returns
     -------
@@ -213,19 +260,31 @@ def condense(design: ObserverDesign, horizon: int, force_limit_n: float, stroke_
     cs = np.kron(np.eye(N + 1), crow[None, :])[1:]  # stroke at k = 1..N
     g = cs @ su / (stroke_margin * stroke_limit_m)
     gx = cs @ sx / (stroke_margin * stroke_limit_m)
+    if stroke_forecast in ("floor-stops", "floor-stops-plan"):
+        mask = floor_state_mask(design.model)
+        gx = gx * mask[None, :]
+        if stroke_forecast == "floor-stops-plan":
+            # The unconstrained plan's answer to the floor's forecast, K_unc (1 - mask) X0, is taken out of U
+            # too: the rows see the stroke of the plan's correction on a still floor.
+            k_unc = -np.linalg.solve(huu, fux)
+            gx = gx - (g @ k_unc) * (1.0 - mask)[None, :]
+    elif stroke_forecast != "model":
+        raise InputError(f"MPC: stroke_forecast {stroke_forecast!r} is not one of {', '.join(STROKE_FORECASTS)}")
     slew = None if slew_limit_n_per_s is None else slew_limit_n_per_s * d.period_s / _KN
     return CondensedQp(h, fx, g0, g, gx, sx, su, force_limit_n / _KN, slew, scale, 1.0 / _SLACK_SCALE)
 
 
 #: Options of every MPC family (the common ones, the MPC's own, the sensor noise).
-MPC_OPTION_NAMES = COMMON_OPTION_NAMES + ("horizon", "slew_limit_n_per_s", "stroke_penalty", "stroke_margin") \
+MPC_OPTION_NAMES = COMMON_OPTION_NAMES + ("horizon", "slew_limit_n_per_s", "stroke_penalty", "stroke_margin",
+                                          "stroke_forecast") \
     + NOISE_OPTION_NAMES + GUARD_OPTION_NAMES
 #: Type and search range of the MPC options: ``horizon`` an integer number of steps (at most 500,
 #: :func:`pop_horizon`), the slew limit and stroke penalty over their decades, the margin a fraction.
 MPC_OPTION_SPECS = {**COMMON_OPTION_SPECS, **NOISE_OPTION_SPECS, **GUARD_OPTION_SPECS,
                     "horizon": OptionSpec("int", 1, 500), "slew_limit_n_per_s": OptionSpec("float", 10.0, 1.0e7, "log"),
                     "stroke_penalty": OptionSpec("float", 1e-2, 1.0e6, "log"),
-                    "stroke_margin": OptionSpec("float", 0.05, 1.0)}
+                    "stroke_margin": OptionSpec("float", 0.05, 1.0),
+                    "stroke_forecast": OptionSpec("str")}
 
 
 def pop_horizon(opts: dict, owner: str, rate_hz: float, horizon_s: float = MIN_HORIZON_S,
@@ -269,7 +328,11 @@ def pop_mpc_options(opts: dict, owner: str, rate_hz: float) -> MpcOptions:
         slew = positive_number(who, "slew_limit_n_per_s", slew, "N/s", kind="option")
     rho = positive_number(who, "stroke_penalty", opts.pop("stroke_penalty", 100.0), kind="option")
     margin = number_in_interval(who, "stroke_margin", opts.pop("stroke_margin", 0.95), 0.0, 1.0, kind="option")
-    return MpcOptions(h, slew, rho, margin)
+    forecast = opts.pop("stroke_forecast", "model")
+    if forecast not in STROKE_FORECASTS:
+        raise InputError(f"{who}: option 'stroke_forecast' is {forecast!r}; it must be one of "
+                         f"{', '.join(repr(f) for f in STROKE_FORECASTS)}")
+    return MpcOptions(h, slew, rho, margin, forecast)
 
 
 def mpc_design(context, options: dict, owner: str, extra: tuple[str, ...] = ()):
@@ -303,7 +366,7 @@ def mpc_design(context, options: dict, owner: str, extra: tuple[str, ...] = ()):
     model = common.model(context)
     design = tuned_design(model, DEFAULT_SENSORS, noise, common, rate, owner)
     qp = condense(design, mo.horizon, context.force_limit_n, context.stroke_limit_m, mo.slew_limit_n_per_s,
-                  mo.stroke_penalty, mo.stroke_margin)
+                  mo.stroke_penalty, mo.stroke_margin, mo.stroke_forecast)
     return design, qp, mo, rest
 
 

@@ -43,7 +43,7 @@ from workbench.validation import positive_number
 from .base import OptionSpec, declare_options
 from .endstop import attach_guard, split_guard_options
 from .mpc import (CONIC_SOLVERS, DEFAULT_RATE_HZ, MPC_OPTION_NAMES, MPC_OPTION_SPECS, ConicQp, MpcController,
-                  conic_options, mpc_design)
+                  conic_options, floor_state_mask, mpc_design)
 from .mpc_active_set import ActiveSetMpc
 
 __all__ = [
@@ -187,7 +187,9 @@ class CasadiNlpMpc(MpcController):
         u = ca.MX.sym("u", N)
         e = ca.MX.sym("e", 1)
         x0 = ca.MX.sym("x0", n)
-        x = x0
+        x = x0   # the stroke path's start: the whole state, or with the floor's states zeroed (stroke_forecast)
+        if options.stroke_forecast == "floor-stops":
+            x = ca.DM(floor_state_mask(design.model)) * x0
         strokes = []
         for k in range(N):
             s = ca.dot(ca.DM(crow), x)

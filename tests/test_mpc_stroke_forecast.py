@@ -1,0 +1,130 @@
+"""The MPC's ``stroke_forecast`` option: the stroke rows against a direct simulation of the design model.
+
+``"model"`` (the default) predicts the stroke from the whole state; ``"floor-stops"`` from the state with the
+floor's shaping-filter and drift states zeroed (the floor stops accelerating at this sample);
+``"floor-stops-plan"`` also takes the unconstrained plan's answer to the floor's forecast out of the force.
+Each is checked against the sampled design model stepped sample by sample (``x_{k+1} = Ad x_k + Bd u_k``),
+the stroke read with the model's own output row: an independent computation of what ``condense`` builds with
+its stacked prediction matrices.  The cost must not move (the unconstrained law stays the LQR's).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controllers.mpc import FLOOR_BLOCKS, STROKE_FORECASTS, floor_state_mask
+from controllers.mpc_osqp import design_mpc_osqp
+from workbench.errors import InputError
+from workbench.seat.design_context import DesignContext
+
+HORIZON = 40
+RATE_HZ = 500.0
+
+
+@pytest.fixture(scope="module")
+def ctx():
+    return DesignContext(controller_rate_hz=RATE_HZ)
+
+
+@pytest.fixture(scope="module")
+def mpcs(ctx):
+    return {f: design_mpc_osqp(ctx, horizon=HORIZON, stroke_forecast=f, endstop_guard=False)
+            for f in STROKE_FORECASTS}
+
+
+def _state(ctl, seed):
+    """A random state with every block excited (floor, plant, filters, disturbances), scaled to 200 N of LQR force."""
+    x = np.random.default_rng(seed).normal(size=ctl.design.model.n_states)
+    return x * 200.0 / abs(ctl.design.gain[0] @ x)
+
+
+def _strokes(ctl, x0, u_n):
+    """Stroke at steps 1..N of the sampled design model from ``x0`` under forces ``u_n`` (N), one step at a time."""
+    d = ctl.design.sampled
+    crow, dfeed = ctl.design.model.row("stroke")
+    assert dfeed == 0.0
+    x, out = np.array(x0, dtype=float), []
+    for u in u_n:
+        x = d.ad @ x + d.bd[:, 0] * u
+        out.append(crow @ x)
+    return np.array(out)
+
+
+def _lqr_plan(ctl, x0):
+    """Forces (N) of the LQR closed loop on the design model from ``x0`` over the horizon: ``u_k = -K x_k``."""
+    d, k = ctl.design.sampled, ctl.design.gain[0]
+    x, out = np.array(x0, dtype=float), []
+    for _ in range(HORIZON):
+        u = -float(k @ x)
+        out.append(u)
+        x = d.ad @ x + d.bd[:, 0] * u
+    return np.array(out)
+
+
+def _rows(ctl, x0, u_n):
+    """The QP's stroke rows ``G U + Gx X0`` in metres (the rows are divided by margin x limit; U in kN)."""
+    qp, ctx_limit = ctl.qp, ctl.design.model.stroke_limit_m
+    return (qp.g @ (u_n / 1000.0) + qp.gx @ x0) * ctl.options.stroke_margin * ctx_limit
+
+
+def test_mask_zeroes_the_floor_blocks_only(mpcs):
+    """The mask is 0 on the shaping filter and the drift (the blocks with only white noise in), 1 elsewhere;
+    those blocks are closed under ``Ad`` (zero stays zero over the horizon)."""
+    model = mpcs["model"].design.model
+    mask = floor_state_mask(model)
+    floor = np.zeros(model.n_states, dtype=bool)
+    for name in FLOOR_BLOCKS:
+        floor[model.blocks[name]] = True
+    assert floor[model.blocks["filter"]].all() and floor.sum() == int((mask == 0).sum())
+    assert np.array_equal(mask, (~floor).astype(float))
+    ad, bd = mpcs["model"].design.sampled.ad, mpcs["model"].design.sampled.bd[:, 0]
+    assert np.abs(ad[np.ix_(floor, ~floor)]).max() == 0.0 and np.abs(bd[floor]).max() == 0.0
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_rows_equal_a_direct_simulation(mpcs, seed):
+    """Each forecast's rows equal the stepped design model's stroke to 1e-9 of the limit (round-off of 40
+    products of a 47-state model), for a random state and a random plan."""
+    rng = np.random.default_rng(100 + seed)
+    u_n = rng.normal(scale=300.0, size=HORIZON)
+    tol = 1e-9 * mpcs["model"].design.model.stroke_limit_m
+    m = mpcs["model"]
+    x0 = _state(m, seed)
+    mask = floor_state_mask(m.design.model)
+    assert _rows(m, x0, u_n) == pytest.approx(_strokes(m, x0, u_n), abs=tol)
+    assert _rows(mpcs["floor-stops"], x0, u_n) == pytest.approx(_strokes(m, mask * x0, u_n), abs=tol)
+    # floor-stops-plan: a still floor, and the plan less the LQR's answer to the floor's states.
+    answer = _lqr_plan(m, (1.0 - mask) * x0)
+    assert np.abs(answer).max() > 1.0  # the floor states do drive the plan: the subtraction is tested
+    assert _rows(mpcs["floor-stops-plan"], x0, u_n) == pytest.approx(_strokes(m, mask * x0, u_n - answer), abs=tol)
+
+
+def test_floor_stops_differs_from_the_model_forecast(mpcs):
+    """A state with only the floor's filter excited: the model forecasts a stroke, floor-stops none."""
+    m = mpcs["model"]
+    x0 = np.zeros(m.design.model.n_states)
+    x0[m.design.model.blocks["filter"]] = _state(m, 5)[m.design.model.blocks["filter"]]
+    zero_u = np.zeros(HORIZON)
+    assert np.abs(_rows(m, x0, zero_u)).max() > 1e-6
+    assert np.abs(_rows(mpcs["floor-stops"], x0, zero_u)).max() == 0.0
+
+
+def test_cost_and_unconstrained_law_unchanged(mpcs):
+    """The Hessian and linear term are the model's whatever the forecast; far from every row the first move is
+    the LQR's (1e-6 relative, as tests/test_controllers_mpc.py)."""
+    ref = mpcs["model"].qp
+    for f, m in mpcs.items():
+        assert np.array_equal(m.qp.h, ref.h) and np.array_equal(m.qp.fx, ref.fx) and np.array_equal(m.qp.g, ref.g), f
+    for f, m in mpcs.items():
+        n_u = m.qp.h.shape[0] - 1
+        k_free = -np.linalg.solve(m.qp.h[:n_u, :n_u], m.qp.fx[:n_u])
+        x0 = _state(m, 7) * 0.05  # 10 N of LQR force
+        plan = k_free @ x0
+        assert np.abs(plan).max() < m.qp.u_max and np.abs(m.qp.g @ plan + m.qp.gx @ x0).max() < 1.0, f
+        assert m.first_move(x0) == pytest.approx(-float(m.design.gain[0] @ x0), rel=1e-6), f
+
+
+def test_unknown_forecast_is_refused(ctx):
+    with pytest.raises(InputError, match="stroke_forecast.*'model', 'floor-stops'"):
+        design_mpc_osqp(ctx, stroke_forecast="floor-stopped")
