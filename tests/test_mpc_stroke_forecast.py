@@ -10,13 +10,20 @@ its stacked prediction matrices.  The cost must not move (the unconstrained law 
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
+from controllers.export.c_common import find_compiler
+from controllers.export.c_mpc import CompiledMpc, compile_mpc, mpc_c_sources
 from controllers.mpc import FLOOR_BLOCKS, STROKE_FORECASTS, floor_state_mask
+from controllers.mpc_casadi import design_mpc_casadi
 from controllers.mpc_osqp import design_mpc_osqp
 from workbench.errors import InputError
+from workbench.iso.excitation import iso7096_excitation
 from workbench.seat.design_context import DesignContext
+from workbench.simulation import SimulationSettings, simulate
 
 HORIZON = 40
 RATE_HZ = 500.0
@@ -128,3 +135,24 @@ def test_cost_and_unconstrained_law_unchanged(mpcs):
 def test_unknown_forecast_is_refused(ctx):
     with pytest.raises(InputError, match="stroke_forecast.*'model', 'floor-stops'"):
         design_mpc_osqp(ctx, stroke_forecast="floor-stopped")
+
+
+@pytest.mark.skipif(find_compiler() is None and not os.environ.get("CI"),
+                    reason="no C compiler (CI installs one, so there it fails instead)")
+def test_c_export_equals_python_with_floor_stops(tmp_path):
+    """The option changes only the rows' state matrix Gx, which the C export writes as it is: the compiled MPC
+    (double, guessed active sets then DAQP) equals the Python DAQP MPC to 1e-6 N on a 2.5x EM1 closed loop in
+    which the floor-stops rows bind (as tests/test_export_mpc.py for the default forecast; 100 Hz, N = 25)."""
+    if find_compiler() is None:
+        pytest.fail("CI is set but no C compiler was found")
+    ctx = DesignContext(controller_rate_hz=100.0)
+    ex = iso7096_excitation("EM1", duration_s=5.0, fs_hz=100.0, seed=1)
+    settings = SimulationSettings(controller_rate_hz=100.0)
+    ref = design_mpc_casadi(ctx, horizon=25, stroke_forecast="floor-stops-plan", endstop_guard=False)
+    r_py = simulate(ctx.plant(), ref, ex.time_s, 2.5 * ex.acc_mps2, settings)
+    lib = compile_mpc(mpc_c_sources(ref, "double"), tmp_path, guess=True)
+    ctl = CompiledMpc(lib, ref.measurement_names, ref.sample_time_s, "mpc-c-floor-stops")
+    r_c = simulate(ctx.plant(), ctl, ex.time_s, 2.5 * ex.acc_mps2, settings)
+    assert ctl.guess_count + ctl.qp_count >= 25  # the rows bind on >= 5 % of the 500 steps
+    assert np.abs(r_c.channel("force") - r_py.channel("force")).max() <= 1e-6
+    assert ctl.fallback_count == 0 and ref.fallback_count == 0
