@@ -18,7 +18,7 @@ import pytest
 from controllers.export.c_common import find_compiler
 from controllers.export.c_mpc import CompiledMpc, compile_mpc, mpc_c_sources
 from controllers.mpc import FLOOR_BLOCKS, STROKE_FORECASTS, floor_state_mask
-from controllers.mpc_casadi import design_mpc_casadi
+from controllers.mpc_casadi import design_mpc_casadi, design_mpc_casadi_nlp
 from controllers.mpc_osqp import design_mpc_osqp
 from workbench.errors import InputError
 from workbench.iso.excitation import iso7096_excitation
@@ -156,3 +156,29 @@ def test_c_export_equals_python_with_floor_stops(tmp_path):
     assert ctl.guess_count + ctl.qp_count >= 25  # the rows bind on >= 5 % of the 500 steps
     assert np.abs(r_c.channel("force") - r_py.channel("force")).max() <= 1e-6
     assert ctl.fallback_count == 0 and ref.fallback_count == 0
+
+
+def test_nlp_predicts_strokes_on_the_same_still_floor():
+    """mpc-casadi-nlp builds its own stroke path: with floor-stops it starts from the masked state, so where the
+    rows bind inside the travel (its end-stop law idle) its first move is the QP's (measured within 0.01 N;
+    0.05 N allowed for IPOPT's 1e-8 tolerance), and not the LQR's."""
+    ctx = DesignContext(controller_rate_hz=100.0)
+    qp = design_mpc_casadi(ctx, horizon=15, stroke_forecast="floor-stops", endstop_guard=False)
+    nlp = design_mpc_casadi_nlp(ctx, horizon=15, stroke_forecast="floor-stops", endstop_guard=False)
+    q, model = qp.qp, qp.design.model
+    n_u = q.h.shape[0] - 1
+    k_free = -np.linalg.solve(q.h[:n_u, :n_u], q.fx[:n_u])
+    rng, checked = np.random.default_rng(4), 0
+    for _ in range(8):
+        x = rng.normal(size=model.n_states)
+        for name in ("force_disturbance", "sensor_bias", "stroke_lowpass", "monitor"):
+            if name in model.blocks:
+                x[model.blocks[name]] = 0.0
+        x *= 1.3 / np.abs(q.g @ (k_free @ x) + q.gx @ x).max()  # the free plan 30 % past the rows' bound
+        u_qp = qp.first_move(x)
+        if abs(u_qp) > 0.99 * ctx.force_limit_n:
+            continue  # the force bound decides: not this test's case
+        assert abs(u_qp + float(qp.design.gain[0] @ x)) > 10.0
+        assert nlp.first_move(x) == pytest.approx(u_qp, abs=0.05)
+        checked += 1
+    assert checked >= 2
