@@ -61,6 +61,7 @@ __all__ = [
     "MPC_OPTION_SPECS",
     "MpcOptions",
     "STROKE_FORECASTS",
+    "DEFAULT_STROKE_FORECAST",
     "FLOOR_BLOCKS",
     "floor_state_mask",
     "CondensedQp",
@@ -79,12 +80,14 @@ __all__ = [
 #: 1.5 Hz mode has a 0.1 s quarter period; the occupant's 4-6 Hz modes are
 #: settled by then).
 MIN_HORIZON_S = 0.25
-#: The force MPCs' (mpc-osqp, mpc-casadi, mpc-casadi-nlp) default constraint horizon, s.  With the
-#: DARE solution as terminal cost an MPC of N steps is "N constrained moves, then the unconstrained
-#: LQR": a short horizon keeps the LQG's ride and leaves the stops to the end-stop guard
-#: (:mod:`controllers.endstop`), where a long one let the stationary floor model's forecast drive the
-#: first move (docs/controllers.md, "Shocks").  semi-mpc keeps MIN_HORIZON_S.
-ACTIVE_HORIZON_S = 0.05
+#: The force MPCs' (mpc-osqp, mpc-casadi, mpc-casadi-nlp) default constraint horizon, s: 42 steps at
+#: 500 Hz, 21 at 250 Hz.  With the DARE solution as terminal cost an MPC of N steps is "N constrained
+#: moves, then the unconstrained LQR".  On the model's forecast a long horizon let the stationary floor
+#: model drive the first move (0.05 s before issue 23's sixth pass, which left the stops to the end-stop
+#: guard, :mod:`controllers.endstop`); with the default :data:`DEFAULT_STROKE_FORECAST` the rows see a
+#: still floor, keep the LQG's law on the bumps and brake the pulse and the ride's shocks themselves
+#: (docs/controllers.md, "Shocks", sixth pass).  semi-mpc keeps MIN_HORIZON_S.
+ACTIVE_HORIZON_S = 0.084
 #: The rate the MPC families run at unless told otherwise, Hz, and the shipped studies run them at
 #: (studies/passive_vs_active.toml, shocks.toml): the LQG's rate, so that the MPC's unconstrained law,
 #: its Kalman filter and its end-stop guard are the LQG's exactly (with no row active the first move is
@@ -104,6 +107,8 @@ _SLACK_SCALE = 10.0
 
 #: The stroke rows' predictions (:attr:`MpcOptions.stroke_forecast`).
 STROKE_FORECASTS = ("model", "floor-stops", "floor-stops-plan")
+#: The force MPCs' default stroke forecast (issue 23, sixth pass: made the default at :data:`ACTIVE_HORIZON_S`).
+DEFAULT_STROKE_FORECAST = "floor-stops-plan"
 #: The design model's blocks that are the floor's disturbance (:mod:`controllers.design_model`): the
 #: shaping filter of the floor class and the slow floor drift.  Neither has an input but white noise, so
 #: set to zero they stay zero over the whole prediction.
@@ -164,8 +169,8 @@ def conic_options(solver: str) -> dict:
 class MpcOptions:
     """Options of the MPC families beyond :class:`~controllers.options.CommonOptions`."""
 
-    horizon: int = 25
-    """Prediction horizon N, steps (N / rate >= 0.25 s)."""
+    horizon: int = 42
+    """Prediction horizon N, steps (the families' default: ceil(:data:`ACTIVE_HORIZON_S` x rate), 42 at 500 Hz)."""
     slew_limit_n_per_s: float | None = None
     """|du/dt| <= this, N/s; ``None``: no slew limit."""
     stroke_penalty: float = 100.0
@@ -173,8 +178,9 @@ class MpcOptions:
     stroke_margin: float = 0.95
     """The QP keeps |stroke| <= stroke_margin * s_max: room for what the prediction cannot see
     (the filter's estimate error, an unmodelled bump, the motion between samples)."""
-    stroke_forecast: str = "model"
-    """What the stroke rows predict from: ``"model"`` the design model's whole state (the floor's
+    stroke_forecast: str = DEFAULT_STROKE_FORECAST
+    """What the stroke rows predict from (default ``"floor-stops-plan"``, :data:`DEFAULT_STROKE_FORECAST`;
+    ``"model"`` before issue 23's sixth pass): ``"model"`` the design model's whole state (the floor's
     shaping-filter and drift states forecast the floor's stationary motion), ``"floor-stops"`` the
     same state with the floor's disturbance states set to zero (the stroke if the floor stopped
     accelerating at this sample: what a causal controller can plan against), ``"floor-stops-plan"`` that
@@ -221,7 +227,8 @@ def condense(design: ObserverDesign, horizon: int, force_limit_n: float, stroke_
     floor's disturbance states zeroed (:func:`floor_state_mask`): ``Gx = Cs Sx diag(mask)``, the stroke the
     model predicts if the floor stops accelerating at this sample; ``"floor-stops-plan"`` also subtracts
     the unconstrained plan's answer to the floor's states, ``Gx = Cs Sx diag(mask) - G K_unc diag(1 - mask)``
-    (``U* = K_unc X0``); ``"model"`` (default) on the whole state.  The cost, ``G``, ``Sx`` and ``Su`` are the
+    (``U* = K_unc X0``); ``"model"`` (this function's default; the MPC families' is
+    :data:`DEFAULT_STROKE_FORECAST`) on the whole state.  The cost, ``G``, ``Sx`` and ``Su`` are the
     same either way, and so is the QP's shape (the C export reads the same arrays).
 
     Returns
@@ -313,13 +320,17 @@ def pop_horizon(opts: dict, owner: str, rate_hz: float, horizon_s: float = MIN_H
 
 
 def pop_mpc_options(opts: dict, owner: str, rate_hz: float) -> MpcOptions:
-    """Take ``horizon``, ``slew_limit_n_per_s`` and ``stroke_penalty`` out of ``opts``.
+    """Take ``horizon``, ``slew_limit_n_per_s``, ``stroke_penalty``, ``stroke_margin`` and
+    ``stroke_forecast`` out of ``opts``.
+
+    Defaults: ``horizon`` ceil(:data:`ACTIVE_HORIZON_S` x rate) (42 steps at 500 Hz, 21 at 250 Hz),
+    ``stroke_forecast`` :data:`DEFAULT_STROKE_FORECAST` (``"floor-stops-plan"``), the penalty 100, the margin 0.95.
 
     Raises
     ------
     InputError
-        A horizon that is not an integer, shorter than 0.25 s or longer than
-        500 steps; a non-positive slew limit or penalty.
+        A horizon that is not a positive integer or longer than 500 steps; a non-positive slew limit or
+        penalty; a margin outside (0, 1]; an unknown stroke forecast.
     """
     who = f"controller '{owner}'"
     h = pop_horizon(opts, owner, rate_hz, ACTIVE_HORIZON_S, 1, None)
@@ -328,7 +339,7 @@ def pop_mpc_options(opts: dict, owner: str, rate_hz: float) -> MpcOptions:
         slew = positive_number(who, "slew_limit_n_per_s", slew, "N/s", kind="option")
     rho = positive_number(who, "stroke_penalty", opts.pop("stroke_penalty", 100.0), kind="option")
     margin = number_in_interval(who, "stroke_margin", opts.pop("stroke_margin", 0.95), 0.0, 1.0, kind="option")
-    forecast = opts.pop("stroke_forecast", "model")
+    forecast = opts.pop("stroke_forecast", DEFAULT_STROKE_FORECAST)
     if forecast not in STROKE_FORECASTS:
         raise InputError(f"{who}: option 'stroke_forecast' is {forecast!r}; it must be one of "
                          f"{', '.join(repr(f) for f in STROKE_FORECASTS)}")

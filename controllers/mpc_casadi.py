@@ -188,12 +188,18 @@ class CasadiNlpMpc(MpcController):
         e = ca.MX.sym("e", 1)
         x0 = ca.MX.sym("x0", n)
         x = x0   # the stroke path's start: the whole state, or with the floor's states zeroed (stroke_forecast)
-        if options.stroke_forecast == "floor-stops":
-            x = ca.DM(floor_state_mask(design.model)) * x0
+        u_path = u   # the stroke path's force: the plan, or (floor-stops-plan) less its answer to the floor's states
+        if options.stroke_forecast in ("floor-stops", "floor-stops-plan"):
+            mask = floor_state_mask(design.model)
+            x = ca.DM(mask) * x0
+            if options.stroke_forecast == "floor-stops-plan":
+                # K_unc (1 - mask) X0, kN: the unconstrained plan's answer to the floor, as condense takes it out.
+                k_unc = -np.linalg.solve(qp.h[:N, :N], qp.fx[:N])
+                u_path = u - ca.mtimes(ca.DM(k_unc * (1.0 - mask)[None, :]), x0)
         strokes = []
         for k in range(N):
             s = ca.dot(ca.DM(crow), x)
-            x = ca.mtimes(ad, x) + bd * (u[k] + stop_kn(s, s_max, k_es, 1.0, smoothing_m=smoothing_m))
+            x = ca.mtimes(ad, x) + bd * (u_path[k] + stop_kn(s, s_max, k_es, 1.0, smoothing_m=smoothing_m))
             strokes.append(ca.dot(ca.DM(crow), x) / (options.stroke_margin * s_max))
         # Same cost as the QP on the linear part (exact for U when no stop is touched).
         z = ca.vertcat(u, e)
