@@ -310,7 +310,7 @@ def main(argv=None) -> int:
     parser.add_argument("--level", type=float, default=2.0, help="EM1 level of the closed-loop runs")
     parser.add_argument("--rate", type=float, default=100.0, help="controller rate, Hz")
     parser.add_argument("--horizon", type=int, default=25,
-                        help="horizon N of the active MPCs, steps (0: each family's default, 0.05 s x rate)")
+                        help="horizon N of the active MPCs, steps (0: each family's default, 0.084 s x rate)")
     parser.add_argument("--skip-peers", action="store_true", help="time the workbench's MPCs only")
     parser.add_argument("--c-solvers", default="daqp",
                         help="QP solvers of the exported MPC, comma-separated (daqp, qrqp); the first is casadi-qp-c")

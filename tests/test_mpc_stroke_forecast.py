@@ -1,8 +1,9 @@
 """The MPC's ``stroke_forecast`` option: the stroke rows against a direct simulation of the design model.
 
-``"model"`` (the default) predicts the stroke from the whole state; ``"floor-stops"`` from the state with the
+``"model"`` predicts the stroke from the whole state; ``"floor-stops"`` from the state with the
 floor's shaping-filter and drift states zeroed (the floor stops accelerating at this sample);
-``"floor-stops-plan"`` also takes the unconstrained plan's answer to the floor's forecast out of the force.
+``"floor-stops-plan"`` (the force MPCs' default since issue 23's sixth pass) also takes the unconstrained plan's
+answer to the floor's forecast out of the force.
 Each is checked against the sampled design model stepped sample by sample (``x_{k+1} = Ad x_k + Bd u_k``),
 the stroke read with the model's own output row: an independent computation of what ``condense`` builds with
 its stacked prediction matrices.  The cost must not move (the unconstrained law stays the LQR's).
@@ -132,6 +133,19 @@ def test_cost_and_unconstrained_law_unchanged(mpcs):
         assert m.first_move(x0) == pytest.approx(-float(m.design.gain[0] @ x0), rel=1e-6), f
 
 
+def test_defaults_are_floor_stops_plan_at_0084_s():
+    """The force MPCs' defaults: floor-stops-plan over ceil(0.084 s x rate) steps (42 at 500 Hz, 21 at 250 Hz);
+    the default's rows are those of the option spelt out (the same QP to the bit)."""
+    for rate_hz, steps in ((500.0, 42), (250.0, 21)):
+        c = DesignContext(controller_rate_hz=rate_hz)
+        for design in (design_mpc_osqp, design_mpc_casadi, design_mpc_casadi_nlp):
+            m = design(c, endstop_guard=False)
+            assert (m.options.horizon, m.options.stroke_forecast) == (steps, "floor-stops-plan"), design
+        default = design_mpc_osqp(c, endstop_guard=False)
+        spelt = design_mpc_osqp(c, horizon=steps, stroke_forecast="floor-stops-plan", endstop_guard=False)
+        assert np.array_equal(default.qp.gx, spelt.qp.gx) and np.array_equal(default.qp.h, spelt.qp.h)
+
+
 def test_unknown_forecast_is_refused(ctx):
     with pytest.raises(InputError, match="stroke_forecast.*'model', 'floor-stops'"):
         design_mpc_osqp(ctx, stroke_forecast="floor-stopped")
@@ -158,13 +172,15 @@ def test_c_export_equals_python_with_floor_stops(tmp_path):
     assert ctl.fallback_count == 0 and ref.fallback_count == 0
 
 
-def test_nlp_predicts_strokes_on_the_same_still_floor():
-    """mpc-casadi-nlp builds its own stroke path: with floor-stops it starts from the masked state, so where the
-    rows bind inside the travel (its end-stop law idle) its first move is the QP's (measured within 0.01 N;
-    0.05 N allowed for IPOPT's 1e-8 tolerance), and not the LQR's."""
+@pytest.mark.parametrize("forecast", ["floor-stops", "floor-stops-plan"])
+def test_nlp_predicts_strokes_on_the_same_still_floor(forecast):
+    """mpc-casadi-nlp builds its own stroke path: with floor-stops it starts from the masked state (-plan: with
+    the plan's answer to the floor's states taken out of the path's force), so where the rows bind inside the
+    travel (its end-stop law idle) its first move is the QP's (measured within 0.01 N; 0.05 N allowed for
+    IPOPT's 1e-8 tolerance), and not the LQR's."""
     ctx = DesignContext(controller_rate_hz=100.0)
-    qp = design_mpc_casadi(ctx, horizon=15, stroke_forecast="floor-stops", endstop_guard=False)
-    nlp = design_mpc_casadi_nlp(ctx, horizon=15, stroke_forecast="floor-stops", endstop_guard=False)
+    qp = design_mpc_casadi(ctx, horizon=15, stroke_forecast=forecast, endstop_guard=False)
+    nlp = design_mpc_casadi_nlp(ctx, horizon=15, stroke_forecast=forecast, endstop_guard=False)
     q, model = qp.qp, qp.design.model
     n_u = q.h.shape[0] - 1
     k_free = -np.linalg.solve(q.h[:n_u, :n_u], q.fx[:n_u])
