@@ -215,9 +215,12 @@ def test_nlp_variant_stays_nearer_the_stops_where_they_bind(ctx):
     lim = ctx.stroke_limit_m
     stops = (EndStop(stroke_limit_m=lim, stiffness_n_per_m=2e5, damping_n_s_per_m=2000.0),)
     depth, force = {}, {}
-    # The ideal-model design (the realism defaults keep this run 2.5 mm inside the stops: nothing binds).
-    nlp = design_mpc_casadi_nlp(ctx, endstop_guard=False, horizon=25, **IDEAL_MODEL_OPTIONS)
-    for name, ctl in (("qp", design_mpc_casadi(ctx, endstop_guard=False, horizon=25, **IDEAL_MODEL_OPTIONS)), ("nlp", nlp)):
+    # The ideal-model design (the realism defaults keep this run 2.5 mm inside the stops: nothing binds), on the
+    # model's stroke forecast (the default before issue 23's sixth pass: with floor-stops-plan the QP stops 1.9 mm in,
+    # the NLP 2.0 mm, measured; the rows see less of EM1's forecast and bind less, so this is not that test's case).
+    fc = dict(endstop_guard=False, horizon=25, stroke_forecast="model", **IDEAL_MODEL_OPTIONS)
+    nlp = design_mpc_casadi_nlp(ctx, **fc)
+    for name, ctl in (("qp", design_mpc_casadi(ctx, **fc)), ("nlp", nlp)):
         r = simulate(ctx.plant(), ctl, t, w, SimulationSettings(controller_rate_hz=100.0), elements=stops)
         depth[name] = float(np.abs(r.channel("stroke")).max()) - lim
         force[name] = float(np.abs(r.channel("force")).max())
@@ -249,20 +252,27 @@ def test_bad_solver_and_rate(ctx):
         DesignContext(controller_rate_hz=-5.0)
 
 
-def test_osqp_active_set_answers_are_daqps(ctx):
+@pytest.mark.parametrize("forecast, tol_n", [("model", 1e-6), ("floor-stops-plan", 1e-2)])
+def test_osqp_active_set_answers_are_daqps(ctx, forecast, tol_n):
     """The reduced KKT solves on a guessed active set (the last step's, shifted, repaired) answer the
     constrained steps of a closed loop without OSQP, and exactly: on 4 s of EM1 x3 (seed 4, 100 Hz, no slew
-    limit) the first moves equal DAQP's to 1e-6 N (measured 2e-11 N; both solvers are exact on the
-    active set, so only round-off at cond(H) ~ 1e4 in kN separates them)."""
+    limit) the first moves equal DAQP's to 1e-6 N on the model's stroke forecast (measured 1.3e-11 N, no OSQP
+    step; both solvers are exact on the active set, so only round-off at cond(H) ~ 1e4 in kN separates them).
+    On floor-stops-plan (the default since issue 23's sixth pass) 7 of 185 constrained steps go to OSQP, whose
+    answer is exact to its tolerance (``eps_refine`` 1e-5 on kN: 0.01 N; measured 3.9e-4 N, one step at the
+    force bound with the slack active)."""
     ex = iso7096_excitation("EM1", duration_s=4.0, fs_hz=100.0, seed=4)
-    qp_mpc = _daqp_only(ctx)  # DAQP itself, not mpc-casadi's own guessed active set
+    opts = {**OPTS, "stroke_forecast": forecast}
+    from controllers.mpc_casadi import CasadiQpMpc
+    ref = design_mpc_casadi(ctx, endstop_guard=False, **opts)
+    qp_mpc = CasadiQpMpc(ref.design, ref.qp, ref.options, active_set_guess=False)  # DAQP itself (as _daqp_only)
     seen = _record_first_moves(qp_mpc)
     simulate(ctx.plant(), qp_mpc, ex.time_s, 3.0 * ex.acc_mps2, SimulationSettings(controller_rate_hz=100.0))
-    m = design_mpc_osqp(ctx, endstop_guard=False, **OPTS)
+    m = design_mpc_osqp(ctx, endstop_guard=False, **opts)
     dev = np.array([abs(m.first_move(x0, 1000.0 * up) - 1000.0 * u0) for x0, up, u0 in seen])
     assert m.active_set_count >= 20  # the run was constrained
     assert m.osqp_count <= 0.1 * m.active_set_count
-    assert dev.max() < 1e-6
+    assert dev.max() < tol_n
 
 
 def test_osqp_wrong_active_set_guesses_are_rejected_or_repaired(ctx):

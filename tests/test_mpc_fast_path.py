@@ -29,11 +29,16 @@ from truth_reference import default_rig
 
 RATE_HZ = 500.0
 RTOL = 1e-9
+#: The MPC the numbers below were recorded with: the defaults before issue 23's sixth pass (25 steps at 500 Hz,
+#: the model's stroke forecast); "osqp-default" is today's default (42 steps, floor-stops-plan), held to the Python step.
+_RECORDED_DESIGN = {"horizon": 25, "stroke_forecast": "model"}
 #: (factory, options, controller rate): at 250 Hz the truth (500 Hz) holds the force over two samples.
-CASES = {"osqp": (design_mpc_osqp, {}, RATE_HZ),
-         "osqp-n40-slew": (design_mpc_osqp, {"horizon": 40, "slew_limit_n_per_s": 1e5}, RATE_HZ),
-         "casadi": (design_mpc_casadi, {}, RATE_HZ),
-         "osqp-250hz-held": (design_mpc_osqp, {"horizon": 25}, 250.0)}
+CASES = {"osqp": (design_mpc_osqp, _RECORDED_DESIGN, RATE_HZ),
+         "osqp-n40-slew": (design_mpc_osqp, {"horizon": 40, "slew_limit_n_per_s": 1e5, "stroke_forecast": "model"},
+                           RATE_HZ),
+         "casadi": (design_mpc_casadi, _RECORDED_DESIGN, RATE_HZ),
+         "osqp-250hz-held": (design_mpc_osqp, _RECORDED_DESIGN, 250.0),
+         "osqp-default": (design_mpc_osqp, {}, RATE_HZ)}
 #: From the Python step (``fast_path = False``) on the one stepper's Lawson-RK4 scheme (merge of main into
 #: one-stepper; at eee2a24 the truth held friction and the end-stop over each sub-step, and these numbers were
 #: up to 2.8 % of the force different, e.g. osqp force at sample 1000: 15.0897 -> 14.6732 N; the scheme's
@@ -144,12 +149,16 @@ def test_truth_run_equals_the_recorded_python_step(rig, case, fast):
 def test_simulator_per_step_equals_the_python_step():
     """The ideal plant's per-sample simulator steps the controller one call at a time: 3 s of EM1 x4 at
     100 Hz, N = 25 and a 20 kN/s slew limit (constraints active, OSQP on some steps): the same force to
-    1e-9 of its peak, the same counts."""
+    1e-9 of its peak, the same counts.  On the model's stroke forecast (the default before issue 23's sixth
+    pass): with floor-stops-plan this run sends 70 of its ~200 constrained steps to OSQP (0 here), whose answers
+    are exact only to its tolerance, and the two paths part by 0.15 N from the step where one path's guess
+    is accepted and the other's goes to OSQP (measured); that is OSQP's tolerance, not the compiled step."""
     ctx = DesignContext(controller_rate_hz=100.0)
     ex = iso7096_excitation("EM1", duration_s=3.0, fs_hz=100.0, seed=4)
     runs, ctls = [], []
     for fast in (True, False):
-        ctl = design_mpc_osqp(ctx, endstop_guard=False, stroke_weight=0.3, horizon=25, slew_limit_n_per_s=2e4)
+        ctl = design_mpc_osqp(ctx, endstop_guard=False, stroke_weight=0.3, horizon=25, slew_limit_n_per_s=2e4,
+                              stroke_forecast="model")
         ctl.fast_path = fast
         runs.append(simulate(ctx.plant(), ctl, ex.time_s, 4.0 * ex.acc_mps2, SimulationSettings(controller_rate_hz=100.0)))
         ctls.append(ctl)
