@@ -179,7 +179,8 @@ def test_skyhook_guard_brakes_earlier(context):
 
 
 def test_mpc_c_export_of_the_guard_equals_python(tmp_path):
-    """mpc-osqp at 100 Hz (5 steps) with the guard: the compiled MPC + guard equals the Python MPC on the
+    """mpc-osqp at 100 Hz (its default 9 steps, ceil(0.084 s x 100 Hz), floor-stops-plan; 5 steps over 0.05 s on
+    the model's forecast before issue 23's sixth pass) with the guard: the compiled MPC + guard equals the Python MPC on the
     constructed approach to the stop to 1e-6 N (the MPC export's own tolerance, tests/test_export_mpc.py),
     the guard active on most samples, and the filter told the guarded force in both."""
     if find_compiler() is None:
@@ -189,7 +190,7 @@ def test_mpc_c_export_of_the_guard_equals_python(tmp_path):
 
     ctx = DesignContext(controller_rate_hz=100.0)
     mpc = design_mpc_osqp(ctx)
-    assert mpc.horizon == 5 and mpc.guard is not None
+    assert mpc.horizon == 9 and mpc.options.stroke_forecast == "floor-stops-plan" and mpc.guard is not None
     c_mpc = CompiledMpc(compile_mpc(mpc_c_sources(mpc), tmp_path), mpc.measurement_names, mpc.sample_time_s,
                         "mpc-c")
     t = np.arange(100) / 100.0

@@ -48,9 +48,10 @@ def ctx():
 
 @pytest.fixture(scope="module")
 def mpc(ctx):
-    # The MPC as it was before issue 23 (0.25 s horizon, 63 steps at 250 Hz; no end-stop guard, which the mcu
-    # target does not carry yet): the blocking and the sizes below are this design's.
-    return design_mpc_osqp(ctx, horizon=63, endstop_guard=False)
+    # The MPC as it was before issue 23 (0.25 s horizon, 63 steps at 250 Hz, the model's stroke forecast, the
+    # default until issue 23's sixth pass; no end-stop guard, which the mcu target does not carry yet): the
+    # blocking, the sizes and the binding counts below are this design's.
+    return design_mpc_osqp(ctx, horizon=63, stroke_forecast="model", endstop_guard=False)
 
 
 @pytest.fixture(scope="module")
@@ -323,7 +324,8 @@ def test_slew_rows(ctx, loop, tmp_path):
 
 @needs_cc
 def test_default_mcu_export_carries_the_end_stop_guard(tmp_path):
-    """The default mpc-osqp (250 Hz, 13 steps, the end-stop guard on) exported for the mcu target: the C's
+    """The default mpc-osqp (250 Hz, 21 steps over 0.084 s on the floor-stops-plan forecast since issue 23's sixth
+    pass, 13 over 0.05 s on the model's before; the end-stop guard on) exported for the mcu target: the C's
     guard (controllers.export.c_common.endstop_c, as in the pc export) after the blocked law equals the
     Python twin (McuMpc, the same law in double) with a copy of the same guard to 1e-6 N on a constructed
     approach to the stop, with the guard active on most samples, and it still fits the board."""
@@ -331,7 +333,7 @@ def test_default_mcu_export_carries_the_end_stop_guard(tmp_path):
 
     _cc()
     mpc = design_mpc_osqp(DesignContext(controller_rate_hz=250.0))
-    assert mpc.horizon == 13 and mpc.guard is not None
+    assert mpc.horizon == 21 and mpc.options.stroke_forecast == "floor-stops-plan" and mpc.guard is not None
     sources = mcu_c_sources(mpc, "double")
     assert "seat_endstop(" in sources["seat_controller.c"]
     c_mcu = CompiledMpc(compile_mpc(sources, tmp_path), mpc.measurement_names, mpc.sample_time_s, "mcu-guard")
