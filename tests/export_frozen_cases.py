@@ -41,7 +41,9 @@ def _mpc(**options):
     from controllers.mpc_osqp import design_mpc_osqp
     from workbench.seat.design_context import DesignContext
 
-    return design_mpc_osqp(DesignContext(controller_rate_hz=100.0), horizon=4, **options)
+    # The frozen text's design: the stroke rows on the model's forecast, the MPCs' default until issue 23's
+    # sixth pass (floor-stops-plan since; the same arrays, other numbers in the rows' state matrix).
+    return design_mpc_osqp(DesignContext(controller_rate_hz=100.0), horizon=4, stroke_forecast="model", **options)
 
 
 def cases():
