@@ -85,8 +85,9 @@ def test_exported_mpc_c_on_the_realistic_rig(runs):
 
 
 def test_exported_mpc_meets_the_seat_bound(runs):
-    """At its default rate the exported MPC meets SEAT <= 0.35 (500 Hz, N = 25 since issue 23: measured 0.253 on
-    this 20 s record, no stop contact, 2.5e-11 N from the Python MPC; at 250 Hz, N = 63 it was 0.329 here and
+    """At its default rate the exported MPC meets SEAT <= 0.35 (500 Hz, N = 42 on the still-floor stroke forecast
+    since issue 23's sixth pass: measured 0.233 on this 20 s record, no stop contact, 2.8e-10 N from the Python MPC;
+    N = 25 on the model's forecast 0.253; at 250 Hz, N = 63 it was 0.329 here and
     0.322 over 60 s with benchmarks/export_acceptance.py; at 100 Hz 0.398 / 0.387)."""
     _, row, _ = runs["mpc-osqp-c"]
     assert row["seat"] <= acc.SEAT_BOUND
