@@ -272,28 +272,51 @@ class DesignModel:
         m[:n, :n], m[:n, n:] = self.a, self.b_force
         e = sla.expm(m * t)
         ad, bd = e[:n, :n], e[:n, n:]
-        # Process noise (Van Loan): expm([[-A, q G G'], [0, A']] T).
+        # Process noise: the integral of e^(A s) q G G' e^(A' s) over the period.
         g = self.b_noise
-        vl = np.zeros((2 * n, 2 * n))
-        vl[:n, :n] = -self.a
-        vl[:n, n:] = NOISE_INTENSITY * (g @ g.T)
-        vl[n:, n:] = self.a.T
-        ev = sla.expm(vl * t)
-        qd = ev[n:, n:].T @ ev[:n, n:]
-        qd = 0.5 * (qd + qd.T)
-        # Sampled cost (Van Loan): integral of [X;u]' Qc [X;u] over the period with u held.
+        qd = _held_integral(self.a.T, NOISE_INTENSITY * (g @ g.T), t)
+        # Sampled cost: integral of [X;u]' Qc [X;u] over the period with u held.
         cz, dz = self.performance(weights)
         czu = np.hstack([cz, dz])
-        qc = czu.T @ czu
-        f = m
-        vc = np.zeros((2 * (n + 1), 2 * (n + 1)))
-        vc[:n + 1, :n + 1] = -f.T
-        vc[:n + 1, n + 1:] = qc
-        vc[n + 1:, n + 1:] = f
-        ec = sla.expm(vc * t)
-        w = ec[n + 1:, n + 1:].T @ ec[:n + 1, n + 1:]
-        w = 0.5 * (w + w.T)
+        w = _held_integral(m, czu.T @ czu, t)
         return DiscreteDesignModel(self, t, ad, bd, qd, w[:n, :n], w[:n, n:], w[n:, n:])
+
+
+#: Largest |eigenvalue| x period at which :func:`_held_integral` takes Van Loan's
+#: exponential over the whole period: its off-diagonal block carries e^(-F' T),
+#: which grows as e^(|lambda| T) for a fast stable mode (e^20 ~ 5e8, so about 1e-7
+#: of the result's scale is lost to rounding at this bound).
+VAN_LOAN_DIRECT_LIMIT = 20.0
+
+
+def _held_integral(f: np.ndarray, q: np.ndarray, t: float) -> np.ndarray:
+    """The integral of ``e^(F' s) q e^(F s)`` over ``0 <= s <= t`` (symmetric).
+
+    Van Loan's method: ``expm([[-F', q], [0, F]] h)`` gives ``e^(F h)`` and
+    ``e^(-F' h)`` times the integral over ``[0, h]``.  A mode much faster than
+    the period (a delay-only actuator's lag at 50 x the controller rate, 2 pi x
+    25 kHz at 500 Hz: |lambda| T ~ 300) overflows the growing block (e^300), so
+    past :data:`VAN_LOAN_DIRECT_LIMIT` the period is split into ``2^k`` equal
+    parts with ``|lambda| h <= 1`` and the integral doubled back up exactly:
+    ``W(2h) = W(h) + e^(F' h) W(h) e^(F h)`` (scaling and squaring, as
+    ``expm`` itself does).  Below the limit the answer is the direct one, bit
+    for bit.
+    """
+    n = f.shape[0]
+    speed = float(np.max(np.abs(np.linalg.eigvals(f)))) * t if n else 0.0
+    k = 0 if speed <= VAN_LOAN_DIRECT_LIMIT else int(np.ceil(np.log2(speed)))
+    h = t / 2.0 ** k
+    vc = np.zeros((2 * n, 2 * n))
+    vc[:n, :n] = -f.T
+    vc[:n, n:] = q
+    vc[n:, n:] = f
+    ec = sla.expm(vc * h)
+    e = ec[n:, n:]
+    w = e.T @ ec[:n, n:]
+    for _ in range(k):
+        w = w + e.T @ w @ e
+        e = e @ e
+    return 0.5 * (w + w.T)
 
 
 def _rebuild_design_model(context, parts, scale, blocks, weighting) -> DesignModel:

@@ -5,9 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg as sla
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import trapezoid
 
-from controllers.design_model import NOISE_INTENSITY, CostWeights, design_model
+from controllers.design_model import NOISE_INTENSITY, VAN_LOAN_DIRECT_LIMIT, CostWeights, _held_integral, design_model
 from controllers.filters import (butterworth_sections, cascade_sections, fit_shaping_filter, iso7096_shaping_filter,
                                  weighting_filter)
 from workbench.errors import InputError
@@ -140,6 +142,53 @@ def test_discretised_model_and_cost():
         m.discretise(0.0, w)
     with pytest.raises(InputError, match="nonsense"):
         m.discretise(1e7, w)
+
+
+def _closed_form_integral(rates, v, q, t):
+    """The integral of e^(F' s) q e^(F s) over [0, t] for F = V diag(-rates) V^-1, in closed form:
+    with p = V' q V, element (i, j) of the inner integral is p_ij (1 - e^(-(r_i + r_j) t)) / (r_i + r_j)."""
+    p = v.T @ q @ v
+    s = rates[:, None] + rates[None, :]
+    inner = p * (-np.expm1(-s * t)) / s
+    vi = np.linalg.inv(v)
+    return vi.T @ inner @ vi
+
+
+@settings(max_examples=40, deadline=None)
+@given(log_rates=st.lists(st.floats(0.0, 6.5), min_size=2, max_size=5),
+       mix=st.floats(0.0, 0.3), seed=st.integers(0, 2 ** 16))
+def test_held_integral_matches_the_closed_form_for_modes_over_six_decades(log_rates, mix, seed):
+    """Van Loan's integral (the design model's sampled cost and process noise) against its closed form, for
+    stable modes from 1 to 3e6 rad/s at a 2 ms period (|lambda| T up to 6000: a delay-only truth's actuator
+    lag at 50 x 500 Hz is 314, where the direct exponential overflowed and every LQG design on it failed).
+    Tolerance 1e-8 of the integral's largest element: the doubling's rounding, far above eps x 2^k."""
+    rng = np.random.default_rng(seed)
+    n = len(log_rates)
+    rates = 10.0 ** np.asarray(log_rates)
+    v = np.eye(n) + mix * rng.standard_normal((n, n))
+    f = v @ np.diag(-rates) @ np.linalg.inv(v)
+    g = rng.standard_normal((n, n))
+    q = g @ g.T
+    t = 0.002
+    want = _closed_form_integral(rates, v, q, t)
+    got = _held_integral(f, q, t)
+    assert np.all(np.isfinite(got))
+    assert np.abs(got - want).max() <= 1e-8 * np.abs(want).max()
+
+
+def test_held_integral_below_the_limit_is_van_loans_direct_exponential():
+    """Below VAN_LOAN_DIRECT_LIMIT the integral is the single exponential's, bit for bit (every design
+    before the doubling keeps its gains to the last digit)."""
+    rng = np.random.default_rng(4)
+    f = rng.standard_normal((6, 6)) * 50.0
+    t = 0.002
+    assert np.max(np.abs(np.linalg.eigvals(f))) * t < VAN_LOAN_DIRECT_LIMIT
+    q = np.eye(6)
+    vc = np.zeros((12, 12))
+    vc[:6, :6], vc[:6, 6:], vc[6:, 6:] = -f.T, q, f
+    ec = sla.expm(vc * t)
+    w = ec[6:, 6:].T @ ec[:6, 6:]
+    assert np.array_equal(_held_integral(f, q, t), 0.5 * (w + w.T))
 
 
 @pytest.mark.parametrize("kwargs, pattern", [

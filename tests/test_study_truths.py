@@ -198,6 +198,23 @@ def test_bad_truths_are_one_line_exit_2_nothing_written(tmp_path, capsys, truths
     assert not (tmp_path / "out").exists()
 
 
+def test_an_lqg_designs_on_a_delay_only_truth(tmp_path):
+    """design_on a truth whose actuator is a pure delay: the design models it as a lag at 50 x the controller
+    rate (25 kHz) with the delay's Pade; that fast mode overflowed the sampled cost's exponential and every LQG
+    design failed ('combined cost weight not positive semidefinite, -1.7e+111').  Now it designs, runs stable
+    and beats passive's seat aw on EM1 by far (measured 0.060 against passive's 0.974 m/s^2 over 4 s; the
+    default LQG, designed on the ideal actuator, 0.073): held at <= 0.2 x passive and <= the default LQG's."""
+    extra = '\n[[controllers]]\nname = "lqg-d"\nfamily = "lqg"\ndesign_on = "d"\n'
+    path = _study(tmp_path, '[[truths]]\nname = "d"\neffects = ["actuator-lag:law=delay-only,delay_s=0.003"]\n',
+                  controllers=("passive", "lqg"), extra=extra)
+    _, metrics = _run(path)
+    cases = {c["controller"]: c for c in metrics["cases"]}
+    assert {c["status"] for c in cases.values()} == {"ok"}
+    aw = {name: c["seat"]["aw_mps2"] for name, c in cases.items()}
+    assert aw["lqg-d"] <= 0.2 * aw["passive"]
+    assert aw["lqg-d"] <= aw["lqg"]
+
+
 def test_design_on_naming_no_truth_is_refused(tmp_path, capsys):
     extra = '\n[[controllers]]\nname = "x"\nfamily = "skyhook"\ndesign_on = "nowhere"\n'
     path = _study(tmp_path, '[[truths]]\nname = "real"\npreset = "realistic"\n', extra=extra)
