@@ -41,7 +41,10 @@ The problem is :mod:`controllers.mpc`'s condensed QP ``min 0.5 z'Hz + q'z``,
    the active set OSQP's multipliers point at goes through step 2's solve and
    repairs; if that does not verify either, the ADMM continues from its
    iterate to ``eps_refine`` = 1e-5 without polishing (~0.4 N of DAQP's
-   answer).
+   answer).  If that ADMM stops short of "solved" (its iteration cap: one state
+   of the 100 Hz EM1 x4 test run with the still-floor forecast needs ~3500
+   iterations), its last multipliers' active set goes through step 2's solve
+   and repairs once more before the step is given up.
 
 Measured with ``benchmarks/bench_mpc.py --skip-peers`` (1200 steps at 2x EM1,
 100 Hz, N = 25) on the shared 2-core machine at load average 5-7, thread CPU
@@ -49,7 +52,8 @@ per step, against the OSQP-only version (every constrained step through
 OSQP) in the same minute: median 0.06-0.07 -> 0.008-0.016 ms, p99 1.9 ->
 0.14-0.22 ms (wall p99 2.1-6.1 -> 0.13-0.29 ms); at 3x EM1 median 0.33 ->
 0.055 ms, p99 1.8 -> 0.23 ms; at 500 Hz (N = 125) p99 83 -> 0.25 ms.  A step
-on which OSQP does not report "solved" falls back (:mod:`controllers.mpc`).
+on which neither OSQP nor that last active set answers falls back
+(:mod:`controllers.mpc`).
 """
 
 from __future__ import annotations
@@ -194,6 +198,15 @@ class OsqpMpc(ActiveSetMpc):
                     break
             self._solver.update_settings(eps_abs=self._eps, eps_rel=self._eps, polishing=True)
         if not solved:
+            # OSQP stopped short (max_iter: 'solved inaccurate' on a QP that needs ~3500 ADMM
+            # iterations at eps_refine; measured on test_controllers_mpc's 100 Hz EM1 x4 run with
+            # the still-floor forecast): its multipliers still name the active set, which the
+            # reduced KKT solve then verifies exactly, as after a failed polish above.
+            y = None if res.y is None else np.asarray(res.y, dtype=float)
+            hit = None if (not self._active_set_guess or y is None or not np.all(np.isfinite(y))) else \
+                self._active_set_search(self._active_idx(y), v_unc)
+            if hit is not None:
+                return True, self._accept(x0, *hit)
             self._last = self._mask = None
             return False, np.full(self.qp.h.shape[0] - 1, np.nan)
         zz = np.asarray(self._ltinv @ res.x, dtype=float)

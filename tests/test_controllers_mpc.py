@@ -159,7 +159,9 @@ def test_design_and_predictions_are_declared_not_attached(ctx, mpcs):
 def test_closed_loop_runs_match_and_respect_limits(ctx):
     """3 s of EM1 x4 with a 20 kN/s slew limit (x3 until the seat weight, whose design pushes less): limits hold, no fallback, and on every state of the
     CasADi run OSQP's first move agrees with DAQP's to 1 N (OSQP polished and KKT-checked, continued to
-    1e-5 when the check fails: measured 0.41 N here, 0.31 N on 1200 states at 2x EM1)."""
+    1e-5 when the check fails: measured 0.41 N here, 0.31 N on 1200 states at 2x EM1; with the still-floor
+    forecast 0.075 N, and one state whose ADMM stops at OSQP's iteration cap is answered by the active set its
+    multipliers name: before that rescue it failed with 'the solver failed on this state')."""
     ex = iso7096_excitation("EM1", duration_s=3.0, fs_hz=100.0, seed=4)
     qp_mpc = design_mpc_casadi(ctx, endstop_guard=False, slew_limit_n_per_s=2e4, **OPTS)
     osqp_mpc = design_mpc_osqp(ctx, endstop_guard=False, slew_limit_n_per_s=2e4, **OPTS)
