@@ -243,7 +243,9 @@ def test_mpc_offsets_and_nan_guard(mpc):
     """The MPC's C: calibrated at rest <= 5 N (uncalibrated: at the limit); 10 NaN samples: finite, counted 10,
     and back to within 10 % of its twin 2 s later (measured 5.5 % at 250 Hz, see docs/export.md)."""
     rest = rest_command(mpc, OFFSETS, calibrate_s=2.0, run_s=3.0, seed=5)
-    assert rest["calibrate_code"] == 0 and abs(rest["uncalibrated_last_n"]) == 1000.0
+    # At the limit to 1e-9 N: the QP's first move there is a reduced KKT solve's (the still-floor forecast's
+    # rows), not a clamp, so it lands within round-off of 1000 N (999.9999999999993 measured in CI).
+    assert rest["calibrate_code"] == 0 and abs(rest["uncalibrated_last_n"]) == pytest.approx(1000.0, abs=1e-9)
     assert rest["command_rms_n"] <= 5.0
     mpc.set_offsets(np.zeros(3))
     rows = _passive_rows(mpc.measurement_names, 100.0)
