@@ -12,6 +12,14 @@ import sys
 # time on this 2-core machine once they exist).  They go to __pycache__, beside Numba's (gitignored).
 sys.dont_write_bytecode = False
 
+# One BLAS thread per test process, as workbench.pool gives its workers: `-n 2` already runs a test on each
+# core, and OpenBLAS's own threads on top of that only oversubscribe them (the suite on this 2-core machine:
+# 167 s wall, 318 s CPU with OpenBLAS's default threads; 81 s, 148 s CPU with one).  Set before NumPy is
+# imported here, and inherited by the xdist workers, which this process starts after reading this file.
+# A user's own setting wins.
+for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
+
 import matplotlib  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
