@@ -1,0 +1,112 @@
+"""benchmarks/shock_seeds.py: its rows are the study's own metrics, and only what a seed draws moves between seeds."""
+
+from __future__ import annotations
+
+import importlib.util
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from workbench.study import load_study
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def shock_seeds():
+    spec = importlib.util.spec_from_file_location("shock_seeds_under_test", ROOT / "benchmarks" / "shock_seeds.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def rows(shock_seeds, tmp_path_factory):
+    """A 3 s study: a pulse and a ride of shocks over EM1, on the ideal and realistic truths; passive and
+    skyhook; seeds 1 and 2, one worker."""
+    path = tmp_path_factory.mktemp("shock_seeds") / "s.toml"
+    path.write_text(textwrap.dedent("""\
+        [study]
+        name = "seeds"
+        duration_s = 3.0
+        controller_rate_hz = 500.0
+        front_points = 0
+
+        [[occupants]]
+        name = "fitted"
+
+        [seat]
+        force_limit_n = 1000.0
+        stroke_limit_m = 0.05
+
+        [[inputs]]
+        name = "pulse"
+        kind = "shock"
+        peak_mps2 = 15.0
+        pulse_s = 0.05
+        start_s = 0.5
+
+        [[inputs]]
+        name = "ride"
+        kind = "shocks"
+        background = "EM1"
+        rate_per_min = 60.0
+        peak_mps2 = 12.0
+        peak_spread = 0.3
+        pulse_s = 0.06
+        polarity = "both"
+
+        [[truths]]
+        name = "ideal"
+
+        [[truths]]
+        name = "realistic"
+        preset = "realistic"
+
+        [[controllers]]
+        name = "passive"
+
+        [[controllers]]
+        name = "skyhook"
+        """))
+    return shock_seeds.seed_rows(load_study(path), 1, 1) + shock_seeds.seed_rows(load_study(path), 2, 1)
+
+
+def _row(rows, seed, inp, truth):
+    (row,) = [r for r in rows if (r["seed"], r["input"], r["truth"]) == (seed, inp, truth)]
+    return row
+
+
+def test_one_row_per_seed_input_truth_and_active_controller(rows):
+    assert sorted((r["seed"], r["input"], r["truth"], r["controller"]) for r in rows) == [
+        (s, i, t, "skyhook") for s in (1, 2) for i in ("pulse", "ride") for t in ("ideal", "realistic")]
+
+
+def test_marks_follow_the_ratios(rows):
+    """A mark is set exactly when its number breaks the issue's rule (ratios against passive's, stop samples)."""
+    for r in rows:
+        assert ("VDV>P" in r["marks"]) == (r["vdv_ratio"] > 1.0)
+        assert ("PK>P" in r["marks"]) == (r["peak_ratio"] > 1.0)
+        limit = 0 if r["truth"] == "ideal" else r["passive_stops"]
+        assert ("STOPS" in r["marks"]) == (r["stops"] > limit)
+        assert ("WTP" in r["marks"]) == r["worse_than_passive"]
+        assert r["vdv_ratio"] > 0 and r["peak_ratio"] > 0
+
+
+def test_a_seed_moves_only_what_it_draws(rows):
+    """The ideal truth has no sensor noise and the pulse no random part: its rows are equal between seeds to
+    round-off (1e-12).  The ride's shocks are drawn from the seed, so its ratios differ (by far more than
+    round-off: measured 1.244 against 1.186 here)."""
+    a, b = _row(rows, 1, "pulse", "ideal"), _row(rows, 2, "pulse", "ideal")
+    for key in ("vdv_ratio", "peak_ratio", "dz_ratio"):
+        assert a[key] == pytest.approx(b[key], rel=1e-12)
+    ride = [_row(rows, s, "ride", "ideal")["vdv_ratio"] for s in (1, 2)]
+    assert abs(ride[0] - ride[1]) > 1e-3
+
+
+def test_summary_has_the_best_controller_and_the_breach_counts(shock_seeds, rows):
+    text = "\n".join(shock_seeds.summarise(rows))
+    best = min(r["vdv_ratio"] for r in rows if (r["input"], r["truth"]) == ("pulse", "ideal"))
+    assert f"VDV {best:.3f} / {best:.3f} / {best:.3f}" in text
+    assert "skyhook     4 cases" not in text and "skyhook     8 cases" in text
