@@ -26,8 +26,10 @@ the ratio against peers run in the same process on the same closed loop:
 The plant is the project's coupled seat-human plant (fitted human, default
 seat, ideal actuator) under a python-control LQR gain.
 
-Small matrix products use the BLAS thread pool; on a loaded machine set
-``OPENBLAS_NUM_THREADS=1`` for steadier figures.
+Small matrix products gain nothing from a BLAS thread pool: with OpenBLAS's default threads the
+realistic truth case took 111 ms wall and 215 ms CPU (the second thread spinning), with one 111 ms of
+both.  So the benchmark runs with one BLAS thread (the issue's "on one core") unless
+``OMP_NUM_THREADS`` / ``OPENBLAS_NUM_THREADS`` is set in the environment.
 
 Targets from the issues: fast path >= 1000x real time, per-sample path >= 50x;
 the realistic LQG truth case >= 500x real time on one core (<= 0.12 s for 60 s).
@@ -39,9 +41,13 @@ Run: ``python3 benchmarks/bench_simulation.py`` (no assertions; figures only);
 from __future__ import annotations
 
 import dataclasses
+import os
 import sys
 import time
 from pathlib import Path
+
+for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")  # before NumPy is imported (see the docstring)
 
 import control
 import numpy as np
