@@ -27,54 +27,10 @@ import importlib
 import sys
 import types
 
-__all__ = [
-    # the contract
-    "STATE",
-    "LinearLaw",
-    "Controller",
-    "SampledController",
-    "LinearLawProvider",
-    "SmallSignalProvider",
-    "FallbackCounter",
-    "CommandDeclarer",
-    "Named",
-    "Guarded",
-    "declare_options",
-    # controller classes
-    "LinearController",
-    "StateFeedback",
-    "ZeroForce",
-    "Skyhook",
-    "MpcController",
-    "CasadiQpMpc",
-    "CasadiNlpMpc",
-    "OsqpMpc",
-    "SemiActiveController",
-    # the families' factories (the seat_workbench.controllers entry points)
-    "design_passive",
-    "design_skyhook",
-    "design_lqr",
-    "design_lqg",
-    "design_mpc_casadi",
-    "design_mpc_casadi_nlp",
-    "design_mpc_osqp",
-    "design_semi_skyhook",
-    "design_semi_add",
-    "design_semi_clipped_lqg",
-    "design_semi_mpc",
-    # what a design is built from
-    "DesignContext",
-    "DesignModel",
-    "CostWeights",
-    "design_model",
-    "fit_shaping_filter",
-    "iso7096_shaping_filter",
-    "shaping_filter_from_record",
-    "front",
-]
-
-#: Where each public name is defined (a module of this package, or of the workbench below it).
+#: Each public name and where it is defined (a module of this package, or of the workbench below it);
+#: ``__all__`` is its keys.
 _SOURCES = {
+    # the contract
     "STATE": ".base",
     "LinearLaw": "workbench.simulation.interface",
     "Controller": ".base",
@@ -86,6 +42,7 @@ _SOURCES = {
     "Named": ".base",
     "Guarded": ".base",
     "declare_options": ".base",
+    # controller classes
     "LinearController": ".linear",
     "StateFeedback": ".linear",
     "ZeroForce": ".passive",
@@ -95,6 +52,7 @@ _SOURCES = {
     "CasadiNlpMpc": ".mpc_casadi",
     "OsqpMpc": ".mpc_osqp",
     "SemiActiveController": ".semi_base",
+    # the families' factories (the seat_workbench.controllers entry points)
     "design_passive": ".passive",
     "design_skyhook": ".skyhook",
     "design_lqr": ".lqr",
@@ -106,6 +64,7 @@ _SOURCES = {
     "design_semi_add": ".semi_add",
     "design_semi_clipped_lqg": ".semi_clipped_lqg",
     "design_semi_mpc": ".semi_mpc",
+    # what a design is built from
     "DesignContext": "workbench.seat.design_context",
     "DesignModel": ".design_model",
     "CostWeights": ".design_model",
@@ -115,6 +74,8 @@ _SOURCES = {
     "shaping_filter_from_record": ".filters",
     "front": ".front",
 }
+
+__all__ = list(_SOURCES)
 
 
 def __getattr__(name: str):

@@ -30,7 +30,6 @@ __all__ = [
 ]
 
 
-
 @dataclass(frozen=True)
 class DesignContext:
     """Everything a controller family needs to design one controller.
