@@ -65,6 +65,7 @@ __all__ = [
     "DEFAULT_STROKE_FORECAST",
     "FLOOR_BLOCKS",
     "floor_state_mask",
+    "stroke_forecast_terms",
     "CondensedQp",
     "condense",
     "conic_options",
@@ -133,6 +134,39 @@ def floor_state_mask(model) -> np.ndarray:
         if name in model.blocks:
             mask[model.blocks[name]] = 0.0
     return mask
+
+
+def stroke_forecast_terms(model, stroke_forecast: str, h_uu: np.ndarray, f_ux: np.ndarray):
+    """What a stroke forecast changes in the stroke rows' prediction: ``(mask, K_unc)``.
+
+    Parameters
+    ----------
+    model : controllers.design_model.DesignModel
+    stroke_forecast : str
+        One of :data:`STROKE_FORECASTS`.
+    h_uu, f_ux : ndarray
+        The condensed cost's force Hessian and state-force term (any common scale): the unconstrained
+        plan is ``U* = K_unc X0`` with ``K_unc = -h_uu^-1 f_ux``.
+
+    Returns
+    -------
+    mask : ndarray or None
+        :func:`floor_state_mask` (``None`` for ``"model"``: the whole state).
+    K_unc : ndarray or None
+        The unconstrained plan's gain, for ``"floor-stops-plan"`` (whose rows take its answer to the
+        floor's states, ``K_unc diag(1 - mask)``, out of the force); else ``None``.
+
+    Raises
+    ------
+    InputError
+        An unknown forecast.
+    """
+    if stroke_forecast == "model":
+        return None, None
+    if stroke_forecast not in STROKE_FORECASTS:
+        raise InputError(f"MPC: stroke_forecast {stroke_forecast!r} is not one of {', '.join(STROKE_FORECASTS)}")
+    k_unc = -np.linalg.solve(h_uu, f_ux) if stroke_forecast == "floor-stops-plan" else None
+    return floor_state_mask(model), k_unc
 
 
 #: CasADi ``conic`` plugins the MPCs may be built on.
@@ -268,16 +302,13 @@ def condense(design: ObserverDesign, horizon: int, force_limit_n: float, stroke_
     cs = np.kron(np.eye(N + 1), crow[None, :])[1:]  # stroke at k = 1..N
     g = cs @ su / (stroke_margin * stroke_limit_m)
     gx = cs @ sx / (stroke_margin * stroke_limit_m)
-    if stroke_forecast in ("floor-stops", "floor-stops-plan"):
-        mask = floor_state_mask(design.model)
+    mask, k_unc = stroke_forecast_terms(design.model, stroke_forecast, huu, fux)
+    if mask is not None:
         gx = gx * mask[None, :]
-        if stroke_forecast == "floor-stops-plan":
+        if k_unc is not None:
             # The unconstrained plan's answer to the floor's forecast, K_unc (1 - mask) X0, is taken out of U
             # too: the rows see the stroke of the plan's correction on a still floor.
-            k_unc = -np.linalg.solve(huu, fux)
             gx = gx - (g @ k_unc) * (1.0 - mask)[None, :]
-    elif stroke_forecast != "model":
-        raise InputError(f"MPC: stroke_forecast {stroke_forecast!r} is not one of {', '.join(STROKE_FORECASTS)}")
     slew = None if slew_limit_n_per_s is None else slew_limit_n_per_s * d.period_s / _KN
     return CondensedQp(h, fx, g0, g, gx, sx, su, force_limit_n / _KN, slew, scale, 1.0 / _SLACK_SCALE)
 

@@ -43,7 +43,7 @@ from workbench.validation import positive_number
 from .base import OptionSpec, declare_options
 from .endstop import attach_guard, split_guard_options
 from .mpc import (CONIC_SOLVERS, DEFAULT_RATE_HZ, MPC_OPTION_NAMES, MPC_OPTION_SPECS, ConicQp, MpcController,
-                  conic_options, floor_state_mask, mpc_design)
+                  conic_options, mpc_design, stroke_forecast_terms)
 from .mpc_active_set import ActiveSetMpc
 
 __all__ = [
@@ -189,12 +189,11 @@ class CasadiNlpMpc(MpcController):
         x0 = ca.MX.sym("x0", n)
         x = x0   # the stroke path's start: the whole state, or with the floor's states zeroed (stroke_forecast)
         u_path = u   # the stroke path's force: the plan, or (floor-stops-plan) less its answer to the floor's states
-        if options.stroke_forecast in ("floor-stops", "floor-stops-plan"):
-            mask = floor_state_mask(design.model)
+        mask, k_unc = stroke_forecast_terms(model, options.stroke_forecast, qp.h[:N, :N], qp.fx[:N])
+        if mask is not None:
             x = ca.DM(mask) * x0
-            if options.stroke_forecast == "floor-stops-plan":
+            if k_unc is not None:
                 # K_unc (1 - mask) X0, kN: the unconstrained plan's answer to the floor, as condense takes it out.
-                k_unc = -np.linalg.solve(qp.h[:N, :N], qp.fx[:N])
                 u_path = u - ca.mtimes(ca.DM(k_unc * (1.0 - mask)[None, :]), x0)
         strokes = []
         for k in range(N):
