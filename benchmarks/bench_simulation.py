@@ -46,8 +46,10 @@ import sys
 import time
 from pathlib import Path
 
-for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_name, "1")  # before NumPy is imported (see the docstring)
+from workbench.pool import SINGLE_THREAD_ENV  # the standard library only, no NumPy
+
+for _name, _value in SINGLE_THREAD_ENV.items():
+    os.environ.setdefault(_name, _value)  # before NumPy is imported (see the docstring)
 
 import control
 import numpy as np

@@ -17,8 +17,10 @@ sys.dont_write_bytecode = False
 # 167 s wall, 318 s CPU with OpenBLAS's default threads; 81 s, 148 s CPU with one).  Set before NumPy is
 # imported here, and inherited by the xdist workers, which this process starts after reading this file.
 # A user's own setting wins.
-for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_name, "1")
+from workbench.pool import SINGLE_THREAD_ENV  # noqa: E402 - the standard library only, no NumPy
+
+for _name, _value in SINGLE_THREAD_ENV.items():
+    os.environ.setdefault(_name, _value)
 
 import matplotlib  # noqa: E402
 import numpy as np  # noqa: E402
