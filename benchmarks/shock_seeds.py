@@ -20,6 +20,8 @@ against passive's, and a mark where it breaks one of the issue's numbers:
   limit (the stroke kept within the limit);
 * ``WTP``: the case's own ``worse_than_passive`` flag.
 
+Each row (``--json``) also carries the case's largest stroke, ``stroke_max_mm``.
+
 Then, per input and truth, the best active controller's VDV and Dz ratios over the seeds
 (min / median / max) against 0.70 and 0.80, and the count of breaches per controller.
 """
@@ -62,6 +64,7 @@ def seed_rows(spec, seed: int, workers: int) -> list[dict]:
                "peak_ratio": _ratio(s["peak_mps2"], ps["peak_mps2"]),
                "dz_ratio": _ratio(s["dz_mps2"], ps["dz_mps2"]),
                "stops": int(c["endstop_contact_samples"]), "passive_stops": int(p["endstop_contact_samples"]),
+               "stroke_max_mm": 1e3 * float(c["stroke_max_m"]),
                "worse_than_passive": bool(c["worse_than_passive"])}
         marks = []
         if row["vdv_ratio"] > 1.0:

@@ -110,3 +110,27 @@ def test_summary_has_the_best_controller_and_the_breach_counts(shock_seeds, rows
     best = min(r["vdv_ratio"] for r in rows if (r["input"], r["truth"]) == ("pulse", "ideal"))
     assert f"VDV {best:.3f} / {best:.3f} / {best:.3f}" in text
     assert "skyhook     4 cases" not in text and "skyhook     8 cases" in text
+
+
+def test_stroke_max_is_the_case_metric_and_inside_the_travel_without_contact(rows):
+    """``stroke_max_mm`` is the case's ``stroke_max_m`` in mm: positive on a shock, and at most the 50 mm
+    travel wherever the row counts no sample past it."""
+    for r in rows:
+        assert r["stroke_max_mm"] > 0
+        if r["stops"] == 0:
+            assert r["stroke_max_mm"] <= 50.0
+
+
+def test_the_variety_benchmark_is_the_shipped_seat_on_other_shocks():
+    """benchmarks/shock_variety.toml: the shipped shocks study's seat, occupant, truths and default force
+    seats, on six shock inputs none of which the shipped study has."""
+    variety = load_study(ROOT / "benchmarks" / "shock_variety.toml")
+    shipped = load_study(ROOT / "studies" / "shocks.toml")
+    assert [i.name for i in variety.inputs] == ["bump15", "bump10slow", "hole10", "pulse10", "pulse20",
+                                                "pulse12neg"]
+    assert {i.kind for i in variety.inputs} <= {"bump", "pothole", "shock"}
+    assert not {i.name for i in variety.inputs} & {i.name for i in shipped.inputs}
+    assert [c.name for c in variety.controllers] == ["passive", "skyhook", "lqg", "mpc"]
+    assert [t.name for t in variety.truths] == [t.name for t in shipped.truths]
+    assert variety.seat.stroke_limit_m == shipped.seat.stroke_limit_m == 0.05
+    assert variety.seat.force_limit_n == shipped.seat.force_limit_n == 1000.0
