@@ -21,8 +21,14 @@ reads the stroke sensor.  Per controller sample ``k`` (period ``T``):
    stroke's position in the last ``zone`` before the margin::
 
        P = ks s + cs v                                    (what the spring and damper take off the frame)
-       a_law = max(-sign(v) (F_law' - P) / m_eff, 0)
+       a_law = max(-sign(v) (F_law' - P) / m_eff, 0) + k_fl max(sign(v) a_floor, 0)
        w = max(S(a_req - a_law; a_on, a_full), S(|s|; travel - margin - zone, travel - margin))
+
+   The second term of ``a_law`` is the floor's own share (``k_fl``, option ``endstop_floor_credit``;
+   ``a_floor`` the measured floor acceleration): the stroke is the seat's motion over the floor's, so a
+   floor decelerating with the sign of ``v`` takes the relative velocity back by itself, as at a bump's
+   crest or a pothole's bottom, and the guard need not brake for it.  A floor that pushes the stroke
+   toward the stop counts nothing (the brake's ``a_req`` already rises with ``v``).
 
 4. the force: the law's force plus an optional friction compensation, blended toward the force
    that makes the suspension's net force ``m_eff a_req`` against the motion (with a return spring
@@ -78,9 +84,14 @@ __all__ = [
 #: was 5 mm: 2 mm lets the brake use 3 mm more of the travel, which on the 60 s shock ride (studies/shocks.toml)
 #: took the LQG's seat VDV from 4.387 to 3.852 (ideal truth, passive 4.195) and 4.343 to 3.455 (realistic,
 #: passive 5.189), peaks 9.54 -> 8.39 and 9.57 -> 7.58, with no stop contact (stroke max 49.1 / 47.0 mm).
-GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_onset_mps2": 1.0,
-                  "endstop_full_mps2": 4.0, "endstop_velocity_hz": 20.0,
-                  "friction_compensation_n": 0.0, "friction_velocity_mps": 0.01}
+#: The floor credit (1: the measured floor deceleration counts whole) and onset / full 0.7 / 3 m/s^2 (were 0 and
+#: 1 / 4): on studies/shocks.toml and benchmarks/shock_variety.toml (docs/controllers.md, "Shocks", ninth pass) the
+#: guard no longer brakes a bump's crest or a pothole's bottom that the floor reverses by itself (LQG 15 cm bump
+#: VDV 1.23 -> 0.79 x passive, 10 cm pothole 1.26 -> 0.95 x, ideal truth), which let it brake a pulse earlier
+#: (realistic 15 m/s^2 pulse 1.005 -> 0.839 x, seeds 1-3); ideal EM1 SEAT 0.063 -> 0.052.
+GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_onset_mps2": 0.7,
+                  "endstop_full_mps2": 3.0, "endstop_velocity_hz": 20.0,
+                  "friction_compensation_n": 0.0, "friction_velocity_mps": 0.01, "endstop_floor_credit": 1.0}
 #: The skyhook's own onset and full-authority decelerations: measured on the probe (docs/controllers.md,
 #: "Shocks"), 0.7 / 3.5 m/s^2 took its 15 m/s^2 pulse from VDV 1.134 (peak 2.95) to 1.011 (2.49) on the ideal
 #: truth, below passive's 1.120 (2.73), and kept its bumps and EM1; the LQG's pulse went above passive's
@@ -88,7 +99,9 @@ GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_ons
 #: Its stroke-velocity filter is 40 Hz (20 for the others): the skyhook's pulse and shock ride gain from the
 #: earlier detection (60 s ride, VDV 3.290 -> 2.738 ideal, 3.663 -> 2.888 realistic, with the 2 mm margin),
 #: where the LQG's realistic pulse went above passive's with it (1.463 at 40 Hz against 1.123 at 20 Hz).
-SKYHOOK_GUARD_DEFAULTS = {"endstop_onset_mps2": 0.7, "endstop_full_mps2": 3.5, "endstop_velocity_hz": 40.0}
+#: The skyhook measures no floor acceleration, so its floor credit is 0.
+SKYHOOK_GUARD_DEFAULTS = {"endstop_onset_mps2": 0.7, "endstop_full_mps2": 3.5, "endstop_velocity_hz": 40.0,
+                          "endstop_floor_credit": 0.0}
 #: Every option the guard takes (``endstop_mass_kg`` defaults to the frame and occupant mass).
 GUARD_OPTION_NAMES = (*GUARD_DEFAULTS, "endstop_mass_kg")
 #: Type and search range of the guard's options (the decelerations > 0 and full above onset, checked by
@@ -99,6 +112,7 @@ GUARD_OPTION_SPECS = {"endstop_guard": OptionSpec("bool"), "endstop_margin_m": O
                       "endstop_velocity_hz": OptionSpec("float", 0.1, 250.0, "log"),
                       "friction_compensation_n": OptionSpec("float", 0.0, 500.0),
                       "friction_velocity_mps": OptionSpec("float", 1e-4, 1.0, "log"),
+                      "endstop_floor_credit": OptionSpec("float", 0.0, 3.0),
                       "endstop_mass_kg": OptionSpec("float", 1.0, 500.0)}
 
 
@@ -132,6 +146,8 @@ class GuardParameters:
     """cs of the suspension, N s/m."""
     zone_m: float = 0.005
     """Width of the zone before the margin in which the guard takes over from the law, m."""
+    floor_credit: float = 0.0
+    """k_fl: how much of the measured floor deceleration of the relative motion counts in a_law (0: none)."""
 
     def arguments(self) -> tuple:
         """The parameters :func:`workbench.physics.guard.guarded_force_n` reads, in the order of
@@ -149,7 +165,7 @@ def blend_weight(a_req, onset_mps2: float, full_mps2: float):
     return smoothstep(np.asarray(a_req, dtype=float), onset_mps2, full_mps2)
 
 
-def guard_force(force_n, stroke_m, velocity_mps, p: GuardParameters):
+def guard_force(force_n, stroke_m, velocity_mps, p: GuardParameters, floor_acc_mps2=0.0):
     """The guarded force from the law's force, the stroke and the estimated stroke velocity (vectorised).
 
     The arithmetic is :func:`workbench.physics.guard.guarded_force_n`, the one the compiled truth
@@ -160,6 +176,8 @@ def guard_force(force_n, stroke_m, velocity_mps, p: GuardParameters):
     force_n, stroke_m, velocity_mps : float or ndarray
         The law's force (N), the measured stroke (m) and the filtered stroke velocity (m/s).
     p : GuardParameters
+    floor_acc_mps2 : float or ndarray, optional
+        The measured floor acceleration, m/s^2 (counts with ``p.floor_credit`` > 0).
 
     Returns
     -------
@@ -167,7 +185,7 @@ def guard_force(force_n, stroke_m, velocity_mps, p: GuardParameters):
         F of the module docstring, N.
     """
     out = guarded_force_n(np.asarray(force_n, dtype=float), np.asarray(stroke_m, dtype=float),
-                          np.asarray(velocity_mps, dtype=float), p.arguments())
+                          np.asarray(velocity_mps, dtype=float), p.arguments(), np.asarray(floor_acc_mps2, dtype=float))
     return float(out) if out.ndim == 0 else out
 
 
@@ -191,11 +209,14 @@ class EndstopGuard:
     params : GuardParameters
     stroke_index : int
         Where the stroke sits in the controller's measurement vector.
+    floor_index : int, optional
+        Where the floor acceleration sits in it (-1, the default: not measured, read as 0).
     """
 
-    def __init__(self, params: GuardParameters, stroke_index: int):
+    def __init__(self, params: GuardParameters, stroke_index: int, floor_index: int = -1):
         self.params = params
         self.stroke_index = int(stroke_index)
+        self.floor_index = int(floor_index)
         self._alpha = params.alpha
         self._arguments = np.array(params.arguments(), dtype=float)
         self.reset()
@@ -213,7 +234,8 @@ class EndstopGuard:
             p = self.params
             self._v = stroke_velocity_mps(self._v, s, self._s_prev, self._alpha, p.sample_time_s)
         self._s_prev = s
-        out = float(_compiled_guard()(float(force_n), s, self._v, self._arguments))
+        floor = float(measurement[self.floor_index]) if self.floor_index >= 0 else 0.0
+        out = float(_compiled_guard()(float(force_n), s, self._v, self._arguments, floor))
         if out != force_n:
             self.active_steps += 1
         return out
@@ -271,7 +293,8 @@ def pop_guard(opts: dict, owner: str, context, measurement_names, force_limit_n:
     if not isinstance(on, bool):
         raise InputError(f"{who}: option endstop_guard must be true or false, got {on!r}")
     for name, v in values.items():
-        values[name] = positive_number(who, name, v, allow_zero=name == "friction_compensation_n", kind="option")
+        values[name] = positive_number(who, name, v, allow_zero=name in ("friction_compensation_n",
+                                                                         "endstop_floor_credit"), kind="option")
     if not on:
         return None
     travel = float(context.stroke_limit_m)
@@ -287,6 +310,9 @@ def pop_guard(opts: dict, owner: str, context, measurement_names, force_limit_n:
     names = tuple(measurement_names)
     if "stroke" not in names:
         raise InputError(f"{who}: the end-stop guard needs the stroke measurement")
+    if values["endstop_floor_credit"] > 0 and "floor_acc" not in names:
+        raise InputError(f"{who}: option endstop_floor_credit = {values['endstop_floor_credit']:g} needs the floor_acc "
+                         f"measurement, which this controller does not read (set it to 0)")
     rate = float(context.controller_rate_hz)
     if values["endstop_velocity_hz"] >= rate / 2:
         raise InputError(f"{who}: option endstop_velocity_hz = {values['endstop_velocity_hz']:g} Hz is not below "
@@ -295,8 +321,10 @@ def pop_guard(opts: dict, owner: str, context, measurement_names, force_limit_n:
     params = GuardParameters(travel, values["endstop_margin_m"], mass, values["endstop_onset_mps2"],
                              values["endstop_full_mps2"], values["endstop_velocity_hz"],
                              values["friction_compensation_n"], values["friction_velocity_mps"], limit, 1.0 / rate,
-                             float(getattr(context.seat, "ks", 0.0)), float(getattr(context.seat, "cs", 0.0)))
-    return EndstopGuard(params, names.index("stroke"))
+                             float(getattr(context.seat, "ks", 0.0)), float(getattr(context.seat, "cs", 0.0)),
+                             floor_credit=values["endstop_floor_credit"])
+    floor_index = names.index("floor_acc") if "floor_acc" in names else -1
+    return EndstopGuard(params, names.index("stroke"), floor_index)
 
 
 def split_guard_options(options: dict) -> tuple[dict, dict]:

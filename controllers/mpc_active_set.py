@@ -111,7 +111,8 @@ class ActiveSetMpc(MpcController):
         n, ny, N = self._ad.shape[0], self._cm.shape[0], qp.h.shape[0] - 1
         g = self.guard
         scalars = [self._u_max_n, np.inf if self._slew_n is None else self._slew_n,
-                   0.0 if g is None else g._alpha, 0.0 if g is None else g.params.sample_time_s]
+                   0.0 if g is None else g._alpha, 0.0 if g is None else g.params.sample_time_s,
+                   -1.0 if g is None else float(g.floor_index)]
         blocks = [self._cm.T, self._dm, self._l.T, self._vf_x.T, self._vf_0, self._k_free.T, self._ad.T, self._bd,
                   np.array(scalars), np.zeros(0) if g is None else g._arguments]  # matrices column by column
         offsets = np.cumsum([0] + [b.size for b in blocks])[:-1]

@@ -178,7 +178,8 @@ def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v,
         s = meas[gi]
         if guard_seen > 0.0:
             guard_v = _stroke_velocity(guard_v, s, guard_s, alpha, period_s)
-        out = guarded_force_n(u, s, guard_v, table[o_gp:])
+        fi = table[o_sc + 4]  # the floor acceleration's measurement index, -1: not measured
+        out = guarded_force_n(u, s, guard_v, table[o_gp:], meas[int(fi)] if fi >= 0.0 else 0.0)
         if out != u:
             changed = 1
         u = out

@@ -9,6 +9,10 @@ the end-stop guard's margin of 5 mm (``endstop_margin_m = 0.005``; the default i
 second shock pass) and the skyhook's 20 Hz stroke-velocity filter (``endstop_velocity_hz = 20``; default
 40 Hz): constants of the C, not its text.
 
+Rewritten at issue 23's ninth shock pass (a change of the C that is meant): the guard's C takes the floor
+acceleration, ``seat_endstop(f, s, a_floor)``, every guarded export's call passes it (``0.0`` without a floor
+credit), and the LQG's and the MPC's guard credit it (``EG_FLOOR``; docs/controllers.md, "Shocks").
+
 Per case and file, three things are frozen: the text with every floating-point constant written as ``#``
 (``<case>.<file>``, a list of them ``#, ...``: the C's structure, diffable, independent of the last digit a LAPACK build gives a
 design), the constants themselves (``numbers.json``, compared to a relative 1e-6: a multithreaded BLAS moves a design's

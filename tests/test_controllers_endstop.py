@@ -49,7 +49,7 @@ def test_defaults_come_from_the_context(context, params):
 @settings(max_examples=300, deadline=None)
 @given(st.floats(-900.0, 900.0), st.floats(-0.02, 0.02), st.floats(-0.1, 0.1))
 def test_inactive_far_from_the_stops(params, force_n, stroke_m, velocity_mps):
-    """Stroke within 20 mm and 0.1 m/s: a_req <= 0.01 / (2 * 0.025) = 0.2 m/s^2 < a_on = 1 and outside the
+    """Stroke within 20 mm and 0.1 m/s: a_req <= 0.01 / (2 * 0.025) = 0.2 m/s^2 < a_on = 0.7 and outside the
     zone (|s| < 43 mm with the 2 mm margin): the force is the law's, exactly."""
     assert guard_force(force_n, stroke_m, velocity_mps, params) == force_n
 
@@ -202,3 +202,52 @@ def test_mpc_c_export_of_the_guard_equals_python(tmp_path):
     got = np.array([c_mpc.step(list(row)) for row in y])
     assert mpc.guard.active_steps >= 20
     assert np.max(np.abs(got - ref)) <= 1e-6
+
+
+def test_floor_credit_defaults_and_measurement(context, lqg):
+    """The LQG (and the MPCs) read the floor acceleration and credit it whole, at onset / full 0.7 / 3 m/s^2
+    (issue 23's ninth shock pass); the skyhook reads none and credits nothing."""
+    p = lqg.guard.params
+    assert (p.onset_mps2, p.full_mps2, p.floor_credit) == (0.7, 3.0, 1.0)
+    assert lqg.guard.floor_index == lqg.measurement_names.index("floor_acc")
+    sky = design_skyhook(context)
+    assert sky.guard.params.floor_credit == 0.0 and sky.guard.floor_index == -1
+
+
+def test_floor_credit_leaves_a_crest_to_the_floor(params):
+    """The approach of test_brakes_at_the_documented_deceleration (s = -20 mm, v = -0.6 m/s, a_req = 6.43
+    m/s^2, w = 1 without the floor): a floor decelerating the relative motion by a_req + 1 m/s^2 (the floor
+    rising ever slower, a_floor = -(a_req + 1) with stroke = seat - floor) leaves a gap of -1 m/s^2 < a_on,
+    so the force is the law's; the same floor acceleration pushing toward the stop (the opposite sign)
+    counts nothing, and a zero credit ignores the floor."""
+    s, v, f = -0.02, -0.6, -500.0
+    a_req = v * v / (2 * (params.travel_m - params.margin_m - abs(s)))
+    braked = guard_force(f, s, v, params)
+    assert braked != f
+    assert guard_force(f, s, v, params, -(a_req + 1.0)) == f
+    assert guard_force(f, s, v, params, +(a_req + 1.0)) == braked
+    assert guard_force(f, s, v, dataclasses.replace(params, floor_credit=0.0), -(a_req + 1.0)) == braked
+    # the mirror image at the upper stop
+    assert guard_force(-f, -s, -v, params, +(a_req + 1.0)) == -f
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(-900.0, 900.0), st.floats(-0.049, 0.049), st.floats(-1.5, 1.5), st.floats(0.0, 40.0),
+       st.floats(0.0, 40.0))
+def test_more_floor_help_never_moves_the_force_further_from_the_law(params, force_n, stroke_m, velocity_mps,
+                                                                    help_a, help_b):
+    """The guard's departure from the law's force |F - F_law| does not grow with the floor's deceleration of the
+    relative motion (``sign(v) a_floor``): the weight is a smoothstep of a gap that the credit lowers, and the
+    clip of a force inside the limit toward the limit shortens the departure."""
+    lo, hi = sorted((help_a, help_b))
+    sv = 1.0 if velocity_mps > 0 else -1.0
+    less = guard_force(force_n, stroke_m, velocity_mps, params, sv * lo)
+    more = guard_force(force_n, stroke_m, velocity_mps, params, sv * hi)
+    assert abs(more - force_n) <= abs(less - force_n) + 1e-9
+
+
+def test_floor_credit_needs_the_floor_measurement(context):
+    with pytest.raises(InputError, match="endstop_floor_credit = 1 needs the floor_acc measurement"):
+        design_skyhook(context, endstop_floor_credit=1.0)
+    with pytest.raises(InputError, match="endstop_floor_credit"):
+        design_lqg(context, endstop_floor_credit=-0.5)

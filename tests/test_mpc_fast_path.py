@@ -29,13 +29,17 @@ from truth_reference import default_rig
 
 RATE_HZ = 500.0
 RTOL = 1e-9
+#: The guard the numbers below were recorded with: before issue 23's ninth pass (onset / full 1 / 4 m/s^2, no
+#: floor credit).
+_RECORDED_GUARD = {"endstop_onset_mps2": 1.0, "endstop_full_mps2": 4.0, "endstop_floor_credit": 0.0}
 #: The MPC the numbers below were recorded with: the defaults before issue 23's sixth pass (25 steps at 500 Hz,
-#: the model's stroke forecast); "osqp-default" is today's default (42 steps, floor-stops-plan), held to the Python step.
-_RECORDED_DESIGN = {"horizon": 25, "stroke_forecast": "model"}
+#: the model's stroke forecast) and that guard; "osqp-default" is today's default (42 steps, floor-stops-plan,
+#: the guard's floor credit), held to the Python step.
+_RECORDED_DESIGN = {"horizon": 25, "stroke_forecast": "model", **_RECORDED_GUARD}
 #: (factory, options, controller rate): at 250 Hz the truth (500 Hz) holds the force over two samples.
 CASES = {"osqp": (design_mpc_osqp, _RECORDED_DESIGN, RATE_HZ),
-         "osqp-n40-slew": (design_mpc_osqp, {"horizon": 40, "slew_limit_n_per_s": 1e5, "stroke_forecast": "model"},
-                           RATE_HZ),
+         "osqp-n40-slew": (design_mpc_osqp, {"horizon": 40, "slew_limit_n_per_s": 1e5, "stroke_forecast": "model",
+                                             **_RECORDED_GUARD}, RATE_HZ),
          "casadi": (design_mpc_casadi, _RECORDED_DESIGN, RATE_HZ),
          "osqp-250hz-held": (design_mpc_osqp, _RECORDED_DESIGN, 250.0),
          "osqp-default": (design_mpc_osqp, {}, RATE_HZ)}

@@ -596,6 +596,8 @@ class CompiledController:
 #: compensation adds 4 (tanh counted 1).
 ENDSTOP_OPS = 67
 ENDSTOP_FRICTION_OPS = 4
+#: The floor credit adds 4 (the product, the test, the credit's product and the sum).
+ENDSTOP_FLOOR_OPS = 4
 
 
 def endstop_ops(sources: dict[str, str]) -> int:
@@ -603,12 +605,15 @@ def endstop_ops(sources: dict[str, str]) -> int:
     text = sources.get(SOURCE_NAME, "")
     if "seat_endstop(" not in text:
         return 0
-    return ENDSTOP_OPS + (ENDSTOP_FRICTION_OPS if "EG_FC" in text else 0)
+    return (ENDSTOP_OPS + (ENDSTOP_FRICTION_OPS if "EG_FC" in text else 0)
+            + (ENDSTOP_FLOOR_OPS if "EG_FLOOR" in text else 0))
 
 
 def endstop_values(guard) -> dict:
     """The values of an export template's end-stop fields: ``ENDSTOP`` (a guard is there), ``ENDSTOP_DEFS``
-    (:func:`endstop_c`, or nothing) and ``STROKE_INDEX`` (where the stroke is in ``y``).
+    (:func:`endstop_c`, or nothing), ``STROKE_INDEX`` (where the stroke is in ``y``), and ``FLOOR`` with
+    ``FLOOR_INDEX`` (the floor acceleration the guard's floor credit reads; ``0.0`` is passed in its place
+    without one).
 
     Every export template (``linear.c.in``, ``mpc.c.in``, ``mpc_mcu.c.in``) places the guard's
     definitions with ``@ENDSTOP_DEFS@`` and its reset and call in ``@IF ENDSTOP@`` blocks.
@@ -622,15 +627,23 @@ def endstop_values(guard) -> dict:
     dict
     """
     if guard is None:
-        return {"ENDSTOP": False, "ENDSTOP_DEFS": ""}
-    return {"ENDSTOP": True, "ENDSTOP_DEFS": endstop_c(guard), "STROKE_INDEX": int(guard.stroke_index)}
+        return {"ENDSTOP": False, "ENDSTOP_DEFS": "", "FLOOR": False}
+    floor = _floor_credited(guard)
+    return {"ENDSTOP": True, "ENDSTOP_DEFS": endstop_c(guard), "STROKE_INDEX": int(guard.stroke_index),
+            "FLOOR": floor, "FLOOR_INDEX": int(guard.floor_index)}
+
+
+def _floor_credited(guard) -> bool:
+    """The guard credits the floor's deceleration: a credit above 0 and a floor acceleration it reads."""
+    return guard.params.floor_credit > 0 and guard.floor_index >= 0
 
 
 def endstop_c(guard) -> str:
     """C99 of the end-stop guard (:mod:`controllers.endstop`), in double precision, called after the law.
 
     Defines ``static void seat_endstop_reset(void)`` and ``static double seat_endstop(double f,
-    double s)`` (the law's force ``f``, N, and the stroke ``s``, m, after the offsets), which run
+    double s, double a_floor)`` (the law's force ``f``, N, the stroke ``s``, m, and the floor acceleration
+    ``a_floor``, m/s^2, after the offsets; unused without a floor credit), which run
     :meth:`controllers.endstop.EndstopGuard.apply`'s arithmetic: the filtered stroke difference,
     ``a_req``, the gap and zone weights, the blend and the clip.  ``tanh`` (and ``<math.h>``) only
     with a friction compensation.
@@ -650,4 +663,5 @@ def endstop_c(guard) -> str:
                   ONSET_MPS2=num(p.onset_mps2), FULL_MPS2=num(p.full_mps2),
                   STIFFNESS_N_PER_M=num(p.stiffness_n_per_m), DAMPING_N_S_PER_M=num(p.damping_n_s_per_m),
                   FRICTION_N=num(p.friction_n), FRICTION_VELOCITY_MPS=num(p.friction_velocity_mps),
-                  FORCE_LIMIT_N=num(p.force_limit_n), DMIN_M=num(D_MIN_M))
+                  FORCE_LIMIT_N=num(p.force_limit_n), DMIN_M=num(D_MIN_M), FLOOR=_floor_credited(guard),
+                  FLOOR_CREDIT=num(p.floor_credit))

@@ -30,9 +30,10 @@ D_MIN_M = 1e-3
 #: The guard's parameters in the order :func:`guarded_force_n` reads them
 #: (the fields of :class:`controllers.endstop.GuardParameters` of the same names).
 GUARD_ARGUMENTS = ("travel_m", "margin_m", "zone_m", "mass_kg", "onset_mps2", "full_mps2", "friction_n",
-                   "friction_velocity_mps", "stiffness_n_per_m", "damping_n_s_per_m", "force_limit_n")
+                   "friction_velocity_mps", "stiffness_n_per_m", "damping_n_s_per_m", "force_limit_n",
+                   "floor_credit")
 (_TRAVEL, _MARGIN, _ZONE, _MASS, _ONSET, _FULL, _FRICTION, _FRICTION_V, _KS, _CS,
- _LIMIT) = range(len(GUARD_ARGUMENTS))
+ _LIMIT, _FLOOR) = range(len(GUARD_ARGUMENTS))
 
 
 def smoothstep(x, lo, hi):
@@ -73,7 +74,7 @@ def stroke_velocity_mps(velocity_mps, stroke_m, previous_stroke_m, alpha, sample
     return alpha * velocity_mps + (1.0 - alpha) * (stroke_m - previous_stroke_m) / sample_time_s
 
 
-def guarded_force_n(force_n, stroke_m, velocity_mps, par):
+def guarded_force_n(force_n, stroke_m, velocity_mps, par, floor_acc_mps2=0.0):
     """The guarded force ``F`` of :mod:`controllers.endstop` (scalar or array), N.
 
     Parameters
@@ -82,6 +83,9 @@ def guarded_force_n(force_n, stroke_m, velocity_mps, par):
         The law's force (N), the measured stroke (m) and the filtered stroke velocity (m/s).
     par : sequence of float
         The guard's parameters in the order of :data:`GUARD_ARGUMENTS`.
+    floor_acc_mps2 : float or ndarray, optional
+        The measured floor acceleration, m/s^2 (0 for a controller that does not measure it; it only
+        counts with a ``floor_credit`` above 0).
 
     Returns
     -------
@@ -97,8 +101,10 @@ def guarded_force_n(force_n, stroke_m, velocity_mps, par):
     d = np.maximum(travel - margin - sv * s, D_MIN_M)
     a_req = v * v / (2.0 * d)
     passive = ks * s + cs * v  # what the spring and damper take off the frame
-    # deceleration of the relative motion the law and the suspension give (>= 0 counted), and the gap
-    a_law = np.maximum(-sv * (f - passive) / mass, 0.0)
+    # deceleration of the relative motion the law and the suspension give (>= 0 counted), plus the floor's
+    # own where it slows the relative motion (a bump's crest: stroke = seat - floor, so a floor
+    # decelerating with the stroke's sign takes the relative velocity back by itself), and the gap
+    a_law = np.maximum(-sv * (f - passive) / mass, 0.0) + par[_FLOOR] * np.maximum(sv * floor_acc_mps2, 0.0)
     w_gap = smoothstep(a_req - a_law, par[_ONSET], par[_FULL])
     # inside the last zone before the margin the guard takes over, whichever way the seat moves
     start = travel - margin - zone

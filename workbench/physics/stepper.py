@@ -401,8 +401,9 @@ def truth_loop(step_map, out_map, d_force, c_nl, wj, substeps, delay_sub, off_me
         measurement ``guard_stroke`` as the stroke; -1: no guard.
     guard_par : ndarray
         The guard's parameters (:data:`workbench.physics.guard.GUARD_ARGUMENTS`).
-    guard_filter : ndarray, shape (2,)
-        ``(alpha, sample_time_s)`` of its stroke-velocity filter.
+    guard_filter : ndarray, shape (3,)
+        ``(alpha, sample_time_s)`` of its stroke-velocity filter, and the index of the floor acceleration
+        in the measurement (-1: not measured) for its floor credit.
     every : int
         The law steps on every ``every``-th sample and its command is held in between.
     force_limit_n : float
@@ -482,7 +483,8 @@ def _law_step(law, meas, xc, xcn, guard_state, first):
         if not first:
             guard_state[1] = _stroke_velocity(guard_state[1], s_now, guard_state[0], guard_filter[0], guard_filter[1])
         guard_state[0] = s_now
-        guarded = _guarded_force(cmd, s_now, guard_state[1], guard_par)
+        floor = meas[int(guard_filter[2])] if guard_filter[2] >= 0.0 else 0.0
+        guarded = _guarded_force(cmd, s_now, guard_state[1], guard_par, floor)
         if guarded != cmd:
             guard_state[2] += 1.0
         cmd = guarded
@@ -811,6 +813,6 @@ def guard_arguments(guard) -> tuple:
     """An end-stop guard (:class:`controllers.endstop.EndstopGuard`, or None) as the compiled loops'
     ``(guard_stroke, guard_par, guard_filter)`` arguments."""
     if guard is None:
-        return -1, np.zeros(0), np.zeros(2)
+        return -1, np.zeros(0), np.array([0.0, 0.0, -1.0])
     return (int(guard.stroke_index), np.array(guard.params.arguments(), dtype=float),
-            np.array([guard.params.alpha, guard.params.sample_time_s], dtype=float))
+            np.array([guard.params.alpha, guard.params.sample_time_s, float(guard.floor_index)], dtype=float))

@@ -128,6 +128,7 @@ static const double EG_ON = #;
 static const double EG_FULL = #;
 static const double EG_KS = #;
 static const double EG_CS = #;
+static const double EG_FLOOR = #;
 static const double EG_LIMIT = #;
 static const double EG_DMIN = #;
 static double eg_v, eg_s_prev;
@@ -146,7 +147,7 @@ static double eg_smooth(double x, double lo, double hi)
     return t * t * (# - # * t);
 }
 
-static double seat_endstop(double f, double s)
+static double seat_endstop(double f, double s, double a_floor)
 {
     double sv, d, a_req, passive, a_law, w, wp, start, brake, as, av, out;
     if (eg_started) {
@@ -160,6 +161,7 @@ static double seat_endstop(double f, double s)
     passive = EG_KS * s + EG_CS * eg_v;
     a_law = -sv * (f - passive) / EG_MASS;
     if (a_law < 0) a_law = 0;
+    if (sv * a_floor > 0) a_law += EG_FLOOR * (sv * a_floor);  /* the floor's own deceleration of the stroke */
     w = eg_smooth(a_req - a_law, EG_ON, EG_FULL);
     as = s < 0 ? -s : s;
     av = eg_v < 0 ? -eg_v : eg_v;
@@ -313,7 +315,7 @@ double seat_ctrl_step(const double y[SEAT_CTRL_NY])
         u += ctrl_d[i] * yr[i];
     }
     cmd = u > force_limit_n ? force_limit_n : (u < -force_limit_n ? -force_limit_n : u);
-    cmd = (real_t)seat_endstop((double)cmd, (double)yr[2]);  /* the end-stop guard */
+    cmd = (real_t)seat_endstop((double)cmd, (double)yr[2], (double)yr[0]);  /* the end-stop guard */
     /* on a faulted step the last sound command, held then decaying; the state is told it */
     cmd = (real_t)seat_guard_output(faulted, (double)cmd);
     w = cmd - u;

@@ -244,6 +244,7 @@ static const double EG_ON = #;
 static const double EG_FULL = #;
 static const double EG_KS = #;
 static const double EG_CS = #;
+static const double EG_FLOOR = #;
 static const double EG_LIMIT = #;
 static const double EG_DMIN = #;
 static double eg_v, eg_s_prev;
@@ -262,7 +263,7 @@ static double eg_smooth(double x, double lo, double hi)
     return t * t * (# - # * t);
 }
 
-static double seat_endstop(double f, double s)
+static double seat_endstop(double f, double s, double a_floor)
 {
     double sv, d, a_req, passive, a_law, w, wp, start, brake, as, av, out;
     if (eg_started) {
@@ -276,6 +277,7 @@ static double seat_endstop(double f, double s)
     passive = EG_KS * s + EG_CS * eg_v;
     a_law = -sv * (f - passive) / EG_MASS;
     if (a_law < 0) a_law = 0;
+    if (sv * a_floor > 0) a_law += EG_FLOOR * (sv * a_floor);  /* the floor's own deceleration of the stroke */
     w = eg_smooth(a_req - a_law, EG_ON, EG_FULL);
     as = s < 0 ? -s : s;
     av = eg_v < 0 ? -eg_v : eg_v;
@@ -592,7 +594,7 @@ SEAT_STEP(const double y[SEAT_CTRL_NY]) {
     }
     if (u < -U_MAX_N) u = -U_MAX_N;
     if (u > U_MAX_N) u = U_MAX_N;
-    u = (seat_real)seat_endstop((double)u, yc[2]);  /* the end-stop guard */
+    u = (seat_real)seat_endstop((double)u, yc[2], (double)yc[0]);  /* the end-stop guard */
     /* on a faulted step the last sound command, held then decaying (within the slew limit) */
     if (faulted) {
         u = (seat_real)seat_guard_output(faulted, (double)u);
