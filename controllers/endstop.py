@@ -99,9 +99,10 @@ GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_ons
 #: Its stroke-velocity filter is 40 Hz (20 for the others): the skyhook's pulse and shock ride gain from the
 #: earlier detection (60 s ride, VDV 3.290 -> 2.738 ideal, 3.663 -> 2.888 realistic, with the 2 mm margin),
 #: where the LQG's realistic pulse went above passive's with it (1.463 at 40 Hz against 1.123 at 20 Hz).
-#: The skyhook measures no floor acceleration, so its floor credit is 0.
+#: Its floor credit is 1 as for the others: with it the skyhook reads the floor acceleration (for the guard only);
+#: benchmarks/shock_variety.toml's 15 cm bump 1.33 -> 0.87 x passive's VDV, 10 cm pothole (realistic) 1.02 -> 0.76 x.
 SKYHOOK_GUARD_DEFAULTS = {"endstop_onset_mps2": 0.7, "endstop_full_mps2": 3.5, "endstop_velocity_hz": 40.0,
-                          "endstop_floor_credit": 0.0}
+                          "endstop_floor_credit": 1.0}
 #: Every option the guard takes (``endstop_mass_kg`` defaults to the frame and occupant mass).
 GUARD_OPTION_NAMES = (*GUARD_DEFAULTS, "endstop_mass_kg")
 #: Type and search range of the guard's options (the decelerations > 0 and full above onset, checked by

@@ -55,10 +55,13 @@ class Skyhook(LinearController):
         Controller period T, s.
     read_stroke : bool
         Also read ``stroke`` (with a zero gain): what the end-stop guard needs.
+    read_floor : bool
+        With ``read_stroke``, also read ``floor_acc`` (with a zero gain, after the stroke): what the guard's
+        floor credit needs.
     """
 
     def __init__(self, damping_n_s_per_m: float, cutoff_hz: float, sample_time_s: float, *,
-                 read_stroke: bool = False):
+                 read_stroke: bool = False, read_floor: bool = False):
         damping_n_s_per_m, cutoff_hz, sample_time_s = (
             positive_number("controller 'skyhook'", name, v, unit, kind="parameter")
             for name, v, unit in (("damping_n_s_per_m", damping_n_s_per_m, "N s/m"), ("cutoff_hz", cutoff_hz, "Hz"),
@@ -71,7 +74,10 @@ class Skyhook(LinearController):
         beta = (1.0 - alpha) / wc
         c = float(damping_n_s_per_m)
         # state xc = v[k-1]; v[k] = alpha xc + beta a[k]; u = -c v[k]; xc+ = v[k]
-        if read_stroke:
+        if read_stroke and read_floor:
+            super().__init__([[alpha]], [[beta, 0.0, 0.0]], [[-c * alpha]], [[-c * beta, 0.0, 0.0]],
+                             ("seat_acc", "stroke", "floor_acc"), sample_time_s, name="skyhook")
+        elif read_stroke:
             super().__init__([[alpha]], [[beta, 0.0]], [[-c * alpha]], [[-c * beta, 0.0]], ("seat_acc", "stroke"),
                              sample_time_s, name="skyhook")
         else:
@@ -100,7 +106,8 @@ def design_skyhook(context, **options) -> Skyhook:
     Returns
     -------
     Skyhook
-        Reads ``("seat_acc", "stroke")`` with the guard (the stroke only through it), ``("seat_acc",)``
+        Reads ``("seat_acc", "stroke", "floor_acc")`` with the guard (the stroke and the floor acceleration
+        only through it; ``("seat_acc", "stroke")`` with ``endstop_floor_credit = 0``), ``("seat_acc",)``
         without.
 
     Raises
@@ -112,5 +119,7 @@ def design_skyhook(context, **options) -> Skyhook:
     c = opts.pop("damping_n_s_per_m", 1500.0)
     fc = opts.pop("cutoff_hz", CUTOFF_HZ)
     on = guard.get("endstop_guard", True)
-    return attach_guard(Skyhook(c, fc, 1.0 / context.controller_rate_hz, read_stroke=on is True), guard, "skyhook",
-                        context, defaults=SKYHOOK_GUARD_DEFAULTS)
+    credit = guard.get("endstop_floor_credit", SKYHOOK_GUARD_DEFAULTS["endstop_floor_credit"])
+    read_floor = on is True and isinstance(credit, (int, float)) and not isinstance(credit, bool) and credit > 0
+    return attach_guard(Skyhook(c, fc, 1.0 / context.controller_rate_hz, read_stroke=on is True,
+                                read_floor=read_floor), guard, "skyhook", context, defaults=SKYHOOK_GUARD_DEFAULTS)

@@ -173,8 +173,9 @@ def test_skyhook_guard_brakes_earlier(context):
     reads the stroke for the guard only (zero gain in the law)."""
     sky = design_skyhook(context)
     assert (sky.guard.params.onset_mps2, sky.guard.params.full_mps2) == (0.7, 3.5)
-    assert sky.measurement_names == ("seat_acc", "stroke")
-    assert sky.small_signal_law().d[0, 1] == 0.0 and sky.small_signal_law().b[0, 1] == 0.0
+    assert sky.measurement_names == ("seat_acc", "stroke", "floor_acc")
+    assert not sky.small_signal_law().d[0, 1:].any() and not sky.small_signal_law().b[0, 1:].any()
+    assert design_skyhook(context, endstop_floor_credit=0.0).measurement_names == ("seat_acc", "stroke")
     assert design_skyhook(context, endstop_guard=False).measurement_names == ("seat_acc",)
 
 
@@ -206,12 +207,13 @@ def test_mpc_c_export_of_the_guard_equals_python(tmp_path):
 
 def test_floor_credit_defaults_and_measurement(context, lqg):
     """The LQG (and the MPCs) read the floor acceleration and credit it whole, at onset / full 0.7 / 3 m/s^2
-    (issue 23's ninth shock pass); the skyhook reads none and credits nothing."""
+    (issue 23's ninth shock pass); so does the skyhook, which reads it for the guard alone."""
     p = lqg.guard.params
     assert (p.onset_mps2, p.full_mps2, p.floor_credit) == (0.7, 3.0, 1.0)
     assert lqg.guard.floor_index == lqg.measurement_names.index("floor_acc")
     sky = design_skyhook(context)
-    assert sky.guard.params.floor_credit == 0.0 and sky.guard.floor_index == -1
+    assert sky.guard.params.floor_credit == 1.0 and sky.guard.floor_index == 2
+    assert design_skyhook(context, endstop_floor_credit=0.0).guard.floor_index == -1
 
 
 def test_floor_credit_leaves_a_crest_to_the_floor(params):
@@ -247,7 +249,10 @@ def test_more_floor_help_never_moves_the_force_further_from_the_law(params, forc
 
 
 def test_floor_credit_needs_the_floor_measurement(context):
+    from controllers.endstop import pop_guard
+
     with pytest.raises(InputError, match="endstop_floor_credit = 1 needs the floor_acc measurement"):
-        design_skyhook(context, endstop_floor_credit=1.0)
+        pop_guard({"endstop_floor_credit": 1.0}, "mine", context, ("seat_acc", "stroke"))
+    assert pop_guard({"endstop_floor_credit": 0.0}, "mine", context, ("seat_acc", "stroke")).floor_index == -1
     with pytest.raises(InputError, match="endstop_floor_credit"):
         design_lqg(context, endstop_floor_credit=-0.5)

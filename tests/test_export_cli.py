@@ -89,8 +89,9 @@ def test_c_export_writes_the_api_and_compiles(tmp_path):
                  "--out", str(out)]) == 0
     assert sorted(p.name for p in out.iterdir()) == ["seat_controller.c", "seat_controller.h"]
     header = (out / "seat_controller.h").read_text()
-    # NY 2: the skyhook reads seat_acc and, for the end-stop guard (on by default since issue 23), the stroke
-    for line in ("#define SEAT_CTRL_NY 2", "extern const char *const seat_ctrl_measurements[SEAT_CTRL_NY];",
+    # NY 3: the skyhook reads seat_acc and, for the end-stop guard (on by default since issue 23), the stroke and
+    # (its floor credit, issue 23's ninth shock pass) the floor acceleration
+    for line in ("#define SEAT_CTRL_NY 3", "extern const char *const seat_ctrl_measurements[SEAT_CTRL_NY];",
                  "extern const double seat_ctrl_sample_time_s;", "void seat_ctrl_reset(void);",
                  "double seat_ctrl_step(const double y[SEAT_CTRL_NY]);"):
         assert line in header

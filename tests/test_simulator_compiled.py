@@ -40,7 +40,9 @@ def plant():
 def _controller(family: str):
     context = DesignContext(controller_rate_hz=250.0 if family == "lqg-250" else RATE_HZ,
                             force_limit_n=FORCE_LIMIT_N)
-    ctrl = design_skyhook(context) if family == "skyhook" else design_lqg(context)
+    # the skyhook without its floor credit: with it, its stroke on the bump stays short of the guard's zone
+    # (42.1-42.8 mm), which the test means to cross; the LQG keeps its credit
+    ctrl = design_skyhook(context, endstop_floor_credit=0.0) if family == "skyhook" else design_lqg(context)
     assert ctrl.guard is not None and ctrl.linear_law() is None and ctrl.guarded_law() is not None
     return HeldController(ctrl, 2, PERIOD_S) if family == "lqg-250" else ctrl
 

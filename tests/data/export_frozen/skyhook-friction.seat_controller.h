@@ -1,13 +1,13 @@
 /* seat_controller.h: an exported seat-suspension controller (seat workbench).
  * controller 'skyhook', 1 states, double precision
- * Call seat_ctrl_step once every # s (500 Hz) with y = {seat_acc, stroke} in SI
+ * Call seat_ctrl_step once every # s (500 Hz) with y = {seat_acc, stroke, floor_acc} in SI
  * (m/s^2, m); it returns the force command in N (positive pushes the seat frame up),
  * already clipped to the force limit.  Call seat_ctrl_reset before a run.
  * C99, no dynamic allocation, libc and libm only. */
 #ifndef SEAT_CONTROLLER_H
 #define SEAT_CONTROLLER_H
 
-#define SEAT_CTRL_NY 2
+#define SEAT_CTRL_NY 3
 
 extern const char *const seat_ctrl_measurements[SEAT_CTRL_NY];
 extern const double seat_ctrl_sample_time_s;

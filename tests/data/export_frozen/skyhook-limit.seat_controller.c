@@ -5,7 +5,7 @@
 
 typedef float real_t;  /* the arithmetic (single precision) */
 
-const char *const seat_ctrl_measurements[SEAT_CTRL_NY] = {"seat_acc", "stroke"};
+const char *const seat_ctrl_measurements[SEAT_CTRL_NY] = {"seat_acc", "stroke", "floor_acc"};
 const double seat_ctrl_sample_time_s = #;
 
 /* Measurement offsets, calibration at rest and the NaN guard (docs/export.md, "Wiring"). */
@@ -128,6 +128,7 @@ static const double EG_ON = #;
 static const double EG_FULL = #;
 static const double EG_KS = #;
 static const double EG_CS = #;
+static const double EG_FLOOR = #;
 static const double EG_LIMIT = #;
 static const double EG_DMIN = #;
 static double eg_v, eg_s_prev;
@@ -160,7 +161,7 @@ static double seat_endstop(double f, double s, double a_floor)
     passive = EG_KS * s + EG_CS * eg_v;
     a_law = -sv * (f - passive) / EG_MASS;
     if (a_law < 0) a_law = 0;
-    (void)a_floor;
+    if (sv * a_floor > 0) a_law += EG_FLOOR * (sv * a_floor);  /* the floor's own deceleration of the stroke */
     w = eg_smooth(a_req - a_law, EG_ON, EG_FULL);
     as = s < 0 ? -s : s;
     av = eg_v < 0 ? -eg_v : eg_v;
@@ -220,7 +221,7 @@ double seat_ctrl_step(const double y[SEAT_CTRL_NY])
         u += ctrl_d[i] * yr[i];
     }
     cmd = u > force_limit_n ? force_limit_n : (u < -force_limit_n ? -force_limit_n : u);
-    cmd = (real_t)seat_endstop((double)cmd, (double)yr[1], #);  /* the end-stop guard */
+    cmd = (real_t)seat_endstop((double)cmd, (double)yr[1], (double)yr[2]);  /* the end-stop guard */
     /* on a faulted step the last sound command, held then decaying; the state is told it */
     cmd = (real_t)seat_guard_output(faulted, (double)cmd);
     w = cmd - u;
