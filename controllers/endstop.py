@@ -70,6 +70,7 @@ from .base import OptionSpec
 
 __all__ = [
     "GUARD_DEFAULTS",
+    "MPC_GUARD_DEFAULTS",
     "SKYHOOK_GUARD_DEFAULTS",
     "GUARD_OPTION_NAMES",
     "GUARD_OPTION_SPECS",
@@ -84,6 +85,11 @@ __all__ = [
 #: was 5 mm: 2 mm lets the brake use 3 mm more of the travel, which on the 60 s shock ride (studies/shocks.toml)
 #: took the LQG's seat VDV from 4.387 to 3.852 (ideal truth, passive 4.195) and 4.343 to 3.455 (realistic,
 #: passive 5.189), peaks 9.54 -> 8.39 and 9.57 -> 7.58, with no stop contact (stroke max 49.1 / 47.0 mm).
+#: The gradual engagement (``endstop_engage_fraction`` 0.05, was 0: at once) removes the force step with which the
+#: guard met a bump's rise: benchmarks/shock_variety.toml LQG peaks above passive 16 -> 8 of 24 cases (15 cm bump
+#: ideal 0.790 / 1.200 -> 0.582 / 0.960 x passive's VDV / peak), skyhook VDV above passive 2 -> 0, for 5-10 % on
+#: the pulses (studies/shocks.toml realistic pulse LQG 0.858 -> 0.916 x, median of seeds 1-6); the MPCs keep 0
+#: (:data:`MPC_GUARD_DEFAULTS`).
 #: The floor credit (1: the measured floor deceleration counts whole) and onset / full 0.7 / 3 m/s^2 (were 0 and
 #: 1 / 4): on studies/shocks.toml and benchmarks/shock_variety.toml (docs/controllers.md, "Shocks", ninth pass) the
 #: guard no longer brakes a bump's crest or a pothole's bottom that the floor reverses by itself (LQG 15 cm bump
@@ -91,7 +97,8 @@ __all__ = [
 #: (realistic 15 m/s^2 pulse 1.005 -> 0.839 x, seeds 1-3); ideal EM1 SEAT 0.063 -> 0.052.
 GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_onset_mps2": 0.7,
                   "endstop_full_mps2": 3.0, "endstop_velocity_hz": 20.0,
-                  "friction_compensation_n": 0.0, "friction_velocity_mps": 0.01, "endstop_floor_credit": 1.0}
+                  "friction_compensation_n": 0.0, "friction_velocity_mps": 0.01, "endstop_floor_credit": 1.0,
+                  "endstop_engage_fraction": 0.05}
 #: The skyhook's own onset and full-authority decelerations: measured on the probe (docs/controllers.md,
 #: "Shocks"), 0.7 / 3.5 m/s^2 took its 15 m/s^2 pulse from VDV 1.134 (peak 2.95) to 1.011 (2.49) on the ideal
 #: truth, below passive's 1.120 (2.73), and kept its bumps and EM1; the LQG's pulse went above passive's
@@ -103,6 +110,10 @@ GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_ons
 #: benchmarks/shock_variety.toml's 15 cm bump 1.33 -> 0.87 x passive's VDV, 10 cm pothole (realistic) 1.02 -> 0.76 x.
 SKYHOOK_GUARD_DEFAULTS = {"endstop_onset_mps2": 0.7, "endstop_full_mps2": 3.5, "endstop_velocity_hz": 40.0,
                           "endstop_floor_credit": 1.0}
+#: The force MPCs' guard engages at once: their bumps' excess comes from their stroke rows, not the guard's step
+#: (benchmarks/shock_variety.toml MPC peaks above passive 16 of 24 with or without it), and on studies/shocks.toml
+#: their realistic pulse went 0.853 -> 0.965 x passive's VDV (worst of seeds 1-6) with it.
+MPC_GUARD_DEFAULTS = {"endstop_engage_fraction": 0.0}
 #: Every option the guard takes (``endstop_mass_kg`` defaults to the frame and occupant mass).
 GUARD_OPTION_NAMES = (*GUARD_DEFAULTS, "endstop_mass_kg")
 #: Type and search range of the guard's options (the decelerations > 0 and full above onset, checked by
@@ -114,6 +125,7 @@ GUARD_OPTION_SPECS = {"endstop_guard": OptionSpec("bool"), "endstop_margin_m": O
                       "friction_compensation_n": OptionSpec("float", 0.0, 500.0),
                       "friction_velocity_mps": OptionSpec("float", 1e-4, 1.0, "log"),
                       "endstop_floor_credit": OptionSpec("float", 0.0, 3.0),
+                      "endstop_engage_fraction": OptionSpec("float", 0.0, 1.0),
                       "endstop_mass_kg": OptionSpec("float", 1.0, 500.0)}
 
 
@@ -149,6 +161,9 @@ class GuardParameters:
     """Width of the zone before the margin in which the guard takes over from the law, m."""
     floor_credit: float = 0.0
     """k_fl: how much of the measured floor deceleration of the relative motion counts in a_law (0: none)."""
+    engage_fraction: float = 0.0
+    """k_e: outside the zone a growing correction reaches its target over about k_e x the time to the stop
+    (:func:`workbench.physics.guard.engaged_force_n`; 0: at once)."""
 
     def arguments(self) -> tuple:
         """The parameters :func:`workbench.physics.guard.guarded_force_n` reads, in the order of
@@ -194,11 +209,12 @@ _COMPILED = []
 
 
 def _compiled_guard():
-    """:func:`workbench.physics.guard.guarded_force_n` compiled (the truth stepper's), imported on first use."""
+    """``(guarded_force_n, engaged_force_n)`` of :mod:`workbench.physics.guard` compiled (the truth stepper's),
+    imported on first use."""
     if not _COMPILED:
-        from workbench.physics.stepper import guarded_force_n as compiled
+        from workbench.physics.stepper import engaged_force_n, guarded_force_n
 
-        _COMPILED.append(compiled)
+        _COMPILED.append((guarded_force_n, engaged_force_n))
     return _COMPILED[0]
 
 
@@ -223,9 +239,10 @@ class EndstopGuard:
         self.reset()
 
     def reset(self) -> None:
-        """Forget the last stroke and the velocity estimate (``v[0] = 0``)."""
+        """Forget the last stroke, the velocity estimate (``v[0] = 0``) and the last correction."""
         self._s_prev = None
         self._v = 0.0
+        self._c = 0.0
         self.active_steps = 0
 
     def apply(self, force_n: float, measurement) -> float:
@@ -236,7 +253,10 @@ class EndstopGuard:
             self._v = stroke_velocity_mps(self._v, s, self._s_prev, self._alpha, p.sample_time_s)
         self._s_prev = s
         floor = float(measurement[self.floor_index]) if self.floor_index >= 0 else 0.0
-        out = float(_compiled_guard()(float(force_n), s, self._v, self._arguments, floor))
+        guard, engage = _compiled_guard()
+        out, self._c = engage(float(force_n), float(guard(float(force_n), s, self._v, self._arguments, floor)),
+                              self._c, s, self._v, self._arguments, self.params.sample_time_s)
+        out = float(out)
         if out != force_n:
             self.active_steps += 1
         return out
@@ -295,7 +315,8 @@ def pop_guard(opts: dict, owner: str, context, measurement_names, force_limit_n:
         raise InputError(f"{who}: option endstop_guard must be true or false, got {on!r}")
     for name, v in values.items():
         values[name] = positive_number(who, name, v, allow_zero=name in ("friction_compensation_n",
-                                                                         "endstop_floor_credit"), kind="option")
+                                                                         "endstop_floor_credit",
+                                                                         "endstop_engage_fraction"), kind="option")
     if not on:
         return None
     travel = float(context.stroke_limit_m)
@@ -323,7 +344,8 @@ def pop_guard(opts: dict, owner: str, context, measurement_names, force_limit_n:
                              values["endstop_full_mps2"], values["endstop_velocity_hz"],
                              values["friction_compensation_n"], values["friction_velocity_mps"], limit, 1.0 / rate,
                              float(getattr(context.seat, "ks", 0.0)), float(getattr(context.seat, "cs", 0.0)),
-                             floor_credit=values["endstop_floor_credit"])
+                             floor_credit=values["endstop_floor_credit"],
+                             engage_fraction=values["endstop_engage_fraction"])
     floor_index = names.index("floor_acc") if "floor_acc" in names else -1
     return EndstopGuard(params, names.index("stroke"), floor_index)
 

@@ -144,19 +144,19 @@ class ActiveSetMpc(MpcController):
         meas = np.asarray(measurement, dtype=float)
         c0, t0 = time.thread_time(), time.perf_counter()
         if g is None:
-            answered, u, gv, changed = mpc_kernel.shortcut_step(meas, self._x_pred, plan, scratch, table, layout,
-                                                                self._u_prev, 0.0, 0.0, 0.0)
+            answered, u, gv, changed, gc = mpc_kernel.shortcut_step(meas, self._x_pred, plan, scratch, table, layout,
+                                                                    self._u_prev, 0.0, 0.0, 0.0, 0.0)
         else:  # the guard's velocity filter in and out (controllers.endstop.EndstopGuard.apply's state)
             s_prev = g._s_prev
-            answered, u, gv, changed = mpc_kernel.shortcut_step(
+            answered, u, gv, changed, gc = mpc_kernel.shortcut_step(
                 meas, self._x_pred, plan, scratch, table, layout, self._u_prev, g._v,
-                0.0 if s_prev is None else s_prev, 0.0 if s_prev is None else 1.0)
+                0.0 if s_prev is None else s_prev, 0.0 if s_prev is None else 1.0, g._c)
         if not answered:
             return super().step(measurement)
         self.solve_times_s.append(time.perf_counter() - t0)
         self.solve_cpu_times_s.append(time.thread_time() - c0)
         if g is not None:
-            g._v, g._s_prev = gv, float(meas[g.stroke_index])
+            g._v, g._s_prev, g._c = gv, float(meas[g.stroke_index]), gc
             g.active_steps += changed
         self._plan = plan
         self._last = self._mask = None
@@ -190,7 +190,7 @@ class ActiveSetMpc(MpcController):
         g = self.guard
         seen_stroke = g is not None and g._s_prev is not None
         ctl = np.array([self._u_prev, 0.0 if g is None else g._v, g._s_prev if seen_stroke else 0.0,
-                        1.0 if seen_stroke else 0.0, 0.0])
+                        1.0 if seen_stroke else 0.0, 0.0, 0.0 if g is None else g._c])
         k, status = mpc_kernel.truth_block(k0, int(every), *driven, self._x_pred, plan, scratch, table, layout, ctl)
         if k > k0 or status != 0:  # at least one sample answered (the diverged one included)
             self._u_prev = float(ctl[0])
@@ -200,6 +200,7 @@ class ActiveSetMpc(MpcController):
                 g._v = float(ctl[1])
                 g._s_prev = float(ctl[2]) if ctl[3] > 0.0 else None
                 g.active_steps += int(ctl[4])
+                g._c = float(ctl[5])
         return k, status
 
     def _reduced_kkt_setup(self, qp) -> None:

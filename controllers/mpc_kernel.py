@@ -15,7 +15,8 @@ and the prediction are a dozen NumPy and Python calls on arrays of 3 to 152 entr
 3. the plan ``U = K_free x0``; not finite: 0 is returned, as in 2;
 4. ``u = U_0`` in N, clipped to the slew and force limits, through the end-stop guard
    (:func:`workbench.physics.guard.stroke_velocity_mps`, :func:`workbench.physics.guard.guarded_force_n`,
-   compiled from their one source), and ``x_pred = Ad x0 + Bd u``.
+   :func:`workbench.physics.guard.engaged_force_n`, compiled from their one source), and
+   ``x_pred = Ad x0 + Bd u``.
 
 The dot products run in another order than BLAS's, so a step agrees with the Python one to rounding
 (the closed loops of ``tests/test_mpc_fast_path.py`` agree to 1e-13 of each channel's peak); a
@@ -65,7 +66,7 @@ LAYOUT = ("n", "ny", "horizon", "nv", "slew_up", "slew_down", "guard_stroke",
           "cm", "dm", "filter_gain", "vf_x", "vf_0", "k_free", "ad", "bd", "scalars", "guard_par")
 #: Names of the controller's float state vector (:func:`truth_block`): the last force, N, and the guard's
 #: velocity filter (velocity, last stroke, 1 once a stroke was seen) and its count of active steps.
-STATE = ("u_prev_n", "guard_velocity_mps", "guard_stroke_m", "guard_seen", "guard_active_steps")
+STATE = ("u_prev_n", "guard_velocity_mps", "guard_stroke_m", "guard_seen", "guard_active_steps", "guard_correction_n")
 _KN = 1000.0
 
 
@@ -81,6 +82,7 @@ _drop_stale_cache()
 _compiled = jit  # numba.njit(cache=True), as the stepper compiles
 
 _stroke_velocity = _compiled(_guard.stroke_velocity_mps)
+_engaged_force = _compiled(_guard.engaged_force_n)
 
 
 @_compiled
@@ -100,7 +102,7 @@ def _product(table, offset, rows, x, out):
 
 
 @_compiled
-def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v, guard_s, guard_seen):
+def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v, guard_s, guard_seen, guard_c):
     """One MPC step when the unconstrained optimum meets every row (steps 1-4 of the module docstring).
 
     Parameters
@@ -121,6 +123,8 @@ def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v,
         The guard's velocity estimate (m/s) and last stroke (m).
     guard_seen : float
         1 once the guard saw a stroke, else 0.
+    guard_c : float
+        The guard's last correction, N (:func:`workbench.physics.guard.engaged_force_n`).
 
     Returns
     -------
@@ -132,6 +136,8 @@ def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v,
         The guard's new velocity estimate (its old one without a guard).
     guard_changed : int
         1 when the guard changed the force.
+    guard_c : float
+        The guard's new correction (its old one without a guard or when the step is not answered).
     """
     n, ny, N, nv = layout[0], layout[1], layout[2], layout[3]
     slew_up, slew_down, gi = layout[4], layout[5], layout[6]
@@ -160,12 +166,12 @@ def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v,
         elif r == slew_down:
             vr -= u_prev_kn
         if not vr >= -FEAS_TOL:
-            return 0, u_prev_n, guard_v, 0
+            return 0, u_prev_n, guard_v, 0, guard_c
     # 3. The plan (kept for the fallback's shifted plan).
     _product(table, o_kf, N, x0, tmp)
     for k in range(N):
         if not math.isfinite(tmp[k]):
-            return 0, u_prev_n, guard_v, 0
+            return 0, u_prev_n, guard_v, 0, guard_c
     for k in range(N):
         plan[k] = tmp[k]
     # 4. The clips, the guard, the prediction.
@@ -180,13 +186,14 @@ def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v,
             guard_v = _stroke_velocity(guard_v, s, guard_s, alpha, period_s)
         fi = table[o_sc + 4]  # the floor acceleration's measurement index, -1: not measured
         out = guarded_force_n(u, s, guard_v, table[o_gp:], meas[int(fi)] if fi >= 0.0 else 0.0)
+        out, guard_c = _engaged_force(u, out, guard_c, s, guard_v, table[o_gp:], period_s)
         if out != u:
             changed = 1
         u = out
     _product(table, o_ad, n, x0, x_pred)
     for r in range(n):
         x_pred[r] = x_pred[r] + table[o_bd + r] * u
-    return 1, u, guard_v, changed
+    return 1, u, guard_v, changed, guard_c
 
 
 @_compiled
@@ -214,8 +221,8 @@ def truth_block(k0, every, substeps, delay_sub, force_limit_n, stroke_bound_m, f
     gi = layout[6]
     for k in range(k0, K):
         if k % every == 0:  # the controller's instants; its force held in between (HeldController)
-            answered, uk, gv, changed = shortcut_step(meas, x_pred, plan, scratch, table, layout, ctl[0], ctl[1],
-                                                      ctl[2], ctl[3])
+            answered, uk, gv, changed, gc = shortcut_step(meas, x_pred, plan, scratch, table, layout, ctl[0], ctl[1],
+                                                          ctl[2], ctl[3], ctl[5])
             if answered == 0:
                 return k, 0
             ctl[0] = uk
@@ -224,6 +231,7 @@ def truth_block(k0, every, substeps, delay_sub, force_limit_n, stroke_bound_m, f
                 ctl[2] = meas[gi]
                 ctl[3] = 1.0
                 ctl[4] += changed
+                ctl[5] = gc
         uk = ctl[0]
         if driven_step(k, uk, substeps, delay_sub, force_limit_n, stroke_bound_m, force_bound_n, plant, effects, k1,
                        state, y, seen, u, off_meas, pick, meas) != 0:

@@ -11,7 +11,8 @@ second shock pass) and the skyhook's 20 Hz stroke-velocity filter (``endstop_vel
 
 Rewritten at issue 23's ninth shock pass (a change of the C that is meant): the guard's C takes the floor
 acceleration, ``seat_endstop(f, s, a_floor)``, every guarded export's call passes it (``0.0`` without a floor
-credit), and the LQG's and the MPC's guard credit it (``EG_FLOOR``; docs/controllers.md, "Shocks").
+credit), the LQG's and the MPC's guard credit it (``EG_FLOOR``), and every guard engages gradually far from the
+stop (``EG_ENGAGE``, ``eg_c``; docs/controllers.md, "Shocks").
 
 Per case and file, three things are frozen: the text with every floating-point constant written as ``#``
 (``<case>.<file>``, a list of them ``#, ...``: the C's structure, diffable, independent of the last digit a LAPACK build gives a

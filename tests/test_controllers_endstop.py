@@ -256,3 +256,50 @@ def test_floor_credit_needs_the_floor_measurement(context):
     assert pop_guard({"endstop_floor_credit": 0.0}, "mine", context, ("seat_acc", "stroke")).floor_index == -1
     with pytest.raises(InputError, match="endstop_floor_credit"):
         design_lqg(context, endstop_floor_credit=-0.5)
+
+
+def test_engagement_closed_form(params):
+    """workbench.physics.guard.engaged_force_n: outside the zone a growing correction moves by
+    T |v| / (k d) of the step (s = -20 mm, v = -0.3 m/s: d = 28 mm, k = 0.05, T = 2 ms: 0.4286); inside the
+    zone, on a release, and with k = 0 it is the target at once."""
+    from workbench.physics.guard import engaged_force_n
+
+    p = dataclasses.replace(params, engage_fraction=0.05)
+    par = p.arguments()
+    T = p.sample_time_s
+    frac = T * 0.3 / (0.05 * 0.028)
+    assert frac == pytest.approx(0.428571428571, rel=1e-9)
+    out, c = engaged_force_n(-100.0, 200.0, 0.0, -0.02, -0.3, par, T)
+    assert c == pytest.approx(frac * 300.0, rel=1e-12) and out == pytest.approx(-100.0 + c, rel=1e-12)
+    # released: the smaller correction at once
+    out, c = engaged_force_n(-100.0, 0.0, 250.0, -0.02, -0.3, par, T)
+    assert (out, c) == (0.0, 100.0)
+    # inside the zone (|s| > 43 mm): at once
+    out, c = engaged_force_n(-100.0, 200.0, 0.0, -0.045, -0.3, par, T)
+    assert (out, c) == (200.0, 300.0)
+    # k = 0: at once
+    out, c = engaged_force_n(-100.0, 200.0, 0.0, -0.02, -0.3, dataclasses.replace(params, engage_fraction=0.0).arguments(),
+                             T)
+    assert (out, c) == (200.0, 300.0)
+    # the LQG's and the skyhook's guard engage so; the MPCs' at once (controllers.endstop.MPC_GUARD_DEFAULTS)
+    assert params.engage_fraction == 0.05
+    from controllers.mpc_osqp import design_mpc_osqp
+
+    assert design_mpc_osqp(DesignContext(controller_rate_hz=100.0)).guard.params.engage_fraction == 0.0
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(-900.0, 900.0), st.floats(-900.0, 900.0), st.floats(-900.0, 900.0), st.floats(-0.049, 0.049),
+       st.floats(-1.5, 1.5))
+def test_engaged_correction_lies_between_the_last_and_the_target(params, force_n, guarded_n, previous_n,
+                                                                 stroke_m, velocity_mps):
+    """The correction is a convex step from the last one toward the target (never past it), and the force is
+    the law's plus it, within the limit."""
+    from workbench.physics.guard import engaged_force_n
+
+    out, c = engaged_force_n(force_n, guarded_n, previous_n, stroke_m, velocity_mps, params.arguments(),
+                             params.sample_time_s)
+    target = guarded_n - force_n
+    assert min(previous_n, target) - 1e-9 <= c <= max(previous_n, target) + 1e-9
+    assert abs(out) <= params.force_limit_n
+    assert out == pytest.approx(min(max(force_n + c, -params.force_limit_n), params.force_limit_n), abs=1e-9)

@@ -15,7 +15,7 @@ import os
 import numpy as np
 import pytest
 
-from controllers.export.c_common import ENDSTOP_FLOOR_OPS, ENDSTOP_OPS
+from controllers.export.c_common import ENDSTOP_ENGAGE_OPS, ENDSTOP_FLOOR_OPS, ENDSTOP_OPS
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -262,7 +262,8 @@ def test_mpc_offsets_and_nan_guard(mpc):
 def test_lqg_figures(lqg_sources):
     """Code = the constants (A, B, C, D, E, the limit) plus code; RAM = the state, the guard's arrays and
     scalars, to alignment; operations counted from the law's shapes (plus the end-stop guard's ENDSTOP_OPS, on
-    by default since issue 23, and its floor credit's ENDSTOP_FLOOR_OPS: the LQG reads the floor acceleration); the estimate within 25 %."""
+    by default since issue 23, its floor credit's ENDSTOP_FLOOR_OPS, the LQG reading the floor acceleration, and its gradual engagement's
+    ENDSTOP_ENGAGE_OPS); the estimate within 25 %."""
     src = lqg_sources["double"]
     d = c_defines(src)
     nx, ny = d["NX"], d["SEAT_CTRL_NY"]
@@ -273,7 +274,7 @@ def test_lqg_figures(lqg_sources):
     static = 8 * (nx + 2 * ny) + 3 * 8  # ctrl_x, offsets and last sample; count, run, held command
     assert static <= fig["ram_bytes"] <= static + 128
     assert fig["ops_per_step"] == (4 * ny + 2 + 2 * (nx + ny) + 2 + 1 + nx * (2 * nx + 2 * ny + 2) + ENDSTOP_OPS
-                                  + ENDSTOP_FLOOR_OPS)
+                                  + ENDSTOP_FLOOR_OPS + ENDSTOP_ENGAGE_OPS)
     est = _estimated_footprint(src, ["seat_controller.c"])
     assert not est["measured"] and "estimated" in est["method"]
     assert abs(est["code_bytes"] / fig["code_bytes"] - 1) <= 0.25 and abs(est["ram_bytes"] / fig["ram_bytes"] - 1) <= 0.25

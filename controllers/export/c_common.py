@@ -598,6 +598,9 @@ ENDSTOP_OPS = 67
 ENDSTOP_FRICTION_OPS = 4
 #: The floor credit adds 4 (the product, the test, the credit's product and the sum).
 ENDSTOP_FLOOR_OPS = 4
+#: The gradual engagement adds 23 (the correction, two magnitudes and three tests, d and its floor, the
+#: velocity's floor, the fraction and its cap, the step, the force and its clip).
+ENDSTOP_ENGAGE_OPS = 23
 
 
 def endstop_ops(sources: dict[str, str]) -> int:
@@ -606,7 +609,7 @@ def endstop_ops(sources: dict[str, str]) -> int:
     if "seat_endstop(" not in text:
         return 0
     return (ENDSTOP_OPS + (ENDSTOP_FRICTION_OPS if "EG_FC" in text else 0)
-            + (ENDSTOP_FLOOR_OPS if "EG_FLOOR" in text else 0))
+            + (ENDSTOP_FLOOR_OPS if "EG_FLOOR" in text else 0) + (ENDSTOP_ENGAGE_OPS if "EG_ENGAGE" in text else 0))
 
 
 def endstop_values(guard) -> dict:
@@ -664,4 +667,5 @@ def endstop_c(guard) -> str:
                   STIFFNESS_N_PER_M=num(p.stiffness_n_per_m), DAMPING_N_S_PER_M=num(p.damping_n_s_per_m),
                   FRICTION_N=num(p.friction_n), FRICTION_VELOCITY_MPS=num(p.friction_velocity_mps),
                   FORCE_LIMIT_N=num(p.force_limit_n), DMIN_M=num(D_MIN_M), FLOOR=_floor_credited(guard),
-                  FLOOR_CREDIT=num(p.floor_credit))
+                  FLOOR_CREDIT=num(p.floor_credit), ENGAGE=p.engage_fraction > 0,
+                  ENGAGE_FRACTION=num(p.engage_fraction))

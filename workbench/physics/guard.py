@@ -5,7 +5,9 @@ evaluates on floats in Python, on NumPy arrays and, compiled by ``numba.njit``, 
 stepper (:mod:`workbench.physics.stepper`):
 
 * :func:`stroke_velocity_mps`: one step of the guard's stroke-velocity filter;
-* :func:`guarded_force_n`: the guarded force from the law's force, the stroke and that velocity.
+* :func:`guarded_force_n`: the guarded force from the law's force, the stroke and that velocity;
+* :func:`engaged_force_n`: that force reached gradually while the guard engages far from the stop
+  (its one state, the last correction).
 
 :class:`controllers.endstop.EndstopGuard` calls both, so the controller stepped from Python and the
 compiled loop run the same law.  The guard's parameters travel as one float sequence in the order of
@@ -20,6 +22,7 @@ import numpy as np
 __all__ = [
     "D_MIN_M",
     "GUARD_ARGUMENTS",
+    "engaged_force_n",
     "guarded_force_n",
     "smoothstep",
     "stroke_velocity_mps",
@@ -31,9 +34,9 @@ D_MIN_M = 1e-3
 #: (the fields of :class:`controllers.endstop.GuardParameters` of the same names).
 GUARD_ARGUMENTS = ("travel_m", "margin_m", "zone_m", "mass_kg", "onset_mps2", "full_mps2", "friction_n",
                    "friction_velocity_mps", "stiffness_n_per_m", "damping_n_s_per_m", "force_limit_n",
-                   "floor_credit")
+                   "floor_credit", "engage_fraction")
 (_TRAVEL, _MARGIN, _ZONE, _MASS, _ONSET, _FULL, _FRICTION, _FRICTION_V, _KS, _CS,
- _LIMIT, _FLOOR) = range(len(GUARD_ARGUMENTS))
+ _LIMIT, _FLOOR, _ENGAGE) = range(len(GUARD_ARGUMENTS))
 
 
 def smoothstep(x, lo, hi):
@@ -113,3 +116,47 @@ def guarded_force_n(force_n, stroke_m, velocity_mps, par, floor_acc_mps2=0.0):
     # the brake, and a return spring ks beyond the zone's start (so the seat leaves the zone)
     brake = passive - mass * v * np.abs(v) / (2.0 * d) - np.sign(s) * ks * np.maximum(np.abs(s) - start, 0.0)
     return np.minimum(np.maximum(f + w * (brake - f), -par[_LIMIT]), par[_LIMIT])
+
+
+def engaged_force_n(force_n, guarded_n, previous_correction_n, stroke_m, velocity_mps, par, sample_time_s):
+    """The guard's correction ``c = F - F_law`` moved toward its target gradually while it engages, N.
+
+    Outside the zone, while the target correction ``c* = guarded_n - force_n`` grows in size or changes
+    sign, ``c`` moves toward it by the fraction ``min(1, T / (k t_hit))`` of the step per sample, with
+    ``t_hit = d / |v|`` the time to the stop at the present velocity and ``k`` the parameter
+    ``engage_fraction``: a brake needed soon comes at once, one needed in 100 ms ramps over about
+    ``k x 100`` ms, so the force on the seat frame does not step.  A correction that shrinks (the guard
+    letting go), one inside the zone and ``k = 0`` are taken as they are.
+
+    Parameters
+    ----------
+    force_n, guarded_n : float
+        The law's force and :func:`guarded_force_n` of it, N.
+    previous_correction_n : float
+        ``c`` of the previous sample, N (0 at the start).
+    stroke_m, velocity_mps : float
+        The stroke (m) and the filtered stroke velocity (m/s).
+    par : sequence of float
+        The guard's parameters (:data:`GUARD_ARGUMENTS`).
+    sample_time_s : float
+        ``T``, s.
+
+    Returns
+    -------
+    force_n : float
+        ``clip(force_n + c)``, N.
+    correction_n : float
+        ``c``, N (the next sample's ``previous_correction_n``).
+    """
+    target = guarded_n - force_n
+    c = target
+    kappa = par[_ENGAGE]
+    start = par[_TRAVEL] - par[_MARGIN] - par[_ZONE]
+    grows = abs(target) > abs(previous_correction_n) or target * previous_correction_n < 0.0
+    if kappa > 0.0 and abs(stroke_m) < start and grows:
+        sv = 1.0 if velocity_mps > 0.0 else (-1.0 if velocity_mps < 0.0 else 0.0)
+        d = max(par[_TRAVEL] - par[_MARGIN] - sv * stroke_m, D_MIN_M)
+        frac = min(1.0, sample_time_s * max(abs(velocity_mps), 1e-6) / (kappa * d))
+        c = previous_correction_n + frac * (target - previous_correction_n)
+    out = min(max(force_n + c, -par[_LIMIT]), par[_LIMIT])
+    return out, c

@@ -73,6 +73,7 @@ __all__ = [
     "driven_step",
     "frame_force_sum",
     "guard_arguments",
+    "engaged_force_n",
     "guarded_force_n",
     "jit",
     "law_arguments",
@@ -217,6 +218,9 @@ _guarded_force = _jit_calling(guard.guarded_force_n, smoothstep=jit(guard.smooth
 #: :meth:`controllers.endstop.EndstopGuard.apply` calls per sample: a few microseconds less than NumPy's).
 guarded_force_n = _guarded_force
 _stroke_velocity = jit(guard.stroke_velocity_mps)
+_engaged_force = jit(guard.engaged_force_n)
+#: :func:`workbench.physics.guard.engaged_force_n` compiled (:meth:`controllers.endstop.EndstopGuard.apply`'s too).
+engaged_force_n = _engaged_force
 
 
 @jit
@@ -443,7 +447,7 @@ def truth_loop(step_map, out_map, d_force, c_nl, wj, substeps, delay_sub, off_me
     y, seen, u, state = _allocate(K, substeps, delay_sub, step_map, out_map, d_force)
     law = (law_a, law_b, law_c, law_d, law_limit_n, law_antiwindup, guard_stroke, guard_par, guard_filter)
     meas = np.zeros(nm)
-    xc, xcn, guard_state = law_x0.copy(), np.zeros(nc), np.zeros(3)
+    xc, xcn, guard_state = law_x0.copy(), np.zeros(nc), np.zeros(4)
     held = 0.0
     for k in range(K):
         _measure(k, substeps, plant, effects, k1, state, seen)
@@ -470,7 +474,8 @@ def _law_step(law, meas, xc, xcn, guard_state, first):
 
     ``law`` is ``(a, b, c, d, force_limit_n, antiwindup, guard_stroke, guard_par, guard_filter)`` (the
     :func:`truth_loop` arguments of those names); ``guard_state`` is ``[previous stroke, velocity estimate,
-    steps on which the guard changed the force]``; ``first``: the guard's first step (no previous stroke).
+    steps on which the guard changed the force, the guard's last correction]``; ``first``: the guard's first step
+    (no previous stroke).
     """
     law_a, law_b, law_c, law_d, law_limit_n, law_antiwindup, guard_stroke, guard_par, guard_filter = law
     nm, nc = meas.size, xc.size
@@ -485,6 +490,8 @@ def _law_step(law, meas, xc, xcn, guard_state, first):
         guard_state[0] = s_now
         floor = meas[int(guard_filter[2])] if guard_filter[2] >= 0.0 else 0.0
         guarded = _guarded_force(cmd, s_now, guard_state[1], guard_par, floor)
+        guarded, guard_state[3] = _engaged_force(cmd, guarded, guard_state[3], s_now, guard_state[1], guard_par,
+                                                 guard_filter[1])
         if guarded != cmd:
             guard_state[2] += 1.0
         cmd = guarded
@@ -739,7 +746,7 @@ def simulator_loop(phi, floor_now, floor_next, force_late, force_early, delay_pe
     upad = np.zeros(K + n + 2)
     x, xn = x0.copy(), np.zeros(nx)
     meas = np.zeros(nm)
-    xc, xcn, guard_state = law_x0.copy(), np.zeros(nc), np.zeros(3)
+    xc, xcn, guard_state = law_x0.copy(), np.zeros(nc), np.zeros(4)
     held = 0.0
     beyond = False
     for k in range(K + 1):
