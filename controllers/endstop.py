@@ -42,6 +42,13 @@ reads the stroke sensor.  Per controller sample ``k`` (period ``T``):
    frame and the occupant it carries) at the margin.  Once the motion slows or the law brakes
    enough (``a_req - a_law < a_on``) and the stroke is out of the zone, the law has the seat back.
 
+5. outside the zone, a correction ``c = F - F_law`` that grows (or changes sign) reaches its target gradually,
+   by ``min(1, T |v| / (k_e d))`` of the step per sample (``k_e``, option ``endstop_engage_fraction``; 0: at
+   once): a brake needed within ``t_hit = d / |v|`` ramps over about ``k_e t_hit``, so the guard does not step
+   the force on the seat frame when a bump's rise first asks for it; a shrinking correction, one inside
+   the zone, is taken at once (:func:`workbench.physics.guard.engaged_force_n`, the guard's one state besides
+   the velocity filter).
+
 ``travel`` is the design context's ``stroke_limit_m`` (the study's end-stops sit there).  While the
 seat is far from the stops (``a_req - a_law <= a_on`` and outside the zone) and ``F_c = 0`` the force
 is the law's exactly.  A
