@@ -95,7 +95,7 @@ __all__ = [
 #: The gradual engagement (``endstop_engage_fraction`` 0.05, was 0: at once) removes the force step with which the
 #: guard met a bump's rise: benchmarks/shock_variety.toml LQG peaks above passive 16 -> 8 of 24 cases (15 cm bump
 #: ideal 0.790 / 1.200 -> 0.582 / 0.960 x passive's VDV / peak), skyhook VDV above passive 2 -> 0, for 5-10 % on
-#: the pulses (studies/shocks.toml realistic pulse LQG 0.858 -> 0.916 x, median of seeds 1-6); the MPCs keep 0
+#: the pulses (studies/shocks.toml realistic pulse LQG 0.858 -> 0.916 x, median of seeds 1-6); the MPCs too
 #: (:data:`MPC_GUARD_DEFAULTS`).
 #: The floor credit (1: the measured floor deceleration counts whole) and onset / full 0.7 / 3 m/s^2 (were 0 and
 #: 1 / 4): on studies/shocks.toml and benchmarks/shock_variety.toml (docs/controllers.md, "Shocks", ninth pass) the
@@ -117,10 +117,10 @@ GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_ons
 #: benchmarks/shock_variety.toml's 15 cm bump 1.33 -> 0.87 x passive's VDV, 10 cm pothole (realistic) 1.02 -> 0.76 x.
 SKYHOOK_GUARD_DEFAULTS = {"endstop_onset_mps2": 0.7, "endstop_full_mps2": 3.5, "endstop_velocity_hz": 40.0,
                           "endstop_floor_credit": 1.0}
-#: The force MPCs' guard engages at once: their bumps' excess comes from their stroke rows, not the guard's step
-#: (benchmarks/shock_variety.toml MPC peaks above passive 16 of 24 with or without it), and on studies/shocks.toml
-#: their realistic pulse went 0.853 -> 0.965 x passive's VDV (worst of seeds 1-6) with it.
-MPC_GUARD_DEFAULTS = {"endstop_engage_fraction": 0.0}
+#: The force MPCs' guard: as the others' since the MPCs' horizon went back to 0.05 s (controllers.mpc.ACTIVE_HORIZON_S,
+#: issue 23's tenth shock pass); at 0.084 s their stroke rows, not the guard, made their bumps' excess, and they
+#: engaged at once.
+MPC_GUARD_DEFAULTS: dict = {}
 #: Every option the guard takes (``endstop_mass_kg`` defaults to the frame and occupant mass).
 GUARD_OPTION_NAMES = (*GUARD_DEFAULTS, "endstop_mass_kg")
 #: Type and search range of the guard's options (the decelerations > 0 and full above onset, checked by

@@ -89,15 +89,20 @@ MIN_HORIZON_S = 0.25
 #: guard, :mod:`controllers.endstop`); with the default :data:`DEFAULT_STROKE_FORECAST` the rows see a
 #: still floor, keep the LQG's law on the bumps and brake the pulse and the ride's shocks themselves
 #: (docs/controllers.md, "Shocks", sixth pass).  semi-mpc keeps MIN_HORIZON_S.
-ACTIVE_HORIZON_S = 0.084
+#: Since issue 23's tenth shock pass 0.05 s again (25 steps at 500 Hz, 13 at 250 Hz), with the guard's floor credit
+#: and gradual engagement: at 0.084 s the still-floor rows bound on a 15 cm bump and a 10 cm pothole
+#: (benchmarks/shock_variety.toml, MPC 1.17 x passive's VDV and 1.38 x the LQG's on the realistic 15 cm bump),
+#: at 0.05 s they leave the bumps to the LQG's law and the guard (0.844 x, the LQG's), for a longer brake on the
+#: ride's shocks (studies/shocks.toml realistic ride 0.517 -> 0.611 x passive, seed 1).
+ACTIVE_HORIZON_S = 0.05
 #: The rate the MPC families run at unless told otherwise, Hz, and the shipped studies run them at
 #: (studies/passive_vs_active.toml, shocks.toml): the LQG's rate, so that the MPC's unconstrained law,
 #: its Kalman filter and its end-stop guard are the LQG's exactly (with no row active the first move is
 #: the LQR's).  At 250 Hz the same law is worse on shocks, the MPC's constraints having no part in it
 #: (issue 23; 10 s probe, docs/controllers.md "Shocks"): the 250 Hz LQG and the 250 Hz MPC gave the same
 #: figures to the digit (10 cm bump 0.670 ideal, 1.401 realistic; realistic 5 cm bump 0.837, pothole
-#: 0.892), the 500 Hz LQG and the 500 Hz MPC 0.522, 1.217, 0.690, 0.736.  ACTIVE_HORIZON_S is 25 steps
-#: at 500 Hz; `benchmarks/bench_mpc.py --rate 500 --skip-peers` timed `mpc-osqp` at 0.008 ms median,
+#: 0.892), the 500 Hz LQG and the 500 Hz MPC 0.522, 1.217, 0.690, 0.736.  ACTIVE_HORIZON_S was 25 steps
+#: at 500 Hz then; `benchmarks/bench_mpc.py --rate 500 --skip-peers` timed `mpc-osqp` at 0.008 ms median,
 #: 0.29 ms p99 per step (the period is 2 ms) and its C export at 0.005 / 0.014 ms.  Earlier (0.25 s
 #: horizon, before the guard): SEAT 0.398 at 100 Hz (N = 25), 0.329 at 250 Hz, 0.299 at 500 Hz on the
 #: realistic truth (EM1, 20 s, `benchmarks/export_acceptance.py`).
@@ -205,7 +210,7 @@ class MpcOptions:
     """Options of the MPC families beyond :class:`~controllers.options.CommonOptions`."""
 
     horizon: int = 42
-    """Prediction horizon N, steps (the families' default: ceil(:data:`ACTIVE_HORIZON_S` x rate), 42 at 500 Hz)."""
+    """Prediction horizon N, steps (the families' default: ceil(:data:`ACTIVE_HORIZON_S` x rate), 25 at 500 Hz)."""
     slew_limit_n_per_s: float | None = None
     """|du/dt| <= this, N/s; ``None``: no slew limit."""
     stroke_penalty: float = 100.0
@@ -355,7 +360,7 @@ def pop_mpc_options(opts: dict, owner: str, rate_hz: float) -> MpcOptions:
     """Take ``horizon``, ``slew_limit_n_per_s``, ``stroke_penalty``, ``stroke_margin`` and
     ``stroke_forecast`` out of ``opts``.
 
-    Defaults: ``horizon`` ceil(:data:`ACTIVE_HORIZON_S` x rate) (42 steps at 500 Hz, 21 at 250 Hz),
+    Defaults: ``horizon`` ceil(:data:`ACTIVE_HORIZON_S` x rate) (25 steps at 500 Hz, 13 at 250 Hz),
     ``stroke_forecast`` :data:`DEFAULT_STROKE_FORECAST` (``"floor-stops-plan"``), the penalty 100, the margin 0.95.
 
     Raises

@@ -180,8 +180,8 @@ def test_skyhook_guard_brakes_earlier(context):
 
 
 def test_mpc_c_export_of_the_guard_equals_python(tmp_path):
-    """mpc-osqp at 100 Hz (its default 9 steps, ceil(0.084 s x 100 Hz), floor-stops-plan; 5 steps over 0.05 s on
-    the model's forecast before issue 23's sixth pass) with the guard: the compiled MPC + guard equals the Python MPC on the
+    """mpc-osqp at 100 Hz (its default 5 steps, ceil(0.05 s x 100 Hz), floor-stops-plan; 9 steps, 0.084 s, from
+    issue 23's sixth pass to its tenth) with the guard: the compiled MPC + guard equals the Python MPC on the
     constructed approach to the stop to 1e-6 N (the MPC export's own tolerance, tests/test_export_mpc.py),
     the guard active on most samples, and the filter told the guarded force in both."""
     if find_compiler() is None:
@@ -191,7 +191,7 @@ def test_mpc_c_export_of_the_guard_equals_python(tmp_path):
 
     ctx = DesignContext(controller_rate_hz=100.0)
     mpc = design_mpc_osqp(ctx)
-    assert mpc.horizon == 9 and mpc.options.stroke_forecast == "floor-stops-plan" and mpc.guard is not None
+    assert mpc.horizon == 5 and mpc.options.stroke_forecast == "floor-stops-plan" and mpc.guard is not None
     c_mpc = CompiledMpc(compile_mpc(mpc_c_sources(mpc), tmp_path), mpc.measurement_names, mpc.sample_time_s,
                         "mpc-c")
     t = np.arange(100) / 100.0
@@ -281,11 +281,11 @@ def test_engagement_closed_form(params):
     out, c = engaged_force_n(-100.0, 200.0, 0.0, -0.02, -0.3, dataclasses.replace(params, engage_fraction=0.0).arguments(),
                              T)
     assert (out, c) == (200.0, 300.0)
-    # the LQG's and the skyhook's guard engage so; the MPCs' at once (controllers.endstop.MPC_GUARD_DEFAULTS)
+    # every family's guard engages so (the MPCs' too since their horizon is 0.05 s, issue 23's tenth pass)
     assert params.engage_fraction == 0.05
     from controllers.mpc_osqp import design_mpc_osqp
 
-    assert design_mpc_osqp(DesignContext(controller_rate_hz=100.0)).guard.params.engage_fraction == 0.0
+    assert design_mpc_osqp(DesignContext(controller_rate_hz=100.0)).guard.params.engage_fraction == 0.05
 
 
 @settings(max_examples=300, deadline=None)

@@ -166,8 +166,8 @@ def test_export_figures_as_json(tmp_path, capsys):
 def test_rate_defaults_and_option(tmp_path):
     """Sample time = 1 / rate, recorded in the JSON (sample_time_s, provenance) and in the C constant: linear
     families at 500 Hz, the MPC at 500 Hz too (250 Hz before issue 23's rate change, 0.004 s) unless
-    --controller-rate-hz says otherwise.  The MPC's default horizon is ACTIVE_HORIZON_S = 0.084 s since issue 23's
-    sixth pass (42 steps at 500 Hz, ceil(16.8) = 17 at 200 Hz; 0.05 s, 25 and 10, on the model's forecast before it;
+    --controller-rate-hz says otherwise.  The MPC's default horizon is ACTIVE_HORIZON_S = 0.05 s since issue 23's
+    tenth shock pass (25 steps at 500 Hz, 10 at 200 Hz; 0.084 s, 42 and 17, from its sixth pass; 0.05 s before it;
     0.25 s, 63 at 250 Hz and 50 at 200 Hz before issue 23: the long horizon let the stationary floor model's forecast
     drive the first move on shocks, docs/controllers.md "Shocks").  The JSON exports turn the end-stop guard off (the JSON refuses it)."""
     for family, rate, ts in (("lqg", None, 0.002), ("skyhook", None, 0.002), ("lqg", 250.0, 0.004)):
@@ -177,7 +177,7 @@ def test_rate_defaults_and_option(tmp_path):
         doc = json.loads(out.read_text())
         assert doc["sample_time_s"] == ts
         assert doc["design"]["provenance"]["controller_rate_hz"] == 1.0 / ts
-    for rate, ts, horizon in ((None, 0.002, 42), (200.0, 0.005, 17)):
+    for rate, ts, horizon in ((None, 0.002, 25), (200.0, 0.005, 10)):
         out = tmp_path / f"mpc-{rate}"
         extra = [] if rate is None else ["--controller-rate-hz", f"{rate:g}"]
         assert main(["control", "export", "mpc-osqp", *extra, "--format", "c", "--out", str(out)]) == 0
@@ -195,7 +195,7 @@ def test_study_rate_is_the_entry_rate(tmp_path):
     out = tmp_path / "mpc"
     assert main(["control", "export", "mpc-osqp", "--study", study, "--controller", "mpc", "--format", "c",
                  "--out", str(out)]) == 0
-    assert _c_constants(out) == (0.002, 42)  # 0.084 s (ACTIVE_HORIZON_S) at 500 Hz since issue 23's sixth pass (25 before)
+    assert _c_constants(out) == (0.002, 25)  # 0.05 s (ACTIVE_HORIZON_S) at 500 Hz since issue 23's tenth pass (42 before)
     for rate, ts in ((None, 0.002), (250.0, 0.004)):
         path = tmp_path / f"lqg-{rate}.json"
         extra = [] if rate is None else ["--controller-rate-hz", f"{rate:g}"]

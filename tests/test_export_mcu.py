@@ -333,7 +333,7 @@ def test_default_mcu_export_carries_the_end_stop_guard(tmp_path):
 
     _cc()
     mpc = design_mpc_osqp(DesignContext(controller_rate_hz=250.0))
-    assert mpc.horizon == 21 and mpc.options.stroke_forecast == "floor-stops-plan" and mpc.guard is not None
+    assert mpc.horizon == 13 and mpc.options.stroke_forecast == "floor-stops-plan" and mpc.guard is not None
     sources = mcu_c_sources(mpc, "double")
     assert "seat_endstop(" in sources["seat_controller.c"]
     c_mcu = CompiledMpc(compile_mpc(sources, tmp_path), mpc.measurement_names, mpc.sample_time_s, "mcu-guard")

@@ -133,10 +133,11 @@ def test_cost_and_unconstrained_law_unchanged(mpcs):
         assert m.first_move(x0) == pytest.approx(-float(m.design.gain[0] @ x0), rel=1e-6), f
 
 
-def test_defaults_are_floor_stops_plan_at_0084_s():
-    """The force MPCs' defaults: floor-stops-plan over ceil(0.084 s x rate) steps (42 at 500 Hz, 21 at 250 Hz);
-    the default's rows are those of the option spelt out (the same QP to the bit)."""
-    for rate_hz, steps in ((500.0, 42), (250.0, 21)):
+def test_defaults_are_floor_stops_plan_at_005_s():
+    """The force MPCs' defaults: floor-stops-plan over ceil(0.05 s x rate) steps (25 at 500 Hz, 13 at 250 Hz;
+    0.084 s from issue 23's sixth pass to its tenth); the default's rows are those of the option spelt out (the
+    same QP to the bit)."""
+    for rate_hz, steps in ((500.0, 25), (250.0, 13)):
         c = DesignContext(controller_rate_hz=rate_hz)
         for design in (design_mpc_osqp, design_mpc_casadi, design_mpc_casadi_nlp):
             m = design(c, endstop_guard=False)

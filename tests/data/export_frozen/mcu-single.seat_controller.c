@@ -151,12 +151,15 @@ static const double EG_CS = #;
 static const double EG_FLOOR = #;
 static const double EG_LIMIT = #;
 static const double EG_DMIN = #;
+static const double EG_ENGAGE = #;
 static double eg_v, eg_s_prev;
+static double eg_c;  /* the last correction (workbench.physics.guard.engaged_force_n) */
 static int eg_started;
 
 static void seat_endstop_reset(void)
 {
     eg_v = 0; eg_s_prev = 0; eg_started = 0;
+    eg_c = 0;
 }
 
 static double eg_smooth(double x, double lo, double hi)
@@ -170,6 +173,7 @@ static double eg_smooth(double x, double lo, double hi)
 static double seat_endstop(double f, double s, double a_floor)
 {
     double sv, d, a_req, passive, a_law, w, wp, start, brake, as, av, out;
+    double f0 = f, c_t, c, ac, ap, de, ve, frac;
     if (eg_started) {
         eg_v = EG_ALPHA * eg_v + (# - EG_ALPHA) * (s - eg_s_prev) / EG_TS;
     }
@@ -191,6 +195,23 @@ static double seat_endstop(double f, double s, double a_floor)
     brake = passive - EG_MASS * eg_v * av / (# * d);
     if (as > start) brake -= (s > 0 ? # : (s < 0 ? # : #)) * EG_KS * (as - start);
     out = f + w * (brake - f);
+    if (out > EG_LIMIT) out = EG_LIMIT;
+    if (out < -EG_LIMIT) out = -EG_LIMIT;
+    /* a growing correction, outside the zone, reached over about EG_ENGAGE x the time to the stop */
+    c_t = out - f0;
+    c = c_t;
+    ac = c_t < 0 ? -c_t : c_t;
+    ap = eg_c < 0 ? -eg_c : eg_c;
+    if (as < start && (ac > ap || c_t * eg_c < 0)) {
+        de = EG_TRAVEL - EG_MARGIN - sv * s;
+        if (de < EG_DMIN) de = EG_DMIN;
+        ve = av > # ? av : #;
+        frac = EG_TS * ve / (EG_ENGAGE * de);
+        if (frac > #) frac = #;
+        c = eg_c + frac * (c_t - eg_c);
+    }
+    eg_c = c;
+    out = f0 + c;
     if (out > EG_LIMIT) out = EG_LIMIT;
     if (out < -EG_LIMIT) out = -EG_LIMIT;
     return out;
