@@ -82,8 +82,8 @@ __all__ = [
 #: 1.5 Hz mode has a 0.1 s quarter period; the occupant's 4-6 Hz modes are
 #: settled by then).
 MIN_HORIZON_S = 0.25
-#: The force MPCs' (mpc-osqp, mpc-casadi, mpc-casadi-nlp) default constraint horizon, s: 42 steps at
-#: 500 Hz, 21 at 250 Hz.  With the DARE solution as terminal cost an MPC of N steps is "N constrained
+#: The force MPCs' (mpc-osqp, mpc-casadi, mpc-casadi-nlp) default constraint horizon, s: 25 steps at
+#: 500 Hz, 13 at 250 Hz.  With the DARE solution as terminal cost an MPC of N steps is "N constrained
 #: moves, then the unconstrained LQR".  On the model's forecast a long horizon let the stationary floor
 #: model drive the first move (0.05 s before issue 23's sixth pass, which left the stops to the end-stop
 #: guard, :mod:`controllers.endstop`); with the default :data:`DEFAULT_STROKE_FORECAST` the rows see a
