@@ -56,8 +56,8 @@ controller with the guard has no ``linear_law()`` (it is not linear), but its
 ``small_signal_law()`` is the law's: near the operating point the guard is inactive.  A linear law
 with the guard offers ``guarded_law()`` (:meth:`controllers.linear.LinearController.guarded_law`), so
 the truth simulator runs both compiled.  The arithmetic is written once, in
-:mod:`workbench.physics.guard` (``guarded_force_n``, ``stroke_velocity_mps``); :func:`guard_force` and
-:meth:`EndstopGuard.apply` call it, with the parameters of :meth:`GuardParameters.arguments`.  The C export
+:mod:`workbench.physics.guard` (``guarded_force_n``, ``engaged_force_n`` and ``guard_step``, one sample of
+both after the velocity filter); :func:`guard_force` and :meth:`EndstopGuard.apply` call it, with the parameters of :meth:`GuardParameters.arguments`.  The C export
 runs the same arithmetic after the law (:func:`controllers.export.c_common.endstop_c`); the
 version-1 JSON cannot carry it and is refused (turn the guard off with ``endstop_guard = false``).
 """
@@ -70,14 +70,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.physics.guard import D_MIN_M, GUARD_ARGUMENTS, guarded_force_n, smoothstep, stroke_velocity_mps
+from workbench.physics.guard import D_MIN_M, GUARD_ARGUMENTS, guarded_force_n, smoothstep
 from workbench.validation import positive_number
 
 from .base import OptionSpec
 
 __all__ = [
     "GUARD_DEFAULTS",
-    "MPC_GUARD_DEFAULTS",
     "SKYHOOK_GUARD_DEFAULTS",
     "GUARD_OPTION_NAMES",
     "GUARD_OPTION_SPECS",
@@ -95,8 +94,9 @@ __all__ = [
 #: The gradual engagement (``endstop_engage_fraction`` 0.05, was 0: at once) removes the force step with which the
 #: guard met a bump's rise: benchmarks/shock_variety.toml LQG peaks above passive 16 -> 8 of 24 cases (15 cm bump
 #: ideal 0.790 / 1.200 -> 0.582 / 0.960 x passive's VDV / peak), skyhook VDV above passive 2 -> 0, for 5-10 % on
-#: the pulses (studies/shocks.toml realistic pulse LQG 0.858 -> 0.916 x, median of seeds 1-6); the MPCs too
-#: (:data:`MPC_GUARD_DEFAULTS`).
+#: the pulses (studies/shocks.toml realistic pulse LQG 0.858 -> 0.916 x, median of seeds 1-6); the MPCs too since
+#: their horizon is 0.05 s again (controllers.mpc.ACTIVE_HORIZON_S; at 0.084 s their stroke rows, not the guard,
+#: made their bumps' excess).
 #: The floor credit (1: the measured floor deceleration counts whole) and onset / full 0.7 / 3 m/s^2 (were 0 and
 #: 1 / 4): on studies/shocks.toml and benchmarks/shock_variety.toml (docs/controllers.md, "Shocks", ninth pass) the
 #: guard no longer brakes a bump's crest or a pothole's bottom that the floor reverses by itself (LQG 15 cm bump
@@ -117,10 +117,6 @@ GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_ons
 #: benchmarks/shock_variety.toml's 15 cm bump 1.33 -> 0.87 x passive's VDV, 10 cm pothole (realistic) 1.02 -> 0.76 x.
 SKYHOOK_GUARD_DEFAULTS = {"endstop_onset_mps2": 0.7, "endstop_full_mps2": 3.5, "endstop_velocity_hz": 40.0,
                           "endstop_floor_credit": 1.0}
-#: The force MPCs' guard: as the others' since the MPCs' horizon went back to 0.05 s (controllers.mpc.ACTIVE_HORIZON_S,
-#: issue 23's tenth shock pass); at 0.084 s their stroke rows, not the guard, made their bumps' excess, and they
-#: engaged at once.
-MPC_GUARD_DEFAULTS: dict = {}
 #: Every option the guard takes (``endstop_mass_kg`` defaults to the frame and occupant mass).
 GUARD_OPTION_NAMES = (*GUARD_DEFAULTS, "endstop_mass_kg")
 #: Type and search range of the guard's options (the decelerations > 0 and full above onset, checked by
@@ -216,12 +212,11 @@ _COMPILED = []
 
 
 def _compiled_guard():
-    """``(guarded_force_n, engaged_force_n)`` of :mod:`workbench.physics.guard` compiled (the truth stepper's),
-    imported on first use."""
+    """:func:`workbench.physics.guard.guard_step` compiled (the truth stepper's), imported on first use."""
     if not _COMPILED:
-        from workbench.physics.stepper import engaged_force_n, guarded_force_n
+        from workbench.physics.stepper import guard_step
 
-        _COMPILED.append((guarded_force_n, engaged_force_n))
+        _COMPILED.append(guard_step)
     return _COMPILED[0]
 
 
@@ -255,14 +250,12 @@ class EndstopGuard:
     def apply(self, force_n: float, measurement) -> float:
         """Update the velocity estimate from this sample's stroke and return the guarded force, N."""
         s = float(measurement[self.stroke_index])
-        if self._s_prev is not None:
-            p = self.params
-            self._v = stroke_velocity_mps(self._v, s, self._s_prev, self._alpha, p.sample_time_s)
-        self._s_prev = s
         floor = float(measurement[self.floor_index]) if self.floor_index >= 0 else 0.0
-        guard, engage = _compiled_guard()
-        out, self._c = engage(float(force_n), float(guard(float(force_n), s, self._v, self._arguments, floor)),
-                              self._c, s, self._v, self._arguments, self.params.sample_time_s)
+        seen = self._s_prev is not None
+        out, self._v, self._c = _compiled_guard()(float(force_n), s, floor, self._v, self._s_prev if seen else 0.0,
+                                                  seen, self._c, self._arguments, self._alpha,
+                                                  self.params.sample_time_s)
+        self._s_prev = s
         out = float(out)
         if out != force_n:
             self.active_steps += 1

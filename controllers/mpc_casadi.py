@@ -41,7 +41,7 @@ from workbench.physics import laws
 from workbench.validation import positive_number
 
 from .base import OptionSpec, declare_options
-from .endstop import MPC_GUARD_DEFAULTS, attach_guard, split_guard_options
+from .endstop import attach_guard, split_guard_options
 from .mpc import (CONIC_SOLVERS, DEFAULT_RATE_HZ, MPC_OPTION_NAMES, MPC_OPTION_SPECS, ConicQp, MpcController,
                   conic_options, mpc_design, stroke_forecast_terms)
 from .mpc_active_set import ActiveSetMpc
@@ -244,8 +244,7 @@ def design_mpc_casadi(context, **options) -> CasadiQpMpc:
     """
     design, qp, mo, rest = mpc_design(context, options, "mpc-casadi", extra=("solver",))
     _, guard = split_guard_options(options)
-    return attach_guard(CasadiQpMpc(design, qp, mo, solver=rest.get("solver", "daqp")), guard, "mpc-casadi", context,
-                        defaults=MPC_GUARD_DEFAULTS)
+    return attach_guard(CasadiQpMpc(design, qp, mo, solver=rest.get("solver", "daqp")), guard, "mpc-casadi", context)
 
 
 @declare_options("mpc-casadi-nlp", MPC_OPTION_NAMES + ("end_stop_stiffness_n_per_m", "end_stop_smoothing_m"),
@@ -274,4 +273,4 @@ def design_mpc_casadi_nlp(context, **options) -> CasadiNlpMpc:
     w = positive_number(owner, "end_stop_smoothing_m", rest.get("end_stop_smoothing_m", 1e-3), "m", kind="option")
     _, guard = split_guard_options(options)
     return attach_guard(CasadiNlpMpc(design, qp, mo, stiffness_n_per_m=k, smoothing_m=w), guard, "mpc-casadi-nlp",
-                        context, defaults=MPC_GUARD_DEFAULTS)
+                        context)

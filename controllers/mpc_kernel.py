@@ -14,8 +14,7 @@ and the prediction are a dozen NumPy and Python calls on arrays of 3 to 152 entr
    Python step runs (the guessed active set, then the solver, then the fallback), from the same state;
 3. the plan ``U = K_free x0``; not finite: 0 is returned, as in 2;
 4. ``u = U_0`` in N, clipped to the slew and force limits, through the end-stop guard
-   (:func:`workbench.physics.guard.stroke_velocity_mps`, :func:`workbench.physics.guard.guarded_force_n`,
-   :func:`workbench.physics.guard.engaged_force_n`, compiled from their one source), and
+   (:func:`workbench.physics.guard.guard_step`, compiled from its one source), and
    ``x_pred = Ad x0 + Bd u``.
 
 The dot products run in another order than BLAS's, so a step agrees with the Python one to rounding
@@ -47,8 +46,7 @@ from pathlib import Path
 import numpy as np
 
 import workbench.physics as _physics
-from workbench.physics import guard as _guard
-from workbench.physics.stepper import driven_step, guarded_force_n, jit, refresh_cache
+from workbench.physics.stepper import driven_step, guard_step, jit, refresh_cache
 
 __all__ = [
     "FEAS_TOL",
@@ -81,8 +79,6 @@ def _drop_stale_cache() -> None:
 _drop_stale_cache()
 _compiled = jit  # numba.njit(cache=True), as the stepper compiles
 
-_stroke_velocity = _compiled(_guard.stroke_velocity_mps)
-_engaged_force = _compiled(_guard.engaged_force_n)
 
 
 @_compiled
@@ -181,12 +177,9 @@ def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v,
     u = min(max(u, -u_max_n), u_max_n)
     changed = 0
     if gi >= 0:
-        s = meas[gi]
-        if guard_seen > 0.0:
-            guard_v = _stroke_velocity(guard_v, s, guard_s, alpha, period_s)
         fi = table[o_sc + 4]  # the floor acceleration's measurement index, -1: not measured
-        out = guarded_force_n(u, s, guard_v, table[o_gp:], meas[int(fi)] if fi >= 0.0 else 0.0)
-        out, guard_c = _engaged_force(u, out, guard_c, s, guard_v, table[o_gp:], period_s)
+        out, guard_v, guard_c = guard_step(u, meas[gi], meas[int(fi)] if fi >= 0.0 else 0.0, guard_v, guard_s,
+                                           guard_seen > 0.0, guard_c, table[o_gp:], alpha, period_s)
         if out != u:
             changed = 1
         u = out

@@ -66,7 +66,7 @@ import scipy.sparse as sp
 from workbench.validation import number_in_interval
 
 from .base import OptionSpec, declare_options
-from .endstop import MPC_GUARD_DEFAULTS, attach_guard, split_guard_options
+from .endstop import attach_guard, split_guard_options
 from .mpc import DEFAULT_RATE_HZ, MPC_OPTION_NAMES, MPC_OPTION_SPECS, mpc_design
 from .mpc_active_set import ActiveSetMpc
 
@@ -253,5 +253,4 @@ def design_mpc_osqp(context, **options) -> OsqpMpc:
                                           closed_high=False, kind="option")
                        for name, default in (("eps", 1e-3), ("eps_refine", 1e-5)))
     _, guard = split_guard_options(options)
-    return attach_guard(OsqpMpc(design, qp, mo, eps=eps, eps_refine=eps_refine), guard, "mpc-osqp", context,
-                        defaults=MPC_GUARD_DEFAULTS)
+    return attach_guard(OsqpMpc(design, qp, mo, eps=eps, eps_refine=eps_refine), guard, "mpc-osqp", context)

@@ -73,16 +73,11 @@ class Skyhook(LinearController):
         alpha = math.exp(-wc * sample_time_s)
         beta = (1.0 - alpha) / wc
         c = float(damping_n_s_per_m)
-        # state xc = v[k-1]; v[k] = alpha xc + beta a[k]; u = -c v[k]; xc+ = v[k]
-        if read_stroke and read_floor:
-            super().__init__([[alpha]], [[beta, 0.0, 0.0]], [[-c * alpha]], [[-c * beta, 0.0, 0.0]],
-                             ("seat_acc", "stroke", "floor_acc"), sample_time_s, name="skyhook")
-        elif read_stroke:
-            super().__init__([[alpha]], [[beta, 0.0]], [[-c * alpha]], [[-c * beta, 0.0]], ("seat_acc", "stroke"),
-                             sample_time_s, name="skyhook")
-        else:
-            super().__init__([[alpha]], [[beta]], [[-c * alpha]], [[-c * beta]], ("seat_acc",), sample_time_s,
-                             name="skyhook")
+        # state xc = v[k-1]; v[k] = alpha xc + beta a[k]; u = -c v[k]; xc+ = v[k]; the guard's reads at zero gain
+        guard_reads = ("stroke", "floor_acc") if read_stroke and read_floor else ("stroke",) if read_stroke else ()
+        names, zeros = ("seat_acc", *guard_reads), [0.0] * len(guard_reads)
+        super().__init__([[alpha]], [[beta, *zeros]], [[-c * alpha]], [[-c * beta, *zeros]], names, sample_time_s,
+                         name="skyhook")
         self.damping_n_s_per_m = c
         self.cutoff_hz = float(cutoff_hz)
 

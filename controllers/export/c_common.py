@@ -598,9 +598,9 @@ ENDSTOP_OPS = 67
 ENDSTOP_FRICTION_OPS = 4
 #: The floor credit adds 4 (the product, the test, the credit's product and the sum).
 ENDSTOP_FLOOR_OPS = 4
-#: The gradual engagement adds 23 (the correction, two magnitudes and three tests, d and its floor, the
-#: velocity's floor, the fraction and its cap, the step, the force and its clip).
-ENDSTOP_ENGAGE_OPS = 23
+#: The gradual engagement adds 19 (the correction, two magnitudes and three tests, the velocity's floor, the
+#: fraction and its cap, the step, the force and its clip; the distance to the stop is a_req's).
+ENDSTOP_ENGAGE_OPS = 19
 
 
 def endstop_ops(sources: dict[str, str]) -> int:

@@ -7,10 +7,12 @@ stepper (:mod:`workbench.physics.stepper`):
 * :func:`stroke_velocity_mps`: one step of the guard's stroke-velocity filter;
 * :func:`guarded_force_n`: the guarded force from the law's force, the stroke and that velocity;
 * :func:`engaged_force_n`: that force reached gradually while the guard engages far from the stop
-  (its one state, the last correction).
+  (its one state, the last correction);
+* :func:`guard_step`: one sample of the guard, the three in order.
 
-:class:`controllers.endstop.EndstopGuard` calls both, so the controller stepped from Python and the
-compiled loop run the same law.  The guard's parameters travel as one float sequence in the order of
+:class:`controllers.endstop.EndstopGuard`, the truth stepper and the MPC kernel call :func:`guard_step`
+(compiled, :mod:`workbench.physics.stepper`), so the controller stepped from Python and the compiled loops
+run the same law.  The guard's parameters travel as one float sequence in the order of
 :data:`GUARD_ARGUMENTS` (:meth:`controllers.endstop.GuardParameters.arguments` builds it): a change
 to the law is a change to this file (and, for a new parameter, to that tuple and the dataclass).
 """
@@ -23,6 +25,7 @@ __all__ = [
     "D_MIN_M",
     "GUARD_ARGUMENTS",
     "engaged_force_n",
+    "guard_step",
     "guarded_force_n",
     "smoothstep",
     "stroke_velocity_mps",
@@ -160,3 +163,36 @@ def engaged_force_n(force_n, guarded_n, previous_correction_n, stroke_m, velocit
         c = previous_correction_n + frac * (target - previous_correction_n)
     out = min(max(force_n + c, -par[_LIMIT]), par[_LIMIT])
     return out, c
+
+
+def guard_step(force_n, stroke_m, floor_acc_mps2, velocity_mps, previous_stroke_m, seen, correction_n, par, alpha,
+               sample_time_s):
+    """One sample of the guard: its velocity filter, :func:`guarded_force_n` and :func:`engaged_force_n`.
+
+    Parameters
+    ----------
+    force_n : float
+        The law's force, N.
+    stroke_m, floor_acc_mps2 : float
+        The measured stroke (m) and floor acceleration (m/s^2; 0 when not measured).
+    velocity_mps, previous_stroke_m : float
+        The velocity estimate (m/s) and the stroke (m) of the previous sample.
+    seen : bool
+        A previous stroke exists (false on the guard's first sample: the estimate stays as it is).
+    correction_n : float
+        The previous sample's correction, N.
+    par : sequence of float
+        The guard's parameters (:data:`GUARD_ARGUMENTS`).
+    alpha, sample_time_s : float
+        The velocity filter's pole and ``T``, s.
+
+    Returns
+    -------
+    force_n, velocity_mps, correction_n : float
+        The guarded force (N), the new velocity estimate (m/s) and correction (N).
+    """
+    if seen:
+        velocity_mps = stroke_velocity_mps(velocity_mps, stroke_m, previous_stroke_m, alpha, sample_time_s)
+    guarded = guarded_force_n(force_n, stroke_m, velocity_mps, par, floor_acc_mps2)
+    out, correction = engaged_force_n(force_n, guarded, correction_n, stroke_m, velocity_mps, par, sample_time_s)
+    return out, velocity_mps, correction

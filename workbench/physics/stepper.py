@@ -72,8 +72,9 @@ __all__ = [
     "driven_start",
     "driven_step",
     "frame_force_sum",
-    "guard_arguments",
     "engaged_force_n",
+    "guard_arguments",
+    "guard_step",
     "guarded_force_n",
     "jit",
     "law_arguments",
@@ -219,8 +220,12 @@ _guarded_force = _jit_calling(guard.guarded_force_n, smoothstep=jit(guard.smooth
 guarded_force_n = _guarded_force
 _stroke_velocity = jit(guard.stroke_velocity_mps)
 _engaged_force = jit(guard.engaged_force_n)
-#: :func:`workbench.physics.guard.engaged_force_n` compiled (:meth:`controllers.endstop.EndstopGuard.apply`'s too).
+#: :func:`workbench.physics.guard.engaged_force_n` compiled.
 engaged_force_n = _engaged_force
+#: :func:`workbench.physics.guard.guard_step` compiled: one sample of the guard, as the truth loops, the MPC kernel
+#: and :meth:`controllers.endstop.EndstopGuard.apply` run it.
+guard_step = _jit_calling(guard.guard_step, stroke_velocity_mps=_stroke_velocity, guarded_force_n=_guarded_force,
+                          engaged_force_n=_engaged_force)
 
 
 @jit
@@ -485,13 +490,11 @@ def _law_step(law, meas, xc, xcn, guard_state, first):
     cmd = _saturate(uu, law_limit_n)
     if guard_stroke >= 0:  # the end-stop guard after the law (controllers.endstop.EndstopGuard.apply)
         s_now = meas[guard_stroke]
-        if not first:
-            guard_state[1] = _stroke_velocity(guard_state[1], s_now, guard_state[0], guard_filter[0], guard_filter[1])
-        guard_state[0] = s_now
         floor = meas[int(guard_filter[2])] if guard_filter[2] >= 0.0 else 0.0
-        guarded = _guarded_force(cmd, s_now, guard_state[1], guard_par, floor)
-        guarded, guard_state[3] = _engaged_force(cmd, guarded, guard_state[3], s_now, guard_state[1], guard_par,
-                                                 guard_filter[1])
+        guarded, guard_state[1], guard_state[3] = guard_step(cmd, s_now, floor, guard_state[1], guard_state[0],
+                                                             not first, guard_state[3], guard_par, guard_filter[0],
+                                                             guard_filter[1])
+        guard_state[0] = s_now
         if guarded != cmd:
             guard_state[2] += 1.0
         cmd = guarded

@@ -153,7 +153,7 @@ static double eg_smooth(double x, double lo, double hi)
 static double seat_endstop(double f, double s, double a_floor)
 {
     double sv, d, a_req, passive, a_law, w, wp, start, brake, as, av, out;
-    double f0 = f, c_t, c, ac, ap, de, ve, frac;
+    double f0 = f, c_t, c, ac, ap, ve, frac;
     if (eg_started) {
         eg_v = EG_ALPHA * eg_v + (# - EG_ALPHA) * (s - eg_s_prev) / EG_TS;
     }
@@ -183,10 +183,8 @@ static double seat_endstop(double f, double s, double a_floor)
     ac = c_t < 0 ? -c_t : c_t;
     ap = eg_c < 0 ? -eg_c : eg_c;
     if (as < start && (ac > ap || c_t * eg_c < 0)) {
-        de = EG_TRAVEL - EG_MARGIN - sv * s;
-        if (de < EG_DMIN) de = EG_DMIN;
         ve = av > # ? av : #;
-        frac = EG_TS * ve / (EG_ENGAGE * de);
+        frac = EG_TS * ve / (EG_ENGAGE * d);  /* d: the distance to the stop of a_req, above */
         if (frac > #) frac = #;
         c = eg_c + frac * (c_t - eg_c);
     }
