@@ -7,7 +7,8 @@ filter on floor_acc, seat_acc and stroke) and the force applied last ``u_-1``::
     s.t.  X_{k+1} = Ad X_k + Bd u_k                           (prediction)
           |u_k| <= F_max                                     (simple bounds)
           |u_k - u_{k-1}| <= slew T                          (optional)
-          |stroke_k| <= m s_max (1 + e),  k = 1..N,  e >= 0  (softened; margin m = 0.95)
+          |stroke_k| <= m s_max (1 + e),  k = 1..N,  e >= 0  (softened; margin m = 1 behind the
+                                                              end-stop guard, 0.95 without it)
 
 ``Q, N, R`` are the LQR's sampled cost and ``P`` its DARE solution, so with no
 constraint active the first move equals the LQR's (the tests check 1e-6).
@@ -75,6 +76,9 @@ __all__ = [
     "ActiveSetTables",
     "pop_horizon",
     "pop_mpc_options",
+    "default_stroke_margin",
+    "GUARDED_STROKE_MARGIN",
+    "UNGUARDED_STROKE_MARGIN",
     "mpc_design",
 ]
 
@@ -217,7 +221,9 @@ class MpcOptions:
     """Exact-penalty price rho of the stroke slack (on the normalised cost)."""
     stroke_margin: float = 0.95
     """The QP keeps |stroke| <= stroke_margin * s_max: room for what the prediction cannot see
-    (the filter's estimate error, an unmodelled bump, the motion between samples)."""
+    (the filter's estimate error, an unmodelled bump, the motion between samples).  The families'
+    default is :func:`default_stroke_margin`: 1 with the end-stop guard (which plans its stop 2 mm
+    short, so the rows are the fallback behind it), 0.95 without."""
     stroke_forecast: str = DEFAULT_STROKE_FORECAST
     """What the stroke rows predict from (default ``"floor-stops-plan"``, :data:`DEFAULT_STROKE_FORECAST`;
     ``"model"`` before issue 23's sixth pass): ``"model"`` the design model's whole state (the floor's
@@ -356,12 +362,38 @@ def pop_horizon(opts: dict, owner: str, rate_hz: float, horizon_s: float = MIN_H
     return h
 
 
-def pop_mpc_options(opts: dict, owner: str, rate_hz: float) -> MpcOptions:
+#: The QP's stroke margin with the end-stop guard on and off (:func:`default_stroke_margin`).
+GUARDED_STROKE_MARGIN, UNGUARDED_STROKE_MARGIN = 1.0, 0.95
+
+
+def default_stroke_margin(guard_options: dict) -> float:
+    """The default ``stroke_margin``: 1 when the end-stop guard is on (the default), 0.95 when it is off.
+
+    Why: the guard brakes to stop ``endstop_margin_m`` (2 mm) short of the stop, so rows at 0.95 x the
+    travel (47.5 mm of 50) bound inside the guard's own plan and braked the seat where the guard would
+    not: on benchmarks/shock_seeds.py's shock rides (studies/shocks.toml, seeds 1-6, realistic truth) the
+    MPC's seat VDV was up to 1.051 x the LQG's, and 1.000 x at 1 (docs/controllers.md, "Shocks", eleventh
+    pass).  Without the guard the rows are the only brake and keep their room.
+
+    Parameters
+    ----------
+    guard_options : dict
+        The guard's options as given (:func:`controllers.endstop.split_guard_options`).
+
+    Returns
+    -------
+    float
+    """
+    return GUARDED_STROKE_MARGIN if guard_options.get("endstop_guard", True) is not False else UNGUARDED_STROKE_MARGIN
+
+
+def pop_mpc_options(opts: dict, owner: str, rate_hz: float, stroke_margin: float = UNGUARDED_STROKE_MARGIN) -> MpcOptions:
     """Take ``horizon``, ``slew_limit_n_per_s``, ``stroke_penalty``, ``stroke_margin`` and
     ``stroke_forecast`` out of ``opts``.
 
     Defaults: ``horizon`` ceil(:data:`ACTIVE_HORIZON_S` x rate) (25 steps at 500 Hz, 13 at 250 Hz),
-    ``stroke_forecast`` :data:`DEFAULT_STROKE_FORECAST` (``"floor-stops-plan"``), the penalty 100, the margin 0.95.
+    ``stroke_forecast`` :data:`DEFAULT_STROKE_FORECAST` (``"floor-stops-plan"``), the penalty 100, the
+    margin ``stroke_margin`` (the families pass :func:`default_stroke_margin`).
 
     Raises
     ------
@@ -375,7 +407,8 @@ def pop_mpc_options(opts: dict, owner: str, rate_hz: float) -> MpcOptions:
     if slew is not None:  # None: no slew limit
         slew = positive_number(who, "slew_limit_n_per_s", slew, "N/s", kind="option")
     rho = positive_number(who, "stroke_penalty", opts.pop("stroke_penalty", 100.0), kind="option")
-    margin = number_in_interval(who, "stroke_margin", opts.pop("stroke_margin", 0.95), 0.0, 1.0, kind="option")
+    margin = number_in_interval(who, "stroke_margin", opts.pop("stroke_margin", stroke_margin), 0.0, 1.0,
+                                kind="option")
     forecast = opts.pop("stroke_forecast", DEFAULT_STROKE_FORECAST)
     if forecast not in STROKE_FORECASTS:
         raise InputError(f"{who}: option 'stroke_forecast' is {forecast!r}; it must be one of "
@@ -403,10 +436,10 @@ def mpc_design(context, options: dict, owner: str, extra: tuple[str, ...] = ()):
     rest : dict
         The family's own options.
     """
-    opts, _ = split_guard_options(options)  # the factory attaches the guard (attach_guard)
+    opts, guard = split_guard_options(options)  # the factory attaches the guard (attach_guard)
     common: CommonOptions = pop_common_options(opts, owner, ACTIVE_DEFAULTS)
     rate = float(context.controller_rate_hz)
-    mo = pop_mpc_options(opts, owner, rate)
+    mo = pop_mpc_options(opts, owner, rate, default_stroke_margin(guard))
     noise = pop_noise_options(opts, owner, context)
     rest = {k: opts.pop(k) for k in extra if k in opts}
     if opts:  # a factory that did not declare every option it takes

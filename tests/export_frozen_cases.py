@@ -7,7 +7,9 @@ to 1 Hz (issue 23's third shock pass, ``controllers.skyhook.CUTOFF_HZ``), a chan
 the C; pinning the old corner keeps the frozen text and hashes what they were.  Likewise the guarded cases pin
 the end-stop guard's margin of 5 mm (``endstop_margin_m = 0.005``; the default is 2 mm since issue 23's
 second shock pass) and the skyhook's 20 Hz stroke-velocity filter (``endstop_velocity_hz = 20``; default
-40 Hz): constants of the C, not its text.
+40 Hz): constants of the C, not its text.  The guarded MPC cases pin the QP's stroke margin 0.95 (the default
+behind the guard is 1 since the eleventh shock pass, ``controllers.mpc.default_stroke_margin``): the stroke rows'
+coefficients, not the C.
 
 Rewritten at issue 23's ninth shock pass (a change of the C that is meant): the guard's C takes the floor
 acceleration, ``seat_endstop(f, s, a_floor)``, every guarded export's call passes it (``0.0`` without a floor
@@ -64,10 +66,10 @@ def cases():
         "skyhook-unclipped": lambda: c_sources(_linear("skyhook", cutoff_hz=0.15, endstop_guard=False), "double"),
         "skyhook-limit": lambda: c_sources(_linear("skyhook", cutoff_hz=0.15, endstop_margin_m=0.005, endstop_velocity_hz=20.0), "single", force_limit_n=800.0),
         "passive": lambda: c_sources(_linear("passive"), "double", force_limit_n=1000.0),
-        "mpc-double": lambda: mpc_c_sources(_mpc(endstop_margin_m=0.005), "double"),
+        "mpc-double": lambda: mpc_c_sources(_mpc(endstop_margin_m=0.005, stroke_margin=0.95), "double"),
         "mpc-single-slew": lambda: mpc_c_sources(_mpc(endstop_guard=False, slew_limit_n_per_s=2e4), "single"),
         "mpc-qrqp": lambda: mpc_c_sources(_mpc(endstop_guard=False), "double", solver="qrqp"),
-        "mcu-single": lambda: mcu_c_sources(_mpc(endstop_margin_m=0.005), "single"),
+        "mcu-single": lambda: mcu_c_sources(_mpc(endstop_margin_m=0.005, stroke_margin=0.95), "single"),
         "mcu-double-slew": lambda: mcu_c_sources(_mpc(endstop_guard=False, slew_limit_n_per_s=2e4), "double"),
     }
 

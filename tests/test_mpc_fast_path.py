@@ -35,12 +35,13 @@ _RECORDED_GUARD = {"endstop_onset_mps2": 1.0, "endstop_full_mps2": 4.0, "endstop
                    "endstop_engage_fraction": 0.0}
 #: The MPC the numbers below were recorded with: the defaults before issue 23's sixth pass (25 steps at 500 Hz,
 #: the model's stroke forecast) and that guard; "osqp-default" is today's default (42 steps, floor-stops-plan,
-#: the guard's floor credit), held to the Python step.
-_RECORDED_DESIGN = {"horizon": 25, "stroke_forecast": "model", **_RECORDED_GUARD}
+#: the guard's floor credit), held to the Python step.  Their QP's stroke margin is 0.95, the default before
+#: the eleventh pass (1 behind the guard since: controllers.mpc.default_stroke_margin).
+_RECORDED_DESIGN = {"horizon": 25, "stroke_forecast": "model", "stroke_margin": 0.95, **_RECORDED_GUARD}
 #: (factory, options, controller rate): at 250 Hz the truth (500 Hz) holds the force over two samples.
 CASES = {"osqp": (design_mpc_osqp, _RECORDED_DESIGN, RATE_HZ),
          "osqp-n40-slew": (design_mpc_osqp, {"horizon": 40, "slew_limit_n_per_s": 1e5, "stroke_forecast": "model",
-                                             **_RECORDED_GUARD}, RATE_HZ),
+                                             "stroke_margin": 0.95, **_RECORDED_GUARD}, RATE_HZ),
          "casadi": (design_mpc_casadi, _RECORDED_DESIGN, RATE_HZ),
          "osqp-250hz-held": (design_mpc_osqp, _RECORDED_DESIGN, 250.0),
          "osqp-default": (design_mpc_osqp, {}, RATE_HZ),

@@ -199,3 +199,19 @@ def test_nlp_predicts_strokes_on_the_same_still_floor(forecast):
         assert nlp.first_move(x) == pytest.approx(u_qp, abs=0.05)
         checked += 1
     assert checked >= 2
+
+
+@pytest.mark.parametrize("factory", [design_mpc_osqp, design_mpc_casadi])
+def test_the_stroke_margin_is_one_behind_the_guard_and_095_without(ctx, factory):
+    """The force MPCs' default ``stroke_margin`` is 1 with the end-stop guard (which stops 2 mm short itself)
+    and 0.95 without; an explicit margin wins either way.  The rows are the stroke over ``margin x s_max``, so
+    the guarded default's rows are 0.95 x those of an explicit 0.95 to rounding (same design otherwise)."""
+    guarded = factory(ctx, horizon=HORIZON)
+    bare = factory(ctx, horizon=HORIZON, endstop_guard=False)
+    pinned = factory(ctx, horizon=HORIZON, stroke_margin=0.95)
+    assert guarded.options.stroke_margin == 1.0
+    assert bare.options.stroke_margin == 0.95
+    assert pinned.options.stroke_margin == 0.95
+    assert factory(ctx, horizon=HORIZON, endstop_guard=False, stroke_margin=0.8).options.stroke_margin == 0.8
+    np.testing.assert_allclose(guarded.qp.g, 0.95 * pinned.qp.g, rtol=1e-12, atol=1e-15 * np.abs(pinned.qp.g).max())
+    np.testing.assert_allclose(guarded.qp.gx, 0.95 * pinned.qp.gx, rtol=1e-12, atol=1e-15 * np.abs(pinned.qp.gx).max())
