@@ -30,11 +30,13 @@ reads the stroke sensor.  Per controller sample ``k`` (period ``T``):
    crest or a pothole's bottom, and the guard need not brake for it.  A floor that pushes the stroke
    toward the stop counts nothing (the brake's ``a_req`` already rises with ``v``).
 
-4. the force: the law's force plus an optional friction compensation, blended toward the force
+4. the force: the law's force, faded while the floor's acceleration is a shock's (``D``, option ``shock_fade``;
+   ``a1``, ``a2`` options ``shock_fade_onset_mps2``, ``shock_fade_full_mps2``;
+   :func:`workbench.physics.guard.faded_force_n`), plus an optional friction compensation, blended toward the force
    that makes the suspension's net force ``m_eff a_req`` against the motion (with a return spring
    ``ks`` beyond the zone's start, so the seat leaves the zone), then clipped to the force limit::
 
-       F_law' = F_law + F_c tanh(v / v_s)
+       F_law' = F_law (1 - D S(|a_floor|; a1, a2)) + F_c tanh(v / v_s)
        F_brake = P - m_eff v |v| / (2 d) - sign(s) ks max(|s| - (travel - margin - zone), 0)
        F = clip(F_law' + w (F_brake - F_law'), -F_max, F_max)
 
@@ -70,7 +72,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.physics.guard import D_MIN_M, GUARD_ARGUMENTS, guarded_force_n, smoothstep
+from workbench.physics.guard import D_MIN_M, GUARD_ARGUMENTS, faded_force_n, guarded_force_n, smoothstep
 from workbench.validation import positive_number
 
 from .base import OptionSpec
@@ -102,10 +104,18 @@ __all__ = [
 #: guard no longer brakes a bump's crest or a pothole's bottom that the floor reverses by itself (LQG 15 cm bump
 #: VDV 1.23 -> 0.79 x passive, 10 cm pothole 1.26 -> 0.95 x, ideal truth), which let it brake a pulse earlier
 #: (realistic 15 m/s^2 pulse 1.005 -> 0.839 x, seeds 1-3); ideal EM1 SEAT 0.063 -> 0.052.
+#: The shock fade (``shock_fade`` 0.7 of the law's force gone at and above 8 m/s^2 of floor acceleration, from
+#: 4; 0 before): the LQG and the MPCs isolate the seat from a floor that pushes, and on a long pulse (a velocity
+#: step) the guard then had all of the floor's velocity to brake in what travel was left (benchmarks/
+#: shock_variety.toml's 10 m/s^2, 80 ms pulse: LQG 1.18 x passive's VDV).  On both shock benchmarks (shipped
+#: study seeds 1-3, variety seeds 1-2, 48 cases) the LQG's cases above passive's VDV or peak went 12 -> 7 and its
+#: realistic pothole 0.737 -> 0.692 x passive; EM1 SEAT 0.0514 / 0.2145 -> 0.054 / 0.2136 (docs/controllers.md,
+#: "Shocks", twelfth pass).
 GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_onset_mps2": 0.7,
                   "endstop_full_mps2": 3.0, "endstop_velocity_hz": 20.0,
                   "friction_compensation_n": 0.0, "friction_velocity_mps": 0.01, "endstop_floor_credit": 1.0,
-                  "endstop_engage_fraction": 0.05}
+                  "endstop_engage_fraction": 0.05, "shock_fade": 0.7, "shock_fade_onset_mps2": 4.0,
+                  "shock_fade_full_mps2": 8.0}
 #: The skyhook's own onset and full-authority decelerations: measured on the probe (docs/controllers.md,
 #: "Shocks"), 0.7 / 3.5 m/s^2 took its 15 m/s^2 pulse from VDV 1.134 (peak 2.95) to 1.011 (2.49) on the ideal
 #: truth, below passive's 1.120 (2.73), and kept its bumps and EM1; the LQG's pulse went above passive's
@@ -115,8 +125,11 @@ GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_ons
 #: where the LQG's realistic pulse went above passive's with it (1.463 at 40 Hz against 1.123 at 20 Hz).
 #: Its floor credit is 1 as for the others: with it the skyhook reads the floor acceleration (for the guard only);
 #: benchmarks/shock_variety.toml's 15 cm bump 1.33 -> 0.87 x passive's VDV, 10 cm pothole (realistic) 1.02 -> 0.76 x.
+#: It has no shock fade: its law already lets the seat ride with a pushing floor (skyhook damping on the seat's
+#: absolute velocity), and the fade took its realistic 15 m/s^2 pulse from 0.73-0.78 to 0.82 x passive (0.5 of
+#: the force at 4 / 8 m/s^2, twelfth pass).
 SKYHOOK_GUARD_DEFAULTS = {"endstop_onset_mps2": 0.7, "endstop_full_mps2": 3.5, "endstop_velocity_hz": 40.0,
-                          "endstop_floor_credit": 1.0}
+                          "endstop_floor_credit": 1.0, "shock_fade": 0.0}
 #: Every option the guard takes (``endstop_mass_kg`` defaults to the frame and occupant mass).
 GUARD_OPTION_NAMES = (*GUARD_DEFAULTS, "endstop_mass_kg")
 #: Type and search range of the guard's options (the decelerations > 0 and full above onset, checked by
@@ -129,6 +142,9 @@ GUARD_OPTION_SPECS = {"endstop_guard": OptionSpec("bool"), "endstop_margin_m": O
                       "friction_velocity_mps": OptionSpec("float", 1e-4, 1.0, "log"),
                       "endstop_floor_credit": OptionSpec("float", 0.0, 3.0),
                       "endstop_engage_fraction": OptionSpec("float", 0.0, 1.0),
+                      "shock_fade": OptionSpec("float", 0.0, 1.0),
+                      "shock_fade_onset_mps2": OptionSpec("float", 0.5, 50.0, "log"),
+                      "shock_fade_full_mps2": OptionSpec("float", 1.0, 100.0, "log"),
                       "endstop_mass_kg": OptionSpec("float", 1.0, 500.0)}
 
 
@@ -167,6 +183,13 @@ class GuardParameters:
     engage_fraction: float = 0.0
     """k_e: outside the zone a growing correction reaches its target over about k_e x the time to the stop
     (:func:`workbench.physics.guard.engaged_force_n`; 0: at once)."""
+    fade_depth: float = 0.0
+    """D: the share of the law's force that goes while the floor's acceleration is a shock's
+    (:func:`workbench.physics.guard.faded_force_n`; 0: none)."""
+    fade_onset_mps2: float = 4.0
+    """a1: the fade starts at this |floor acceleration|, m/s^2."""
+    fade_full_mps2: float = 8.0
+    """a2: the fade is D at and above this |floor acceleration|, m/s^2."""
 
     def arguments(self) -> tuple:
         """The parameters :func:`workbench.physics.guard.guarded_force_n` reads, in the order of
@@ -187,8 +210,8 @@ def blend_weight(a_req, onset_mps2: float, full_mps2: float):
 def guard_force(force_n, stroke_m, velocity_mps, p: GuardParameters, floor_acc_mps2=0.0):
     """The guarded force from the law's force, the stroke and the estimated stroke velocity (vectorised).
 
-    The arithmetic is :func:`workbench.physics.guard.guarded_force_n`, the one the compiled truth
-    stepper runs.
+    The arithmetic is :func:`workbench.physics.guard.faded_force_n` then
+    :func:`workbench.physics.guard.guarded_force_n`, the ones the compiled truth stepper runs.
 
     Parameters
     ----------
@@ -203,8 +226,9 @@ def guard_force(force_n, stroke_m, velocity_mps, p: GuardParameters, floor_acc_m
     float or ndarray
         F of the module docstring, N.
     """
-    out = guarded_force_n(np.asarray(force_n, dtype=float), np.asarray(stroke_m, dtype=float),
-                          np.asarray(velocity_mps, dtype=float), p.arguments(), np.asarray(floor_acc_mps2, dtype=float))
+    par, floor = p.arguments(), np.asarray(floor_acc_mps2, dtype=float)
+    law = faded_force_n(np.asarray(force_n, dtype=float), floor, par)
+    out = guarded_force_n(law, np.asarray(stroke_m, dtype=float), np.asarray(velocity_mps, dtype=float), par, floor)
     return float(out) if out.ndim == 0 else out
 
 
@@ -305,7 +329,9 @@ def pop_guard(opts: dict, owner: str, context, measurement_names, force_limit_n:
     ------
     InputError
         For a non-boolean ``endstop_guard``, a non-positive number, ``endstop_full_mps2 <=
-        endstop_onset_mps2`` or a margin not below the travel.
+        endstop_onset_mps2``, a margin not below the travel, a ``shock_fade`` above 1 or (with a fade)
+        ``shock_fade_full_mps2 <= shock_fade_onset_mps2``, or a floor credit or fade without the floor_acc
+        measurement.
     """
     who = f"controller '{owner}'"
     values = {name: opts.pop(name, default) for name, default in {**GUARD_DEFAULTS, **(defaults or {})}.items()}
@@ -316,7 +342,11 @@ def pop_guard(opts: dict, owner: str, context, measurement_names, force_limit_n:
     for name, v in values.items():
         values[name] = positive_number(who, name, v, allow_zero=name in ("friction_compensation_n",
                                                                          "endstop_floor_credit",
-                                                                         "endstop_engage_fraction"), kind="option")
+                                                                         "endstop_engage_fraction", "shock_fade"),
+                                       kind="option")
+    if values["shock_fade"] > 1.0:
+        raise InputError(f"{who}: option shock_fade must be in [0, 1] (the share of the law's force that goes), "
+                         f"got {values['shock_fade']:g}")
     if not on:
         return None
     travel = float(context.stroke_limit_m)
@@ -332,6 +362,12 @@ def pop_guard(opts: dict, owner: str, context, measurement_names, force_limit_n:
     names = tuple(measurement_names)
     if "stroke" not in names:
         raise InputError(f"{who}: the end-stop guard needs the stroke measurement")
+    if values["shock_fade"] > 0 and values["shock_fade_full_mps2"] <= values["shock_fade_onset_mps2"]:
+        raise InputError(f"{who}: option shock_fade_full_mps2 must be above shock_fade_onset_mps2 "
+                         f"({values['shock_fade_onset_mps2']:g} m/s^2)")
+    if values["shock_fade"] > 0 and "floor_acc" not in names:
+        raise InputError(f"{who}: option shock_fade = {values['shock_fade']:g} needs the floor_acc measurement, "
+                         f"which this controller does not read (set it to 0)")
     if values["endstop_floor_credit"] > 0 and "floor_acc" not in names:
         raise InputError(f"{who}: option endstop_floor_credit = {values['endstop_floor_credit']:g} needs the floor_acc "
                          f"measurement, which this controller does not read (set it to 0)")
@@ -345,7 +381,9 @@ def pop_guard(opts: dict, owner: str, context, measurement_names, force_limit_n:
                              values["friction_compensation_n"], values["friction_velocity_mps"], limit, 1.0 / rate,
                              float(getattr(context.seat, "ks", 0.0)), float(getattr(context.seat, "cs", 0.0)),
                              floor_credit=values["endstop_floor_credit"],
-                             engage_fraction=values["endstop_engage_fraction"])
+                             engage_fraction=values["endstop_engage_fraction"], fade_depth=values["shock_fade"],
+                             fade_onset_mps2=values["shock_fade_onset_mps2"],
+                             fade_full_mps2=values["shock_fade_full_mps2"])
     floor_index = names.index("floor_acc") if "floor_acc" in names else -1
     return EndstopGuard(params, names.index("stroke"), floor_index)
 

@@ -37,6 +37,13 @@ def params(lqg):
     return lqg.guard.params
 
 
+@pytest.fixture(scope="module")
+def credit_params(params):
+    """The LQG's guard without its shock fade: the floor credit's tests read the floor acceleration for the
+    credit alone (the fade, which also reads it, has its own tests below)."""
+    return dataclasses.replace(params, fade_depth=0.0)
+
+
 def test_defaults_come_from_the_context(context, params):
     """Travel = the context's stroke limit; m_eff = frame + occupant; ks, cs the seat's; the context's force limit."""
     assert params.travel_m == context.stroke_limit_m
@@ -133,11 +140,12 @@ def test_json_refused_with_the_guard(lqg, context):
 
 def _approach(n: int, ny: int, stroke_col: int, seed: int = 3) -> np.ndarray:
     """Measurements of a seat driven into the lower stop and back: the stroke runs down at 0.5 m/s to
-    -48 mm, dwells, returns; accelerations random."""
+    -48 mm, dwells, returns; accelerations random (sigma 3 m/s^2: about a fifth of the samples above the shock
+    fade's 4 m/s^2 onset, so the fade acts too)."""
     t = np.arange(n) / RATE_HZ
     stroke = np.clip(-0.5 * (t - 0.05), -0.048, 0.0)
     stroke = np.where(t > 0.4, stroke * np.exp(-(t - 0.4) / 0.1), stroke)
-    y = np.random.default_rng(seed).normal(0.0, 2.0, (n, ny))
+    y = np.random.default_rng(seed).normal(0.0, 3.0, (n, ny))
     y[:, stroke_col] = stroke
     return y
 
@@ -158,6 +166,8 @@ def test_c_export_of_the_guard_equals_python(tmp_path, context, family):
     ref = np.array([ctrl.step(row.copy()) for row in y])
     got = np.array([c_ctrl.step(list(row)) for row in y])
     assert ctrl.guard.active_steps >= 50
+    if ctrl.guard.params.fade_depth > 0:  # the LQG: its shock fade acts on a fifth of the samples
+        assert np.sum(np.abs(y[:, ctrl.guard.floor_index]) > ctrl.guard.params.fade_onset_mps2) >= 50
     scale = max(1.0, float(np.max(np.abs(ref))))
     assert np.max(np.abs(got - ref)) <= 1e-9 * scale
 
@@ -216,12 +226,13 @@ def test_floor_credit_defaults_and_measurement(context, lqg):
     assert design_skyhook(context, endstop_floor_credit=0.0).guard.floor_index == -1
 
 
-def test_floor_credit_leaves_a_crest_to_the_floor(params):
+def test_floor_credit_leaves_a_crest_to_the_floor(credit_params):
     """The approach of test_brakes_at_the_documented_deceleration (s = -20 mm, v = -0.6 m/s, a_req = 6.43
     m/s^2, w = 1 without the floor): a floor decelerating the relative motion by a_req + 1 m/s^2 (the floor
     rising ever slower, a_floor = -(a_req + 1) with stroke = seat - floor) leaves a gap of -1 m/s^2 < a_on,
     so the force is the law's; the same floor acceleration pushing toward the stop (the opposite sign)
     counts nothing, and a zero credit ignores the floor."""
+    params = credit_params
     s, v, f = -0.02, -0.6, -500.0
     a_req = v * v / (2 * (params.travel_m - params.margin_m - abs(s)))
     braked = guard_force(f, s, v, params)
@@ -236,11 +247,12 @@ def test_floor_credit_leaves_a_crest_to_the_floor(params):
 @settings(max_examples=300, deadline=None)
 @given(st.floats(-900.0, 900.0), st.floats(-0.049, 0.049), st.floats(-1.5, 1.5), st.floats(0.0, 40.0),
        st.floats(0.0, 40.0))
-def test_more_floor_help_never_moves_the_force_further_from_the_law(params, force_n, stroke_m, velocity_mps,
+def test_more_floor_help_never_moves_the_force_further_from_the_law(credit_params, force_n, stroke_m, velocity_mps,
                                                                     help_a, help_b):
     """The guard's departure from the law's force |F - F_law| does not grow with the floor's deceleration of the
     relative motion (``sign(v) a_floor``): the weight is a smoothstep of a gap that the credit lowers, and the
     clip of a force inside the limit toward the limit shortens the departure."""
+    params = credit_params
     lo, hi = sorted((help_a, help_b))
     sv = 1.0 if velocity_mps > 0 else -1.0
     less = guard_force(force_n, stroke_m, velocity_mps, params, sv * lo)
@@ -248,12 +260,58 @@ def test_more_floor_help_never_moves_the_force_further_from_the_law(params, forc
     assert abs(more - force_n) <= abs(less - force_n) + 1e-9
 
 
+def test_shock_fade_closed_form(params, context):
+    """workbench.physics.guard.faded_force_n through guard_force, far from the stops (s = 0, v = 0, so the
+    guard's weights are 0): F = F_law (1 - D S(|a_floor|; a1, a2)) with the LQG's D = 0.7, a1 = 4, a2 = 8 m/s^2:
+    the law's force up to 4 m/s^2, 1 - 0.7 x 0.5 of it at 6 (the smoothstep's midpoint), 0.3 of it from 8 on,
+    either sign of the floor; the skyhook has none (D = 0)."""
+    assert (params.fade_depth, params.fade_onset_mps2, params.fade_full_mps2) == (0.7, 4.0, 8.0)
+    f = 300.0
+    for a, share in ((0.0, 1.0), (3.99, 1.0), (6.0, 1.0 - 0.35), (-6.0, 1.0 - 0.35), (8.0, 0.3), (-25.0, 0.3)):
+        assert guard_force(f, 0.0, 0.0, params, a) == pytest.approx(f * share, rel=1e-12)
+    t = 0.25  # a = 5 m/s^2
+    assert guard_force(f, 0.0, 0.0, params, 5.0) == pytest.approx(f * (1 - 0.7 * t * t * (3 - 2 * t)), rel=1e-12)
+    sky = design_skyhook(context).guard.params
+    assert sky.fade_depth == 0.0
+    assert guard_force(f, 0.0, 0.0, sky, 20.0) == f
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(-900.0, 900.0), st.floats(0.0, 40.0), st.floats(0.0, 40.0), st.floats(0.0, 1.0))
+def test_the_shock_fade_only_shrinks_the_law_and_more_with_a_harder_floor(params, force_n, acc_a, acc_b, depth):
+    """Far from the stops the faded force keeps the law's sign, is no larger than it, and does not grow with
+    |a_floor|; at most D of it goes."""
+    p = dataclasses.replace(params, fade_depth=depth)
+    lo, hi = sorted((acc_a, acc_b))
+    soft, hard = guard_force(force_n, 0.0, 0.0, p, lo), guard_force(force_n, 0.0, 0.0, p, -hi)
+    for out in (soft, hard):
+        assert out * force_n >= 0.0 and abs(out) <= abs(force_n) + 1e-12
+        assert abs(out) >= (1.0 - depth) * abs(force_n) - 1e-9
+    assert abs(hard) <= abs(soft) + 1e-9
+
+
+def test_shock_fade_option_errors(context):
+    from controllers.endstop import pop_guard
+
+    with pytest.raises(InputError, match=r"controller 'lqg': option shock_fade must be in \[0, 1\]"):
+        design_lqg(context, shock_fade=1.5)
+    with pytest.raises(InputError, match="option shock_fade_full_mps2 must be above shock_fade_onset_mps2"):
+        design_lqg(context, shock_fade_onset_mps2=8.0, shock_fade_full_mps2=8.0)
+    with pytest.raises(InputError, match="option 'shock_fade_onset_mps2' must be a positive number, got 0"):
+        design_lqg(context, shock_fade_onset_mps2=0.0)
+    with pytest.raises(InputError, match="shock_fade = 0.7 needs the floor_acc measurement"):
+        pop_guard({"endstop_floor_credit": 0.0}, "mine", context, ("seat_acc", "stroke"))
+    guard = pop_guard({"endstop_floor_credit": 0.0, "shock_fade": 0.0}, "mine", context, ("seat_acc", "stroke"))
+    assert guard.floor_index == -1 and guard.params.fade_depth == 0.0
+
+
 def test_floor_credit_needs_the_floor_measurement(context):
     from controllers.endstop import pop_guard
 
     with pytest.raises(InputError, match="endstop_floor_credit = 1 needs the floor_acc measurement"):
-        pop_guard({"endstop_floor_credit": 1.0}, "mine", context, ("seat_acc", "stroke"))
-    assert pop_guard({"endstop_floor_credit": 0.0}, "mine", context, ("seat_acc", "stroke")).floor_index == -1
+        pop_guard({"endstop_floor_credit": 1.0, "shock_fade": 0.0}, "mine", context, ("seat_acc", "stroke"))
+    assert pop_guard({"endstop_floor_credit": 0.0, "shock_fade": 0.0}, "mine", context,
+                     ("seat_acc", "stroke")).floor_index == -1
     with pytest.raises(InputError, match="endstop_floor_credit"):
         design_lqg(context, endstop_floor_credit=-0.5)
 

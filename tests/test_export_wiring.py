@@ -15,7 +15,7 @@ import os
 import numpy as np
 import pytest
 
-from controllers.export.c_common import ENDSTOP_ENGAGE_OPS, ENDSTOP_FLOOR_OPS, ENDSTOP_OPS
+from controllers.export.c_common import ENDSTOP_ENGAGE_OPS, ENDSTOP_FADE_OPS, ENDSTOP_FLOOR_OPS, ENDSTOP_OPS
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -93,13 +93,15 @@ def _passive_rows(names, rate_hz):
 
 @pytest.mark.parametrize("precision", ["double", "single"])
 def test_lqg_at_rest_after_calibration(lqg, precision):
-    """1 g on both accelerometers and +20 mm on the stroke: the uncalibrated LQG sits at the -1 kN limit
-    (the issue's finding); calibrated on 2 s at rest with the realistic preset's sensor noise, the
-    r.m.s. command over 4 s at rest is <= 5 N (measured 3.4 N in double precision)."""
+    """1 g on both accelerometers and +20 mm on the stroke: the uncalibrated LQG's law sits at the -1 kN
+    limit (the issue's finding), and its floor accelerometer's 1 g is above the shock fade's 8 m/s^2, so the
+    guard passes 0.3 of the law's force (-300 N noiseless, below; -176 N here, the law's state taking the
+    faded force through its anti-windup); calibrated on 2 s at rest with the realistic preset's sensor
+    noise, the r.m.s. command over 4 s at rest is <= 5 N (measured 3.4 N in double precision)."""
     c = lqg[precision]
     got = rest_command(c, OFFSETS, calibrate_s=2.0, run_s=4.0, seed=11)
     assert got["calibrate_code"] == 0
-    assert got["uncalibrated_last_n"] == -1000.0 and got["uncalibrated_rms_n"] >= 900.0
+    assert got["uncalibrated_last_n"] <= -150.0 and got["uncalibrated_rms_n"] >= 150.0
     assert got["command_rms_n"] <= 5.0
     # the offsets found are the rows' mean: 2 s of 0.02 m/s^2 noise leaves 4.5e-4 m/s^2 r.m.s. of error
     assert got["estimated_offsets"]["floor_acc"] == pytest.approx(9.81, abs=3e-3)
@@ -107,10 +109,11 @@ def test_lqg_at_rest_after_calibration(lqg, precision):
 
 
 def test_noiseless_calibration_cancels_the_offsets_exactly(lqg):
-    """Constant rows: the mean about the first row is that row exactly, so y - offsets = 0 and the command is 0."""
+    """Constant rows: the mean about the first row is that row exactly, so y - offsets = 0 and the command is 0.
+    Uncalibrated, the law's -1 kN with the floor reading 1 g (above the shock fade's full 8 m/s^2): 1 - 0.7 of it."""
     c = lqg["double"]
     got = rest_command(c, OFFSETS, noise={}, calibrate_s=0.1, run_s=1.0)
-    assert got["command_max_n"] == 0.0 and got["uncalibrated_last_n"] == -1000.0
+    assert got["command_max_n"] == 0.0 and got["uncalibrated_last_n"] == pytest.approx(-1000.0 * (1.0 - 0.7), rel=1e-12)
 
 
 def test_set_offsets_and_reset(lqg):
@@ -262,8 +265,8 @@ def test_mpc_offsets_and_nan_guard(mpc):
 def test_lqg_figures(lqg_sources):
     """Code = the constants (A, B, C, D, E, the limit) plus code; RAM = the state, the guard's arrays and
     scalars, to alignment; operations counted from the law's shapes (plus the end-stop guard's ENDSTOP_OPS, on
-    by default since issue 23, its floor credit's ENDSTOP_FLOOR_OPS, the LQG reading the floor acceleration, and its gradual engagement's
-    ENDSTOP_ENGAGE_OPS); the estimate within 25 %."""
+    by default since issue 23, its floor credit's ENDSTOP_FLOOR_OPS, the LQG reading the floor acceleration, its gradual engagement's
+    ENDSTOP_ENGAGE_OPS and its shock fade's ENDSTOP_FADE_OPS); the estimate within 25 %."""
     src = lqg_sources["double"]
     d = c_defines(src)
     nx, ny = d["NX"], d["SEAT_CTRL_NY"]
@@ -274,7 +277,7 @@ def test_lqg_figures(lqg_sources):
     static = 8 * (nx + 2 * ny) + 3 * 8  # ctrl_x, offsets and last sample; count, run, held command
     assert static <= fig["ram_bytes"] <= static + 128
     assert fig["ops_per_step"] == (4 * ny + 2 + 2 * (nx + ny) + 2 + 1 + nx * (2 * nx + 2 * ny + 2) + ENDSTOP_OPS
-                                  + ENDSTOP_FLOOR_OPS + ENDSTOP_ENGAGE_OPS)
+                                  + ENDSTOP_FLOOR_OPS + ENDSTOP_ENGAGE_OPS + ENDSTOP_FADE_OPS)
     est = _estimated_footprint(src, ["seat_controller.c"])
     assert not est["measured"] and "estimated" in est["method"]
     assert abs(est["code_bytes"] / fig["code_bytes"] - 1) <= 0.25 and abs(est["ram_bytes"] / fig["ram_bytes"] - 1) <= 0.25

@@ -598,6 +598,9 @@ ENDSTOP_OPS = 67
 ENDSTOP_FRICTION_OPS = 4
 #: The floor credit adds 4 (the product, the test, the credit's product and the sum).
 ENDSTOP_FLOOR_OPS = 4
+#: The shock fade adds 15 (|a_floor| 2, its smoothstep 10 as the gap weight's is counted, the depth's product,
+#: the difference from 1 and the force's product 3).
+ENDSTOP_FADE_OPS = 15
 #: The gradual engagement adds 19 (the correction, two magnitudes and three tests, the velocity's floor, the
 #: fraction and its cap, the step, the force and its clip; the distance to the stop is a_req's).
 ENDSTOP_ENGAGE_OPS = 19
@@ -609,14 +612,15 @@ def endstop_ops(sources: dict[str, str]) -> int:
     if "seat_endstop(" not in text:
         return 0
     return (ENDSTOP_OPS + (ENDSTOP_FRICTION_OPS if "EG_FC" in text else 0)
-            + (ENDSTOP_FLOOR_OPS if "EG_FLOOR" in text else 0) + (ENDSTOP_ENGAGE_OPS if "EG_ENGAGE" in text else 0))
+            + (ENDSTOP_FLOOR_OPS if "EG_FLOOR" in text else 0) + (ENDSTOP_ENGAGE_OPS if "EG_ENGAGE" in text else 0)
+            + (ENDSTOP_FADE_OPS if "EG_FADE" in text else 0))
 
 
 def endstop_values(guard) -> dict:
     """The values of an export template's end-stop fields: ``ENDSTOP`` (a guard is there), ``ENDSTOP_DEFS``
     (:func:`endstop_c`, or nothing), ``STROKE_INDEX`` (where the stroke is in ``y``), and ``FLOOR`` with
-    ``FLOOR_INDEX`` (the floor acceleration the guard's floor credit reads; ``0.0`` is passed in its place
-    without one).
+    ``FLOOR_INDEX`` (the floor acceleration the guard's floor credit and shock fade read; ``0.0`` is passed
+    in its place without either).
 
     Every export template (``linear.c.in``, ``mpc.c.in``, ``mpc_mcu.c.in``) places the guard's
     definitions with ``@ENDSTOP_DEFS@`` and its reset and call in ``@IF ENDSTOP@`` blocks.
@@ -631,7 +635,7 @@ def endstop_values(guard) -> dict:
     """
     if guard is None:
         return {"ENDSTOP": False, "ENDSTOP_DEFS": "", "FLOOR": False}
-    floor = _floor_credited(guard)
+    floor = _reads_floor(guard)
     return {"ENDSTOP": True, "ENDSTOP_DEFS": endstop_c(guard), "STROKE_INDEX": int(guard.stroke_index),
             "FLOOR": floor, "FLOOR_INDEX": int(guard.floor_index)}
 
@@ -641,14 +645,24 @@ def _floor_credited(guard) -> bool:
     return guard.params.floor_credit > 0 and guard.floor_index >= 0
 
 
+def _floor_faded(guard) -> bool:
+    """The guard fades the law on a shock: a fade above 0 and a floor acceleration it reads."""
+    return guard.params.fade_depth > 0 and guard.floor_index >= 0
+
+
+def _reads_floor(guard) -> bool:
+    """The guard's C takes the floor acceleration (its credit or its fade uses it)."""
+    return _floor_credited(guard) or _floor_faded(guard)
+
+
 def endstop_c(guard) -> str:
     """C99 of the end-stop guard (:mod:`controllers.endstop`), in double precision, called after the law.
 
     Defines ``static void seat_endstop_reset(void)`` and ``static double seat_endstop(double f,
     double s, double a_floor)`` (the law's force ``f``, N, the stroke ``s``, m, and the floor acceleration
-    ``a_floor``, m/s^2, after the offsets; unused without a floor credit), which run
+    ``a_floor``, m/s^2, after the offsets; unused without a floor credit or a shock fade), which run
     :meth:`controllers.endstop.EndstopGuard.apply`'s arithmetic: the filtered stroke difference,
-    ``a_req``, the gap and zone weights, the blend and the clip.  ``tanh`` (and ``<math.h>``) only
+    the shock fade, ``a_req``, the gap and zone weights, the blend and the clip.  ``tanh`` (and ``<math.h>``) only
     with a friction compensation.
 
     Parameters
@@ -666,6 +680,7 @@ def endstop_c(guard) -> str:
                   ONSET_MPS2=num(p.onset_mps2), FULL_MPS2=num(p.full_mps2),
                   STIFFNESS_N_PER_M=num(p.stiffness_n_per_m), DAMPING_N_S_PER_M=num(p.damping_n_s_per_m),
                   FRICTION_N=num(p.friction_n), FRICTION_VELOCITY_MPS=num(p.friction_velocity_mps),
-                  FORCE_LIMIT_N=num(p.force_limit_n), DMIN_M=num(D_MIN_M), FLOOR=_floor_credited(guard),
-                  FLOOR_CREDIT=num(p.floor_credit), ENGAGE=p.engage_fraction > 0,
-                  ENGAGE_FRACTION=num(p.engage_fraction))
+                  FORCE_LIMIT_N=num(p.force_limit_n), DMIN_M=num(D_MIN_M), FLOOR=_reads_floor(guard),
+                  CREDIT=_floor_credited(guard), FLOOR_CREDIT=num(p.floor_credit), ENGAGE=p.engage_fraction > 0,
+                  ENGAGE_FRACTION=num(p.engage_fraction), FADE=_floor_faded(guard), FADE_DEPTH=num(p.fade_depth),
+                  FADE_ONSET_MPS2=num(p.fade_onset_mps2), FADE_FULL_MPS2=num(p.fade_full_mps2))

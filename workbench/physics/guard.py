@@ -5,10 +5,11 @@ evaluates on floats in Python, on NumPy arrays and, compiled by ``numba.njit``, 
 stepper (:mod:`workbench.physics.stepper`):
 
 * :func:`stroke_velocity_mps`: one step of the guard's stroke-velocity filter;
+* :func:`faded_force_n`: the law's force scaled down while the floor's acceleration is a shock's;
 * :func:`guarded_force_n`: the guarded force from the law's force, the stroke and that velocity;
 * :func:`engaged_force_n`: that force reached gradually while the guard engages far from the stop
   (its one state, the last correction);
-* :func:`guard_step`: one sample of the guard, the three in order.
+* :func:`guard_step`: one sample of the guard, the four in order.
 
 :class:`controllers.endstop.EndstopGuard`, the truth stepper and the MPC kernel call :func:`guard_step`
 (compiled, :mod:`workbench.physics.stepper`), so the controller stepped from Python and the compiled loops
@@ -25,6 +26,7 @@ __all__ = [
     "D_MIN_M",
     "GUARD_ARGUMENTS",
     "engaged_force_n",
+    "faded_force_n",
     "guard_step",
     "guarded_force_n",
     "smoothstep",
@@ -37,9 +39,9 @@ D_MIN_M = 1e-3
 #: (the fields of :class:`controllers.endstop.GuardParameters` of the same names).
 GUARD_ARGUMENTS = ("travel_m", "margin_m", "zone_m", "mass_kg", "onset_mps2", "full_mps2", "friction_n",
                    "friction_velocity_mps", "stiffness_n_per_m", "damping_n_s_per_m", "force_limit_n",
-                   "floor_credit", "engage_fraction")
+                   "floor_credit", "engage_fraction", "fade_depth", "fade_onset_mps2", "fade_full_mps2")
 (_TRAVEL, _MARGIN, _ZONE, _MASS, _ONSET, _FULL, _FRICTION, _FRICTION_V, _KS, _CS,
- _LIMIT, _FLOOR, _ENGAGE) = range(len(GUARD_ARGUMENTS))
+ _LIMIT, _FLOOR, _ENGAGE, _FADE, _FADE_ON, _FADE_FULL) = range(len(GUARD_ARGUMENTS))
 
 
 def smoothstep(x, lo, hi):
@@ -78,6 +80,34 @@ def stroke_velocity_mps(velocity_mps, stroke_m, previous_stroke_m, alpha, sample
     float
     """
     return alpha * velocity_mps + (1.0 - alpha) * (stroke_m - previous_stroke_m) / sample_time_s
+
+
+def faded_force_n(force_n, floor_acc_mps2, par):
+    """The law's force faded while the floor's acceleration is a shock's: ``F (1 - D S(|a_floor|; a1, a2))``, N.
+
+    ``D`` (``fade_depth``, in [0, 1]; 0: the law as it is) is how much of the law's force goes at and above
+    ``a2`` (``fade_full_mps2``), from nothing at ``a1`` (``fade_onset_mps2``).  Why: a law that isolates
+    the seat from a floor that pushes hard holds the seat still while the stroke takes the floor's whole
+    velocity change; on a pulse (a velocity step) the guard must then brake all of it in what travel is
+    left.  With part of the law's force gone the seat rides a little with the floor during the push, as the
+    passive seat does, and less is left to brake (docs/controllers.md, "Shocks", twelfth pass).
+
+    Parameters
+    ----------
+    force_n, floor_acc_mps2 : float or ndarray
+        The law's force (N) and the measured floor acceleration (m/s^2).
+    par : sequence of float
+        The guard's parameters (:data:`GUARD_ARGUMENTS`).
+
+    Returns
+    -------
+    float or ndarray
+    """
+    if par[_FADE] <= 0.0:
+        return force_n
+    lo, hi = par[_FADE_ON], par[_FADE_FULL]
+    t = np.minimum(np.maximum((np.abs(floor_acc_mps2) - lo) / (hi - lo), 0.0), 1.0)
+    return force_n * (1.0 - par[_FADE] * (t * t * (3.0 - 2.0 * t)))
 
 
 def guarded_force_n(force_n, stroke_m, velocity_mps, par, floor_acc_mps2=0.0):
@@ -167,7 +197,8 @@ def engaged_force_n(force_n, guarded_n, previous_correction_n, stroke_m, velocit
 
 def guard_step(force_n, stroke_m, floor_acc_mps2, velocity_mps, previous_stroke_m, seen, correction_n, par, alpha,
                sample_time_s):
-    """One sample of the guard: its velocity filter, :func:`guarded_force_n` and :func:`engaged_force_n`.
+    """One sample of the guard: its velocity filter, :func:`faded_force_n`, :func:`guarded_force_n` and
+    :func:`engaged_force_n`.
 
     Parameters
     ----------
@@ -193,6 +224,7 @@ def guard_step(force_n, stroke_m, floor_acc_mps2, velocity_mps, previous_stroke_
     """
     if seen:
         velocity_mps = stroke_velocity_mps(velocity_mps, stroke_m, previous_stroke_m, alpha, sample_time_s)
+    force_n = faded_force_n(force_n, floor_acc_mps2, par)
     guarded = guarded_force_n(force_n, stroke_m, velocity_mps, par, floor_acc_mps2)
     out, correction = engaged_force_n(force_n, guarded, correction_n, stroke_m, velocity_mps, par, sample_time_s)
     return out, velocity_mps, correction

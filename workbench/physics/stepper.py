@@ -219,13 +219,14 @@ _guarded_force = _jit_calling(guard.guarded_force_n, smoothstep=jit(guard.smooth
 #: :meth:`controllers.endstop.EndstopGuard.apply` calls per sample: a few microseconds less than NumPy's).
 guarded_force_n = _guarded_force
 _stroke_velocity = jit(guard.stroke_velocity_mps)
+_faded_force = jit(guard.faded_force_n)
 _engaged_force = jit(guard.engaged_force_n)
 #: :func:`workbench.physics.guard.engaged_force_n` compiled.
 engaged_force_n = _engaged_force
 #: :func:`workbench.physics.guard.guard_step` compiled: one sample of the guard, as the truth loops, the MPC kernel
 #: and :meth:`controllers.endstop.EndstopGuard.apply` run it.
-guard_step = _jit_calling(guard.guard_step, stroke_velocity_mps=_stroke_velocity, guarded_force_n=_guarded_force,
-                          engaged_force_n=_engaged_force)
+guard_step = _jit_calling(guard.guard_step, stroke_velocity_mps=_stroke_velocity, faded_force_n=_faded_force,
+                          guarded_force_n=_guarded_force, engaged_force_n=_engaged_force)
 
 
 @jit

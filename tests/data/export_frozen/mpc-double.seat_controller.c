@@ -245,6 +245,9 @@ static const double EG_FULL = #;
 static const double EG_KS = #;
 static const double EG_CS = #;
 static const double EG_FLOOR = #;
+static const double EG_FADE = #;
+static const double EG_FADE_ON = #;
+static const double EG_FADE_FULL = #;
 static const double EG_LIMIT = #;
 static const double EG_DMIN = #;
 static const double EG_ENGAGE = #;
@@ -269,11 +272,15 @@ static double eg_smooth(double x, double lo, double hi)
 static double seat_endstop(double f, double s, double a_floor)
 {
     double sv, d, a_req, passive, a_law, w, wp, start, brake, as, av, out;
-    double f0 = f, c_t, c, ac, ap, ve, frac;
+    double f0, c_t, c, ac, ap, ve, frac;
+    double af;
     if (eg_started) {
         eg_v = EG_ALPHA * eg_v + (# - EG_ALPHA) * (s - eg_s_prev) / EG_TS;
     }
     eg_s_prev = s; eg_started = 1;
+    af = a_floor < 0 ? -a_floor : a_floor;
+    f *= # - EG_FADE * eg_smooth(af, EG_FADE_ON, EG_FADE_FULL);  /* the shock fade: the law's force while the floor pushes */
+    f0 = f;
     sv = eg_v > 0 ? # : (eg_v < 0 ? # : #);
     d = EG_TRAVEL - EG_MARGIN - sv * s;
     if (d < EG_DMIN) d = EG_DMIN;

@@ -156,11 +156,12 @@ static double eg_smooth(double x, double lo, double hi)
 static double seat_endstop(double f, double s, double a_floor)
 {
     double sv, d, a_req, passive, a_law, w, wp, start, brake, as, av, out;
-    double f0 = f, c_t, c, ac, ap, ve, frac;
+    double f0, c_t, c, ac, ap, ve, frac;
     if (eg_started) {
         eg_v = EG_ALPHA * eg_v + (# - EG_ALPHA) * (s - eg_s_prev) / EG_TS;
     }
     eg_s_prev = s; eg_started = 1;
+    f0 = f;
     f += EG_FC * tanh(eg_v / EG_VS);
     sv = eg_v > 0 ? # : (eg_v < 0 ? # : #);
     d = EG_TRAVEL - EG_MARGIN - sv * s;
