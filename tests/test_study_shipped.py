@@ -108,3 +108,24 @@ def test_shipped_study_runs_shortened(name):
         for points in metrics["fronts"].values():
             strokes = [p["stroke_rms_m"] for p in points]
             assert strokes == sorted(strokes) and len(points) == 3
+
+
+def test_a_wan_schimmels_occupant_gets_its_loop_margins_in_the_report(tmp_path):
+    """studies/fit_to_control.toml runs a law designed on a Gan, Hillis & Darling occupant (``design_on``) on
+    the 4-DOF Wan & Schimmels model, which has no design context: its report's margins are those of the loop
+    on the plant the case runs on (the report failed on it until issue 23's twelfth shock pass: "vertical human:
+    expected VerticalParameters ... got WanSchimmelsParameters").  Each such case has finite margins and is
+    stable, as its closed-loop spectral radius on the same plant (computed apart, by the run) says."""
+    from workbench.report import write_report
+
+    spec = load_study(shipped_studies()["fit_to_control"])
+    controllers = tuple(c for c in spec.controllers if c.name in ("passive", "lqg"))
+    spec = dataclasses.replace(spec, duration_s=2.0, controllers=controllers, front_points=0)
+    metrics, _ = write_report(run_study(spec, progress=False), tmp_path / "report")
+    ws = [c for c in metrics["cases"] if c["occupant"].startswith("wan-schimmels") and c["controller"] == "lqg"]
+    assert len(ws) == 2
+    for case in ws:
+        m = case["margins"]
+        assert m["stable"] is True and case["closed_loop_spectral_radius"] < 1.0
+        assert 0.0 < m["phase_margin_deg"] <= 180.0 and 0.0 < m["delay_margin_s"] < 1.0
+        assert 1.0 <= m["sensitivity_peak"] < 6.0

@@ -357,14 +357,27 @@ def _case_margins(run, cr, by_key: dict, laws: dict, margins):
     if laws[design.key] is None:
         return None
     law, names, rate_hz = laws[design.key]
-    context = run.setup.context(case.occupant, case.input)
     truth = case.truth
-    if truth is not None and not truth.is_ideal:
-        occupant = design_occupant(run.setup, case.occupant, truth, record_level_rms(run.records[case.input.name]))
-        context = dataclasses.replace(context, human=occupant.parameters,
-                                      actuator=design_actuator(run.setup, truth))
+    real_truth = truth is not None and not truth.is_ideal
+    if case.occupant.model == "wan_schimmels":
+        # not a Gan, Hillis & Darling occupant, so no design context: the loop on the plant the case runs on
+        # (the law designed on its design_on occupant); a truth's occupant effects are GHD-only
+        from workbench.study.wan_schimmels_plant import wan_schimmels_vertical_plant
+
+        if real_truth and any(e.name in ("occupant-mass", "occupant-softening") for e in truth.effects):
+            return None
+        actuator = design_actuator(run.setup, truth) if real_truth else run.setup.actuator
+        plant = wan_schimmels_vertical_plant(case.occupant.parameters, run.setup.seat, actuator)
+    else:
+        context = run.setup.context(case.occupant, case.input)
+        if real_truth:
+            occupant = design_occupant(run.setup, case.occupant, truth,
+                                       record_level_rms(run.records[case.input.name]))
+            context = dataclasses.replace(context, human=occupant.parameters,
+                                          actuator=design_actuator(run.setup, truth))
+        plant = context.plant()
     try:
-        m = margins(context.plant(), law, names, rate_hz)
+        m = margins(plant, law, names, rate_hz)
     except Exception:
         return None
     return {k: (float(m[k]) if m.get(k) is not None and math.isfinite(m[k]) else None)
