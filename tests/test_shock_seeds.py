@@ -134,3 +134,21 @@ def test_the_variety_benchmark_is_the_shipped_seat_on_other_shocks():
     assert [t.name for t in variety.truths] == [t.name for t in shipped.truths]
     assert variety.seat.stroke_limit_m == shipped.seat.stroke_limit_m == 0.05
     assert variety.seat.force_limit_n == shipped.seat.force_limit_n == 1000.0
+
+
+def test_the_road_benchmark_is_the_shipped_ride_over_iso8608_roads():
+    """benchmarks/shock_road.toml: the shipped ride's shocks (rate, peaks, spread, pulse, polarity) over ISO 8608
+    roads B, C and D, each at its speed, designed on EM1, on the shipped seat, occupant and truths."""
+    road = load_study(ROOT / "benchmarks" / "shock_road.toml")
+    shipped = load_study(ROOT / "studies" / "shocks.toml")
+    ride = next(i for i in shipped.inputs if i.kind == "shocks")
+    shock_keys = ("rate_per_min", "peak_mps2", "peak_spread", "pulse_s", "polarity")
+    assert [(i.values["background"], i.values["speed_mps"]) for i in road.inputs] == [("B", 20.0), ("C", 15.0),
+                                                                                      ("D", 10.0)]
+    for i in road.inputs:
+        assert i.kind == "shocks" and i.design_class == "EM1"
+        assert {k: i.values[k] for k in shock_keys} == {k: ride.values[k] for k in shock_keys}
+    assert [c.name for c in road.controllers] == ["passive", "skyhook", "lqg", "mpc"]
+    assert [t.name for t in road.truths] == [t.name for t in shipped.truths]
+    assert road.duration_s == shipped.duration_s == 60.0
+    assert road.seat.stroke_limit_m == shipped.seat.stroke_limit_m and road.seat.force_limit_n == shipped.seat.force_limit_n
