@@ -105,9 +105,7 @@ def faded_force_n(force_n, floor_acc_mps2, par):
     """
     if par[_FADE] <= 0.0:
         return force_n
-    lo, hi = par[_FADE_ON], par[_FADE_FULL]
-    t = np.minimum(np.maximum((np.abs(floor_acc_mps2) - lo) / (hi - lo), 0.0), 1.0)
-    return force_n * (1.0 - par[_FADE] * (t * t * (3.0 - 2.0 * t)))
+    return force_n * (1.0 - par[_FADE] * smoothstep(np.abs(floor_acc_mps2), par[_FADE_ON], par[_FADE_FULL]))
 
 
 def guarded_force_n(force_n, stroke_m, velocity_mps, par, floor_acc_mps2=0.0):

@@ -72,10 +72,8 @@ __all__ = [
     "driven_start",
     "driven_step",
     "frame_force_sum",
-    "engaged_force_n",
     "guard_arguments",
     "guard_step",
-    "guarded_force_n",
     "jit",
     "law_arguments",
     "lawson_columns",
@@ -214,15 +212,11 @@ def _jit_calling(fn, **compiled):
     return jit(clone)
 
 
-_guarded_force = _jit_calling(guard.guarded_force_n, smoothstep=jit(guard.smoothstep))
-#: :func:`workbench.physics.guard.guarded_force_n` compiled, on floats and a parameter array (what
-#: :meth:`controllers.endstop.EndstopGuard.apply` calls per sample: a few microseconds less than NumPy's).
-guarded_force_n = _guarded_force
+_smoothstep = jit(guard.smoothstep)
+_guarded_force = _jit_calling(guard.guarded_force_n, smoothstep=_smoothstep)
 _stroke_velocity = jit(guard.stroke_velocity_mps)
-_faded_force = jit(guard.faded_force_n)
+_faded_force = _jit_calling(guard.faded_force_n, smoothstep=_smoothstep)
 _engaged_force = jit(guard.engaged_force_n)
-#: :func:`workbench.physics.guard.engaged_force_n` compiled.
-engaged_force_n = _engaged_force
 #: :func:`workbench.physics.guard.guard_step` compiled: one sample of the guard, as the truth loops, the MPC kernel
 #: and :meth:`controllers.endstop.EndstopGuard.apply` run it.
 guard_step = _jit_calling(guard.guard_step, stroke_velocity_mps=_stroke_velocity, faded_force_n=_faded_force,
