@@ -365,12 +365,10 @@ def pop_guard(opts: dict, owner: str, context, measurement_names, force_limit_n:
     if values["shock_fade"] > 0 and values["shock_fade_full_mps2"] <= values["shock_fade_onset_mps2"]:
         raise InputError(f"{who}: option shock_fade_full_mps2 must be above shock_fade_onset_mps2 "
                          f"({values['shock_fade_onset_mps2']:g} m/s^2)")
-    if values["shock_fade"] > 0 and "floor_acc" not in names:
-        raise InputError(f"{who}: option shock_fade = {values['shock_fade']:g} needs the floor_acc measurement, "
-                         f"which this controller does not read (set it to 0)")
-    if values["endstop_floor_credit"] > 0 and "floor_acc" not in names:
-        raise InputError(f"{who}: option endstop_floor_credit = {values['endstop_floor_credit']:g} needs the floor_acc "
-                         f"measurement, which this controller does not read (set it to 0)")
+    for name in ("shock_fade", "endstop_floor_credit"):  # the options that read the floor acceleration
+        if values[name] > 0 and "floor_acc" not in names:
+            raise InputError(f"{who}: option {name} = {values[name]:g} needs the floor_acc measurement, which this "
+                             f"controller does not read (set it to 0)")
     rate = float(context.controller_rate_hz)
     if values["endstop_velocity_hz"] >= rate / 2:
         raise InputError(f"{who}: option endstop_velocity_hz = {values['endstop_velocity_hz']:g} Hz is not below "
