@@ -358,24 +358,13 @@ def _case_margins(run, cr, by_key: dict, laws: dict, margins):
         return None
     law, names, rate_hz = laws[design.key]
     truth = case.truth
-    real_truth = truth is not None and not truth.is_ideal
-    if case.occupant.model == "wan_schimmels":
-        # not a Gan, Hillis & Darling occupant, so no design context: the loop on the plant the case runs on
-        # (the law designed on its design_on occupant); a truth's occupant effects are GHD-only
-        from workbench.study.wan_schimmels_plant import wan_schimmels_vertical_plant
-
-        if real_truth and any(e.name in ("occupant-mass", "occupant-softening") for e in truth.effects):
-            return None
-        actuator = design_actuator(run.setup, truth) if real_truth else run.setup.actuator
-        plant = wan_schimmels_vertical_plant(case.occupant.parameters, run.setup.seat, actuator)
-    else:
-        context = run.setup.context(case.occupant, case.input)
-        if real_truth:
-            occupant = design_occupant(run.setup, case.occupant, truth,
-                                       record_level_rms(run.records[case.input.name]))
-            context = dataclasses.replace(context, human=occupant.parameters,
-                                          actuator=design_actuator(run.setup, truth))
-        plant = context.plant()
+    occupant, actuator = case.occupant, None
+    if truth is not None and not truth.is_ideal:  # the truth's linear part (a Gan, Hillis & Darling occupant's:
+        # the truth simulator takes no other, so another's case failed and has no result, above)
+        occupant = design_occupant(run.setup, occupant, truth, record_level_rms(run.records[case.input.name]))
+        actuator = design_actuator(run.setup, truth)
+    # the plant the case runs on (StudySetup.plant: either occupant model), with the delay's Pade for the margins
+    plant = run.setup.plant(occupant, case.input, pade=True, actuator=actuator)
     try:
         m = margins(plant, law, names, rate_hz)
     except Exception:

@@ -56,7 +56,7 @@ class StudySetup:
     """The seat's controllable damper, or None: semi-active families run on it (the seat's
     spring and frame with the damper in place of ``cs``, no actuator)."""
 
-    def context(self, occupant, input_spec, *, semi: bool = False) -> DesignContext:
+    def context(self, occupant, input_spec, *, semi: bool = False, actuator: Actuator | None = None) -> DesignContext:
         """The design context of a Gan, Hillis & Darling occupant on one input.
 
         Parameters
@@ -66,12 +66,15 @@ class StudySetup:
         semi : bool
             The semi-active seat (the context carries :attr:`semi_active`), else
             the seat with its fixed damper and the actuator.
+        actuator : Actuator, optional
+            In place of the study's (a truth's linear part: :func:`workbench.study.truths.design_actuator`).
 
         Returns
         -------
         DesignContext
         """
-        return DesignContext(axis=self.axis, human=occupant.parameters, seat=self.seat, actuator=self.actuator,
+        actuator = self.actuator if actuator is None else actuator
+        return DesignContext(axis=self.axis, human=occupant.parameters, seat=self.seat, actuator=actuator,
                              input_name=input_spec.design_class, input_level=input_spec.level,
                              force_limit_n=self.force_limit_n, stroke_limit_m=self.stroke_limit_m,
                              controller_rate_hz=self.controller_rate_hz,
@@ -82,17 +85,21 @@ class StudySetup:
             raise InputError("study: a semi-active case needs [seat] semi_active")
         return self.semi_active if semi else None
 
-    def plant(self, occupant, input_spec, *, semi: bool = False):
-        """The plant a case runs on (no Padé approximant: the simulator applies the delay).
+    def plant(self, occupant, input_spec, *, semi: bool = False, pade: bool = False,
+              actuator: Actuator | None = None):
+        """The plant a case runs on, for a Gan, Hillis & Darling occupant or a Wan & Schimmels one.
 
-        With ``semi`` the semi-active seat's linear part (its damper at ``c_min``).
+        With ``semi`` the semi-active seat's linear part (its damper at ``c_min``).  ``pade``: the
+        actuator delay's Padé approximant (off by default: the simulator applies the delay; on for a
+        loop's margins).  ``actuator`` in place of the study's, as in :meth:`context`.
         """
         if occupant.model == "wan_schimmels":
             if semi:
                 raise InputError(f"occupant '{occupant.name}': a semi-active seat needs a Gan, Hillis & Darling "
                                  f"occupant (the semi-active design context)")
-            return wan_schimmels_vertical_plant(occupant.parameters, self.seat, self.actuator, pade=False)
-        return self.context(occupant, input_spec, semi=semi).plant(pade=False)
+            return wan_schimmels_vertical_plant(occupant.parameters, self.seat,
+                                                self.actuator if actuator is None else actuator, pade=pade)
+        return self.context(occupant, input_spec, semi=semi, actuator=actuator).plant(pade=pade)
 
     def settings(self, *, semi: bool = False) -> SimulationSettings:
         """Simulator settings: the controller rate and the actuator's exact delay (none for the damper)."""
