@@ -213,7 +213,7 @@ def conic_options(solver: str) -> dict:
 class MpcOptions:
     """Options of the MPC families beyond :class:`~controllers.options.CommonOptions`."""
 
-    horizon: int = 42
+    horizon: int
     """Prediction horizon N, steps (the families' default: ceil(:data:`ACTIVE_HORIZON_S` x rate), 25 at 500 Hz)."""
     slew_limit_n_per_s: float | None = None
     """|du/dt| <= this, N/s; ``None``: no slew limit."""
