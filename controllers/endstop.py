@@ -190,6 +190,13 @@ class GuardParameters:
     """a1: the fade starts at this |floor acceleration|, m/s^2."""
     fade_full_mps2: float = 8.0
     """a2: the fade is D at and above this |floor acceleration|, m/s^2."""
+    stiffen_from_m: float = 0.015
+    """e1: the law's stiffening force (:mod:`controllers.stiffening`) starts to count at this slow stroke
+    r.m.s., m (:func:`workbench.physics.guard.stiffened_force_n`; it counts only for a law that has one)."""
+    stiffen_to_m: float = 0.025
+    """e2: the stiffening force counts whole at and above this slow stroke r.m.s., m."""
+    stiffen_time_s: float = 2.0
+    """tau: the time constant of the stroke's slow mean square, s."""
 
     def arguments(self) -> tuple:
         """The parameters :func:`workbench.physics.guard.guarded_force_n` reads, in the order of
@@ -262,23 +269,44 @@ class EndstopGuard:
         self.floor_index = int(floor_index)
         self._alpha = params.alpha
         self._arguments = np.array(params.arguments(), dtype=float)
+        #: A linear law's stiffening rows ``(c_s, d_s)`` on its state and measurement (its stiffening force is
+        #: ``c_s x + d_s m``, :mod:`controllers.stiffening`), which the compiled stepper reads; None: none.
+        self.stiffening_rows = None
         self.reset()
 
+    def set_parameters(self, params: GuardParameters) -> None:
+        """Replace the parameters (factories only, before a run)."""
+        self.params = params
+        self._alpha = params.alpha
+        self._arguments = np.array(params.arguments(), dtype=float)
+
     def reset(self) -> None:
-        """Forget the last stroke, the velocity estimate (``v[0] = 0``) and the last correction."""
+        """Forget the last stroke, the velocity estimate (``v[0] = 0``), the last correction and the stroke's
+        slow mean square."""
         self._s_prev = None
         self._v = 0.0
         self._c = 0.0
+        self._e2 = 0.0
         self.active_steps = 0
 
-    def apply(self, force_n: float, measurement) -> float:
-        """Update the velocity estimate from this sample's stroke and return the guarded force, N."""
+    def apply(self, force_n: float, measurement, stiffening_n: float = 0.0) -> float:
+        """Update the velocity estimate from this sample's stroke and return the guarded force, N.
+
+        Parameters
+        ----------
+        force_n : float
+            The law's force, N.
+        measurement : ndarray
+            The controller's measurement vector.
+        stiffening_n : float, optional
+            The law's stiffening force, N (0: none; :mod:`controllers.stiffening`).
+        """
         s = float(measurement[self.stroke_index])
         floor = float(measurement[self.floor_index]) if self.floor_index >= 0 else 0.0
         seen = self._s_prev is not None
-        out, self._v, self._c = _compiled_guard()(float(force_n), s, floor, self._v, self._s_prev if seen else 0.0,
-                                                  seen, self._c, self._arguments, self._alpha,
-                                                  self.params.sample_time_s)
+        out, self._v, self._c, self._e2 = _compiled_guard()(
+            float(force_n), float(stiffening_n), s, floor, self._v, self._s_prev if seen else 0.0, seen, self._c,
+            self._e2, self._arguments, self._alpha, self.params.sample_time_s)
         self._s_prev = s
         out = float(out)
         if out != force_n:

@@ -265,7 +265,9 @@ class LinearController(Controller):
         u = float(self._c_row @ x + self._d_row @ measurement) if x.size else float(self._d_row @ measurement)
         cmd = min(max(u, -self.force_limit_n), self.force_limit_n)
         if self.guard is not None:
-            cmd = self.guard.apply(cmd, measurement)
+            rows = self.guard.stiffening_rows  # the law's stiffening force (controllers.stiffening)
+            stiff = 0.0 if rows is None else float(rows[0] @ x + rows[1] @ measurement)
+            cmd = self.guard.apply(cmd, measurement, stiff)
         if x.size:
             self._x = self.a @ x + self.b @ measurement + self.antiwindup * (cmd - u)
         return cmd

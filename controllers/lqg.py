@@ -30,6 +30,7 @@ from .base import declare_options
 from .endstop import GUARD_OPTION_NAMES, GUARD_OPTION_SPECS, attach_guard, split_guard_options
 from .linear import LinearController
 from .observer import DEFAULT_SENSORS, build_observer_controller
+from .stiffening import STIFFENING_OPTION_NAMES, STIFFENING_OPTION_SPECS, attach_stiffening, pop_stiffening_options
 from .options import (ACTIVE_DEFAULTS, COMMON_OPTION_NAMES, COMMON_OPTION_SPECS, NOISE_OPTION_NAMES, NOISE_OPTION_SPECS,
                       pop_common_options, pop_noise_options)
 
@@ -38,8 +39,8 @@ __all__ = [
 ]
 
 
-@declare_options("lqg", COMMON_OPTION_NAMES + NOISE_OPTION_NAMES + GUARD_OPTION_NAMES,
-                 specs={**COMMON_OPTION_SPECS, **NOISE_OPTION_SPECS, **GUARD_OPTION_SPECS})
+@declare_options("lqg", COMMON_OPTION_NAMES + NOISE_OPTION_NAMES + GUARD_OPTION_NAMES + STIFFENING_OPTION_NAMES,
+                 specs={**COMMON_OPTION_SPECS, **NOISE_OPTION_SPECS, **GUARD_OPTION_SPECS, **STIFFENING_OPTION_SPECS})
 def design_lqg(context, **options) -> LinearController:
     """Factory of the ``lqg`` entry point.
 
@@ -52,7 +53,9 @@ def design_lqg(context, **options) -> LinearController:
         :class:`controllers.options.CommonOptions`; the defaults are
         :data:`controllers.options.ACTIVE_DEFAULTS`: seat weight 100), and ``floor_noise_mps2``, ``seat_noise_mps2``,
         ``stroke_noise_m`` (sensor noise levels, defaults :data:`controllers.options.DEFAULT_NOISE`), and the
-        end-stop guard's (:mod:`controllers.endstop`; on by default, ``endstop_guard = false`` turns it off).
+        end-stop guard's (:mod:`controllers.endstop`; on by default, ``endstop_guard = false`` turns it off), and
+        the stroke stiffening's (:mod:`controllers.stiffening`; on with the guard, ``stiffening_stroke_lf_weight = 0``
+        turns it off).
 
     Returns
     -------
@@ -66,8 +69,9 @@ def design_lqg(context, **options) -> LinearController:
         For an unknown or invalid option, or a plant the design rejects.
     """
     opts, guard = split_guard_options(options)
+    stiffening = pop_stiffening_options(opts, "lqg")
     common = pop_common_options(opts, "lqg", ACTIVE_DEFAULTS)
     noise = pop_noise_options(opts, "lqg", context)
     model = common.model(context)
     controller = build_observer_controller(model, DEFAULT_SENSORS, noise, common, name="lqg")
-    return attach_guard(controller, guard, "lqg", context)
+    return attach_stiffening(attach_guard(controller, guard, "lqg", context), stiffening, "lqg")

@@ -49,7 +49,8 @@ from workbench.simulation.interface import LinearLaw
 from workbench.validation import integer, number_in_interval, positive_number
 
 from .base import Controller, OptionSpec
-from .endstop import GUARD_OPTION_NAMES, GUARD_OPTION_SPECS, split_guard_options
+from .endstop import GUARD_OPTION_NAMES, GUARD_OPTION_SPECS, attach_guard, split_guard_options
+from .stiffening import STIFFENING_OPTION_NAMES, STIFFENING_OPTION_SPECS, attach_stiffening, pop_stiffening_options
 from .observer import DEFAULT_SENSORS, ObserverDesign, observer_law, tuned_design
 from .options import (ACTIVE_DEFAULTS, COMMON_OPTION_NAMES, COMMON_OPTION_SPECS, NOISE_OPTION_NAMES, NOISE_OPTION_SPECS,
                       CommonOptions, pop_common_options, pop_noise_options)
@@ -327,10 +328,10 @@ def condense(design: ObserverDesign, horizon: int, force_limit_n: float, stroke_
 #: Options of every MPC family (the common ones, the MPC's own, the sensor noise).
 MPC_OPTION_NAMES = COMMON_OPTION_NAMES + ("horizon", "slew_limit_n_per_s", "stroke_penalty", "stroke_margin",
                                           "stroke_forecast") \
-    + NOISE_OPTION_NAMES + GUARD_OPTION_NAMES
+    + NOISE_OPTION_NAMES + GUARD_OPTION_NAMES + STIFFENING_OPTION_NAMES
 #: Type and search range of the MPC options: ``horizon`` an integer number of steps (at most 500,
 #: :func:`pop_horizon`), the slew limit and stroke penalty over their decades, the margin a fraction.
-MPC_OPTION_SPECS = {**COMMON_OPTION_SPECS, **NOISE_OPTION_SPECS, **GUARD_OPTION_SPECS,
+MPC_OPTION_SPECS = {**COMMON_OPTION_SPECS, **NOISE_OPTION_SPECS, **GUARD_OPTION_SPECS, **STIFFENING_OPTION_SPECS,
                     "horizon": OptionSpec("int", 1, 500), "slew_limit_n_per_s": OptionSpec("float", 10.0, 1.0e7, "log"),
                     "stroke_penalty": OptionSpec("float", 1e-2, 1.0e6, "log"),
                     "stroke_margin": OptionSpec("float", 0.05, 1.0),
@@ -436,7 +437,8 @@ def mpc_design(context, options: dict, owner: str, extra: tuple[str, ...] = ()):
     rest : dict
         The family's own options.
     """
-    opts, guard = split_guard_options(options)  # the factory attaches the guard (attach_guard)
+    opts, guard = split_guard_options(options)  # the factory attaches the guard and the stiffening (attach_guards)
+    pop_stiffening_options(opts, owner)  # checked here, before the design
     common: CommonOptions = pop_common_options(opts, owner, ACTIVE_DEFAULTS)
     rate = float(context.controller_rate_hz)
     mo = pop_mpc_options(opts, owner, rate, default_stroke_margin(guard))
@@ -449,6 +451,20 @@ def mpc_design(context, options: dict, owner: str, extra: tuple[str, ...] = ()):
     qp = condense(design, mo.horizon, context.force_limit_n, context.stroke_limit_m, mo.slew_limit_n_per_s,
                   mo.stroke_penalty, mo.stroke_margin, mo.stroke_forecast)
     return design, qp, mo, rest
+
+
+def attach_guards(controller, options: dict, owner: str, context):
+    """Put the end-stop guard and the stroke stiffening (:mod:`controllers.endstop`, :mod:`controllers.stiffening`)
+    of the factory's ``options`` on an MPC, as the LQG has them.
+
+    Returns
+    -------
+    MpcController
+        ``controller``.
+    """
+    _, guard = split_guard_options(options)
+    stiffening = pop_stiffening_options({k: options[k] for k in STIFFENING_OPTION_NAMES if k in options}, owner)
+    return attach_stiffening(attach_guard(controller, guard, owner, context), stiffening, owner)
 
 
 @dataclass(frozen=True)
@@ -540,6 +556,8 @@ class MpcExportData:
     """``|u_k - u_{k-1}|`` is clipped to this, N per sample (``qp.slew_max`` in N), or ``None``."""
     guard: object
     """The end-stop guard after the first move (:class:`controllers.endstop.EndstopGuard`), or ``None``."""
+    stiffening_gain: object = None
+    """The stiffening gain on the filtered state (:attr:`MpcController.stiffening_gain`), or ``None``."""
 
     @property
     def horizon(self) -> int:
@@ -596,6 +614,9 @@ class MpcController(Controller):
         self._slew_n = None if qp.slew_max is None else qp.slew_max * _KN
         #: The end-stop guard after the first move (:mod:`controllers.endstop`), or None.
         self.guard = None
+        #: The stiffening gain ``dK`` on the filtered state (the stiffening force is ``dK x0``, N;
+        #: :mod:`controllers.stiffening`), or None.
+        self.stiffening_gain = None
         self.reset()
 
     def set_guard(self, guard) -> None:
@@ -662,7 +683,8 @@ class MpcController(Controller):
             u = min(max(u, self._u_prev - self._slew_n), self._u_prev + self._slew_n)
         u = min(max(u, -self._u_max_n), self._u_max_n)
         if self.guard is not None:
-            u = self.guard.apply(u, measurement)
+            stiff = 0.0 if self.stiffening_gain is None else float(self.stiffening_gain @ x0)
+            u = self.guard.apply(u, measurement, stiff)
         self._x_pred = self._ad @ x0 + self._bd * u
         self._u_prev = u
         return u
@@ -678,7 +700,8 @@ class MpcController(Controller):
         return MpcExportData(
             name=self.name, measurement_names=tuple(self.measurement_names), sample_time_s=float(self.sample_time_s),
             ad=d.sampled.ad, bd=d.sampled.bd[:, 0], filter_gain=d.filter_gain, cm=d.cm, dm=d.dm[:, 0], qp=self.qp,
-            force_limit_n=self._u_max_n, slew_limit_n_per_step=self._slew_n, guard=self.guard)
+            force_limit_n=self._u_max_n, slew_limit_n_per_step=self._slew_n, guard=self.guard,
+            stiffening_gain=self.stiffening_gain)
 
     def small_signal_law(self) -> LinearLaw:
         """The unconstrained law: the LQR on the same Kalman filter (equal to the LQG).

@@ -113,9 +113,13 @@ class ActiveSetMpc(MpcController):
         scalars = [self._u_max_n, np.inf if self._slew_n is None else self._slew_n,
                    0.0 if g is None else g._alpha, 0.0 if g is None else g.params.sample_time_s,
                    -1.0 if g is None else float(g.floor_index)]
+        stiff = None if g is None else self.stiffening_gain
         blocks = [self._cm.T, self._dm, self._l.T, self._vf_x.T, self._vf_0, self._k_free.T, self._ad.T, self._bd,
-                  np.array(scalars), np.zeros(0) if g is None else g._arguments]  # matrices column by column
+                  np.array(scalars), np.zeros(0) if g is None else g._arguments,
+                  np.zeros(0) if stiff is None else stiff]  # matrices column by column
         offsets = np.cumsum([0] + [b.size for b in blocks])[:-1]
+        if stiff is None:
+            offsets[-1] = -1
         slew = (-1, -1) if self._v_slew is None else self._v_slew
         layout = np.array([n, ny, N, self._vf_x.shape[0], *slew, -1 if g is None else g.stroke_index, *offsets],
                           dtype=np.int64)
@@ -144,19 +148,19 @@ class ActiveSetMpc(MpcController):
         meas = np.asarray(measurement, dtype=float)
         c0, t0 = time.thread_time(), time.perf_counter()
         if g is None:
-            answered, u, gv, changed, gc = mpc_kernel.shortcut_step(meas, self._x_pred, plan, scratch, table, layout,
-                                                                    self._u_prev, 0.0, 0.0, 0.0, 0.0)
+            answered, u, gv, changed, gc, ge2 = mpc_kernel.shortcut_step(meas, self._x_pred, plan, scratch, table,
+                                                                         layout, self._u_prev, 0.0, 0.0, 0.0, 0.0, 0.0)
         else:  # the guard's velocity filter in and out (controllers.endstop.EndstopGuard.apply's state)
             s_prev = g._s_prev
-            answered, u, gv, changed, gc = mpc_kernel.shortcut_step(
+            answered, u, gv, changed, gc, ge2 = mpc_kernel.shortcut_step(
                 meas, self._x_pred, plan, scratch, table, layout, self._u_prev, g._v,
-                0.0 if s_prev is None else s_prev, 0.0 if s_prev is None else 1.0, g._c)
+                0.0 if s_prev is None else s_prev, 0.0 if s_prev is None else 1.0, g._c, g._e2)
         if not answered:
             return super().step(measurement)
         self.solve_times_s.append(time.perf_counter() - t0)
         self.solve_cpu_times_s.append(time.thread_time() - c0)
         if g is not None:
-            g._v, g._s_prev, g._c = gv, float(meas[g.stroke_index]), gc
+            g._v, g._s_prev, g._c, g._e2 = gv, float(meas[g.stroke_index]), gc, ge2
             g.active_steps += changed
         self._plan = plan
         self._last = self._mask = None
@@ -190,7 +194,7 @@ class ActiveSetMpc(MpcController):
         g = self.guard
         seen_stroke = g is not None and g._s_prev is not None
         ctl = np.array([self._u_prev, 0.0 if g is None else g._v, g._s_prev if seen_stroke else 0.0,
-                        1.0 if seen_stroke else 0.0, 0.0, 0.0 if g is None else g._c])
+                        1.0 if seen_stroke else 0.0, 0.0, 0.0 if g is None else g._c, 0.0 if g is None else g._e2])
         k, status = mpc_kernel.truth_block(k0, int(every), *driven, self._x_pred, plan, scratch, table, layout, ctl)
         if k > k0 or status != 0:  # at least one sample answered (the diverged one included)
             self._u_prev = float(ctl[0])
@@ -201,6 +205,7 @@ class ActiveSetMpc(MpcController):
                 g._s_prev = float(ctl[2]) if ctl[3] > 0.0 else None
                 g.active_steps += int(ctl[4])
                 g._c = float(ctl[5])
+                g._e2 = float(ctl[6])
         return k, status
 
     def _reduced_kkt_setup(self, qp) -> None:

@@ -41,9 +41,8 @@ from workbench.physics import laws
 from workbench.validation import positive_number
 
 from .base import OptionSpec, declare_options
-from .endstop import attach_guard, split_guard_options
 from .mpc import (CONIC_SOLVERS, DEFAULT_RATE_HZ, MPC_OPTION_NAMES, MPC_OPTION_SPECS, ConicQp, MpcController,
-                  conic_options, mpc_design, stroke_forecast_terms)
+                  attach_guards, conic_options, mpc_design, stroke_forecast_terms)
 from .mpc_active_set import ActiveSetMpc
 
 __all__ = [
@@ -243,8 +242,7 @@ def design_mpc_casadi(context, **options) -> CasadiQpMpc:
     CasadiQpMpc
     """
     design, qp, mo, rest = mpc_design(context, options, "mpc-casadi", extra=("solver",))
-    _, guard = split_guard_options(options)
-    return attach_guard(CasadiQpMpc(design, qp, mo, solver=rest.get("solver", "daqp")), guard, "mpc-casadi", context)
+    return attach_guards(CasadiQpMpc(design, qp, mo, solver=rest.get("solver", "daqp")), options, "mpc-casadi", context)
 
 
 @declare_options("mpc-casadi-nlp", MPC_OPTION_NAMES + ("end_stop_stiffness_n_per_m", "end_stop_smoothing_m"),
@@ -271,6 +269,5 @@ def design_mpc_casadi_nlp(context, **options) -> CasadiNlpMpc:
     k = positive_number(owner, "end_stop_stiffness_n_per_m", rest.get("end_stop_stiffness_n_per_m", 2e5), "N/m",
                         kind="option")
     w = positive_number(owner, "end_stop_smoothing_m", rest.get("end_stop_smoothing_m", 1e-3), "m", kind="option")
-    _, guard = split_guard_options(options)
-    return attach_guard(CasadiNlpMpc(design, qp, mo, stiffness_n_per_m=k, smoothing_m=w), guard, "mpc-casadi-nlp",
-                        context)
+    return attach_guards(CasadiNlpMpc(design, qp, mo, stiffness_n_per_m=k, smoothing_m=w), options, "mpc-casadi-nlp",
+                         context)

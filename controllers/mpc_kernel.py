@@ -14,8 +14,8 @@ and the prediction are a dozen NumPy and Python calls on arrays of 3 to 152 entr
    Python step runs (the guessed active set, then the solver, then the fallback), from the same state;
 3. the plan ``U = K_free x0``; not finite: 0 is returned, as in 2;
 4. ``u = U_0`` in N, clipped to the slew and force limits, through the end-stop guard
-   (:func:`workbench.physics.guard.guard_step`, compiled from its one source), and
-   ``x_pred = Ad x0 + Bd u``.
+   (:func:`workbench.physics.guard.guard_step`, compiled from its one source; with the stiffening force
+   ``dK x0`` of :mod:`controllers.stiffening` when the MPC has one), and ``x_pred = Ad x0 + Bd u``.
 
 The dot products run in another order than BLAS's, so a step agrees with the Python one to rounding
 (the closed loops of ``tests/test_mpc_fast_path.py`` agree to 1e-13 of each channel's peak); a
@@ -59,12 +59,15 @@ __all__ = [
 #: The shortcut's feasibility tolerance (:data:`controllers.mpc_active_set._FEAS_TOL`, the same number).
 FEAS_TOL = 1e-9
 #: Names of the integer layout vector's entries, in order: sizes, the slew entries of ``v`` (-1: none),
-#: the guard's stroke measurement (-1: no guard), then the offsets of the blocks in the float table.
+#: the guard's stroke measurement (-1: no guard), then the offsets of the blocks in the float table (the last,
+#: the stiffening gain's, -1 when the MPC has none).
 LAYOUT = ("n", "ny", "horizon", "nv", "slew_up", "slew_down", "guard_stroke",
-          "cm", "dm", "filter_gain", "vf_x", "vf_0", "k_free", "ad", "bd", "scalars", "guard_par")
+          "cm", "dm", "filter_gain", "vf_x", "vf_0", "k_free", "ad", "bd", "scalars", "guard_par", "stiffening")
 #: Names of the controller's float state vector (:func:`truth_block`): the last force, N, and the guard's
-#: velocity filter (velocity, last stroke, 1 once a stroke was seen) and its count of active steps.
-STATE = ("u_prev_n", "guard_velocity_mps", "guard_stroke_m", "guard_seen", "guard_active_steps", "guard_correction_n")
+#: velocity filter (velocity, last stroke, 1 once a stroke was seen), its count of active steps, its last
+#: correction and the stroke's slow mean square.
+STATE = ("u_prev_n", "guard_velocity_mps", "guard_stroke_m", "guard_seen", "guard_active_steps", "guard_correction_n",
+         "guard_stroke_ms_m2")
 _KN = 1000.0
 
 
@@ -98,7 +101,8 @@ def _product(table, offset, rows, x, out):
 
 
 @_compiled
-def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v, guard_s, guard_seen, guard_c):
+def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v, guard_s, guard_seen, guard_c,
+                  guard_e2):
     """One MPC step when the unconstrained optimum meets every row (steps 1-4 of the module docstring).
 
     Parameters
@@ -121,6 +125,8 @@ def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v,
         1 once the guard saw a stroke, else 0.
     guard_c : float
         The guard's last correction, N (:func:`workbench.physics.guard.engaged_force_n`).
+    guard_e2 : float
+        The stroke's slow mean square, m^2 (:func:`workbench.physics.guard.stroke_mean_square_m2`).
 
     Returns
     -------
@@ -134,6 +140,8 @@ def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v,
         1 when the guard changed the force.
     guard_c : float
         The guard's new correction (its old one without a guard or when the step is not answered).
+    guard_e2 : float
+        The guard's new mean square (likewise).
     """
     n, ny, N, nv = layout[0], layout[1], layout[2], layout[3]
     slew_up, slew_down, gi = layout[4], layout[5], layout[6]
@@ -162,12 +170,12 @@ def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v,
         elif r == slew_down:
             vr -= u_prev_kn
         if not vr >= -FEAS_TOL:
-            return 0, u_prev_n, guard_v, 0, guard_c
+            return 0, u_prev_n, guard_v, 0, guard_c, guard_e2
     # 3. The plan (kept for the fallback's shifted plan).
     _product(table, o_kf, N, x0, tmp)
     for k in range(N):
         if not math.isfinite(tmp[k]):
-            return 0, u_prev_n, guard_v, 0, guard_c
+            return 0, u_prev_n, guard_v, 0, guard_c, guard_e2
     for k in range(N):
         plan[k] = tmp[k]
     # 4. The clips, the guard, the prediction.
@@ -178,15 +186,21 @@ def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v,
     changed = 0
     if gi >= 0:
         fi = table[o_sc + 4]  # the floor acceleration's measurement index, -1: not measured
-        out, guard_v, guard_c = guard_step(u, meas[gi], meas[int(fi)] if fi >= 0.0 else 0.0, guard_v, guard_s,
-                                           guard_seen > 0.0, guard_c, table[o_gp:], alpha, period_s)
+        o_st = layout[17]
+        stiff = 0.0  # the stiffening force dK x0, N (controllers.stiffening)
+        if o_st >= 0:
+            for r in range(n):
+                stiff += table[o_st + r] * x0[r]
+        out, guard_v, guard_c, guard_e2 = guard_step(u, stiff, meas[gi], meas[int(fi)] if fi >= 0.0 else 0.0, guard_v,
+                                                     guard_s, guard_seen > 0.0, guard_c, guard_e2, table[o_gp:],
+                                                     alpha, period_s)
         if out != u:
             changed = 1
         u = out
     _product(table, o_ad, n, x0, x_pred)
     for r in range(n):
         x_pred[r] = x_pred[r] + table[o_bd + r] * u
-    return 1, u, guard_v, changed, guard_c
+    return 1, u, guard_v, changed, guard_c, guard_e2
 
 
 @_compiled
@@ -214,8 +228,8 @@ def truth_block(k0, every, substeps, delay_sub, force_limit_n, stroke_bound_m, f
     gi = layout[6]
     for k in range(k0, K):
         if k % every == 0:  # the controller's instants; its force held in between (HeldController)
-            answered, uk, gv, changed, gc = shortcut_step(meas, x_pred, plan, scratch, table, layout, ctl[0], ctl[1],
-                                                          ctl[2], ctl[3], ctl[5])
+            answered, uk, gv, changed, gc, ge2 = shortcut_step(meas, x_pred, plan, scratch, table, layout, ctl[0],
+                                                               ctl[1], ctl[2], ctl[3], ctl[5], ctl[6])
             if answered == 0:
                 return k, 0
             ctl[0] = uk
@@ -225,6 +239,7 @@ def truth_block(k0, every, substeps, delay_sub, force_limit_n, stroke_bound_m, f
                 ctl[3] = 1.0
                 ctl[4] += changed
                 ctl[5] = gc
+                ctl[6] = ge2
         uk = ctl[0]
         if driven_step(k, uk, substeps, delay_sub, force_limit_n, stroke_bound_m, force_bound_n, plant, effects, k1,
                        state, y, seen, u, off_meas, pick, meas) != 0:

@@ -66,8 +66,7 @@ import scipy.sparse as sp
 from workbench.validation import number_in_interval
 
 from .base import OptionSpec, declare_options
-from .endstop import attach_guard, split_guard_options
-from .mpc import DEFAULT_RATE_HZ, MPC_OPTION_NAMES, MPC_OPTION_SPECS, mpc_design
+from .mpc import DEFAULT_RATE_HZ, MPC_OPTION_NAMES, MPC_OPTION_SPECS, attach_guards, mpc_design
 from .mpc_active_set import ActiveSetMpc
 
 __all__ = [
@@ -252,5 +251,4 @@ def design_mpc_osqp(context, **options) -> OsqpMpc:
     eps, eps_refine = (number_in_interval("controller 'mpc-osqp'", name, rest.get(name, default), 0.0, 1.0,
                                           closed_high=False, kind="option")
                        for name, default in (("eps", 1e-3), ("eps_refine", 1e-5)))
-    _, guard = split_guard_options(options)
-    return attach_guard(OsqpMpc(design, qp, mo, eps=eps, eps_refine=eps_refine), guard, "mpc-osqp", context)
+    return attach_guards(OsqpMpc(design, qp, mo, eps=eps, eps_refine=eps_refine), options, "mpc-osqp", context)

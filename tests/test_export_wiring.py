@@ -15,7 +15,8 @@ import os
 import numpy as np
 import pytest
 
-from controllers.export.c_common import ENDSTOP_ENGAGE_OPS, ENDSTOP_FADE_OPS, ENDSTOP_FLOOR_OPS, ENDSTOP_OPS
+from controllers.export.c_common import (ENDSTOP_ENGAGE_OPS, ENDSTOP_FADE_OPS, ENDSTOP_FLOOR_OPS, ENDSTOP_OPS,
+                                        ENDSTOP_STIFFEN_OPS)
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -266,18 +267,20 @@ def test_lqg_figures(lqg_sources):
     """Code = the constants (A, B, C, D, E, the limit) plus code; RAM = the state, the guard's arrays and
     scalars, to alignment; operations counted from the law's shapes (plus the end-stop guard's ENDSTOP_OPS, on
     by default since issue 23, its floor credit's ENDSTOP_FLOOR_OPS, the LQG reading the floor acceleration, its gradual engagement's
-    ENDSTOP_ENGAGE_OPS and its shock fade's ENDSTOP_FADE_OPS); the estimate within 25 %."""
+    ENDSTOP_ENGAGE_OPS, its shock fade's ENDSTOP_FADE_OPS and its stroke stiffening's ENDSTOP_STIFFEN_OPS with the
+    stiffening force's 2 (nx + ny)); the estimate within 25 %."""
     src = lqg_sources["double"]
     d = c_defines(src)
     nx, ny = d["NX"], d["SEAT_CTRL_NY"]
     fig = export_figures(src)
     assert fig["measured"]
-    constants = 8 * (nx * nx + nx * ny + nx + ny + nx + 1)
+    constants = 8 * (nx * nx + nx * ny + nx + ny + nx + 1 + nx + ny)  # and the stiffening rows
     assert constants <= fig["code_bytes"] <= constants + 4096
     static = 8 * (nx + 2 * ny) + 3 * 8  # ctrl_x, offsets and last sample; count, run, held command
     assert static <= fig["ram_bytes"] <= static + 128
     assert fig["ops_per_step"] == (4 * ny + 2 + 2 * (nx + ny) + 2 + 1 + nx * (2 * nx + 2 * ny + 2) + ENDSTOP_OPS
-                                  + ENDSTOP_FLOOR_OPS + ENDSTOP_ENGAGE_OPS + ENDSTOP_FADE_OPS)
+                                  + ENDSTOP_FLOOR_OPS + ENDSTOP_ENGAGE_OPS + ENDSTOP_FADE_OPS + ENDSTOP_STIFFEN_OPS
+                                  + 2 * (nx + ny))
     est = _estimated_footprint(src, ["seat_controller.c"])
     assert not est["measured"] and "estimated" in est["method"]
     assert abs(est["code_bytes"] / fig["code_bytes"] - 1) <= 0.25 and abs(est["ram_bytes"] / fig["ram_bytes"] - 1) <= 0.25

@@ -30,9 +30,9 @@ from truth_reference import default_rig
 RATE_HZ = 500.0
 RTOL = 1e-9
 #: The guard the numbers below were recorded with: before issue 23's ninth pass (onset / full 1 / 4 m/s^2, no
-#: floor credit, engaged at once, no shock fade).
+#: floor credit, engaged at once, no shock fade), and with no stroke stiffening (controllers.stiffening).
 _RECORDED_GUARD = {"endstop_onset_mps2": 1.0, "endstop_full_mps2": 4.0, "endstop_floor_credit": 0.0,
-                   "endstop_engage_fraction": 0.0, "shock_fade": 0.0}
+                   "endstop_engage_fraction": 0.0, "shock_fade": 0.0, "stiffening_stroke_lf_weight": 0.0}
 #: The MPC the numbers below were recorded with: the defaults before issue 23's sixth pass (25 steps at 500 Hz,
 #: the model's stroke forecast) and that guard; "osqp-default" is today's default (42 steps, floor-stops-plan,
 #: the guard's floor credit), held to the Python step.  Their QP's stroke margin is 0.95, the default before
@@ -237,17 +237,17 @@ def test_a_step_the_shortcut_cannot_answer_writes_nothing(pair):
     k = fast.design.gain[0]
     x = k / (k @ k) * -3000.0           # an LQR first move of 3 kN, three times the force bound
     x_pred, plan[:] = x.copy(), 7.0
-    answered, u, gv, changed, gc = mpc_kernel.shortcut_step(np.zeros(3), x_pred, plan, scratch, table, layout,
-                                                            0.0, 0.0, 0.0, 0.0, 0.0)
-    assert answered == 0 and changed == 0 and gc == 0.0
+    answered, u, gv, changed, gc, ge2 = mpc_kernel.shortcut_step(np.zeros(3), x_pred, plan, scratch, table, layout,
+                                                                 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    assert answered == 0 and changed == 0 and gc == 0.0 and ge2 == 0.0
     np.testing.assert_array_equal(x_pred, x)
     np.testing.assert_array_equal(plan, 7.0)
     # a small state is answered, with the LQR's first move to rounding (the slew and force clips inactive)
     fast.reset()
     x_small = x * 1e-3
     x_pred = x_small.copy()
-    answered, u, _, _, _ = mpc_kernel.shortcut_step(np.zeros(3), x_pred, plan, scratch, table, layout, 0.0, 0.0, 0.0,
-                                                    0.0, 0.0)
+    answered, u, _, _, _, _ = mpc_kernel.shortcut_step(np.zeros(3), x_pred, plan, scratch, table, layout, 0.0, 0.0,
+                                                       0.0, 0.0, 0.0, 0.0)
     x0 = x_small - fast._l @ (fast._cm @ x_small)        # the measurement update from y = 0, u_-1 = 0
     assert answered == 1 and u == pytest.approx(float(-(k @ x0)), rel=1e-9)
 

@@ -604,6 +604,9 @@ ENDSTOP_FADE_OPS = 15
 #: The gradual engagement adds 19 (the correction, two magnitudes and three tests, the velocity's floor, the
 #: fraction and its cap, the step, the force and its clip; the distance to the stop is a_req's).
 ENDSTOP_ENGAGE_OPS = 19
+#: The stroke stiffening adds 19 (the mean square's update 5, the test, the square root, its smoothstep 10, the
+#: product and the sum), and the caller's stiffening force two per product (``EG_ST_TERMS``).
+ENDSTOP_STIFFEN_OPS = 19
 
 
 def endstop_ops(sources: dict[str, str]) -> int:
@@ -611,16 +614,18 @@ def endstop_ops(sources: dict[str, str]) -> int:
     text = sources.get(SOURCE_NAME, "")
     if "seat_endstop(" not in text:
         return 0
+    stiffen = ENDSTOP_STIFFEN_OPS + 2 * c_defines(sources)["EG_ST_TERMS"] if "EG_ST_B" in text else 0
     return (ENDSTOP_OPS + (ENDSTOP_FRICTION_OPS if "EG_FC" in text else 0)
             + (ENDSTOP_FLOOR_OPS if "EG_FLOOR" in text else 0) + (ENDSTOP_ENGAGE_OPS if "EG_ENGAGE" in text else 0)
-            + (ENDSTOP_FADE_OPS if "EG_FADE" in text else 0))
+            + (ENDSTOP_FADE_OPS if "EG_FADE" in text else 0) + stiffen)
 
 
-def endstop_values(guard) -> dict:
+def endstop_values(guard, stiffening_terms: int = 0) -> dict:
     """The values of an export template's end-stop fields: ``ENDSTOP`` (a guard is there), ``ENDSTOP_DEFS``
-    (:func:`endstop_c`, or nothing), ``STROKE_INDEX`` (where the stroke is in ``y``), and ``FLOOR`` with
+    (:func:`endstop_c`, or nothing), ``STROKE_INDEX`` (where the stroke is in ``y``), ``FLOOR`` with
     ``FLOOR_INDEX`` (the floor acceleration the guard's floor credit and shock fade read; ``0.0`` is passed
-    in its place without either).
+    in its place without either), and ``STIFFEN`` (the caller passes the law's stiffening force, a sum of
+    ``stiffening_terms`` products; :mod:`controllers.stiffening`).
 
     Every export template (``linear.c.in``, ``mpc.c.in``, ``mpc_mcu.c.in``) places the guard's
     definitions with ``@ENDSTOP_DEFS@`` and its reset and call in ``@IF ENDSTOP@`` blocks.
@@ -628,16 +633,18 @@ def endstop_values(guard) -> dict:
     Parameters
     ----------
     guard : controllers.endstop.EndstopGuard or None
+    stiffening_terms : int, optional
+        0: the law has no stiffening.
 
     Returns
     -------
     dict
     """
     if guard is None:
-        return {"ENDSTOP": False, "ENDSTOP_DEFS": "", "FLOOR": False}
+        return {"ENDSTOP": False, "ENDSTOP_DEFS": "", "FLOOR": False, "STIFFEN": False}
     floor = _reads_floor(guard)
-    return {"ENDSTOP": True, "ENDSTOP_DEFS": endstop_c(guard), "STROKE_INDEX": int(guard.stroke_index),
-            "FLOOR": floor, "FLOOR_INDEX": int(guard.floor_index)}
+    return {"ENDSTOP": True, "ENDSTOP_DEFS": endstop_c(guard, stiffening_terms), "STROKE_INDEX": int(guard.stroke_index),
+            "FLOOR": floor, "FLOOR_INDEX": int(guard.floor_index), "STIFFEN": stiffening_terms > 0}
 
 
 def _floor_credited(guard) -> bool:
@@ -655,7 +662,7 @@ def _reads_floor(guard) -> bool:
     return _floor_credited(guard) or _floor_faded(guard)
 
 
-def endstop_c(guard) -> str:
+def endstop_c(guard, stiffening_terms: int = 0) -> str:
     """C99 of the end-stop guard (:mod:`controllers.endstop`), in double precision, called after the law.
 
     Defines ``static void seat_endstop_reset(void)`` and ``static double seat_endstop(double f,
@@ -663,11 +670,15 @@ def endstop_c(guard) -> str:
     ``a_floor``, m/s^2, after the offsets; unused without a floor credit or a shock fade), which run
     :meth:`controllers.endstop.EndstopGuard.apply`'s arithmetic: the filtered stroke difference,
     the shock fade, ``a_req``, the gap and zone weights, the blend and the clip.  ``tanh`` (and ``<math.h>``) only
-    with a friction compensation.
+    with a friction compensation.  With ``stiffening_terms > 0`` it is ``seat_endstop(f, df, s, a_floor)``: the
+    law's stiffening force ``df`` (N) comes second, and the stroke's slow mean square and ``sqrt`` are added
+    (:func:`workbench.physics.guard.stiffened_force_n`).
 
     Parameters
     ----------
     guard : controllers.endstop.EndstopGuard
+    stiffening_terms : int, optional
+        The products of the caller's stiffening force (0: no stiffening).
 
     Returns
     -------
@@ -675,7 +686,10 @@ def endstop_c(guard) -> str:
     """
     p = guard.params
     num = lambda v: c_number(float(v), "double")  # noqa: E731 - local shorthand
-    return render("endstop.c.in", FRICTION=p.friction_n > 0, ALPHA=num(p.alpha), SAMPLE_TIME_S=num(p.sample_time_s),
+    stiffen = stiffening_terms > 0
+    return render("endstop.c.in", FRICTION=p.friction_n > 0, MATH=p.friction_n > 0 or stiffen, STIFFEN=stiffen,
+                  ST_TERMS=int(stiffening_terms), ST_POLE=num(math.exp(-p.sample_time_s / p.stiffen_time_s)),
+                  ST_FROM_M=num(p.stiffen_from_m), ST_TO_M=num(p.stiffen_to_m), ALPHA=num(p.alpha), SAMPLE_TIME_S=num(p.sample_time_s),
                   TRAVEL_M=num(p.travel_m), MARGIN_M=num(p.margin_m), ZONE_M=num(p.zone_m), MASS_KG=num(p.mass_kg),
                   ONSET_MPS2=num(p.onset_mps2), FULL_MPS2=num(p.full_mps2),
                   STIFFNESS_N_PER_M=num(p.stiffness_n_per_m), DAMPING_N_S_PER_M=num(p.damping_n_s_per_m),

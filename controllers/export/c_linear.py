@@ -48,13 +48,18 @@ PAD_MEASUREMENT = "stroke"
 
 def _source(what: str, measurements, sample_time_s: float, m: dict, limit_n: float | None, precision: str,
             guard=None) -> str:
-    """``seat_controller.c`` of the law: ``templates/linear.c.in`` filled with its matrices."""
+    """``seat_controller.c`` of the law: ``templates/linear.c.in`` filled with its matrices (and the guard's
+    stiffening rows, :attr:`controllers.endstop.EndstopGuard.stiffening_rows`)."""
     nx = m["A"].shape[0]
     arrays = {} if not nx else {"A": c_array(m["A"], precision), "B": c_array(m["B"], precision),
                                 "C": c_array(m["C"][0], precision), "E": c_array(m["E"][:, 0], precision)}
+    rows = None if guard is None or not nx else guard.stiffening_rows
+    if rows is not None:
+        arrays.update(CS=c_array(rows[0], precision), DS=c_array(rows[1], precision))
+    terms = 0 if rows is None else nx + len(measurements)
     return render("linear.c.in", WHAT=what, REAL=c_type(precision), PRECISION=precision,
                   API=api_definitions(measurements, sample_time_s), GUARD=guard_c(sample_time_s),
-                  **endstop_values(guard), STATE=nx > 0, NX=nx, **arrays, D=c_array(m["D"][0], precision),
+                  **endstop_values(guard, terms), STATE=nx > 0, NX=nx, **arrays, D=c_array(m["D"][0], precision),
                   LIMIT=limit_n is not None, FORCE_LIMIT_N="" if limit_n is None else c_number(limit_n, precision))
 
 

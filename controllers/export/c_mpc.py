@@ -354,6 +354,7 @@ def _controller_c(data, conic, tables, function: ca.Function, precision: str, so
         c_static_array("HQ", qp.h, precision), c_static_array("AQ", conic.rows, precision),
         c_static_array("LBX", conic.lbx[:N], precision),  # the slack's bounds (0, inf) are written out in the check
         c_static_array("UBX", conic.ubx[:N], precision),
+        *(() if data.stiffening_gain is None else (c_static_array("ST_GAIN", data.stiffening_gain, precision),)),
     ]) + guess_tables
     return render(
         "mpc.c.in", NAME=data.name, PRECISION=precision, SOLVER=solver, REAL=c_type(precision), NX=n, NH=N, NZ=nz,
@@ -367,7 +368,8 @@ def _controller_c(data, conic, tables, function: ca.Function, precision: str, so
         # 64 epsilon of the arithmetic: a Cholesky pivot below this fraction of its diagonal is round-off
         PIVOT_TOL=num(64 * np.finfo(np.float64 if precision == "double" else np.float32).eps),
         SZ_ARG=max(2, function.sz_arg()), SZ_RES=max(1, function.sz_res()), SZ_IW=max(1, function.sz_iw()),
-        SZ_W=max(1, function.sz_w()), **endstop_values(data.guard))
+        SZ_W=max(1, function.sz_w()),
+        **endstop_values(data.guard, 0 if data.stiffening_gain is None or data.guard is None else n))
 
 
 #: Extra defines of the timing build (``SEAT_CTRL_TIMING`` needs POSIX clocks, outside C99).

@@ -623,7 +623,7 @@ def element_loop(model, meas_map, w, x0, n_delay, has_early, period_s, n_switch,
     K = w.size - 1
     nx = x0.size
     law = (law_a, law_b, law_c, law_d, law_limit_n, law_antiwindup, guard_stroke, guard_par, guard_filter)
-    xc, xcn, guard_state = law_x0.copy(), np.zeros(law_x0.size), np.zeros(4)
+    xc, xcn, guard_state = law_x0.copy(), np.zeros(law_x0.size), np.zeros(5)
     held = 0.0
     beyond = False
     for k in range(K + 1):

@@ -9,7 +9,10 @@ stepper (:mod:`workbench.physics.stepper`):
 * :func:`guarded_force_n`: the guarded force from the law's force, the stroke and that velocity;
 * :func:`engaged_force_n`: that force reached gradually while the guard engages far from the stop
   (its one state, the last correction);
-* :func:`guard_step`: one sample of the guard, the four in order.
+* :func:`stroke_mean_square_m2` and :func:`stiffened_force_n`: the law's stiffening force
+  (a stiffer design's force minus the law's, :mod:`controllers.stiffening`) added by a weight on the
+  stroke's slow r.m.s.;
+* :func:`guard_step`: one sample of the guard, in the order velocity filter, stiffening, fade, brake, engagement.
 
 :class:`controllers.endstop.EndstopGuard`, the truth stepper and the MPC kernel call :func:`guard_step`
 (compiled, :mod:`workbench.physics.stepper`), so the controller stepped from Python and the compiled loops
@@ -30,6 +33,8 @@ __all__ = [
     "guard_step",
     "guarded_force_n",
     "smoothstep",
+    "stiffened_force_n",
+    "stroke_mean_square_m2",
     "stroke_velocity_mps",
 ]
 
@@ -39,9 +44,10 @@ D_MIN_M = 1e-3
 #: (the fields of :class:`controllers.endstop.GuardParameters` of the same names).
 GUARD_ARGUMENTS = ("travel_m", "margin_m", "zone_m", "mass_kg", "onset_mps2", "full_mps2", "friction_n",
                    "friction_velocity_mps", "stiffness_n_per_m", "damping_n_s_per_m", "force_limit_n",
-                   "floor_credit", "engage_fraction", "fade_depth", "fade_onset_mps2", "fade_full_mps2")
+                   "floor_credit", "engage_fraction", "fade_depth", "fade_onset_mps2", "fade_full_mps2",
+                   "stiffen_from_m", "stiffen_to_m", "stiffen_time_s")
 (_TRAVEL, _MARGIN, _ZONE, _MASS, _ONSET, _FULL, _FRICTION, _FRICTION_V, _KS, _CS,
- _LIMIT, _FLOOR, _ENGAGE, _FADE, _FADE_ON, _FADE_FULL) = range(len(GUARD_ARGUMENTS))
+ _LIMIT, _FLOOR, _ENGAGE, _FADE, _FADE_ON, _FADE_FULL, _STIFF_FROM, _STIFF_TO, _STIFF_TIME) = range(len(GUARD_ARGUMENTS))
 
 
 def smoothstep(x, lo, hi):
@@ -80,6 +86,61 @@ def stroke_velocity_mps(velocity_mps, stroke_m, previous_stroke_m, alpha, sample
     float
     """
     return alpha * velocity_mps + (1.0 - alpha) * (stroke_m - previous_stroke_m) / sample_time_s
+
+
+def stroke_mean_square_m2(mean_square_m2, stroke_m, par, sample_time_s):
+    """One step of the stroke's slow mean square: ``b E2 + (1 - b) s^2``, ``b = exp(-T / tau)``, m^2.
+
+    ``tau`` is ``stiffen_time_s``: the r.m.s. ``E = sqrt(E2)`` follows how far the seat has been riding
+    from centre over the last few seconds (a road's slow swell, or a seat that sits off centre), not one
+    shock's stroke.
+
+    Parameters
+    ----------
+    mean_square_m2 : float
+        ``E2`` at the previous sample, m^2 (0 at the start).
+    stroke_m : float
+        The measured stroke now, m.
+    par : sequence of float
+        The guard's parameters (:data:`GUARD_ARGUMENTS`).
+    sample_time_s : float
+        ``T``, s.
+
+    Returns
+    -------
+    float
+    """
+    b = np.exp(-sample_time_s / par[_STIFF_TIME])
+    return b * mean_square_m2 + (1.0 - b) * stroke_m * stroke_m
+
+
+def stiffened_force_n(force_n, stiffening_n, mean_square_m2, par):
+    """The law's force with its stiffening force added by the stroke's slow r.m.s.:
+    ``F + S(sqrt(E2); e1, e2) dF``, N.
+
+    ``dF`` is what a design that holds the stroke near centre more firmly would add to the law's force
+    (:mod:`controllers.stiffening`; 0: no stiffening); ``e1``, ``e2`` are ``stiffen_from_m``,
+    ``stiffen_to_m``.  Why: a law designed on a stationary seat-class spectrum isolates down to a fraction of
+    a hertz, so on a road that moves the floor by centimetres below 1 Hz the seat rides for seconds near a
+    stop, and a shock then finds no travel (docs/controllers.md, "Shocks", fourteenth pass).  Below ``e1``
+    the force is the law's exactly, so random vibration of the design's class is untouched.
+
+    Parameters
+    ----------
+    force_n, stiffening_n : float
+        The law's force and its stiffening force, N.
+    mean_square_m2 : float
+        :func:`stroke_mean_square_m2`, m^2.
+    par : sequence of float
+        The guard's parameters (:data:`GUARD_ARGUMENTS`).
+
+    Returns
+    -------
+    float
+    """
+    if stiffening_n == 0.0:
+        return force_n
+    return force_n + smoothstep(np.sqrt(mean_square_m2), par[_STIFF_FROM], par[_STIFF_TO]) * stiffening_n
 
 
 def faded_force_n(force_n, floor_acc_mps2, par):
@@ -193,15 +254,17 @@ def engaged_force_n(force_n, guarded_n, previous_correction_n, stroke_m, velocit
     return out, c
 
 
-def guard_step(force_n, stroke_m, floor_acc_mps2, velocity_mps, previous_stroke_m, seen, correction_n, par, alpha,
-               sample_time_s):
-    """One sample of the guard: its velocity filter, :func:`faded_force_n`, :func:`guarded_force_n` and
-    :func:`engaged_force_n`.
+def guard_step(force_n, stiffening_n, stroke_m, floor_acc_mps2, velocity_mps, previous_stroke_m, seen,
+               correction_n, mean_square_m2, par, alpha, sample_time_s):
+    """One sample of the guard: its velocity filter, :func:`stroke_mean_square_m2`, :func:`stiffened_force_n`,
+    :func:`faded_force_n`, :func:`guarded_force_n` and :func:`engaged_force_n`.
 
     Parameters
     ----------
     force_n : float
         The law's force, N.
+    stiffening_n : float
+        The law's stiffening force, N (0: none).
     stroke_m, floor_acc_mps2 : float
         The measured stroke (m) and floor acceleration (m/s^2; 0 when not measured).
     velocity_mps, previous_stroke_m : float
@@ -210,6 +273,8 @@ def guard_step(force_n, stroke_m, floor_acc_mps2, velocity_mps, previous_stroke_
         A previous stroke exists (false on the guard's first sample: the estimate stays as it is).
     correction_n : float
         The previous sample's correction, N.
+    mean_square_m2 : float
+        The previous sample's slow mean square of the stroke, m^2 (0 at the start).
     par : sequence of float
         The guard's parameters (:data:`GUARD_ARGUMENTS`).
     alpha, sample_time_s : float
@@ -217,12 +282,14 @@ def guard_step(force_n, stroke_m, floor_acc_mps2, velocity_mps, previous_stroke_
 
     Returns
     -------
-    force_n, velocity_mps, correction_n : float
-        The guarded force (N), the new velocity estimate (m/s) and correction (N).
+    force_n, velocity_mps, correction_n, mean_square_m2 : float
+        The guarded force (N), the new velocity estimate (m/s), correction (N) and mean square (m^2).
     """
     if seen:
         velocity_mps = stroke_velocity_mps(velocity_mps, stroke_m, previous_stroke_m, alpha, sample_time_s)
+    mean_square_m2 = stroke_mean_square_m2(mean_square_m2, stroke_m, par, sample_time_s)
+    force_n = stiffened_force_n(force_n, stiffening_n, mean_square_m2, par)
     force_n = faded_force_n(force_n, floor_acc_mps2, par)
     guarded = guarded_force_n(force_n, stroke_m, velocity_mps, par, floor_acc_mps2)
     out, correction = engaged_force_n(force_n, guarded, correction_n, stroke_m, velocity_mps, par, sample_time_s)
-    return out, velocity_mps, correction
+    return out, velocity_mps, correction, mean_square_m2

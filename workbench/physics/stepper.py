@@ -217,10 +217,13 @@ _guarded_force = _jit_calling(guard.guarded_force_n, smoothstep=_smoothstep)
 _stroke_velocity = jit(guard.stroke_velocity_mps)
 _faded_force = _jit_calling(guard.faded_force_n, smoothstep=_smoothstep)
 _engaged_force = jit(guard.engaged_force_n)
+_stroke_mean_square = jit(guard.stroke_mean_square_m2)
+_stiffened_force = _jit_calling(guard.stiffened_force_n, smoothstep=_smoothstep)
 #: :func:`workbench.physics.guard.guard_step` compiled: one sample of the guard, as the truth loops, the MPC kernel
 #: and :meth:`controllers.endstop.EndstopGuard.apply` run it.
 guard_step = _jit_calling(guard.guard_step, stroke_velocity_mps=_stroke_velocity, faded_force_n=_faded_force,
-                          guarded_force_n=_guarded_force, engaged_force_n=_engaged_force)
+                          guarded_force_n=_guarded_force, engaged_force_n=_engaged_force,
+                          stroke_mean_square_m2=_stroke_mean_square, stiffened_force_n=_stiffened_force)
 
 
 @jit
@@ -447,7 +450,7 @@ def truth_loop(step_map, out_map, d_force, c_nl, wj, substeps, delay_sub, off_me
     y, seen, u, state = _allocate(K, substeps, delay_sub, step_map, out_map, d_force)
     law = (law_a, law_b, law_c, law_d, law_limit_n, law_antiwindup, guard_stroke, guard_par, guard_filter)
     meas = np.zeros(nm)
-    xc, xcn, guard_state = law_x0.copy(), np.zeros(nc), np.zeros(4)
+    xc, xcn, guard_state = law_x0.copy(), np.zeros(nc), np.zeros(5)
     held = 0.0
     for k in range(K):
         _measure(k, substeps, plant, effects, k1, state, seen)
@@ -474,7 +477,7 @@ def _law_step(law, meas, xc, xcn, guard_state, first):
 
     ``law`` is ``(a, b, c, d, force_limit_n, antiwindup, guard_stroke, guard_par, guard_filter)`` (the
     :func:`truth_loop` arguments of those names); ``guard_state`` is ``[previous stroke, velocity estimate,
-    steps on which the guard changed the force, the guard's last correction]``; ``first``: the guard's first step
+    steps on which the guard changed the force, the guard's last correction, the stroke's slow mean square]``; ``first``: the guard's first step
     (no previous stroke).
     """
     law_a, law_b, law_c, law_d, law_limit_n, law_antiwindup, guard_stroke, guard_par, guard_filter = law
@@ -486,9 +489,15 @@ def _law_step(law, meas, xc, xcn, guard_state, first):
     if guard_stroke >= 0:  # the end-stop guard after the law (controllers.endstop.EndstopGuard.apply)
         s_now = meas[guard_stroke]
         floor = meas[int(guard_filter[2])] if guard_filter[2] >= 0.0 else 0.0
-        guarded, guard_state[1], guard_state[3] = guard_step(cmd, s_now, floor, guard_state[1], guard_state[0],
-                                                             not first, guard_state[3], guard_par, guard_filter[0],
-                                                             guard_filter[1])
+        stiff = 0.0  # the law's stiffening force, c_s x + d_s m (guard_arguments)
+        if guard_filter.size > 3:
+            for r in range(nc):
+                stiff += guard_filter[3 + r] * xc[r]
+            for i in range(nm):
+                stiff += guard_filter[3 + nc + i] * meas[i]
+        guarded, guard_state[1], guard_state[3], guard_state[4] = guard_step(
+            cmd, stiff, s_now, floor, guard_state[1], guard_state[0], not first, guard_state[3], guard_state[4],
+            guard_par, guard_filter[0], guard_filter[1])
         guard_state[0] = s_now
         if guarded != cmd:
             guard_state[2] += 1.0
@@ -744,7 +753,7 @@ def simulator_loop(phi, floor_now, floor_next, force_late, force_early, delay_pe
     upad = np.zeros(K + n + 2)
     x, xn = x0.copy(), np.zeros(nx)
     meas = np.zeros(nm)
-    xc, xcn, guard_state = law_x0.copy(), np.zeros(nc), np.zeros(4)
+    xc, xcn, guard_state = law_x0.copy(), np.zeros(nc), np.zeros(5)
     held = 0.0
     beyond = False
     for k in range(K + 1):
@@ -816,8 +825,15 @@ def law_arguments(law, n_measurements: int) -> tuple:
 
 def guard_arguments(guard) -> tuple:
     """An end-stop guard (:class:`controllers.endstop.EndstopGuard`, or None) as the compiled loops'
-    ``(guard_stroke, guard_par, guard_filter)`` arguments."""
+    ``(guard_stroke, guard_par, guard_filter)`` arguments.
+
+    ``guard_filter`` is ``[alpha, T, floor index]``, followed, for a law with stiffening rows
+    (:attr:`controllers.endstop.EndstopGuard.stiffening_rows`), by ``c_s`` (one per law state) and ``d_s`` (one
+    per measurement)."""
     if guard is None:
         return -1, np.zeros(0), np.array([0.0, 0.0, -1.0])
+    head = [guard.params.alpha, guard.params.sample_time_s, float(guard.floor_index)]
+    rows = getattr(guard, "stiffening_rows", None)  # the law's stiffening rows c_s, d_s after the three
+    tail = [] if rows is None else [np.asarray(rows[0], dtype=float).ravel(), np.asarray(rows[1], dtype=float).ravel()]
     return (int(guard.stroke_index), np.array(guard.params.arguments(), dtype=float),
-            np.array([guard.params.alpha, guard.params.sample_time_s, float(guard.floor_index)], dtype=float))
+            np.concatenate([np.array(head, dtype=float), *tail]))

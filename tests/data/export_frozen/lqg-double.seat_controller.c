@@ -118,6 +118,7 @@ static double seat_guard_output(int faulted, double command)
 }
 
 /* The end-stop guard (controllers/endstop.py), after the law. */
+#include <math.h>
 static const double EG_ALPHA = #;
 static const double EG_TS = #;
 static const double EG_TRAVEL = #;
@@ -132,16 +133,24 @@ static const double EG_FLOOR = #;
 static const double EG_FADE = #;
 static const double EG_FADE_ON = #;
 static const double EG_FADE_FULL = #;
+/* the stroke stiffening (controllers/stiffening.py): the law's stiffening force df, the caller's
+ * EG_ST_TERMS products, added by S(stroke r.m.s.; EG_ST_FROM, EG_ST_TO) */
+#define EG_ST_TERMS 51
+static const double EG_ST_B = #;
+static const double EG_ST_FROM = #;
+static const double EG_ST_TO = #;
 static const double EG_LIMIT = #;
 static const double EG_DMIN = #;
 static const double EG_ENGAGE = #;
 static double eg_v, eg_s_prev;
 static double eg_c;  /* the last correction (workbench.physics.guard.engaged_force_n) */
 static int eg_started;
+static double eg_ms;  /* the stroke's slow mean square, m^2 */
 
 static void seat_endstop_reset(void)
 {
     eg_v = 0; eg_s_prev = 0; eg_started = 0;
+    eg_ms = 0;
     eg_c = 0;
 }
 
@@ -153,7 +162,7 @@ static double eg_smooth(double x, double lo, double hi)
     return t * t * (# - # * t);
 }
 
-static double seat_endstop(double f, double s, double a_floor)
+static double seat_endstop(double f, double df, double s, double a_floor)
 {
     double sv, d, a_req, passive, a_law, w, wp, start, brake, as, av, out;
     double f0, c_t, c, ac, ap, ve, frac;
@@ -162,6 +171,8 @@ static double seat_endstop(double f, double s, double a_floor)
         eg_v = EG_ALPHA * eg_v + (# - EG_ALPHA) * (s - eg_s_prev) / EG_TS;
     }
     eg_s_prev = s; eg_started = 1;
+    eg_ms = EG_ST_B * eg_ms + (# - EG_ST_B) * s * s;
+    if (df != 0) f += eg_smooth(sqrt(eg_ms), EG_ST_FROM, EG_ST_TO) * df;  /* the stroke stiffening */
     af = a_floor < 0 ? -a_floor : a_floor;
     f *= # - EG_FADE * eg_smooth(af, EG_FADE_ON, EG_FADE_FULL);  /* the shock fade: the law's force while the floor pushes */
     f0 = f;
@@ -307,6 +318,8 @@ static const real_t ctrl_b[NX][SEAT_CTRL_NY] = {
 static const real_t ctrl_c[NX] = {#, ...};
 static const real_t ctrl_d[SEAT_CTRL_NY] = {#, ...};
 static const real_t ctrl_e[NX] = {#, ...};
+static const real_t ctrl_cs[NX] = {#, ...};  /* the stiffening force's rows (controllers/stiffening.py) */
+static const real_t ctrl_ds[SEAT_CTRL_NY] = {#, ...};
 static const real_t force_limit_n = #;
 
 static real_t ctrl_x[NX];
@@ -329,6 +342,7 @@ double seat_ctrl_step(const double y[SEAT_CTRL_NY])
     int i, faulted;
     int j;
     real_t xn[NX], w;
+    real_t df = 0;
     /* y - offsets, a non-finite channel replaced by its last finite value */
     faulted = seat_guard_input(y, yc);
     for (i = 0; i < SEAT_CTRL_NY; ++i) {
@@ -341,7 +355,13 @@ double seat_ctrl_step(const double y[SEAT_CTRL_NY])
         u += ctrl_d[i] * yr[i];
     }
     cmd = u > force_limit_n ? force_limit_n : (u < -force_limit_n ? -force_limit_n : u);
-    cmd = (real_t)seat_endstop((double)cmd, (double)yr[2], (double)yr[0]);  /* the end-stop guard */
+    for (i = 0; i < NX; ++i) {
+        df += ctrl_cs[i] * ctrl_x[i];
+    }
+    for (i = 0; i < SEAT_CTRL_NY; ++i) {
+        df += ctrl_ds[i] * yr[i];
+    }
+    cmd = (real_t)seat_endstop((double)cmd, (double)df, (double)yr[2], (double)yr[0]);  /* the end-stop guard */
     /* on a faulted step the last sound command, held then decaying; the state is told it */
     cmd = (real_t)seat_guard_output(faulted, (double)cmd);
     w = cmd - u;

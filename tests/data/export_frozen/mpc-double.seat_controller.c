@@ -178,6 +178,9 @@ static const seat_real LBX[4] = {
 static const seat_real UBX[4] = {
     #, ...
 };
+static const seat_real ST_GAIN[47] = {
+    #, ...
+};
 static const int SROW[17] = {
     0, 1, 2, 3, 5, 6, 7, 8, 9, 10, 11, 12, 0, 1, 2, 3, 4
 };
@@ -234,6 +237,7 @@ static casadi_real qp_w[805];
 static casadi_real qp_out[NOUT];
 
 /* The end-stop guard (controllers/endstop.py), after the law. */
+#include <math.h>
 static const double EG_ALPHA = #;
 static const double EG_TS = #;
 static const double EG_TRAVEL = #;
@@ -248,16 +252,24 @@ static const double EG_FLOOR = #;
 static const double EG_FADE = #;
 static const double EG_FADE_ON = #;
 static const double EG_FADE_FULL = #;
+/* the stroke stiffening (controllers/stiffening.py): the law's stiffening force df, the caller's
+ * EG_ST_TERMS products, added by S(stroke r.m.s.; EG_ST_FROM, EG_ST_TO) */
+#define EG_ST_TERMS 47
+static const double EG_ST_B = #;
+static const double EG_ST_FROM = #;
+static const double EG_ST_TO = #;
 static const double EG_LIMIT = #;
 static const double EG_DMIN = #;
 static const double EG_ENGAGE = #;
 static double eg_v, eg_s_prev;
 static double eg_c;  /* the last correction (workbench.physics.guard.engaged_force_n) */
 static int eg_started;
+static double eg_ms;  /* the stroke's slow mean square, m^2 */
 
 static void seat_endstop_reset(void)
 {
     eg_v = 0; eg_s_prev = 0; eg_started = 0;
+    eg_ms = 0;
     eg_c = 0;
 }
 
@@ -269,7 +281,7 @@ static double eg_smooth(double x, double lo, double hi)
     return t * t * (# - # * t);
 }
 
-static double seat_endstop(double f, double s, double a_floor)
+static double seat_endstop(double f, double df, double s, double a_floor)
 {
     double sv, d, a_req, passive, a_law, w, wp, start, brake, as, av, out;
     double f0, c_t, c, ac, ap, ve, frac;
@@ -278,6 +290,8 @@ static double seat_endstop(double f, double s, double a_floor)
         eg_v = EG_ALPHA * eg_v + (# - EG_ALPHA) * (s - eg_s_prev) / EG_TS;
     }
     eg_s_prev = s; eg_started = 1;
+    eg_ms = EG_ST_B * eg_ms + (# - EG_ST_B) * s * s;
+    if (df != 0) f += eg_smooth(sqrt(eg_ms), EG_ST_FROM, EG_ST_TO) * df;  /* the stroke stiffening */
     af = a_floor < 0 ? -a_floor : a_floor;
     f *= # - EG_FADE * eg_smooth(af, EG_FADE_ON, EG_FADE_FULL);  /* the shock fade: the law's force while the floor pushes */
     f0 = f;
@@ -620,7 +634,9 @@ SEAT_STEP(const double y[SEAT_CTRL_NY]) {
     }
     if (u < -U_MAX_N) u = -U_MAX_N;
     if (u > U_MAX_N) u = U_MAX_N;
-    u = (seat_real)seat_endstop((double)u, yc[2], (double)yc[0]);  /* the end-stop guard */
+    acc = 0;
+    for (j = 0; j < NX; ++j) acc += ST_GAIN[j] * x0[j];  /* the stiffening force (controllers/stiffening.py) */
+    u = (seat_real)seat_endstop((double)u, (double)acc, yc[2], (double)yc[0]);  /* the end-stop guard */
     /* on a faulted step the last sound command, held then decaying (within the slew limit) */
     if (faulted) {
         u = (seat_real)seat_guard_output(faulted, (double)u);

@@ -1,0 +1,194 @@
+"""Stroke stiffening: a stiffer stroke regulation, blended in by how far the seat has been riding from centre.
+
+The LQG and the force MPCs are designed on a stationary seat-class spectrum (EM1 by default), whose
+low-frequency floor motion is small: they isolate the seat down to a fraction of a hertz.  A road
+background (ISO 8608, a class B road at 20 m/s) moves the floor by centimetres below 1 Hz, so the
+stroke sits at +30-40 mm for seconds, and a shock then finds a few millimetres of travel: the guard's
+brake clips at the force limit and the seat takes a spike (the LQG 2.46 x passive's VDV on
+``benchmarks/shock_road.toml``, road B, seed 1).  Stiffening adds the force a second design on the same
+model, with the low-passed stroke priced ``stiffening_stroke_lf_weight`` instead of ``stroke_lf_weight``,
+would add to the law's::
+
+    dF = -(K_s - K) X^+,     F = F_law + S(E; e1, e2) dF,     E^2[k] = b E^2[k-1] + (1 - b) s[k]^2
+
+with ``X^+`` the Kalman filter's estimate, ``E`` the stroke's slow r.m.s. (``b = exp(-T / tau)``,
+``tau = stiffening_time_s``) and ``S`` the smoothstep from ``e1 = stiffening_from_m`` to ``e2 =
+stiffening_to_m``.  Both designs share the model and the filter (the filter does not depend on the
+cost), so the blend is the LQG with the gain ``(1 - w) K + w K_s`` on the one estimate, exactly; the
+MPCs add ``w dF`` to their first move.  Below ``e1`` the force is the law's, so the design class's ride
+(EM1 stroke r.m.s. about 6 mm) is untouched; the guard still acts after the blend.  The arithmetic
+runs in the guard's step (:func:`workbench.physics.guard.stiffened_force_n`, compiled once for the
+Python guard, the truth stepper and the MPC kernel; the C export's ``seat_endstop``).
+
+Every blend ``w`` in [0, 1] is checked stable at design time (``A - B ((1 - w) K + w K_s)``, the
+separation principle with the shared filter).  Stiffening needs the end-stop guard (it runs in the
+guard's step) and the low-passed stroke state (``stroke_lf_weight > 0`` and ``stroke_lowpass_hz > 0``):
+with the default options it is simply off where either is missing; asked for explicitly, it is an
+error.  docs/controllers.md, "Shocks", fourteenth pass, has the measurements behind the defaults.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench.errors import InputError
+from workbench.validation import positive_number
+
+from .base import OptionSpec
+from .observer import observer_law
+from .riccati import discrete_lqr
+
+__all__ = [
+    "STIFFENING_DEFAULTS",
+    "STIFFENING_OPTION_NAMES",
+    "STIFFENING_OPTION_SPECS",
+    "StiffeningOptions",
+    "attach_stiffening",
+    "pop_stiffening_options",
+    "stiffening_gain",
+]
+
+#: Defaults: the stiff design prices the low-passed stroke 100 (the law's 3), blended in from a 15 mm to a 25 mm
+#: stroke r.m.s. over 2 s.  On benchmarks/shock_road.toml (docs/controllers.md, "Shocks", fourteenth pass) road B,
+#: seed 1: LQG 2.46 / 2.31 -> 0.79 / 0.75 x passive's VDV (ideal / realistic truth); EM1 (stroke r.m.s. ~6 mm) and
+#: the shipped study's bump, pothole and pulse within 0.002 of the law without it.
+STIFFENING_DEFAULTS = {"stiffening_stroke_lf_weight": 100.0, "stiffening_from_m": 0.015, "stiffening_to_m": 0.025,
+                       "stiffening_time_s": 2.0}
+#: The options' names.
+STIFFENING_OPTION_NAMES = tuple(STIFFENING_DEFAULTS)
+#: Their types and search ranges (a tuner's trial with ``to <= from`` is a failed design).
+STIFFENING_OPTION_SPECS = {"stiffening_stroke_lf_weight": OptionSpec("float", 0.0, 1.0e4),
+                           "stiffening_from_m": OptionSpec("float", 1.0e-3, 0.05, "log"),
+                           "stiffening_to_m": OptionSpec("float", 2.0e-3, 0.08, "log"),
+                           "stiffening_time_s": OptionSpec("float", 0.1, 30.0, "log")}
+#: Blends checked stable at design time.
+_CHECKED_BLENDS = np.linspace(0.0, 1.0, 11)
+
+
+@dataclass(frozen=True)
+class StiffeningOptions:
+    """The stiffening's options (:data:`STIFFENING_DEFAULTS`)."""
+
+    stroke_lf_weight: float
+    """The stiff design's price of the low-passed stroke (0: no stiffening)."""
+    from_m: float
+    """e1: the slow stroke r.m.s. at which the stiffening starts, m."""
+    to_m: float
+    """e2: the slow stroke r.m.s. at and above which it is whole, m."""
+    time_s: float
+    """tau: the time constant of the stroke's slow mean square, s."""
+    explicit: tuple = ()
+    """The options given (a missing guard or low-passed stroke is an error for these, else stiffening is off)."""
+
+
+def pop_stiffening_options(opts: dict, owner: str) -> StiffeningOptions:
+    """Take the stiffening options out of ``opts`` (validated).
+
+    Raises
+    ------
+    InputError
+        A negative weight, a non-positive band edge or time, or ``stiffening_to_m <= stiffening_from_m``.
+    """
+    who = f"controller '{owner}'"
+    given = tuple(k for k in STIFFENING_OPTION_NAMES if k in opts)
+    v = {k: opts.pop(k, d) for k, d in STIFFENING_DEFAULTS.items()}
+    weight = positive_number(who, "stiffening_stroke_lf_weight", v["stiffening_stroke_lf_weight"], allow_zero=True,
+                             kind="option")
+    lo = positive_number(who, "stiffening_from_m", v["stiffening_from_m"], "m", kind="option")
+    hi = positive_number(who, "stiffening_to_m", v["stiffening_to_m"], "m", kind="option")
+    tau = positive_number(who, "stiffening_time_s", v["stiffening_time_s"], "s", kind="option")
+    if hi <= lo:
+        raise InputError(f"{who}: option stiffening_to_m must be above stiffening_from_m ({lo:g} m)")
+    return StiffeningOptions(weight, lo, hi, tau, given)
+
+
+def stiffening_gain(design, options: StiffeningOptions, owner: str) -> np.ndarray | None:
+    """``dK = -(K_s - K)``: the stiffening force is ``dK X^+`` (N) on the filter's estimate.
+
+    Parameters
+    ----------
+    design : controllers.observer.ObserverDesign
+        The law's design.
+    options : StiffeningOptions
+    owner : str
+
+    Returns
+    -------
+    ndarray, shape (n,), or None
+        None when there is nothing to stiffen (weight 0, or the stiff weight equal to the law's) or, with the
+        default options, when the model has no low-passed stroke.
+
+    Raises
+    ------
+    InputError
+        The stiffening asked for explicitly on a design without the low-passed stroke, or a blend that is not
+        stable.
+    """
+    who = f"controller '{owner}'"
+    if options.stroke_lf_weight == 0.0 or options.stroke_lf_weight == design.weights.stroke_lf_weight:
+        return None
+    if "stroke_lf" not in design.model.rows:
+        if options.explicit:
+            raise InputError(f"{who}: option {options.explicit[0]} needs the low-passed stroke in the design "
+                             f"(stroke_lf_weight > 0 and stroke_lowpass_hz > 0); set "
+                             f"stiffening_stroke_lf_weight = 0")
+        return None
+    sampled = design.model.discretise(1.0 / design.sampled.period_s,
+                                      dataclasses.replace(design.weights, stroke_lf_weight=options.stroke_lf_weight))
+    k_stiff, _ = discrete_lqr(sampled, owner)
+    gain = -(k_stiff - design.gain).reshape(-1)
+    ad, bd = design.sampled.ad, design.sampled.bd
+    for w in _CHECKED_BLENDS:
+        rho = float(np.max(np.abs(np.linalg.eigvals(ad - bd @ ((1.0 - w) * design.gain + w * k_stiff)))))
+        if rho >= 1.0:
+            raise InputError(f"{who}: the stiffened law at blend {w:.1f} is unstable (spectral radius {rho:.6f}); "
+                             f"lower stiffening_stroke_lf_weight")
+    return gain
+
+
+def _law_rows(design, gain: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The stiffening force ``dK X^+`` as rows ``(c_s, d_s)`` on the observer law's state and measurement.
+
+    :func:`controllers.observer.observer_law` writes the force as ``c x + d m``, linear in ``-K``; the law of
+    ``-dK`` in place of ``K`` gives the rows of ``dK X^+``."""
+    d = design
+    law = observer_law(d.sampled.ad, d.sampled.bd, -gain.reshape(1, -1), d.filter_gain, d.cm, d.dm)
+    return np.asarray(law.c, dtype=float).reshape(-1), np.asarray(law.d, dtype=float).reshape(-1)
+
+
+def attach_stiffening(controller, options: StiffeningOptions, owner: str):
+    """Give a guarded LQG (:class:`controllers.linear.LinearController`) or force MPC its stiffening.
+
+    Sets the guard's band and time (:class:`controllers.endstop.GuardParameters`) and either the guard's
+    ``stiffening_rows`` (a linear law) or the MPC's ``stiffening_gain``.
+
+    Returns
+    -------
+    object
+        ``controller``.
+
+    Raises
+    ------
+    InputError
+        Stiffening asked for explicitly with the guard off, or what :func:`stiffening_gain` raises.
+    """
+    guard = getattr(controller, "guard", None)
+    if guard is None:
+        if options.explicit and options.stroke_lf_weight > 0:
+            raise InputError(f"controller '{owner}': option {options.explicit[0]} needs the end-stop guard "
+                             f"(it runs in the guard's step); set endstop_guard = true or "
+                             f"stiffening_stroke_lf_weight = 0")
+        return controller
+    gain = stiffening_gain(controller.design, options, owner)
+    if gain is None:
+        return controller
+    guard.set_parameters(dataclasses.replace(guard.params, stiffen_from_m=options.from_m, stiffen_to_m=options.to_m,
+                                             stiffen_time_s=options.time_s))
+    if hasattr(controller, "stiffening_gain"):  # an MPC: dK on its filtered state
+        controller.stiffening_gain = gain
+    else:
+        guard.stiffening_rows = _law_rows(controller.design, gain)
+    return controller

@@ -1,0 +1,228 @@
+"""Stroke stiffening (controllers/stiffening.py): the blend is the stiff design's law exactly, absent below its
+band, stable for every blend, the same in the Python step, the compiled truth stepper, the MPC kernel and the C."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.signal import lfilter
+
+from controllers.endstop import GuardParameters
+from controllers.export import c_sources
+from controllers.export.c_common import CompiledController, compile_shared, find_compiler
+from controllers.lqg import design_lqg
+from controllers.mpc_osqp import design_mpc_osqp
+from controllers.stiffening import STIFFENING_DEFAULTS, pop_stiffening_options, stiffening_gain
+from workbench.errors import InputError
+from workbench.iso.excitation import iso7096_excitation
+from workbench.physics.guard import GUARD_ARGUMENTS, stiffened_force_n, stroke_mean_square_m2
+from workbench.rig.effects import parse_effect
+from workbench.rig.truth import Sensors, run_truth, truth_model
+from workbench.seat.design_context import DesignContext
+from truth_reference import REALISTIC, default_rig  # noqa: E402
+
+RATE_HZ = 500.0
+
+
+@pytest.fixture(scope="module")
+def context():
+    return DesignContext(controller_rate_hz=RATE_HZ, force_limit_n=1000.0)
+
+
+@pytest.fixture(scope="module")
+def lqg(context):
+    return design_lqg(context)
+
+
+def _par(**kw):
+    p = GuardParameters(0.05, 0.002, 100.0, 1.0, 4.0, 20.0, 0.0, 0.01, 1000.0, 1.0 / RATE_HZ, **kw)
+    return np.array(p.arguments())
+
+
+def test_defaults_and_the_guard_carries_the_band(lqg):
+    """The documented defaults reach the LQG's guard; its rows are set, the law itself is the default's."""
+    assert STIFFENING_DEFAULTS == {"stiffening_stroke_lf_weight": 100.0, "stiffening_from_m": 0.015,
+                                   "stiffening_to_m": 0.025, "stiffening_time_s": 2.0}
+    p = lqg.guard.params
+    assert (p.stiffen_from_m, p.stiffen_to_m, p.stiffen_time_s) == (0.015, 0.025, 2.0)
+    c_s, d_s = lqg.guard.stiffening_rows
+    assert c_s.shape == (lqg.n_states,) and d_s.shape == (lqg.n_measurements,)
+    assert GUARD_ARGUMENTS[-3:] == ("stiffen_from_m", "stiffen_to_m", "stiffen_time_s")
+
+
+def test_mean_square_and_blend_closed_form():
+    """A constant stroke s from E2 = 0: E2[k] = s^2 (1 - b^k), b = exp(-T / tau); the force F + S(E; e1, e2) dF."""
+    par = _par(stiffen_from_m=0.015, stiffen_to_m=0.025, stiffen_time_s=2.0)
+    b = math.exp(-(1.0 / RATE_HZ) / 2.0)
+    e2 = 0.0
+    for _ in range(700):
+        e2 = stroke_mean_square_m2(e2, 0.03, par, 1.0 / RATE_HZ)
+    assert e2 == pytest.approx(0.03 ** 2 * (1.0 - b ** 700), rel=1e-12)
+    e = math.sqrt(e2)
+    t = (e - 0.015) / 0.010
+    assert 0.0 < t < 1.0
+    assert stiffened_force_n(100.0, -50.0, e2, par) == pytest.approx(100.0 - 50.0 * t * t * (3 - 2 * t), rel=1e-12)
+    assert stiffened_force_n(100.0, -50.0, 0.03 ** 2, par) == pytest.approx(50.0, rel=1e-12)  # whole above e2
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-1000.0, 1000.0), st.floats(-1000.0, 1000.0), st.floats(0.0, 0.0149))
+def test_below_the_band_the_force_is_the_law_exactly(force_n, stiff_n, rms_m):
+    """Below e1 = 15 mm (the design class's ride, EM1's stroke r.m.s. about 6 mm) the force is the law's, bit for bit."""
+    par = _par(stiffen_from_m=0.015, stiffen_to_m=0.025, stiffen_time_s=2.0)
+    assert stiffened_force_n(force_n, stiff_n, rms_m ** 2, par) == force_n
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.floats(0.0, 0.08), st.floats(0.0, 0.08))
+def test_the_weight_grows_with_the_stroke_rms(e_a, e_b):
+    """S(E) is in [0, 1] and does not fall as E grows: the further from centre, the stiffer."""
+    par = _par(stiffen_from_m=0.015, stiffen_to_m=0.025, stiffen_time_s=2.0)
+    lo, hi = sorted((e_a, e_b))
+    w_lo = stiffened_force_n(0.0, 1.0, lo ** 2, par)
+    w_hi = stiffened_force_n(0.0, 1.0, hi ** 2, par)
+    assert 0.0 <= w_lo <= w_hi <= 1.0
+
+
+def test_the_stiffened_law_is_the_stiff_design(context, lqg):
+    """u_law + dF on any controller state and measurement equals the law of the design with the stiff weight
+    (stroke_lf_weight = 100), which shares the filter: two independent computations, to 1e-9."""
+    stiff = design_lqg(context, stroke_lf_weight=100.0, endstop_guard=False)
+    assert stiff.n_states == lqg.n_states
+    np.testing.assert_allclose(stiff.a - np.outer(stiff.antiwindup, stiff.c), lqg.a - np.outer(lqg.antiwindup, lqg.c),
+                               rtol=0, atol=1e-9 * np.abs(lqg.a).max())  # the one filter
+    rng = np.random.default_rng(7)
+    c_s, d_s = lqg.guard.stiffening_rows
+    for _ in range(5):
+        x, m = rng.normal(0, 1e-3, lqg.n_states), rng.normal(0, 1.0, lqg.n_measurements)
+        u_law = float(lqg.c[0] @ x + lqg.d[0] @ m)
+        u_stiff = float(stiff.c[0] @ x + stiff.d[0] @ m)
+        assert u_law + float(c_s @ x + d_s @ m) == pytest.approx(u_stiff, rel=1e-9, abs=1e-9 * abs(u_stiff))
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.floats(10.0, 1000.0), st.floats(0.0, 1.0))
+def test_every_blend_is_stable(context, weight, blend):
+    """The sampled design model closed by (1 - w) K + w K_s is stable for stiff weights over two decades and
+    any w in [0, 1] (the design checks 11 blends; the separation principle gives the loop with the filter)."""
+    ctl = design_lqg(context, stiffening_stroke_lf_weight=weight)
+    d = ctl.design
+    c_s, _ = ctl.guard.stiffening_rows
+    assert c_s.any()
+    dk = stiffening_gain(d, pop_stiffening_options({"stiffening_stroke_lf_weight": weight}, "t"), "t")
+    k_w = d.gain[0] - blend * dk  # (1 - w) K + w K_s = K - w dK
+    rho = np.max(np.abs(np.linalg.eigvals(d.sampled.ad - d.sampled.bd @ k_w[None, :])))
+    assert rho < 1.0
+
+
+def test_option_errors(context):
+    with pytest.raises(InputError, match=r"controller 'lqg': option stiffening_to_m must be above stiffening_from_m"):
+        design_lqg(context, stiffening_from_m=0.02, stiffening_to_m=0.02)
+    with pytest.raises(InputError, match="option 'stiffening_stroke_lf_weight' must be a non-negative number"):
+        design_lqg(context, stiffening_stroke_lf_weight=-1.0)
+    with pytest.raises(InputError, match="option 'stiffening_time_s' must be a positive number, got 0"):
+        design_lqg(context, stiffening_time_s=0.0)
+    with pytest.raises(InputError, match="option stiffening_stroke_lf_weight needs the end-stop guard"):
+        design_lqg(context, endstop_guard=False, stiffening_stroke_lf_weight=50.0)
+    with pytest.raises(InputError, match="option stiffening_from_m needs the low-passed stroke"):
+        design_lqg(context, stroke_lf_weight=0.0, stiffening_from_m=0.01)
+    # with the default options it is simply off where it cannot run
+    assert design_lqg(context, endstop_guard=False).guard is None
+    assert design_lqg(context, stroke_lf_weight=0.0).guard.stiffening_rows is None
+    assert design_lqg(context, stiffening_stroke_lf_weight=0.0).guard.stiffening_rows is None
+    assert design_mpc_osqp(context, stiffening_stroke_lf_weight=0.0).stiffening_gain is None
+
+
+def _swell_w(seconds: float = 8.0) -> np.ndarray:
+    """EM1 plus a floor swell of 30 mm at 0.5 Hz (a road's slow content): the designs isolate it, so the
+    stroke's slow r.m.s. passes the 25 mm band edge."""
+    t = np.arange(int(seconds * RATE_HZ)) / RATE_HZ
+    return (iso7096_excitation("EM1", seconds, RATE_HZ, seed=2).acc_mps2
+            - (2 * np.pi * 0.5) ** 2 * 0.03 * np.sin(2 * np.pi * 0.5 * t))
+
+
+def _stroke_rms(stroke, tau_s=2.0):
+    b = math.exp(-1.0 / RATE_HZ / tau_s)
+    return np.sqrt(lfilter([1.0 - b], [1.0, -b], stroke ** 2))
+
+
+def _truth(ctl, w):
+    rig = default_rig(RATE_HZ)
+    off = Sensors(acc_noise_mps2=0.02, acc_bias_mps2=0.02, stroke_noise_m=1e-4).offsets(
+        w.size, np.random.default_rng([3, 2631]))
+    effs = [parse_effect(e) for e in REALISTIC]
+    model = truth_model(rig, effs, float(np.sqrt(np.mean(w ** 2))))
+    return run_truth(model, rig, [e for e in effs if e.is_nonlinear], ctl, w, RATE_HZ, 4, off, 1000.0)
+
+
+def test_compiled_truth_equals_the_python_step_with_the_stiffening_on(lqg):
+    """The LQG on the realistic truth through the compiled stepper (guarded_law) and stepped from Python
+    (guarded_law hidden): the same channels to 1e-9 of their peaks, with the stiffening above 0.8 of whole."""
+
+    class Hidden:  # the guarded LQG stepped from Python
+        measurement_names, sample_time_s, name = lqg.measurement_names, lqg.sample_time_s, "hidden"
+        reset, step = lqg.reset, lqg.step
+
+    w = _swell_w()
+    fast, ref = _truth(lqg, w), _truth(Hidden(), w)
+    assert _stroke_rms(ref.measured["stroke"]).max() > 0.022  # w = S(E) above 0.8
+    for name in ("force", "stroke", "seat_acc"):
+        a, b = getattr(fast, name), getattr(ref, name)
+        assert np.max(np.abs(a - b)) <= 1e-9 * np.max(np.abs(b))
+
+
+def test_mpc_kernel_equals_the_python_step_with_the_stiffening_on(context):
+    """mpc-osqp (defaults) with the compiled shortcut and with the Python step on the same run: equal to 1e-9,
+    and equal to the LQG's force where no QP row is active (the MPC adds the same stiffening)."""
+    fast, slow = design_mpc_osqp(context), design_mpc_osqp(context)
+    assert fast.stiffening_gain is not None
+    slow.fast_path = False
+    w = _swell_w(6.0)
+    a, b = _truth(fast, w), _truth(slow, w)
+    assert _stroke_rms(b.measured["stroke"]).max() > 0.022
+    for name in ("force", "stroke", "seat_acc"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.max(np.abs(x - y)) <= 1e-9 * np.max(np.abs(y))
+
+
+def _measurements(ctrl, n, seed):
+    """A stroke that swings +-40 mm at 0.5 Hz (the slow r.m.s. passes 25 mm within the run), random accelerations."""
+    t = np.arange(n) / RATE_HZ
+    y = np.random.default_rng(seed).normal(0.0, 1.0, (n, len(ctrl.measurement_names)))
+    y[:, ctrl.guard.stroke_index] = 0.04 * np.sin(2 * np.pi * 0.5 * t)
+    return y
+
+
+def test_c_export_equals_python_with_the_stiffening_on(tmp_path, lqg, context):
+    """The LQG's C (double) against the Python step on 6 s in which the stiffening reaches whole: to 1e-9 of
+    the force scale; the MPC's C to 1e-6 N (its export's own tolerance) at 100 Hz."""
+    if find_compiler() is None:
+        pytest.skip("no C compiler")
+    src = c_sources(lqg, "double", force_limit_n=context.force_limit_n)
+    assert "EG_ST_B" in src["seat_controller.c"]
+    c_ctrl = CompiledController(compile_shared(src, tmp_path / "lqg"))
+    y = _measurements(lqg, 3000, 5)
+    assert _stroke_rms(y[:, lqg.guard.stroke_index]).max() > 0.025
+    lqg.reset()
+    c_ctrl.reset()
+    ref = np.array([lqg.step(row.copy()) for row in y])
+    got = np.array([c_ctrl.step(list(row)) for row in y])
+    assert np.max(np.abs(got - ref)) <= 1e-9 * max(1.0, float(np.max(np.abs(ref))))
+
+    from controllers.export.c_mpc import CompiledMpc, compile_mpc, mpc_c_sources
+
+    mpc = design_mpc_osqp(DesignContext(controller_rate_hz=100.0, force_limit_n=1000.0))
+    c_mpc = CompiledMpc(compile_mpc(mpc_c_sources(mpc), tmp_path / "mpc"), mpc.measurement_names,
+                        mpc.sample_time_s, "mpc-c")
+    t = np.arange(600) / 100.0
+    ym = np.random.default_rng(6).normal(0.0, 1.0, (t.size, 3))
+    ym[:, mpc.guard.stroke_index] = 0.04 * np.sin(2 * np.pi * 0.5 * t)
+    mpc.reset()
+    c_mpc.reset()
+    ref = np.array([mpc.step(row.copy()) for row in ym])
+    got = np.array([c_mpc.step(list(row)) for row in ym])
+    assert np.max(np.abs(got - ref)) <= 1e-6
