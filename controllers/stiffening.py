@@ -6,7 +6,7 @@ background (ISO 8608, a class B road at 20 m/s) moves the floor by centimetres b
 stroke sits at +30-40 mm for seconds, and a shock then finds a few millimetres of travel: the guard's
 brake clips at the force limit and the seat takes a spike (the LQG 2.46 x passive's VDV on
 ``benchmarks/shock_road.toml``, road B, seed 1).  Stiffening adds the force a second design on the same
-model, with the low-passed stroke priced ``stiffening_stroke_lf_weight`` instead of ``stroke_lf_weight``,
+model, with the low-passed stroke priced ``stiffening_stroke_lf_weight`` (300) instead of ``stroke_lf_weight`` (3),
 would add to the law's::
 
     dF = -(K_s - K) X^+,     F = F_law + S(E; e1, e2) dF,     E^2[k] = b E^2[k-1] + (1 - b) s[k]^2
@@ -15,8 +15,10 @@ with ``X^+`` the Kalman filter's estimate, ``E`` the stroke's slow r.m.s. (``b =
 ``tau = stiffening_time_s``) and ``S`` the smoothstep from ``e1 = stiffening_from_m`` to ``e2 =
 stiffening_to_m``.  Both designs share the model and the filter (the filter does not depend on the
 cost), so the blend is the LQG with the gain ``(1 - w) K + w K_s`` on the one estimate, exactly; the
-MPCs add ``w dF`` to their first move.  Below ``e1`` the force is the law's, so the design class's ride
-(EM1 stroke r.m.s. about 6 mm) is untouched; the guard still acts after the blend.  The arithmetic
+MPCs add ``w dF`` to their first move.  Below ``e1`` the force is the law's exactly.  EM1 itself sits at the
+band's edge (the default study's 20 s: the LQG's stroke r.m.s. 14.8 mm on the ideal truth, 12.7 mm on the
+realistic one), so it costs some of the ideal ride (SEAT 0.059 -> 0.066) and none of the realistic (0.2136 ->
+0.2137); a band from 20 to 30 mm spares EM1 but gives back road D (docs).  The guard still acts after the blend.  The arithmetic
 runs in the guard's step (:func:`workbench.physics.guard.stiffened_force_n`, compiled once for the
 Python guard, the truth stepper and the MPC kernel; the C export's ``seat_endstop``).
 
@@ -51,11 +53,12 @@ __all__ = [
     "stiffening_gain",
 ]
 
-#: Defaults: the stiff design prices the low-passed stroke 100 (the law's 3), blended in from a 15 mm to a 25 mm
-#: stroke r.m.s. over 2 s.  On benchmarks/shock_road.toml (docs/controllers.md, "Shocks", fourteenth pass) road B,
-#: seed 1: LQG 2.46 / 2.31 -> 0.79 / 0.75 x passive's VDV (ideal / realistic truth); EM1 (stroke r.m.s. ~6 mm) and
-#: the shipped study's bump, pothole and pulse within 0.002 of the law without it.
-STIFFENING_DEFAULTS = {"stiffening_stroke_lf_weight": 100.0, "stiffening_from_m": 0.015, "stiffening_to_m": 0.025,
+#: Defaults: the stiff design prices the low-passed stroke 300 (the law's 3), blended in from a 15 mm to a 25 mm
+#: stroke r.m.s. over 2 s.  On benchmarks/shock_road.toml seeds 1-2 (docs/controllers.md, "Shocks", fourteenth pass)
+#: the LQG's cases above passive's VDV went 7 -> 5 of 12 with 100 and -> 2 with 300 (1000: 2, but road D seed 2
+#: 1.62 x); road B seed 1 2.46 / 2.31 -> 0.75 / 0.76 x passive's VDV (ideal / realistic truth); the shipped and
+#: variety shock benchmarks (72 cases) no worse on any count, and their bumps, potholes and pulses within 0.002.
+STIFFENING_DEFAULTS = {"stiffening_stroke_lf_weight": 300.0, "stiffening_from_m": 0.015, "stiffening_to_m": 0.025,
                        "stiffening_time_s": 2.0}
 #: The options' names.
 STIFFENING_OPTION_NAMES = tuple(STIFFENING_DEFAULTS)

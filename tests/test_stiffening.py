@@ -45,7 +45,7 @@ def _par(**kw):
 
 def test_defaults_and_the_guard_carries_the_band(lqg):
     """The documented defaults reach the LQG's guard; its rows are set, the law itself is the default's."""
-    assert STIFFENING_DEFAULTS == {"stiffening_stroke_lf_weight": 100.0, "stiffening_from_m": 0.015,
+    assert STIFFENING_DEFAULTS == {"stiffening_stroke_lf_weight": 300.0, "stiffening_from_m": 0.015,
                                    "stiffening_to_m": 0.025, "stiffening_time_s": 2.0}
     p = lqg.guard.params
     assert (p.stiffen_from_m, p.stiffen_to_m, p.stiffen_time_s) == (0.015, 0.025, 2.0)
@@ -72,7 +72,7 @@ def test_mean_square_and_blend_closed_form():
 @settings(max_examples=200, deadline=None)
 @given(st.floats(-1000.0, 1000.0), st.floats(-1000.0, 1000.0), st.floats(0.0, 0.0149))
 def test_below_the_band_the_force_is_the_law_exactly(force_n, stiff_n, rms_m):
-    """Below e1 = 15 mm (the design class's ride, EM1's stroke r.m.s. about 6 mm) the force is the law's, bit for bit."""
+    """Below e1 = 15 mm (a slow stroke r.m.s. a single bump hardly reaches) the force is the law's, bit for bit."""
     par = _par(stiffen_from_m=0.015, stiffen_to_m=0.025, stiffen_time_s=2.0)
     assert stiffened_force_n(force_n, stiff_n, rms_m ** 2, par) == force_n
 
@@ -90,8 +90,8 @@ def test_the_weight_grows_with_the_stroke_rms(e_a, e_b):
 
 def test_the_stiffened_law_is_the_stiff_design(context, lqg):
     """u_law + dF on any controller state and measurement equals the law of the design with the stiff weight
-    (stroke_lf_weight = 100), which shares the filter: two independent computations, to 1e-9."""
-    stiff = design_lqg(context, stroke_lf_weight=100.0, endstop_guard=False)
+    (stroke_lf_weight = 300), which shares the filter: two independent computations, to 1e-9."""
+    stiff = design_lqg(context, stroke_lf_weight=300.0, endstop_guard=False)
     assert stiff.n_states == lqg.n_states
     np.testing.assert_allclose(stiff.a - np.outer(stiff.antiwindup, stiff.c), lqg.a - np.outer(lqg.antiwindup, lqg.c),
                                rtol=0, atol=1e-9 * np.abs(lqg.a).max())  # the one filter

@@ -123,7 +123,7 @@ def stiffened_force_n(force_n, stiffening_n, mean_square_m2, par):
     ``stiffen_to_m``.  Why: a law designed on a stationary seat-class spectrum isolates down to a fraction of
     a hertz, so on a road that moves the floor by centimetres below 1 Hz the seat rides for seconds near a
     stop, and a shock then finds no travel (docs/controllers.md, "Shocks", fourteenth pass).  Below ``e1``
-    the force is the law's exactly, so random vibration of the design's class is untouched.
+    the force is the law's exactly.
 
     Parameters
     ----------
