@@ -17,7 +17,7 @@ stiffening_to_m``.  Both designs share the model and the filter (the filter does
 cost), so the blend is the LQG with the gain ``(1 - w) K + w K_s`` on the one estimate, exactly; the
 MPCs add ``w dF`` to their first move.  Below ``e1`` the force is the law's exactly.  EM1 itself sits at the
 band's edge (the default study's 20 s: the LQG's stroke r.m.s. 14.8 mm on the ideal truth, 12.7 mm on the
-realistic one), so it costs some of the ideal ride (SEAT 0.059 -> 0.066) and none of the realistic (0.2136 ->
+realistic one), so it costs some of the ideal ride (SEAT 0.054 -> 0.066) and none of the realistic (0.2136 ->
 0.2137); a band from 20 to 30 mm spares EM1 but gives back road D (docs).  The guard still acts after the blend.  The arithmetic
 runs in the guard's step (:func:`workbench.physics.guard.stiffened_force_n`, compiled once for the
 Python guard, the truth stepper and the MPC kernel; the C export's ``seat_endstop``).
