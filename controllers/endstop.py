@@ -30,7 +30,8 @@ reads the stroke sensor.  Per controller sample ``k`` (period ``T``):
    crest or a pothole's bottom, and the guard need not brake for it.  A floor that pushes the stroke
    toward the stop counts nothing (the brake's ``a_req`` already rises with ``v``).
 
-4. the force: the law's force, faded while the floor's acceleration is a shock's (``D``, option ``shock_fade``;
+4. the force: the law's force (for the LQG and the force MPCs with their stroke stiffening added first,
+   ``F_law + S(E; e1, e2) dF``, :mod:`controllers.stiffening`), faded while the floor's acceleration is a shock's (``D``, option ``shock_fade``;
    ``a1``, ``a2`` options ``shock_fade_onset_mps2``, ``shock_fade_full_mps2``;
    :func:`workbench.physics.guard.faded_force_n`), plus an optional friction compensation, blended toward the force
    that makes the suspension's net force ``m_eff a_req`` against the motion (with a return spring
