@@ -13,7 +13,7 @@ would add to the law's::
 
 with ``X^+`` the Kalman filter's estimate, ``E`` the stroke's slow r.m.s. (``b = exp(-T / tau)``,
 ``tau = stiffening_time_s``) and ``S`` the smoothstep from ``e1 = stiffening_from_m`` to ``e2 =
-stiffening_to_m``.  Both designs share the model and the filter (the filter does not depend on the
+stiffening_to_m`` (by default 0.3 and 0.5 x the stroke limit: 15 and 25 mm on the default seat).  Both designs share the model and the filter (the filter does not depend on the
 cost), so the blend is the LQG with the gain ``(1 - w) K + w K_s`` on the one estimate, exactly; the
 MPCs add ``w dF`` to their first move.  Below ``e1`` the force is the law's exactly.  EM1 itself sits at the
 band's edge (the default study's 20 s: the LQG's stroke r.m.s. 14.8 mm on the ideal truth, 12.7 mm on the
@@ -44,6 +44,7 @@ from .observer import observer_law
 from .riccati import discrete_lqr
 
 __all__ = [
+    "BAND_FRACTIONS",
     "STIFFENING_DEFAULTS",
     "STIFFENING_OPTION_NAMES",
     "STIFFENING_OPTION_SPECS",
@@ -58,8 +59,12 @@ __all__ = [
 #: the LQG's cases above passive's VDV went 7 -> 5 of 12 with 100 and -> 2 with 300 (1000: 2, but road D seed 2
 #: 1.62 x); road B seed 1 2.46 / 2.31 -> 0.75 / 0.76 x passive's VDV (ideal / realistic truth); the shipped and
 #: variety shock benchmarks (72 cases) no worse on any count, and their bumps, potholes and pulses within 0.002.
-STIFFENING_DEFAULTS = {"stiffening_stroke_lf_weight": 300.0, "stiffening_from_m": 0.015, "stiffening_to_m": 0.025,
+#: ``stiffening_from_m`` and ``stiffening_to_m`` default to :data:`BAND_FRACTIONS` of the stroke limit (None here):
+#: 15 and 25 mm on the default 50 mm seat; a seat with more travel keeps its ride longer before stiffening.
+STIFFENING_DEFAULTS = {"stiffening_stroke_lf_weight": 300.0, "stiffening_from_m": None, "stiffening_to_m": None,
                        "stiffening_time_s": 2.0}
+#: The band's default edges as fractions of the stroke limit (the guard's travel).
+BAND_FRACTIONS = (0.3, 0.5)
 #: The options' names.
 STIFFENING_OPTION_NAMES = tuple(STIFFENING_DEFAULTS)
 #: Their types and search ranges (a tuner's trial with ``to <= from`` is a failed design).
@@ -77,10 +82,10 @@ class StiffeningOptions:
 
     stroke_lf_weight: float
     """The stiff design's price of the low-passed stroke (0: no stiffening)."""
-    from_m: float
-    """e1: the slow stroke r.m.s. at which the stiffening starts, m."""
-    to_m: float
-    """e2: the slow stroke r.m.s. at and above which it is whole, m."""
+    from_m: float | None
+    """e1: the slow stroke r.m.s. at which the stiffening starts, m (None: 0.3 x the stroke limit)."""
+    to_m: float | None
+    """e2: the slow stroke r.m.s. at and above which it is whole, m (None: 0.5 x the stroke limit)."""
     time_s: float
     """tau: the time constant of the stroke's slow mean square, s."""
     explicit: tuple = ()
@@ -100,12 +105,29 @@ def pop_stiffening_options(opts: dict, owner: str) -> StiffeningOptions:
     v = {k: opts.pop(k, d) for k, d in STIFFENING_DEFAULTS.items()}
     weight = positive_number(who, "stiffening_stroke_lf_weight", v["stiffening_stroke_lf_weight"], allow_zero=True,
                              kind="option")
-    lo = positive_number(who, "stiffening_from_m", v["stiffening_from_m"], "m", kind="option")
-    hi = positive_number(who, "stiffening_to_m", v["stiffening_to_m"], "m", kind="option")
+    lo, hi = (None if v[name] is None else positive_number(who, name, v[name], "m", kind="option")
+              for name in ("stiffening_from_m", "stiffening_to_m"))
     tau = positive_number(who, "stiffening_time_s", v["stiffening_time_s"], "s", kind="option")
-    if hi <= lo:
+    if lo is not None and hi is not None and hi <= lo:
         raise InputError(f"{who}: option stiffening_to_m must be above stiffening_from_m ({lo:g} m)")
     return StiffeningOptions(weight, lo, hi, tau, given)
+
+
+def band_m(options: StiffeningOptions, travel_m: float, owner: str) -> tuple[float, float]:
+    """The band ``(e1, e2)``, m: the options' edges, or :data:`BAND_FRACTIONS` of the travel where not given.
+
+    Raises
+    ------
+    InputError
+        ``e2 <= e1`` once the defaults are filled in (one edge given beyond the other's default).
+    """
+    lo = BAND_FRACTIONS[0] * travel_m if options.from_m is None else options.from_m
+    hi = BAND_FRACTIONS[1] * travel_m if options.to_m is None else options.to_m
+    if hi <= lo:
+        raise InputError(f"controller '{owner}': option stiffening_to_m must be above stiffening_from_m ({lo:g} m; "
+                         f"the defaults are {BAND_FRACTIONS[0]:g} and {BAND_FRACTIONS[1]:g} x the stroke limit "
+                         f"{travel_m:g} m)")
+    return lo, hi
 
 
 def stiffening_gain(design, options: StiffeningOptions, owner: str) -> np.ndarray | None:
@@ -188,7 +210,8 @@ def attach_stiffening(controller, options: StiffeningOptions, owner: str):
     gain = stiffening_gain(controller.design, options, owner)
     if gain is None:
         return controller
-    guard.set_parameters(dataclasses.replace(guard.params, stiffen_from_m=options.from_m, stiffen_to_m=options.to_m,
+    lo, hi = band_m(options, guard.params.travel_m, owner)
+    guard.set_parameters(dataclasses.replace(guard.params, stiffen_from_m=lo, stiffen_to_m=hi,
                                              stiffen_time_s=options.time_s))
     if hasattr(controller, "stiffening_gain"):  # an MPC: dK on its filtered state
         controller.stiffening_gain = gain

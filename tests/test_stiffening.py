@@ -16,7 +16,7 @@ from controllers.export import c_sources
 from controllers.export.c_common import CompiledController, compile_shared, find_compiler
 from controllers.lqg import design_lqg
 from controllers.mpc_osqp import design_mpc_osqp
-from controllers.stiffening import STIFFENING_DEFAULTS, pop_stiffening_options, stiffening_gain
+from controllers.stiffening import BAND_FRACTIONS, STIFFENING_DEFAULTS, pop_stiffening_options, stiffening_gain
 from workbench.errors import InputError
 from workbench.iso.excitation import iso7096_excitation
 from workbench.physics.guard import GUARD_ARGUMENTS, stiffened_force_n, stroke_mean_square_m2
@@ -45,13 +45,23 @@ def _par(**kw):
 
 def test_defaults_and_the_guard_carries_the_band(lqg):
     """The documented defaults reach the LQG's guard; its rows are set, the law itself is the default's."""
-    assert STIFFENING_DEFAULTS == {"stiffening_stroke_lf_weight": 300.0, "stiffening_from_m": 0.015,
-                                   "stiffening_to_m": 0.025, "stiffening_time_s": 2.0}
+    assert STIFFENING_DEFAULTS == {"stiffening_stroke_lf_weight": 300.0, "stiffening_from_m": None,
+                                   "stiffening_to_m": None, "stiffening_time_s": 2.0}
+    assert BAND_FRACTIONS == (0.3, 0.5)
     p = lqg.guard.params
-    assert (p.stiffen_from_m, p.stiffen_to_m, p.stiffen_time_s) == (0.015, 0.025, 2.0)
+    assert (p.stiffen_from_m, p.stiffen_to_m, p.stiffen_time_s) == pytest.approx((0.015, 0.025, 2.0), rel=1e-12)
     c_s, d_s = lqg.guard.stiffening_rows
     assert c_s.shape == (lqg.n_states,) and d_s.shape == (lqg.n_measurements,)
     assert GUARD_ARGUMENTS[-3:] == ("stiffen_from_m", "stiffen_to_m", "stiffen_time_s")
+
+
+def test_the_band_scales_with_the_travel():
+    """0.3 and 0.5 x the stroke limit by default (an 80 mm seat: 24 and 40 mm); an edge given in metres wins."""
+    ctx = DesignContext(controller_rate_hz=RATE_HZ, force_limit_n=1000.0, stroke_limit_m=0.08)
+    p = design_lqg(ctx).guard.params
+    assert (p.stiffen_from_m, p.stiffen_to_m) == pytest.approx((0.024, 0.040), rel=1e-12)
+    p = design_lqg(ctx, stiffening_from_m=0.01).guard.params
+    assert (p.stiffen_from_m, p.stiffen_to_m) == pytest.approx((0.010, 0.040), rel=1e-12)
 
 
 def test_mean_square_and_blend_closed_form():
@@ -122,6 +132,9 @@ def test_every_blend_is_stable(context, weight, blend):
 def test_option_errors(context):
     with pytest.raises(InputError, match=r"controller 'lqg': option stiffening_to_m must be above stiffening_from_m"):
         design_lqg(context, stiffening_from_m=0.02, stiffening_to_m=0.02)
+    with pytest.raises(InputError, match=r"option stiffening_to_m must be above stiffening_from_m \(0.03 m; the "
+                                         r"defaults are 0.3 and 0.5 x the stroke limit 0.05 m\)"):
+        design_lqg(context, stiffening_from_m=0.03)  # beyond the default upper edge, 25 mm
     with pytest.raises(InputError, match="option 'stiffening_stroke_lf_weight' must be a non-negative number"):
         design_lqg(context, stiffening_stroke_lf_weight=-1.0)
     with pytest.raises(InputError, match="option 'stiffening_time_s' must be a positive number, got 0"):
