@@ -338,6 +338,20 @@ def test_record_tests_on_constructed_records():
     # ... unless the passive seat rises as much (the input did)
     assert record_instability(grow, _record(np.exp(np.log(10.0) * t / t[-1]) * rng.standard_normal(t.size)),
                               1000.0) is None
+    # a stable seat that isolates its background (0.05 m/s^2) and takes three shocks in the last quarter (20 m/s^2
+    # decaying over 0.1 s): the quarter's r.m.s. rises about 8x, its median 1 s r.m.s. not at all (a shock ride
+    # whose shocks all came late had the LQG "unstable", studies/shocks.toml seed 4): not flagged
+    # (60 s: each quarter 15 windows of 1 s)
+    t60 = np.arange(int(60 * fs)) / fs
+    quiet = 0.05 * rng.standard_normal(t60.size)
+    for at in (46.0, 48.9, 55.5):
+        quiet += 20.0 * np.exp(-np.clip(t60 - at, 0.0, None) / 0.1) * (t60 >= at) * np.sin(2 * np.pi * 5.0 * (t60 - at))
+    q = t60.size // 4
+    assert np.sqrt(np.mean(quiet[-q:] ** 2)) / np.sqrt(np.mean(quiet[:q] ** 2)) > 3 * GROWTH_RATIO
+    assert record_instability(_record(quiet), _record(0.5 * rng.standard_normal(t60.size)), 1000.0) is None
+    # while a 60 s record that grows 10x is still flagged
+    grow60 = _record(np.exp(np.log(10.0) * t60 / t60[-1]) * rng.standard_normal(t60.size))
+    assert record_instability(grow60, _record(0.5 * rng.standard_normal(t60.size)), 1000.0)["test"] == "growth"
 
 
 def _entry(status="ok", vdv=1.0, seat=0.5):

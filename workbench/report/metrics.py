@@ -264,12 +264,27 @@ def _welch(x, fs):
     return sg.welch(x, fs=fs, nperseg=nper)
 
 
-def _quarter_ratio(x) -> float:
+def _quarter_level(x: np.ndarray, window: int) -> float:
+    """The median of the r.m.s. values over consecutive windows of ``window`` samples."""
+    n = x.size // window
+    return float(np.median(np.sqrt(np.mean(x[:n * window].reshape(n, window) ** 2, axis=1))))
+
+
+def _quarter_ratio(x, fs: float) -> float:
+    """The seat's level over the record's last quarter over its first: each quarter's median of 1 s r.m.s.
+    values (windows of a quarter of the quarter in a record shorter than 16 s).
+
+    The median, not the quarter's r.m.s.: a growing response raises every window of the last quarter, where a
+    few shocks (a shock ride's: studies/shocks.toml on seed 4 has all four in its second half) raise only their
+    own windows.  With the quarter's r.m.s., an active seat that isolates the background well (so its shocks
+    dominate) was flagged growing on a stable loop: the LQG and the MPC on that ride, 4.3x against passive's
+    1.34x, spectral radius 0.99998."""
     x = np.asarray(x, dtype=float)
     q = x.size // 4
     if q < 1:
         return float("nan")
-    first, last = np.sqrt(np.mean(x[:q] ** 2)), np.sqrt(np.mean(x[-q:] ** 2))
+    window = max(1, min(int(round(fs)), q // 4))
+    first, last = _quarter_level(x[:q], window), _quarter_level(x[-q:], window)
     return float(last / first) if first > 0 else (float("inf") if last > 0 else 1.0)
 
 
@@ -292,9 +307,10 @@ def record_instability(result, reference, force_limit_n: float) -> dict | None:
     dict or None
         ``None`` when neither test fires; else ``{"reason", "test", ...}``:
 
-        * **growth**: the seat acceleration's r.m.s. over the record's last
-          quarter is at least :data:`GROWTH_RATIO` times that over its first
-          quarter, and that ratio is at least :data:`GROWTH_RATIO` times the
+        * **growth**: the seat acceleration's level over the record's last
+          quarter (the median of its 1 s r.m.s. values, :func:`_quarter_ratio`)
+          is at least :data:`GROWTH_RATIO` times that over its first quarter,
+          and that ratio is at least :data:`GROWTH_RATIO` times the
           reference's (the input's own changes cancel);
         * **oscillation**: the commanded force is narrow-band (the
           +-:data:`OSCILLATION_BAND_HZ` band around its Welch spectrum's highest
@@ -314,9 +330,9 @@ def record_instability(result, reference, force_limit_n: float) -> dict | None:
     found = _oscillation(ch, seat, ref_seat, ref_name, fs, force_limit_n)
     if found is not None:
         return found
-    g, g_ref = _quarter_ratio(seat), _quarter_ratio(ref_seat)
+    g, g_ref = _quarter_ratio(seat, fs), _quarter_ratio(ref_seat, fs)
     if math.isfinite(g) and g >= GROWTH_RATIO and g >= GROWTH_RATIO * g_ref:
-        return {"reason": f"growth: the seat acceleration's r.m.s. rises {g:.3g}x from the record's first quarter "
+        return {"reason": f"growth: the seat acceleration's level (median 1 s r.m.s.) rises {g:.3g}x from the record's first quarter "
                           f"to its last ({ref_name}: {g_ref:.3g}x)", "test": "growth",
                 "growth_ratio": g, "reference_growth_ratio": g_ref}
     return None
