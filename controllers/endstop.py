@@ -13,6 +13,10 @@ reads the stroke sensor.  Per controller sample ``k`` (period ``T``):
 
        d = max(travel - margin - sign(v) s, d_min),   a_req = v^2 / (2 d)
 
+   (``d_min``, option ``endstop_min_distance_m``: 2 mm for the LQG and the MPCs, 1 mm for the skyhook; it caps the
+   brake's velocity gain ``m_eff |v| / d`` near the margin, where with an actuator's lag the brake chattered,
+   docs/controllers.md "Shocks", fifteenth pass)
+
    (``sign(v) s``: the stop ahead is the one the seat moves toward, so ``a_req`` is continuous
    in ``s`` and, being ``v^2``-proportional, in ``v`` too: 0 at ``v = 0``);
 3. the deceleration of the relative motion the law and the suspension already give, and two smooth
@@ -116,7 +120,7 @@ GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_ons
                   "endstop_full_mps2": 3.0, "endstop_velocity_hz": 20.0,
                   "friction_compensation_n": 0.0, "friction_velocity_mps": 0.01, "endstop_floor_credit": 1.0,
                   "endstop_engage_fraction": 0.05, "shock_fade": 0.7, "shock_fade_onset_mps2": 4.0,
-                  "shock_fade_full_mps2": 8.0}
+                  "shock_fade_full_mps2": 8.0, "endstop_min_distance_m": 0.002}
 #: The skyhook's own onset and full-authority decelerations: measured on the probe (docs/controllers.md,
 #: "Shocks"), 0.7 / 3.5 m/s^2 took its 15 m/s^2 pulse from VDV 1.134 (peak 2.95) to 1.011 (2.49) on the ideal
 #: truth, below passive's 1.120 (2.73), and kept its bumps and EM1; the LQG's pulse went above passive's
@@ -130,7 +134,7 @@ GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_ons
 #: absolute velocity), and the fade took its realistic 15 m/s^2 pulse from 0.73-0.78 to 0.82 x passive (0.5 of
 #: the force at 4 / 8 m/s^2, twelfth pass).
 SKYHOOK_GUARD_DEFAULTS = {"endstop_onset_mps2": 0.7, "endstop_full_mps2": 3.5, "endstop_velocity_hz": 40.0,
-                          "endstop_floor_credit": 1.0, "shock_fade": 0.0}
+                          "endstop_floor_credit": 1.0, "shock_fade": 0.0, "endstop_min_distance_m": D_MIN_M}
 #: Every option the guard takes (``endstop_mass_kg`` defaults to the frame and occupant mass).
 GUARD_OPTION_NAMES = (*GUARD_DEFAULTS, "endstop_mass_kg")
 #: Type and search range of the guard's options (the decelerations > 0 and full above onset, checked by
@@ -146,6 +150,7 @@ GUARD_OPTION_SPECS = {"endstop_guard": OptionSpec("bool"), "endstop_margin_m": O
                       "shock_fade": OptionSpec("float", 0.0, 1.0),
                       "shock_fade_onset_mps2": OptionSpec("float", 0.5, 50.0, "log"),
                       "shock_fade_full_mps2": OptionSpec("float", 1.0, 100.0, "log"),
+                      "endstop_min_distance_m": OptionSpec("float", 1.0e-4, 0.02, "log"),
                       "endstop_mass_kg": OptionSpec("float", 1.0, 500.0)}
 
 
@@ -198,6 +203,8 @@ class GuardParameters:
     """e2: the stiffening force counts whole at and above this slow stroke r.m.s., m."""
     stiffen_time_s: float = 2.0
     """tau: the time constant of the stroke's slow mean square, s."""
+    min_distance_m: float = D_MIN_M
+    """d_min: the smallest distance to the stop a_req and the brake use, m."""
 
     def arguments(self) -> tuple:
         """The parameters :func:`workbench.physics.guard.guarded_force_n` reads, in the order of
@@ -410,7 +417,8 @@ def pop_guard(opts: dict, owner: str, context, measurement_names, force_limit_n:
                              floor_credit=values["endstop_floor_credit"],
                              engage_fraction=values["endstop_engage_fraction"], fade_depth=values["shock_fade"],
                              fade_onset_mps2=values["shock_fade_onset_mps2"],
-                             fade_full_mps2=values["shock_fade_full_mps2"])
+                             fade_full_mps2=values["shock_fade_full_mps2"],
+                             min_distance_m=values["endstop_min_distance_m"])
     floor_index = names.index("floor_acc") if "floor_acc" in names else -1
     return EndstopGuard(params, names.index("stroke"), floor_index)
 

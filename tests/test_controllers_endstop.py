@@ -106,7 +106,30 @@ def test_force_is_continuous(params):
         assert fine <= 0.2 * coarse + 1e-9
         eps = 1e-9
         assert abs(guard_force(f, s0, eps, params) - guard_force(f, s0, -eps, params)) <= 1e-3
-    assert D_MIN_M == 1e-3
+    assert D_MIN_M == 1e-3 and params.min_distance_m == 2e-3  # the LQG's d_min (the skyhook's is D_MIN_M)
+
+
+def test_min_distance_caps_the_brakes_velocity_gain(params, context):
+    """Within d_min of the margin the brake uses d_min (closed form: the brake's net force m_eff v^2 / (2 d_min)):
+    2 mm at stroke speeds up to 0.15 m/s, falling by a smoothstep to 1 mm (D_MIN_M) at 0.3 m/s and above; the
+    skyhook keeps 1 mm at every speed."""
+    from workbench.physics.guard import FLOOR_SPEEDS_MPS, distance_floor_m
+
+    assert FLOOR_SPEEDS_MPS == (0.15, 0.3)
+    s = -0.0482  # past the 48 mm margin: the zone weight is 1, and d is the floor
+    start = params.travel_m - params.margin_m - params.zone_m
+    for v, floor in ((-0.1, 0.002), (-0.2, 0.002 - 0.001 * (1 / 3) ** 2 * (3 - 2 / 3)), (-0.4, 0.001)):
+        assert distance_floor_m(v, params.arguments()) == pytest.approx(floor, rel=1e-12)
+        out = guard_force(-300.0, s, v, params)
+        net = (out - params.stiffness_n_per_m * s - params.damping_n_s_per_m * v
+               - params.stiffness_n_per_m * (abs(s) - start))  # the zone's return spring, beyond its start
+        expected = params.mass_kg * v * v / (2 * floor)
+        if expected < params.force_limit_n - 400.0:  # else the brake is clipped at the force limit
+            assert net == pytest.approx(expected, rel=1e-9)
+    sky = design_skyhook(context).guard.params
+    assert sky.min_distance_m == D_MIN_M and distance_floor_m(-0.1, sky.arguments()) == D_MIN_M
+    with pytest.raises(InputError, match="option 'endstop_min_distance_m' must be a positive number, got 0"):
+        design_lqg(context, endstop_min_distance_m=0.0)
 
 
 def test_guard_off_is_the_linear_law(context, lqg):

@@ -52,7 +52,7 @@ def test_defaults_and_the_guard_carries_the_band(lqg):
     assert (p.stiffen_from_m, p.stiffen_to_m, p.stiffen_time_s) == pytest.approx((0.015, 0.025, 2.0), rel=1e-12)
     c_s, d_s = lqg.guard.stiffening_rows
     assert c_s.shape == (lqg.n_states,) and d_s.shape == (lqg.n_measurements,)
-    assert GUARD_ARGUMENTS[-3:] == ("stiffen_from_m", "stiffen_to_m", "stiffen_time_s")
+    assert GUARD_ARGUMENTS[-4:-1] == ("stiffen_from_m", "stiffen_to_m", "stiffen_time_s")
 
 
 def test_the_band_scales_with_the_travel():

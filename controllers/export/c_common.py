@@ -44,8 +44,7 @@ from typing import Sequence
 import numpy as np
 
 from workbench.errors import InputError
-
-from controllers.endstop import D_MIN_M
+from workbench.physics.guard import D_MIN_M, FLOOR_SPEEDS_MPS
 
 from .templates import render
 
@@ -604,6 +603,9 @@ ENDSTOP_FADE_OPS = 15
 #: The gradual engagement adds 19 (the correction, two magnitudes and three tests, the velocity's floor, the
 #: fraction and its cap, the step, the force and its clip; the distance to the stop is a_req's).
 ENDSTOP_ENGAGE_OPS = 19
+#: A distance floor that falls with the stroke speed (``min_distance_m`` above D_MIN_M) adds 13 (its smoothstep
+#: 10, the difference, the product and the subtraction).
+ENDSTOP_DFLOOR_OPS = 13
 #: The stroke stiffening adds 19 (the mean square's update 5, the test, the square root, its smoothstep 10, the
 #: product and the sum), and the caller's stiffening force two per product (``EG_ST_TERMS``).
 ENDSTOP_STIFFEN_OPS = 19
@@ -617,7 +619,8 @@ def endstop_ops(sources: dict[str, str]) -> int:
     stiffen = ENDSTOP_STIFFEN_OPS + 2 * c_defines(sources)["EG_ST_TERMS"] if "EG_ST_B" in text else 0
     return (ENDSTOP_OPS + (ENDSTOP_FRICTION_OPS if "EG_FC" in text else 0)
             + (ENDSTOP_FLOOR_OPS if "EG_FLOOR" in text else 0) + (ENDSTOP_ENGAGE_OPS if "EG_ENGAGE" in text else 0)
-            + (ENDSTOP_FADE_OPS if "EG_FADE" in text else 0) + stiffen)
+            + (ENDSTOP_FADE_OPS if "EG_FADE" in text else 0) + stiffen
+            + (ENDSTOP_DFLOOR_OPS if "EG_DMIN_FAST" in text else 0))
 
 
 def endstop_values(guard, stiffening_terms: int = 0) -> dict:
@@ -694,7 +697,8 @@ def endstop_c(guard, stiffening_terms: int = 0) -> str:
                   ONSET_MPS2=num(p.onset_mps2), FULL_MPS2=num(p.full_mps2),
                   STIFFNESS_N_PER_M=num(p.stiffness_n_per_m), DAMPING_N_S_PER_M=num(p.damping_n_s_per_m),
                   FRICTION_N=num(p.friction_n), FRICTION_VELOCITY_MPS=num(p.friction_velocity_mps),
-                  FORCE_LIMIT_N=num(p.force_limit_n), DMIN_M=num(D_MIN_M), FLOOR=_reads_floor(guard),
+                  FORCE_LIMIT_N=num(p.force_limit_n), DMIN_M=num(p.min_distance_m), DFLOOR=p.min_distance_m != D_MIN_M,
+                  DMIN_FAST_M=num(D_MIN_M), DFLOOR_V1_MPS=num(FLOOR_SPEEDS_MPS[0]), DFLOOR_V2_MPS=num(FLOOR_SPEEDS_MPS[1]), FLOOR=_reads_floor(guard),
                   CREDIT=_floor_credited(guard), FLOOR_CREDIT=num(p.floor_credit), ENGAGE=p.engage_fraction > 0,
                   ENGAGE_FRACTION=num(p.engage_fraction), FADE=_floor_faded(guard), FADE_DEPTH=num(p.fade_depth),
                   FADE_ONSET_MPS2=num(p.fade_onset_mps2), FADE_FULL_MPS2=num(p.fade_full_mps2))

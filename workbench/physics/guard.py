@@ -27,7 +27,9 @@ import numpy as np
 
 __all__ = [
     "D_MIN_M",
+    "FLOOR_SPEEDS_MPS",
     "GUARD_ARGUMENTS",
+    "distance_floor_m",
     "engaged_force_n",
     "faded_force_n",
     "guard_step",
@@ -38,16 +40,21 @@ __all__ = [
     "stroke_velocity_mps",
 ]
 
-#: Smallest distance to the stop used in a_req, m (beyond it a_req stays finite; the force is clipped).
+#: The smallest distance to the stop used in a_req and the brake at speed, m, and the default of the parameter
+#: ``min_distance_m`` (the floor at low speed; beyond it a_req stays finite; the force is clipped).
 D_MIN_M = 1e-3
+#: The stroke speeds between which the floor falls from ``min_distance_m`` to :data:`D_MIN_M`, m/s
+#: (:func:`distance_floor_m`).
+FLOOR_SPEEDS_MPS = (0.15, 0.3)
 #: The guard's parameters in the order :func:`guarded_force_n` reads them
 #: (the fields of :class:`controllers.endstop.GuardParameters` of the same names).
 GUARD_ARGUMENTS = ("travel_m", "margin_m", "zone_m", "mass_kg", "onset_mps2", "full_mps2", "friction_n",
                    "friction_velocity_mps", "stiffness_n_per_m", "damping_n_s_per_m", "force_limit_n",
                    "floor_credit", "engage_fraction", "fade_depth", "fade_onset_mps2", "fade_full_mps2",
-                   "stiffen_from_m", "stiffen_to_m", "stiffen_time_s")
+                   "stiffen_from_m", "stiffen_to_m", "stiffen_time_s", "min_distance_m")
 (_TRAVEL, _MARGIN, _ZONE, _MASS, _ONSET, _FULL, _FRICTION, _FRICTION_V, _KS, _CS,
- _LIMIT, _FLOOR, _ENGAGE, _FADE, _FADE_ON, _FADE_FULL, _STIFF_FROM, _STIFF_TO, _STIFF_TIME) = range(len(GUARD_ARGUMENTS))
+ _LIMIT, _FLOOR, _ENGAGE, _FADE, _FADE_ON, _FADE_FULL, _STIFF_FROM, _STIFF_TO, _STIFF_TIME,
+ _DMIN) = range(len(GUARD_ARGUMENTS))
 
 
 def smoothstep(x, lo, hi):
@@ -65,6 +72,32 @@ def smoothstep(x, lo, hi):
     """
     t = np.minimum(np.maximum((x - lo) / (hi - lo), 0.0), 1.0)
     return t * t * (3.0 - 2.0 * t)
+
+
+def distance_floor_m(velocity_mps, par):
+    """The floor on the distance to the stop in ``a_req`` and the brake: ``min_distance_m`` at low stroke speed,
+    :data:`D_MIN_M` above 0.3 m/s (a smoothstep between :data:`FLOOR_SPEEDS_MPS`), m.
+
+    Why: the brake's velocity gain is ``m_eff |v| / d``; close to the margin it grows without bound, and with an
+    actuator's lag (the realistic truth's) the brake's last millimetres chattered at about 20 Hz (the seat
+    swinging 0-6 m/s^2 on the shipped realistic pulse, its peak and Dz above passive's).  A floor of 2 mm bounds
+    that gain where the seat is nearly stopped, where the energy left is small (``m v^2 / 2`` below 1 J at
+    0.15 m/s); at speed the brake keeps the 1 mm floor, the authority that keeps a fast approach off the stop
+    (docs/controllers.md, "Shocks", fifteenth pass).
+
+    Parameters
+    ----------
+    velocity_mps : float or ndarray
+        The filtered stroke velocity, m/s.
+    par : sequence of float
+        The guard's parameters (:data:`GUARD_ARGUMENTS`).
+
+    Returns
+    -------
+    float or ndarray
+    """
+    low = par[_DMIN]
+    return low - (low - D_MIN_M) * smoothstep(np.abs(velocity_mps), FLOOR_SPEEDS_MPS[0], FLOOR_SPEEDS_MPS[1])
 
 
 def stroke_velocity_mps(velocity_mps, stroke_m, previous_stroke_m, alpha, sample_time_s):
@@ -193,7 +226,7 @@ def guarded_force_n(force_n, stroke_m, velocity_mps, par, floor_acc_mps2=0.0):
         f = f + par[_FRICTION] * np.tanh(velocity_mps / par[_FRICTION_V])
     s, v = stroke_m, velocity_mps
     sv = np.sign(v)
-    d = np.maximum(travel - margin - sv * s, D_MIN_M)
+    d = np.maximum(travel - margin - sv * s, distance_floor_m(v, par))
     a_req = v * v / (2.0 * d)
     passive = ks * s + cs * v  # what the spring and damper take off the frame
     # deceleration of the relative motion the law and the suspension give (>= 0 counted), plus the floor's
@@ -247,7 +280,7 @@ def engaged_force_n(force_n, guarded_n, previous_correction_n, stroke_m, velocit
     grows = abs(target) > abs(previous_correction_n) or target * previous_correction_n < 0.0
     if kappa > 0.0 and abs(stroke_m) < start and grows:
         sv = 1.0 if velocity_mps > 0.0 else (-1.0 if velocity_mps < 0.0 else 0.0)
-        d = max(par[_TRAVEL] - par[_MARGIN] - sv * stroke_m, D_MIN_M)
+        d = max(par[_TRAVEL] - par[_MARGIN] - sv * stroke_m, distance_floor_m(velocity_mps, par))
         frac = min(1.0, sample_time_s * max(abs(velocity_mps), 1e-6) / (kappa * d))
         c = previous_correction_n + frac * (target - previous_correction_n)
     out = min(max(force_n + c, -par[_LIMIT]), par[_LIMIT])

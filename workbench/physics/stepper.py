@@ -213,10 +213,11 @@ def _jit_calling(fn, **compiled):
 
 
 _smoothstep = jit(guard.smoothstep)
-_guarded_force = _jit_calling(guard.guarded_force_n, smoothstep=_smoothstep)
+_distance_floor = _jit_calling(guard.distance_floor_m, smoothstep=_smoothstep)
+_guarded_force = _jit_calling(guard.guarded_force_n, smoothstep=_smoothstep, distance_floor_m=_distance_floor)
 _stroke_velocity = jit(guard.stroke_velocity_mps)
 _faded_force = _jit_calling(guard.faded_force_n, smoothstep=_smoothstep)
-_engaged_force = jit(guard.engaged_force_n)
+_engaged_force = _jit_calling(guard.engaged_force_n, distance_floor_m=_distance_floor)
 _stroke_mean_square = jit(guard.stroke_mean_square_m2)
 _stiffened_force = _jit_calling(guard.stiffened_force_n, smoothstep=_smoothstep)
 #: :func:`workbench.physics.guard.guard_step` compiled: one sample of the guard, as the truth loops, the MPC kernel

@@ -141,6 +141,11 @@ static const double EG_ST_FROM = #;
 static const double EG_ST_TO = #;
 static const double EG_LIMIT = #;
 static const double EG_DMIN = #;
+/* the floor on d falls from EG_DMIN at low stroke speed to EG_DMIN_FAST above EG_DFLOOR_V2
+ * (workbench.physics.guard.distance_floor_m) */
+static const double EG_DMIN_FAST = #;
+static const double EG_DFLOOR_V1 = #;
+static const double EG_DFLOOR_V2 = #;
 static const double EG_ENGAGE = #;
 static double eg_v, eg_s_prev;
 static double eg_c;  /* the last correction (workbench.physics.guard.engaged_force_n) */
@@ -164,7 +169,7 @@ static double eg_smooth(double x, double lo, double hi)
 
 static double seat_endstop(double f, double df, double s, double a_floor)
 {
-    double sv, d, a_req, passive, a_law, w, wp, start, brake, as, av, out;
+    double sv, d, a_req, passive, a_law, w, wp, start, brake, as, av, out, dmin;
     double f0, c_t, c, ac, ap, ve, frac;
     double af;
     if (eg_started) {
@@ -177,8 +182,11 @@ static double seat_endstop(double f, double df, double s, double a_floor)
     f *= # - EG_FADE * eg_smooth(af, EG_FADE_ON, EG_FADE_FULL);  /* the shock fade: the law's force while the floor pushes */
     f0 = f;
     sv = eg_v > 0 ? # : (eg_v < 0 ? # : #);
+    av = eg_v < 0 ? -eg_v : eg_v;
+    dmin = EG_DMIN;
+    dmin -= (EG_DMIN - EG_DMIN_FAST) * eg_smooth(av, EG_DFLOOR_V1, EG_DFLOOR_V2);
     d = EG_TRAVEL - EG_MARGIN - sv * s;
-    if (d < EG_DMIN) d = EG_DMIN;
+    if (d < dmin) d = dmin;
     a_req = eg_v * eg_v / (# * d);
     passive = EG_KS * s + EG_CS * eg_v;
     a_law = -sv * (f - passive) / EG_MASS;
@@ -186,7 +194,6 @@ static double seat_endstop(double f, double df, double s, double a_floor)
     if (sv * a_floor > 0) a_law += EG_FLOOR * (sv * a_floor);  /* the floor's own deceleration of the stroke */
     w = eg_smooth(a_req - a_law, EG_ON, EG_FULL);
     as = s < 0 ? -s : s;
-    av = eg_v < 0 ? -eg_v : eg_v;
     start = EG_TRAVEL - EG_MARGIN - EG_ZONE;
     wp = eg_smooth(as, start, EG_TRAVEL - EG_MARGIN);
     if (wp > w) w = wp;

@@ -152,7 +152,7 @@ static double eg_smooth(double x, double lo, double hi)
 
 static double seat_endstop(double f, double s, double a_floor)
 {
-    double sv, d, a_req, passive, a_law, w, wp, start, brake, as, av, out;
+    double sv, d, a_req, passive, a_law, w, wp, start, brake, as, av, out, dmin;
     double f0, c_t, c, ac, ap, ve, frac;
     if (eg_started) {
         eg_v = EG_ALPHA * eg_v + (# - EG_ALPHA) * (s - eg_s_prev) / EG_TS;
@@ -160,8 +160,10 @@ static double seat_endstop(double f, double s, double a_floor)
     eg_s_prev = s; eg_started = 1;
     f0 = f;
     sv = eg_v > 0 ? # : (eg_v < 0 ? # : #);
+    av = eg_v < 0 ? -eg_v : eg_v;
+    dmin = EG_DMIN;
     d = EG_TRAVEL - EG_MARGIN - sv * s;
-    if (d < EG_DMIN) d = EG_DMIN;
+    if (d < dmin) d = dmin;
     a_req = eg_v * eg_v / (# * d);
     passive = EG_KS * s + EG_CS * eg_v;
     a_law = -sv * (f - passive) / EG_MASS;
@@ -169,7 +171,6 @@ static double seat_endstop(double f, double s, double a_floor)
     if (sv * a_floor > 0) a_law += EG_FLOOR * (sv * a_floor);  /* the floor's own deceleration of the stroke */
     w = eg_smooth(a_req - a_law, EG_ON, EG_FULL);
     as = s < 0 ? -s : s;
-    av = eg_v < 0 ? -eg_v : eg_v;
     start = EG_TRAVEL - EG_MARGIN - EG_ZONE;
     wp = eg_smooth(as, start, EG_TRAVEL - EG_MARGIN);
     if (wp > w) w = wp;
