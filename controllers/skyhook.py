@@ -102,8 +102,8 @@ def design_skyhook(context, **options) -> Skyhook:
     -------
     Skyhook
         Reads ``("seat_acc", "stroke", "floor_acc")`` with the guard (the stroke and the floor acceleration
-        only through it; ``("seat_acc", "stroke")`` with ``endstop_floor_credit = 0``), ``("seat_acc",)``
-        without.
+        only through it; ``("seat_acc", "stroke")`` with ``endstop_floor_credit = 0`` and ``shock_fade = 0``, its
+        default), ``("seat_acc",)`` without.
 
     Raises
     ------
@@ -114,7 +114,10 @@ def design_skyhook(context, **options) -> Skyhook:
     c = opts.pop("damping_n_s_per_m", 1500.0)
     fc = opts.pop("cutoff_hz", CUTOFF_HZ)
     on = guard.get("endstop_guard", True)
-    credit = guard.get("endstop_floor_credit", SKYHOOK_GUARD_DEFAULTS["endstop_floor_credit"])
-    read_floor = on is True and isinstance(credit, (int, float)) and not isinstance(credit, bool) and credit > 0
+    def _positive(name):  # a guard option that reads the floor acceleration, above 0 (bad values: pop_guard's)
+        v = guard.get(name, SKYHOOK_GUARD_DEFAULTS[name])
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
+
+    read_floor = on is True and (_positive("endstop_floor_credit") or _positive("shock_fade"))
     return attach_guard(Skyhook(c, fc, 1.0 / context.controller_rate_hz, read_stroke=on is True,
                                 read_floor=read_floor), guard, "skyhook", context, defaults=SKYHOOK_GUARD_DEFAULTS)

@@ -209,6 +209,9 @@ def test_skyhook_guard_brakes_earlier(context):
     assert sky.measurement_names == ("seat_acc", "stroke", "floor_acc")
     assert not sky.small_signal_law().d[0, 1:].any() and not sky.small_signal_law().b[0, 1:].any()
     assert design_skyhook(context, endstop_floor_credit=0.0).measurement_names == ("seat_acc", "stroke")
+    # a shock fade reads the floor acceleration too (it was refused with the credit at 0)
+    faded = design_skyhook(context, endstop_floor_credit=0.0, shock_fade=0.5)
+    assert faded.measurement_names == ("seat_acc", "stroke", "floor_acc") and faded.guard.params.fade_depth == 0.5
     assert design_skyhook(context, endstop_guard=False).measurement_names == ("seat_acc",)
 
 
