@@ -129,7 +129,8 @@ def rig_study(duration_s: float, truths=tuple(TRUTHS)) -> StudySpec:
     spec = StudySpec(name="export-acceptance", path="<export acceptance>", text="", sha256="",
                      duration_s=float(duration_s), inputs=(InputSpec("EM1", "iso7096", {"class": "EM1"}, "EM1"),))
     raw = [truth_table(name) for name in truths]
-    return dataclasses.replace(spec, truths=parse_truths(Path(spec.path), raw, spec.axis, spec.seat.force_limit_n))
+    return dataclasses.replace(spec, truths=parse_truths(Path(spec.path), raw, spec.axis, spec.seat.force_limit_n,
+                                                             spec.seat.stroke_limit_m))
 
 
 def export(family: str, fmt: str, out: Path):

@@ -279,3 +279,21 @@ def test_a_truths_sensor_noise_raises_the_filters_noise_only_above_its_defaults(
     assert pop_noise_options({}, "lqg", loud) == {"floor_acc": 0.3, "seat_acc": DEFAULT_NOISE["seat_acc"],
                                                    "stroke": 1e-3}
     assert pop_noise_options({"floor_noise_mps2": 0.01}, "lqg", loud)["floor_acc"] == 0.01
+
+
+def test_the_realistic_presets_stops_sit_at_the_seats_stroke_limit(tmp_path):
+    """A 75 mm seat with the realistic preset has its stops at 75 mm (they were at the default seat's 50 mm,
+    inside the travel its controllers' end-stop guard plans on); an explicit end-stop keeps its own travel, and
+    the default seat's text is unchanged."""
+    truths = '[[truths]]\nname = "realistic"\npreset = "realistic"\n'
+    path = _study(tmp_path, truths)
+    text = path.read_text().replace("stroke_limit_m = 0.05", "stroke_limit_m = 0.075")
+    path.write_text(text)
+    (truth,) = load_study(path).truths
+    stop = [e for e in truth.effects if e.name == "end-stop"][0]
+    assert stop.parameters["travel_m"] == 0.075 and "end-stop:travel_m=0.075" in truth.effect_texts
+    path.write_text(text.replace('preset = "realistic"\n', 'preset = "realistic"\neffects = ["end-stop:travel_m=0.06"]\n'))
+    (truth,) = load_study(path).truths
+    assert [e for e in truth.effects if e.name == "end-stop"][0].parameters["travel_m"] == 0.06
+    (truth,) = load_study(_study(tmp_path, truths)).truths
+    assert "end-stop:travel_m=0.05" in truth.effect_texts

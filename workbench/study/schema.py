@@ -501,7 +501,7 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
     seat = _seat(path, top.pop("seat"))
     inputs = _inputs(path, top.pop_tables("inputs"), common["floor_rate_hz"])
     controllers = _controllers(path, top.pop_tables("controllers"))
-    truths = parse_truths(path, top.pop_tables("truths"), axis, seat.force_limit_n)
+    truths = parse_truths(path, top.pop_tables("truths"), axis, seat.force_limit_n, seat.stroke_limit_m)
     report_timeseries, report_shock_bounds = _report(path, top.pop_table("report"))
     from workbench.study.tune_spec import parse_tune  # [tune]: workbench study tune (docs/tuning.md)
     tune = parse_tune(path, top.pop_table("tune") if top.has("tune") else None, controllers, seat,

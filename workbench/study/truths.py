@@ -98,6 +98,7 @@ __all__ = [
     "design_occupant",
     "design_on_warnings",
     "effect_text",
+    "PRESET_STOP_TRAVEL_M",
     "endstop_travel_m",
     "parse_truths",
     "resolve_effects",
@@ -108,11 +109,15 @@ __all__ = [
 #: The keys of a truth's ``sensors`` table (the fields of :class:`workbench.rig.truth.Sensors` a study sets).
 SENSOR_KEYS = ("acc_noise_mps2", "acc_bias_mps2", "stroke_noise_m", "stroke_bias_m")
 
-#: Preset name -> (effects, sensors, force limit: ``"seat"`` for the study's own, None for none).
+#: The travel of the realistic preset's end-stop as written, m (the default seat's stroke limit).
+PRESET_STOP_TRAVEL_M = 0.05
+#: Preset name -> (effects, sensors, force limit: ``"seat"`` for the study's own, None for none).  The realistic
+#: preset's end-stop sits at the study's ``[seat] stroke_limit_m`` (:data:`PRESET_STOP_TRAVEL_M` is its text's, the
+#: default seat's; :func:`parse_truths` moves it).
 PRESETS: dict[str, tuple[tuple[str, ...], dict, str | None]] = {
     "ideal": ((), {k: 0.0 for k in SENSOR_KEYS}, None),
     "realistic": (("suspension-friction:force_n=40", "actuator-lag:bandwidth_hz=20,delay_s=0.005",
-                   "end-stop:travel_m=0.05"),
+                   f"end-stop:travel_m={PRESET_STOP_TRAVEL_M!r}"),
                   {"acc_noise_mps2": 0.02, "acc_bias_mps2": 0.02, "stroke_noise_m": 1e-4, "stroke_bias_m": 0.0},
                   "seat"),
 }
@@ -308,11 +313,24 @@ def _without(where: str, raw, preset: str, preset_names: tuple[str, ...], given_
     return tuple(raw)
 
 
-def parse_truths(path: Path, raw: list, axis: str, seat_force_limit_n: float) -> tuple[TruthSpec, ...]:
+def _preset_texts(texts, seat_stroke_limit_m: float | None) -> tuple[str, ...]:
+    """A preset's effect texts with its end-stop at the seat's stroke limit (as written when that is not given)."""
+    if seat_stroke_limit_m is None:
+        return tuple(texts)
+    stop = f"end-stop:travel_m={PRESET_STOP_TRAVEL_M!r}"
+    return tuple(f"end-stop:travel_m={float(seat_stroke_limit_m)!r}" if t == stop else t for t in texts)
+
+
+def parse_truths(path: Path, raw: list, axis: str, seat_force_limit_n: float,
+                 seat_stroke_limit_m: float | None = None) -> tuple[TruthSpec, ...]:
     """The ``[[truths]]`` of a study file (one ``ideal`` truth when there are none).
 
     A truth's effects are its preset's merged with its ``effects`` (or its
     diagnosis's effect) by name, less ``without`` (:func:`resolve_effects`).
+    A preset's end-stop sits at ``seat_stroke_limit_m`` (the study's ``[seat]
+    stroke_limit_m``) when it is given: a seat with 75 mm of travel has its stops
+    there, not at the default seat's 50 mm, where its controllers' end-stop guard
+    (planned on the seat's stroke limit) would not expect them.
 
     Raises
     ------
@@ -334,6 +352,7 @@ def parse_truths(path: Path, raw: list, axis: str, seat_force_limit_n: float) ->
         if preset not in PRESETS:
             raise InputError(f"{where} unknown preset {preset!r} (expected: {', '.join(PRESETS)})")
         texts0, sensors0, limit0 = PRESETS[preset]
+        texts0 = _preset_texts(texts0, seat_stroke_limit_m)
         base = tuple(zip(*_effects(where, list(texts0))))
         source = "preset"
         if "diagnosis" in item and "effects" in item:
