@@ -650,6 +650,28 @@ def endstop_values(guard, stiffening_terms: int = 0) -> dict:
             "FLOOR": floor, "FLOOR_INDEX": int(guard.floor_index), "STIFFEN": stiffening_terms > 0}
 
 
+def mpc_endstop_values(data, precision: str) -> tuple[str, dict]:
+    """An MPC export's end-stop fields (:func:`endstop_values`) and the declaration of its stiffening gain
+    ``ST_GAIN`` (one product per filter state; "" without stiffening), for ``mpc.c.in`` and ``mpc_mcu.c.in``.
+
+    Parameters
+    ----------
+    data : controllers.mpc.MpcExportData
+    precision : {"double", "single"}
+
+    Returns
+    -------
+    declaration : str
+        For the template's ``@ARRAYS@``.
+    values : dict
+        :func:`endstop_values` of the MPC's guard.
+    """
+    gain = data.stiffening_gain
+    if gain is None:
+        return "", endstop_values(data.guard)
+    return c_static_array("ST_GAIN", gain, precision), endstop_values(data.guard, int(np.size(gain)))
+
+
 def _floor_credited(guard) -> bool:
     """The guard credits the floor's deceleration: a credit above 0 and a floor acceleration it reads."""
     return guard.params.floor_credit > 0 and guard.floor_index >= 0

@@ -78,7 +78,7 @@ from controllers.mpc_osqp import OsqpMpc
 
 from .c_common import GUARD_OPS, GUARD_OPS_PER_MEASUREMENT, HEADER_NAME, SOURCE_NAME, CompiledController, endstop_ops, \
     api_definitions, c_defines, c_number, c_static_array, c_static_int_array, c_type, check_precision, \
-    compile_shared, endstop_values, guard_c, header_text
+    compile_shared, guard_c, header_text, mpc_endstop_values
 from .seat_json import check_seat_measurements
 from .templates import render
 
@@ -345,6 +345,7 @@ def _controller_c(data, conic, tables, function: ca.Function, precision: str, so
     slew = qp.slew_max
     num = lambda v: c_number(v, precision)  # noqa: E731
     guess_tables, gs = _guess_tables(data, tables, precision)
+    stiffening, endstop = mpc_endstop_values(data, precision)
     assert gs["m"] == nz + na  # the guess's rows are DAQP's variable bounds, then its rows
     arrays = "".join([
         c_static_array("AD", data.ad, precision), c_static_array("BD", data.bd, precision),
@@ -354,7 +355,7 @@ def _controller_c(data, conic, tables, function: ca.Function, precision: str, so
         c_static_array("HQ", qp.h, precision), c_static_array("AQ", conic.rows, precision),
         c_static_array("LBX", conic.lbx[:N], precision),  # the slack's bounds (0, inf) are written out in the check
         c_static_array("UBX", conic.ubx[:N], precision),
-        *(() if data.stiffening_gain is None else (c_static_array("ST_GAIN", data.stiffening_gain, precision),)),
+        stiffening,
     ]) + guess_tables
     return render(
         "mpc.c.in", NAME=data.name, PRECISION=precision, SOLVER=solver, REAL=c_type(precision), NX=n, NH=N, NZ=nz,
@@ -368,8 +369,7 @@ def _controller_c(data, conic, tables, function: ca.Function, precision: str, so
         # 64 epsilon of the arithmetic: a Cholesky pivot below this fraction of its diagonal is round-off
         PIVOT_TOL=num(64 * np.finfo(np.float64 if precision == "double" else np.float32).eps),
         SZ_ARG=max(2, function.sz_arg()), SZ_RES=max(1, function.sz_res()), SZ_IW=max(1, function.sz_iw()),
-        SZ_W=max(1, function.sz_w()),
-        **endstop_values(data.guard, 0 if data.stiffening_gain is None or data.guard is None else n))
+        SZ_W=max(1, function.sz_w()), **endstop)
 
 
 #: Extra defines of the timing build (``SEAT_CTRL_TIMING`` needs POSIX clocks, outside C99).

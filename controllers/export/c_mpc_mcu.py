@@ -50,8 +50,8 @@ from workbench.simulation.interface import controller_name
 from controllers.mpc import MpcController
 
 from .c_common import GUARD_OPS, GUARD_OPS_PER_MEASUREMENT, HEADER_NAME, SOURCE_NAME, api_definitions, c_defines, \
-    c_number, c_static_array, c_static_int_array, c_type, check_precision, endstop_ops, endstop_values, \
-    find_compiler, guard_c, header_text
+    c_number, c_static_array, c_static_int_array, c_type, check_precision, endstop_ops, find_compiler, \
+    guard_c, header_text, mpc_endstop_values
 from .seat_json import check_seat_measurements
 from .templates import render
 
@@ -458,13 +458,14 @@ def mcu_c_sources(controller, precision: str = "single", *, blocks=DEFAULT_BLOCK
     n = q.kx.shape[1]
     N = q.n_steps
     num = lambda v: c_number(v, precision)  # noqa: E731
+    stiffening, endstop = mpc_endstop_values(data, precision)
     arrays = "".join([
         *(c_static_array(name, values, precision) for name, values in (
             ("AD", data.ad), ("BD", data.bd), ("LK", data.filter_gain), ("CM", data.cm), ("DM", data.dm),
             *((key, tab[key]) for key in ("KFB", "ZF_X", "ZF_0", "YS_X", "VF_X", "VF_0", "VF_U", "AB", "LTINV")))),
         c_static_int_array("BLOCK_OF", np.repeat(np.arange(len(q.blocks)), q.blocks)),
         c_static_int_array("SHIFT", q.shift),
-        *(() if data.stiffening_gain is None else (c_static_array("ST_GAIN", data.stiffening_gain, precision),)),
+        stiffening,
     ])
     slew = data.qp.slew_max
     tol = _TOL[precision]
@@ -474,8 +475,7 @@ def mcu_c_sources(controller, precision: str = "single", *, blocks=DEFAULT_BLOCK
         "mpc_mcu.c.in", WHAT=data.name, PRECISION=precision, BLOCKS="+".join(map(str, q.blocks)),
         NH=N, NZ=q.nz, NB=len(q.blocks), M=q.m, NX=n, REAL=c_type(precision), SLACK_ROW=q.slack_row,
         MAX_ITER=MAX_ITER, API=api_definitions(data.measurement_names, data.sample_time_s),
-        GUARD=guard_c(data.sample_time_s), ARRAYS=arrays,
-        **endstop_values(data.guard, 0 if data.stiffening_gain is None or data.guard is None else n), YS_0=num(tab["YS_0"]),
+        GUARD=guard_c(data.sample_time_s), ARRAYS=arrays, **endstop, YS_0=num(tab["YS_0"]),
         U_MAX_N=num(data.force_limit_n), HAS_SLEW=0 if slew is None else 1,
         SLEW_N=num(0.0 if slew is None else data.slew_limit_n_per_step), FEAS_TOL=num(tol["feas"]),
         PIVOT_TOL=num(tol["pivot"]), SQRT="sqrtf" if precision == "single" else "sqrt")
