@@ -62,7 +62,7 @@ __all__ = [
 #: ``stiffening_from_m`` and ``stiffening_to_m`` default to :data:`BAND_FRACTIONS` of the stroke limit (None here):
 #: 15 and 25 mm on the default 50 mm seat; a seat with more travel keeps its ride longer before stiffening.
 STIFFENING_DEFAULTS = {"stiffening_stroke_lf_weight": 300.0, "stiffening_from_m": None, "stiffening_to_m": None,
-                       "stiffening_time_s": 2.0}
+                       "stiffening_time_s": 2.0, "stiffening_attack_s": 0.5}
 #: The band's default edges as fractions of the stroke limit (the guard's travel).
 BAND_FRACTIONS = (0.3, 0.5)
 #: The options' names.
@@ -71,7 +71,8 @@ STIFFENING_OPTION_NAMES = tuple(STIFFENING_DEFAULTS)
 STIFFENING_OPTION_SPECS = {"stiffening_stroke_lf_weight": OptionSpec("float", 0.0, 1.0e4),
                            "stiffening_from_m": OptionSpec("float", 1.0e-3, 0.05, "log"),
                            "stiffening_to_m": OptionSpec("float", 2.0e-3, 0.08, "log"),
-                           "stiffening_time_s": OptionSpec("float", 0.1, 30.0, "log")}
+                           "stiffening_time_s": OptionSpec("float", 0.1, 30.0, "log"),
+                           "stiffening_attack_s": OptionSpec("float", 0.05, 30.0, "log")}
 #: Blends checked stable at design time.
 _CHECKED_BLENDS = np.linspace(0.0, 1.0, 11)
 
@@ -87,7 +88,9 @@ class StiffeningOptions:
     to_m: float | None
     """e2: the slow stroke r.m.s. at and above which it is whole, m (None: 0.5 x the stroke limit)."""
     time_s: float
-    """tau: the time constant of the stroke's slow mean square, s."""
+    """tau: the time constant of the stroke's mean-square envelope while it falls, s."""
+    attack_s: float
+    """tau_a: its time constant while it rises, s."""
     explicit: tuple = ()
     """The options given (a missing guard or low-passed stroke is an error for these, else stiffening is off)."""
 
@@ -108,9 +111,10 @@ def pop_stiffening_options(opts: dict, owner: str) -> StiffeningOptions:
     lo, hi = (None if v[name] is None else positive_number(who, name, v[name], "m", kind="option")
               for name in ("stiffening_from_m", "stiffening_to_m"))
     tau = positive_number(who, "stiffening_time_s", v["stiffening_time_s"], "s", kind="option")
+    attack = positive_number(who, "stiffening_attack_s", v["stiffening_attack_s"], "s", kind="option")
     if lo is not None and hi is not None and hi <= lo:
         raise InputError(f"{who}: option stiffening_to_m must be above stiffening_from_m ({lo:g} m)")
-    return StiffeningOptions(weight, lo, hi, tau, given)
+    return StiffeningOptions(weight, lo, hi, tau, attack, given)
 
 
 def band_m(options: StiffeningOptions, travel_m: float, owner: str) -> tuple[float, float]:
@@ -212,7 +216,7 @@ def attach_stiffening(controller, options: StiffeningOptions, owner: str):
         return controller
     lo, hi = band_m(options, guard.params.travel_m, owner)
     guard.set_parameters(dataclasses.replace(guard.params, stiffen_from_m=lo, stiffen_to_m=hi,
-                                             stiffen_time_s=options.time_s))
+                                             stiffen_time_s=options.time_s, stiffen_attack_s=options.attack_s))
     if hasattr(controller, "stiffening_gain"):  # an MPC: dK on its filtered state
         controller.stiffening_gain = gain
     else:

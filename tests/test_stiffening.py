@@ -46,13 +46,15 @@ def _par(**kw):
 def test_defaults_and_the_guard_carries_the_band(lqg):
     """The documented defaults reach the LQG's guard; its rows are set, the law itself is the default's."""
     assert STIFFENING_DEFAULTS == {"stiffening_stroke_lf_weight": 300.0, "stiffening_from_m": None,
-                                   "stiffening_to_m": None, "stiffening_time_s": 2.0}
+                                   "stiffening_to_m": None, "stiffening_time_s": 2.0, "stiffening_attack_s": 0.5}
     assert BAND_FRACTIONS == (0.3, 0.5)
     p = lqg.guard.params
-    assert (p.stiffen_from_m, p.stiffen_to_m, p.stiffen_time_s) == pytest.approx((0.015, 0.025, 2.0), rel=1e-12)
+    assert (p.stiffen_from_m, p.stiffen_to_m, p.stiffen_time_s, p.stiffen_attack_s) == pytest.approx(
+        (0.015, 0.025, 2.0, 0.5), rel=1e-12)
     c_s, d_s = lqg.guard.stiffening_rows
     assert c_s.shape == (lqg.n_states,) and d_s.shape == (lqg.n_measurements,)
-    assert GUARD_ARGUMENTS[-4:-1] == ("stiffen_from_m", "stiffen_to_m", "stiffen_time_s")
+    assert GUARD_ARGUMENTS[-5:-2] == ("stiffen_from_m", "stiffen_to_m", "stiffen_time_s")
+    assert GUARD_ARGUMENTS[-1] == "stiffen_attack_s"
 
 
 def test_the_band_scales_with_the_travel():
@@ -66,7 +68,7 @@ def test_the_band_scales_with_the_travel():
 
 def test_mean_square_and_blend_closed_form():
     """A constant stroke s from E2 = 0: E2[k] = s^2 (1 - b^k), b = exp(-T / tau); the force F + S(E; e1, e2) dF."""
-    par = _par(stiffen_from_m=0.015, stiffen_to_m=0.025, stiffen_time_s=2.0)
+    par = _par(stiffen_from_m=0.015, stiffen_to_m=0.025, stiffen_time_s=2.0, stiffen_attack_s=2.0)
     b = math.exp(-(1.0 / RATE_HZ) / 2.0)
     e2 = 0.0
     for _ in range(700):
@@ -77,6 +79,48 @@ def test_mean_square_and_blend_closed_form():
     assert 0.0 < t < 1.0
     assert stiffened_force_n(100.0, -50.0, e2, par) == pytest.approx(100.0 - 50.0 * t * t * (3 - 2 * t), rel=1e-12)
     assert stiffened_force_n(100.0, -50.0, 0.03 ** 2, par) == pytest.approx(50.0, rel=1e-12)  # whole above e2
+
+
+def test_envelope_rises_with_the_attack_time_and_falls_with_the_release():
+    """E2 rises toward a larger stroke square with tau_a and falls toward a smaller one with tau (closed forms:
+    s^2 (1 - b_a^k) from 0, E0^2 b^k toward 0); with tau_a = tau it is the first-order filter (scipy's lfilter)."""
+    T = 1.0 / RATE_HZ
+    par = _par(stiffen_from_m=0.015, stiffen_to_m=0.025, stiffen_time_s=2.0, stiffen_attack_s=0.5)
+    e2 = 0.0
+    for _ in range(300):
+        e2 = stroke_mean_square_m2(e2, 0.03, par, T)
+    assert e2 == pytest.approx(0.03 ** 2 * (1.0 - math.exp(-T / 0.5) ** 300), rel=1e-12)
+    top = e2
+    for _ in range(400):
+        e2 = stroke_mean_square_m2(e2, 0.0, par, T)
+    assert e2 == pytest.approx(top * math.exp(-T / 2.0) ** 400, rel=1e-12)
+    # a stroke that crosses the envelope both ways: the same as a first-order filter when the times are equal
+    rng = np.random.default_rng(3)
+    s = 0.02 * rng.standard_normal(2000)
+    same = _par(stiffen_time_s=1.5, stiffen_attack_s=1.5)
+    b = math.exp(-T / 1.5)
+    e2, out = 0.0, []
+    for x in s:
+        e2 = stroke_mean_square_m2(e2, x, same, T)
+        out.append(e2)
+    np.testing.assert_allclose(out, lfilter([1.0 - b], [1.0, -b], s ** 2), rtol=1e-9, atol=0)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.floats(-0.06, 0.06), min_size=1, max_size=200), st.floats(0.05, 5.0), st.floats(0.05, 5.0))
+def test_a_faster_attack_never_lowers_the_envelope(strokes, attack_s, extra_s):
+    """For any stroke record, an envelope with attack tau_a lies at or above one with the slower attack
+    tau_a + extra (the same release): the faster attack only ever stiffens sooner, and both stay within
+    [0, max s^2]."""
+    T = 1.0 / RATE_HZ
+    fast = _par(stiffen_time_s=2.0, stiffen_attack_s=attack_s)
+    slow = _par(stiffen_time_s=2.0, stiffen_attack_s=attack_s + extra_s)
+    ef = es = 0.0
+    top = max(x * x for x in strokes)
+    for x in strokes:
+        ef, es = stroke_mean_square_m2(ef, x, fast, T), stroke_mean_square_m2(es, x, slow, T)
+        assert ef >= es * (1 - 1e-12) - 1e-18
+        assert 0.0 <= es and ef <= top * (1 + 1e-12)
 
 
 @settings(max_examples=200, deadline=None)
@@ -139,6 +183,8 @@ def test_option_errors(context):
         design_lqg(context, stiffening_stroke_lf_weight=-1.0)
     with pytest.raises(InputError, match="option 'stiffening_time_s' must be a positive number, got 0"):
         design_lqg(context, stiffening_time_s=0.0)
+    with pytest.raises(InputError, match="option 'stiffening_attack_s' must be a positive number, got -0.5"):
+        design_lqg(context, stiffening_attack_s=-0.5)
     with pytest.raises(InputError, match="option stiffening_stroke_lf_weight needs the end-stop guard"):
         design_lqg(context, endstop_guard=False, stiffening_stroke_lf_weight=50.0)
     with pytest.raises(InputError, match="option stiffening_from_m needs the low-passed stroke"):
@@ -158,9 +204,15 @@ def _swell_w(seconds: float = 8.0) -> np.ndarray:
             - (2 * np.pi * 0.5) ** 2 * 0.03 * np.sin(2 * np.pi * 0.5 * t))
 
 
-def _stroke_rms(stroke, tau_s=2.0):
-    b = math.exp(-1.0 / RATE_HZ / tau_s)
-    return np.sqrt(lfilter([1.0 - b], [1.0, -b], stroke ** 2))
+def _stroke_rms(stroke, attack_s=0.5, release_s=2.0):
+    """The envelope E written out here (the defaults' attack and release), an independent check that w acted."""
+    b_a, b_r = math.exp(-1.0 / RATE_HZ / attack_s), math.exp(-1.0 / RATE_HZ / release_s)
+    e2, out = 0.0, np.empty(stroke.size)
+    for k, x in enumerate(stroke ** 2):
+        b = b_a if x > e2 else b_r
+        e2 = b * e2 + (1.0 - b) * x
+        out[k] = e2
+    return np.sqrt(out)
 
 
 def _truth(ctl, w):

@@ -354,6 +354,24 @@ def test_record_tests_on_constructed_records():
     assert record_instability(grow60, _record(0.5 * rng.standard_normal(t60.size)), 1000.0)["test"] == "growth"
 
 
+def test_the_growth_test_leaves_the_fade_in_out():
+    """A 2 s record faded in over 1 s (a tune's tiny study): a seat whose transmission grows with the level
+    (|a| a, as a law that stiffens with the stroke) rises from the fade's quiet start far faster than its
+    reference; flagged when the fade counts, not once it is left out.  A seat that grows 10x after the fade
+    is still flagged."""
+    fs = 500.0
+    t = np.arange(int(2 * fs)) / fs
+    rng = np.random.default_rng(4)
+    ramp = np.where(t < 1.0, 0.5 * (1.0 - np.cos(np.pi * t)), 1.0)  # workbench.study.inputs.fade_in's shape
+    floor = ramp * rng.standard_normal(t.size)
+    reference = _record(floor)
+    stiff = _record(np.abs(floor) * floor)
+    assert record_instability(stiff, reference, 1000.0)["test"] == "growth"
+    assert record_instability(stiff, reference, 1000.0, fade_in_s=1.0) is None
+    grow = _record(ramp * np.exp(np.log(10.0) * np.clip(t - 1.0, 0.0, None)) * rng.standard_normal(t.size))
+    assert record_instability(grow, reference, 1000.0, fade_in_s=1.0)["test"] == "growth"
+
+
 def _entry(status="ok", vdv=1.0, seat=0.5):
     return {"status": status, "seat_value": seat, "seat": {"vdv_mps175": vdv}}
 

@@ -606,9 +606,10 @@ ENDSTOP_ENGAGE_OPS = 19
 #: A distance floor that falls with the stroke speed (``min_distance_m`` above D_MIN_M) adds 13 (its smoothstep
 #: 10, the difference, the product and the subtraction).
 ENDSTOP_DFLOOR_OPS = 13
-#: The stroke stiffening adds 19 (the mean square's update 5, the test, the square root, its smoothstep 10, the
-#: product and the sum), and the caller's stiffening force two per product (``EG_ST_TERMS``).
-ENDSTOP_STIFFEN_OPS = 19
+#: The stroke stiffening adds 20 (the envelope's update 6: the square, the test that picks its pole, the two
+#: products, the difference and the sum; the test of df, the square root, its smoothstep 10, the product and the
+#: sum), and the caller's stiffening force two per product (``EG_ST_TERMS``).
+ENDSTOP_STIFFEN_OPS = 20
 
 
 def endstop_ops(sources: dict[str, str]) -> int:
@@ -714,6 +715,7 @@ def endstop_c(guard, stiffening_terms: int = 0) -> str:
     stiffen = stiffening_terms > 0
     return render("endstop.c.in", FRICTION=p.friction_n > 0, MATH=p.friction_n > 0 or stiffen, STIFFEN=stiffen,
                   ST_TERMS=int(stiffening_terms), ST_POLE=num(math.exp(-p.sample_time_s / p.stiffen_time_s)),
+                  ST_ATTACK_POLE=num(math.exp(-p.sample_time_s / p.stiffen_attack_s)),
                   ST_FROM_M=num(p.stiffen_from_m), ST_TO_M=num(p.stiffen_to_m), ALPHA=num(p.alpha), SAMPLE_TIME_S=num(p.sample_time_s),
                   TRAVEL_M=num(p.travel_m), MARGIN_M=num(p.margin_m), ZONE_M=num(p.zone_m), MASS_KG=num(p.mass_kg),
                   ONSET_MPS2=num(p.onset_mps2), FULL_MPS2=num(p.full_mps2),

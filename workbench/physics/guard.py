@@ -51,10 +51,11 @@ FLOOR_SPEEDS_MPS = (0.15, 0.3)
 GUARD_ARGUMENTS = ("travel_m", "margin_m", "zone_m", "mass_kg", "onset_mps2", "full_mps2", "friction_n",
                    "friction_velocity_mps", "stiffness_n_per_m", "damping_n_s_per_m", "force_limit_n",
                    "floor_credit", "engage_fraction", "fade_depth", "fade_onset_mps2", "fade_full_mps2",
-                   "stiffen_from_m", "stiffen_to_m", "stiffen_time_s", "min_distance_m")
+                   "stiffen_from_m", "stiffen_to_m", "stiffen_time_s", "min_distance_m",
+                   "stiffen_attack_s")
 (_TRAVEL, _MARGIN, _ZONE, _MASS, _ONSET, _FULL, _FRICTION, _FRICTION_V, _KS, _CS,
  _LIMIT, _FLOOR, _ENGAGE, _FADE, _FADE_ON, _FADE_FULL, _STIFF_FROM, _STIFF_TO, _STIFF_TIME,
- _DMIN) = range(len(GUARD_ARGUMENTS))
+ _DMIN, _STIFF_ATTACK) = range(len(GUARD_ARGUMENTS))
 
 
 def smoothstep(x, lo, hi):
@@ -122,11 +123,14 @@ def stroke_velocity_mps(velocity_mps, stroke_m, previous_stroke_m, alpha, sample
 
 
 def stroke_mean_square_m2(mean_square_m2, stroke_m, par, sample_time_s):
-    """One step of the stroke's slow mean square: ``b E2 + (1 - b) s^2``, ``b = exp(-T / tau)``, m^2.
+    """One step of the stroke's mean-square envelope: ``b E2 + (1 - b) s^2``, m^2.
 
-    ``tau`` is ``stiffen_time_s``: the r.m.s. ``E = sqrt(E2)`` follows how far the seat has been riding
-    from centre over the last few seconds (a road's slow swell, or a seat that sits off centre), not one
-    shock's stroke.
+    ``b = exp(-T / tau_a)`` while the stroke's square is above the envelope (``s^2 > E2``: it rises with the
+    attack time ``stiffen_attack_s``) and ``b = exp(-T / tau)`` otherwise (it falls with ``stiffen_time_s``).
+    The envelope ``E = sqrt(E2)`` follows how far the seat has been riding from centre: over the last few
+    seconds as it falls (a road's slow swell, a seat that sits off centre), within a fraction of a second
+    as it rises, so a shock's excursion stiffens the law while it is still under way (docs/controllers.md,
+    "Shocks", sixteenth pass).  With ``tau_a = tau`` it is the first-order mean square over ``tau``.
 
     Parameters
     ----------
@@ -143,8 +147,10 @@ def stroke_mean_square_m2(mean_square_m2, stroke_m, par, sample_time_s):
     -------
     float
     """
-    b = np.exp(-sample_time_s / par[_STIFF_TIME])
-    return b * mean_square_m2 + (1.0 - b) * stroke_m * stroke_m
+    square = stroke_m * stroke_m
+    tau = par[_STIFF_ATTACK] if square > mean_square_m2 else par[_STIFF_TIME]
+    b = np.exp(-sample_time_s / tau)
+    return b * mean_square_m2 + (1.0 - b) * square
 
 
 def stiffened_force_n(force_n, stiffening_n, mean_square_m2, par):

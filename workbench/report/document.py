@@ -228,7 +228,7 @@ def case_entries(run, timeseries: bool = True, prep=None) -> list:
     cases = [made[c.case.case_id] if c.case.case_id in made else
              case_metrics(c, run.setup, run.frequency_hz, spec.daily_exposure_h,
                           timeseries_path(spec, c) if timeseries else None, spec.shock_exposure) for c in run.cases]
-    return assess_cases(run.cases, cases, run.setup)
+    return assess_cases(run.cases, cases, run.setup, fade_in_s=spec.fade_in_s)
 
 
 #: Input kinds whose metrics.json entry lists shocks (workbench.study.inputs: what each lists).

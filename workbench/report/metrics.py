@@ -288,7 +288,7 @@ def _quarter_ratio(x, fs: float) -> float:
     return float(last / first) if first > 0 else (float("inf") if last > 0 else 1.0)
 
 
-def record_instability(result, reference, force_limit_n: float) -> dict | None:
+def record_instability(result, reference, force_limit_n: float, fade_in_s: float = 0.0) -> dict | None:
     """The record tests of a sustained oscillation or growth that the reference does not show.
 
     Parameters
@@ -301,6 +301,13 @@ def record_instability(result, reference, force_limit_n: float) -> dict | None:
     force_limit_n : float
         The force limit the command saturates at, N (the smaller of the
         study's and the truth's).
+    fade_in_s : float, optional
+        The record's fade-in, s (the study's ``fade_in_s``): the growth test
+        compares the quarters of the record after it.  Why: on a short record
+        the fade is a large share of it, and a seat whose transmission grows
+        with the stroke (the stroke stiffening) rises from the fade's quiet
+        start faster than the floor does: a 2 s EM1 record faded in over 1 s
+        had the LQG "growing" 409x against the floor's 89.5x, a stable loop.
 
     Returns
     -------
@@ -308,7 +315,7 @@ def record_instability(result, reference, force_limit_n: float) -> dict | None:
         ``None`` when neither test fires; else ``{"reason", "test", ...}``:
 
         * **growth**: the seat acceleration's level over the record's last
-          quarter (the median of its 1 s r.m.s. values, :func:`_quarter_ratio`)
+          quarter (of the record after ``fade_in_s``) (the median of its 1 s r.m.s. values, :func:`_quarter_ratio`)
           is at least :data:`GROWTH_RATIO` times that over its first quarter,
           and that ratio is at least :data:`GROWTH_RATIO` times the
           reference's (the input's own changes cancel);
@@ -330,7 +337,8 @@ def record_instability(result, reference, force_limit_n: float) -> dict | None:
     found = _oscillation(ch, seat, ref_seat, ref_name, fs, force_limit_n)
     if found is not None:
         return found
-    g, g_ref = _quarter_ratio(seat, fs), _quarter_ratio(ref_seat, fs)
+    skip = min(max(int(round(fade_in_s * fs)), 0), seat.size)
+    g, g_ref = _quarter_ratio(seat[skip:], fs), _quarter_ratio(ref_seat[skip:], fs)
     if math.isfinite(g) and g >= GROWTH_RATIO and g >= GROWTH_RATIO * g_ref:
         return {"reason": f"growth: the seat acceleration's level (median 1 s r.m.s.) rises {g:.3g}x from the record's first quarter "
                           f"to its last ({ref_name}: {g_ref:.3g}x)", "test": "growth",
@@ -432,7 +440,7 @@ def ratio_to_passive(entry: dict, passive: dict | None, key: str) -> float | Non
     return float(x / xp)
 
 
-def assess_cases(case_runs, entries: list, setup) -> list:
+def assess_cases(case_runs, entries: list, setup, fade_in_s: float = 0.0) -> list:
     """The cross-case steps on metrics.json's cases: the record tests, then ``worse_than_passive``.
 
     Parameters
@@ -442,6 +450,8 @@ def assess_cases(case_runs, entries: list, setup) -> list:
     entries : list of dict
         Their :func:`case_metrics` entries, changed in place.
     setup : StudySetup
+    fade_in_s : float, optional
+        The study's fade-in, s: the growth test leaves it out (:func:`record_instability`).
 
     Returns
     -------
@@ -469,7 +479,7 @@ def assess_cases(case_runs, entries: list, setup) -> list:
             limit = min(setup.force_limit_n, math.inf if truth is None or truth.force_limit_n is None
                         else truth.force_limit_n)
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                found = record_instability(run.result, passive_runs.get(key(e)), limit)
+                found = record_instability(run.result, passive_runs.get(key(e)), limit, fade_in_s)
             if found is not None:
                 e["status"] = "unstable"
                 e["unstable"] = found

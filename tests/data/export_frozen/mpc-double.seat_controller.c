@@ -253,9 +253,11 @@ static const double EG_FADE = #;
 static const double EG_FADE_ON = #;
 static const double EG_FADE_FULL = #;
 /* the stroke stiffening (controllers/stiffening.py): the law's stiffening force df, the caller's
- * EG_ST_TERMS products, added by S(stroke r.m.s.; EG_ST_FROM, EG_ST_TO) */
+ * EG_ST_TERMS products, added by S(stroke r.m.s. envelope; EG_ST_FROM, EG_ST_TO); the envelope's
+ * pole is EG_ST_BA while the stroke's square is above it, EG_ST_B otherwise */
 #define EG_ST_TERMS 47
 static const double EG_ST_B = #;
+static const double EG_ST_BA = #;
 static const double EG_ST_FROM = #;
 static const double EG_ST_TO = #;
 static const double EG_LIMIT = #;
@@ -269,7 +271,7 @@ static const double EG_ENGAGE = #;
 static double eg_v, eg_s_prev;
 static double eg_c;  /* the last correction (workbench.physics.guard.engaged_force_n) */
 static int eg_started;
-static double eg_ms;  /* the stroke's slow mean square, m^2 */
+static double eg_ms;  /* the stroke's mean-square envelope, m^2 */
 
 static void seat_endstop_reset(void)
 {
@@ -291,11 +293,14 @@ static double seat_endstop(double f, double df, double s, double a_floor)
     double sv, d, a_req, passive, a_law, w, wp, start, brake, as, av, out, dmin;
     double f0, c_t, c, ac, ap, ve, frac;
     double af;
+    double sq, b;
     if (eg_started) {
         eg_v = EG_ALPHA * eg_v + (# - EG_ALPHA) * (s - eg_s_prev) / EG_TS;
     }
     eg_s_prev = s; eg_started = 1;
-    eg_ms = EG_ST_B * eg_ms + (# - EG_ST_B) * s * s;
+    sq = s * s;
+    b = sq > eg_ms ? EG_ST_BA : EG_ST_B;
+    eg_ms = b * eg_ms + (# - b) * sq;
     if (df != 0) f += eg_smooth(sqrt(eg_ms), EG_ST_FROM, EG_ST_TO) * df;  /* the stroke stiffening */
     af = a_floor < 0 ? -a_floor : a_floor;
     f *= # - EG_FADE * eg_smooth(af, EG_FADE_ON, EG_FADE_FULL);  /* the shock fade: the law's force while the floor pushes */
