@@ -197,12 +197,12 @@ class GuardParameters:
     fade_full_mps2: float = 8.0
     """a2: the fade is D at and above this |floor acceleration|, m/s^2."""
     stiffen_from_m: float = 0.015
-    """e1: the law's stiffening force (:mod:`controllers.stiffening`) starts to count at this slow stroke
-    r.m.s., m (:func:`workbench.physics.guard.stiffened_force_n`; it counts only for a law that has one)."""
+    """e1: the law's stiffening force (:mod:`controllers.stiffening`) starts to count at this stroke
+    envelope, m (:func:`workbench.physics.guard.stiffened_force_n`; it counts only for a law that has one)."""
     stiffen_to_m: float = 0.025
-    """e2: the stiffening force counts whole at and above this slow stroke r.m.s., m."""
+    """e2: the stiffening force counts whole at and above this stroke envelope, m."""
     stiffen_time_s: float = 2.0
-    """tau: the time constant of the stroke's slow mean square, s."""
+    """tau: the time constant of the stroke's mean-square envelope while it falls, s."""
     min_distance_m: float = D_MIN_M
     """d_min: the smallest distance to the stop a_req and the brake use, m."""
     stiffen_attack_s: float = 0.5
@@ -293,7 +293,7 @@ class EndstopGuard:
 
     def reset(self) -> None:
         """Forget the last stroke, the velocity estimate (``v[0] = 0``), the last correction and the stroke's
-        slow mean square."""
+        mean-square envelope."""
         self._s_prev = None
         self._v = 0.0
         self._c = 0.0

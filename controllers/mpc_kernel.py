@@ -65,7 +65,7 @@ LAYOUT = ("n", "ny", "horizon", "nv", "slew_up", "slew_down", "guard_stroke",
           "cm", "dm", "filter_gain", "vf_x", "vf_0", "k_free", "ad", "bd", "scalars", "guard_par", "stiffening")
 #: Names of the controller's float state vector (:func:`truth_block`): the last force, N, and the guard's
 #: velocity filter (velocity, last stroke, 1 once a stroke was seen), its count of active steps, its last
-#: correction and the stroke's slow mean square.
+#: correction and the stroke's mean-square envelope.
 STATE = ("u_prev_n", "guard_velocity_mps", "guard_stroke_m", "guard_seen", "guard_active_steps", "guard_correction_n",
          "guard_stroke_ms_m2")
 _KN = 1000.0
@@ -126,7 +126,7 @@ def shortcut_step(meas, x_pred, plan, scratch, table, layout, u_prev_n, guard_v,
     guard_c : float
         The guard's last correction, N (:func:`workbench.physics.guard.engaged_force_n`).
     guard_e2 : float
-        The stroke's slow mean square, m^2 (:func:`workbench.physics.guard.stroke_mean_square_m2`).
+        The stroke's mean-square envelope, m^2 (:func:`workbench.physics.guard.stroke_mean_square_m2`).
 
     Returns
     -------

@@ -11,14 +11,18 @@ would add to the law's::
 
     dF = -(K_s - K) X^+,     F = F_law + S(E; e1, e2) dF,     E^2[k] = b E^2[k-1] + (1 - b) s[k]^2
 
-with ``X^+`` the Kalman filter's estimate, ``E`` the stroke's slow r.m.s. (``b = exp(-T / tau)``,
-``tau = stiffening_time_s``) and ``S`` the smoothstep from ``e1 = stiffening_from_m`` to ``e2 =
-stiffening_to_m`` (by default 0.3 and 0.5 x the stroke limit: 15 and 25 mm on the default seat).  Both designs share the model and the filter (the filter does not depend on the
+with ``X^+`` the Kalman filter's estimate, ``E`` the stroke's mean-square envelope (``b = exp(-T / tau_a)``
+while ``s^2`` is above ``E^2``, ``tau_a = stiffening_attack_s``, 0.5 s; ``b = exp(-T / tau)`` otherwise,
+``tau = stiffening_time_s``, 2 s) and ``S`` the smoothstep from ``e1 = stiffening_from_m`` to ``e2 =
+stiffening_to_m`` (by default 0.3 and 0.5 x the stroke limit: 15 and 25 mm on the default seat).  The fast
+attack lets a shock's excursion (a ride shock's recovery swings the floor by more than the travel) stiffen the
+law while it is under way; the slow release keeps the blend from swinging with a road's swell.  Both designs share the model and the filter (the filter does not depend on the
 cost), so the blend is the LQG with the gain ``(1 - w) K + w K_s`` on the one estimate, exactly; the
-MPCs add ``w dF`` to their first move.  Below ``e1`` the force is the law's exactly.  EM1 itself sits at the
-band's edge (the default study's 20 s: the LQG's stroke r.m.s. 14.8 mm on the ideal truth, 12.7 mm on the
-realistic one), so it costs some of the ideal ride (SEAT 0.054 -> 0.066) and none of the realistic (0.2136 ->
-0.2137); a band from 20 to 30 mm spares EM1 but gives back road D (docs).  The guard still acts after the blend.  The arithmetic
+MPCs add ``w dF`` to their first move.  Below ``e1`` the force is the law's exactly.  EM1 itself reaches into
+the band (the default study: the LQG's stroke r.m.s. 14.6 mm on the ideal truth, 12.8 mm on the realistic one,
+and the envelope sits near 1.3 x the r.m.s.), so it costs some of the ride: SEAT 0.054 -> 0.127 ideal and
+0.2136 -> 0.2313 realistic (0.066 and 0.2137 with a 2 s attack); a band from 20 to 30 mm spares EM1 but gives
+back road D (docs/controllers.md, "Shocks", fourteenth and sixteenth passes).  The guard still acts after the blend.  The arithmetic
 runs in the guard's step (:func:`workbench.physics.guard.stiffened_force_n`, compiled once for the
 Python guard, the truth stepper and the MPC kernel; the C export's ``seat_endstop``).
 
@@ -55,7 +59,8 @@ __all__ = [
 ]
 
 #: Defaults: the stiff design prices the low-passed stroke 300 (the law's 3), blended in from a 15 mm to a 25 mm
-#: stroke r.m.s. over 2 s.  On benchmarks/shock_road.toml seeds 1-2 (docs/controllers.md, "Shocks", fourteenth pass)
+#: stroke envelope (rising over 0.5 s, falling over 2 s: the sixteenth pass; 72 shock cases above passive's VDV /
+#: peak 3 / 10 -> 2 / 7, the realistic ride's VDV 0.825 -> 0.600 x passive at worst).  On benchmarks/shock_road.toml seeds 1-2 (docs/controllers.md, "Shocks", fourteenth pass)
 #: the LQG's cases above passive's VDV went 7 -> 5 of 12 with 100 and -> 2 with 300 (1000: 2, but road D seed 2
 #: 1.62 x); road B seed 1 2.46 / 2.31 -> 0.75 / 0.76 x passive's VDV (ideal / realistic truth); the shipped and
 #: variety shock benchmarks (72 cases) no worse on any count, and their bumps, potholes and pulses within 0.002.
@@ -84,9 +89,9 @@ class StiffeningOptions:
     stroke_lf_weight: float
     """The stiff design's price of the low-passed stroke (0: no stiffening)."""
     from_m: float | None
-    """e1: the slow stroke r.m.s. at which the stiffening starts, m (None: 0.3 x the stroke limit)."""
+    """e1: the stroke envelope at which the stiffening starts, m (None: 0.3 x the stroke limit)."""
     to_m: float | None
-    """e2: the slow stroke r.m.s. at and above which it is whole, m (None: 0.5 x the stroke limit)."""
+    """e2: the stroke envelope at and above which it is whole, m (None: 0.5 x the stroke limit)."""
     time_s: float
     """tau: the time constant of the stroke's mean-square envelope while it falls, s."""
     attack_s: float

@@ -11,7 +11,7 @@ stepper (:mod:`workbench.physics.stepper`):
   (its one state, the last correction);
 * :func:`stroke_mean_square_m2` and :func:`stiffened_force_n`: the law's stiffening force
   (a stiffer design's force minus the law's, :mod:`controllers.stiffening`) added by a weight on the
-  stroke's slow r.m.s.;
+  stroke's mean-square envelope;
 * :func:`guard_step`: one sample of the guard, in the order velocity filter, stiffening, fade, brake, engagement.
 
 :class:`controllers.endstop.EndstopGuard`, the truth stepper and the MPC kernel call :func:`guard_step`
@@ -154,7 +154,7 @@ def stroke_mean_square_m2(mean_square_m2, stroke_m, par, sample_time_s):
 
 
 def stiffened_force_n(force_n, stiffening_n, mean_square_m2, par):
-    """The law's force with its stiffening force added by the stroke's slow r.m.s.:
+    """The law's force with its stiffening force added by the stroke's mean-square envelope:
     ``F + S(sqrt(E2); e1, e2) dF``, N.
 
     ``dF`` is what a design that holds the stroke near centre more firmly would add to the law's force
@@ -313,7 +313,7 @@ def guard_step(force_n, stiffening_n, stroke_m, floor_acc_mps2, velocity_mps, pr
     correction_n : float
         The previous sample's correction, N.
     mean_square_m2 : float
-        The previous sample's slow mean square of the stroke, m^2 (0 at the start).
+        The previous sample's mean-square envelope of the stroke, m^2 (0 at the start).
     par : sequence of float
         The guard's parameters (:data:`GUARD_ARGUMENTS`).
     alpha, sample_time_s : float

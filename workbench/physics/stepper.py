@@ -478,7 +478,7 @@ def _law_step(law, meas, xc, xcn, guard_state, first):
 
     ``law`` is ``(a, b, c, d, force_limit_n, antiwindup, guard_stroke, guard_par, guard_filter)`` (the
     :func:`truth_loop` arguments of those names); ``guard_state`` is ``[previous stroke, velocity estimate,
-    steps on which the guard changed the force, the guard's last correction, the stroke's slow mean square]``; ``first``: the guard's first step
+    steps on which the guard changed the force, the guard's last correction, the stroke's mean-square envelope]``; ``first``: the guard's first step
     (no previous stroke).
     """
     law_a, law_b, law_c, law_d, law_limit_n, law_antiwindup, guard_stroke, guard_par, guard_filter = law
