@@ -203,11 +203,11 @@ class GuardParameters:
     """e2: the stiffening force counts whole at and above this stroke envelope, m."""
     stiffen_time_s: float = 2.0
     """tau: the time constant of the stroke's mean-square envelope while it falls, s."""
-    min_distance_m: float = D_MIN_M
-    """d_min: the smallest distance to the stop a_req and the brake use, m."""
     stiffen_attack_s: float = 0.5
     """tau_a: the time constant of the stroke's mean-square envelope while it rises, s
     (:func:`workbench.physics.guard.stroke_mean_square_m2`)."""
+    min_distance_m: float = D_MIN_M
+    """d_min: the smallest distance to the stop a_req and the brake use, m."""
 
     def arguments(self) -> tuple:
         """The parameters :func:`workbench.physics.guard.guarded_force_n` reads, in the order of

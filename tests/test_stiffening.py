@@ -53,8 +53,7 @@ def test_defaults_and_the_guard_carries_the_band(lqg):
         (0.015, 0.025, 2.0, 0.5), rel=1e-12)
     c_s, d_s = lqg.guard.stiffening_rows
     assert c_s.shape == (lqg.n_states,) and d_s.shape == (lqg.n_measurements,)
-    assert GUARD_ARGUMENTS[-5:-2] == ("stiffen_from_m", "stiffen_to_m", "stiffen_time_s")
-    assert GUARD_ARGUMENTS[-1] == "stiffen_attack_s"
+    assert GUARD_ARGUMENTS[-5:-1] == ("stiffen_from_m", "stiffen_to_m", "stiffen_time_s", "stiffen_attack_s")
 
 
 def test_the_band_scales_with_the_travel():
@@ -204,7 +203,7 @@ def _swell_w(seconds: float = 8.0) -> np.ndarray:
             - (2 * np.pi * 0.5) ** 2 * 0.03 * np.sin(2 * np.pi * 0.5 * t))
 
 
-def _stroke_rms(stroke, attack_s=0.5, release_s=2.0):
+def _stroke_envelope(stroke, attack_s=0.5, release_s=2.0):
     """The envelope E written out here (the defaults' attack and release), an independent check that w acted."""
     b_a, b_r = math.exp(-1.0 / RATE_HZ / attack_s), math.exp(-1.0 / RATE_HZ / release_s)
     e2, out = 0.0, np.empty(stroke.size)
@@ -234,7 +233,7 @@ def test_compiled_truth_equals_the_python_step_with_the_stiffening_on(lqg):
 
     w = _swell_w()
     fast, ref = _truth(lqg, w), _truth(Hidden(), w)
-    assert _stroke_rms(ref.measured["stroke"]).max() > 0.022  # w = S(E) above 0.8
+    assert _stroke_envelope(ref.measured["stroke"]).max() > 0.022  # w = S(E) above 0.8
     for name in ("force", "stroke", "seat_acc"):
         a, b = getattr(fast, name), getattr(ref, name)
         assert np.max(np.abs(a - b)) <= 1e-9 * np.max(np.abs(b))
@@ -248,7 +247,7 @@ def test_mpc_kernel_equals_the_python_step_with_the_stiffening_on(context):
     slow.fast_path = False
     w = _swell_w(6.0)
     a, b = _truth(fast, w), _truth(slow, w)
-    assert _stroke_rms(b.measured["stroke"]).max() > 0.022
+    assert _stroke_envelope(b.measured["stroke"]).max() > 0.022
     for name in ("force", "stroke", "seat_acc"):
         x, y = getattr(a, name), getattr(b, name)
         assert np.max(np.abs(x - y)) <= 1e-9 * np.max(np.abs(y))
@@ -271,7 +270,7 @@ def test_c_export_equals_python_with_the_stiffening_on(tmp_path, lqg, context):
     assert "EG_ST_B" in src["seat_controller.c"]
     c_ctrl = CompiledController(compile_shared(src, tmp_path / "lqg"))
     y = _measurements(lqg, 3000, 5)
-    assert _stroke_rms(y[:, lqg.guard.stroke_index]).max() > 0.025
+    assert _stroke_envelope(y[:, lqg.guard.stroke_index]).max() > 0.025
     lqg.reset()
     c_ctrl.reset()
     ref = np.array([lqg.step(row.copy()) for row in y])

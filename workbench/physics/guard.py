@@ -51,11 +51,10 @@ FLOOR_SPEEDS_MPS = (0.15, 0.3)
 GUARD_ARGUMENTS = ("travel_m", "margin_m", "zone_m", "mass_kg", "onset_mps2", "full_mps2", "friction_n",
                    "friction_velocity_mps", "stiffness_n_per_m", "damping_n_s_per_m", "force_limit_n",
                    "floor_credit", "engage_fraction", "fade_depth", "fade_onset_mps2", "fade_full_mps2",
-                   "stiffen_from_m", "stiffen_to_m", "stiffen_time_s", "min_distance_m",
-                   "stiffen_attack_s")
+                   "stiffen_from_m", "stiffen_to_m", "stiffen_time_s", "stiffen_attack_s", "min_distance_m")
 (_TRAVEL, _MARGIN, _ZONE, _MASS, _ONSET, _FULL, _FRICTION, _FRICTION_V, _KS, _CS,
- _LIMIT, _FLOOR, _ENGAGE, _FADE, _FADE_ON, _FADE_FULL, _STIFF_FROM, _STIFF_TO, _STIFF_TIME,
- _DMIN, _STIFF_ATTACK) = range(len(GUARD_ARGUMENTS))
+ _LIMIT, _FLOOR, _ENGAGE, _FADE, _FADE_ON, _FADE_FULL, _STIFF_FROM, _STIFF_TO, _STIFF_TIME, _STIFF_ATTACK,
+ _DMIN) = range(len(GUARD_ARGUMENTS))
 
 
 def smoothstep(x, lo, hi):
