@@ -354,6 +354,30 @@ def test_record_tests_on_constructed_records():
     assert record_instability(grow60, _record(0.5 * rng.standard_normal(t60.size)), 1000.0)["test"] == "growth"
 
 
+def test_the_growth_test_reads_the_last_quarters_quietest_windows():
+    """An 8 s record (each quarter four 0.5 s windows): a stable seat at 0.1 m/s^2 whose last second runs at
+    0.6 m/s^2 (a rough stretch of road that lifts its stroke into the stiffening) has two of the last quarter's
+    four windows raised, so their median is 3.5x the first quarter's, but not its lower quartile (1.0x); not
+    flagged.  A seat that grows 20x over the record raises every window (its last quarter's lower quartile about
+    9x the first quarter's median) and is flagged."""
+    fs = 500.0
+    t = np.arange(int(8 * fs)) / fs
+    rng = np.random.default_rng(7)
+    reference = _record(rng.standard_normal(t.size))
+    level = np.where(t >= 7.0, 0.6, 0.1)
+    rough = rng.standard_normal(t.size) * level
+    q, w = t.size // 4, t.size // 16
+    windows = np.sqrt(np.mean(rough.reshape(16, w) ** 2, axis=1))
+    assert np.median(windows[-4:]) / np.median(windows[:4]) > GROWTH_RATIO  # the median alone would flag it
+    assert record_instability(_record(rough), reference, 1000.0) is None
+    grow = _record(np.exp(np.log(20.0) * t / t[-1]) * rng.standard_normal(t.size))
+    found = record_instability(grow, reference, 1000.0)
+    # the lower quartile of four windows centred at 6.25-7.75 s sits near 6.625 s, the median of the first four
+    # near 1 s: 20^(5.625 / 8) = 8.2 (each window's r.m.s. of 250 samples is within about 10 %)
+    assert q == 4 * w
+    assert found["test"] == "growth" and found["growth_ratio"] == pytest.approx(20.0 ** (5.625 / 8.0), rel=0.15)
+
+
 def test_the_growth_test_leaves_the_fade_in_out():
     """A 2 s record faded in over 1 s (a tune's tiny study): a seat whose transmission grows with the level
     (|a| a, as a law that stiffens with the stroke) rises from the fade's quiet start far faster than its

@@ -264,27 +264,36 @@ def _welch(x, fs):
     return sg.welch(x, fs=fs, nperseg=nper)
 
 
-def _quarter_level(x: np.ndarray, window: int) -> float:
-    """The median of the r.m.s. values over consecutive windows of ``window`` samples."""
+def _quarter_level(x: np.ndarray, window: int, percentile: float = 50.0) -> float:
+    """A percentile (the median by default) of the r.m.s. values over consecutive windows of ``window`` samples."""
     n = x.size // window
-    return float(np.median(np.sqrt(np.mean(x[:n * window].reshape(n, window) ** 2, axis=1))))
+    return float(np.percentile(np.sqrt(np.mean(x[:n * window].reshape(n, window) ** 2, axis=1)), percentile))
+
+
+#: The percentile of the last quarter's window levels the growth test reads (the first quarter's: the median).
+GROWTH_LAST_PERCENTILE = 25.0
 
 
 def _quarter_ratio(x, fs: float) -> float:
-    """The seat's level over the record's last quarter over its first: each quarter's median of 1 s r.m.s.
-    values (windows of a quarter of the quarter in a record shorter than 16 s).
+    """The seat's level over the record's last quarter over its first: the lower quartile of the last quarter's
+    1 s r.m.s. values over the median of the first's (windows of a quarter of the quarter in a record shorter
+    than 16 s).
 
-    The median, not the quarter's r.m.s.: a growing response raises every window of the last quarter, where a
+    Window levels, not the quarter's r.m.s.: a growing response raises every window of the last quarter, where a
     few shocks (a shock ride's: studies/shocks.toml on seed 4 has all four in its second half) raise only their
     own windows.  With the quarter's r.m.s., an active seat that isolates the background well (so its shocks
     dominate) was flagged growing on a stable loop: the LQG and the MPC on that ride, 4.3x against passive's
-    1.34x, spectral radius 0.99998."""
+    1.34x, spectral radius 0.99998.  The last quarter's lower quartile, not its median: in a short record a
+    quarter holds four windows, and a shock or a rough stretch of road in two of them moved the median; an
+    8 s shock ride over an ISO 8608 class-C road had the LQG "growing" 3.44x (passive 0.886x, its spectral
+    radius below 1) because its stroke, and with it the stiffening (controllers.stiffening), rose in the last
+    second.  A growing response raises the quietest windows of the last quarter as well."""
     x = np.asarray(x, dtype=float)
     q = x.size // 4
     if q < 1:
         return float("nan")
     window = max(1, min(int(round(fs)), q // 4))
-    first, last = _quarter_level(x[:q], window), _quarter_level(x[-q:], window)
+    first, last = _quarter_level(x[:q], window), _quarter_level(x[-q:], window, GROWTH_LAST_PERCENTILE)
     return float(last / first) if first > 0 else (float("inf") if last > 0 else 1.0)
 
 
@@ -315,8 +324,8 @@ def record_instability(result, reference, force_limit_n: float, fade_in_s: float
         ``None`` when neither test fires; else ``{"reason", "test", ...}``:
 
         * **growth**: the seat acceleration's level over the record's last
-          quarter (of the record after ``fade_in_s``) (the median of its 1 s r.m.s. values, :func:`_quarter_ratio`)
-          is at least :data:`GROWTH_RATIO` times that over its first quarter,
+          quarter (of the record after ``fade_in_s``; the lower quartile of its 1 s r.m.s. values) is at
+          least :data:`GROWTH_RATIO` times that over its first quarter (their median, :func:`_quarter_ratio`),
           and that ratio is at least :data:`GROWTH_RATIO` times the
           reference's (the input's own changes cancel);
         * **oscillation**: the commanded force is narrow-band (the
@@ -340,7 +349,7 @@ def record_instability(result, reference, force_limit_n: float, fade_in_s: float
     skip = min(max(int(round(fade_in_s * fs)), 0), seat.size)
     g, g_ref = _quarter_ratio(seat[skip:], fs), _quarter_ratio(ref_seat[skip:], fs)
     if math.isfinite(g) and g >= GROWTH_RATIO and g >= GROWTH_RATIO * g_ref:
-        return {"reason": f"growth: the seat acceleration's level (median 1 s r.m.s.) rises {g:.3g}x from the record's first quarter "
+        return {"reason": f"growth: the seat acceleration's level (1 s r.m.s.) rises {g:.3g}x from the record's first quarter "
                           f"to its last ({ref_name}: {g_ref:.3g}x)", "test": "growth",
                 "growth_ratio": g, "reference_growth_ratio": g_ref}
     return None
