@@ -116,8 +116,15 @@ __all__ = [
 #: study seeds 1-3, variety seeds 1-2, 48 cases) the LQG's cases above passive's VDV or peak went 12 -> 7 and its
 #: realistic pothole 0.737 -> 0.692 x passive; EM1 SEAT 0.0514 / 0.2145 -> 0.054 / 0.2136 (docs/controllers.md,
 #: "Shocks", twelfth pass).
-GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_onset_mps2": 0.7,
-                  "endstop_full_mps2": 3.0, "endstop_velocity_hz": 20.0,
+#: Onset / full 0.3 / 1.5 m/s^2 (from 0.7 / 3; the skyhook keeps its own): on half-sine pulses longer than the
+#: shipped 50 and 80 ms (benchmarks/shock_pulse_map.toml, 50-300 ms at 5 and 10 m/s^2) the guard met the stroke
+#: velocity a push leaves only once a_req had outgrown 0.7 m/s^2, half-engaged while the law still isolated, and
+#: braked late (LQG 100 ms, 5 m/s^2 pulse 1.43 x passive's VDV, realistic, with passive at 22 mm).  Earlier,
+#: gentler braking: no LQG or MPC case above passive's VDV on the shipped study (seeds 1-6), the variety
+#: benchmark and the road rides (2 + 1 -> 0), the realistic 15 m/s^2 pulse 0.83 -> 0.70 x passive; EM1 SEAT
+#: 0.127 / 0.231 -> 0.142 / 0.247 (docs/controllers.md, "Shocks", seventeenth pass).
+GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_onset_mps2": 0.3,
+                  "endstop_full_mps2": 1.5, "endstop_velocity_hz": 20.0,
                   "friction_compensation_n": 0.0, "friction_velocity_mps": 0.01, "endstop_floor_credit": 1.0,
                   "endstop_engage_fraction": 0.05, "shock_fade": 0.7, "shock_fade_onset_mps2": 4.0,
                   "shock_fade_full_mps2": 8.0, "endstop_min_distance_m": 0.002}

@@ -242,10 +242,10 @@ def test_mpc_c_export_of_the_guard_equals_python(tmp_path):
 
 
 def test_floor_credit_defaults_and_measurement(context, lqg):
-    """The LQG (and the MPCs) read the floor acceleration and credit it whole, at onset / full 0.7 / 3 m/s^2
+    """The LQG (and the MPCs) read the floor acceleration and credit it whole, at onset / full 0.3 / 1.5 m/s^2
     (issue 23's ninth shock pass); so does the skyhook, which reads it for the guard alone."""
     p = lqg.guard.params
-    assert (p.onset_mps2, p.full_mps2, p.floor_credit) == (0.7, 3.0, 1.0)
+    assert (p.onset_mps2, p.full_mps2, p.floor_credit) == (0.3, 1.5, 1.0)
     assert lqg.guard.floor_index == lqg.measurement_names.index("floor_acc")
     sky = design_skyhook(context)
     assert sky.guard.params.floor_credit == 1.0 and sky.guard.floor_index == 2
