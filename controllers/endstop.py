@@ -213,6 +213,9 @@ class GuardParameters:
     stiffen_attack_s: float = 0.5
     """tau_a: the time constant of the stroke's mean-square envelope while it rises, s
     (:func:`workbench.physics.guard.stroke_mean_square_m2`)."""
+    stiffen_velocity_mps: float = 0.1
+    """v0: the stiffening counts where it slows the stroke's motion and fades, over +-v0 of stroke velocity,
+    where it pushes along it, m/s (:func:`workbench.physics.guard.stiffened_force_n`; 0: both ways)."""
     min_distance_m: float = D_MIN_M
     """d_min: the smallest distance to the stop a_req and the brake use, m."""
 

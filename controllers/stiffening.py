@@ -67,7 +67,7 @@ __all__ = [
 #: ``stiffening_from_m`` and ``stiffening_to_m`` default to :data:`BAND_FRACTIONS` of the stroke limit (None here):
 #: 15 and 25 mm on the default 50 mm seat; a seat with more travel keeps its ride longer before stiffening.
 STIFFENING_DEFAULTS = {"stiffening_stroke_lf_weight": 300.0, "stiffening_from_m": None, "stiffening_to_m": None,
-                       "stiffening_time_s": 2.0, "stiffening_attack_s": 0.5}
+                       "stiffening_time_s": 2.0, "stiffening_attack_s": 0.5, "stiffening_velocity_mps": 0.1}
 #: The band's default edges as fractions of the stroke limit (the guard's travel).
 BAND_FRACTIONS = (0.3, 0.5)
 #: The options' names.
@@ -77,7 +77,8 @@ STIFFENING_OPTION_SPECS = {"stiffening_stroke_lf_weight": OptionSpec("float", 0.
                            "stiffening_from_m": OptionSpec("float", 1.0e-3, 0.05, "log"),
                            "stiffening_to_m": OptionSpec("float", 2.0e-3, 0.08, "log"),
                            "stiffening_time_s": OptionSpec("float", 0.1, 30.0, "log"),
-                           "stiffening_attack_s": OptionSpec("float", 0.05, 30.0, "log")}
+                           "stiffening_attack_s": OptionSpec("float", 0.05, 30.0, "log"),
+                           "stiffening_velocity_mps": OptionSpec("float", 0.0, 1.0)}
 #: Blends checked stable at design time.
 _CHECKED_BLENDS = np.linspace(0.0, 1.0, 11)
 
@@ -96,6 +97,9 @@ class StiffeningOptions:
     """tau: the time constant of the stroke's mean-square envelope while it falls, s."""
     attack_s: float
     """tau_a: its time constant while it rises, s."""
+    velocity_mps: float
+    """v0: the stiffening slows the stroke's motion, and fades over +-v0 of stroke velocity where it would push
+    along it, m/s (0: both ways)."""
     explicit: tuple = ()
     """The options given (a missing guard or low-passed stroke is an error for these, else stiffening is off)."""
 
@@ -117,9 +121,11 @@ def pop_stiffening_options(opts: dict, owner: str) -> StiffeningOptions:
               for name in ("stiffening_from_m", "stiffening_to_m"))
     tau = positive_number(who, "stiffening_time_s", v["stiffening_time_s"], "s", kind="option")
     attack = positive_number(who, "stiffening_attack_s", v["stiffening_attack_s"], "s", kind="option")
+    velocity = positive_number(who, "stiffening_velocity_mps", v["stiffening_velocity_mps"], "m/s", allow_zero=True,
+                               kind="option")
     if lo is not None and hi is not None and hi <= lo:
         raise InputError(f"{who}: option stiffening_to_m must be above stiffening_from_m ({lo:g} m)")
-    return StiffeningOptions(weight, lo, hi, tau, attack, given)
+    return StiffeningOptions(weight, lo, hi, tau, attack, velocity, given)
 
 
 def band_m(options: StiffeningOptions, travel_m: float, owner: str) -> tuple[float, float]:
@@ -221,7 +227,8 @@ def attach_stiffening(controller, options: StiffeningOptions, owner: str):
         return controller
     lo, hi = band_m(options, guard.params.travel_m, owner)
     guard.set_parameters(dataclasses.replace(guard.params, stiffen_from_m=lo, stiffen_to_m=hi,
-                                             stiffen_time_s=options.time_s, stiffen_attack_s=options.attack_s))
+                                             stiffen_time_s=options.time_s, stiffen_attack_s=options.attack_s,
+                                             stiffen_velocity_mps=options.velocity_mps))
     if hasattr(controller, "stiffening_gain"):  # an MPC: dK on its filtered state
         controller.stiffening_gain = gain
     else:

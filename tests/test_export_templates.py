@@ -67,7 +67,7 @@ def test_templates_declare_their_names():
     assert {"WHAT", "A", "D", "NX", "API", "GUARD", "ENDSTOP_DEFS", "STROKE_INDEX"} <= fields("linear.c.in")
     assert conditions("linear.c.in") == {"STATE", "LIMIT", "ENDSTOP", "FLOOR", "STIFFEN"}
     assert conditions("endstop.c.in") == {"FRICTION", "MATH", "FLOOR", "CREDIT", "ENGAGE", "FADE", "STIFFEN",
-                                              "DFLOOR"}
+                                              "STVEL", "DFLOOR"}
     with pytest.raises(TemplateError, match=r"template endstop.c.in: fields without a value \['ALPHA'"):
         render("endstop.c.in", FRICTION=False, FLOOR=False, ENGAGE=False)
 

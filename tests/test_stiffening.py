@@ -46,14 +46,16 @@ def _par(**kw):
 def test_defaults_and_the_guard_carries_the_band(lqg):
     """The documented defaults reach the LQG's guard; its rows are set, the law itself is the default's."""
     assert STIFFENING_DEFAULTS == {"stiffening_stroke_lf_weight": 300.0, "stiffening_from_m": None,
-                                   "stiffening_to_m": None, "stiffening_time_s": 2.0, "stiffening_attack_s": 0.5}
+                                   "stiffening_to_m": None, "stiffening_time_s": 2.0, "stiffening_attack_s": 0.5,
+                                   "stiffening_velocity_mps": 0.1}
     assert BAND_FRACTIONS == (0.3, 0.5)
     p = lqg.guard.params
-    assert (p.stiffen_from_m, p.stiffen_to_m, p.stiffen_time_s, p.stiffen_attack_s) == pytest.approx(
-        (0.015, 0.025, 2.0, 0.5), rel=1e-12)
+    assert (p.stiffen_from_m, p.stiffen_to_m, p.stiffen_time_s, p.stiffen_attack_s,
+            p.stiffen_velocity_mps) == pytest.approx((0.015, 0.025, 2.0, 0.5, 0.1), rel=1e-12)
     c_s, d_s = lqg.guard.stiffening_rows
     assert c_s.shape == (lqg.n_states,) and d_s.shape == (lqg.n_measurements,)
-    assert GUARD_ARGUMENTS[-5:-1] == ("stiffen_from_m", "stiffen_to_m", "stiffen_time_s", "stiffen_attack_s")
+    assert GUARD_ARGUMENTS[-6:-1] == ("stiffen_from_m", "stiffen_to_m", "stiffen_time_s", "stiffen_attack_s",
+                                      "stiffen_velocity_mps")
 
 
 def test_the_band_scales_with_the_travel():
@@ -76,8 +78,10 @@ def test_mean_square_and_blend_closed_form():
     e = math.sqrt(e2)
     t = (e - 0.015) / 0.010
     assert 0.0 < t < 1.0
-    assert stiffened_force_n(100.0, -50.0, e2, par) == pytest.approx(100.0 - 50.0 * t * t * (3 - 2 * t), rel=1e-12)
-    assert stiffened_force_n(100.0, -50.0, 0.03 ** 2, par) == pytest.approx(50.0, rel=1e-12)  # whole above e2
+    # dF = -50 N against a stroke moving out at 0.2 m/s (>= v0 = 0.1): the velocity factor is 1
+    assert stiffened_force_n(100.0, -50.0, e2, par, 0.2) == pytest.approx(100.0 - 50.0 * t * t * (3 - 2 * t),
+                                                                          rel=1e-12)
+    assert stiffened_force_n(100.0, -50.0, 0.03 ** 2, par, 0.2) == pytest.approx(50.0, rel=1e-12)  # whole above e2
 
 
 def test_envelope_rises_with_the_attack_time_and_falls_with_the_release():
@@ -127,7 +131,7 @@ def test_a_faster_attack_never_lowers_the_envelope(strokes, attack_s, extra_s):
 def test_below_the_band_the_force_is_the_law_exactly(force_n, stiff_n, rms_m):
     """Below e1 = 15 mm (a slow stroke r.m.s. a single bump hardly reaches) the force is the law's, bit for bit."""
     par = _par(stiffen_from_m=0.015, stiffen_to_m=0.025, stiffen_time_s=2.0)
-    assert stiffened_force_n(force_n, stiff_n, rms_m ** 2, par) == force_n
+    assert stiffened_force_n(force_n, stiff_n, rms_m ** 2, par, 0.3) == force_n
 
 
 @settings(max_examples=100, deadline=None)
@@ -136,9 +140,48 @@ def test_the_weight_grows_with_the_stroke_rms(e_a, e_b):
     """S(E) is in [0, 1] and does not fall as E grows: the further from centre, the stiffer."""
     par = _par(stiffen_from_m=0.015, stiffen_to_m=0.025, stiffen_time_s=2.0)
     lo, hi = sorted((e_a, e_b))
-    w_lo = stiffened_force_n(0.0, 1.0, lo ** 2, par)
-    w_hi = stiffened_force_n(0.0, 1.0, hi ** 2, par)
+    w_lo = stiffened_force_n(0.0, 1.0, lo ** 2, par, -0.2)
+    w_hi = stiffened_force_n(0.0, 1.0, hi ** 2, par, -0.2)
     assert 0.0 <= w_lo <= w_hi <= 1.0
+
+
+def test_the_velocity_factor_closed_form():
+    """Above the band (weight 1): the stiffening force counts whole where it opposes the stroke velocity by v0 or
+    more, not at all where it pushes along it by v0 or more, half at v = 0, the smoothstep between; v0 = 0 is the
+    two-sided blend whatever the velocity."""
+    par = _par(stiffen_from_m=0.015, stiffen_to_m=0.025, stiffen_velocity_mps=0.1)
+    e2 = 0.03 ** 2
+    for d_f in (40.0, -40.0):
+        against = -0.15 if d_f > 0 else 0.15  # dF > 0 pushes the seat up: it slows a stroke that falls
+        assert stiffened_force_n(10.0, d_f, e2, par, against) == 10.0 + d_f
+        assert stiffened_force_n(10.0, d_f, e2, par, -against) == 10.0
+        assert stiffened_force_n(10.0, d_f, e2, par, 0.0) == pytest.approx(10.0 + 0.5 * d_f, rel=1e-12)
+        x = 0.5 * (0.05 / 0.1) + 0.5  # 0.05 m/s against: t = (0.05 + 0.1) / 0.2
+        assert stiffened_force_n(10.0, d_f, e2, par, 0.05 * against / 0.15) == pytest.approx(
+            10.0 + d_f * x * x * (3 - 2 * x), rel=1e-12)
+    both = _par(stiffen_from_m=0.015, stiffen_to_m=0.025, stiffen_velocity_mps=0.0)
+    for v in (-0.5, 0.0, 0.5):
+        assert stiffened_force_n(10.0, 40.0, e2, both, v) == 50.0
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-500.0, 500.0), st.floats(0.0, 0.08), st.floats(-1.0, 1.0), st.floats(1e-3, 0.5))
+def test_the_one_sided_stiffening_never_adds_more_than_the_two_sided(stiff_n, e_m, v_mps, v0):
+    """The velocity factor is in [0, 1]: the one-sided force lies between the law's and the two-sided blend's,
+    and where the stiffening slows the motion by v0 or more it is the two-sided blend exactly."""
+    one = _par(stiffen_from_m=0.015, stiffen_to_m=0.025, stiffen_velocity_mps=v0)
+    two = _par(stiffen_from_m=0.015, stiffen_to_m=0.025, stiffen_velocity_mps=0.0)
+    f1 = stiffened_force_n(0.0, stiff_n, e_m ** 2, one, v_mps)
+    f2 = stiffened_force_n(0.0, stiff_n, e_m ** 2, two, v_mps)
+    assert min(0.0, f2) - 1e-9 <= f1 <= max(0.0, f2) + 1e-9
+    if stiff_n * v_mps <= -v0 * abs(stiff_n):
+        assert f1 == pytest.approx(f2, rel=1e-12, abs=1e-12)
+
+
+def test_a_bad_velocity_option_is_one_line():
+    with pytest.raises(InputError, match=r"^controller 'lqg': option 'stiffening_velocity_mps' must be a "
+                                         r"non-negative number, got -0.1 m/s$"):
+        pop_stiffening_options({"stiffening_velocity_mps": -0.1}, "lqg")
 
 
 def test_the_stiffened_law_is_the_stiff_design(context, lqg):

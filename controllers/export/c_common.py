@@ -610,6 +610,9 @@ ENDSTOP_DFLOOR_OPS = 13
 #: products, the difference and the sum; the test of df, the square root, its smoothstep 10, the product and the
 #: sum), and the caller's stiffening force two per product (``EG_ST_TERMS``).
 ENDSTOP_STIFFEN_OPS = 20
+#: The stiffening's one-sided velocity factor adds 13 (the test of df's sign and the negation 2, its smoothstep
+#: 10, the product).
+ENDSTOP_STIFFEN_VELOCITY_OPS = 13
 
 
 def endstop_ops(sources: dict[str, str]) -> int:
@@ -618,6 +621,7 @@ def endstop_ops(sources: dict[str, str]) -> int:
     if "seat_endstop(" not in text:
         return 0
     stiffen = ENDSTOP_STIFFEN_OPS + 2 * c_defines(sources)["EG_ST_TERMS"] if "EG_ST_B" in text else 0
+    stiffen += ENDSTOP_STIFFEN_VELOCITY_OPS if "EG_ST_V" in text else 0
     return (ENDSTOP_OPS + (ENDSTOP_FRICTION_OPS if "EG_FC" in text else 0)
             + (ENDSTOP_FLOOR_OPS if "EG_FLOOR" in text else 0) + (ENDSTOP_ENGAGE_OPS if "EG_ENGAGE" in text else 0)
             + (ENDSTOP_FADE_OPS if "EG_FADE" in text else 0) + stiffen
@@ -716,6 +720,7 @@ def endstop_c(guard, stiffening_terms: int = 0) -> str:
     return render("endstop.c.in", FRICTION=p.friction_n > 0, MATH=p.friction_n > 0 or stiffen, STIFFEN=stiffen,
                   ST_TERMS=int(stiffening_terms), ST_POLE=num(math.exp(-p.sample_time_s / p.stiffen_time_s)),
                   ST_ATTACK_POLE=num(math.exp(-p.sample_time_s / p.stiffen_attack_s)),
+                  STVEL=stiffen and p.stiffen_velocity_mps > 0, ST_VELOCITY_MPS=num(p.stiffen_velocity_mps),
                   ST_FROM_M=num(p.stiffen_from_m), ST_TO_M=num(p.stiffen_to_m), ALPHA=num(p.alpha), SAMPLE_TIME_S=num(p.sample_time_s),
                   TRAVEL_M=num(p.travel_m), MARGIN_M=num(p.margin_m), ZONE_M=num(p.zone_m), MASS_KG=num(p.mass_kg),
                   ONSET_MPS2=num(p.onset_mps2), FULL_MPS2=num(p.full_mps2),

@@ -51,10 +51,11 @@ FLOOR_SPEEDS_MPS = (0.15, 0.3)
 GUARD_ARGUMENTS = ("travel_m", "margin_m", "zone_m", "mass_kg", "onset_mps2", "full_mps2", "friction_n",
                    "friction_velocity_mps", "stiffness_n_per_m", "damping_n_s_per_m", "force_limit_n",
                    "floor_credit", "engage_fraction", "fade_depth", "fade_onset_mps2", "fade_full_mps2",
-                   "stiffen_from_m", "stiffen_to_m", "stiffen_time_s", "stiffen_attack_s", "min_distance_m")
+                   "stiffen_from_m", "stiffen_to_m", "stiffen_time_s", "stiffen_attack_s", "stiffen_velocity_mps",
+                   "min_distance_m")
 (_TRAVEL, _MARGIN, _ZONE, _MASS, _ONSET, _FULL, _FRICTION, _FRICTION_V, _KS, _CS,
  _LIMIT, _FLOOR, _ENGAGE, _FADE, _FADE_ON, _FADE_FULL, _STIFF_FROM, _STIFF_TO, _STIFF_TIME, _STIFF_ATTACK,
- _DMIN) = range(len(GUARD_ARGUMENTS))
+ _STIFF_V, _DMIN) = range(len(GUARD_ARGUMENTS))
 
 
 def smoothstep(x, lo, hi):
@@ -152,16 +153,21 @@ def stroke_mean_square_m2(mean_square_m2, stroke_m, par, sample_time_s):
     return b * mean_square_m2 + (1.0 - b) * square
 
 
-def stiffened_force_n(force_n, stiffening_n, mean_square_m2, par):
-    """The law's force with its stiffening force added by the stroke's mean-square envelope:
-    ``F + S(sqrt(E2); e1, e2) dF``, N.
+def stiffened_force_n(force_n, stiffening_n, mean_square_m2, par, velocity_mps):
+    """The law's force with its stiffening force added by the stroke's mean-square envelope and, one-sided,
+    by the stroke velocity: ``F + S(sqrt(E2); e1, e2) S(-sign(dF) v; -v0, v0) dF``, N.
 
     ``dF`` is what a design that holds the stroke near centre more firmly would add to the law's force
     (:mod:`controllers.stiffening`; 0: no stiffening); ``e1``, ``e2`` are ``stiffen_from_m``,
-    ``stiffen_to_m``.  Why: a law designed on a stationary seat-class spectrum isolates down to a fraction of
-    a hertz, so on a road that moves the floor by centimetres below 1 Hz the seat rides for seconds near a
-    stop, and a shock then finds no travel (docs/controllers.md, "Shocks", fourteenth pass).  Below ``e1``
-    the force is the law's exactly.
+    ``stiffen_to_m``; ``v0`` is ``stiffen_velocity_mps`` (0: no velocity factor, the two-sided blend).
+    Why: a law designed on a stationary seat-class spectrum isolates down to a fraction of a hertz, so on a
+    road that moves the floor by centimetres below 1 Hz the seat rides for seconds near a stop, and a shock
+    then finds no travel (docs/controllers.md, "Shocks", fourteenth pass).  Below ``e1`` the force is the
+    law's exactly.  The velocity factor is 1 where ``dF`` opposes the stroke's motion (it slows an excursion)
+    and falls to 0 where ``dF`` pushes along it (it would pull the seat back toward centre): a mild velocity
+    step of the floor (a 3 m/s^2, 80 ms pulse), which the law isolates and which so drifts the stroke to
+    40 mm, had the stiff design pull the seat back at 1.4 m/s^2 once the envelope reached the band (1.27 x
+    passive's VDV); the law's own centring brings it back slowly (seventeenth pass).
 
     Parameters
     ----------
@@ -171,6 +177,8 @@ def stiffened_force_n(force_n, stiffening_n, mean_square_m2, par):
         :func:`stroke_mean_square_m2`, m^2.
     par : sequence of float
         The guard's parameters (:data:`GUARD_ARGUMENTS`).
+    velocity_mps : float
+        The guard's filtered stroke velocity, m/s.
 
     Returns
     -------
@@ -178,7 +186,12 @@ def stiffened_force_n(force_n, stiffening_n, mean_square_m2, par):
     """
     if stiffening_n == 0.0:
         return force_n
-    return force_n + smoothstep(np.sqrt(mean_square_m2), par[_STIFF_FROM], par[_STIFF_TO]) * stiffening_n
+    w = smoothstep(np.sqrt(mean_square_m2), par[_STIFF_FROM], par[_STIFF_TO])
+    v0 = par[_STIFF_V]
+    if v0 > 0.0:
+        toward = velocity_mps if stiffening_n > 0.0 else -velocity_mps  # > 0: dF pushes along the motion
+        w = w * smoothstep(-toward, -v0, v0)
+    return force_n + w * stiffening_n
 
 
 def faded_force_n(force_n, floor_acc_mps2, par):
@@ -326,7 +339,7 @@ def guard_step(force_n, stiffening_n, stroke_m, floor_acc_mps2, velocity_mps, pr
     if seen:
         velocity_mps = stroke_velocity_mps(velocity_mps, stroke_m, previous_stroke_m, alpha, sample_time_s)
     mean_square_m2 = stroke_mean_square_m2(mean_square_m2, stroke_m, par, sample_time_s)
-    force_n = stiffened_force_n(force_n, stiffening_n, mean_square_m2, par)
+    force_n = stiffened_force_n(force_n, stiffening_n, mean_square_m2, par, velocity_mps)
     force_n = faded_force_n(force_n, floor_acc_mps2, par)
     guarded = guarded_force_n(force_n, stroke_m, velocity_mps, par, floor_acc_mps2)
     out, correction = engaged_force_n(force_n, guarded, correction_n, stroke_m, velocity_mps, par, sample_time_s)

@@ -141,6 +141,9 @@ static const double EG_ST_B = #;
 static const double EG_ST_BA = #;
 static const double EG_ST_FROM = #;
 static const double EG_ST_TO = #;
+/* the stiffening counts where df slows the stroke's motion and fades, over +-EG_ST_V of stroke velocity,
+ * where it pushes along it (workbench.physics.guard.stiffened_force_n) */
+static const double EG_ST_V = #;
 static const double EG_LIMIT = #;
 static const double EG_DMIN = #;
 /* the floor on d falls from EG_DMIN at low stroke speed to EG_DMIN_FAST above EG_DFLOOR_V2
@@ -174,7 +177,7 @@ static double seat_endstop(double f, double df, double s, double a_floor)
     double sv, d, a_req, passive, a_law, w, wp, start, brake, as, av, out, dmin;
     double f0, c_t, c, ac, ap, ve, frac;
     double af;
-    double sq, b;
+    double sq, b, ws;
     if (eg_started) {
         eg_v = EG_ALPHA * eg_v + (# - EG_ALPHA) * (s - eg_s_prev) / EG_TS;
     }
@@ -182,7 +185,11 @@ static double seat_endstop(double f, double df, double s, double a_floor)
     sq = s * s;
     b = sq > eg_ms ? EG_ST_BA : EG_ST_B;
     eg_ms = b * eg_ms + (# - b) * sq;
-    if (df != 0) f += eg_smooth(sqrt(eg_ms), EG_ST_FROM, EG_ST_TO) * df;  /* the stroke stiffening */
+    if (df != 0) {  /* the stroke stiffening */
+        ws = eg_smooth(sqrt(eg_ms), EG_ST_FROM, EG_ST_TO);
+        ws *= eg_smooth(df > 0 ? -eg_v : eg_v, -EG_ST_V, EG_ST_V);
+        f += ws * df;
+    }
     af = a_floor < 0 ? -a_floor : a_floor;
     f *= # - EG_FADE * eg_smooth(af, EG_FADE_ON, EG_FADE_FULL);  /* the shock fade: the law's force while the floor pushes */
     f0 = f;
