@@ -18,7 +18,13 @@ stiffening_to_m`` (by default 0.3 and 0.5 x the stroke limit: 15 and 25 mm on th
 attack lets a shock's excursion (a ride shock's recovery swings the floor by more than the travel) stiffen the
 law while it is under way; the slow release keeps the blend from swinging with a road's swell.  Both designs share the model and the filter (the filter does not depend on the
 cost), so the blend is the LQG with the gain ``(1 - w) K + w K_s`` on the one estimate, exactly; the
-MPCs add ``w dF`` to their first move.  Below ``e1`` the force is the law's exactly.  EM1 itself reaches into
+MPCs add ``w dF`` to their first move.  Below ``e1`` the force is the law's exactly.  The blend is one-sided in
+the stroke velocity ``v`` (the guard's estimate): ``w`` is multiplied by ``S(-sign(dF) v; -v0, v0)``, ``v0 =
+stiffening_velocity_mps`` (0.1 m/s; 0: both ways), so the stiff design slows an excursion but does not pull the
+seat back toward centre, which on a mild floor velocity step (a 3 m/s^2, 80 ms pulse the law isolates, its stroke
+drifting to 40 mm) returned the seat at 1.4 m/s^2, 1.27 x passive's VDV (seventeenth pass; the product stays in [0, 1], the
+range of frozen blends checked stable below; a blend that varies in time is not covered by that check, and the
+studies' record tests watch for it).  EM1 itself reaches into
 the band (the default study: the LQG's stroke r.m.s. 14.6 mm on the ideal truth, 12.8 mm on the realistic one,
 and the envelope sits near 1.3 x the r.m.s.), so it costs some of the ride: SEAT 0.054 -> 0.127 ideal and
 0.2136 -> 0.2313 realistic (0.066 and 0.2137 with a 2 s attack); a band from 20 to 30 mm spares EM1 but gives
@@ -68,6 +74,8 @@ __all__ = [
 #: 15 and 25 mm on the default 50 mm seat; a seat with more travel keeps its ride longer before stiffening.
 STIFFENING_DEFAULTS = {"stiffening_stroke_lf_weight": 300.0, "stiffening_from_m": None, "stiffening_to_m": None,
                        "stiffening_time_s": 2.0, "stiffening_attack_s": 0.5, "stiffening_velocity_mps": 0.1}
+#: (``stiffening_velocity_mps``, the seventeenth pass: benchmarks/shock_pulse_map.toml's LQG cases above passive's
+#: VDV 34 -> 28 of 48, the 72 shock cases' above its peak 10 -> 9, EM1 SEAT 0.142 / 0.247 -> 0.130 / 0.243.)
 #: The band's default edges as fractions of the stroke limit (the guard's travel).
 BAND_FRACTIONS = (0.3, 0.5)
 #: The options' names.
