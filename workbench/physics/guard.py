@@ -36,6 +36,7 @@ __all__ = [
     "guarded_force_n",
     "smoothstep",
     "stiffened_force_n",
+    "stop_distance_m",
     "stroke_mean_square_m2",
     "stroke_velocity_mps",
 ]
@@ -99,6 +100,28 @@ def distance_floor_m(velocity_mps, par):
     """
     low = par[_DMIN]
     return low - (low - D_MIN_M) * smoothstep(np.abs(velocity_mps), FLOOR_SPEEDS_MPS[0], FLOOR_SPEEDS_MPS[1])
+
+
+def stop_distance_m(stroke_m, velocity_mps, par):
+    """The distance to the stop the seat moves toward, short of the margin and floored by
+    :func:`distance_floor_m`: ``max(travel - margin - sign(v) s, d_floor(v))``, m (scalar or array).
+
+    The one distance :func:`guarded_force_n`'s ``a_req`` and brake and :func:`engaged_force_n`'s time to the
+    stop use (the C computes it once per step, ``d``).
+
+    Parameters
+    ----------
+    stroke_m, velocity_mps : float or ndarray
+        The measured stroke (m) and the filtered stroke velocity (m/s).
+    par : sequence of float
+        The guard's parameters (:data:`GUARD_ARGUMENTS`).
+
+    Returns
+    -------
+    float or ndarray
+    """
+    return np.maximum(par[_TRAVEL] - par[_MARGIN] - np.sign(velocity_mps) * stroke_m,
+                      distance_floor_m(velocity_mps, par))
 
 
 def stroke_velocity_mps(velocity_mps, stroke_m, previous_stroke_m, alpha, sample_time_s):
@@ -244,7 +267,7 @@ def guarded_force_n(force_n, stroke_m, velocity_mps, par, floor_acc_mps2=0.0):
         f = f + par[_FRICTION] * np.tanh(velocity_mps / par[_FRICTION_V])
     s, v = stroke_m, velocity_mps
     sv = np.sign(v)
-    d = np.maximum(travel - margin - sv * s, distance_floor_m(v, par))
+    d = stop_distance_m(s, v, par)
     a_req = v * v / (2.0 * d)
     passive = ks * s + cs * v  # what the spring and damper take off the frame
     # deceleration of the relative motion the law and the suspension give (>= 0 counted), plus the floor's
@@ -297,8 +320,7 @@ def engaged_force_n(force_n, guarded_n, previous_correction_n, stroke_m, velocit
     start = par[_TRAVEL] - par[_MARGIN] - par[_ZONE]
     grows = abs(target) > abs(previous_correction_n) or target * previous_correction_n < 0.0
     if kappa > 0.0 and abs(stroke_m) < start and grows:
-        sv = 1.0 if velocity_mps > 0.0 else (-1.0 if velocity_mps < 0.0 else 0.0)
-        d = max(par[_TRAVEL] - par[_MARGIN] - sv * stroke_m, distance_floor_m(velocity_mps, par))
+        d = stop_distance_m(stroke_m, velocity_mps, par)
         frac = min(1.0, sample_time_s * max(abs(velocity_mps), 1e-6) / (kappa * d))
         c = previous_correction_n + frac * (target - previous_correction_n)
     out = min(max(force_n + c, -par[_LIMIT]), par[_LIMIT])

@@ -214,10 +214,11 @@ def _jit_calling(fn, **compiled):
 
 _smoothstep = jit(guard.smoothstep)
 _distance_floor = _jit_calling(guard.distance_floor_m, smoothstep=_smoothstep)
-_guarded_force = _jit_calling(guard.guarded_force_n, smoothstep=_smoothstep, distance_floor_m=_distance_floor)
+_stop_distance = _jit_calling(guard.stop_distance_m, distance_floor_m=_distance_floor)
+_guarded_force = _jit_calling(guard.guarded_force_n, smoothstep=_smoothstep, stop_distance_m=_stop_distance)
 _stroke_velocity = jit(guard.stroke_velocity_mps)
 _faded_force = _jit_calling(guard.faded_force_n, smoothstep=_smoothstep)
-_engaged_force = _jit_calling(guard.engaged_force_n, distance_floor_m=_distance_floor)
+_engaged_force = _jit_calling(guard.engaged_force_n, stop_distance_m=_stop_distance)
 _stroke_mean_square = jit(guard.stroke_mean_square_m2)
 _stiffened_force = _jit_calling(guard.stiffened_force_n, smoothstep=_smoothstep)
 #: :func:`workbench.physics.guard.guard_step` compiled: one sample of the guard, as the truth loops, the MPC kernel

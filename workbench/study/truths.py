@@ -90,6 +90,7 @@ from workbench.validation import Table
 __all__ = [
     "PRESETS",
     "DESIGN_EFFECTS",
+    "PRESET_STOP_TRAVEL_M",
     "SENSOR_KEYS",
     "TruthSpec",
     "ablation_truths",
@@ -98,7 +99,6 @@ __all__ = [
     "design_occupant",
     "design_on_warnings",
     "effect_text",
-    "PRESET_STOP_TRAVEL_M",
     "endstop_travel_m",
     "parse_truths",
     "resolve_effects",
