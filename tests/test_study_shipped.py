@@ -44,11 +44,12 @@ SEAT_RATIO_BOUND = {"passive_vs_active": {"EM1": 0.63, "bump": 1.48}, "closing_t
                     # the tune studies (issue 25) run as written: the default LQG, measured 0.263 (EM1) and
                     # 0.305 (EM3) x 4/3; tune_passive has the passive seat alone (no active case to bound)
                     "tune_lqg_realistic": {"EM1": 0.35, "EM3": 0.41}, "tune_passive": 1.0,
-                    # the shocks tune (issue 23) as written: the default LQG, measured worst per input x 4/3
-                    # (2 s: the ride's background only): shock-ride 0.245, bigbump 0.699, pothole 0.747,
-                    # pulse 0.978, EM1 0.318, EM3 0.286 (all realistic)
-                    "tune_lqg_shocks": {"shock-ride": 0.33, "bigbump": 0.93, "pothole": 1.0, "pulse": 1.3,
-                                        "EM1": 0.42, "EM3": 0.38},
+                    # the shocks tune (issue 23, the guard's search of the eighteenth pass) as written: the
+                    # default LQG, measured worst per input x 4/3 (2 s: the ride's background only):
+                    # shock-ride 0.248, bigbump 0.731, pothole 0.723, EM1 0.319, bump15 0.800 (realistic),
+                    # pulse 0.709, pulse10 0.809, p150a5 0.960 (ideal)
+                    "tune_lqg_shocks": {"shock-ride": 0.33, "bigbump": 0.97, "pothole": 0.96, "pulse": 0.95,
+                                        "EM1": 0.43, "pulse10": 1.08, "bump15": 1.07, "p150a5": 1.28},
                     # ... and the skyhook's: shock-ride 0.475, bigbump 0.871, pothole 0.910, EM1 0.559, EM3
                     # 0.551 (realistic), pulse 0.843 (ideal)
                     "tune_skyhook_shocks": {"shock-ride": 0.63, "bigbump": 1.16, "pothole": 1.21, "pulse": 1.12,
