@@ -1,0 +1,206 @@
+"""Issue 23's scoreboard: every shock benchmark on its seeds and the default study's EM1, the issue's numbers in one table.
+
+Usage::
+
+    python3 benchmarks/shock_scoreboard.py [--option CONTROLLER:KEY=VALUE ...] [--only NAME ...]
+                                           [--no-em1] [--workers 2] [--json PATH]
+
+Runs, as ``workbench study run`` does (no report written):
+
+* ``studies/shocks.toml`` on seeds 1-6 and ``benchmarks/shock_variety.toml`` on seeds 1-2 (the 72 shock cases
+  per controller of the closing notes), ``benchmarks/shock_road.toml`` and ``benchmarks/shock_pulse_map.toml``
+  on seeds 1-2 (``--only shocks variety road pulse_map`` picks some; each row is
+  :func:`shock_seeds.seed_rows`'s);
+* ``studies/passive_vs_active.toml`` cut to its EM1 input, the ideal and realistic truths (no ablation, no
+  front), for the random-vibration bound (``--no-em1`` skips it).
+
+and prints, per benchmark and active controller, the cases above passive's seat VDV and peak, with more
+end-stop contact than passive (``STOPS``), flagged ``worse_than_passive`` and the worst ratios; per shock input
+on the realistic truth, the best active controller's seat VDV and Dz over passive's on its worst seed against
+0.70 and 0.80; the MPC's worst VDV over the LQG's; and the EM1 SEAT of each active controller.
+
+``--option lqg:shock_fade=0.9`` sets an option of every controller of that name in every study (repeat it for
+several; the value is read as TOML, so ``true``, ``0.5`` and ``"model"`` are a bool, a float and a string): the
+probes of docs/controllers.md, "Shocks", are this command with their options.  A controller name no study has,
+an option its family does not declare or a malformed ``--option`` is one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import importlib.util
+import json
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+#: (name, study file relative to the checkout, seeds).
+BENCHMARKS = (("shocks", "studies/shocks.toml", (1, 2, 3, 4, 5, 6)),
+              ("variety", "benchmarks/shock_variety.toml", (1, 2)),
+              ("road", "benchmarks/shock_road.toml", (1, 2)),
+              ("pulse_map", "benchmarks/shock_pulse_map.toml", (1, 2)))
+DEFAULT_STUDY = "studies/passive_vs_active.toml"
+#: Issue 23's bounds on the realistic truth's best active controller.
+VDV_TARGET, DZ_TARGET = 0.70, 0.80
+ACTIVE = ("skyhook", "lqg", "mpc")
+
+
+def _shock_seeds():
+    """benchmarks/shock_seeds.py as a module (the benchmarks are scripts, not a package)."""
+    spec = importlib.util.spec_from_file_location("shock_seeds", Path(__file__).with_name("shock_seeds.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def parse_options(texts) -> dict[str, dict]:
+    """``["lqg:shock_fade=0.9", ...]`` -> ``{"lqg": {"shock_fade": 0.9}}`` (values read as TOML).
+
+    Raises
+    ------
+    ValueError
+        A text without ``CONTROLLER:KEY=VALUE``'s shape.
+    """
+    out: dict[str, dict] = {}
+    for text in texts or ():
+        head, sep, value = text.partition("=")
+        name, colon, key = head.partition(":")
+        if not (sep and colon and name.strip() and key.strip() and value.strip()):
+            raise ValueError(f"--option {text!r}: expected CONTROLLER:KEY=VALUE (lqg:shock_fade=0.9)")
+        try:
+            parsed = tomllib.loads(f"v = {value.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            parsed = value.strip()
+        out.setdefault(name.strip(), {})[key.strip()] = parsed
+    return out
+
+
+def with_options(spec, options: dict[str, dict]):
+    """``spec`` with ``options[name]`` over the options of each of its controllers called ``name``."""
+    controllers = tuple(dataclasses.replace(c, options={**c.options, **options[c.name]}) if c.name in options else c
+                        for c in spec.controllers)
+    return dataclasses.replace(spec, controllers=controllers)
+
+
+def check_options(specs, options: dict[str, dict]) -> None:
+    """Refuse a controller name no study has and an option its family does not declare (InputError)."""
+    from workbench.errors import InputError
+    from workbench.plugins import check_controller_options
+
+    names = {c.name: c.family for s in specs for c in s.controllers}
+    for name, opts in options.items():
+        if name not in names:
+            raise InputError(f"--option: no controller '{name}' in the benchmarks (they have: "
+                             f"{', '.join(sorted(names))})")
+        check_controller_options(names[name], opts, f"--option: controller '{name}'")
+
+
+def em1_spec(spec):
+    """The default study cut to its EM1 input, no ablation, no front."""
+    inputs = tuple(i for i in spec.inputs if i.name == "EM1")
+    return dataclasses.replace(spec, inputs=inputs, ablation=False, front_points=0)
+
+
+def em1_seat(spec, workers: int) -> dict:
+    """``{(controller, truth): SEAT}`` of the EM1 cases."""
+    from workbench.report import report_metrics
+    from workbench.study import run_study
+
+    cases = report_metrics(run_study(spec, workers=workers, progress=False))["cases"]
+    return {(c["controller"], c["truth"]): float(c["seat_value"]) for c in cases}
+
+
+def scoreboard(rows: dict[str, list[dict]], em1: dict | None) -> list[str]:
+    """The printed tables from each benchmark's rows and the EM1 SEATs."""
+    out = ["cases above passive's seat VDV / peak, with more stop contact, flagged worse_than_passive; worst ratios"]
+    for bench, mine in rows.items():
+        for ctl in sorted({r["controller"] for r in mine}):
+            rs = [r for r in mine if r["controller"] == ctl]
+            n = {m: sum(m in r["marks"] for r in rs) for m in ("VDV>P", "PK>P", "STOPS", "WTP")}
+            out.append(f"  {bench:10s} {ctl:12s} {len(rs):3d} cases  VDV>P {n['VDV>P']:3d}  PK>P {n['PK>P']:3d}  "
+                       f"STOPS {n['STOPS']:3d}  WTP {n['WTP']:3d}  worst VDV {max(r['vdv_ratio'] for r in rs):.3f}"
+                       f"  worst peak {max(r['peak_ratio'] for r in rs):.3f}")
+    out.append("")
+    out.append(f"realistic truth, best active controller ({', '.join(ACTIVE)}) on each input's worst seed: "
+               f"VDV (<= {VDV_TARGET:.2f}) and Dz (<= {DZ_TARGET:.2f}) over passive's")
+    met = total = 0
+    for bench, mine in rows.items():
+        for inp in sorted({r["input"] for r in mine if r["truth"] == "realistic"}):
+            worst_v = worst_d = 0.0
+            for seed in sorted({r["seed"] for r in mine}):
+                rs = [r for r in mine if r["seed"] == seed and r["input"] == inp and r["truth"] == "realistic"
+                      and r["controller"] in ACTIVE]
+                if rs:
+                    best = min(rs, key=lambda r: (r["vdv_ratio"], r["dz_ratio"]))
+                    worst_v, worst_d = max(worst_v, best["vdv_ratio"]), max(worst_d, min(r["dz_ratio"] for r in rs))
+            ok = worst_v <= VDV_TARGET and worst_d <= DZ_TARGET
+            met, total = met + ok, total + 1
+            out.append(f"  {bench:10s} {inp:14s} VDV {worst_v:.3f}  Dz {worst_d:.3f}  {'met' if ok else 'MISSED'}")
+    out.append(f"  met on {met} of {total} inputs")
+    pairs = [(r, q) for mine in rows.values() for r in mine if r["controller"] == "mpc"
+             for q in mine if q["controller"] == "lqg" and (q["seed"], q["input"], q["truth"]) ==
+             (r["seed"], r["input"], r["truth"])]
+    if pairs:
+        worst = max(pairs, key=lambda p: p[0]["vdv_ratio"] / p[1]["vdv_ratio"])
+        out.append("")
+        out.append(f"MPC over LQG seat VDV (<= 1.05), worst: {worst[0]['vdv_ratio'] / worst[1]['vdv_ratio']:.3f} "
+                   f"({worst[0]['input']}, {worst[0]['truth']}, seed {worst[0]['seed']})")
+    if em1:
+        out.append("")
+        out.append("default study EM1 SEAT (realistic <= 0.30 for the best active controller, <= 0.33 for the MPC)")
+        for ctl in sorted({c for c, _ in em1}):
+            out.append(f"  {ctl:12s} ideal {em1.get((ctl, 'ideal'), float('nan')):.4f}  "
+                       f"realistic {em1.get((ctl, 'realistic'), float('nan')):.4f}")
+    return out
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--option", action="append", default=[], metavar="CONTROLLER:KEY=VALUE",
+                        help="an option for every controller of that name (repeatable)")
+    parser.add_argument("--only", nargs="+", choices=[b[0] for b in BENCHMARKS], help="these benchmarks only")
+    parser.add_argument("--no-em1", action="store_true", help="skip the default study's EM1")
+    parser.add_argument("--workers", type=int, default=2, help="local worker processes per run")
+    parser.add_argument("--json", type=Path, help="write every row and the EM1 SEATs here")
+    args = parser.parse_args(argv)
+
+    from workbench.errors import InputError
+    from workbench.study import load_study
+
+    chosen = [b for b in BENCHMARKS if not args.only or b[0] in args.only]
+    try:
+        options = parse_options(args.option)
+        specs = {name: load_study(ROOT / path) for name, path, _ in chosen}
+        default = None if args.no_em1 else load_study(ROOT / DEFAULT_STUDY)
+        check_options([*specs.values(), *([default] if default else [])], options)
+    except (InputError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.json is not None and not args.json.parent.is_dir():
+        print(f"error: --json {args.json}: no such folder {args.json.parent}", file=sys.stderr)
+        return 2
+    seeds = _shock_seeds()
+    rows: dict[str, list[dict]] = {}
+    for name, _, seed_list in chosen:
+        spec = with_options(specs[name], options)
+        t0 = time.perf_counter()
+        rows[name] = [r for seed in seed_list for r in seeds.seed_rows(spec, seed, args.workers)]
+        print(f"{name}: {len(seed_list)} seeds in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    em1 = None
+    if default is not None:
+        t0 = time.perf_counter()
+        em1 = em1_seat(with_options(em1_spec(default), options), args.workers)
+        print(f"EM1: {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    print("\n".join(scoreboard(rows, em1)))
+    if args.json is not None:
+        args.json.write_text(json.dumps({"options": options, "rows": rows,
+                                         "em1_seat": [{"controller": c, "truth": t, "seat": v}
+                                                      for (c, t), v in (em1 or {}).items()]}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
