@@ -25,9 +25,12 @@ from workbench.validation import positive_number
 from .base import OptionSpec, declare_options
 from .endstop import GUARD_OPTION_NAMES, GUARD_OPTION_SPECS, SKYHOOK_GUARD_DEFAULTS, attach_guard, split_guard_options
 from .linear import LinearController
+from .stiffening import (DAMPING_STIFFENING_DEFAULTS, DAMPING_STIFFENING_OPTION_SPECS, attach_damping_stiffening,
+                         pop_damping_stiffening_options)
 
 __all__ = [
     "CUTOFF_HZ",
+    "STROKE_RATE_HZ",
     "Skyhook",
     "design_skyhook",
 ]
@@ -40,6 +43,9 @@ __all__ = [
 #: ideal shock ride 2.738 -> 3.210 (peak 5.70 -> 6.31, passive 4.19 / 4.79) and the default study's EM1 SEAT
 #: 0.265 -> 0.302 ideal, 0.426 -> 0.435 realistic are the price.
 CUTOFF_HZ = 1.0
+#: Corner of the stroke-rate estimate the skyhook's stiffening damper reads (:func:`controllers.stiffening.
+#: attach_damping_stiffening`), Hz: the guard's stroke-velocity filter of the LQG (20 Hz).
+STROKE_RATE_HZ = 20.0
 
 
 class Skyhook(LinearController):
@@ -58,10 +64,16 @@ class Skyhook(LinearController):
     read_floor : bool
         With ``read_stroke``, also read ``floor_acc`` (with a zero gain, after the stroke): what the guard's
         floor credit needs.
+    stroke_rate_hz : float, optional
+        With ``read_stroke``, a second state: the stroke low-passed at this corner, ``x_r[k+1] = x_r[k] + g (s[k] -
+        x_r[k])``, ``g = 1 - exp(-w_r T)``, with a zero gain on the force, so that ``w_r (s - x_r)`` is the
+        stroke's rate below ``w_r`` (what the stiffening damper reads, :func:`controllers.stiffening.
+        attach_damping_stiffening`).  ``stroke_rate_state`` is its index and ``stroke_rate_per_s`` is ``w_r``
+        (both None without it).
     """
 
     def __init__(self, damping_n_s_per_m: float, cutoff_hz: float, sample_time_s: float, *,
-                 read_stroke: bool = False, read_floor: bool = False):
+                 read_stroke: bool = False, read_floor: bool = False, stroke_rate_hz: float | None = None):
         damping_n_s_per_m, cutoff_hz, sample_time_s = (
             positive_number("controller 'skyhook'", name, v, unit, kind="parameter")
             for name, v, unit in (("damping_n_s_per_m", damping_n_s_per_m, "N s/m"), ("cutoff_hz", cutoff_hz, "Hz"),
@@ -76,15 +88,29 @@ class Skyhook(LinearController):
         # state xc = v[k-1]; v[k] = alpha xc + beta a[k]; u = -c v[k]; xc+ = v[k]; the guard's reads at zero gain
         guard_reads = ("stroke", "floor_acc") if read_stroke and read_floor else ("stroke",) if read_stroke else ()
         names, zeros = ("seat_acc", *guard_reads), [0.0] * len(guard_reads)
-        super().__init__([[alpha]], [[beta, *zeros]], [[-c * alpha]], [[-c * beta, *zeros]], names, sample_time_s,
-                         name="skyhook")
+        a, b, c_row, d_row = [[alpha]], [[beta, *zeros]], [[-c * alpha]], [[-c * beta, *zeros]]
+        self.stroke_rate_state = self.stroke_rate_per_s = None
+        if stroke_rate_hz is not None:
+            stroke_rate_hz = positive_number("controller 'skyhook'", "stroke_rate_hz", stroke_rate_hz, "Hz",
+                                             kind="parameter")
+            if not read_stroke:
+                raise InputError("controller 'skyhook': a stroke-rate state needs the stroke measurement")
+            wr = 2.0 * math.pi * stroke_rate_hz
+            g = 1.0 - math.exp(-wr * sample_time_s)
+            # x_r+ = (1 - g) x_r + g s: the stroke, second in the measurement vector
+            a = [[alpha, 0.0], [0.0, 1.0 - g]]
+            b = [b[0], [0.0, g, *zeros[1:]]]
+            c_row = [[-c * alpha, 0.0]]
+            self.stroke_rate_state, self.stroke_rate_per_s = 1, wr
+        super().__init__(a, b, c_row, d_row, names, sample_time_s, name="skyhook")
         self.damping_n_s_per_m = c
         self.cutoff_hz = float(cutoff_hz)
 
 
-@declare_options("skyhook", ("damping_n_s_per_m", "cutoff_hz") + GUARD_OPTION_NAMES,
+@declare_options("skyhook", ("damping_n_s_per_m", "cutoff_hz") + GUARD_OPTION_NAMES + tuple(DAMPING_STIFFENING_DEFAULTS),
                  specs={"damping_n_s_per_m": OptionSpec("float", 10.0, 2.0e4, "log"),
-                        "cutoff_hz": OptionSpec("float", 0.01, 10.0, "log"), **GUARD_OPTION_SPECS})
+                        "cutoff_hz": OptionSpec("float", 0.01, 10.0, "log"), **GUARD_OPTION_SPECS,
+                        **DAMPING_STIFFENING_OPTION_SPECS})
 def design_skyhook(context, **options) -> Skyhook:
     """Factory of the ``skyhook`` entry point.
 
@@ -96,7 +122,10 @@ def design_skyhook(context, **options) -> Skyhook:
         ``damping_n_s_per_m`` (default 1500 N s/m), ``cutoff_hz`` (default :data:`CUTOFF_HZ`, 1 Hz), and the end-stop
         guard's (:mod:`controllers.endstop`; on by default, onset 0.7 and full authority 3.5 m/s^2, a 40 Hz stroke-velocity filter
         (:data:`~controllers.endstop.SKYHOOK_GUARD_DEFAULTS`), clipped to the context's force limit;
-        ``endstop_guard = false`` turns it off).
+        ``endstop_guard = false`` turns it off), and the stiffening's
+        (:data:`~controllers.stiffening.DAMPING_STIFFENING_DEFAULTS`: a 1000 N s/m damper on the stroke's rate
+        below :data:`STROKE_RATE_HZ`, blended in from a 15 to a 25 mm stroke envelope where it slows the stroke;
+        ``stiffening_damping_n_s_per_m = 0`` turns it off; it needs the guard).
 
     Returns
     -------
@@ -111,6 +140,7 @@ def design_skyhook(context, **options) -> Skyhook:
         For an unknown or non-positive option.
     """
     opts, guard = split_guard_options(options)
+    stiffening = pop_damping_stiffening_options(opts, "skyhook")
     c = opts.pop("damping_n_s_per_m", 1500.0)
     fc = opts.pop("cutoff_hz", CUTOFF_HZ)
     on = guard.get("endstop_guard", True)
@@ -119,5 +149,8 @@ def design_skyhook(context, **options) -> Skyhook:
         return isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
 
     read_floor = on is True and (_positive("endstop_floor_credit") or _positive("shock_fade"))
-    return attach_guard(Skyhook(c, fc, 1.0 / context.controller_rate_hz, read_stroke=on is True,
-                                read_floor=read_floor), guard, "skyhook", context, defaults=SKYHOOK_GUARD_DEFAULTS)
+    rate = STROKE_RATE_HZ if on is True and stiffening.damping_n_s_per_m > 0 else None
+    controller = attach_guard(Skyhook(c, fc, 1.0 / context.controller_rate_hz, read_stroke=on is True,
+                                      read_floor=read_floor, stroke_rate_hz=rate),
+                              guard, "skyhook", context, defaults=SKYHOOK_GUARD_DEFAULTS)
+    return attach_damping_stiffening(controller, stiffening, "skyhook")

@@ -55,11 +55,15 @@ from .riccati import discrete_lqr
 
 __all__ = [
     "BAND_FRACTIONS",
+    "DAMPING_STIFFENING_DEFAULTS",
+    "DAMPING_STIFFENING_OPTION_SPECS",
     "STIFFENING_DEFAULTS",
     "STIFFENING_OPTION_NAMES",
     "STIFFENING_OPTION_SPECS",
     "StiffeningOptions",
+    "attach_damping_stiffening",
     "attach_stiffening",
+    "pop_damping_stiffening_options",
     "pop_stiffening_options",
     "stiffening_gain",
 ]
@@ -87,6 +91,18 @@ STIFFENING_OPTION_SPECS = {"stiffening_stroke_lf_weight": OptionSpec("float", 0.
                            "stiffening_time_s": OptionSpec("float", 0.1, 30.0, "log"),
                            "stiffening_attack_s": OptionSpec("float", 0.05, 30.0, "log"),
                            "stiffening_velocity_mps": OptionSpec("float", 0.0, 1.0)}
+#: The skyhook's stiffening (:func:`attach_damping_stiffening`): a relative damper on the stroke's rate in place of
+#: a stiffer design (the skyhook has no design model to stiffen), with the LQG's band, envelope and one-sided
+#: velocity factor.  1000 N s/m (the suspension's own cs is 1500) measured on benchmarks/shock_scoreboard.py
+#: (docs/controllers.md, "Shocks", eighteenth pass): the skyhook's cases above passive's seat VDV 1 -> 0 of the 72
+#: and 4 -> 0 of the road rides' 12, its end-stop contact 6 -> 0 cases; its EM1 SEAT 0.302 / 0.431 -> 0.358 /
+#: 0.460 (ideal / realistic) is the price.
+DAMPING_STIFFENING_DEFAULTS = {"stiffening_damping_n_s_per_m": 1000.0,
+                               **{k: v for k, v in STIFFENING_DEFAULTS.items() if k != "stiffening_stroke_lf_weight"}}
+#: Their types and search ranges.
+DAMPING_STIFFENING_OPTION_SPECS = {"stiffening_damping_n_s_per_m": OptionSpec("float", 0.0, 2.0e4),
+                                   **{k: v for k, v in STIFFENING_OPTION_SPECS.items()
+                                      if k != "stiffening_stroke_lf_weight"}}
 #: Blends checked stable at design time.
 _CHECKED_BLENDS = np.linspace(0.0, 1.0, 11)
 
@@ -110,6 +126,8 @@ class StiffeningOptions:
     along it, m/s (0: both ways)."""
     explicit: tuple = ()
     """The options given (a missing guard or low-passed stroke is an error for these, else stiffening is off)."""
+    damping_n_s_per_m: float = 0.0
+    """c_st: the skyhook's stiffening damper on the stroke's rate, N s/m (0: none; the LQG's is its design)."""
 
 
 def pop_stiffening_options(opts: dict, owner: str) -> StiffeningOptions:
@@ -125,6 +143,11 @@ def pop_stiffening_options(opts: dict, owner: str) -> StiffeningOptions:
     v = {k: opts.pop(k, d) for k, d in STIFFENING_DEFAULTS.items()}
     weight = positive_number(who, "stiffening_stroke_lf_weight", v["stiffening_stroke_lf_weight"], allow_zero=True,
                              kind="option")
+    return StiffeningOptions(weight, *_band_options(v, who), given)
+
+
+def _band_options(v: dict, who: str) -> tuple:
+    """``(e1, e2, tau, tau_a, v0)`` from the option values ``v`` (validated), the part every stiffening shares."""
     lo, hi = (None if v[name] is None else positive_number(who, name, v[name], "m", kind="option")
               for name in ("stiffening_from_m", "stiffening_to_m"))
     tau = positive_number(who, "stiffening_time_s", v["stiffening_time_s"], "s", kind="option")
@@ -133,7 +156,23 @@ def pop_stiffening_options(opts: dict, owner: str) -> StiffeningOptions:
                                kind="option")
     if lo is not None and hi is not None and hi <= lo:
         raise InputError(f"{who}: option stiffening_to_m must be above stiffening_from_m ({lo:g} m)")
-    return StiffeningOptions(weight, lo, hi, tau, attack, velocity, given)
+    return lo, hi, tau, attack, velocity
+
+
+def pop_damping_stiffening_options(opts: dict, owner: str) -> StiffeningOptions:
+    """Take the skyhook's stiffening options (:data:`DAMPING_STIFFENING_DEFAULTS`) out of ``opts`` (validated).
+
+    Raises
+    ------
+    InputError
+        A negative damping, a non-positive band edge or time, or ``stiffening_to_m <= stiffening_from_m``.
+    """
+    who = f"controller '{owner}'"
+    given = tuple(k for k in DAMPING_STIFFENING_DEFAULTS if k in opts)
+    v = {k: opts.pop(k, d) for k, d in DAMPING_STIFFENING_DEFAULTS.items()}
+    damping = positive_number(who, "stiffening_damping_n_s_per_m", v["stiffening_damping_n_s_per_m"], "N s/m",
+                              allow_zero=True, kind="option")
+    return StiffeningOptions(0.0, *_band_options(v, who), given, damping)
 
 
 def band_m(options: StiffeningOptions, travel_m: float, owner: str) -> tuple[float, float]:
@@ -233,12 +272,57 @@ def attach_stiffening(controller, options: StiffeningOptions, owner: str):
     gain = stiffening_gain(controller.design, options, owner)
     if gain is None:
         return controller
-    lo, hi = band_m(options, guard.params.travel_m, owner)
-    guard.set_parameters(dataclasses.replace(guard.params, stiffen_from_m=lo, stiffen_to_m=hi,
-                                             stiffen_time_s=options.time_s, stiffen_attack_s=options.attack_s,
-                                             stiffen_velocity_mps=options.velocity_mps))
+    _set_band(guard, options, owner)
     if hasattr(controller, "stiffening_gain"):  # an MPC: dK on its filtered state
         controller.stiffening_gain = gain
     else:
         guard.stiffening_rows = _law_rows(controller.design, gain)
+    return controller
+
+
+def _set_band(guard, options: StiffeningOptions, owner: str) -> None:
+    """The guard's stiffening band, envelope times and velocity factor from ``options``."""
+    lo, hi = band_m(options, guard.params.travel_m, owner)
+    guard.set_parameters(dataclasses.replace(guard.params, stiffen_from_m=lo, stiffen_to_m=hi,
+                                             stiffen_time_s=options.time_s, stiffen_attack_s=options.attack_s,
+                                             stiffen_velocity_mps=options.velocity_mps))
+
+
+def attach_damping_stiffening(controller, options: StiffeningOptions, owner: str):
+    """Give a guarded skyhook its stiffening: a damper on the stroke's rate, ``dF = -c_st r``, blended in by the
+    guard exactly as the LQG's stiffer design (:func:`workbench.physics.guard.stiffened_force_n`).
+
+    ``r = w_r (s - x_r)`` is the rate of the stroke ``s`` below ``w_r``, ``x_r`` the stroke low-passed at ``w_r``
+    (the controller's state ``controller.stroke_rate_state``, :class:`controllers.skyhook.Skyhook`), so the force is
+    the guard's stiffening rows ``c_s x + d_s m`` with ``c_s[x_r] = c_st w_r`` and ``d_s[stroke] = -c_st w_r``.
+    Why: the skyhook holds the seat still in space whatever the stroke does; on a road's swell or after a shock
+    the stroke then rides near a stop and the next shock finds no travel.  While the stroke's envelope says the
+    travel is in use, the damper slows the stroke's motion (one-sided: it fades where it would push along it).
+
+    Returns
+    -------
+    object
+        ``controller``.
+
+    Raises
+    ------
+    InputError
+        The stiffening asked for explicitly with the guard off.
+    """
+    guard = getattr(controller, "guard", None)
+    if options.damping_n_s_per_m == 0.0:
+        return controller
+    if guard is None or getattr(controller, "stroke_rate_state", None) is None:
+        if options.explicit:
+            raise InputError(f"controller '{owner}': option {options.explicit[0]} needs the end-stop guard "
+                             f"(it runs in the guard's step); set endstop_guard = true or "
+                             f"stiffening_damping_n_s_per_m = 0")
+        return controller
+    _set_band(guard, options, owner)
+    k = options.damping_n_s_per_m * controller.stroke_rate_per_s
+    c_s = np.zeros(np.asarray(controller.a).shape[0])
+    c_s[controller.stroke_rate_state] = k
+    d_s = np.zeros(len(controller.measurement_names))
+    d_s[controller.measurement_names.index("stroke")] = -k
+    guard.stiffening_rows = (c_s, d_s)
     return controller

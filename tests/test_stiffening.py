@@ -333,3 +333,79 @@ def test_c_export_equals_python_with_the_stiffening_on(tmp_path, lqg, context):
     ref = np.array([mpc.step(row.copy()) for row in ym])
     got = np.array([c_mpc.step(list(row)) for row in ym])
     assert np.max(np.abs(got - ref)) <= 1e-6
+
+
+# --- the skyhook's stiffening: a damper on the stroke's rate (controllers.stiffening.attach_damping_stiffening) ---
+
+
+def test_the_skyhooks_stiffening_is_a_damper_on_the_stroke_rate(context):
+    """The default skyhook carries the stiffening rows -c_st w_r (s - x_r), x_r its stroke low-passed at
+    STROKE_RATE_HZ; on a stroke ramp v t the lag's steady offset is s - x_r = v T / g (x_r steps by g (s - x_r)
+    = v T a sample), so the rate w_r (s - x_r) settles to v w_r T / g: v within the sampled lag's 13 % at 20 Hz
+    and 500 Hz (w_r T / g = 1.131)."""
+    from controllers.skyhook import STROKE_RATE_HZ, design_skyhook
+    from controllers.stiffening import DAMPING_STIFFENING_DEFAULTS
+
+    sky = design_skyhook(context)
+    c_st = DAMPING_STIFFENING_DEFAULTS["stiffening_damping_n_s_per_m"]
+    wr, T = 2 * math.pi * STROKE_RATE_HZ, 1.0 / RATE_HZ
+    g = 1 - math.exp(-wr * T)
+    c_s, d_s = sky.guard.stiffening_rows
+    assert sky.stroke_rate_state == 1 and sky.stroke_rate_per_s == pytest.approx(wr, rel=1e-12)
+    assert c_s.tolist() == pytest.approx([0.0, c_st * wr], rel=1e-12)
+    assert d_s.tolist() == pytest.approx([0.0, -c_st * wr, 0.0], rel=1e-12)
+    assert (sky.guard.params.stiffen_from_m, sky.guard.params.stiffen_to_m) == (0.015, 0.025)
+    # the rate state on a ramp, through the controller's own state update (its a and b rows)
+    v, x = 0.2, np.zeros(2)
+    for k in range(400):
+        y = np.array([0.0, v * k * T, 0.0])
+        rate = wr * (y[1] - x[1])
+        x = sky.a @ x + sky.b @ y
+    assert rate == pytest.approx(v * wr * T / g, rel=1e-9)
+    assert rate == pytest.approx(v, rel=0.14)
+    force = float(c_s @ x + d_s @ np.array([0.0, v * 400 * T, 0.0]))
+    assert force == pytest.approx(-c_st * wr * (v * 400 * T - x[1]), rel=1e-12)
+
+
+def test_the_skyhooks_law_is_unchanged_by_its_stiffening_state(context):
+    """The stroke-rate state has no gain on the law's force: with the guard off (no stiffening) and on, the
+    skyhook's force is -c_sky v_est on the same seat accelerations, and without the damper it has one state."""
+    from controllers.skyhook import design_skyhook
+
+    plain = design_skyhook(context, stiffening_damping_n_s_per_m=0.0)
+    assert plain.a.shape == (1, 1) and plain.guard.stiffening_rows is None
+    sky = design_skyhook(context)
+    assert sky.a.shape == (2, 2) and sky.c[0, 1] == 0.0 and sky.a[0, 0] == plain.a[0, 0]
+    assert np.array_equal(sky.b[0], plain.b[0]) and np.array_equal(sky.d, plain.d)
+
+
+def test_the_skyhooks_stiffening_options_are_refused_with_one_line(context):
+    from controllers.skyhook import design_skyhook
+
+    for options, message in ((dict(endstop_guard=False, stiffening_damping_n_s_per_m=500.0), "needs the end-stop guard"),
+                             (dict(stiffening_damping_n_s_per_m=-1.0), "stiffening_damping_n_s_per_m"),
+                             (dict(stiffening_from_m=0.03, stiffening_to_m=0.02), "must be above"),
+                             (dict(stiffening_stroke_lf_weight=30.0), "unknown option")):
+        with pytest.raises(InputError, match=message) as err:
+            design_skyhook(context, **options)
+        assert "\n" not in str(err.value)
+    # the guard off and the damper at its default: no stiffening, no error
+    assert design_skyhook(context, endstop_guard=False).guard is None
+
+
+def test_the_skyhooks_c_export_equals_python_with_its_stiffening_on(tmp_path, context):
+    """The default skyhook's C (double) against its Python step on 6 s in which the envelope passes the band."""
+    if find_compiler() is None:
+        pytest.skip("no C compiler")
+    from controllers.skyhook import design_skyhook
+
+    sky = design_skyhook(context)
+    src = c_sources(sky, "double", force_limit_n=context.force_limit_n)
+    assert "EG_ST_B" in src["seat_controller.c"]
+    c_ctrl = CompiledController(compile_shared(src, tmp_path / "sky"))
+    y = _measurements(sky, 3000, 7)
+    sky.reset()
+    c_ctrl.reset()
+    ref = np.array([sky.step(row.copy()) for row in y])
+    got = np.array([c_ctrl.step(list(row)) for row in y])
+    assert np.max(np.abs(got - ref)) <= 1e-9 * max(1.0, float(np.max(np.abs(ref))))

@@ -1,5 +1,5 @@
 /* seat_controller.h: an exported seat-suspension controller (seat workbench).
- * controller 'skyhook', 1 states, double precision
+ * controller 'skyhook', 2 states, double precision
  * Call seat_ctrl_step once every # s (500 Hz) with y = {seat_acc, stroke, floor_acc} in SI
  * (m/s^2, m); it returns the force command in N (positive pushes the seat frame up),
  * already clipped to the force limit.  Call seat_ctrl_reset before a run.
