@@ -37,6 +37,11 @@ separation principle with the shared filter).  Stiffening needs the end-stop gua
 guard's step) and the low-passed stroke state (``stroke_lf_weight > 0`` and ``stroke_lowpass_hz > 0``):
 with the default options it is simply off where either is missing; asked for explicitly, it is an
 error.  docs/controllers.md, "Shocks", fourteenth pass, has the measurements behind the defaults.
+
+The skyhook has no design model to stiffen toward, so its stiffening force is a damper on the stroke's rate,
+``dF = -c_st w_r (s - x_r)`` (:func:`attach_damping_stiffening`, ``stiffening_damping_n_s_per_m``, 1000 N s/m;
+``x_r`` the stroke low-passed at :data:`controllers.skyhook.STROKE_RATE_HZ`, a skyhook state), blended in by
+the same band, envelope and velocity factor (eighteenth pass).
 """
 
 from __future__ import annotations
