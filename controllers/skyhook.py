@@ -23,7 +23,8 @@ from workbench.errors import InputError
 from workbench.validation import positive_number
 
 from .base import OptionSpec, declare_options
-from .endstop import GUARD_OPTION_NAMES, GUARD_OPTION_SPECS, SKYHOOK_GUARD_DEFAULTS, attach_guard, split_guard_options
+from .endstop import (GUARD_DEFAULTS, GUARD_OPTION_NAMES, GUARD_OPTION_SPECS, SKYHOOK_GUARD_DEFAULTS, attach_guard,
+                      split_guard_options)
 from .linear import LinearController
 from .stiffening import (DAMPING_STIFFENING_DEFAULTS, DAMPING_STIFFENING_OPTION_SPECS, attach_damping_stiffening,
                          pop_damping_stiffening_options)
@@ -44,8 +45,8 @@ __all__ = [
 #: 0.265 -> 0.302 ideal, 0.426 -> 0.435 realistic are the price.
 CUTOFF_HZ = 1.0
 #: Corner of the stroke-rate estimate the skyhook's stiffening damper reads (:func:`controllers.stiffening.
-#: attach_damping_stiffening`), Hz: the guard's stroke-velocity filter of the LQG (20 Hz).
-STROKE_RATE_HZ = 20.0
+#: attach_damping_stiffening`), Hz: the LQG's guard's stroke-velocity filter (20 Hz).
+STROKE_RATE_HZ = GUARD_DEFAULTS["endstop_velocity_hz"]
 
 
 class Skyhook(LinearController):

@@ -143,12 +143,18 @@ def pop_stiffening_options(opts: dict, owner: str) -> StiffeningOptions:
     InputError
         A negative weight, a non-positive band edge or time, or ``stiffening_to_m <= stiffening_from_m``.
     """
+    weight, band, given = _pop_options(opts, owner, STIFFENING_DEFAULTS, "stiffening_stroke_lf_weight", "")
+    return StiffeningOptions(weight, *band, given)
+
+
+def _pop_options(opts: dict, owner: str, defaults: dict, strength: str, unit: str) -> tuple:
+    """``(strength, (e1, e2, tau, tau_a, v0), the names given)``: a stiffening's options popped from ``opts`` over
+    ``defaults`` and validated; ``strength`` names its non-negative size (the stiff weight, the damping)."""
     who = f"controller '{owner}'"
-    given = tuple(k for k in STIFFENING_OPTION_NAMES if k in opts)
-    v = {k: opts.pop(k, d) for k, d in STIFFENING_DEFAULTS.items()}
-    weight = positive_number(who, "stiffening_stroke_lf_weight", v["stiffening_stroke_lf_weight"], allow_zero=True,
-                             kind="option")
-    return StiffeningOptions(weight, *_band_options(v, who), given)
+    given = tuple(k for k in defaults if k in opts)
+    v = {k: opts.pop(k, d) for k, d in defaults.items()}
+    size = positive_number(who, strength, v[strength], unit, allow_zero=True, kind="option")
+    return size, _band_options(v, who), given
 
 
 def _band_options(v: dict, who: str) -> tuple:
@@ -172,12 +178,9 @@ def pop_damping_stiffening_options(opts: dict, owner: str) -> StiffeningOptions:
     InputError
         A negative damping, a non-positive band edge or time, or ``stiffening_to_m <= stiffening_from_m``.
     """
-    who = f"controller '{owner}'"
-    given = tuple(k for k in DAMPING_STIFFENING_DEFAULTS if k in opts)
-    v = {k: opts.pop(k, d) for k, d in DAMPING_STIFFENING_DEFAULTS.items()}
-    damping = positive_number(who, "stiffening_damping_n_s_per_m", v["stiffening_damping_n_s_per_m"], "N s/m",
-                              allow_zero=True, kind="option")
-    return StiffeningOptions(0.0, *_band_options(v, who), given, damping)
+    damping, band, given = _pop_options(opts, owner, DAMPING_STIFFENING_DEFAULTS, "stiffening_damping_n_s_per_m",
+                                        "N s/m")
+    return StiffeningOptions(0.0, *band, given, damping)
 
 
 def band_m(options: StiffeningOptions, travel_m: float, owner: str) -> tuple[float, float]:
@@ -270,9 +273,7 @@ def attach_stiffening(controller, options: StiffeningOptions, owner: str):
     guard = getattr(controller, "guard", None)
     if guard is None:
         if options.explicit and options.stroke_lf_weight > 0:
-            raise InputError(f"controller '{owner}': option {options.explicit[0]} needs the end-stop guard "
-                             f"(it runs in the guard's step); set endstop_guard = true or "
-                             f"stiffening_stroke_lf_weight = 0")
+            raise _needs_the_guard(owner, options, "stiffening_stroke_lf_weight")
         return controller
     gain = stiffening_gain(controller.design, options, owner)
     if gain is None:
@@ -283,6 +284,12 @@ def attach_stiffening(controller, options: StiffeningOptions, owner: str):
     else:
         guard.stiffening_rows = _law_rows(controller.design, gain)
     return controller
+
+
+def _needs_the_guard(owner: str, options: StiffeningOptions, strength: str) -> InputError:
+    """The one line for a stiffening option given to a controller without the end-stop guard."""
+    return InputError(f"controller '{owner}': option {options.explicit[0]} needs the end-stop guard (it runs in the "
+                      f"guard's step); set endstop_guard = true or {strength} = 0")
 
 
 def _set_band(guard, options: StiffeningOptions, owner: str) -> None:
@@ -319,9 +326,7 @@ def attach_damping_stiffening(controller, options: StiffeningOptions, owner: str
         return controller
     if guard is None or getattr(controller, "stroke_rate_state", None) is None:
         if options.explicit:
-            raise InputError(f"controller '{owner}': option {options.explicit[0]} needs the end-stop guard "
-                             f"(it runs in the guard's step); set endstop_guard = true or "
-                             f"stiffening_damping_n_s_per_m = 0")
+            raise _needs_the_guard(owner, options, "stiffening_damping_n_s_per_m")
         return controller
     _set_band(guard, options, owner)
     k = options.damping_n_s_per_m * controller.stroke_rate_per_s
