@@ -45,7 +45,6 @@ BENCHMARKS = (("shocks", "studies/shocks.toml", (1, 2, 3, 4, 5, 6)),
 DEFAULT_STUDY = "studies/passive_vs_active.toml"
 #: Issue 23's bounds on the realistic truth's best active controller.
 VDV_TARGET, DZ_TARGET = 0.70, 0.80
-ACTIVE = ("skyhook", "lqg", "mpc")
 
 
 def _shock_seeds():
@@ -54,6 +53,10 @@ def _shock_seeds():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+#: Its row runner, best-active reduction and active families (it imports nothing heavy at load).
+SEEDS = _shock_seeds()
 
 
 def parse_options(texts) -> dict[str, dict]:
@@ -124,18 +127,14 @@ def scoreboard(rows: dict[str, list[dict]], em1: dict | None) -> list[str]:
                        f"STOPS {n['STOPS']:3d}  WTP {n['WTP']:3d}  worst VDV {max(r['vdv_ratio'] for r in rs):.3f}"
                        f"  worst peak {max(r['peak_ratio'] for r in rs):.3f}")
     out.append("")
-    out.append(f"realistic truth, best active controller ({', '.join(ACTIVE)}) on each input's worst seed: "
+    out.append(f"realistic truth, best active controller ({', '.join(SEEDS.ACTIVE)}) on each input's worst seed: "
                f"VDV (<= {VDV_TARGET:.2f}) and Dz (<= {DZ_TARGET:.2f}) over passive's")
     met = total = 0
     for bench, mine in rows.items():
-        for inp in sorted({r["input"] for r in mine if r["truth"] == "realistic"}):
-            worst_v = worst_d = 0.0
-            for seed in sorted({r["seed"] for r in mine}):
-                rs = [r for r in mine if r["seed"] == seed and r["input"] == inp and r["truth"] == "realistic"
-                      and r["controller"] in ACTIVE]
-                if rs:
-                    best = min(rs, key=lambda r: (r["vdv_ratio"], r["dz_ratio"]))
-                    worst_v, worst_d = max(worst_v, best["vdv_ratio"]), max(worst_d, min(r["dz_ratio"] for r in rs))
+        for (inp, truth), per_seed in SEEDS.best_active(mine).items():
+            if truth != "realistic":
+                continue
+            worst_v, worst_d = max(v for _, v, _ in per_seed), max(d for _, _, d in per_seed)
             ok = worst_v <= VDV_TARGET and worst_d <= DZ_TARGET
             met, total = met + ok, total + 1
             out.append(f"  {bench:10s} {inp:14s} VDV {worst_v:.3f}  Dz {worst_d:.3f}  {'met' if ok else 'MISSED'}")
@@ -182,12 +181,11 @@ def main(argv=None) -> int:
     if args.json is not None and not args.json.parent.is_dir():
         print(f"error: --json {args.json}: no such folder {args.json.parent}", file=sys.stderr)
         return 2
-    seeds = _shock_seeds()
     rows: dict[str, list[dict]] = {}
     for name, _, seed_list in chosen:
         spec = with_options(specs[name], options)
         t0 = time.perf_counter()
-        rows[name] = [r for seed in seed_list for r in seeds.seed_rows(spec, seed, args.workers)]
+        rows[name] = [r for seed in seed_list for r in SEEDS.seed_rows(spec, seed, args.workers)]
         print(f"{name}: {len(seed_list)} seeds in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
     em1 = None
     if default is not None:

@@ -80,6 +80,20 @@ def seed_rows(spec, seed: int, workers: int) -> list[dict]:
     return rows
 
 
+def best_active(rows: list[dict]) -> dict:
+    """``{(input, truth): [(seed, VDV ratio, Dz ratio), ...]}``: per seed, the best active controller's (skyhook,
+    LQG, MPC) seat VDV and Dz over passive's, each the least over the controllers."""
+    out: dict = {}
+    for inp, truth in sorted({(r["input"], r["truth"]) for r in rows}):
+        for seed in sorted({r["seed"] for r in rows}):
+            mine = [r for r in rows if r["seed"] == seed and (r["input"], r["truth"]) == (inp, truth)
+                    and r["controller"] in ACTIVE]
+            if mine:
+                out.setdefault((inp, truth), []).append((seed, min(r["vdv_ratio"] for r in mine),
+                                                         min(r["dz_ratio"] for r in mine)))
+    return out
+
+
 def summarise(rows: list[dict]) -> list[str]:
     """The printed tables: per seed, then the best active controller over the seeds and the breach counts."""
     out = []
@@ -92,15 +106,8 @@ def summarise(rows: list[dict]) -> list[str]:
     out.append("")
     out.append("best active controller (skyhook, LQG, MPC) per seed: VDV ratio (target <= 0.70), Dz ratio (<= 0.80);"
                " min / median / max over the seeds")
-    keys = sorted({(r["input"], r["truth"]) for r in rows})
-    for inp, truth in keys:
-        best_v, best_d = [], []
-        for seed in sorted({r["seed"] for r in rows}):
-            mine = [r for r in rows if r["seed"] == seed and (r["input"], r["truth"]) == (inp, truth)
-                    and r["controller"] in ACTIVE]
-            if mine:
-                best_v.append(min(r["vdv_ratio"] for r in mine))
-                best_d.append(min(r["dz_ratio"] for r in mine))
+    for (inp, truth), per_seed in best_active(rows).items():
+        best_v, best_d = [v for _, v, _ in per_seed], [d for _, _, d in per_seed]
         if best_v:
             out.append(f"  {inp:12s} {truth:10s} VDV {min(best_v):.3f} / {statistics.median(best_v):.3f} / "
                        f"{max(best_v):.3f}   Dz {min(best_d):.3f} / {statistics.median(best_d):.3f} / {max(best_d):.3f}")
