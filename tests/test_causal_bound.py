@@ -1,0 +1,171 @@
+"""The shared-prefix bound (workbench.rig.causal_bound): one law's forces on records that begin alike.
+
+Checks, on the ideal truth (convex, so the optimiser's values are the optima up to its tolerance) and a
+15 m/s^2, 50 ms pulse at 0.3 s with a 30 mm stroke limit the passive seat exceeds:
+- the records' first difference and the periods shared are where the floor first differs;
+- the forces are identical on the shared periods and zero before the onset;
+- identical records share every period and give the from-onset bound of the one record;
+- all the weight on one record gives that record's from-onset bound (the other's tail is free);
+- sharing only raises the weighted optimum above the separate records' optima;
+- the bound's forces replayed through run_truth keep the stroke limit and give its IIR VDV;
+- each weight's m(w)^(1/4) is at most the largest ratio of the same forces (the bound is a bound);
+- bad input is refused with one line.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from workbench.errors import InputError
+from workbench.iso.evaluation import evaluate_acceleration
+from workbench.rig.causal_bound import divergence_sample, minimax_shared_prefix_bound, shared_prefix_bound
+from workbench.rig.clairvoyant_active import active_bound
+
+from test_clairvoyant_active import FS, LIMIT_N, RATE, SUBSTEPS, _pulse, _replay, _setup
+
+STROKE_M = 0.03
+ONSET_S = 0.3
+KW = dict(substeps=SUBSTEPS, max_iter=150, rounds=6)
+
+
+@pytest.fixture(scope="module")
+def pair():
+    # The pulse, and a bump-like record equal to it up to the end of its lobe (0.35 s) that then
+    # reverses (the same lobe, negative): the floor's velocity comes back to zero.
+    rig, model, nonlinear = _setup(())
+    p = _pulse(1.0, ONSET_S)
+    lag = int(round(0.05 * FS))
+    b = p.copy()
+    b[lag:] -= p[:-lag]
+    return rig, model, nonlinear, p, b
+
+
+@pytest.fixture(scope="module")
+def alone(pair):
+    rig, model, nonlinear, p, b = pair
+    return [active_bound(model, nonlinear, r, FS, RATE, LIMIT_N, STROKE_M, onsets_s=[ONSET_S], **KW) for r in (p, b)]
+
+
+@pytest.fixture(scope="module")
+def joint(pair):
+    rig, model, nonlinear, p, b = pair
+    return shared_prefix_bound(model, nonlinear, [p, b], FS, RATE, LIMIT_N, STROKE_M, ONSET_S, weights=[0.5, 0.5], **KW)
+
+
+def test_the_records_share_the_periods_before_they_differ(pair, joint):
+    *_, p, b = pair
+    k = divergence_sample([p, b])
+    assert k == np.flatnonzero(p != b)[0]
+    assert divergence_sample([p, p]) == p.size
+    assert joint.divergence_s == pytest.approx(k / FS)
+    every = int(FS / RATE)
+    assert joint.shared_periods == -(-k // every)
+    f_p, f_b = joint.force_n
+    n = joint.shared_periods
+    assert np.array_equal(f_p[:n], f_b[:n])
+    assert np.all(f_p[np.arange(f_p.size) / RATE < ONSET_S - 1e-12] == 0.0)
+    assert np.any(f_p[n:] != f_b[n:])           # free, and used, once they differ
+
+
+def test_identical_records_give_the_from_onset_bound(pair, alone):
+    rig, model, nonlinear, p, b = pair
+    same = shared_prefix_bound(model, nonlinear, [p, p], FS, RATE, LIMIT_N, STROKE_M, ONSET_S, **KW)
+    assert same.shared_periods == same.force_n[0].size
+    assert np.array_equal(same.force_n[0], same.force_n[1])
+    # the same optimum reached by another path (two copies of the cost): 1 % of the VDV
+    assert same.vdv_iir_mps175[0] == pytest.approx(alone[0].vdv_iir_mps175, rel=1e-2)
+
+
+def test_all_the_weight_on_one_record_gives_its_from_onset_bound(pair, alone):
+    rig, model, nonlinear, p, b = pair
+    one = shared_prefix_bound(model, nonlinear, [p, b], FS, RATE, LIMIT_N, STROKE_M, ONSET_S, weights=[1, 0], **KW)
+    # The pulse's optimum on the shared periods keeps the bump's stroke within the limit too, so the
+    # constraint on the second record does not bind: the pulse's own bound, to the optimiser's 1 %.
+    assert one.vdv_iir_mps175[0] == pytest.approx(alone[0].vdv_iir_mps175, rel=1e-2)
+    assert one.weighted_ratio4 == pytest.approx(one.ratio[0] ** 4, rel=1e-9)
+
+
+def test_sharing_only_raises_the_optimum(pair, alone, joint):
+    # Without the shared prefix the weighted problem separates: its optimum is the mean of the records'
+    # own optima (the from-onset bounds' r^4).  Sharing is a constraint more: no lower (0.5 % slack for
+    # the optimiser).
+    separate = 0.5 * sum((a.vdv_iir_mps175 / r) ** 4 for a, r in zip(alone, joint.passive_vdv_iir_mps175))
+    assert joint.weighted_ratio4 >= separate * (1 - 5e-3)
+    # and it binds here: the bump alone is held nearly still (ratio ~0.02), which the pulse's prefix forbids
+    assert joint.ratio[1] > 10 * alone[1].vdv_iir_mps175 / joint.passive_vdv_iir_mps175[1]
+
+
+def test_the_forces_replay_on_the_truth_simulator(pair, joint):
+    rig, model, nonlinear, p, b = pair
+    passive = [_replay(rig, model, nonlinear, np.zeros(1), r) for r in (p, b)]
+    assert np.max(np.abs(passive[0].stroke)) > STROKE_M          # the limit binds on the pulse
+    for i, r in enumerate((p, b)):
+        run = _replay(rig, model, nonlinear, joint.force_n[i], r)
+        assert np.max(np.abs(run.force)) <= LIMIT_N * (1 + 1e-12)
+        assert np.max(np.abs(run.stroke)) <= STROKE_M
+        assert np.max(np.abs(run.stroke)) == pytest.approx(joint.stroke_max_m[i], rel=1e-9)
+        iir = evaluate_acceleration(run.seat_acc, FS, "Wk", method="iir").vdv_mps175
+        assert iir == pytest.approx(joint.vdv_iir_mps175[i], rel=1e-9)
+        p_iir = evaluate_acceleration(passive[i].seat_acc, FS, "Wk", method="iir").vdv_mps175
+        assert p_iir == pytest.approx(joint.passive_vdv_iir_mps175[i], rel=1e-9)
+
+
+def test_the_minimax_bound_is_below_what_its_forces_reach(pair):
+    rig, model, nonlinear, p, b = pair
+    best, reached, history = minimax_shared_prefix_bound(model, nonlinear, [p, b], FS, RATE, LIMIT_N, STROKE_M,
+                                                         ONSET_S, iterations=3, **KW)
+    assert len(history) == 3
+    for h in history:
+        # a weighted mean of r^4 is at most the largest r^4
+        assert h.worst_ratio_lower <= h.worst_ratio_reached * (1 + 1e-12)
+        assert np.sum(h.weights) == pytest.approx(1.0)
+    assert best.worst_ratio_lower == max(h.worst_ratio_lower for h in history)
+    assert reached == min(h.worst_ratio_reached for h in history)
+    # the weights move toward the record with the larger ratio (the pulse), so the bound rises
+    assert history[-1].weights[0] > 0.5 and history[-1].worst_ratio_lower > history[0].worst_ratio_lower
+
+
+@pytest.mark.parametrize("floors, kwargs, match", [
+    (lambda p: [p, p[:-1]], {}, "one length"),
+    (lambda p: [p, np.full(p.size, np.nan)], {}, "finite"),
+    (lambda p: [np.roll(p, -int(0.2 * FS)), p], {}, "still"),
+    (lambda p: [p, p], {"weights": [1.0]}, "weights"),
+    (lambda p: [p, p], {"weights": [-1.0, 2.0]}, "weights"),
+    (lambda p: [p, p], {"weights": [0.0, 0.0]}, "weights"),
+])
+def test_bad_input_is_refused(pair, floors, kwargs, match):
+    rig, model, nonlinear, p, b = pair
+    with pytest.raises(InputError, match=match):
+        shared_prefix_bound(model, nonlinear, floors(p), FS, RATE, LIMIT_N, STROKE_M, ONSET_S, **kwargs)
+
+
+def _benchmark():
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "shared_prefix_bound.py"
+    spec = importlib.util.spec_from_file_location("shared_prefix_bound", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_benchmark_cuts_a_bump_after_its_first_lobe():
+    # A still floor, then one period of a sine from 0.1 s: the first lobe ends at the half period's
+    # sign change (sample 10 + 25 at 500 Hz for 20 Hz), whichever sign it starts with.
+    bench = _benchmark()
+    t = np.arange(200) / FS
+    a = np.where(t >= 0.1, np.sin(2 * np.pi * 10.0 * (t - 0.1)), 0.0)
+    a[t >= 0.2] = 0.0
+    assert bench.first_lobe_end(a, 50) == 50 + 25 + 1      # 0.1 s + 50 ms: the first negative sample
+    assert bench.first_lobe_end(-a, 50) == 50 + 25 + 1
+    assert bench.first_lobe_end(np.zeros(10)) == 10
+
+
+@pytest.mark.parametrize("argv, match", [(["--inputs", "pulse10"], "no bump or pothole input 'pulse10'"),
+                                          (["--truths", "rig"], "no truth 'rig'"),
+                                          (["--study", "/nonexistent/study.toml"], "study.toml")])
+def test_the_benchmark_refuses_bad_input_with_one_line(argv, match, capsys):
+    assert _benchmark().main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and match in err and "\n" not in err
