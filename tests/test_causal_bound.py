@@ -169,3 +169,19 @@ def test_the_benchmark_refuses_bad_input_with_one_line(argv, match, capsys):
     assert _benchmark().main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: ") and match in err and "\n" not in err
+
+
+def test_the_force_is_zero_until_a_floor_moves(pair):
+    # A pulse whose onset falls on a period's start (0.304 s = sample 152 = period 38 at 4 samples a period):
+    # the floor is still zero at that sample, so a law at rest applies zero over that period too; the first
+    # free period is the one after the first sample that moves.
+    rig, model, nonlinear, *_ = pair
+    p = _pulse(0.6, 0.304)
+    first = np.flatnonzero(p)[0]
+    assert first == 153
+    found = shared_prefix_bound(model, nonlinear, [p], FS, RATE, LIMIT_N, STROKE_M, 0.304, substeps=SUBSTEPS,
+                                max_iter=20, rounds=2)
+    every = int(FS / RATE)
+    starts = np.arange(found.force_n[0].size) * every
+    assert np.all(found.force_n[0][starts < first] == 0.0)
+    assert np.any(found.force_n[0][starts >= first] != 0.0)

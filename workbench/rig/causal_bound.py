@@ -8,7 +8,7 @@ first lobe and a pulse of the same shape are one such pair: the bump's floor the
 pulse's keeps its velocity, and the law cannot tell which it is riding until the floor does.
 
 :func:`shared_prefix_bound` optimises one force sequence per record, held at zero before the onset
-(as (b)) and **the same on every record for each period that starts before the records first
+(as (b), and up to the first sample at which a floor moves) and **the same on every record for each period that starts before the records first
 differ** (:func:`divergence_sample`), free afterwards, with the stroke within its limit on every
 record.  It minimises ``sum_i w_i r_i^4``, with ``r_i`` record ``i``'s seat VDV over passive's (the
 causal IIR Wk, both on the truth's own recurrence) and weights ``w`` on the simplex.
@@ -135,7 +135,9 @@ def shared_prefix_bound(model, nonlinear, floors, fs: float, rate_hz: float, for
     stroke_limit_m : float
         ``|stroke| <= stroke_limit_m`` at every sample of every record, m.
     onset_s : float
-        The force is zero on the periods starting before it, s (the from-onset bound's premise).
+        Every record is still (zero floor acceleration) before it, s.  The force is zero on the periods
+        starting before the first sample at which some record's floor is not zero (the from-onset bound's
+        premise, one sample tighter: a half-sine is still zero at its onset).
     weights : array_like, optional
         ``w``, one non-negative value per record, not all zero (normalised to sum 1; default equal).
     max_iter, rounds, margin, jit
@@ -175,7 +177,11 @@ def shared_prefix_bound(model, nonlinear, floors, fs: float, rate_hz: float, for
     # first differing sample see the same history on every record.
     n_shared = min(periods, -(-k_div // every))
     n_tail = periods - n_shared
-    free = free_periods(K, fs, rate_hz, [onset_s])
+    # Free from the first sample at which some record's floor is not still: a law at rest that reads zero
+    # there applies zero (the onset itself, where a half-sine starts at zero, is still).
+    moving = np.flatnonzero(np.any(rows != 0.0, axis=0))
+    first_s = (moving[0] if moving.size else K) / fs
+    free = free_periods(K, fs, rate_hz, [max(onset_s, first_s)])
     passive = np.array([float(s(np.zeros(periods))[0]) for s in sweeps])
     if np.any(passive <= 0):
         raise InputError(f"{_WHO}: a record leaves the passive seat still (zero VDV): no ratio to passive")
