@@ -84,7 +84,8 @@ def _main(argv) -> int:
     ap.add_argument("--truths", default="ideal", help="the study's truths (default: ideal, where the bound is exact)")
     ap.add_argument("--duration", type=float, default=4.0, help="record length, s")
     ap.add_argument("--window", type=float, default=2.0, help="optimise up to the onset + this, s")
-    ap.add_argument("--iterations", type=int, default=6, help="weight updates (solves) per pair")
+    ap.add_argument("--iterations", type=int, default=6,
+                    help="weight updates (solves) per pair; 0: the controllers only, no bound")
     ap.add_argument("--max-iter", type=int, default=300, help="L-BFGS-B iterations per augmented-Lagrangian round")
     ap.add_argument("--rounds", type=int, default=8, help="augmented-Lagrangian rounds at most")
     ap.add_argument("--workers", type=int, default=1)
@@ -142,6 +143,16 @@ def _main(argv) -> int:
                        for k, c in cases.items()}
                 ctrls = sorted({k[1] for k in cases} - {"passive"})
                 ratios = {c: [vdv[(x, c)] / vdv[(x, "passive")] for x in (n, f"{n}-pulse")] for c in ctrls}
+                text = "; ".join(f"{c} {r[0]:.3f} / {r[1]:.3f}" for c, r in ratios.items())
+                head = (f"{n} / {tname}: first lobe {1e3 * lobe_s:.0f} ms\n"
+                        f"  passive seat VDV {vdv[(n, 'passive')]:.3f} (bump) / {vdv[(f'{n}-pulse', 'passive')]:.3f} "
+                        f"(pulse) m/s^1.75; ratio to passive, bump / pulse: {text}")
+                if args.iterations <= 0:
+                    out.setdefault(n, {})[tname] = {"onset_s": onset, "lobe_s": lobe_s, "controllers_ratio": ratios,
+                                                    "passive_vdv_mps175": [vdv[(n, "passive")],
+                                                                           vdv[(f"{n}-pulse", "passive")]]}
+                    print(head, flush=True)
+                    continue
                 _, model, nonlinear = truth_parts(setup, occupant, by_truth[tname], grids[0])
                 lines = []
                 best, reached, hist = minimax_shared_prefix_bound(
@@ -157,7 +168,6 @@ def _main(argv) -> int:
                        "iterates": [{"weights": h.weights.tolist(), "ratios": h.ratio.tolist(),
                                      "bound": h.worst_ratio_lower, "seconds": h.seconds} for h in hist]}
                 out.setdefault(n, {})[tname] = row
-                text = "; ".join(f"{c} {r[0]:.3f} / {r[1]:.3f}" for c, r in ratios.items())
                 print(f"{n} / {tname}: first lobe {1e3 * lobe_s:.0f} ms, records differ from "
                       f"{best.divergence_s - onset:.3f} s after the onset\n"
                       f"  passive seat VDV {row['passive_vdv_mps175'][0]:.3f} (bump) / "
