@@ -25,7 +25,7 @@ moves ``w`` toward the records whose ratio is largest to raise it.  On the ideal
 convex (acceleration and stroke linear in the force, the cost a sum of 4th powers, the stroke a slab),
 so ``max_w m(w)^(1/4)`` *is* the least worst ratio (the minimax theorem), and the optimum's own
 ``max_i r_i`` is a sequence that reaches it.  The optimiser is L-BFGS-B under an augmented Lagrangian
-(the from-onset bound's, :func:`workbench.rig.clairvoyant_active._minimise`): an unconverged inner
+(the from-onset bound's, :func:`workbench.rig.clairvoyant_active.minimise_within_stroke`): an unconverged inner
 problem leaves ``m(w)`` above the true minimum, so the rounds and a rerun with more iterations are
 reported.  On a truth with friction the problem is not convex and the value is a local optimum.
 """
@@ -42,7 +42,7 @@ import numpy as np
 
 from workbench.errors import InputError
 from workbench.rig.clairvoyant import command_period
-from workbench.rig.clairvoyant_active import _function, _minimise, active_sweep, free_periods
+from workbench.rig.clairvoyant_active import active_sweep, free_periods, jit_function, minimise_within_stroke
 
 __all__ = ["SharedPrefixBound", "divergence_sample", "minimax_shared_prefix_bound", "shared_prefix_bound"]
 
@@ -209,9 +209,9 @@ def shared_prefix_bound(model, nonlinear, floors, fs: float, rate_hz: float, for
     zs = [np.zeros(z.size1())] if not starts else [pack(s) for s in starts]
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="workbench-jit-") as folder:
-        fg = _function("al_prefix", [z, lam, rho, scale], [al, ca.gradient(al, z)], folder if jit else None)
-        cs = _function("cost_stroke_prefix", [z], [cost, stroke], folder if jit else None)
-        best = _minimise(fg, cs, zs, bounds, R * K, L, stroke_limit_m, max_iter, rounds)
+        fg = jit_function("al_prefix", [z, lam, rho, scale], [al, ca.gradient(al, z)], folder if jit else None)
+        cs = jit_function("cost_stroke_prefix", [z], [cost, stroke], folder if jit else None)
+        best = minimise_within_stroke(fg, cs, zs, bounds, R * K, L, stroke_limit_m, max_iter, rounds)
         each = ca.Function("each", [z], [ca.vertcat(*[sweeps[i](ca.vertcat(
             z[:n_shared], z[n_shared + i * n_tail:n_shared + (i + 1) * n_tail]))[0] for i in range(R)])])
         _, zb, objective, _, log = best

@@ -71,7 +71,8 @@ from workbench.rig.model import INPUT_COLUMN, SIGNAL_ROW
 from workbench.rig.replay import Replay
 from workbench.rig.truth import substep_map
 
-__all__ = ["ActiveBound", "ReplayForce", "active_bound", "active_sweep", "free_periods"]
+__all__ = ["ActiveBound", "ReplayForce", "active_bound", "active_sweep", "free_periods", "jit_function",
+           "minimise_within_stroke"]
 
 _WHO = "active bound"
 
@@ -120,8 +121,22 @@ class ReplayForce(Replay):
         return self.commands
 
 
-def _function(name, ins, outs, folder: str | None) -> ca.Function:
-    """A CasADi function, compiled to C in ``folder`` when one is given and a compiler works, else interpreted."""
+def jit_function(name, ins, outs, folder: str | None) -> ca.Function:
+    """A CasADi function, compiled to C in ``folder`` when one is given and a compiler works, else interpreted.
+
+    Parameters
+    ----------
+    name : str
+        The function's name (and its C file's).
+    ins, outs : list of casadi.MX
+        Its inputs and outputs.
+    folder : str or None
+        Where the JIT writes its C and library (a private temporary folder); None: interpreted.
+
+    Returns
+    -------
+    casadi.Function
+    """
     if folder is not None:
         try:
             return ca.Function(name, ins, outs, {"jit": True, "compiler": "shell", "jit_name": name,
@@ -257,10 +272,32 @@ def active_sweep(model, nonlinear, floor_acc_mps2, fs: float, rate_hz: float, fo
                                              ca.transpose(out[2, :])])
 
 
-def _minimise(fg, cs, zs, bounds, K: int, L: float, stroke_limit_m: float, max_iter: int, rounds: int):
+def minimise_within_stroke(fg, cs, zs, bounds, K: int, L: float, stroke_limit_m: float, max_iter: int, rounds: int):
     """The augmented-Lagrangian rounds from each start; the best end (feasible first, then the lower cost).
 
-    Returns ``(key, z, cost, largest |stroke|, per round (rho, cost, excess, iterations, message))``.
+    Parameters
+    ----------
+    fg : casadi.Function
+        ``(z, lam, rho, scale) -> (augmented Lagrangian, its gradient)``.
+    cs : casadi.Function
+        ``z -> (cost, stroke per sample)``.
+    zs : list of ndarray
+        Starting points.
+    bounds : list of (float, float)
+        L-BFGS-B's box on each entry of ``z``.
+    K : int
+        How many stroke samples (one multiplier each).
+    L : float
+        The stroke the constraint keeps to, m (the limit less its margin).
+    stroke_limit_m : float
+        The limit itself, m (an end past it is infeasible).
+    max_iter, rounds : int
+        L-BFGS-B iterations per round; rounds at most.
+
+    Returns
+    -------
+    tuple
+        ``(key, z, cost, largest |stroke|, per round (rho, cost, excess, iterations, message))``.
     """
     best = None
     for z0 in zs:
@@ -354,9 +391,9 @@ def active_bound(model, nonlinear, floor_acc_mps2, fs: float, rate_hz: float, fo
     # The JIT's C files and libraries go to a private temporary folder (never the working directory),
     # removed with the compiled functions.
     with tempfile.TemporaryDirectory(prefix="workbench-jit-") as folder:
-        fg = _function("al", [z, lam, rho, scale], [al, ca.gradient(al, z)], folder if jit else None)
-        cs = _function("cost_stroke", [z], [cost, stroke], folder if jit else None)
-        best = _minimise(fg, cs, zs, bounds, K, L, stroke_limit_m, max_iter, rounds)
+        fg = jit_function("al", [z, lam, rho, scale], [al, ca.gradient(al, z)], folder if jit else None)
+        cs = jit_function("cost_stroke", [z], [cost, stroke], folder if jit else None)
+        best = minimise_within_stroke(fg, cs, zs, bounds, K, L, stroke_limit_m, max_iter, rounds)
         del fg, cs
     vdv = (best[2] * K / fs) ** 0.25
     _, zb, _, smax, log = best
