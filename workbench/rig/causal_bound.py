@@ -185,14 +185,20 @@ def shared_prefix_bound(model, nonlinear, floors, fs: float, rate_hz: float, for
     passive = np.array([float(s(np.zeros(periods))[0]) for s in sweeps])
     if np.any(passive <= 0):
         raise InputError(f"{_WHO}: a record leaves the passive seat still (zero VDV): no ratio to passive")
+
+    def record_shares(zz, i):
+        """Record ``i``'s force shares in the decision vector ``[shared, tail 0, tail 1, ...]`` (symbolic or numeric)."""
+        parts = (zz[:n_shared], zz[n_shared + i * n_tail:n_shared + (i + 1) * n_tail])
+        return ca.vertcat(*parts) if isinstance(zz, ca.MX) else np.concatenate(parts)
+
     z = ca.MX.sym("z", n_shared + R * n_tail)
     lam, rho, scale = ca.MX.sym("lam", R * K), ca.MX.sym("rho"), ca.MX.sym("scale")
-    cost, strokes = 0, []
+    costs, strokes = [], []
     for i, sweep in enumerate(sweeps):
-        zi = ca.vertcat(z[:n_shared], z[n_shared + i * n_tail:n_shared + (i + 1) * n_tail])
-        c_i, _, s_i = sweep(zi)
-        cost = cost + w[i] * c_i / passive[i]
+        c_i, _, s_i = sweep(record_shares(z, i))
+        costs.append(c_i)
         strokes.append(s_i)
+    cost = sum(w[i] * costs[i] / passive[i] for i in range(R))
     stroke = ca.vertcat(*strokes)
     L = (1.0 - margin) * stroke_limit_m
     g = (stroke / L) ** 2 - 1.0
@@ -212,16 +218,15 @@ def shared_prefix_bound(model, nonlinear, floors, fs: float, rate_hz: float, for
         fg = jit_function("al_prefix", [z, lam, rho, scale], [al, ca.gradient(al, z)], folder if jit else None)
         cs = jit_function("cost_stroke_prefix", [z], [cost, stroke], folder if jit else None)
         best = minimise_within_stroke(fg, cs, zs, bounds, R * K, L, stroke_limit_m, max_iter, rounds)
-        each = ca.Function("each", [z], [ca.vertcat(*[sweeps[i](ca.vertcat(
-            z[:n_shared], z[n_shared + i * n_tail:n_shared + (i + 1) * n_tail]))[0] for i in range(R)])])
-        _, zb, objective, _, log = best
-        costs = np.asarray(each(zb)).ravel()
         del fg, cs
-    forces = tuple(force_limit_n * np.concatenate([zb[:n_shared], zb[n_shared + i * n_tail:n_shared + (i + 1) * n_tail]])
-                   for i in range(R))
-    smax = np.array([float(np.max(np.abs(np.asarray(sw(f / force_limit_n)[2])))) for sw, f in zip(sweeps, forces)])
+    _, zb, objective, _, log = best
+    # Each record's cost and stroke at the optimum, from the same graph the optimiser ran.
+    each_cost, each_stroke = ca.Function("each", [z], [ca.vertcat(*costs), stroke])(zb)
+    record_cost = np.asarray(each_cost).ravel()
+    smax = np.max(np.abs(np.asarray(each_stroke).reshape(R, K)), axis=1)
+    forces = tuple(force_limit_n * record_shares(np.asarray(zb, dtype=float).ravel(), i) for i in range(R))
     return SharedPrefixBound(force_n=forces, rate_hz=float(rate_hz), weights=w, shared_periods=int(n_shared),
-                             divergence_s=k_div / fs, vdv_iir_mps175=(costs * K / fs) ** 0.25,
+                             divergence_s=k_div / fs, vdv_iir_mps175=(record_cost * K / fs) ** 0.25,
                              passive_vdv_iir_mps175=(passive * K / fs) ** 0.25, stroke_max_m=smax,
                              weighted_ratio4=float(objective), rounds=tuple(log),
                              seconds=time.perf_counter() - t0)
