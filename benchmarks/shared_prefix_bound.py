@@ -133,24 +133,24 @@ def _main(argv) -> int:
         pair_records = study_records(pair_spec)
         print(f"{args.study}, {args.duration:g} s; forces at {fs:g} Hz within {setup.force_limit_n:g} N, stroke "
               f"within {1e3 * setup.stroke_limit_m:g} mm, optimised to the onset + {args.window:g} s", flush=True)
+        # Every case's seat VDV, once: (truth, input, controller) -> m/s^1.75.
+        vdv = {(c.case.truth.name, c.case.input.name, c.case.controller.name):
+               evaluate_acceleration(c.result.channels["seat_acc"], fs, weighting, axis).vdv_mps175
+               for c in run.cases if c.case.occupant.nominal}
+        ctrls = sorted({k[2] for k in vdv} - {"passive"})
         for n, (onset, lobe_s) in pairs.items():
             grids = [controller_grid(pair_records[x].time_s, pair_records[x].acc_mps2, fs)[1] for x in (n, f"{n}-pulse")]
             n_win = min(grids[0].size, int(math.ceil((onset + args.window) * fs)))
             for tname in truth_names:
-                cases = {(c.case.input.name, c.case.controller.name): c for c in run.cases
-                         if c.case.truth.name == tname and c.case.occupant.nominal}
-                vdv = {k: evaluate_acceleration(c.result.channels["seat_acc"], fs, weighting, axis).vdv_mps175
-                       for k, c in cases.items()}
-                ctrls = sorted({k[1] for k in cases} - {"passive"})
-                ratios = {c: [vdv[(x, c)] / vdv[(x, "passive")] for x in (n, f"{n}-pulse")] for c in ctrls}
+                passive = [vdv[(tname, x, "passive")] for x in (n, f"{n}-pulse")]
+                ratios = {c: [vdv[(tname, x, c)] / p for x, p in zip((n, f"{n}-pulse"), passive)] for c in ctrls}
                 text = "; ".join(f"{c} {r[0]:.3f} / {r[1]:.3f}" for c, r in ratios.items())
                 head = (f"{n} / {tname}: first lobe {1e3 * lobe_s:.0f} ms\n"
-                        f"  passive seat VDV {vdv[(n, 'passive')]:.3f} (bump) / {vdv[(f'{n}-pulse', 'passive')]:.3f} "
-                        f"(pulse) m/s^1.75; ratio to passive, bump / pulse: {text}")
+                        f"  passive seat VDV {passive[0]:.3f} (bump) / {passive[1]:.3f} (pulse) m/s^1.75; "
+                        f"ratio to passive, bump / pulse: {text}")
+                row = {"onset_s": onset, "lobe_s": lobe_s, "passive_vdv_mps175": passive, "controllers_ratio": ratios}
+                out.setdefault(n, {})[tname] = row
                 if args.iterations <= 0:
-                    out.setdefault(n, {})[tname] = {"onset_s": onset, "lobe_s": lobe_s, "controllers_ratio": ratios,
-                                                    "passive_vdv_mps175": [vdv[(n, "passive")],
-                                                                           vdv[(f"{n}-pulse", "passive")]]}
                     print(head, flush=True)
                     continue
                 _, model, nonlinear = truth_parts(setup, occupant, by_truth[tname], grids[0])
@@ -160,19 +160,13 @@ def _main(argv) -> int:
                     float(setup.stroke_limit_m), onset, iterations=args.iterations, substeps=SUBSTEPS,
                     max_iter=args.max_iter, rounds=args.rounds, weighting=weighting, log=lines.append)
                 alone = [min(h.ratio[i] for h in hist) for i in range(2)]
-                row = {"onset_s": onset, "lobe_s": lobe_s, "divergence_s": best.divergence_s,
-                       "passive_vdv_mps175": [vdv[(n, "passive")], vdv[(f"{n}-pulse", "passive")]],
-                       "controllers_ratio": ratios, "bound_worst_ratio": best.worst_ratio_lower,
-                       "reached_worst_ratio": reached, "bound_weights": best.weights.tolist(),
-                       "bound_ratios": best.ratio.tolist(), "bound_stroke_max_m": best.stroke_max_m.tolist(),
-                       "iterates": [{"weights": h.weights.tolist(), "ratios": h.ratio.tolist(),
-                                     "bound": h.worst_ratio_lower, "seconds": h.seconds} for h in hist]}
-                out.setdefault(n, {})[tname] = row
-                print(f"{n} / {tname}: first lobe {1e3 * lobe_s:.0f} ms, records differ from "
-                      f"{best.divergence_s - onset:.3f} s after the onset\n"
-                      f"  passive seat VDV {row['passive_vdv_mps175'][0]:.3f} (bump) / "
-                      f"{row['passive_vdv_mps175'][1]:.3f} (pulse) m/s^1.75; ratio to passive, bump / pulse: {text}\n"
-                      f"  smallest ratio seen per record {alone[0]:.3f} / {alone[1]:.3f}; one causal law's worst ratio "
+                row.update({"divergence_s": best.divergence_s, "bound_worst_ratio": best.worst_ratio_lower,
+                            "reached_worst_ratio": reached, "bound_weights": best.weights.tolist(),
+                            "bound_ratios": best.ratio.tolist(), "bound_stroke_max_m": best.stroke_max_m.tolist(),
+                            "iterates": [{"weights": h.weights.tolist(), "ratios": h.ratio.tolist(),
+                                          "bound": h.worst_ratio_lower, "seconds": h.seconds} for h in hist]})
+                print(f"{head}\n  records differ from {best.divergence_s - onset:.3f} s after the onset; smallest "
+                      f"ratio seen per record {alone[0]:.3f} / {alone[1]:.3f}; one causal law's worst ratio "
                       f">= {best.worst_ratio_lower:.3f} (w = {np.array2string(best.weights, precision=3)}), reached "
                       f"{reached:.3f}", flush=True)
                 for line in lines:
