@@ -39,7 +39,7 @@ import numpy as np
 
 from workbench.errors import InputError
 from workbench.iso.evaluation import evaluate_acceleration
-from workbench.rig.causal_bound import minimax_shared_prefix_bound
+from workbench.rig.causal_bound import first_lobe_end, minimax_shared_prefix_bound
 from workbench.simulation.settings import controller_grid
 from workbench.study.inputs import study_records
 from workbench.study.occupants import resolve_occupants
@@ -49,19 +49,6 @@ from workbench.study.setup import study_setup
 from workbench.study.truths import SUBSTEPS, truth_parts
 
 PAIR_KINDS = ("bump", "pothole")
-
-
-def first_lobe_end(acc_mps2, start: int = 0, fraction: float = 0.1) -> int:
-    """The first sample after ``start`` whose sign differs from the first lobe's (the lobe: from the first sample
-    of at least ``fraction`` of the largest |acceleration|); the record's length if the sign never changes."""
-    a = np.asarray(acc_mps2, dtype=float)
-    big = np.flatnonzero(np.abs(a[start:]) >= fraction * np.max(np.abs(a[start:])))
-    if big.size == 0:
-        return a.size
-    k0 = start + int(big[0])
-    sign = np.sign(a[k0])
-    flips = np.flatnonzero(np.sign(a[k0:]) != sign)
-    return a.size if flips.size == 0 else k0 + int(flips[0])
 
 
 def _write_csv(path: Path, time_s, acc):

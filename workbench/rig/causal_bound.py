@@ -44,7 +44,7 @@ from workbench.errors import InputError
 from workbench.rig.clairvoyant import command_period
 from workbench.rig.clairvoyant_active import active_sweep, free_periods, jit_function, minimise_within_stroke
 
-__all__ = ["SharedPrefixBound", "divergence_sample", "minimax_shared_prefix_bound", "shared_prefix_bound"]
+__all__ = ["SharedPrefixBound", "divergence_sample", "first_lobe_end", "minimax_shared_prefix_bound", "shared_prefix_bound"]
 
 _WHO = "shared-prefix bound"
 
@@ -90,6 +90,38 @@ class SharedPrefixBound:
     def worst_ratio_reached(self) -> float:
         """The best forces' own largest ratio: a point (non-causal in general) reaching at most this."""
         return float(np.max(self.ratio))
+
+
+def first_lobe_end(acc_mps2, start: int = 0, fraction: float = 0.1) -> int:
+    """The end of a record's first lobe of floor acceleration: where a bump's companion pulse stops.
+
+    The lobe starts at the first sample from ``start`` whose |acceleration| is at least ``fraction`` of the
+    largest from there; it ends at the first later sample of the other sign (or zero).  A bump and the
+    record equal to it up to that sample, then a still floor (a velocity step, what the ``shock`` kind is),
+    are the pair :func:`shared_prefix_bound` is for.
+
+    Parameters
+    ----------
+    acc_mps2 : array_like
+        Floor acceleration at the samples, m/s^2.
+    start : int, optional
+        The first sample looked at (a shock's onset).
+    fraction : float, optional
+        The share of the largest |acceleration| that starts the lobe.
+
+    Returns
+    -------
+    int
+        That sample's index; the record's length if the sign never changes or the record is still.
+    """
+    a = np.asarray(acc_mps2, dtype=float)
+    big = np.flatnonzero(np.abs(a[start:]) >= fraction * np.max(np.abs(a[start:]))) if a.size > start else []
+    if len(big) == 0 or np.max(np.abs(a[start:])) == 0.0:
+        return a.size
+    k0 = start + int(big[0])
+    sign = np.sign(a[k0])
+    flips = np.flatnonzero(np.sign(a[k0:]) != sign)
+    return a.size if flips.size == 0 else k0 + int(flips[0])
 
 
 def divergence_sample(floors) -> int:

@@ -1,0 +1,376 @@
+"""Probe: a receding-horizon plan over the floor's possible futures, on a bump and the pulse its first lobe could be.
+
+Usage::
+
+    python3 benchmarks/scenario_planner_probe.py [--study studies/shocks.toml] [--input bigbump]
+        [--futures oracle | half-sines | still] [--horizon 0.5] [--block 5] [--dv0 0.3] [--duration 3]
+        [--records both | bump | pulse]
+
+Not a controller of the workbench: a Python probe of what the shared-prefix bound's optimum needs
+(``benchmarks/shared_prefix_bound.py``, docs/controllers.md "Shocks", twentieth pass).  At every sample
+of the controller grid it plans the force over ``--horizon`` seconds, held over blocks of ``--block``
+samples, on the design model of the default OSQP MPC (its Kalman estimate; the floor's shaping-filter
+states replaced by a floor forecast), and applies the first move.  It minimises, over scenarios ``s`` of
+the floor's future with weights ``p_s``,
+
+    sum_s p_s [ T sum_j aw_sj^4 / P_s + mu_s sum_j max(|z_sj| - margin, 0)^2 + k_v v_sN^2 ] + force beyond the limit
+
+with ``aw`` the causal IIR Wk-weighted seat acceleration, ``z`` the stroke, ``v`` the stroke velocity at the
+horizon's end and ``P_s`` passive's VDV^4 on the scenario's record (``oracle``; 1 otherwise), by Newton's
+method (the cost is convex in the forces).  The forces of blocks that start before the scenarios differ
+are shared.  The futures:
+
+- ``oracle``: the information of the shared-prefix bound.  Until a floor moves, a still floor; then both
+  records' own futures (the bump's and its pulse's), the same up to the sample where they differ; from that
+  sample the measured floor says which record it is and only its future is planned on.
+- ``half-sines``: a causal forecast from the present run of floor acceleration (from ``--a-on``): half-sines
+  fitted to it for durations of the run's length plus ``--extras`` seconds, each weighted by its fit and by a
+  prior ``exp(-(dv / dv0)^2 / 2)`` on its velocity change ``dv = 2 A T / pi``, each as a pulse (then a still
+  floor) and with probability ``--p-bump`` as a bump's lobe (then the lobe negated: the floor gives its
+  velocity back).  Only the first block is shared.
+- ``still``: a still floor ahead (no forecast).
+
+It prints passive's seat VDV (the study's FFT Wk, as the report), the default LQG's and the planner's ratio to
+it, and the planner's largest stroke, on the ideal truth by default.  On a ``shock`` input the two records are
+the same (the pulse is its own first lobe).  Slow: a 3 s record takes 2-200 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from controllers.mpc import floor_state_mask
+from workbench.errors import InputError
+from workbench.iso.evaluation import evaluate_acceleration
+from workbench.iso.weighting import weighting_ss
+from workbench.rig.causal_bound import divergence_sample, first_lobe_end
+from workbench.rig.truth import run_truth
+from workbench.simulation.settings import controller_grid
+from workbench.study.cases import Design
+from workbench.study.inputs import study_records
+from workbench.study.occupants import resolve_occupants
+from workbench.study.runner import design_controller
+from workbench.study.schema import ControllerSpec, load_study
+from workbench.study.setup import study_setup
+from workbench.study.truths import SUBSTEPS, truth_parts
+
+FUTURES = ("oracle", "half-sines", "still")
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    """The probe's plan."""
+
+    horizon_s: float = 0.5
+    """How far the plan looks ahead, s."""
+    block: int = 5
+    """Samples a planned force is held over."""
+    margin_m: float = 0.046
+    """Stroke beyond which the plan pays ``mu_s`` per m^2, m."""
+    stroke_price: float = 1e4
+    """``mu_s L^2``: the price of the stroke beyond the margin, in units of the stroke limit ``L``."""
+    velocity_price: float = 1e3
+    """``k_v``: the price of the stroke velocity at the horizon's end, per (m/s)^2."""
+    futures: str = "oracle"
+    """One of :data:`FUTURES`."""
+    a_on_mps2: float = 0.5
+    """``half-sines``: a run of floor acceleration starts at this size, m/s^2."""
+    dv0_mps: float = 0.3
+    """``half-sines``: the prior's scale on a push's velocity change, m/s."""
+    a_max_mps2: float = 30.0
+    """``half-sines``: no forecast half-sine is larger, m/s^2."""
+    p_bump: float = 0.5
+    """``half-sines``: the probability of each forecast lobe being a bump's."""
+    extras_s: tuple = (0.0, 0.01, 0.025, 0.05, 0.1, 0.2)
+    """``half-sines``: the forecast lobes last the run so far plus these, s."""
+
+
+class ScenarioPlanner:
+    """The plan of the module docstring, stepped by :func:`workbench.rig.truth.run_truth` as a controller."""
+
+    def __init__(self, base, settings: PlannerSettings, fs: float, weighting: str, stroke_limit_m: float,
+                 force_limit_n: float, records=(), passive_vdv4=(), own: int = 0):
+        self.base, self.cfg, self.fs = base, settings, fs
+        self.L, self.F = stroke_limit_m, force_limit_n
+        self.records, self.passive_vdv4, self.own = [np.asarray(r, float) for r in records], list(passive_vdv4), own
+        self.measurement_names = base.measurement_names
+        self.sample_time_s = T = base.sample_time_s
+        d = base.design
+        m = d.model
+        A = np.asarray(m.a)
+        n = A.shape[0]
+        self.mask = floor_state_mask(m)
+        fl, rest = np.flatnonzero(self.mask == 0.0), np.flatnonzero(self.mask == 1.0)
+        crow, _ = m.row("floor_acc")
+        bw = np.zeros(n)   # the floor acceleration as an input: the column the shaping filter fed
+        bw[rest] = A[np.ix_(rest, fl)] @ np.linalg.pinv(crow[fl][None, :])[:, 0]
+        aug = np.zeros((n + 1, n + 1))
+        aug[:n, :n], aug[:n, n] = A * T, bw * T
+        bwd = scipy.linalg.expm(aug)[:n, n]
+        ad, bd = d.sampled.ad, d.sampled.bd[:, 0]
+        B = settings.block
+        nb = int(round(settings.horizon_s * fs)) // B
+        N = nb * B
+        self.N, self.nb = N, nb
+        arow, adu = m.row("seat_acc")
+        srow, _ = m.row("stroke")
+        vrow, _ = m.row("stroke_vel")
+        sx_a, su_a, sw_a = np.zeros((N, n)), np.zeros((N, N)), np.zeros((N, N))
+        sx_s, su_s, sw_s = np.zeros((N, n)), np.zeros((N, N)), np.zeros((N, N))
+        x, xu, xw = np.eye(n), np.zeros((n, N)), np.zeros((n, N))
+        for j in range(N):
+            sx_a[j], su_a[j], sw_a[j] = arow @ x, arow @ xu, arow @ xw
+            su_a[j, j] += float(adu)
+            x, xu, xw = ad @ x, ad @ xu, ad @ xw
+            xu[:, j] += bd
+            xw[:, j] += bwd
+            sx_s[j], su_s[j], sw_s[j] = srow @ x, srow @ xu, srow @ xw
+        blocks = np.kron(np.eye(nb), np.ones((B, 1)))
+        wss = weighting_ss(weighting, fs)
+        self.aw_a, self.aw_b, cw, dw = (np.asarray(v, float) for v in (wss.A, wss.B, wss.C, wss.D))
+        nw = self.aw_a.shape[0]
+        h, xi = np.zeros(N), self.aw_b[:, 0].copy()
+        h[0] = dw[0, 0]
+        for j in range(1, N):
+            h[j], xi = (cw @ xi)[0], self.aw_a @ xi
+        toeplitz = np.array([np.concatenate([h[j::-1], np.zeros(N - j - 1)]) for j in range(N)])
+        self.ow = np.zeros((N, nw))
+        x2 = np.eye(nw)
+        for j in range(N):
+            self.ow[j], x2 = (cw @ x2)[0], self.aw_a @ x2
+        self.sx_a, self.su_a, self.sw_a = toeplitz @ sx_a, toeplitz @ su_a @ blocks, toeplitz @ sw_a
+        self.sx_s, self.su_s, self.sw_s = sx_s, su_s @ blocks, sw_s
+        self.vx, self.vu, self.vw = vrow @ x, vrow @ xu @ blocks, vrow @ xw
+        self.arow, self.adu = arow, float(adu)
+        self.fi = list(self.measurement_names).index("floor_acc")
+        moving = np.flatnonzero(np.any([np.abs(r) > 0 for r in self.records], axis=0)) if self.records else []
+        self.first = int(moving[0]) if len(moving) else (self.records[0].size if self.records else 0)
+        self.div = divergence_sample(self.records) if self.records else 0
+        self.reset()
+
+    def reset(self):
+        self.base.reset()
+        self.k, self.z, self.which, self.run, self.sign = 0, None, None, [], 1.0
+        self.xw = np.zeros(self.aw_a.shape[0])
+
+    # -- futures --------------------------------------------------------------------------------------
+    def _still(self):
+        return [np.zeros(self.N)], [1.0], 0, [1.0]
+
+    def _oracle(self, k, floor):
+        if k < self.first:
+            return self._still()
+
+        def ahead(w):
+            seg = w[k:k + self.N]
+            return np.concatenate([seg, np.zeros(self.N - seg.size)])
+        if k < self.div:
+            return ([ahead(w) for w in self.records], [1.0 / len(self.records)] * len(self.records),
+                    int(math.ceil((self.div - k) / self.cfg.block)), self.passive_vdv4)
+        if self.which is None:
+            self.which = int(np.argmin([abs(w[k] - floor) for w in self.records]))
+        return [ahead(self.records[self.which])], [1.0], 0, [self.passive_vdv4[self.which]]
+
+    def _half_sines(self, a):
+        cfg, N = self.cfg, self.N
+        if not self.run:
+            if abs(a) < cfg.a_on_mps2:
+                return self._still()
+            self.sign = math.copysign(1.0, a)
+        elif a * self.sign < 0.0:
+            self.run = []
+            return self._half_sines(a)
+        self.run.append(a)
+        r = np.abs(np.array(self.run))
+        m = r.size
+        tau = (np.arange(m) + 0.5) / self.fs
+        if m > 3 and r.max() > 1.5 * cfg.a_on_mps2 and r[-1] < cfg.a_on_mps2:   # the lobe is over
+            return self._still()
+        fits = []
+        for extra in cfg.extras_s:
+            length = tau[-1] + extra
+            shape = np.sin(np.pi * tau / length)
+            amp = float(r @ shape / (shape @ shape))
+            fits.append((float(np.sum((r - amp * shape) ** 2)) / m, amp, length))
+        best = min(f[0] for f in fits)
+        spread = max(best, (0.05 * r.max()) ** 2)
+        t_ahead = tau[-1] + np.arange(1, N + 1) / self.fs
+        scen, weights = [], []
+        for res, amp, length in fits:
+            dv = 2.0 * amp * length / np.pi
+            w = math.exp(-0.5 * (res - best) / spread) * math.exp(-0.5 * (dv / cfg.dv0_mps) ** 2)
+            if amp > cfg.a_max_mps2 or w < 1e-3:
+                continue
+            lobe_ahead = np.where(t_ahead < length, amp * np.sin(np.pi * t_ahead / length), 0.0)
+            scen.append(self.sign * lobe_ahead)
+            weights.append(w * (1.0 - cfg.p_bump))
+            if cfg.p_bump > 0:
+                n_lobe = int(round(length * self.fs))
+                back = np.zeros(N)
+                start = max(n_lobe - m, 0)
+                whole = amp * np.sin(np.pi * (np.arange(n_lobe) + 0.5) / self.fs / length)[:max(0, N - start)]
+                back[start:start + whole.size] = -whole
+                scen.append(self.sign * (lobe_ahead + back))
+                weights.append(w * cfg.p_bump)
+        if not weights:
+            return self._still()
+        total = sum(weights)
+        return scen, [w / total for w in weights], 1, [1.0] * len(scen)
+
+    # -- the plan -------------------------------------------------------------------------------------
+    def _plan(self, x0, futures, weights, shared, scale):
+        nb, S, cfg = self.nb, len(futures), self.cfg
+        shared = min(shared, nb)
+        nfree = nb - shared
+        nz = shared + S * nfree
+        idx = np.zeros((S, nb), dtype=int)
+        for s in range(S):
+            idx[s, :shared] = np.arange(shared)
+            idx[s, shared:] = shared + s * nfree + np.arange(nfree)
+        sel = [np.zeros((nb, nz)) for _ in range(S)]
+        for s in range(S):
+            sel[s][np.arange(nb), idx[s]] = 1.0
+        pa = [self.su_a @ q for q in sel]
+        ps = [self.su_s @ q for q in sel]
+        pv = [self.vu @ q for q in sel]
+        a0 = [self.ow @ self.xw + self.sx_a @ x0 + self.sw_a @ w for w in futures]
+        s0 = [self.sx_s @ x0 + self.sw_s @ w for w in futures]
+        v0 = [float(self.vx @ x0 + self.vw @ w) for w in futures]
+        mu_s, mu_f, ridge, T = cfg.stroke_price / self.L ** 2, 1e-2, 1e-7, self.sample_time_s
+
+        def cost(z):
+            f, g, H = 0.5 * ridge * z @ z, ridge * z, ridge * np.eye(nz)
+            for s in range(S):
+                c = weights[s] * T / scale[s]
+                a = a0[s] + pa[s] @ z
+                f += c * np.sum(a ** 4)
+                g += pa[s].T @ (4 * c * a ** 3)
+                H += (pa[s].T * (12 * c * a * a)) @ pa[s]
+                st = s0[s] + ps[s] @ z
+                over = np.sign(st) * np.maximum(np.abs(st) - cfg.margin_m, 0.0)
+                f += weights[s] * mu_s * over @ over
+                g += ps[s].T @ (2 * weights[s] * mu_s * over)
+                H += (ps[s].T * (2 * weights[s] * mu_s * (over != 0))) @ ps[s]
+                v = v0[s] + pv[s] @ z
+                f += weights[s] * cfg.velocity_price * v * v
+                g += 2 * weights[s] * cfg.velocity_price * v * pv[s]
+                H += 2 * weights[s] * cfg.velocity_price * np.outer(pv[s], pv[s])
+                u = sel[s] @ z
+                beyond = np.sign(u) * np.maximum(np.abs(u) - self.F, 0.0)
+                f += mu_f * beyond @ beyond
+                g += sel[s].T @ (2 * mu_f * beyond)
+                H += (sel[s].T * (2 * mu_f * (beyond != 0))) @ sel[s]
+            return f, g, H
+        z = self.z if self.z is not None and self.z.size == nz else np.zeros(nz)
+        f, g, H = cost(z)
+        for _ in range(30):   # Newton with backtracking: the cost is convex and twice differentiable a.e.
+            step = -np.linalg.solve(H, g)
+            t = 1.0
+            while t > 1e-6:
+                f1, g1, H1 = cost(z + t * step)
+                if f1 <= f + 1e-4 * t * (g @ step):
+                    break
+                t *= 0.5
+            z, f, g, H = z + t * step, f1, g1, H1
+            if abs(g @ step) < 1e-10 * max(1.0, abs(f)):
+                break
+        self.z = z
+        return float(z[idx[0, 0]])
+
+    def step(self, meas):
+        meas = np.asarray(meas, dtype=float)
+        b = self.base
+        x0 = b.estimate(meas) * self.mask
+        floor = float(meas[self.fi])
+        if self.cfg.futures == "oracle":
+            futures = self._oracle(self.k, floor)
+        elif self.cfg.futures == "half-sines":
+            futures = self._half_sines(floor)
+        else:
+            futures = self._still()
+        u = min(max(self._plan(x0, *futures), -self.F), self.F)
+        self.xw = self.aw_a @ self.xw + self.aw_b[:, 0] * (float(self.arow @ x0) + self.adu * u)
+        b._x_pred = b._ad @ x0 + b._bd * u     # the estimator's prediction with the force applied
+        b._u_prev = u
+        self.k += 1
+        return u
+
+
+def main(argv=None) -> int:
+    try:
+        return _main(argv)
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _main(argv) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--study", default="studies/shocks.toml")
+    ap.add_argument("--input", default="bigbump")
+    ap.add_argument("--truth", default="ideal")
+    ap.add_argument("--duration", type=float, default=3.0)
+    ap.add_argument("--futures", default="oracle", choices=FUTURES)
+    ap.add_argument("--records", default="both", choices=("both", "bump", "pulse"))
+    ap.add_argument("--horizon", type=float, default=0.5)
+    ap.add_argument("--block", type=int, default=5)
+    ap.add_argument("--dv0", type=float, default=0.3)
+    ap.add_argument("--p-bump", type=float, default=0.5)
+    args = ap.parse_args(argv)
+    if args.horizon <= 0 or args.block < 1 or args.dv0 <= 0 or not 0 <= args.p_bump < 1:
+        raise InputError(f"{args.study}: --horizon and --dv0 must be positive, --block at least 1, --p-bump in [0, 1)")
+    spec = load_study(args.study)
+    truths = [t for t in spec.truths if t.name == args.truth]
+    if not truths:
+        raise InputError(f"{args.study}: the study has no truth '{args.truth}'")
+    inp = next((i for i in spec.inputs if i.name == args.input), None)
+    if inp is None or inp.kind not in ("bump", "pothole", "shock"):
+        raise InputError(f"{args.study}: no bump, pothole or shock input '{args.input}'")
+    spec = dataclasses.replace(spec, duration_s=args.duration, front_points=0, truths=tuple(truths))
+    setup = study_setup(spec)
+    occ = next(o for o in resolve_occupants(spec.occupants, spec.axis, spec.folder, spec.path) if o.nominal)
+    rec = study_records(spec)[inp.name]
+    fs = setup.controller_rate_hz
+    k_on = int(np.searchsorted(rec.time_s, float(inp.values.get("start_s", 1.0)) - 1e-12))
+    push = np.array(rec.acc_mps2, dtype=float)
+    push[first_lobe_end(push, k_on):] = 0.0
+    grids = [controller_grid(rec.time_s, a, fs)[1] for a in (np.asarray(rec.acc_mps2, float), push)]
+    weighting, axis = setup.weighting()
+    settings = PlannerSettings(horizon_s=args.horizon, block=args.block, futures=args.futures, dv0_mps=args.dv0,
+                               p_bump=args.p_bump)
+    lqg_spec = ControllerSpec(name="lqg", family="lqg", options={})
+    base_spec = ControllerSpec(name="plan", family="mpc-osqp", options={})
+    design = lambda s: design_controller(setup, Design((s.name, occ.name, inp.name), s, occ, inp))[0]  # noqa: E731
+    lqg, base = design(lqg_spec), design(base_spec)
+
+    def vdv(ctrl, w):
+        rig, model, nonlinear = truth_parts(setup, occ, truths[0], w)
+        r = run_truth(model, rig, nonlinear, ctrl, w, fs, SUBSTEPS, force_limit_n=setup.force_limit_n)
+        return evaluate_acceleration(r.seat_acc, fs, weighting, axis).vdv_mps175, float(np.max(np.abs(r.stroke)))
+    passive = [vdv(None, w)[0] for w in grids]
+    print(f"{args.study} {inp.name}, {truths[0].name} truth, {args.duration:g} s; futures {args.futures}, horizon "
+          f"{args.horizon:g} s, blocks of {args.block}" + (f", dv0 {args.dv0:g} m/s" if args.futures == "half-sines"
+                                                            else ""))
+    for i, label in enumerate(("bump", "pulse")):
+        if args.records not in ("both", label) or (i == 1 and inp.kind == "shock"):
+            continue
+        t0 = time.perf_counter()
+        planner = ScenarioPlanner(base, settings, fs, weighting, float(setup.stroke_limit_m), float(setup.force_limit_n),
+                                  records=grids, passive_vdv4=[p ** 4 for p in passive], own=i)
+        v, stroke = vdv(planner, grids[i])
+        print(f"  {label if inp.kind != 'shock' else 'pulse'}: passive {passive[i]:.3f} m/s^1.75; ratio lqg "
+              f"{vdv(lqg, grids[i])[0] / passive[i]:.3f}, planner {v / passive[i]:.3f} (stroke {1e3 * stroke:.1f} mm, "
+              f"{time.perf_counter() - t0:.0f} s)", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
