@@ -4,7 +4,7 @@ Usage::
 
     python3 benchmarks/scenario_planner_probe.py [--study studies/shocks.toml] [--input bigbump]
         [--futures oracle | half-sines | still] [--horizon 0.5] [--block 5] [--dv0 0.3] [--duration 3]
-        [--records both | bump | pulse]
+        [--records both | bump | pulse] [--p-bump 0.5] [--a2 0] [--truth ideal]
 
 Not a controller of the workbench: a Python probe of what the shared-prefix bound's optimum needs
 (``benchmarks/shared_prefix_bound.py``, docs/controllers.md "Shocks", twentieth pass).  At every sample
@@ -13,7 +13,7 @@ samples, on the design model of the default OSQP MPC (its Kalman estimate; the f
 states replaced by a floor forecast), and applies the first move.  It minimises, over scenarios ``s`` of
 the floor's future with weights ``p_s``,
 
-    sum_s p_s [ T sum_j aw_sj^4 / P_s + mu_s sum_j max(|z_sj| - margin, 0)^2 + k_v v_sN^2 ] + force beyond the limit
+    sum_s p_s [ T sum_j (aw_sj^4 + a2^2 aw_sj^2) / P_s + mu_s sum_j max(|z_sj| - margin, 0)^2 + k_v v_sN^2 ] + force beyond the limit
 
 with ``aw`` the causal IIR Wk-weighted seat acceleration, ``z`` the stroke, ``v`` the stroke velocity at the
 horizon's end and ``P_s`` passive's VDV^4 on the scenario's record (``oracle``; 1 otherwise), by Newton's
@@ -32,7 +32,7 @@ are shared.  The futures:
 
 It prints passive's seat VDV (the study's FFT Wk, as the report), the default LQG's and the planner's ratio to
 it, and the planner's largest stroke, on the ideal truth by default.  On a ``shock`` input the two records are
-the same (the pulse is its own first lobe).  Slow: a 3 s record takes 2-200 s.
+the same (the pulse is its own first lobe).  Slow: a 3 s record takes 2-370 s (Newton in NumPy on up to 12 scenarios).
 """
 
 from __future__ import annotations
@@ -79,6 +79,8 @@ class PlannerSettings:
     """``mu_s L^2``: the price of the stroke beyond the margin, in units of the stroke limit ``L``."""
     velocity_price: float = 1e3
     """``k_v``: the price of the stroke velocity at the horizon's end, per (m/s)^2."""
+    square_weight_mps2: float = 0.0
+    """``a_2``: a quadratic ``a_2^2 aw^2`` beside ``aw^4`` (0: none), so small accelerations still count, m/s^2."""
     futures: str = "oracle"
     """One of :data:`FUTURES`."""
     a_on_mps2: float = 0.5
@@ -251,9 +253,10 @@ class ScenarioPlanner:
             for s in range(S):
                 c = weights[s] * T / scale[s]
                 a = a0[s] + pa[s] @ z
-                f += c * np.sum(a ** 4)
-                g += pa[s].T @ (4 * c * a ** 3)
-                H += (pa[s].T * (12 * c * a * a)) @ pa[s]
+                q2 = cfg.square_weight_mps2 ** 2
+                f += c * np.sum(a ** 4 + q2 * a * a)
+                g += pa[s].T @ (c * (4 * a ** 3 + 2 * q2 * a))
+                H += (pa[s].T * (c * (12 * a * a + 2 * q2))) @ pa[s]
                 st = s0[s] + ps[s] @ z
                 over = np.sign(st) * np.maximum(np.abs(st) - cfg.margin_m, 0.0)
                 f += weights[s] * mu_s * over @ over
@@ -324,9 +327,11 @@ def _main(argv) -> int:
     ap.add_argument("--block", type=int, default=5)
     ap.add_argument("--dv0", type=float, default=0.3)
     ap.add_argument("--p-bump", type=float, default=0.5)
+    ap.add_argument("--a2", type=float, default=0.0, help="a quadratic beside the fourth power, m/s^2 (0: none)")
     args = ap.parse_args(argv)
-    if args.horizon <= 0 or args.block < 1 or args.dv0 <= 0 or not 0 <= args.p_bump < 1:
-        raise InputError(f"{args.study}: --horizon and --dv0 must be positive, --block at least 1, --p-bump in [0, 1)")
+    if args.horizon <= 0 or args.block < 1 or args.dv0 <= 0 or not 0 <= args.p_bump < 1 or args.a2 < 0:
+        raise InputError(f"{args.study}: --horizon and --dv0 must be positive, --block at least 1, --p-bump in [0, 1), "
+                         f"--a2 not negative")
     spec = load_study(args.study)
     truths = [t for t in spec.truths if t.name == args.truth]
     if not truths:
@@ -345,7 +350,7 @@ def _main(argv) -> int:
     grids = [controller_grid(rec.time_s, a, fs)[1] for a in (np.asarray(rec.acc_mps2, float), push)]
     weighting, axis = setup.weighting()
     settings = PlannerSettings(horizon_s=args.horizon, block=args.block, futures=args.futures, dv0_mps=args.dv0,
-                               p_bump=args.p_bump)
+                               p_bump=args.p_bump, square_weight_mps2=args.a2)
     lqg_spec = ControllerSpec(name="lqg", family="lqg", options={})
     base_spec = ControllerSpec(name="plan", family="mpc-osqp", options={})
     design = lambda s: design_controller(setup, Design((s.name, occ.name, inp.name), s, occ, inp))[0]  # noqa: E731
@@ -358,7 +363,7 @@ def _main(argv) -> int:
     passive = [vdv(None, w)[0] for w in grids]
     print(f"{args.study} {inp.name}, {truths[0].name} truth, {args.duration:g} s; futures {args.futures}, horizon "
           f"{args.horizon:g} s, blocks of {args.block}" + (f", dv0 {args.dv0:g} m/s" if args.futures == "half-sines"
-                                                            else ""))
+                                                            else "") + (f", a2 {args.a2:g} m/s^2" if args.a2 else ""))
     for i, label in enumerate(("bump", "pulse")):
         if args.records not in ("both", label) or (i == 1 and inp.kind == "shock"):
             continue
