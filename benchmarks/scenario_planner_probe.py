@@ -93,6 +93,11 @@ class PlannerSettings:
     """``half-sines``: the probability of each forecast lobe being a bump's."""
     extras_s: tuple = (0.0, 0.01, 0.025, 0.05, 0.1, 0.2)
     """``half-sines``: the forecast lobes last the run so far plus these, s."""
+    hybrid: bool = False
+    """The default MPC (the LQG's law and guard) drives the seat, and the plan takes over from a run's start
+    until ``hold_s`` after its end (``half-sines`` only)."""
+    hold_s: float = 0.3
+    """``hybrid``: the plan keeps the seat this long after a run of floor acceleration ends, s."""
 
 
 class ScenarioPlanner:
@@ -161,6 +166,7 @@ class ScenarioPlanner:
     def reset(self):
         self.base.reset()
         self.k, self.z, self.which, self.run, self.sign = 0, None, None, [], 1.0
+        self.history, self.since_run = [], np.inf
         self.xw = np.zeros(self.aw_a.shape[0])
 
     # -- futures --------------------------------------------------------------------------------------
@@ -183,12 +189,20 @@ class ScenarioPlanner:
 
     def _half_sines(self, a):
         cfg, N = self.cfg, self.N
+        self.history = self.history[-500:] + [a]
         if not self.run:
             if abs(a) < cfg.a_on_mps2:
                 return self._still()
             self.sign = math.copysign(1.0, a)
+            back = []          # hybrid: the run's samples before it reached a_on, back to the last change of sign
+            for x in (reversed(self.history[:-1]) if cfg.hybrid else ()):
+                if x * self.sign <= 0.0:
+                    break
+                back.append(x)
+            self.run = back[::-1]
         elif a * self.sign < 0.0:
             self.run = []
+            self.history = self.history[-1:]
             return self._half_sines(a)
         self.run.append(a)
         r = np.abs(np.array(self.run))
@@ -299,6 +313,14 @@ class ScenarioPlanner:
             futures = self._half_sines(floor)
         else:
             futures = self._still()
+        if self.cfg.hybrid:
+            u_law = b.step(meas)          # the MPC's own step: its filter and guard stay in step with the seat
+            self.since_run = 0.0 if self.run else self.since_run + self.sample_time_s
+            if self.since_run > self.cfg.hold_s:
+                self.z = None
+                self.xw = self.aw_a @ self.xw + self.aw_b[:, 0] * (float(self.arow @ x0) + self.adu * u_law)
+                self.k += 1
+                return u_law
         u = min(max(self._plan(x0, *futures), -self.F), self.F)
         self.xw = self.aw_a @ self.xw + self.aw_b[:, 0] * (float(self.arow @ x0) + self.adu * u)
         b._x_pred = b._ad @ x0 + b._bd * u     # the estimator's prediction with the force applied
@@ -328,10 +350,16 @@ def _main(argv) -> int:
     ap.add_argument("--dv0", type=float, default=0.3)
     ap.add_argument("--p-bump", type=float, default=0.5)
     ap.add_argument("--a2", type=float, default=0.0, help="a quadratic beside the fourth power, m/s^2 (0: none)")
+    ap.add_argument("--hybrid", action="store_true", help="the default MPC, the plan only during a push")
+    ap.add_argument("--a-on", type=float, default=0.5, help="half-sines: a run starts at this |floor acc|, m/s^2")
+    ap.add_argument("--hold", type=float, default=0.3, help="hybrid: the plan's hold after a run, s")
     args = ap.parse_args(argv)
-    if args.horizon <= 0 or args.block < 1 or args.dv0 <= 0 or not 0 <= args.p_bump < 1 or args.a2 < 0:
-        raise InputError(f"{args.study}: --horizon and --dv0 must be positive, --block at least 1, --p-bump in [0, 1), "
-                         f"--a2 not negative")
+    if args.hybrid and args.futures != "half-sines":
+        raise InputError(f"{args.study}: --hybrid needs --futures half-sines")
+    if (args.horizon <= 0 or args.block < 1 or args.dv0 <= 0 or not 0 <= args.p_bump < 1 or args.a2 < 0
+            or args.a_on <= 0 or args.hold < 0):
+        raise InputError(f"{args.study}: --horizon, --dv0 and --a-on must be positive, --block at least 1, --p-bump in "
+                         f"[0, 1), --a2 and --hold not negative")
     spec = load_study(args.study)
     truths = [t for t in spec.truths if t.name == args.truth]
     if not truths:
@@ -350,7 +378,8 @@ def _main(argv) -> int:
     grids = [controller_grid(rec.time_s, a, fs)[1] for a in (np.asarray(rec.acc_mps2, float), push)]
     weighting, axis = setup.weighting()
     settings = PlannerSettings(horizon_s=args.horizon, block=args.block, futures=args.futures, dv0_mps=args.dv0,
-                               p_bump=args.p_bump, square_weight_mps2=args.a2)
+                               p_bump=args.p_bump, square_weight_mps2=args.a2, hybrid=args.hybrid,
+                               a_on_mps2=args.a_on, hold_s=args.hold)
     lqg_spec = ControllerSpec(name="lqg", family="lqg", options={})
     base_spec = ControllerSpec(name="plan", family="mpc-osqp", options={})
     design = lambda s: design_controller(setup, Design((s.name, occ.name, inp.name), s, occ, inp))[0]  # noqa: E731
@@ -363,7 +392,8 @@ def _main(argv) -> int:
     passive = [vdv(None, w)[0] for w in grids]
     print(f"{args.study} {inp.name}, {truths[0].name} truth, {args.duration:g} s; futures {args.futures}, horizon "
           f"{args.horizon:g} s, blocks of {args.block}" + (f", dv0 {args.dv0:g} m/s" if args.futures == "half-sines"
-                                                            else "") + (f", a2 {args.a2:g} m/s^2" if args.a2 else ""))
+                                                            else "") + (f", a2 {args.a2:g} m/s^2" if args.a2 else "")
+          + (f", hybrid (a_on {args.a_on:g} m/s^2, hold {args.hold:g} s)" if args.hybrid else ""))
     for i, label in enumerate(("bump", "pulse")):
         if args.records not in ("both", label) or (i == 1 and inp.kind == "shock"):
             continue
