@@ -93,6 +93,9 @@ class PlannerSettings:
     """``half-sines``: the probability of each forecast lobe being a bump's."""
     extras_s: tuple = (0.0, 0.01, 0.025, 0.05, 0.1, 0.2)
     """``half-sines``: the forecast lobes last the run so far plus these, s."""
+    lqr_weight: float = 0.0
+    """``kappa``: the LQG's own sampled cost (its stage cost and DARE terminal cost, on the plan's states)
+    times this beside the fourth power (0: none), so the plan keeps the law's isolation of small motion."""
     hybrid: bool = False
     """The default MPC (the LQG's law and guard) drives the seat, and the plan takes over from a run's start
     until ``hold_s`` after its end (``half-sines`` only)."""
@@ -157,6 +160,27 @@ class ScenarioPlanner:
         self.sx_s, self.su_s, self.sw_s = sx_s, su_s @ blocks, sw_s
         self.vx, self.vu, self.vw = vrow @ x, vrow @ xu @ blocks, vrow @ xw
         self.arow, self.adu = arow, float(adu)
+        if settings.lqr_weight > 0:
+            # the stacked states x_0..x_N = Sx x0 + Su U + Sw w, and the LQG's cost on them
+            q, nn, r = d.sampled.cost_q, d.sampled.cost_n[:, 0], float(d.sampled.cost_r[0, 0])
+            Sx, Su, Sw = np.zeros(((N + 1) * n, n)), np.zeros(((N + 1) * n, N)), np.zeros(((N + 1) * n, N))
+            Sx[:n] = np.eye(n)
+            for j in range(1, N + 1):
+                Sx[j * n:(j + 1) * n] = ad @ Sx[(j - 1) * n:j * n]
+                Su[j * n:(j + 1) * n] = ad @ Su[(j - 1) * n:j * n]
+                Su[j * n:(j + 1) * n, j - 1] = bd
+                Sw[j * n:(j + 1) * n] = ad @ Sw[(j - 1) * n:j * n]
+                Sw[j * n:(j + 1) * n, j - 1] = bwd
+            qbar = scipy.linalg.block_diag(*([q] * N + [d.riccati]))
+            nbar = np.zeros(((N + 1) * n, N))
+            for j in range(N):
+                nbar[j * n:(j + 1) * n, j] = nn
+            sub = Su @ blocks
+            kap = settings.lqr_weight
+            self.lqr_h = kap * 2.0 * (sub.T @ qbar @ sub + sub.T @ nbar @ blocks + blocks.T @ nbar.T @ sub
+                                      + r * blocks.T @ blocks)
+            self.lqr_fx = kap * 2.0 * (sub.T @ qbar @ Sx + blocks.T @ nbar.T @ Sx)
+            self.lqr_fw = kap * 2.0 * (sub.T @ qbar @ Sw + blocks.T @ nbar.T @ Sw)
         self.fi = list(self.measurement_names).index("floor_acc")
         moving = np.flatnonzero(np.any([np.abs(r) > 0 for r in self.records], axis=0)) if self.records else []
         self.first = int(moving[0]) if len(moving) else (self.records[0].size if self.records else 0)
@@ -261,9 +285,15 @@ class ScenarioPlanner:
         s0 = [self.sx_s @ x0 + self.sw_s @ w for w in futures]
         v0 = [float(self.vx @ x0 + self.vw @ w) for w in futures]
         mu_s, mu_f, ridge, T = cfg.stroke_price / self.L ** 2, 1e-2, 1e-7, self.sample_time_s
+        if cfg.lqr_weight > 0:   # the quadratic part is the same each Newton step: y_s = sel_s z
+            lqr_h = sum(weights[s] * sel[s].T @ self.lqr_h @ sel[s] for s in range(S))
+            lqr_g = [weights[s] * sel[s].T @ (self.lqr_fx @ x0 + self.lqr_fw @ futures[s]) for s in range(S)]
+            lqr_g = sum(lqr_g)
 
         def cost(z):
             f, g, H = 0.5 * ridge * z @ z, ridge * z, ridge * np.eye(nz)
+            if cfg.lqr_weight > 0:
+                f, g, H = f + 0.5 * z @ lqr_h @ z + lqr_g @ z, g + lqr_h @ z + lqr_g, H + lqr_h
             for s in range(S):
                 c = weights[s] * T / scale[s]
                 a = a0[s] + pa[s] @ z
@@ -351,15 +381,16 @@ def _main(argv) -> int:
     ap.add_argument("--p-bump", type=float, default=0.5)
     ap.add_argument("--a2", type=float, default=0.0, help="a quadratic beside the fourth power, m/s^2 (0: none)")
     ap.add_argument("--hybrid", action="store_true", help="the default MPC, the plan only during a push")
+    ap.add_argument("--lqr", type=float, default=0.0, help="the LQG's own cost times this beside the fourth power")
     ap.add_argument("--a-on", type=float, default=0.5, help="half-sines: a run starts at this |floor acc|, m/s^2")
     ap.add_argument("--hold", type=float, default=0.3, help="hybrid: the plan's hold after a run, s")
     args = ap.parse_args(argv)
     if args.hybrid and args.futures != "half-sines":
         raise InputError(f"{args.study}: --hybrid needs --futures half-sines")
     if (args.horizon <= 0 or args.block < 1 or args.dv0 <= 0 or not 0 <= args.p_bump < 1 or args.a2 < 0
-            or args.a_on <= 0 or args.hold < 0):
+            or args.a_on <= 0 or args.hold < 0 or args.lqr < 0):
         raise InputError(f"{args.study}: --horizon, --dv0 and --a-on must be positive, --block at least 1, --p-bump in "
-                         f"[0, 1), --a2 and --hold not negative")
+                         f"[0, 1), --a2, --hold and --lqr not negative")
     spec = load_study(args.study)
     truths = [t for t in spec.truths if t.name == args.truth]
     if not truths:
@@ -379,7 +410,7 @@ def _main(argv) -> int:
     weighting, axis = setup.weighting()
     settings = PlannerSettings(horizon_s=args.horizon, block=args.block, futures=args.futures, dv0_mps=args.dv0,
                                p_bump=args.p_bump, square_weight_mps2=args.a2, hybrid=args.hybrid,
-                               a_on_mps2=args.a_on, hold_s=args.hold)
+                               a_on_mps2=args.a_on, hold_s=args.hold, lqr_weight=args.lqr)
     lqg_spec = ControllerSpec(name="lqg", family="lqg", options={})
     base_spec = ControllerSpec(name="plan", family="mpc-osqp", options={})
     design = lambda s: design_controller(setup, Design((s.name, occ.name, inp.name), s, occ, inp))[0]  # noqa: E731
@@ -393,7 +424,8 @@ def _main(argv) -> int:
     print(f"{args.study} {inp.name}, {truths[0].name} truth, {args.duration:g} s; futures {args.futures}, horizon "
           f"{args.horizon:g} s, blocks of {args.block}" + (f", dv0 {args.dv0:g} m/s" if args.futures == "half-sines"
                                                             else "") + (f", a2 {args.a2:g} m/s^2" if args.a2 else "")
-          + (f", hybrid (a_on {args.a_on:g} m/s^2, hold {args.hold:g} s)" if args.hybrid else ""))
+          + (f", hybrid (a_on {args.a_on:g} m/s^2, hold {args.hold:g} s)" if args.hybrid else "")
+          + (f", LQG cost x {args.lqr:g}" if args.lqr else ""))
     for i, label in enumerate(("bump", "pulse")):
         if args.records not in ("both", label) or (i == 1 and inp.kind == "shock"):
             continue
