@@ -87,6 +87,9 @@ class PlannerSettings:
     """``half-sines``: a run of floor acceleration starts at this size, m/s^2."""
     dv0_mps: float = 0.3
     """``half-sines``: the prior's scale on a push's velocity change, m/s."""
+    dv_growth: float = 0.0
+    """``half-sines``: the prior's scale grows to this times the velocity the run has given so far, where that is
+    more than ``dv0`` (0: a fixed prior)."""
     a_max_mps2: float = 30.0
     """``half-sines``: no forecast half-sine is larger, m/s^2."""
     p_bump: float = 0.5
@@ -241,12 +244,13 @@ class ScenarioPlanner:
             amp = float(r @ shape / (shape @ shape))
             fits.append((float(np.sum((r - amp * shape) ** 2)) / m, amp, length))
         best = min(f[0] for f in fits)
+        dv_scale = max(cfg.dv0_mps, cfg.dv_growth * float(np.sum(r)) / self.fs)
         spread = max(best, (0.05 * r.max()) ** 2)
         t_ahead = tau[-1] + np.arange(1, N + 1) / self.fs
         scen, weights = [], []
         for res, amp, length in fits:
             dv = 2.0 * amp * length / np.pi
-            w = math.exp(-0.5 * (res - best) / spread) * math.exp(-0.5 * (dv / cfg.dv0_mps) ** 2)
+            w = math.exp(-0.5 * (res - best) / spread) * math.exp(-0.5 * (dv / dv_scale) ** 2)
             if amp > cfg.a_max_mps2 or w < 1e-3:
                 continue
             lobe_ahead = np.where(t_ahead < length, amp * np.sin(np.pi * t_ahead / length), 0.0)
@@ -382,15 +386,17 @@ def _main(argv) -> int:
     ap.add_argument("--a2", type=float, default=0.0, help="a quadratic beside the fourth power, m/s^2 (0: none)")
     ap.add_argument("--hybrid", action="store_true", help="the default MPC, the plan only during a push")
     ap.add_argument("--lqr", type=float, default=0.0, help="the LQG's own cost times this beside the fourth power")
+    ap.add_argument("--dv-growth", type=float, default=0.0,
+                    help="half-sines: the prior's scale grows to this times the run's velocity so far (0: fixed)")
     ap.add_argument("--a-on", type=float, default=0.5, help="half-sines: a run starts at this |floor acc|, m/s^2")
     ap.add_argument("--hold", type=float, default=0.3, help="hybrid: the plan's hold after a run, s")
     args = ap.parse_args(argv)
     if args.hybrid and args.futures != "half-sines":
         raise InputError(f"{args.study}: --hybrid needs --futures half-sines")
     if (args.horizon <= 0 or args.block < 1 or args.dv0 <= 0 or not 0 <= args.p_bump < 1 or args.a2 < 0
-            or args.a_on <= 0 or args.hold < 0 or args.lqr < 0):
+            or args.a_on <= 0 or args.hold < 0 or args.lqr < 0 or args.dv_growth < 0):
         raise InputError(f"{args.study}: --horizon, --dv0 and --a-on must be positive, --block at least 1, --p-bump in "
-                         f"[0, 1), --a2, --hold and --lqr not negative")
+                         f"[0, 1), --a2, --hold, --lqr and --dv-growth not negative")
     spec = load_study(args.study)
     truths = [t for t in spec.truths if t.name == args.truth]
     if not truths:
@@ -410,7 +416,8 @@ def _main(argv) -> int:
     weighting, axis = setup.weighting()
     settings = PlannerSettings(horizon_s=args.horizon, block=args.block, futures=args.futures, dv0_mps=args.dv0,
                                p_bump=args.p_bump, square_weight_mps2=args.a2, hybrid=args.hybrid,
-                               a_on_mps2=args.a_on, hold_s=args.hold, lqr_weight=args.lqr)
+                               a_on_mps2=args.a_on, hold_s=args.hold, lqr_weight=args.lqr,
+                               dv_growth=args.dv_growth)
     lqg_spec = ControllerSpec(name="lqg", family="lqg", options={})
     base_spec = ControllerSpec(name="plan", family="mpc-osqp", options={})
     design = lambda s: design_controller(setup, Design((s.name, occ.name, inp.name), s, occ, inp))[0]  # noqa: E731
@@ -425,7 +432,8 @@ def _main(argv) -> int:
           f"{args.horizon:g} s, blocks of {args.block}" + (f", dv0 {args.dv0:g} m/s" if args.futures == "half-sines"
                                                             else "") + (f", a2 {args.a2:g} m/s^2" if args.a2 else "")
           + (f", hybrid (a_on {args.a_on:g} m/s^2, hold {args.hold:g} s)" if args.hybrid else "")
-          + (f", LQG cost x {args.lqr:g}" if args.lqr else ""))
+          + (f", LQG cost x {args.lqr:g}" if args.lqr else "")
+          + (f", prior grows x {args.dv_growth:g}" if args.dv_growth else ""))
     for i, label in enumerate(("bump", "pulse")):
         if args.records not in ("both", label) or (i == 1 and inp.kind == "shock"):
             continue

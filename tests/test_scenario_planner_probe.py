@@ -87,7 +87,7 @@ def test_the_half_sine_forecast_follows_the_run(made):
 @pytest.mark.parametrize("argv, match", [(["--truth", "rig"], "no truth 'rig'"),
                                           (["--input", "shock-ride"], "no bump, pothole or shock input"),
                                           (["--horizon", "0"], "--horizon, --dv0 and --a-on must be positive"),
-                                          (["--a2", "-1"], "--a2, --hold and --lqr not negative"),
+                                          (["--a2", "-1"], "--a2, --hold, --lqr and --dv-growth not negative"),
                                           (["--hybrid"], "--hybrid needs --futures half-sines"),
                                           (["--study", "/nonexistent/study.toml"], "study.toml")])
 def test_bad_input_is_refused_with_one_line(argv, match, capsys):
