@@ -70,6 +70,8 @@ __all__ = [
     "stroke_forecast_terms",
     "CondensedQp",
     "condense",
+    "stacked_cost",
+    "stacked_prediction",
     "conic_options",
     "MpcController",
     "MpcExportData",
@@ -265,6 +267,60 @@ class CondensedQp:
     """Coefficient 1/kappa of the scaled slack in the stroke rows: ``|G U + Gx X0| <= 1 + slack_coef e'``."""
 
 
+def stacked_prediction(ad: np.ndarray, b: np.ndarray, horizon: int) -> tuple[np.ndarray, np.ndarray]:
+    """The stacked states ``x_0..x_N = Sx x_0 + Su u`` of ``x_{k+1} = ad x_k + b u_k`` over ``horizon`` steps.
+
+    Parameters
+    ----------
+    ad : ndarray, shape (n, n)
+    b : ndarray, shape (n,)
+        The input's column (the force's, or another input held over each sample).
+    horizon : int
+        N.
+
+    Returns
+    -------
+    sx : ndarray, shape ((N+1) n, n)
+    su : ndarray, shape ((N+1) n, N)
+    """
+    n, N = ad.shape[0], int(horizon)
+    sx = np.zeros(((N + 1) * n, n))
+    su = np.zeros(((N + 1) * n, N))
+    sx[:n] = np.eye(n)
+    for k in range(1, N + 1):
+        sx[k * n:(k + 1) * n] = ad @ sx[(k - 1) * n:k * n]
+        su[k * n:(k + 1) * n] = ad @ su[(k - 1) * n:k * n]
+        su[k * n:(k + 1) * n, k - 1] = b
+    return sx, su
+
+
+def stacked_cost(design: ObserverDesign, horizon: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The design's sampled cost over ``horizon`` steps on the stacked states and forces (N):
+    ``J = X' Qbar X + 2 X' Nbar U + U' Rbar U``, with the DARE solution as the terminal cost.
+
+    Parameters
+    ----------
+    design : ObserverDesign
+    horizon : int
+        N.
+
+    Returns
+    -------
+    qbar : ndarray, shape ((N+1) n, (N+1) n)
+    nbar : ndarray, shape ((N+1) n, N)
+    rbar : ndarray, shape (N, N)
+    """
+    d = design.sampled
+    n, N = d.ad.shape[0], int(horizon)
+    qbar = np.zeros(((N + 1) * n, (N + 1) * n))
+    nbar = np.zeros(((N + 1) * n, N))
+    for k in range(N):
+        qbar[k * n:(k + 1) * n, k * n:(k + 1) * n] = d.cost_q
+        nbar[k * n:(k + 1) * n, k] = d.cost_n[:, 0]
+    qbar[N * n:, N * n:] = design.riccati
+    return qbar, nbar, np.kron(np.eye(N), d.cost_r)
+
+
 def condense(design: ObserverDesign, horizon: int, force_limit_n: float, stroke_limit_m: float,
              slew_limit_n_per_s: float | None, stroke_penalty: float, stroke_margin: float = 1.0,
              stroke_forecast: str = "model") -> CondensedQp:
@@ -283,23 +339,11 @@ def condense(design: ObserverDesign, horizon: int, force_limit_n: float, stroke_
     CondensedQp
     """
     d = design.sampled
-    ad, bd = d.ad, d.bd * _KN
-    q, nn, r = d.cost_q, d.cost_n * _KN, d.cost_r * _KN * _KN
-    n, N = ad.shape[0], int(horizon)
-    sx = np.zeros(((N + 1) * n, n))
-    su = np.zeros(((N + 1) * n, N))
-    sx[:n] = np.eye(n)
-    for k in range(1, N + 1):
-        sx[k * n:(k + 1) * n] = ad @ sx[(k - 1) * n:k * n]
-        su[k * n:(k + 1) * n] = ad @ su[(k - 1) * n:k * n]
-        su[k * n:(k + 1) * n, k - 1] = bd[:, 0]
-    qbar = np.zeros(((N + 1) * n, (N + 1) * n))
-    nbar = np.zeros(((N + 1) * n, N))
-    for k in range(N):
-        qbar[k * n:(k + 1) * n, k * n:(k + 1) * n] = q
-        nbar[k * n:(k + 1) * n, k] = nn[:, 0]
-    qbar[N * n:, N * n:] = design.riccati
-    huu = su.T @ qbar @ su + su.T @ nbar + nbar.T @ su + np.kron(np.eye(N), r)
+    n, N = d.ad.shape[0], int(horizon)
+    sx, su = stacked_prediction(d.ad, d.bd[:, 0] * _KN, N)
+    qbar, nbar, rbar = stacked_cost(design, N)
+    nbar, rbar = nbar * _KN, rbar * _KN * _KN   # per kN
+    huu = su.T @ qbar @ su + su.T @ nbar + nbar.T @ su + rbar
     huu = huu + huu.T  # 2 x symmetric part: the Hessian of the quadratic form
     fux = 2.0 * (su.T @ qbar @ sx + nbar.T @ sx)
     scale = float(np.abs(huu).max())

@@ -115,10 +115,10 @@ def first_lobe_end(acc_mps2, start: int = 0, fraction: float = 0.1) -> int:
         That sample's index; the record's length if the sign never changes or the record is still.
     """
     a = np.asarray(acc_mps2, dtype=float)
-    big = np.flatnonzero(np.abs(a[start:]) >= fraction * np.max(np.abs(a[start:]))) if a.size > start else []
-    if len(big) == 0 or np.max(np.abs(a[start:])) == 0.0:
+    peak = float(np.max(np.abs(a[start:]), initial=0.0))
+    if peak == 0.0:
         return a.size
-    k0 = start + int(big[0])
+    k0 = start + int(np.flatnonzero(np.abs(a[start:]) >= fraction * peak)[0])
     sign = np.sign(a[k0])
     flips = np.flatnonzero(np.sign(a[k0:]) != sign)
     return a.size if flips.size == 0 else k0 + int(flips[0])
