@@ -3,8 +3,9 @@
 Usage::
 
     python3 benchmarks/scenario_planner_probe.py [--study studies/shocks.toml] [--input bigbump]
-        [--futures oracle | half-sines | still] [--horizon 0.5] [--block 5] [--dv0 0.3] [--duration 3]
-        [--records both | bump | pulse] [--p-bump 0.5] [--a2 0] [--truth ideal]
+        [--futures oracle | own | mirror | half-sines | still] [--horizon 0.5] [--block 5] [--dv0 0.3]
+        [--duration 3] [--records both | bump | pulse] [--p-bump 0.5] [--a2 0] [--unweighted] [--truth ideal]
+        [--lqr 0] [--dv-growth 0] [--hybrid] [--a-on 0.5] [--hold 0.3]
 
 Not a controller of the workbench: a Python probe of what the shared-prefix bound's optimum needs
 (``benchmarks/shared_prefix_bound.py``, docs/controllers.md "Shocks", twentieth pass).  At every sample
@@ -16,13 +17,18 @@ the floor's future with weights ``p_s``,
     sum_s p_s [ T sum_j (aw_sj^4 + a2^2 aw_sj^2) / P_s + mu_s sum_j max(|z_sj| - margin, 0)^2 + k_v v_sN^2 ] + force beyond the limit
 
 with ``aw`` the causal IIR Wk-weighted seat acceleration, ``z`` the stroke, ``v`` the stroke velocity at the
-horizon's end and ``P_s`` passive's VDV^4 on the scenario's record (``oracle``; 1 otherwise), by Newton's
+horizon's end and ``P_s`` passive's VDV^4 on the scenario's record (``oracle``, ``own``; 1 otherwise; with
+``--unweighted`` the seat acceleration itself in place of ``aw``), by Newton's
 method (the cost is convex in the forces).  The forces of blocks that start before the scenarios differ
 are shared.  The futures:
 
 - ``oracle``: the information of the shared-prefix bound.  Until a floor moves, a still floor; then both
   records' own futures (the bump's and its pulse's), the same up to the sample where they differ; from that
   sample the measured floor says which record it is and only its future is planned on.
+- ``own``: the record's own future alone, from its first moving sample (the from-onset bound's information).
+- ``mirror``: the nineteenth pass's forecast.  The present run of floor acceleration above 2 m/s^2 mirrored
+  about its peak (a pulse, weight ``1 - --p-bump``), and the same with the whole lobe negated after it (a
+  bump's, weight ``--p-bump``), sharing the blocks until the mirrored lobe ends.
 - ``half-sines``: a causal forecast from the present run of floor acceleration (from ``--a-on``): half-sines
   fitted to it for durations of the run's length plus ``--extras`` seconds, each weighted by its fit and by a
   prior ``exp(-(dv / dv0)^2 / 2)`` on its velocity change ``dv = 2 A T / pi``, each as a pulse (then a still
@@ -42,12 +48,13 @@ import dataclasses
 import math
 import sys
 import time
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
 
-from controllers.mpc import floor_state_mask
+from controllers.mpc import floor_state_mask, stacked_cost, stacked_prediction
 from workbench.errors import InputError
 from workbench.iso.evaluation import evaluate_acceleration
 from workbench.iso.weighting import weighting_ss
@@ -62,7 +69,11 @@ from workbench.study.schema import ControllerSpec, load_study
 from workbench.study.setup import study_setup
 from workbench.study.truths import SUBSTEPS, truth_parts
 
-FUTURES = ("oracle", "half-sines", "still")
+FUTURES = ("oracle", "own", "mirror", "half-sines", "still")
+#: ``mirror``: a run of floor acceleration starts at this size, m/s^2 (the nineteenth pass's probe).
+MIRROR_PUSH_MPS2 = 2.0
+#: ``hybrid``: floor samples kept to find where a run began (1 s at 500 Hz).
+HISTORY_SAMPLES = 500
 
 
 @dataclass(frozen=True)
@@ -99,6 +110,8 @@ class PlannerSettings:
     lqr_weight: float = 0.0
     """``kappa``: the LQG's own sampled cost (its stage cost and DARE terminal cost, on the plan's states)
     times this beside the fourth power (0: none), so the plan keeps the law's isolation of small motion."""
+    weighted: bool = True
+    """The cost's seat acceleration is Wk-weighted (the causal IIR filter); False: unweighted."""
     hybrid: bool = False
     """The default MPC (the LQG's law and guard) drives the seat, and the plan takes over from a run's start
     until ``hold_s`` after its end (``half-sines`` only)."""
@@ -136,16 +149,15 @@ class ScenarioPlanner:
         arow, adu = m.row("seat_acc")
         srow, _ = m.row("stroke")
         vrow, _ = m.row("stroke_vel")
-        sx_a, su_a, sw_a = np.zeros((N, n)), np.zeros((N, N)), np.zeros((N, N))
-        sx_s, su_s, sw_s = np.zeros((N, n)), np.zeros((N, N)), np.zeros((N, N))
-        x, xu, xw = np.eye(n), np.zeros((n, N)), np.zeros((n, N))
-        for j in range(N):
-            sx_a[j], su_a[j], sw_a[j] = arow @ x, arow @ xu, arow @ xw
-            su_a[j, j] += float(adu)
-            x, xu, xw = ad @ x, ad @ xu, ad @ xw
-            xu[:, j] += bd
-            xw[:, j] += bwd
-            sx_s[j], su_s[j], sw_s[j] = srow @ x, srow @ xu, srow @ xw
+        # the stacked states x_0..x_N from x_0, the forces and the floor, and the outputs on them
+        Sx, Su = stacked_prediction(ad, bd, N)
+        _, Sw = stacked_prediction(ad, bwd, N)
+
+        def rows(row, stacked, steps):    # row @ x_j for the samples j in steps
+            return np.einsum("i,...ik->...k", row, stacked.reshape(N + 1, n, -1)[steps])
+        now, ahead = slice(0, N), slice(1, N + 1)
+        sx_a, su_a, sw_a = rows(arow, Sx, now), rows(arow, Su, now) + float(adu) * np.eye(N), rows(arow, Sw, now)
+        sx_s, su_s, sw_s = rows(srow, Sx, ahead), rows(srow, Su, ahead), rows(srow, Sw, ahead)
         blocks = np.kron(np.eye(nb), np.ones((B, 1)))
         wss = weighting_ss(weighting, fs)
         self.aw_a, self.aw_b, cw, dw = (np.asarray(v, float) for v in (wss.A, wss.B, wss.C, wss.D))
@@ -159,29 +171,19 @@ class ScenarioPlanner:
         x2 = np.eye(nw)
         for j in range(N):
             self.ow[j], x2 = (cw @ x2)[0], self.aw_a @ x2
+        if not settings.weighted:
+            toeplitz, self.ow = np.eye(N), np.zeros((N, nw))
         self.sx_a, self.su_a, self.sw_a = toeplitz @ sx_a, toeplitz @ su_a @ blocks, toeplitz @ sw_a
         self.sx_s, self.su_s, self.sw_s = sx_s, su_s @ blocks, sw_s
-        self.vx, self.vu, self.vw = vrow @ x, vrow @ xu @ blocks, vrow @ xw
+        self.vx, self.vu, self.vw = (rows(vrow, S, N) for S in (Sx, Su @ blocks, Sw))
         self.arow, self.adu = arow, float(adu)
         if settings.lqr_weight > 0:
-            # the stacked states x_0..x_N = Sx x0 + Su U + Sw w, and the LQG's cost on them
-            q, nn, r = d.sampled.cost_q, d.sampled.cost_n[:, 0], float(d.sampled.cost_r[0, 0])
-            Sx, Su, Sw = np.zeros(((N + 1) * n, n)), np.zeros(((N + 1) * n, N)), np.zeros(((N + 1) * n, N))
-            Sx[:n] = np.eye(n)
-            for j in range(1, N + 1):
-                Sx[j * n:(j + 1) * n] = ad @ Sx[(j - 1) * n:j * n]
-                Su[j * n:(j + 1) * n] = ad @ Su[(j - 1) * n:j * n]
-                Su[j * n:(j + 1) * n, j - 1] = bd
-                Sw[j * n:(j + 1) * n] = ad @ Sw[(j - 1) * n:j * n]
-                Sw[j * n:(j + 1) * n, j - 1] = bwd
-            qbar = scipy.linalg.block_diag(*([q] * N + [d.riccati]))
-            nbar = np.zeros(((N + 1) * n, N))
-            for j in range(N):
-                nbar[j * n:(j + 1) * n, j] = nn
+            # the LQG's cost on the stacked states (the MPC's condensed cost, per N and on blocks)
+            qbar, nbar, rbar = stacked_cost(d, N)
             sub = Su @ blocks
             kap = settings.lqr_weight
             self.lqr_h = kap * 2.0 * (sub.T @ qbar @ sub + sub.T @ nbar @ blocks + blocks.T @ nbar.T @ sub
-                                      + r * blocks.T @ blocks)
+                                      + blocks.T @ rbar @ blocks)
             self.lqr_fx = kap * 2.0 * (sub.T @ qbar @ Sx + blocks.T @ nbar.T @ Sx)
             self.lqr_fw = kap * 2.0 * (sub.T @ qbar @ Sw + blocks.T @ nbar.T @ Sw)
         self.fi = list(self.measurement_names).index("floor_acc")
@@ -193,7 +195,7 @@ class ScenarioPlanner:
     def reset(self):
         self.base.reset()
         self.k, self.z, self.which, self.run, self.sign = 0, None, None, [], 1.0
-        self.history, self.since_run = [], np.inf
+        self.history, self.since_run = deque(maxlen=HISTORY_SAMPLES), np.inf
         self.xw = np.zeros(self.aw_a.shape[0])
 
     # -- futures --------------------------------------------------------------------------------------
@@ -214,22 +216,47 @@ class ScenarioPlanner:
             self.which = int(np.argmin([abs(w[k] - floor) for w in self.records]))
         return [ahead(self.records[self.which])], [1.0], 0, [self.passive_vdv4[self.which]]
 
+    def _own(self, k):
+        if k < self.first:
+            return self._still()
+        seg = self.records[self.own][k:k + self.N]
+        return [np.concatenate([seg, np.zeros(self.N - seg.size)])], [1.0], 0, [self.passive_vdv4[self.own]]
+
+    def _mirror(self, a):
+        N, run = self.N, self.run
+        if abs(a) < MIRROR_PUSH_MPS2 or (run and a * run[0] < 0):
+            self.run = run = []
+            if abs(a) < MIRROR_PUSH_MPS2:
+                return self._still()
+        run.append(a)
+        peak, now = int(np.argmax(np.abs(run))), len(run) - 1
+        left = max(0, min(N, 2 * peak - now))        # samples until the mirrored lobe ends
+        pulse = np.zeros(N)
+        pulse[:left] = [run[2 * peak - now - j] for j in range(1, left + 1)]
+        bump = pulse.copy()
+        lobe = run[:peak + 1] + run[:peak][::-1]
+        tail = lobe[:max(0, N - left)]
+        bump[left:left + len(tail)] -= tail
+        return ([pulse, bump], [1.0 - self.cfg.p_bump, self.cfg.p_bump],
+                int(math.ceil(max(left, 1) / self.cfg.block)), [1.0, 1.0])
+
     def _half_sines(self, a):
         cfg, N = self.cfg, self.N
-        self.history = self.history[-500:] + [a]
+        self.history.append(a)
         if not self.run:
             if abs(a) < cfg.a_on_mps2:
                 return self._still()
             self.sign = math.copysign(1.0, a)
             back = []          # hybrid: the run's samples before it reached a_on, back to the last change of sign
-            for x in (reversed(self.history[:-1]) if cfg.hybrid else ()):
+            for x in (list(self.history)[-2::-1] if cfg.hybrid else ()):
                 if x * self.sign <= 0.0:
                     break
                 back.append(x)
             self.run = back[::-1]
         elif a * self.sign < 0.0:
             self.run = []
-            self.history = self.history[-1:]
+            self.history.clear()
+            self.history.append(a)
             return self._half_sines(a)
         self.run.append(a)
         r = np.abs(np.array(self.run))
@@ -343,6 +370,10 @@ class ScenarioPlanner:
         floor = float(meas[self.fi])
         if self.cfg.futures == "oracle":
             futures = self._oracle(self.k, floor)
+        elif self.cfg.futures == "own":
+            futures = self._own(self.k)
+        elif self.cfg.futures == "mirror":
+            futures = self._mirror(floor)
         elif self.cfg.futures == "half-sines":
             futures = self._half_sines(floor)
         else:
@@ -384,6 +415,7 @@ def _main(argv) -> int:
     ap.add_argument("--dv0", type=float, default=0.3)
     ap.add_argument("--p-bump", type=float, default=0.5)
     ap.add_argument("--a2", type=float, default=0.0, help="a quadratic beside the fourth power, m/s^2 (0: none)")
+    ap.add_argument("--unweighted", action="store_true", help="the seat acceleration unweighted in the cost")
     ap.add_argument("--hybrid", action="store_true", help="the default MPC, the plan only during a push")
     ap.add_argument("--lqr", type=float, default=0.0, help="the LQG's own cost times this beside the fourth power")
     ap.add_argument("--dv-growth", type=float, default=0.0,
@@ -417,7 +449,7 @@ def _main(argv) -> int:
     settings = PlannerSettings(horizon_s=args.horizon, block=args.block, futures=args.futures, dv0_mps=args.dv0,
                                p_bump=args.p_bump, square_weight_mps2=args.a2, hybrid=args.hybrid,
                                a_on_mps2=args.a_on, hold_s=args.hold, lqr_weight=args.lqr,
-                               dv_growth=args.dv_growth)
+                               dv_growth=args.dv_growth, weighted=not args.unweighted)
     lqg_spec = ControllerSpec(name="lqg", family="lqg", options={})
     base_spec = ControllerSpec(name="plan", family="mpc-osqp", options={})
     design = lambda s: design_controller(setup, Design((s.name, occ.name, inp.name), s, occ, inp))[0]  # noqa: E731
@@ -433,7 +465,8 @@ def _main(argv) -> int:
                                                             else "") + (f", a2 {args.a2:g} m/s^2" if args.a2 else "")
           + (f", hybrid (a_on {args.a_on:g} m/s^2, hold {args.hold:g} s)" if args.hybrid else "")
           + (f", LQG cost x {args.lqr:g}" if args.lqr else "")
-          + (f", prior grows x {args.dv_growth:g}" if args.dv_growth else ""))
+          + (f", prior grows x {args.dv_growth:g}" if args.dv_growth else "")
+          + (", unweighted" if args.unweighted else ""))
     for i, label in enumerate(("bump", "pulse")):
         if args.records not in ("both", label) or (i == 1 and inp.kind == "shock"):
             continue
