@@ -55,11 +55,11 @@ def made():
     return probe, planner, base
 
 
-@pytest.mark.parametrize("futures", ["still", "half-sines", "oracle"])
+@pytest.mark.parametrize("futures", ["still", "half-sines", "oracle", "own", "mirror"])
 def test_a_still_floor_gets_no_force(made, futures):
     probe, planner, base = made
     still = np.zeros(400)
-    p = planner(futures, records=[still, still] if futures == "oracle" else ())
+    p = planner(futures, records=[still, still] if futures in ("oracle", "own") else ())
     meas = np.zeros(len(base.measurement_names))
     forces = [p.step(meas) for _ in range(20)]
     assert np.max(np.abs(forces)) < 1e-6      # N: the cost's minimum is the seat at rest
@@ -94,3 +94,16 @@ def test_bad_input_is_refused_with_one_line(argv, match, capsys):
     assert _probe().main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: ") and match in err and "\n" not in err
+
+
+def test_the_mirror_forecast_reflects_the_run_about_its_peak(made):
+    # The nineteenth pass's forecast: a run of 3, 4, 5, 4 m/s^2 (peak at its third sample) still has one
+    # sample to come, 3; the bump's scenario then gives the whole lobe 3, 4, 5, 4, 3 back.
+    probe, planner, base = made
+    p = planner("mirror")
+    for a in (3.0, 4.0, 5.0, 4.0):
+        (pulse, bump), weights, shared, _ = p._mirror(a)
+    assert pulse[0] == 3.0 and not pulse[1:].any() and weights == [0.5, 0.5] and shared == 1
+    np.testing.assert_array_equal(bump[:6], [3.0, -3.0, -4.0, -5.0, -4.0, -3.0])
+    assert not bump[6:].any()
+    assert len(p._mirror(1.0)[0]) == 1           # below 2 m/s^2: a still floor
