@@ -117,6 +117,10 @@ class PlannerSettings:
     until ``hold_s`` after its end (``half-sines`` only)."""
     hold_s: float = 0.3
     """``hybrid``: the plan keeps the seat this long after a run of floor acceleration ends, s."""
+    normalise: bool = False
+    """``half-sines``, ``mirror``: each scenario's fourth power is divided by passive's on the scenario's record
+    (the run so far and the forecast, on the design model with no force), as the oracle's is: the plan then
+    weighs each future by the issue's measure, the ratio to passive, not by its absolute VDV."""
 
 
 class ScenarioPlanner:
@@ -186,6 +190,15 @@ class ScenarioPlanner:
                                       + blocks.T @ rbar @ blocks)
             self.lqr_fx = kap * 2.0 * (sub.T @ qbar @ Sx + blocks.T @ nbar.T @ Sx)
             self.lqr_fw = kap * 2.0 * (sub.T @ qbar @ Sw + blocks.T @ nbar.T @ Sw)
+        # passive's (Wk-weighted) seat acceleration per unit floor-acceleration impulse (the design model with no
+        # force), over 1.5 s: what ``normalise`` convolves each scenario's record with
+        steps = int(round(1.5 * fs))
+        x, xw, self.passive_impulse = bwd.copy(), np.zeros(nw), np.zeros(steps)
+        for j in range(1, steps):
+            a = float(arow @ x)
+            self.passive_impulse[j] = float((cw @ xw)[0]) + float(dw[0, 0]) * a if settings.weighted else a
+            xw = self.aw_a @ xw + self.aw_b[:, 0] * a
+            x = ad @ x
         self.fi = list(self.measurement_names).index("floor_acc")
         moving = np.flatnonzero(np.any([np.abs(r) > 0 for r in self.records], axis=0)) if self.records else []
         self.first = int(moving[0]) if len(moving) else (self.records[0].size if self.records else 0)
@@ -238,7 +251,7 @@ class ScenarioPlanner:
         tail = lobe[:max(0, N - left)]
         bump[left:left + len(tail)] -= tail
         return ([pulse, bump], [1.0 - self.cfg.p_bump, self.cfg.p_bump],
-                int(math.ceil(max(left, 1) / self.cfg.block)), [1.0, 1.0])
+                int(math.ceil(max(left, 1) / self.cfg.block)), self._scales([pulse, bump]))
 
     def _half_sines(self, a):
         cfg, N = self.cfg, self.N
@@ -294,74 +307,102 @@ class ScenarioPlanner:
         if not weights:
             return self._still()
         total = sum(weights)
-        return scen, [w / total for w in weights], 1, [1.0] * len(scen)
+        return scen, [w / total for w in weights], 1, self._scales(scen)
+
+    def _scales(self, futures):
+        """Each scenario's divisor: passive's ``T sum aw^4`` on the run so far and the scenario (``normalise``), or 1."""
+        if not self.cfg.normalise:
+            return [1.0] * len(futures)
+        past = np.asarray(self.run, dtype=float)
+        out = []
+        for w in futures:
+            record = np.concatenate([past, w])
+            aw = np.convolve(record, self.passive_impulse)[:record.size]
+            out.append(max(float(self.sample_time_s * np.sum(aw ** 4)), 1e-12))
+        return out
 
     # -- the plan -------------------------------------------------------------------------------------
     def _plan(self, x0, futures, weights, shared, scale):
-        nb, S, cfg = self.nb, len(futures), self.cfg
-        shared = min(shared, nb)
-        nfree = nb - shared
-        nz = shared + S * nfree
-        idx = np.zeros((S, nb), dtype=int)
-        for s in range(S):
-            idx[s, :shared] = np.arange(shared)
-            idx[s, shared:] = shared + s * nfree + np.arange(nfree)
-        sel = [np.zeros((nb, nz)) for _ in range(S)]
-        for s in range(S):
-            sel[s][np.arange(nb), idx[s]] = 1.0
-        pa = [self.su_a @ q for q in sel]
-        ps = [self.su_s @ q for q in sel]
-        pv = [self.vu @ q for q in sel]
-        a0 = [self.ow @ self.xw + self.sx_a @ x0 + self.sw_a @ w for w in futures]
-        s0 = [self.sx_s @ x0 + self.sw_s @ w for w in futures]
-        v0 = [float(self.vx @ x0 + self.vw @ w) for w in futures]
-        mu_s, mu_f, ridge, T = cfg.stroke_price / self.L ** 2, 1e-2, 1e-7, self.sample_time_s
-        if cfg.lqr_weight > 0:   # the quadratic part is the same each Newton step: y_s = sel_s z
-            lqr_h = sum(weights[s] * sel[s].T @ self.lqr_h @ sel[s] for s in range(S))
-            lqr_g = [weights[s] * sel[s].T @ (self.lqr_fx @ x0 + self.lqr_fw @ futures[s]) for s in range(S)]
-            lqr_g = sum(lqr_g)
+        """The plan's first force, N: Newton on the cost of the module docstring.
 
-        def cost(z):
-            f, g, H = 0.5 * ridge * z @ z, ridge * z, ridge * np.eye(nz)
-            if cfg.lqr_weight > 0:
-                f, g, H = f + 0.5 * z @ lqr_h @ z + lqr_g @ z, g + lqr_h @ z + lqr_g, H + lqr_h
-            for s in range(S):
-                c = weights[s] * T / scale[s]
-                a = a0[s] + pa[s] @ z
-                q2 = cfg.square_weight_mps2 ** 2
-                f += c * np.sum(a ** 4 + q2 * a * a)
-                g += pa[s].T @ (c * (4 * a ** 3 + 2 * q2 * a))
-                H += (pa[s].T * (c * (12 * a * a + 2 * q2))) @ pa[s]
-                st = s0[s] + ps[s] @ z
-                over = np.sign(st) * np.maximum(np.abs(st) - cfg.margin_m, 0.0)
-                f += weights[s] * mu_s * over @ over
-                g += ps[s].T @ (2 * weights[s] * mu_s * over)
-                H += (ps[s].T * (2 * weights[s] * mu_s * (over != 0))) @ ps[s]
-                v = v0[s] + pv[s] @ z
-                f += weights[s] * cfg.velocity_price * v * v
-                g += 2 * weights[s] * cfg.velocity_price * v * pv[s]
-                H += 2 * weights[s] * cfg.velocity_price * np.outer(pv[s], pv[s])
-                u = sel[s] @ z
-                beyond = np.sign(u) * np.maximum(np.abs(u) - self.F, 0.0)
-                f += mu_f * beyond @ beyond
-                g += sel[s].T @ (2 * mu_f * beyond)
-                H += (sel[s].T * (2 * mu_f * (beyond != 0))) @ sel[s]
-            return f, g, H
-        z = self.z if self.z is not None and self.z.size == nz else np.zeros(nz)
-        f, g, H = cost(z)
+        The unknowns are the ``k`` shared blocks ``z0`` and each scenario's own ``Z_s``; scenario ``s`` sees
+        ``y_s = [z0, Z_s]``.  Its Hessian is an arrow (``z0`` couples to every ``Z_s``, the ``Z_s`` not to each
+        other), so each Newton step is the Schur complement on ``z0``: a batch of small solves, not one dense
+        solve over every scenario's blocks.
+        """
+        nb, S, cfg = self.nb, len(futures), self.cfg
+        k = nb if S == 1 else max(1, min(shared, nb))
+        nf = nb - k
+        W = np.asarray(weights, dtype=float)
+        C = W * self.sample_time_s / np.asarray(scale, dtype=float)
+        F = np.asarray(futures, dtype=float)
+        A0 = self.ow @ self.xw + self.sx_a @ x0 + F @ self.sw_a.T          # (S, N)
+        S0 = self.sx_s @ x0 + F @ self.sw_s.T
+        V0 = float(self.vx @ x0) + F @ self.vw
+        mu_s, mu_f, ridge, q2 = cfg.stroke_price / self.L ** 2, 1e-2, 1e-7, cfg.square_weight_mps2 ** 2
+        sua, sus, vu = self.su_a, self.su_s, self.vu
+        lqr = cfg.lqr_weight > 0
+        if lqr:
+            LF = (self.lqr_fx @ x0)[None, :] + F @ self.lqr_fw.T             # (S, nb)
+
+        def cost(z0, Z, hessian=True):
+            Y = np.concatenate([np.broadcast_to(z0, (S, k)), Z], axis=1)    # (S, nb)
+            a = A0 + Y @ sua.T
+            st = S0 + Y @ sus.T
+            over = np.sign(st) * np.maximum(np.abs(st) - cfg.margin_m, 0.0)
+            v = V0 + Y @ vu
+            beyond = np.sign(Y) * np.maximum(np.abs(Y) - self.F, 0.0)
+            f = (0.5 * ridge * (z0 @ z0 + np.sum(Z * Z)) + C @ np.sum(a ** 4 + q2 * a * a, axis=1)
+                 + mu_s * W @ np.sum(over * over, axis=1) + cfg.velocity_price * W @ (v * v)
+                 + mu_f * np.sum(beyond * beyond))
+            G = ((C[:, None] * (4 * a ** 3 + 2 * q2 * a)) @ sua + (2 * mu_s * W[:, None] * over) @ sus
+                 + (2 * cfg.velocity_price * W * v)[:, None] * vu[None, :] + 2 * mu_f * beyond)
+            if lqr:
+                f += W @ (0.5 * np.einsum("si,ij,sj->s", Y, self.lqr_h, Y) + np.sum(LF * Y, axis=1))
+                G = G + W[:, None] * (Y @ self.lqr_h.T + LF)
+            if not hessian:
+                return f, None, None
+            H = ((sua.T[None] * (C[:, None] * (12 * a * a + 2 * q2))[:, None, :]) @ sua
+                 + (sus.T[None] * (2 * mu_s * W[:, None] * (over != 0))[:, None, :]) @ sus
+                 + (2 * cfg.velocity_price * W)[:, None, None] * np.outer(vu, vu)[None])
+            H[:, np.arange(nb), np.arange(nb)] += 2 * mu_f * (beyond != 0)
+            if lqr:
+                H = H + W[:, None, None] * self.lqr_h[None]
+            return f, G, H
+
+        def newton_step(G, H):
+            g0 = G[:, :k].sum(axis=0) + ridge * z0
+            h00 = H[:, :k, :k].sum(axis=0) + ridge * np.eye(k)
+            if nf == 0:
+                d0 = -np.linalg.solve(h00, g0)
+                return d0, np.zeros((S, 0)), g0 @ d0
+            gz = G[:, k:] + ridge * Z
+            B = H[:, :k, k:]                                                 # (S, k, nf)
+            D = H[:, k:, k:] + ridge * np.eye(nf)[None]
+            rhs = np.concatenate([np.transpose(B, (0, 2, 1)), gz[:, :, None]], axis=2)
+            sol = np.linalg.solve(D, rhs)                                    # D^-1 [B', g_z]
+            schur = h00 - np.sum(B @ sol[:, :, :k], axis=0)
+            d0 = -np.linalg.solve(schur, g0 - np.sum(B @ sol[:, :, k:], axis=0)[:, 0])
+            dZ = -(sol[:, :, k] + sol[:, :, :k] @ d0)
+            return d0, dZ, g0 @ d0 + np.sum(gz * dZ)
+
+        warm = self.z if self.z is not None and self.z[0].size == k and self.z[1].shape == (S, nf) else None
+        z0, Z = (warm[0].copy(), warm[1].copy()) if warm else (np.zeros(k), np.zeros((S, nf)))
+        f, G, H = cost(z0, Z)
         for _ in range(30):   # Newton with backtracking: the cost is convex and twice differentiable a.e.
-            step = -np.linalg.solve(H, g)
+            d0, dZ, slope = newton_step(G, H)
             t = 1.0
             while t > 1e-6:
-                f1, g1, H1 = cost(z + t * step)
-                if f1 <= f + 1e-4 * t * (g @ step):
+                f1, _, _ = cost(z0 + t * d0, Z + t * dZ, hessian=False)
+                if f1 <= f + 1e-4 * t * slope:
                     break
                 t *= 0.5
-            z, f, g, H = z + t * step, f1, g1, H1
-            if abs(g @ step) < 1e-10 * max(1.0, abs(f)):
+            z0, Z = z0 + t * d0, Z + t * dZ
+            f, G, H = cost(z0, Z)
+            if abs(slope) < 1e-10 * max(1.0, abs(f)):
                 break
-        self.z = z
-        return float(z[idx[0, 0]])
+        self.z = (z0, Z)
+        return float(z0[0])
 
     def step(self, meas):
         meas = np.asarray(meas, dtype=float)
@@ -422,7 +463,11 @@ def _main(argv) -> int:
                     help="half-sines: the prior's scale grows to this times the run's velocity so far (0: fixed)")
     ap.add_argument("--a-on", type=float, default=0.5, help="half-sines: a run starts at this |floor acc|, m/s^2")
     ap.add_argument("--hold", type=float, default=0.3, help="hybrid: the plan's hold after a run, s")
+    ap.add_argument("--normalise", action="store_true",
+                    help="half-sines, mirror: each scenario's cost over passive's on the scenario's record")
     args = ap.parse_args(argv)
+    if args.normalise and args.futures not in ("half-sines", "mirror"):
+        raise InputError(f"{args.study}: --normalise needs --futures half-sines or mirror")
     if args.hybrid and args.futures != "half-sines":
         raise InputError(f"{args.study}: --hybrid needs --futures half-sines")
     if (args.horizon <= 0 or args.block < 1 or args.dv0 <= 0 or not 0 <= args.p_bump < 1 or args.a2 < 0
@@ -449,7 +494,7 @@ def _main(argv) -> int:
     settings = PlannerSettings(horizon_s=args.horizon, block=args.block, futures=args.futures, dv0_mps=args.dv0,
                                p_bump=args.p_bump, square_weight_mps2=args.a2, hybrid=args.hybrid,
                                a_on_mps2=args.a_on, hold_s=args.hold, lqr_weight=args.lqr,
-                               dv_growth=args.dv_growth, weighted=not args.unweighted)
+                               dv_growth=args.dv_growth, weighted=not args.unweighted, normalise=args.normalise)
     lqg_spec = ControllerSpec(name="lqg", family="lqg", options={})
     base_spec = ControllerSpec(name="plan", family="mpc-osqp", options={})
     design = lambda s: design_controller(setup, Design((s.name, occ.name, inp.name), s, occ, inp))[0]  # noqa: E731
@@ -466,7 +511,7 @@ def _main(argv) -> int:
           + (f", hybrid (a_on {args.a_on:g} m/s^2, hold {args.hold:g} s)" if args.hybrid else "")
           + (f", LQG cost x {args.lqr:g}" if args.lqr else "")
           + (f", prior grows x {args.dv_growth:g}" if args.dv_growth else "")
-          + (", unweighted" if args.unweighted else ""))
+          + (", unweighted" if args.unweighted else "") + (", normalised by passive" if args.normalise else ""))
     for i, label in enumerate(("bump", "pulse")):
         if args.records not in ("both", label) or (i == 1 and inp.kind == "shock"):
             continue

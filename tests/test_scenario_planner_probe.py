@@ -107,3 +107,64 @@ def test_the_mirror_forecast_reflects_the_run_about_its_peak(made):
     np.testing.assert_array_equal(bump[:6], [3.0, -3.0, -4.0, -5.0, -4.0, -3.0])
     assert not bump[6:].any()
     assert len(p._mirror(1.0)[0]) == 1           # below 2 m/s^2: a still floor
+
+
+def _dense_cost(p, x0, futures, weights, shared, z):
+    """The probe's cost written out scenario by scenario on the stacked unknowns ``[z0 (shared), Z_1, ..., Z_S]``,
+    independently of the planner's arrow-structured Newton (its matrices only)."""
+    nb, S = p.nb, len(futures)
+    k = nb if S == 1 else shared
+    cfg, T = p.cfg, p.sample_time_s
+    f = 0.5 * 1e-7 * z @ z
+    for s in range(S):
+        y = np.concatenate([z[:k], z[k + s * (nb - k):k + (s + 1) * (nb - k)]])
+        a = p.ow @ p.xw + p.sx_a @ x0 + p.sw_a @ futures[s] + p.su_a @ y
+        f += weights[s] * T * np.sum(a ** 4)
+        st = p.sx_s @ x0 + p.sw_s @ futures[s] + p.su_s @ y
+        over = np.maximum(np.abs(st) - cfg.margin_m, 0.0)
+        f += weights[s] * cfg.stroke_price / p.L ** 2 * over @ over
+        v = p.vx @ x0 + p.vw @ futures[s] + p.vu @ y
+        f += weights[s] * cfg.velocity_price * v * v
+        beyond = np.maximum(np.abs(y) - p.F, 0.0)
+        f += 1e-2 * beyond @ beyond
+    return f
+
+
+def test_the_plan_is_the_costs_minimum(made):
+    # Three futures sharing two blocks: the arrow-structured Newton's plan against an independent solve (scipy's
+    # BFGS on the cost written out), on a push that takes the stroke past the margin in one scenario.
+    from scipy.optimize import minimize
+    probe, planner, base = made
+    p = planner("still")
+    rng = np.random.default_rng(3)
+    n = p.sx_a.shape[1]
+    x0 = np.zeros(n)
+    t = np.arange(p.N) / 500.0
+    futures = [8.0 * np.sin(np.pi * t / 0.08) * (t < 0.08), 4.0 * np.sin(np.pi * t / 0.2) * (t < 0.2),
+               rng.normal(0.0, 1.0, p.N)]
+    weights, shared = [0.5, 0.3, 0.2], 2
+    first = p._plan(x0, futures, weights, shared, [1.0, 1.0, 1.0])
+    z0, Z = p.z
+    z = np.concatenate([z0, Z.ravel()])
+    f_plan = _dense_cost(p, x0, futures, weights, shared, z)
+    ref = minimize(lambda q: _dense_cost(p, x0, futures, weights, shared, q), np.zeros(z.size), method="BFGS",
+                   options={"gtol": 1e-12, "maxiter": 20000})
+    assert f_plan <= ref.fun * (1 + 1e-6)                  # no worse than the independent optimum
+    assert abs(first - ref.x[0]) < 1e-3 * max(1.0, np.max(np.abs(ref.x)))   # N: the same first move
+    assert abs(first) > 1.0                                 # a real push: the plan acts
+
+
+def test_the_passive_normalisation_scales_with_the_fourth_power(made):
+    probe, planner, base = made
+    p = planner("half-sines", normalise=True)
+    futures = [np.sin(np.arange(p.N) / 20.0), np.zeros(p.N)]
+    p.run = [1.0, 2.0, 3.0]
+    s1 = p._scales(futures)
+    p.run = [2.0, 4.0, 6.0]
+    s2 = p._scales([2 * f for f in futures])
+    assert abs(s2[0] / s1[0] - 16.0) < 1e-9 and abs(s2[1] / s1[1] - 16.0) < 1e-9   # a linear seat, a 4th power
+    assert planner("half-sines")._scales(futures) == [1.0, 1.0]                    # off: every divisor 1
+    # unweighted, the passive seat ends up moving with the floor: a floor velocity step of T m/s (a unit
+    # acceleration impulse) gives the seat T m/s, so the impulse response sums to 1 (1.5 s, the seat settled)
+    q = planner("half-sines", normalise=True, weighted=False)
+    assert abs(np.sum(q.passive_impulse) - 1.0) < 0.02
