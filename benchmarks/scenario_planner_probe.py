@@ -5,7 +5,8 @@ Usage::
     python3 benchmarks/scenario_planner_probe.py [--study studies/shocks.toml] [--input bigbump]
         [--futures oracle | own | mirror | half-sines | still] [--horizon 0.5] [--block 5] [--dv0 0.3]
         [--duration 3] [--records both | bump | pulse] [--p-bump 0.5] [--a2 0] [--unweighted] [--truth ideal]
-        [--lqr 0] [--dv-growth 0] [--hybrid] [--a-on 0.5] [--hold 0.3]
+        [--lqr 0] [--dv-growth 0] [--hybrid] [--a-on 0.5] [--hold 0.3] [--normalise] [--terminal 0]
+        [--terminal-price 100] [--fit-tolerance 0.05] [--min-run 1] [--stroke-price 1e4] [--around-lqg KAPPA]
 
 Not a controller of the workbench: a Python probe of what the shared-prefix bound's optimum needs
 (``benchmarks/shared_prefix_bound.py``, docs/controllers.md "Shocks", twentieth pass).  At every sample
@@ -36,9 +37,16 @@ are shared.  The futures:
   velocity back).  Only the first block is shared.
 - ``still``: a still floor ahead (no forecast).
 
+With ``--around-lqg KAPPA`` the plan's unknowns are a deviation from the default LQG's own force (its
+compensator without the guard, predicted in closed loop on the forecast floor), priced ``KAPPA delta^2``.
+``--terminal A`` replaces the velocity price by a price on a horizon's end from which the seat cannot stop at
+``A`` m/s^2 before the margin; ``--normalise`` divides each scenario's fourth power by passive's on it.  Any
+input of the study runs (a random one, EM1 say, as one record, with its SEAT printed too).
+
 It prints passive's seat VDV (the study's FFT Wk, as the report), the default LQG's and the planner's ratio to
 it, and the planner's largest stroke, on the ideal truth by default.  On a ``shock`` input the two records are
-the same (the pulse is its own first lobe).  Slow: a 3 s record takes 2-370 s (Newton in NumPy on up to 12 scenarios).
+the same (the pulse is its own first lobe).  A 3 s shock record takes 1-5 s (Newton in NumPy on up to 12 scenarios, the arrow-structured Hessian solved by
+its Schur complement), 10 s of EM1 25-110 s.
 """
 
 from __future__ import annotations
@@ -89,7 +97,14 @@ class PlannerSettings:
     stroke_price: float = 1e4
     """``mu_s L^2``: the price of the stroke beyond the margin, in units of the stroke limit ``L``."""
     velocity_price: float = 1e3
-    """``k_v``: the price of the stroke velocity at the horizon's end, per (m/s)^2."""
+    """``k_v``: the price of the stroke velocity at the horizon's end, per (m/s)^2 (not with ``terminal_mps2``)."""
+    terminal_mps2: float = 0.0
+    """``a_t``: in place of the velocity price, the horizon's end pays ``k_t max(v^2 / (2 d) - a_t, 0)^2``, ``d``
+    the distance from the stroke to the margin it moves toward: only a state the seat cannot stop from at
+    ``a_t`` before the margin is priced, so a small push's stroke velocity is left to the plan (0: the velocity
+    price)."""
+    terminal_price: float = 100.0
+    """``k_t``: the terminal price's weight, per (m/s^2)^2."""
     square_weight_mps2: float = 0.0
     """``a_2``: a quadratic ``a_2^2 aw^2`` beside ``aw^4`` (0: none), so small accelerations still count, m/s^2."""
     futures: str = "oracle"
@@ -105,6 +120,12 @@ class PlannerSettings:
     """``half-sines``: no forecast half-sine is larger, m/s^2."""
     p_bump: float = 0.5
     """``half-sines``: the probability of each forecast lobe being a bump's."""
+    min_run: int = 1
+    """``half-sines``: a run is forecast from this many samples on (a still floor before: a few samples' fits
+    range over every duration and size)."""
+    fit_tolerance: float = 0.05
+    """``half-sines``: a fit's misfit counts against it only beyond this share of the run's largest
+    acceleration (r.m.s.), or beyond the best fit's own misfit where that is larger."""
     extras_s: tuple = (0.0, 0.01, 0.025, 0.05, 0.1, 0.2)
     """``half-sines``: the forecast lobes last the run so far plus these, s."""
     lqr_weight: float = 0.0
@@ -117,6 +138,11 @@ class PlannerSettings:
     until ``hold_s`` after its end (``half-sines`` only)."""
     hold_s: float = 0.3
     """``hybrid``: the plan keeps the seat this long after a run of floor acceleration ends, s."""
+    deviation_price: float = 0.0
+    """``kappa_d``: with a law given (``--around-lqg``), the plan is a deviation ``delta`` from the LQG's own force
+    (predicted in closed loop with the LQG's compensator reading the forecast floor), priced
+    ``kappa_d delta^2`` per N^2 per block: where the fourth power and the stroke do not ask for more, the
+    seat gets the LQG's force (0: the open-loop plan of the forces themselves)."""
     normalise: bool = False
     """``half-sines``, ``mirror``: each scenario's fourth power is divided by passive's on the scenario's record
     (the run so far and the forecast, on the design model with no force), as the oracle's is: the plan then
@@ -127,8 +153,8 @@ class ScenarioPlanner:
     """The plan of the module docstring, stepped by :func:`workbench.rig.truth.run_truth` as a controller."""
 
     def __init__(self, base, settings: PlannerSettings, fs: float, weighting: str, stroke_limit_m: float,
-                 force_limit_n: float, records=(), passive_vdv4=(), own: int = 0):
-        self.base, self.cfg, self.fs = base, settings, fs
+                 force_limit_n: float, records=(), passive_vdv4=(), own: int = 0, law=None):
+        self.base, self.cfg, self.fs, self.law = base, settings, fs, law
         self.L, self.F = stroke_limit_m, force_limit_n
         self.records, self.passive_vdv4, self.own = [np.asarray(r, float) for r in records], list(passive_vdv4), own
         self.measurement_names = base.measurement_names
@@ -153,15 +179,29 @@ class ScenarioPlanner:
         arow, adu = m.row("seat_acc")
         srow, _ = m.row("stroke")
         vrow, _ = m.row("stroke_vel")
+        plant_arow, plant_adu = arow, float(adu)
+        # the prediction model: the plant (design model, the floor an input) alone, or in closed loop with the
+        # LQG's compensator (state [x, x_c, u_prev]), with the plan's move a deviation from the LQG's force
+        if law is None:
+            Ap, Bp, Bwp = ad, bd, bwd
+            row_a, da_u, da_w = arow, float(adu), 0.0
+            row_s, row_v = srow, vrow
+        else:
+            Ap, Bp, Bwp, row_a, da_u, da_w, row_s, row_v = self._closed_loop(law, m, ad, bd, bwd)
+        nx = Ap.shape[0]
+        self.nx = nx
         # the stacked states x_0..x_N from x_0, the forces and the floor, and the outputs on them
-        Sx, Su = stacked_prediction(ad, bd, N)
-        _, Sw = stacked_prediction(ad, bwd, N)
+        Sx, Su = stacked_prediction(Ap, Bp, N)
+        _, Sw = stacked_prediction(Ap, Bwp, N)
 
         def rows(row, stacked, steps):    # row @ x_j for the samples j in steps
-            return np.einsum("i,...ik->...k", row, stacked.reshape(N + 1, n, -1)[steps])
+            return np.einsum("i,...ik->...k", row, stacked.reshape(N + 1, nx, -1)[steps])
         now, ahead = slice(0, N), slice(1, N + 1)
-        sx_a, su_a, sw_a = rows(arow, Sx, now), rows(arow, Su, now) + float(adu) * np.eye(N), rows(arow, Sw, now)
-        sx_s, su_s, sw_s = rows(srow, Sx, ahead), rows(srow, Su, ahead), rows(srow, Sw, ahead)
+        sx_a = rows(row_a, Sx, now)
+        su_a = rows(row_a, Su, now) + da_u * np.eye(N)
+        sw_a = rows(row_a, Sw, now) + da_w * np.eye(N)
+        sx_s, su_s, sw_s = rows(row_s, Sx, ahead), rows(row_s, Su, ahead), rows(row_s, Sw, ahead)
+        arow, adu, srow, vrow = row_a, da_u, row_s, row_v
         blocks = np.kron(np.eye(nb), np.ones((B, 1)))
         wss = weighting_ss(weighting, fs)
         self.aw_a, self.aw_b, cw, dw = (np.asarray(v, float) for v in (wss.A, wss.B, wss.C, wss.D))
@@ -180,7 +220,7 @@ class ScenarioPlanner:
         self.sx_a, self.su_a, self.sw_a = toeplitz @ sx_a, toeplitz @ su_a @ blocks, toeplitz @ sw_a
         self.sx_s, self.su_s, self.sw_s = sx_s, su_s @ blocks, sw_s
         self.vx, self.vu, self.vw = (rows(vrow, S, N) for S in (Sx, Su @ blocks, Sw))
-        self.arow, self.adu = arow, float(adu)
+        self.arow, self.adu, self.n_plant = plant_arow, plant_adu, n
         if settings.lqr_weight > 0:
             # the LQG's cost on the stacked states (the MPC's condensed cost, per N and on blocks)
             qbar, nbar, rbar = stacked_cost(d, N)
@@ -195,7 +235,7 @@ class ScenarioPlanner:
         steps = int(round(1.5 * fs))
         x, xw, self.passive_impulse = bwd.copy(), np.zeros(nw), np.zeros(steps)
         for j in range(1, steps):
-            a = float(arow @ x)
+            a = float(plant_arow @ x)
             self.passive_impulse[j] = float((cw @ xw)[0]) + float(dw[0, 0]) * a if settings.weighted else a
             xw = self.aw_a @ xw + self.aw_b[:, 0] * a
             x = ad @ x
@@ -205,7 +245,47 @@ class ScenarioPlanner:
         self.div = divergence_sample(self.records) if self.records else 0
         self.reset()
 
+    def _closed_loop(self, law, m, ad, bd, bwd):
+        """The plant in closed loop with the law's compensator, state ``X = [x, x_c, u_prev]``.
+
+        The law reads its measurements as the truth gives them at a sample: the floor's acceleration (here the
+        forecast), the seat's (its rows on ``x`` and the previous force's feedthrough) and the stroke; its force
+        is ``u = c x_c + d y`` plus the plan's deviation ``delta``, and its state is told the force applied
+        through its anti-windup gain.  Returns the prediction model (``A``, the deviation's and the floor's
+        columns) and the rows of the seat acceleration (on ``X``, its feedthrough of ``delta`` and of the
+        floor), the stroke and the stroke velocity.
+        """
+        names, n = list(law.measurement_names), ad.shape[0]
+        cy, dp, ey = np.zeros((len(names), n)), np.zeros(len(names)), np.zeros(len(names))
+        for i, name in enumerate(names):
+            if name == "floor_acc":
+                ey[i] = 1.0
+            else:
+                row, du = m.row(name)
+                cy[i], dp[i] = np.asarray(row, float) * self.mask, float(du)
+        a, b, c, d, e = law.a, law.b, law.c[0], law.d[0], law.antiwindup
+        nc = a.shape[0]
+        ku = np.concatenate([d @ cy, c, [d @ dp]])
+        kw = float(d @ ey)
+        nx = n + nc + 1
+        A = np.zeros((nx, nx))
+        A[:n, :n] = ad
+        A[:n] += np.outer(bd, ku)
+        A[n:n + nc, :n], A[n:n + nc, n:n + nc], A[n:n + nc, -1] = b @ cy, a, b @ dp
+        A[-1] = ku
+        b_delta = np.concatenate([bd, e, [1.0]])
+        b_floor = np.concatenate([bd * kw + bwd, b @ ey, [kw]])
+        arow, adu = m.row("seat_acc")
+        pad = np.zeros(nc + 1)
+        row_a = np.concatenate([np.asarray(arow, float), pad]) + float(adu) * ku
+        row_s = np.concatenate([np.asarray(m.row("stroke")[0], float), pad])
+        row_v = np.concatenate([np.asarray(m.row("stroke_vel")[0], float), pad])
+        self.law_index = [list(self.measurement_names).index(name) for name in names]
+        return A, b_delta, b_floor, row_a, float(adu), float(adu) * kw, row_s, row_v
+
     def reset(self):
+        if self.law is not None:
+            self.law_x, self.u_prev = self.law.initial_state.copy(), 0.0
         self.base.reset()
         self.k, self.z, self.which, self.run, self.sign = 0, None, None, [], 1.0
         self.history, self.since_run = deque(maxlen=HISTORY_SAMPLES), np.inf
@@ -277,6 +357,8 @@ class ScenarioPlanner:
         tau = (np.arange(m) + 0.5) / self.fs
         if m > 3 and r.max() > 1.5 * cfg.a_on_mps2 and r[-1] < cfg.a_on_mps2:   # the lobe is over
             return self._still()
+        if m < cfg.min_run:
+            return self._still()
         fits = []
         for extra in cfg.extras_s:
             length = tau[-1] + extra
@@ -285,7 +367,7 @@ class ScenarioPlanner:
             fits.append((float(np.sum((r - amp * shape) ** 2)) / m, amp, length))
         best = min(f[0] for f in fits)
         dv_scale = max(cfg.dv0_mps, cfg.dv_growth * float(np.sum(r)) / self.fs)
-        spread = max(best, (0.05 * r.max()) ** 2)
+        spread = max(best, (cfg.fit_tolerance * r.max()) ** 2)
         t_ahead = tau[-1] + np.arange(1, N + 1) / self.fs
         scen, weights = [], []
         for res, amp, length in fits:
@@ -339,8 +421,10 @@ class ScenarioPlanner:
         A0 = self.ow @ self.xw + self.sx_a @ x0 + F @ self.sw_a.T          # (S, N)
         S0 = self.sx_s @ x0 + F @ self.sw_s.T
         V0 = float(self.vx @ x0) + F @ self.vw
-        mu_s, mu_f, ridge, q2 = cfg.stroke_price / self.L ** 2, 1e-2, 1e-7, cfg.square_weight_mps2 ** 2
+        mu_s, mu_f, q2 = cfg.stroke_price / self.L ** 2, 1e-2, cfg.square_weight_mps2 ** 2
+        ridge = max(1e-7, cfg.deviation_price) if self.law is not None else 1e-7
         sua, sus, vu = self.su_a, self.su_s, self.vu
+        kv = 0.0 if cfg.terminal_mps2 > 0 else cfg.velocity_price
         lqr = cfg.lqr_weight > 0
         if lqr:
             LF = (self.lqr_fx @ x0)[None, :] + F @ self.lqr_fw.T             # (S, nb)
@@ -353,10 +437,21 @@ class ScenarioPlanner:
             v = V0 + Y @ vu
             beyond = np.sign(Y) * np.maximum(np.abs(Y) - self.F, 0.0)
             f = (0.5 * ridge * (z0 @ z0 + np.sum(Z * Z)) + C @ np.sum(a ** 4 + q2 * a * a, axis=1)
-                 + mu_s * W @ np.sum(over * over, axis=1) + cfg.velocity_price * W @ (v * v)
+                 + mu_s * W @ np.sum(over * over, axis=1) + kv * W @ (v * v)
                  + mu_f * np.sum(beyond * beyond))
             G = ((C[:, None] * (4 * a ** 3 + 2 * q2 * a)) @ sua + (2 * mu_s * W[:, None] * over) @ sus
-                 + (2 * cfg.velocity_price * W * v)[:, None] * vu[None, :] + 2 * mu_f * beyond)
+                 + (2 * kv * W * v)[:, None] * vu[None, :] + 2 * mu_f * beyond)
+            if cfg.terminal_mps2 > 0:   # the stoppability price on (s_N, v_N), both linear in y
+                sig = np.where(v >= 0, 1.0, -1.0)
+                raw = cfg.margin_m - sig * st[:, -1]
+                free = raw > 1e-3
+                d = np.where(free, raw, 1e-3)
+                e = np.maximum(v * v / (2 * d) - cfg.terminal_mps2, 0.0)
+                r_s = np.where(free, sig * v * v / (2 * d * d), 0.0)
+                r_v = v / d
+                kt = cfg.terminal_price * W
+                f += kt @ (e * e)
+                G = G + (2 * kt * e)[:, None] * (r_s[:, None] * sus[-1][None, :] + r_v[:, None] * vu[None, :])
             if lqr:
                 f += W @ (0.5 * np.einsum("si,ij,sj->s", Y, self.lqr_h, Y) + np.sum(LF * Y, axis=1))
                 G = G + W[:, None] * (Y @ self.lqr_h.T + LF)
@@ -364,8 +459,17 @@ class ScenarioPlanner:
                 return f, None, None
             H = ((sua.T[None] * (C[:, None] * (12 * a * a + 2 * q2))[:, None, :]) @ sua
                  + (sus.T[None] * (2 * mu_s * W[:, None] * (over != 0))[:, None, :]) @ sus
-                 + (2 * cfg.velocity_price * W)[:, None, None] * np.outer(vu, vu)[None])
+                 + (2 * kv * W)[:, None, None] * np.outer(vu, vu)[None])
             H[:, np.arange(nb), np.arange(nb)] += 2 * mu_f * (beyond != 0)
+            if cfg.terminal_mps2 > 0:
+                J = np.stack([sus[-1], vu])                                  # (2, nb): (s_N, v_N) per y
+                g2 = np.stack([r_s, r_v], axis=1)                            # (S, 2)
+                hr = np.zeros((S, 2, 2))
+                hr[:, 0, 0] = np.where(free, v * v / d ** 3, 0.0)
+                hr[:, 0, 1] = hr[:, 1, 0] = np.where(free, sig * v / d ** 2, 0.0)
+                hr[:, 1, 1] = 1.0 / d
+                M = (2 * kt * (e > 0))[:, None, None] * (g2[:, :, None] * g2[:, None, :] + e[:, None, None] * hr)
+                H = H + J.T[None] @ M @ J[None]
             if lqr:
                 H = H + W[:, None, None] * self.lqr_h[None]
             return f, G, H
@@ -427,7 +531,16 @@ class ScenarioPlanner:
                 self.xw = self.aw_a @ self.xw + self.aw_b[:, 0] * (float(self.arow @ x0) + self.adu * u_law)
                 self.k += 1
                 return u_law
-        u = min(max(self._plan(x0, *futures), -self.F), self.F)
+        if self.law is not None:   # the LQG's force now, and the plan's deviation from it
+            law = self.law
+            y = meas[self.law_index]
+            u_law = float(law.c[0] @ self.law_x + law.d[0] @ y)
+            X0 = np.concatenate([x0, self.law_x, [self.u_prev]])
+            u = min(max(u_law + self._plan(X0, *futures), -self.F), self.F)
+            self.law_x = law.a @ self.law_x + law.b @ y + law.antiwindup * (u - u_law)
+            self.u_prev = u
+        else:
+            u = min(max(self._plan(x0, *futures), -self.F), self.F)
         self.xw = self.aw_a @ self.xw + self.aw_b[:, 0] * (float(self.arow @ x0) + self.adu * u)
         b._x_pred = b._ad @ x0 + b._bd * u     # the estimator's prediction with the force applied
         b._u_prev = u
@@ -463,11 +576,23 @@ def _main(argv) -> int:
                     help="half-sines: the prior's scale grows to this times the run's velocity so far (0: fixed)")
     ap.add_argument("--a-on", type=float, default=0.5, help="half-sines: a run starts at this |floor acc|, m/s^2")
     ap.add_argument("--hold", type=float, default=0.3, help="hybrid: the plan's hold after a run, s")
+    ap.add_argument("--terminal", type=float, default=0.0,
+                    help="the horizon's end pays for v^2/(2d) above this, m/s^2, in place of the velocity price")
+    ap.add_argument("--terminal-price", type=float, default=100.0)
+    ap.add_argument("--stroke-price", type=float, default=1e4,
+                    help="the price of the stroke beyond the 46 mm margin, in units of the stroke limit squared")
+    ap.add_argument("--min-run", type=int, default=1, help="half-sines: samples of a run before it is forecast")
+    ap.add_argument("--fit-tolerance", type=float, default=0.05,
+                    help="half-sines: the misfit that counts, as a share of the run's peak")
+    ap.add_argument("--around-lqg", type=float, default=None, metavar="KAPPA",
+                    help="the plan is a deviation from the default LQG's own force (no guard), priced KAPPA per N^2")
     ap.add_argument("--normalise", action="store_true",
                     help="half-sines, mirror: each scenario's cost over passive's on the scenario's record")
     args = ap.parse_args(argv)
     if args.normalise and args.futures not in ("half-sines", "mirror"):
         raise InputError(f"{args.study}: --normalise needs --futures half-sines or mirror")
+    if args.around_lqg is not None and (args.around_lqg < 0 or args.lqr or args.hybrid):
+        raise InputError(f"{args.study}: --around-lqg takes a price not below 0 and neither --lqr nor --hybrid")
     if args.hybrid and args.futures != "half-sines":
         raise InputError(f"{args.study}: --hybrid needs --futures half-sines")
     if (args.horizon <= 0 or args.block < 1 or args.dv0 <= 0 or not 0 <= args.p_bump < 1 or args.a2 < 0
@@ -479,8 +604,9 @@ def _main(argv) -> int:
     if not truths:
         raise InputError(f"{args.study}: the study has no truth '{args.truth}'")
     inp = next((i for i in spec.inputs if i.name == args.input), None)
-    if inp is None or inp.kind not in ("bump", "pothole", "shock"):
-        raise InputError(f"{args.study}: no bump, pothole or shock input '{args.input}'")
+    if inp is None:
+        raise InputError(f"{args.study}: the study has no input '{args.input}'")
+    paired = inp.kind in ("bump", "pothole")    # a bump's record and the pulse its first lobe could be
     spec = dataclasses.replace(spec, duration_s=args.duration, front_points=0, truths=tuple(truths))
     setup = study_setup(spec)
     occ = next(o for o in resolve_occupants(spec.occupants, spec.axis, spec.folder, spec.path) if o.nominal)
@@ -488,22 +614,30 @@ def _main(argv) -> int:
     fs = setup.controller_rate_hz
     k_on = int(np.searchsorted(rec.time_s, float(inp.values.get("start_s", 1.0)) - 1e-12))
     push = np.array(rec.acc_mps2, dtype=float)
-    push[first_lobe_end(push, k_on):] = 0.0
+    if paired:
+        push[first_lobe_end(push, k_on):] = 0.0
     grids = [controller_grid(rec.time_s, a, fs)[1] for a in (np.asarray(rec.acc_mps2, float), push)]
     weighting, axis = setup.weighting()
     settings = PlannerSettings(horizon_s=args.horizon, block=args.block, futures=args.futures, dv0_mps=args.dv0,
                                p_bump=args.p_bump, square_weight_mps2=args.a2, hybrid=args.hybrid,
                                a_on_mps2=args.a_on, hold_s=args.hold, lqr_weight=args.lqr,
-                               dv_growth=args.dv_growth, weighted=not args.unweighted, normalise=args.normalise)
+                               dv_growth=args.dv_growth, weighted=not args.unweighted, normalise=args.normalise,
+                               terminal_mps2=args.terminal, terminal_price=args.terminal_price,
+                               fit_tolerance=args.fit_tolerance, min_run=args.min_run,
+                               stroke_price=args.stroke_price,
+                               deviation_price=args.around_lqg or 0.0)
     lqg_spec = ControllerSpec(name="lqg", family="lqg", options={})
     base_spec = ControllerSpec(name="plan", family="mpc-osqp", options={})
     design = lambda s: design_controller(setup, Design((s.name, occ.name, inp.name), s, occ, inp))[0]  # noqa: E731
     lqg, base = design(lqg_spec), design(base_spec)
 
-    def vdv(ctrl, w):
+    def vdv(ctrl, w, seat=False):
         rig, model, nonlinear = truth_parts(setup, occ, truths[0], w)
         r = run_truth(model, rig, nonlinear, ctrl, w, fs, SUBSTEPS, force_limit_n=setup.force_limit_n)
-        return evaluate_acceleration(r.seat_acc, fs, weighting, axis).vdv_mps175, float(np.max(np.abs(r.stroke)))
+        ev = evaluate_acceleration(r.seat_acc, fs, weighting, axis)
+        if seat:   # SEAT (ISO 10326-1): the weighted seat r.m.s. over the floor's
+            return ev.aw_mps2 / evaluate_acceleration(np.asarray(w, float), fs, weighting, axis).aw_mps2
+        return ev.vdv_mps175, float(np.max(np.abs(r.stroke)))
     passive = [vdv(None, w)[0] for w in grids]
     print(f"{args.study} {inp.name}, {truths[0].name} truth, {args.duration:g} s; futures {args.futures}, horizon "
           f"{args.horizon:g} s, blocks of {args.block}" + (f", dv0 {args.dv0:g} m/s" if args.futures == "half-sines"
@@ -511,17 +645,26 @@ def _main(argv) -> int:
           + (f", hybrid (a_on {args.a_on:g} m/s^2, hold {args.hold:g} s)" if args.hybrid else "")
           + (f", LQG cost x {args.lqr:g}" if args.lqr else "")
           + (f", prior grows x {args.dv_growth:g}" if args.dv_growth else "")
-          + (", unweighted" if args.unweighted else "") + (", normalised by passive" if args.normalise else ""))
+          + (", unweighted" if args.unweighted else "") + (", normalised by passive" if args.normalise else "")
+          + (f", terminal a_t {args.terminal:g} m/s^2 x {args.terminal_price:g}" if args.terminal else "")
+          + (f", fit tolerance {args.fit_tolerance:g}" if args.fit_tolerance != 0.05 else "")
+          + (f", forecast from {args.min_run} samples" if args.min_run > 1 else "")
+          + (f", stroke price {args.stroke_price:g}" if args.stroke_price != 1e4 else "")
+          + (f", around the LQG (deviation price {args.around_lqg:g} per N^2)" if args.around_lqg is not None else ""))
     for i, label in enumerate(("bump", "pulse")):
-        if args.records not in ("both", label) or (i == 1 and inp.kind == "shock"):
+        if args.records not in ("both", label) or (i == 1 and not paired):
             continue
         t0 = time.perf_counter()
         planner = ScenarioPlanner(base, settings, fs, weighting, float(setup.stroke_limit_m), float(setup.force_limit_n),
-                                  records=grids, passive_vdv4=[p ** 4 for p in passive], own=i)
+                                  records=grids, passive_vdv4=[p ** 4 for p in passive], own=i,
+                                  law=lqg if args.around_lqg is not None else None)
         v, stroke = vdv(planner, grids[i])
-        print(f"  {label if inp.kind != 'shock' else 'pulse'}: passive {passive[i]:.3f} m/s^1.75; ratio lqg "
+        name = label if paired else ("pulse" if inp.kind == "shock" else "record")
+        seat = "" if inp.kind in ("bump", "pothole", "shock") else (
+            f"; SEAT lqg {vdv(lqg, grids[i], seat=True):.3f}, planner {vdv(planner, grids[i], seat=True):.3f}")
+        print(f"  {name}: passive {passive[i]:.3f} m/s^1.75; ratio lqg "
               f"{vdv(lqg, grids[i])[0] / passive[i]:.3f}, planner {v / passive[i]:.3f} (stroke {1e3 * stroke:.1f} mm, "
-              f"{time.perf_counter() - t0:.0f} s)", flush=True)
+              f"{time.perf_counter() - t0:.0f} s){seat}", flush=True)
     return 0
 
 

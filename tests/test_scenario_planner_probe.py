@@ -47,11 +47,16 @@ def made():
     base, _ = design_controller(setup, Design((cs.name, occ.name, inp.name), cs, occ, inp))
     weighting, _ = setup.weighting()
 
-    def planner(futures, records=(), **kw):
+    def planner(futures, records=(), law=None, **kw):
         settings = probe.PlannerSettings(horizon_s=0.1, futures=futures, **kw)
         return probe.ScenarioPlanner(base, settings, setup.controller_rate_hz, weighting,
                                      float(setup.stroke_limit_m), float(setup.force_limit_n), records=records,
-                                     passive_vdv4=[1.0] * len(records))
+                                     passive_vdv4=[1.0] * len(records), law=law)
+
+    def lqg(**options):
+        ls = ControllerSpec(name="lqg", family="lqg", options=options)
+        return design_controller(setup, Design((ls.name, occ.name, inp.name), ls, occ, inp))[0]
+    planner.lqg = lqg
     return probe, planner, base
 
 
@@ -85,10 +90,12 @@ def test_the_half_sine_forecast_follows_the_run(made):
 
 
 @pytest.mark.parametrize("argv, match", [(["--truth", "rig"], "no truth 'rig'"),
-                                          (["--input", "shock-ride"], "no bump, pothole or shock input"),
+                                          (["--input", "nowhere"], "the study has no input 'nowhere'"),
                                           (["--horizon", "0"], "--horizon, --dv0 and --a-on must be positive"),
                                           (["--a2", "-1"], "--a2, --hold, --lqr and --dv-growth not negative"),
                                           (["--hybrid"], "--hybrid needs --futures half-sines"),
+                                          (["--around-lqg", "1", "--lqr", "1"], "--around-lqg takes a price"),
+                                          (["--normalise"], "--normalise needs --futures half-sines or mirror"),
                                           (["--study", "/nonexistent/study.toml"], "study.toml")])
 def test_bad_input_is_refused_with_one_line(argv, match, capsys):
     assert _probe().main(argv) == 2
@@ -168,3 +175,24 @@ def test_the_passive_normalisation_scales_with_the_fourth_power(made):
     # acceleration impulse) gives the seat T m/s, so the impulse response sums to 1 (1.5 s, the seat settled)
     q = planner("half-sines", normalise=True, weighted=False)
     assert abs(np.sum(q.passive_impulse) - 1.0) < 0.02
+
+
+def test_around_the_lqg_with_a_dear_deviation_is_the_lqgs_own_law(made):
+    # The plan around the LQG steps the LQG's compensator itself (its matrices, the force applied told through
+    # its anti-windup gain); with a deviation priced out of reach it is the LQG without its guard, which the
+    # library steps independently (endstop_guard = false), to 1e-6 N on random measurements.
+    probe, planner, base = made
+    law, bare = planner.lqg(), planner.lqg(endstop_guard=False)
+    p = planner("still", law=law, deviation_price=1e9, terminal_mps2=1.0)
+    bare.reset()
+    rng = np.random.default_rng(7)
+    names = list(base.measurement_names)
+    scale = {"floor_acc": 1.0, "seat_acc": 0.5, "stroke": 0.005}
+    forces = []
+    for _ in range(60):
+        meas = np.array([rng.normal(0.0, scale.get(n, 0.1)) for n in names])
+        u = p.step(meas)
+        ref = bare.step(meas[[names.index(n) for n in bare.measurement_names]])
+        assert abs(u - ref) < 1e-6 * max(1.0, abs(ref))
+        forces.append(ref)
+    assert np.max(np.abs(forces)) > 10.0      # N: the law acts on these measurements, so the match means something
