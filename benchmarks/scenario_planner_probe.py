@@ -143,6 +143,13 @@ class PlannerSettings:
     (predicted in closed loop with the LQG's compensator reading the forecast floor), priced
     ``kappa_d delta^2`` per N^2 per block: where the fourth power and the stroke do not ask for more, the
     seat gets the LQG's force (0: the open-loop plan of the forces themselves)."""
+    stiff: bool = False
+    """With a law (``--around-lqg``): the law is its stiffened design throughout (the LQG's force plus its whole
+    stiffening force, :mod:`controllers.stiffening`), in the prediction and on the seat, so a velocity step's
+    stroke drift is the stiff law's, not the isolating law's."""
+    guarded: bool = False
+    """With a law (``--around-lqg``): the law's own end-stop guard and stiffening act on the planned force, as
+    they do on the law's."""
     normalise: bool = False
     """``half-sines``, ``mirror``: each scenario's fourth power is divided by passive's on the scenario's record
     (the run so far and the forecast, on the design model with no force), as the oracle's is: the plan then
@@ -155,6 +162,11 @@ class ScenarioPlanner:
     def __init__(self, base, settings: PlannerSettings, fs: float, weighting: str, stroke_limit_m: float,
                  force_limit_n: float, records=(), passive_vdv4=(), own: int = 0, law=None):
         self.base, self.cfg, self.fs, self.law = base, settings, fs, law
+        rows = law.guard.stiffening_rows if (law is not None and settings.stiff and law.guard is not None) else None
+        nc_law = 0 if law is None else law.a.shape[0]
+        self.stiff_c = np.zeros(nc_law) if rows is None else np.asarray(rows[0], float).reshape(-1)
+        self.stiff_d = (np.zeros(0 if law is None else law.d.shape[1]) if rows is None
+                        else np.asarray(rows[1], float).reshape(-1))
         self.L, self.F = stroke_limit_m, force_limit_n
         self.records, self.passive_vdv4, self.own = [np.asarray(r, float) for r in records], list(passive_vdv4), own
         self.measurement_names = base.measurement_names
@@ -264,6 +276,7 @@ class ScenarioPlanner:
                 row, du = m.row(name)
                 cy[i], dp[i] = np.asarray(row, float) * self.mask, float(du)
         a, b, c, d, e = law.a, law.b, law.c[0], law.d[0], law.antiwindup
+        c, d = c + self.stiff_c, d + self.stiff_d
         nc = a.shape[0]
         ku = np.concatenate([d @ cy, c, [d @ dp]])
         kw = float(d @ ey)
@@ -286,6 +299,8 @@ class ScenarioPlanner:
     def reset(self):
         if self.law is not None:
             self.law_x, self.u_prev = self.law.initial_state.copy(), 0.0
+            if self.law.guard is not None:
+                self.law.guard.reset()
         self.base.reset()
         self.k, self.z, self.which, self.run, self.sign = 0, None, None, [], 1.0
         self.history, self.since_run = deque(maxlen=HISTORY_SAMPLES), np.inf
@@ -534,9 +549,13 @@ class ScenarioPlanner:
         if self.law is not None:   # the LQG's force now, and the plan's deviation from it
             law = self.law
             y = meas[self.law_index]
-            u_law = float(law.c[0] @ self.law_x + law.d[0] @ y)
+            u_law = float((law.c[0] + self.stiff_c) @ self.law_x + (law.d[0] + self.stiff_d) @ y)
             X0 = np.concatenate([x0, self.law_x, [self.u_prev]])
             u = min(max(u_law + self._plan(X0, *futures), -self.F), self.F)
+            if self.cfg.guarded and law.guard is not None:   # the LQG's own guard and stiffening after the plan
+                rows = None if self.cfg.stiff else law.guard.stiffening_rows   # --stiff: already in the law
+                stiff = 0.0 if rows is None else float(rows[0] @ self.law_x + rows[1] @ y)
+                u = law.guard.apply(u, y, stiff)
             self.law_x = law.a @ self.law_x + law.b @ y + law.antiwindup * (u - u_law)
             self.u_prev = u
         else:
@@ -586,6 +605,10 @@ def _main(argv) -> int:
                     help="half-sines: the misfit that counts, as a share of the run's peak")
     ap.add_argument("--around-lqg", type=float, default=None, metavar="KAPPA",
                     help="the plan is a deviation from the default LQG's own force (no guard), priced KAPPA per N^2")
+    ap.add_argument("--stiff", action="store_true",
+                    help="--around-lqg: the LQG's stiffened design throughout, in the prediction and on the seat")
+    ap.add_argument("--guarded", action="store_true",
+                    help="--around-lqg: the LQG's own end-stop guard and stiffening after the planned force")
     ap.add_argument("--normalise", action="store_true",
                     help="half-sines, mirror: each scenario's cost over passive's on the scenario's record")
     args = ap.parse_args(argv)
@@ -593,6 +616,8 @@ def _main(argv) -> int:
         raise InputError(f"{args.study}: --normalise needs --futures half-sines or mirror")
     if args.around_lqg is not None and (args.around_lqg < 0 or args.lqr or args.hybrid):
         raise InputError(f"{args.study}: --around-lqg takes a price not below 0 and neither --lqr nor --hybrid")
+    if (args.guarded or args.stiff) and args.around_lqg is None:
+        raise InputError(f"{args.study}: --guarded and --stiff need --around-lqg")
     if args.hybrid and args.futures != "half-sines":
         raise InputError(f"{args.study}: --hybrid needs --futures half-sines")
     if (args.horizon <= 0 or args.block < 1 or args.dv0 <= 0 or not 0 <= args.p_bump < 1 or args.a2 < 0
@@ -625,7 +650,8 @@ def _main(argv) -> int:
                                terminal_mps2=args.terminal, terminal_price=args.terminal_price,
                                fit_tolerance=args.fit_tolerance, min_run=args.min_run,
                                stroke_price=args.stroke_price,
-                               deviation_price=args.around_lqg or 0.0)
+                               deviation_price=args.around_lqg or 0.0, guarded=args.guarded,
+                               stiff=args.stiff)
     lqg_spec = ControllerSpec(name="lqg", family="lqg", options={})
     base_spec = ControllerSpec(name="plan", family="mpc-osqp", options={})
     design = lambda s: design_controller(setup, Design((s.name, occ.name, inp.name), s, occ, inp))[0]  # noqa: E731
@@ -650,7 +676,8 @@ def _main(argv) -> int:
           + (f", fit tolerance {args.fit_tolerance:g}" if args.fit_tolerance != 0.05 else "")
           + (f", forecast from {args.min_run} samples" if args.min_run > 1 else "")
           + (f", stroke price {args.stroke_price:g}" if args.stroke_price != 1e4 else "")
-          + (f", around the LQG (deviation price {args.around_lqg:g} per N^2)" if args.around_lqg is not None else ""))
+          + (f", around the LQG (deviation price {args.around_lqg:g} per N^2)" if args.around_lqg is not None else "")
+          + (", its guard after the plan" if args.guarded else "") + (", the stiffened LQG" if args.stiff else ""))
     for i, label in enumerate(("bump", "pulse")):
         if args.records not in ("both", label) or (i == 1 and not paired):
             continue

@@ -96,6 +96,7 @@ def test_the_half_sine_forecast_follows_the_run(made):
                                           (["--hybrid"], "--hybrid needs --futures half-sines"),
                                           (["--around-lqg", "1", "--lqr", "1"], "--around-lqg takes a price"),
                                           (["--normalise"], "--normalise needs --futures half-sines or mirror"),
+                                          (["--guarded"], "--guarded and --stiff need --around-lqg"),
                                           (["--study", "/nonexistent/study.toml"], "study.toml")])
 def test_bad_input_is_refused_with_one_line(argv, match, capsys):
     assert _probe().main(argv) == 2
@@ -196,3 +197,25 @@ def test_around_the_lqg_with_a_dear_deviation_is_the_lqgs_own_law(made):
         assert abs(u - ref) < 1e-6 * max(1.0, abs(ref))
         forces.append(ref)
     assert np.max(np.abs(forces)) > 10.0      # N: the law acts on these measurements, so the match means something
+
+
+def test_around_the_guarded_lqg_is_the_lqg_itself(made):
+    # --guarded: the LQG's own guard and stiffening act on the planned force; with the deviation priced out of
+    # reach that is the default LQG as the library steps it (its guard, its stiffening), to 1e-6 N.
+    probe, planner, base = made
+    law, ref_law = planner.lqg(), planner.lqg()
+    p = planner("still", law=law, deviation_price=1e9, terminal_mps2=1.0, guarded=True)
+    ref_law.reset()
+    rng = np.random.default_rng(11)
+    names = list(base.measurement_names)
+    scale = {"floor_acc": 1.0, "seat_acc": 0.5, "stroke": 0.02}
+    gaps, forces = [], []
+    for k in range(80):
+        meas = np.array([rng.normal(0.0, scale.get(n, 0.1)) for n in names])
+        meas[names.index("stroke")] = 0.047 * np.sin(k / 6.0)      # near the stops: the guard acts
+        u = p.step(meas)
+        ref = ref_law.step(meas[[names.index(n) for n in ref_law.measurement_names]])
+        gaps.append(abs(u - ref))
+        forces.append(ref)
+    assert max(gaps) < 1e-6 * max(1.0, max(abs(f) for f in forces))
+    assert ref_law.guard.active_steps > 0          # the guard changed the force on some samples
