@@ -6,7 +6,8 @@ Usage::
         [--futures oracle | own | mirror | half-sines | still] [--horizon 0.5] [--block 5] [--dv0 0.3]
         [--duration 3] [--records both | bump | pulse] [--p-bump 0.5] [--a2 0] [--unweighted] [--truth ideal]
         [--lqr 0] [--dv-growth 0] [--hybrid] [--a-on 0.5] [--hold 0.3] [--normalise] [--terminal 0]
-        [--terminal-price 100] [--fit-tolerance 0.05] [--min-run 1] [--stroke-price 1e4] [--around-lqg KAPPA]
+        [--terminal-price 100] [--fit-tolerance 0.05] [--min-run 1] [--stroke-price 1e4] [--margin 0.046]
+        [--around-lqg KAPPA [--guarded [--stiff-blend]] [--stiff]]
 
 Not a controller of the workbench: a Python probe of what the shared-prefix bound's optimum needs
 (``benchmarks/shared_prefix_bound.py``, docs/controllers.md "Shocks", twentieth pass).  At every sample
@@ -38,7 +39,9 @@ are shared.  The futures:
 - ``still``: a still floor ahead (no forecast).
 
 With ``--around-lqg KAPPA`` the plan's unknowns are a deviation from the default LQG's own force (its
-compensator without the guard, predicted in closed loop on the forecast floor), priced ``KAPPA delta^2``.
+compensator without the guard, predicted in closed loop on the forecast floor), priced ``KAPPA delta^2``;
+``--guarded`` puts the LQG's own guard and stiffening after the planned force, ``--stiff-blend`` the guard's
+stiffening (at its present weight) into the prediction, ``--stiff`` makes the stiffened design the law.
 ``--terminal A`` replaces the velocity price by a price on a horizon's end from which the seat cannot stop at
 ``A`` m/s^2 before the margin; ``--normalise`` divides each scenario's fourth power by passive's on it.  Any
 input of the study runs (a random one, EM1 say, as one record, with its SEAT printed too).
@@ -66,6 +69,7 @@ from controllers.mpc import floor_state_mask, stacked_cost, stacked_prediction
 from workbench.errors import InputError
 from workbench.iso.evaluation import evaluate_acceleration
 from workbench.iso.weighting import weighting_ss
+from workbench.physics.guard import smoothstep
 from workbench.rig.causal_bound import divergence_sample, first_lobe_end
 from workbench.rig.truth import run_truth
 from workbench.simulation.settings import controller_grid
@@ -147,6 +151,10 @@ class PlannerSettings:
     """With a law (``--around-lqg``): the law is its stiffened design throughout (the LQG's force plus its whole
     stiffening force, :mod:`controllers.stiffening`), in the prediction and on the seat, so a velocity step's
     stroke drift is the stiff law's, not the isolating law's."""
+    stiff_blend: bool = False
+    """With the law's guard (``guarded``): the closed-loop prediction has the guard's stiffening in, at the weight
+    its stroke envelope gives it now (the nearest of 0, 0.25, ..., 1), so the plan does not read the isolating
+    law's drift as a stroke the guard would let it run."""
     guarded: bool = False
     """With a law (``--around-lqg``): the law's own end-stop guard and stiffening act on the planned force, as
     they do on the law's."""
@@ -162,11 +170,13 @@ class ScenarioPlanner:
     def __init__(self, base, settings: PlannerSettings, fs: float, weighting: str, stroke_limit_m: float,
                  force_limit_n: float, records=(), passive_vdv4=(), own: int = 0, law=None):
         self.base, self.cfg, self.fs, self.law = base, settings, fs, law
-        rows = law.guard.stiffening_rows if (law is not None and settings.stiff and law.guard is not None) else None
+        rows = law.guard.stiffening_rows if (law is not None and law.guard is not None) else None
         nc_law = 0 if law is None else law.a.shape[0]
-        self.stiff_c = np.zeros(nc_law) if rows is None else np.asarray(rows[0], float).reshape(-1)
-        self.stiff_d = (np.zeros(0 if law is None else law.d.shape[1]) if rows is None
-                        else np.asarray(rows[1], float).reshape(-1))
+        self.stiff_rows = (np.zeros(nc_law) if rows is None else np.asarray(rows[0], float).reshape(-1),
+                           np.zeros(0 if law is None else law.d.shape[1]) if rows is None
+                           else np.asarray(rows[1], float).reshape(-1))
+        full = 1.0 if settings.stiff else 0.0     # --stiff: the law is its stiffened design throughout
+        self.stiff_c, self.stiff_d = full * self.stiff_rows[0], full * self.stiff_rows[1]
         self.L, self.F = stroke_limit_m, force_limit_n
         self.records, self.passive_vdv4, self.own = [np.asarray(r, float) for r in records], list(passive_vdv4), own
         self.measurement_names = base.measurement_names
@@ -194,26 +204,6 @@ class ScenarioPlanner:
         plant_arow, plant_adu = arow, float(adu)
         # the prediction model: the plant (design model, the floor an input) alone, or in closed loop with the
         # LQG's compensator (state [x, x_c, u_prev]), with the plan's move a deviation from the LQG's force
-        if law is None:
-            Ap, Bp, Bwp = ad, bd, bwd
-            row_a, da_u, da_w = arow, float(adu), 0.0
-            row_s, row_v = srow, vrow
-        else:
-            Ap, Bp, Bwp, row_a, da_u, da_w, row_s, row_v = self._closed_loop(law, m, ad, bd, bwd)
-        nx = Ap.shape[0]
-        self.nx = nx
-        # the stacked states x_0..x_N from x_0, the forces and the floor, and the outputs on them
-        Sx, Su = stacked_prediction(Ap, Bp, N)
-        _, Sw = stacked_prediction(Ap, Bwp, N)
-
-        def rows(row, stacked, steps):    # row @ x_j for the samples j in steps
-            return np.einsum("i,...ik->...k", row, stacked.reshape(N + 1, nx, -1)[steps])
-        now, ahead = slice(0, N), slice(1, N + 1)
-        sx_a = rows(row_a, Sx, now)
-        su_a = rows(row_a, Su, now) + da_u * np.eye(N)
-        sw_a = rows(row_a, Sw, now) + da_w * np.eye(N)
-        sx_s, su_s, sw_s = rows(row_s, Sx, ahead), rows(row_s, Su, ahead), rows(row_s, Sw, ahead)
-        arow, adu, srow, vrow = row_a, da_u, row_s, row_v
         blocks = np.kron(np.eye(nb), np.ones((B, 1)))
         wss = weighting_ss(weighting, fs)
         self.aw_a, self.aw_b, cw, dw = (np.asarray(v, float) for v in (wss.A, wss.B, wss.C, wss.D))
@@ -229,9 +219,39 @@ class ScenarioPlanner:
             self.ow[j], x2 = (cw @ x2)[0], self.aw_a @ x2
         if not settings.weighted:
             toeplitz, self.ow = np.eye(N), np.zeros((N, nw))
-        self.sx_a, self.su_a, self.sw_a = toeplitz @ sx_a, toeplitz @ su_a @ blocks, toeplitz @ sw_a
-        self.sx_s, self.su_s, self.sw_s = sx_s, su_s @ blocks, sw_s
-        self.vx, self.vu, self.vw = (rows(vrow, S, N) for S in (Sx, Su @ blocks, Sw))
+
+        def prediction(model):
+            """The stacked rows of the seat's weighted acceleration, the stroke and the final stroke velocity."""
+            Ap, Bp, Bwp, row_a, da_u, da_w, row_s, row_v = model
+            nx = Ap.shape[0]
+            # the stacked states x_0..x_N from x_0, the forces and the floor, and the outputs on them
+            Sx, Su = stacked_prediction(Ap, Bp, N)
+            _, Sw = stacked_prediction(Ap, Bwp, N)
+
+            def rows(row, stacked, steps):    # row @ x_j for the samples j in steps
+                return np.einsum("i,...ik->...k", row, stacked.reshape(N + 1, nx, -1)[steps])
+            now, ahead = slice(0, N), slice(1, N + 1)
+            out = {"sx_a": toeplitz @ rows(row_a, Sx, now),
+                   "su_a": toeplitz @ (rows(row_a, Su, now) + da_u * np.eye(N)) @ blocks,
+                   "sw_a": toeplitz @ (rows(row_a, Sw, now) + da_w * np.eye(N)),
+                   "sx_s": rows(row_s, Sx, ahead), "su_s": rows(row_s, Su, ahead) @ blocks,
+                   "sw_s": rows(row_s, Sw, ahead)}
+            out["vx"], out["vu"], out["vw"] = (rows(row_v, S, N) for S in (Sx, Su @ blocks, Sw))
+            return out, Sx, Su, Sw
+
+        # the prediction model: the plant (design model, the floor an input) alone, or in closed loop with the
+        # LQG's compensator (state [x, x_c, u_prev]), with the plan's move a deviation from the LQG's force
+        if law is None:
+            model = (ad, bd, bwd, arow, float(adu), 0.0, srow, vrow)
+        else:
+            model = self._closed_loop(law, m, ad, bd, bwd)
+        pred, Sx, Su, Sw = prediction(model)
+        self.nx = model[0].shape[0]
+        self.__dict__.update(pred)
+        # --stiff-blend: the closed loop with the guard's stiffening at each weight of a grid
+        self.blend_weights = np.linspace(0.0, 1.0, 5) if settings.stiff_blend else np.zeros(0)
+        self.blend = [prediction(self._closed_loop(law, m, ad, bd, bwd, weight=wgt))[0]
+                      for wgt in self.blend_weights]
         self.arow, self.adu, self.n_plant = plant_arow, plant_adu, n
         if settings.lqr_weight > 0:
             # the LQG's cost on the stacked states (the MPC's condensed cost, per N and on blocks)
@@ -257,7 +277,7 @@ class ScenarioPlanner:
         self.div = divergence_sample(self.records) if self.records else 0
         self.reset()
 
-    def _closed_loop(self, law, m, ad, bd, bwd):
+    def _closed_loop(self, law, m, ad, bd, bwd, weight=None):
         """The plant in closed loop with the law's compensator, state ``X = [x, x_c, u_prev]``.
 
         The law reads its measurements as the truth gives them at a sample: the floor's acceleration (here the
@@ -276,7 +296,10 @@ class ScenarioPlanner:
                 row, du = m.row(name)
                 cy[i], dp[i] = np.asarray(row, float) * self.mask, float(du)
         a, b, c, d, e = law.a, law.b, law.c[0], law.d[0], law.antiwindup
-        c, d = c + self.stiff_c, d + self.stiff_d
+        if weight is None:
+            c, d = c + self.stiff_c, d + self.stiff_d
+        else:                                   # the stiffening blended in at this weight (--stiff-blend)
+            c, d = c + weight * self.stiff_rows[0], d + weight * self.stiff_rows[1]
         nc = a.shape[0]
         ku = np.concatenate([d @ cy, c, [d @ dp]])
         kw = float(d @ ey)
@@ -551,6 +574,10 @@ class ScenarioPlanner:
             y = meas[self.law_index]
             u_law = float((law.c[0] + self.stiff_c) @ self.law_x + (law.d[0] + self.stiff_d) @ y)
             X0 = np.concatenate([x0, self.law_x, [self.u_prev]])
+            if self.cfg.stiff_blend:   # the prediction with the stiffening at the guard's present weight
+                par = law.guard.params
+                wgt = float(smoothstep(math.sqrt(law.guard._e2), par.stiffen_from_m, par.stiffen_to_m))
+                self.__dict__.update(self.blend[int(np.argmin(np.abs(self.blend_weights - wgt)))])
             u = min(max(u_law + self._plan(X0, *futures), -self.F), self.F)
             if self.cfg.guarded and law.guard is not None:   # the LQG's own guard and stiffening after the plan
                 rows = None if self.cfg.stiff else law.guard.stiffening_rows   # --stiff: already in the law
@@ -599,7 +626,8 @@ def _main(argv) -> int:
                     help="the horizon's end pays for v^2/(2d) above this, m/s^2, in place of the velocity price")
     ap.add_argument("--terminal-price", type=float, default=100.0)
     ap.add_argument("--stroke-price", type=float, default=1e4,
-                    help="the price of the stroke beyond the 46 mm margin, in units of the stroke limit squared")
+                    help="the price of the stroke beyond the margin, in units of the stroke limit squared")
+    ap.add_argument("--margin", type=float, default=0.046, help="the stroke the price starts at, m")
     ap.add_argument("--min-run", type=int, default=1, help="half-sines: samples of a run before it is forecast")
     ap.add_argument("--fit-tolerance", type=float, default=0.05,
                     help="half-sines: the misfit that counts, as a share of the run's peak")
@@ -607,6 +635,8 @@ def _main(argv) -> int:
                     help="the plan is a deviation from the default LQG's own force (no guard), priced KAPPA per N^2")
     ap.add_argument("--stiff", action="store_true",
                     help="--around-lqg: the LQG's stiffened design throughout, in the prediction and on the seat")
+    ap.add_argument("--stiff-blend", action="store_true",
+                    help="--guarded: the prediction has the guard's stiffening at its present weight")
     ap.add_argument("--guarded", action="store_true",
                     help="--around-lqg: the LQG's own end-stop guard and stiffening after the planned force")
     ap.add_argument("--normalise", action="store_true",
@@ -618,11 +648,13 @@ def _main(argv) -> int:
         raise InputError(f"{args.study}: --around-lqg takes a price not below 0 and neither --lqr nor --hybrid")
     if (args.guarded or args.stiff) and args.around_lqg is None:
         raise InputError(f"{args.study}: --guarded and --stiff need --around-lqg")
+    if args.stiff_blend and (not args.guarded or args.stiff):
+        raise InputError(f"{args.study}: --stiff-blend needs --guarded and not --stiff")
     if args.hybrid and args.futures != "half-sines":
         raise InputError(f"{args.study}: --hybrid needs --futures half-sines")
     if (args.horizon <= 0 or args.block < 1 or args.dv0 <= 0 or not 0 <= args.p_bump < 1 or args.a2 < 0
-            or args.a_on <= 0 or args.hold < 0 or args.lqr < 0 or args.dv_growth < 0):
-        raise InputError(f"{args.study}: --horizon, --dv0 and --a-on must be positive, --block at least 1, --p-bump in "
+            or args.a_on <= 0 or args.hold < 0 or args.lqr < 0 or args.dv_growth < 0 or args.margin <= 0):
+        raise InputError(f"{args.study}: --horizon, --dv0, --a-on and --margin must be positive, --block at least 1, --p-bump in "
                          f"[0, 1), --a2, --hold, --lqr and --dv-growth not negative")
     spec = load_study(args.study)
     truths = [t for t in spec.truths if t.name == args.truth]
@@ -649,9 +681,9 @@ def _main(argv) -> int:
                                dv_growth=args.dv_growth, weighted=not args.unweighted, normalise=args.normalise,
                                terminal_mps2=args.terminal, terminal_price=args.terminal_price,
                                fit_tolerance=args.fit_tolerance, min_run=args.min_run,
-                               stroke_price=args.stroke_price,
+                               stroke_price=args.stroke_price, margin_m=args.margin,
                                deviation_price=args.around_lqg or 0.0, guarded=args.guarded,
-                               stiff=args.stiff)
+                               stiff=args.stiff, stiff_blend=args.stiff_blend)
     lqg_spec = ControllerSpec(name="lqg", family="lqg", options={})
     base_spec = ControllerSpec(name="plan", family="mpc-osqp", options={})
     design = lambda s: design_controller(setup, Design((s.name, occ.name, inp.name), s, occ, inp))[0]  # noqa: E731
@@ -676,8 +708,10 @@ def _main(argv) -> int:
           + (f", fit tolerance {args.fit_tolerance:g}" if args.fit_tolerance != 0.05 else "")
           + (f", forecast from {args.min_run} samples" if args.min_run > 1 else "")
           + (f", stroke price {args.stroke_price:g}" if args.stroke_price != 1e4 else "")
+          + (f", margin {1e3 * args.margin:g} mm" if args.margin != 0.046 else "")
           + (f", around the LQG (deviation price {args.around_lqg:g} per N^2)" if args.around_lqg is not None else "")
-          + (", its guard after the plan" if args.guarded else "") + (", the stiffened LQG" if args.stiff else ""))
+          + (", its guard after the plan" if args.guarded else "") + (", the stiffened LQG" if args.stiff else "")
+          + (", the guard's stiffening in the prediction" if args.stiff_blend else ""))
     for i, label in enumerate(("bump", "pulse")):
         if args.records not in ("both", label) or (i == 1 and not paired):
             continue

@@ -91,12 +91,13 @@ def test_the_half_sine_forecast_follows_the_run(made):
 
 @pytest.mark.parametrize("argv, match", [(["--truth", "rig"], "no truth 'rig'"),
                                           (["--input", "nowhere"], "the study has no input 'nowhere'"),
-                                          (["--horizon", "0"], "--horizon, --dv0 and --a-on must be positive"),
+                                          (["--horizon", "0"], "--horizon, --dv0, --a-on and --margin must be positive"),
                                           (["--a2", "-1"], "--a2, --hold, --lqr and --dv-growth not negative"),
                                           (["--hybrid"], "--hybrid needs --futures half-sines"),
                                           (["--around-lqg", "1", "--lqr", "1"], "--around-lqg takes a price"),
                                           (["--normalise"], "--normalise needs --futures half-sines or mirror"),
                                           (["--guarded"], "--guarded and --stiff need --around-lqg"),
+                                          (["--around-lqg", "1", "--stiff-blend"], "--stiff-blend needs --guarded"),
                                           (["--study", "/nonexistent/study.toml"], "study.toml")])
 def test_bad_input_is_refused_with_one_line(argv, match, capsys):
     assert _probe().main(argv) == 2
