@@ -48,8 +48,8 @@ input of the study runs (a random one, EM1 say, as one record, with its SEAT pri
 
 It prints passive's seat VDV (the study's FFT Wk, as the report), the default LQG's and the planner's ratio to
 it, and the planner's largest stroke, on the ideal truth by default.  On a ``shock`` input the two records are
-the same (the pulse is its own first lobe).  A 3 s shock record takes 1-5 s (Newton in NumPy on up to 12 scenarios, the arrow-structured Hessian solved by
-its Schur complement), 10 s of EM1 25-110 s.
+the same (the pulse is its own first lobe).  A 3 s shock record takes 1-5 s (Newton in NumPy on up to 12
+scenarios, the arrow-structured Hessian solved by its Schur complement), 10 s of EM1 25-110 s.
 """
 
 from __future__ import annotations
@@ -57,7 +57,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
-import sys
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -66,7 +65,7 @@ import numpy as np
 import scipy.linalg
 
 from controllers.mpc import floor_state_mask, stacked_cost, stacked_prediction
-from workbench.errors import InputError
+from workbench.errors import InputError, exit_status
 from workbench.iso.evaluation import evaluate_acceleration
 from workbench.iso.weighting import weighting_ss
 from workbench.physics.guard import smoothstep
@@ -180,6 +179,9 @@ class ScenarioPlanner:
         self.L, self.F = stroke_limit_m, force_limit_n
         self.records, self.passive_vdv4, self.own = [np.asarray(r, float) for r in records], list(passive_vdv4), own
         self.measurement_names = base.measurement_names
+        # where the law's measurements sit in the planner's
+        self.law_index = [] if law is None else [list(self.measurement_names).index(name)
+                                                 for name in law.measurement_names]
         self.sample_time_s = T = base.sample_time_s
         d = base.design
         m = d.model
@@ -246,13 +248,12 @@ class ScenarioPlanner:
         else:
             model = self._closed_loop(law, m, ad, bd, bwd)
         pred, Sx, Su, Sw = prediction(model)
-        self.nx = model[0].shape[0]
         self.__dict__.update(pred)
         # --stiff-blend: the closed loop with the guard's stiffening at each weight of a grid
         self.blend_weights = np.linspace(0.0, 1.0, 5) if settings.stiff_blend else np.zeros(0)
         self.blend = [prediction(self._closed_loop(law, m, ad, bd, bwd, weight=wgt))[0]
                       for wgt in self.blend_weights]
-        self.arow, self.adu, self.n_plant = plant_arow, plant_adu, n
+        self.arow, self.adu = plant_arow, plant_adu
         if settings.lqr_weight > 0:
             # the LQG's cost on the stacked states (the MPC's condensed cost, per N and on blocks)
             qbar, nbar, rbar = stacked_cost(d, N)
@@ -316,7 +317,6 @@ class ScenarioPlanner:
         row_a = np.concatenate([np.asarray(arow, float), pad]) + float(adu) * ku
         row_s = np.concatenate([np.asarray(m.row("stroke")[0], float), pad])
         row_v = np.concatenate([np.asarray(m.row("stroke_vel")[0], float), pad])
-        self.law_index = [list(self.measurement_names).index(name) for name in names]
         return A, b_delta, b_floor, row_a, float(adu), float(adu) * kw, row_s, row_v
 
     def reset(self):
@@ -430,7 +430,8 @@ class ScenarioPlanner:
         return scen, [w / total for w in weights], 1, self._scales(scen)
 
     def _scales(self, futures):
-        """Each scenario's divisor: passive's ``T sum aw^4`` on the run so far and the scenario (``normalise``), or 1."""
+        """Each scenario's divisor: passive's ``T sum aw^4`` on the run so far and the scenario (``normalise``),
+        or 1."""
         if not self.cfg.normalise:
             return [1.0] * len(futures)
         past = np.asarray(self.run, dtype=float)
@@ -595,11 +596,7 @@ class ScenarioPlanner:
 
 
 def main(argv=None) -> int:
-    try:
-        return _main(argv)
-    except InputError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    return exit_status(_main, argv)
 
 
 def _main(argv) -> int:
@@ -654,8 +651,8 @@ def _main(argv) -> int:
         raise InputError(f"{args.study}: --hybrid needs --futures half-sines")
     if (args.horizon <= 0 or args.block < 1 or args.dv0 <= 0 or not 0 <= args.p_bump < 1 or args.a2 < 0
             or args.a_on <= 0 or args.hold < 0 or args.lqr < 0 or args.dv_growth < 0 or args.margin <= 0):
-        raise InputError(f"{args.study}: --horizon, --dv0, --a-on and --margin must be positive, --block at least 1, --p-bump in "
-                         f"[0, 1), --a2, --hold, --lqr and --dv-growth not negative")
+        raise InputError(f"{args.study}: --horizon, --dv0, --a-on and --margin must be positive, --block at least 1, "
+                         f"--p-bump in [0, 1), --a2, --hold, --lqr and --dv-growth not negative")
     spec = load_study(args.study)
     truths = [t for t in spec.truths if t.name == args.truth]
     if not truths:

@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.errors import InputError
+from workbench.errors import exit_status
 from workbench.iso.evaluation import evaluate_acceleration
 from workbench.rig.causal_bound import first_lobe_end, minimax_shared_prefix_bound
 from workbench.simulation.settings import controller_grid
@@ -57,11 +57,7 @@ def _write_csv(path: Path, time_s, acc):
 
 
 def main(argv=None) -> int:
-    try:
-        return _main(argv)
-    except InputError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    return exit_status(_main, argv)
 
 
 def _main(argv) -> int:

@@ -8,7 +8,9 @@ traceback.  Library users can catch it like any ``ValueError``.
 
 from __future__ import annotations
 
-__all__ = ["InputError"]
+import sys
+
+__all__ = ["InputError", "exit_status"]
 
 
 class InputError(ValueError):
@@ -23,3 +25,26 @@ class InputError(ValueError):
     def __init__(self, message: str):
         # Keep it on one line whatever the caller passed.
         super().__init__(" ".join(str(message).split()))
+
+
+def exit_status(run, *args) -> int:
+    """``run(*args)``'s exit status, or 2 with ``error: <message>`` on stderr when it raises :class:`InputError`.
+
+    The CLI's rule for bad input, for the scripts under ``benchmarks/`` that have a ``main`` of their own.
+
+    Parameters
+    ----------
+    run : callable
+        Returns an exit status.
+    *args
+        Passed to ``run``.
+
+    Returns
+    -------
+    int
+    """
+    try:
+        return run(*args)
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
