@@ -160,3 +160,50 @@ def test_free_periods_and_refusals():
         free_periods(100, FS, RATE, [])
     with pytest.raises(InputError, match="stroke limit must be positive"):
         active_bound(model, [], w, FS, RATE, LIMIT_N, 0.0)
+
+
+@pytest.fixture(scope="module")
+def certified():
+    # The ideal truth (linear: the problem is convex), the 15 m/s^2, 50 ms pulse at 0.3 s, a 30 mm limit
+    # passive runs through: the from-onset bound and its certificate.
+    rig, model, nonlinear = _setup(())
+    w = _pulse(1.0)
+    b = active_bound(model, nonlinear, w, FS, RATE, LIMIT_N, 0.03, onsets_s=[0.3], max_iter=300, rounds=8)
+    return rig, model, nonlinear, w, b
+
+
+def test_the_certificate_is_below_the_optimum_and_near_it(certified):
+    # Weak duality: the certificate is at most the least cost over the box with the stroke within 30 mm, and
+    # the optimiser's point (kept within 0.999 x 30 mm) is one such sequence, so cert <= its VDV exactly
+    # (rounding aside).  At 300 iterations x 8 rounds the gap measured 2.2 % (0.897 against 0.917 m/s^1.75;
+    # 0.4-1.4 % at a 50 mm limit): 5 % is the convergence the bound's settings reach here.
+    *_, b = certified
+    assert b.certified_vdv_iir_mps175 is not None
+    assert b.certified_vdv_iir_mps175 <= b.vdv_iir_mps175 * (1 + 1e-9)
+    assert b.certified_vdv_iir_mps175 >= 0.95 * b.vdv_iir_mps175
+
+
+@settings(max_examples=6, deadline=None)
+@given(seed=st.integers(0, 2 ** 31 - 1), size=st.floats(0.01, 0.3))
+def test_no_force_within_the_limits_is_below_the_certificate(certified, seed, size):
+    # Any force sequence held at zero before the onset, within the force limit, whose stroke stays within
+    # 30 mm on run_truth has a seat VDV (workbench.iso, causal Wk) at or above the certificate: the optimum
+    # perturbed at random (shrunk toward passive until its stroke is within the limit) is one.
+    rig, model, nonlinear, w, b = certified
+    rng = np.random.default_rng(seed)
+    force = np.clip(b.force_n + size * LIMIT_N * rng.standard_normal(b.force_n.size), -LIMIT_N, LIMIT_N) * b.free
+    for _ in range(40):
+        run = _replay(rig, model, nonlinear, force, w)
+        if np.max(np.abs(run.stroke)) <= 0.03:
+            break
+        force = 0.5 * (force + b.force_n)    # toward the optimum, which is within the limit
+    else:
+        pytest.skip("no perturbation within the stroke limit")
+    vdv = evaluate_acceleration(run.seat_acc, FS, "Wk", method="iir").vdv_mps175
+    assert vdv >= b.certified_vdv_iir_mps175 * (1 - 1e-9)
+
+
+def test_no_certificate_on_a_nonlinear_truth(bounds):
+    # Friction makes the problem nonconvex: a tangent plane is no lower bound there.
+    *_, a, b = bounds
+    assert a.certified_vdv_iir_mps175 is None and b.certified_vdv_iir_mps175 is None

@@ -89,6 +89,12 @@ def test_document_holds_both_bounds_on_the_shock_input_only(bounds_doc):
         assert entry[f"{key}_force_max_n"] <= 1000.0 + 1e-6
     # The window's FFT-weighted VDV and the optimiser's causal IIR value agree to the weighting's edge effects.
     assert entry["from_onset_vdv_mps175"] == pytest.approx(entry["from_onset_window_iir_vdv_mps175"], rel=0.05)
+    # The ideal truth is linear: each bound carries a certificate at or below its own point (weak duality), and
+    # passive's whole-record IIR VDV, the certificate's measure, is its FFT one to the weighting's edge effects.
+    for key in ("from_onset", "clairvoyant"):
+        cert = entry[f"{key}_certified_iir_vdv_mps175"]
+        assert 0.0 <= cert <= entry[f"{key}_window_iir_vdv_mps175"] * (1 + 1e-9)
+    assert entry["passive_iir_vdv_mps175"] == pytest.approx(entry["passive_vdv_mps175"], rel=0.05)
 
 
 def test_fingerprint_follows_what_the_bound_depends_on(tmp_path):

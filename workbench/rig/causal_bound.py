@@ -251,7 +251,7 @@ def shared_prefix_bound(model, nonlinear, floors, fs: float, rate_hz: float, for
         cs = jit_function("cost_stroke_prefix", [z], [cost, stroke], folder if jit else None)
         best = minimise_within_stroke(fg, cs, zs, bounds, R * K, L, stroke_limit_m, max_iter, rounds)
         del fg, cs
-    _, zb, objective, _, log = best
+    _, zb, objective, _, log, _ = best
     # Each record's cost and stroke at the optimum, from the same graph the optimiser ran.
     each_cost, each_stroke = ca.Function("each", [z], [ca.vertcat(*costs), stroke])(zb)
     record_cost = np.asarray(each_cost).ravel()

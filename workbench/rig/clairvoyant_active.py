@@ -72,7 +72,7 @@ from workbench.rig.replay import Replay
 from workbench.rig.truth import substep_map
 
 __all__ = ["ActiveBound", "ReplayForce", "active_bound", "active_sweep", "free_periods", "jit_function",
-           "minimise_within_stroke"]
+           "lagrangian_lower_bound", "minimise_within_stroke"]
 
 _WHO = "active bound"
 
@@ -95,6 +95,10 @@ class ActiveBound:
     """Per augmented-Lagrangian round: ``(penalty rho, VDV, largest stroke excess m, L-BFGS-B iterations, message)``."""
     seconds: float
     """Wall time of the optimisation, s."""
+    certified_vdv_iir_mps175: float | None = None
+    """A certified lower bound on the IIR VDV of every force sequence within the force limit (held at zero where
+    :attr:`free` is False) whose stroke stays within the stroke limit itself, m/s^1.75
+    (:func:`lagrangian_lower_bound`); None on a truth with nonlinear effects, where the problem is not convex."""
 
 
 class ReplayForce(Replay):
@@ -297,7 +301,9 @@ def minimise_within_stroke(fg, cs, zs, bounds, K: int, L: float, stroke_limit_m:
     Returns
     -------
     tuple
-        ``(key, z, cost, largest |stroke|, per round (rho, cost, excess, iterations, message))``.
+        ``(key, z, cost, largest |stroke|, per round (rho, cost, excess, iterations, message), multipliers)``:
+        the multipliers of ``(stroke / L)^2 - 1 <= 0`` for the unscaled cost after the last round (the
+        round's ``lam`` times its cost scale), what :func:`lagrangian_lower_bound` takes.
     """
     best = None
     for z0 in zs:
@@ -333,8 +339,42 @@ def minimise_within_stroke(fg, cs, zs, bounds, K: int, L: float, stroke_limit_m:
         smax = float(np.max(np.abs(np.asarray(s))))
         key = (smax > stroke_limit_m, float(c))   # feasible first, then the lower cost
         if best is None or key < best[0]:
-            best = (key, zk, float(c), smax, tuple(log))
+            best = (key, zk, float(c), smax, tuple(log), sc * lam_v)
     return best
+
+
+def lagrangian_lower_bound(lagrangian, z, multipliers, bounds) -> float:
+    """A lower bound on ``min cost(z)`` over the box with ``g(z) <= 0``, from any point and multipliers (convex case).
+
+    For multipliers ``mu >= 0``, ``min over the box and g <= 0 of cost >= min over the box of
+    l(z) = cost(z) + mu . g(z)`` (weak duality: ``mu . g <= 0`` where ``g <= 0``).  When ``cost`` and every
+    ``g`` are convex, ``l`` lies above its tangent at any point ``z0``, so ``min over the box of l >= l(z0) +
+    sum_i min(dl_i (lo_i - z0_i), dl_i (hi_i - z0_i))`` (the Frank-Wolfe gap of a box).  At the optimiser's
+    point and its last multipliers both inequalities are nearly tight; at any other point the bound is only
+    looser, never wrong: a certificate that needs no trust in the optimiser's convergence.
+
+    Parameters
+    ----------
+    lagrangian : casadi.Function
+        ``(z, mu) -> (l(z), its gradient)``.
+    z : ndarray
+        A point in the box.
+    multipliers : ndarray
+        ``mu``, one per constraint; negative entries are taken as zero.
+    bounds : list of (float, float)
+        The box on each entry of ``z``.
+
+    Returns
+    -------
+    float
+        The lower bound on the cost (it may be negative, a bound that says nothing).
+    """
+    mu = np.maximum(np.asarray(multipliers, dtype=float).ravel(), 0.0)
+    z = np.asarray(z, dtype=float).ravel()
+    value, grad = lagrangian(z, mu)
+    grad = np.asarray(grad, dtype=float).ravel()
+    lo, hi = (np.array([b[i] for b in bounds], dtype=float) for i in (0, 1))
+    return float(value) + float(np.sum(np.minimum(grad * (lo - z), grad * (hi - z))))
 
 
 def active_bound(model, nonlinear, floor_acc_mps2, fs: float, rate_hz: float, force_limit_n: float,
@@ -395,8 +435,20 @@ def active_bound(model, nonlinear, floor_acc_mps2, fs: float, rate_hz: float, fo
         cs = jit_function("cost_stroke", [z], [cost, stroke], folder if jit else None)
         best = minimise_within_stroke(fg, cs, zs, bounds, K, L, stroke_limit_m, max_iter, rounds)
         del fg, cs
+        certified = None
+        if not nonlinear:
+            # A linear truth: the seat acceleration and the stroke are affine in z, so the cost (a 4th power)
+            # and (stroke / limit)^2 - 1 are convex, and the multipliers certify a bound on every force
+            # sequence that keeps the stroke within the limit itself (not the optimiser's margin).
+            mu = ca.MX.sym("mu", K)
+            ell = cost + ca.dot(mu, (stroke / stroke_limit_m) ** 2 - 1.0)
+            lg = jit_function("lagrangian", [z, mu], [ell, ca.gradient(ell, z)], folder if jit else None)
+            low = lagrangian_lower_bound(lg, best[1], best[5], bounds)
+            certified = (max(low, 0.0) * K / fs) ** 0.25
+            del lg
     vdv = (best[2] * K / fs) ** 0.25
-    _, zb, _, smax, log = best
+    _, zb, _, smax, log, _ = best
     log = tuple((r, (c * K / fs) ** 0.25, e, n, m) for r, c, e, n, m in log)
     return ActiveBound(force_n=force_limit_n * zb, rate_hz=float(rate_hz), vdv_iir_mps175=vdv,
-                       stroke_max_m=smax, free=free, rounds=log, seconds=time.perf_counter() - t0)
+                       stroke_max_m=smax, free=free, rounds=log, seconds=time.perf_counter() - t0,
+                       certified_vdv_iir_mps175=certified)

@@ -210,13 +210,17 @@ def shock_bounds(spec, *, inputs=None, truths=None, rate_hz: float | None = None
                 # seat.vdv_mps175's own computation (FFT weighting), on any length of record
                 return r, float(vibration_dose_value(apply_weighting(r.seat_acc[:samples], fs, weighting, method="fft"), fs))
 
-            _, passive = replay(np.zeros(1))
+            passive_run, passive = replay(np.zeros(1))
+            # passive's seat VDV through the causal IIR weighting the bounds' certificates are on, whole record
+            passive_iir = float(vibration_dose_value(apply_weighting(passive_run.seat_acc, fs, weighting,
+                                                                     method="iir"), fs))
             kw = dict(substeps=SUBSTEPS, max_iter=max_iter, rounds=rounds, weighting=weighting)
             b = active_bound(model, nonlinear, w[:n_win], fs, rate, limit_n, stroke_m, onsets_s=onsets, **kw)
             a = active_bound(model, nonlinear, w[:n_win], fs, rate, limit_n, stroke_m,
                              starts=[np.zeros(b.force_n.size), b.force_n], **kw)
             entry = {"fingerprint": bound_fingerprint(spec, setup, occupant, index[name], truth),
-                     "onsets_s": onsets, "window_end_s": n_win / fs, "passive_vdv_mps175": passive}
+                     "onsets_s": onsets, "window_end_s": n_win / fs, "passive_vdv_mps175": passive,
+                     "passive_iir_vdv_mps175": passive_iir}
             for key, found in (("from_onset", b), ("clairvoyant", a)):
                 # The bound is the optimum over the window: the replay's seat VDV up to its end (the
                 # replay is causal, so the forces' zero after the window does not reach back).  Past it
@@ -224,6 +228,9 @@ def shock_bounds(spec, *, inputs=None, truths=None, rate_hz: float | None = None
                 r, vdv = replay(found.force_n, n_win)
                 entry[f"{key}_vdv_mps175"] = vdv
                 entry[f"{key}_window_iir_vdv_mps175"] = float(found.vdv_iir_mps175)
+                # No force sequence within the limits (stroke within the limit itself) has a lower IIR VDV over
+                # the window, so none a lower one over the record: a certificate (None: a nonlinear truth)
+                entry[f"{key}_certified_iir_vdv_mps175"] = found.certified_vdv_iir_mps175
                 entry[f"{key}_stroke_max_m"] = float(np.max(np.abs(r.stroke[:n_win])))
                 entry[f"{key}_force_max_n"] = float(np.max(np.abs(r.force[:n_win])))
                 # The optimiser keeps its best point within the limit when it found one; a point past it
