@@ -11,6 +11,11 @@ Runs, as ``workbench study run`` does (no report written):
   per controller of the closing notes), ``benchmarks/shock_road.toml`` and ``benchmarks/shock_pulse_map.toml``
   on seeds 1-2 (``--only shocks variety road pulse_map`` picks some; each row is
   :func:`shock_seeds.seed_rows`'s);
+* on request only (``--only pulse_grid``), ``benchmarks/shock_pulse_grid.toml`` on seed 1: sixty half-sine
+  pulses of 30-120 ms at 5-30 m/s^2, up and down.  Its ``benchmarks/shock_pulse_grid_bounds.json`` holds the
+  from-onset bound's certificate on the ideal truth; a case on an input where that certificate is at or above
+  passive's VDV is marked ``BOUND``: no force within the seat's limits keeps the stroke within the travel and
+  is at or below passive there (:func:`certified_ratios`);
 * ``studies/passive_vs_active.toml`` cut to its EM1 input, the ideal and realistic truths (no ablation, no
   front), for the random-vibration bound (``--no-em1`` skips it).
 
@@ -41,7 +46,12 @@ ROOT = Path(__file__).resolve().parents[1]
 BENCHMARKS = (("shocks", "studies/shocks.toml", (1, 2, 3, 4, 5, 6)),
               ("variety", "benchmarks/shock_variety.toml", (1, 2)),
               ("road", "benchmarks/shock_road.toml", (1, 2)),
-              ("pulse_map", "benchmarks/shock_pulse_map.toml", (1, 2)))
+              ("pulse_map", "benchmarks/shock_pulse_map.toml", (1, 2)),
+              ("pulse_grid", "benchmarks/shock_pulse_grid.toml", (1,)))
+#: Run without ``--only`` (the pulse grid's 400 cases only on request: ``--only pulse_grid``).
+DEFAULT_BENCHMARKS = ("shocks", "variety", "road", "pulse_map")
+#: Bounds documents (``workbench study bounds``) of a benchmark, relative to the checkout.
+BOUNDS = {"pulse_grid": "benchmarks/shock_pulse_grid_bounds.json"}
 DEFAULT_STUDY = "studies/passive_vs_active.toml"
 #: Issue 23's bounds on the realistic truth's best active controller.
 VDV_TARGET, DZ_TARGET = 0.70, 0.80
@@ -101,6 +111,42 @@ def check_options(specs, options: dict[str, dict]) -> None:
         check_controller_options(names[name], opts, f"--option: controller '{name}'")
 
 
+def certified_ratios(spec, path: Path) -> dict:
+    """``{(input, truth): certificate over passive}`` from a bounds document, where its fingerprint is the study's.
+
+    The certificate (``from_onset_certified_iir_vdv_mps175``, a linear truth's only) is a seat VDV no force
+    within the seat's limits, zero before the onset and the stroke within the limit, can go below; over
+    passive's whole-record VDV in the same causal IIR weighting (``passive_iir_vdv_mps175``), a ratio of 1 or
+    more says no such force is at or below passive on that input: issue 23's first number out of reach there.
+    The fingerprint carries the study's seed, so the entries apply to the rows of that seed.
+    """
+    from workbench.study.bounds import bound_fingerprint, load_shock_bounds
+    from workbench.study.occupants import resolve_occupants
+    from workbench.study.setup import study_setup
+
+    stored = load_shock_bounds(path, f"{path}")
+    setup = study_setup(spec)
+    nominal = next(o for o in resolve_occupants(spec.occupants, spec.axis, spec.folder, spec.path) if o.nominal)
+    index = {inp.name: i for i, inp in enumerate(spec.inputs)}
+    truths = {t.name: t for t in spec.truths}
+    out = {}
+    for name, per_truth in stored.items():
+        for tname, entry in per_truth.items():
+            cert, passive = entry.get("from_onset_certified_iir_vdv_mps175"), entry.get("passive_iir_vdv_mps175")
+            if (name in index and tname in truths and cert is not None and passive
+                    and entry["fingerprint"] == bound_fingerprint(spec, setup, nominal, index[name], truths[tname])):
+                out[(name, tname)] = float(cert) / float(passive)
+    return out
+
+
+def mark_beyond_bound(rows: list[dict], ratios: dict, seed: int) -> None:
+    """Add ``BOUND`` to the marks of each row of ``seed`` whose input's certificate is at or above passive."""
+    for r in rows:
+        if r["seed"] == seed and ratios.get((r["input"], r["truth"]), 0.0) >= 1.0:
+            r["marks"].append("BOUND")
+            r["certified_ratio"] = ratios[(r["input"], r["truth"])]
+
+
 def em1_spec(spec):
     """The default study cut to its EM1 input, no ablation, no front."""
     inputs = tuple(i for i in spec.inputs if i.name == "EM1")
@@ -123,9 +169,17 @@ def scoreboard(rows: dict[str, list[dict]], em1: dict | None) -> list[str]:
         for ctl in sorted({r["controller"] for r in mine}):
             rs = [r for r in mine if r["controller"] == ctl]
             n = {m: sum(m in r["marks"] for r in rs) for m in ("VDV>P", "PK>P", "STOPS", "WTP")}
+            beyond = sum("BOUND" in r["marks"] and "VDV>P" in r["marks"] for r in rs)
             out.append(f"  {bench:10s} {ctl:12s} {len(rs):3d} cases  VDV>P {n['VDV>P']:3d}  PK>P {n['PK>P']:3d}  "
                        f"STOPS {n['STOPS']:3d}  WTP {n['WTP']:3d}  worst VDV {max(r['vdv_ratio'] for r in rs):.3f}"
-                       f"  worst peak {max(r['peak_ratio'] for r in rs):.3f}")
+                       f"  worst peak {max(r['peak_ratio'] for r in rs):.3f}"
+                       + (f"  (VDV>P beyond the certified bound: {beyond})" if any("BOUND" in r["marks"]
+                                                                                  for r in mine) else ""))
+    bounded = sorted({(r["input"], r["truth"], r["certified_ratio"]) for mine in rows.values() for r in mine
+                      if "BOUND" in r["marks"]})
+    if bounded:
+        out.append("  certified from-onset bound at or above passive's VDV (no force within the limits is at or below "
+                   "passive): " + ", ".join(f"{i} {t} {c:.3f}" for i, t, c in bounded))
     out.append("")
     out.append(f"realistic truth, best active controller ({', '.join(SEEDS.ACTIVE)}) on each input's worst seed: "
                f"VDV (<= {VDV_TARGET:.2f}) and Dz (<= {DZ_TARGET:.2f}) over passive's")
@@ -160,7 +214,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--option", action="append", default=[], metavar="CONTROLLER:KEY=VALUE",
                         help="an option for every controller of that name (repeatable)")
-    parser.add_argument("--only", nargs="+", choices=[b[0] for b in BENCHMARKS], help="these benchmarks only")
+    parser.add_argument("--only", nargs="+", choices=[b[0] for b in BENCHMARKS],
+                        help=f"these benchmarks only (default: {' '.join(DEFAULT_BENCHMARKS)})")
     parser.add_argument("--no-em1", action="store_true", help="skip the default study's EM1")
     parser.add_argument("--workers", type=int, default=2, help="local worker processes per run")
     parser.add_argument("--json", type=Path, help="write every row and the EM1 SEATs here")
@@ -169,10 +224,12 @@ def main(argv=None) -> int:
     from workbench.errors import InputError
     from workbench.study import load_study
 
-    chosen = [b for b in BENCHMARKS if not args.only or b[0] in args.only]
+    chosen = [b for b in BENCHMARKS if (b[0] in args.only if args.only else b[0] in DEFAULT_BENCHMARKS)]
     try:
         options = parse_options(args.option)
         specs = {name: load_study(ROOT / path) for name, path, _ in chosen}
+        certified = {name: certified_ratios(specs[name], ROOT / BOUNDS[name]) for name, _, _ in chosen
+                     if name in BOUNDS and (ROOT / BOUNDS[name]).is_file()}
         default = None if args.no_em1 else load_study(ROOT / DEFAULT_STUDY)
         check_options([*specs.values(), *([default] if default else [])], options)
     except (InputError, ValueError) as exc:
@@ -186,6 +243,8 @@ def main(argv=None) -> int:
         spec = with_options(specs[name], options)
         t0 = time.perf_counter()
         rows[name] = [r for seed in seed_list for r in SEEDS.seed_rows(spec, seed, args.workers)]
+        if name in certified:
+            mark_beyond_bound(rows[name], certified[name], specs[name].seed)
         print(f"{name}: {len(seed_list)} seeds in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
     em1 = None
     if default is not None:

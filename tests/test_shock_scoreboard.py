@@ -55,3 +55,49 @@ def test_the_command_refuses_bad_input_with_status_2_and_writes_nothing(tmp_path
     assert _scoreboard().main(["--option", "lqg:no_such_option=1", "--json", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and err.count("\n") == 1 and not out.exists()
+
+
+def _bounds_doc(spec, entries):
+    from workbench.study.bounds import BOUNDS_FORMAT
+    return {"format": BOUNDS_FORMAT, "version": 1, "study": spec.name, "settings": {}, "bounds": entries}
+
+
+def test_the_certified_bound_marks_the_rows_of_its_own_study_and_seed(tmp_path):
+    # A bounds document's entry counts only where its fingerprint is this study's; the ratio is the certificate
+    # over passive's IIR VDV, and a ratio of 1 or more marks that input's rows of the study's seed BOUND.
+    import json
+
+    from workbench.study.bounds import bound_fingerprint
+    from workbench.study.occupants import resolve_occupants
+    from workbench.study.setup import study_setup
+
+    sb = _scoreboard()
+    spec = load_study(ROOT / "benchmarks" / "shock_pulse_grid.toml")
+    setup = study_setup(spec)
+    nominal = next(o for o in resolve_occupants(spec.occupants, spec.axis, spec.folder, spec.path) if o.nominal)
+    index = {inp.name: i for i, inp in enumerate(spec.inputs)}
+    ideal = next(t for t in spec.truths if t.name == "ideal")
+
+    def entry(name, cert, passive, truth=ideal):
+        return {"fingerprint": bound_fingerprint(spec, setup, nominal, index[name], truth),
+                "from_onset_vdv_mps175": cert, "clairvoyant_vdv_mps175": cert,
+                "from_onset_certified_iir_vdv_mps175": cert, "passive_iir_vdv_mps175": passive}
+
+    stale = dict(entry("p50a5", 2.0, 1.0), fingerprint="0" * 64)
+    doc = _bounds_doc(spec, {"p100a25": {"ideal": entry("p100a25", 3.3, 3.0)},
+                             "p30a5": {"ideal": entry("p30a5", 0.01, 0.25)},
+                             "p50a5": {"ideal": stale},
+                             "p80a5": {"ideal": dict(entry("p80a5", 0.1, 0.5),
+                                                     from_onset_certified_iir_vdv_mps175=None)}})
+    path = tmp_path / "b.json"
+    path.write_text(json.dumps(doc))
+    ratios = sb.certified_ratios(spec, path)
+    assert set(ratios) == {("p100a25", "ideal"), ("p30a5", "ideal")}
+    assert ratios[("p100a25", "ideal")] == pytest.approx(1.1) and ratios[("p30a5", "ideal")] == pytest.approx(0.04)
+    rows = [{"seed": s, "input": i, "truth": "ideal", "marks": ["VDV>P"]}
+            for s in (1, 2) for i in ("p100a25", "p30a5")]
+    sb.mark_beyond_bound(rows, ratios, spec.seed)
+    assert [r["marks"] for r in rows] == [["VDV>P", "BOUND"], ["VDV>P"], ["VDV>P"], ["VDV>P"]]
+    table = "\n".join(sb.scoreboard({"pulse_grid": [dict(r, controller="lqg", vdv_ratio=1.2, peak_ratio=1.3, dz_ratio=1.1)
+                                                     for r in rows]}, None))
+    assert "VDV>P beyond the certified bound: 1" in table and "p100a25 ideal 1.100" in table
