@@ -17,6 +17,7 @@ import study_fakes
 from workbench.cli.main import main
 from workbench.report import write_report
 from workbench.report.document import report_metrics
+from workbench.report.html import format_number
 from workbench.study import load_study, run_study
 from workbench.study.bounds import BOUNDS_FORMAT, bound_fingerprint, load_shock_bounds, shock_bounds
 
@@ -144,6 +145,11 @@ def test_report_shows_the_bounds_beside_each_controller(bounded_run, bounds_doc,
     assert "shock_bounds.png" in {p.name for p in paths}
     html = (folder / "out" / "index.html").read_text()
     assert "bound (b) from onset" in html
+    # The certificate and passive's VDV in its weighting reach metrics.json, and their ratio the table.
+    assert row["from_onset_certified_iir_vdv_mps175"] == entry["from_onset_certified_iir_vdv_mps175"]
+    assert row["passive_iir_vdv_mps175"] == entry["passive_iir_vdv_mps175"]
+    ratio = entry["from_onset_certified_iir_vdv_mps175"] / entry["passive_iir_vdv_mps175"]
+    assert "certified (b) / passive" in html and format_number(ratio) in html
     assert not any("shock_bounds" in w for w in metrics["warnings"])
 
 

@@ -165,7 +165,8 @@ def report_metrics(run, prep=None) -> dict:
 #: Keys of a bounds entry (:func:`workbench.study.bounds.shock_bounds`) copied into metrics.json.
 BOUND_KEYS = ("onsets_s", "window_end_s", "from_onset_vdv_mps175", "clairvoyant_vdv_mps175",
               "from_onset_stroke_max_m", "clairvoyant_stroke_max_m", "from_onset_force_max_n",
-              "clairvoyant_force_max_n", "from_onset_within_stroke_limit", "clairvoyant_within_stroke_limit")
+              "clairvoyant_force_max_n", "from_onset_within_stroke_limit", "clairvoyant_within_stroke_limit",
+              "from_onset_certified_iir_vdv_mps175", "clairvoyant_certified_iir_vdv_mps175", "passive_iir_vdv_mps175")
 
 
 def _shock_bounds_block(run, cases: list) -> tuple[dict | None, list]:

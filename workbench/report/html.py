@@ -281,6 +281,12 @@ def _figure(stem: str, data: bytes, caption: str) -> str:
             f"</figcaption></figure>")
 
 
+def _certified_over_passive(row: dict) -> str:
+    """The from-onset certificate over passive's VDV in the same (IIR) weighting, or a dash without one."""
+    cert, passive = row.get("from_onset_certified_iir_vdv_mps175"), row.get("passive_iir_vdv_mps175")
+    return format_number(cert / passive) if cert is not None and passive else "–"
+
+
 def _bounds_table(bounds: dict | None) -> str:
     """metrics.json ``shock_bounds`` as a table: passive, the best active controller, the bounds."""
     if not bounds:
@@ -295,15 +301,20 @@ def _bounds_table(bounds: dict | None) -> str:
                      _esc(best or "–"), format_number(active[best]["vdv_mps175"]) if best else "–",
                      format_number(active[best]["to_passive"]) if best else "–",
                      format_number(b), format_number(row["clairvoyant_vdv_mps175"]),
-                     format_number(b / row["passive_vdv_mps175"]) if row.get("passive_vdv_mps175") else "–"]
+                     format_number(b / row["passive_vdv_mps175"]) if row.get("passive_vdv_mps175") else "–",
+                     _certified_over_passive(row)]
             rows.append("<tr>" + "".join(f"<td>{_esc(c)}</td>" if i < 2 else f"<td class='num'>{c}</td>"
                                          for i, c in enumerate(cells)) + "</tr>")
     return ("<p>The active bounds (<code>workbench study bounds</code>, docs/controllers.md \"Bounds on shocks\"): "
             "(b) from onset is the least seat VDV a force within the limit can reach with the stroke within its "
             "limit acting only from the shock's onset, which no causal controller without preview beats; (a) knows "
-            "the whole record.  Every controller's figure is in metrics.json <code>shock_bounds</code>.</p>"
+            "the whole record.  On a linear truth (b) carries a certificate, a VDV no force within the limits can go "
+            "below whether or not the optimiser converged (causal Wk weighting, over passive's in the same "
+            "weighting): at or above 1, no force within the limits that keeps the travel is at or below passive.  "
+            "Every controller's figure is in metrics.json <code>shock_bounds</code>.</p>"
             "<table><tr><th>input</th><th>truth</th><th>passive VDV</th><th>best active</th><th>its VDV</th>"
-            "<th>/ passive</th><th>bound (b) from onset</th><th>bound (a) clairvoyant</th><th>(b) / passive</th></tr>"
+            "<th>/ passive</th><th>bound (b) from onset</th><th>bound (a) clairvoyant</th><th>(b) / passive</th>"
+            "<th>certified (b) / passive</th></tr>"
             + "".join(rows) + "</table>")
 
 
