@@ -143,15 +143,20 @@ def _main(argv) -> int:
                     float(setup.stroke_limit_m), onset, iterations=args.iterations, substeps=SUBSTEPS,
                     max_iter=args.max_iter, rounds=args.rounds, weighting=weighting, log=lines.append)
                 alone = [min(h.ratio[i] for h in hist) for i in range(2)]
+                certified = max((h.worst_ratio_certified for h in hist if h.certified_ratio4 is not None),
+                                default=None)
                 row.update({"divergence_s": best.divergence_s, "bound_worst_ratio": best.worst_ratio_lower,
+                            "certified_worst_ratio": certified,
                             "reached_worst_ratio": reached, "bound_weights": best.weights.tolist(),
                             "bound_ratios": best.ratio.tolist(), "bound_stroke_max_m": best.stroke_max_m.tolist(),
                             "iterates": [{"weights": h.weights.tolist(), "ratios": h.ratio.tolist(),
-                                          "bound": h.worst_ratio_lower, "seconds": h.seconds} for h in hist]})
+                                          "bound": h.worst_ratio_lower, "certified": h.worst_ratio_certified,
+                                          "seconds": h.seconds} for h in hist]})
                 print(f"{head}\n  records differ from {best.divergence_s - onset:.3f} s after the onset; smallest "
                       f"ratio seen per record {alone[0]:.3f} / {alone[1]:.3f}; one causal law's worst ratio "
-                      f">= {best.worst_ratio_lower:.3f} (w = {np.array2string(best.weights, precision=3)}), reached "
-                      f"{reached:.3f}", flush=True)
+                      f">= {best.worst_ratio_lower:.3f} (w = {np.array2string(best.weights, precision=3)})"
+                      + ("" if certified is None else f", certified >= {certified:.3f}")
+                      + f", reached {reached:.3f}", flush=True)
                 for line in lines:
                     print("    " + line)
     if args.json:

@@ -185,3 +185,12 @@ def test_the_force_is_zero_until_a_floor_moves(pair):
     starts = np.arange(found.force_n[0].size) * every
     assert np.all(found.force_n[0][starts < first] == 0.0)
     assert np.any(found.force_n[0][starts >= first] != 0.0)
+
+
+def test_the_certificate_is_below_the_weighted_optimum_and_near_it(joint):
+    # Weak duality on the convex ideal-truth problem: the certified m(w) is at most the optimiser's (which is a
+    # feasible point's), and at these settings (150 iterations x 6 rounds) within a few per cent of it.
+    assert joint.certified_ratio4 is not None
+    assert joint.certified_ratio4 <= joint.weighted_ratio4 * (1 + 1e-9)
+    assert joint.worst_ratio_certified >= 0.95 * joint.worst_ratio_lower
+    assert joint.worst_ratio_certified <= joint.worst_ratio_reached * (1 + 1e-9)

@@ -42,7 +42,8 @@ import numpy as np
 
 from workbench.errors import InputError
 from workbench.rig.clairvoyant import command_period
-from workbench.rig.clairvoyant_active import active_sweep, free_periods, jit_function, minimise_within_stroke
+from workbench.rig.clairvoyant_active import (active_sweep, free_periods, jit_function, lagrangian_lower_bound,
+                                              minimise_within_stroke)
 
 __all__ = ["SharedPrefixBound", "divergence_sample", "first_lobe_end", "minimax_shared_prefix_bound", "shared_prefix_bound"]
 
@@ -75,6 +76,16 @@ class SharedPrefixBound:
     """Per augmented-Lagrangian round: ``(rho, objective, largest stroke excess m, iterations, message)``."""
     seconds: float
     """Wall time, s."""
+    certified_ratio4: float | None = None
+    """A certified lower bound on ``m(w)`` over every force sequence with the shared prefix, zero before the
+    floor moves and the stroke within the limit itself (:func:`workbench.rig.clairvoyant_active.lagrangian_lower_bound`);
+    None on a truth with nonlinear effects, where the problem is not convex."""
+
+    @property
+    def worst_ratio_certified(self) -> float | None:
+        """``certified_ratio4^(1/4)``: no causal law's largest ratio is below it, whether or not the optimiser
+        converged (None on a nonlinear truth)."""
+        return None if self.certified_ratio4 is None else max(float(self.certified_ratio4), 0.0) ** 0.25
 
     @property
     def ratio(self) -> np.ndarray:
@@ -250,6 +261,13 @@ def shared_prefix_bound(model, nonlinear, floors, fs: float, rate_hz: float, for
         fg = jit_function("al_prefix", [z, lam, rho, scale], [al, ca.gradient(al, z)], folder if jit else None)
         cs = jit_function("cost_stroke_prefix", [z], [cost, stroke], folder if jit else None)
         best = minimise_within_stroke(fg, cs, zs, bounds, R * K, L, stroke_limit_m, max_iter, rounds)
+        certified = None
+        if not nonlinear:   # convex: the multipliers certify m(w) on the stroke limit itself
+            mu = ca.MX.sym("mu", R * K)
+            ell = cost + ca.dot(mu, (stroke / stroke_limit_m) ** 2 - 1.0)
+            lg = jit_function("lagrangian_prefix", [z, mu], [ell, ca.gradient(ell, z)], folder if jit else None)
+            certified = lagrangian_lower_bound(lg, best[1], best[5], bounds)
+            del lg
         del fg, cs
     _, zb, objective, _, log, _ = best
     # Each record's cost and stroke at the optimum, from the same graph the optimiser ran.
@@ -261,7 +279,7 @@ def shared_prefix_bound(model, nonlinear, floors, fs: float, rate_hz: float, for
                              divergence_s=k_div / fs, vdv_iir_mps175=(record_cost * K / fs) ** 0.25,
                              passive_vdv_iir_mps175=(passive * K / fs) ** 0.25, stroke_max_m=smax,
                              weighted_ratio4=float(objective), rounds=tuple(log),
-                             seconds=time.perf_counter() - t0)
+                             seconds=time.perf_counter() - t0, certified_ratio4=certified)
 
 
 def minimax_shared_prefix_bound(model, nonlinear, floors, fs: float, rate_hz: float, force_limit_n: float,
@@ -304,8 +322,9 @@ def minimax_shared_prefix_bound(model, nonlinear, floors, fs: float, rate_hz: fl
         history.append(found)
         if log is not None:
             log(f"w = {np.array2string(found.weights, precision=3)}: ratios "
-                f"{np.array2string(found.ratio, precision=3)}, bound m(w)^(1/4) {found.worst_ratio_lower:.4f} "
-                f"({found.seconds:.0f} s)")
+                f"{np.array2string(found.ratio, precision=3)}, bound m(w)^(1/4) {found.worst_ratio_lower:.4f}"
+                + ("" if found.certified_ratio4 is None else f" (certified {found.worst_ratio_certified:.4f})")
+                + f" ({found.seconds:.0f} s)")
         start = list(found.force_n)
         r4 = found.ratio ** 4
         m = float(np.dot(found.weights, r4))
