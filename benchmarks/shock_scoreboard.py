@@ -120,22 +120,17 @@ def certified_ratios(spec, path: Path) -> dict:
     more says no such force is at or below passive on that input: issue 23's first number out of reach there.
     The fingerprint carries the study's seed, so the entries apply to the rows of that seed.
     """
-    from workbench.study.bounds import bound_fingerprint, load_shock_bounds
+    from workbench.study.bounds import bound_entries, load_shock_bounds
     from workbench.study.occupants import resolve_occupants
     from workbench.study.setup import study_setup
 
     stored = load_shock_bounds(path, f"{path}")
-    setup = study_setup(spec)
     nominal = next(o for o in resolve_occupants(spec.occupants, spec.axis, spec.folder, spec.path) if o.nominal)
-    index = {inp.name: i for i, inp in enumerate(spec.inputs)}
-    truths = {t.name: t for t in spec.truths}
     out = {}
-    for name, per_truth in stored.items():
-        for tname, entry in per_truth.items():
-            cert, passive = entry.get("from_onset_certified_iir_vdv_mps175"), entry.get("passive_iir_vdv_mps175")
-            if (name in index and tname in truths and cert is not None and passive
-                    and entry["fingerprint"] == bound_fingerprint(spec, setup, nominal, index[name], truths[tname])):
-                out[(name, tname)] = float(cert) / float(passive)
+    for name, tname, entry, status in bound_entries(stored, spec, study_setup(spec), nominal):
+        cert, passive = entry.get("from_onset_certified_iir_vdv_mps175"), entry.get("passive_iir_vdv_mps175")
+        if status == "ok" and cert is not None and passive:
+            out[(name, tname)] = float(cert) / float(passive)
     return out
 
 

@@ -42,8 +42,8 @@ import numpy as np
 
 from workbench.errors import InputError
 from workbench.rig.clairvoyant import command_period
-from workbench.rig.clairvoyant_active import (active_sweep, free_periods, jit_function, lagrangian_lower_bound,
-                                              minimise_within_stroke)
+from workbench.rig.clairvoyant_active import (active_sweep, free_periods, jit_function, minimise_within_stroke,
+                                              stroke_limit_certificate)
 
 __all__ = ["SharedPrefixBound", "divergence_sample", "first_lobe_end", "minimax_shared_prefix_bound", "shared_prefix_bound"]
 
@@ -78,8 +78,9 @@ class SharedPrefixBound:
     """Wall time, s."""
     certified_ratio4: float | None = None
     """A certified lower bound on ``m(w)`` over every force sequence with the shared prefix, zero before the
-    floor moves and the stroke within the limit itself (:func:`workbench.rig.clairvoyant_active.lagrangian_lower_bound`);
-    None on a truth with nonlinear effects, where the problem is not convex."""
+    floor moves and the stroke within the limit itself
+    (:func:`workbench.rig.clairvoyant_active.stroke_limit_certificate`); None on a truth with nonlinear effects,
+    where the problem is not convex."""
 
     @property
     def worst_ratio_certified(self) -> float | None:
@@ -263,11 +264,7 @@ def shared_prefix_bound(model, nonlinear, floors, fs: float, rate_hz: float, for
         best = minimise_within_stroke(fg, cs, zs, bounds, R * K, L, stroke_limit_m, max_iter, rounds)
         certified = None
         if not nonlinear:   # convex: the multipliers certify m(w) on the stroke limit itself
-            mu = ca.MX.sym("mu", R * K)
-            ell = cost + ca.dot(mu, (stroke / stroke_limit_m) ** 2 - 1.0)
-            lg = jit_function("lagrangian_prefix", [z, mu], [ell, ca.gradient(ell, z)], folder if jit else None)
-            certified = lagrangian_lower_bound(lg, best[1], best[5], bounds)
-            del lg
+            certified = stroke_limit_certificate(cost, stroke, z, stroke_limit_m, best, bounds, folder if jit else None)
         del fg, cs
     _, zb, objective, _, log, _ = best
     # Each record's cost and stroke at the optimum, from the same graph the optimiser ran.

@@ -72,7 +72,7 @@ from workbench.rig.replay import Replay
 from workbench.rig.truth import substep_map
 
 __all__ = ["ActiveBound", "ReplayForce", "active_bound", "active_sweep", "free_periods", "jit_function",
-           "lagrangian_lower_bound", "minimise_within_stroke"]
+           "lagrangian_lower_bound", "minimise_within_stroke", "stroke_limit_certificate"]
 
 _WHO = "active bound"
 
@@ -377,6 +377,39 @@ def lagrangian_lower_bound(lagrangian, z, multipliers, bounds) -> float:
     return float(value) + float(np.sum(np.minimum(grad * (lo - z), grad * (hi - z))))
 
 
+def stroke_limit_certificate(cost, stroke, z, stroke_limit_m: float, best, bounds, folder: str | None) -> float:
+    """:func:`lagrangian_lower_bound` of ``cost`` under ``|stroke| <= stroke_limit_m`` at the optimiser's end.
+
+    The constraint is the stroke limit itself (not the optimiser's margin), ``(stroke / limit)^2 - 1 <= 0``, and
+    the point and multipliers are :func:`minimise_within_stroke`'s ``best``.  A bound only where ``cost`` and the
+    stroke are convex and affine in ``z`` (a linear truth).
+
+    Parameters
+    ----------
+    cost, stroke : casadi.MX
+        The cost and the stroke at every constrained sample, as expressions of ``z``.
+    z : casadi.MX
+        The decision vector.
+    stroke_limit_m : float
+        The limit, m.
+    best : tuple
+        :func:`minimise_within_stroke`'s return.
+    bounds : list of (float, float)
+        The box on ``z``.
+    folder : str or None
+        :func:`jit_function`'s.
+
+    Returns
+    -------
+    float
+        The lower bound on the cost.
+    """
+    mu = ca.MX.sym("mu", stroke.size1())
+    ell = cost + ca.dot(mu, (stroke / stroke_limit_m) ** 2 - 1.0)
+    lg = jit_function("lagrangian", [z, mu], [ell, ca.gradient(ell, z)], folder)
+    return lagrangian_lower_bound(lg, best[1], best[5], bounds)
+
+
 def active_bound(model, nonlinear, floor_acc_mps2, fs: float, rate_hz: float, force_limit_n: float,
                  stroke_limit_m: float, onsets_s=None, starts=None, substeps: int = 4, max_iter: int = 300,
                  rounds: int = 8, weighting: str = "Wk", margin: float = 1e-3, jit: bool = True) -> ActiveBound:
@@ -440,12 +473,8 @@ def active_bound(model, nonlinear, floor_acc_mps2, fs: float, rate_hz: float, fo
             # A linear truth: the seat acceleration and the stroke are affine in z, so the cost (a 4th power)
             # and (stroke / limit)^2 - 1 are convex, and the multipliers certify a bound on every force
             # sequence that keeps the stroke within the limit itself (not the optimiser's margin).
-            mu = ca.MX.sym("mu", K)
-            ell = cost + ca.dot(mu, (stroke / stroke_limit_m) ** 2 - 1.0)
-            lg = jit_function("lagrangian", [z, mu], [ell, ca.gradient(ell, z)], folder if jit else None)
-            low = lagrangian_lower_bound(lg, best[1], best[5], bounds)
+            low = stroke_limit_certificate(cost, stroke, z, stroke_limit_m, best, bounds, folder if jit else None)
             certified = (max(low, 0.0) * K / fs) ** 0.25
-            del lg
     vdv = (best[2] * K / fs) ** 0.25
     _, zb, _, smax, log, _ = best
     log = tuple((r, (c * K / fs) ** 0.25, e, n, m) for r, c, e, n, m in log)

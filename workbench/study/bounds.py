@@ -37,7 +37,7 @@ import numpy as np
 
 from workbench.errors import InputError
 
-__all__ = ["BOUNDS_FORMAT", "SINGLE_EVENT_KINDS", "bound_fingerprint", "load_shock_bounds", "onsets_s",
+__all__ = ["BOUNDS_FORMAT", "SINGLE_EVENT_KINDS", "bound_entries", "bound_fingerprint", "load_shock_bounds", "onsets_s",
            "shock_bounds"]
 
 #: The ``format`` of a bounds document.
@@ -115,6 +115,38 @@ def bound_fingerprint(spec, setup, occupant, input_index: int, truth) -> str:
         "fade_in_s": spec.fade_in_s,
     }
     return hashlib.sha256(json.dumps(_jsonable(what), sort_keys=True).encode()).hexdigest()
+
+
+def bound_entries(stored: dict, spec, setup, occupant) -> list:
+    """A bounds document's entries, in its order, each with whether it is this study's.
+
+    Parameters
+    ----------
+    stored : dict
+        :func:`load_shock_bounds`'s ``{INPUT: {TRUTH: entry}}``.
+    spec, setup, occupant
+        The study, its setup and its nominal occupant (:func:`bound_fingerprint`'s).
+
+    Returns
+    -------
+    list of (str, str, dict, str)
+        ``(input, truth, entry, status)``: ``"ok"`` where the entry's fingerprint is this study's, ``"unknown"``
+        where it names no input and truth of the study, ``"stale"`` where it was computed for another record,
+        seat, truth or occupant.
+    """
+    index = {inp.name: i for i, inp in enumerate(spec.inputs)}
+    truths = {t.name: t for t in spec.truths}
+    out = []
+    for name, per_truth in stored.items():
+        for tname, entry in per_truth.items():
+            if name not in index or tname not in truths:
+                status = "unknown"
+            elif entry["fingerprint"] != bound_fingerprint(spec, setup, occupant, index[name], truths[tname]):
+                status = "stale"
+            else:
+                status = "ok"
+            out.append((name, tname, entry, status))
+    return out
 
 
 def shock_bounds(spec, *, inputs=None, truths=None, rate_hz: float | None = None, window_s: float = 4.0,
