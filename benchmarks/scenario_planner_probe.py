@@ -681,8 +681,11 @@ def _main(argv) -> int:
                                stroke_price=args.stroke_price, margin_m=args.margin,
                                deviation_price=args.around_lqg or 0.0, guarded=args.guarded,
                                stiff=args.stiff, stiff_blend=args.stiff_blend)
-    lqg_spec = ControllerSpec(name="lqg", family="lqg", options={})
-    base_spec = ControllerSpec(name="plan", family="mpc-osqp", options={})
+    # Without the floor path's lead (floor_lead_s, the default since issue 23's twenty-third pass): the plan puts a
+    # forecast in place of the shaping filter's output, which the floor accelerometer's lag state would sit
+    # behind; the probe's figures were measured without it.
+    lqg_spec = ControllerSpec(name="lqg", family="lqg", options={"floor_lead_s": 0.0})
+    base_spec = ControllerSpec(name="plan", family="mpc-osqp", options={"floor_lead_s": 0.0})
     design = lambda s: design_controller(setup, Design((s.name, occ.name, inp.name), s, occ, inp))[0]  # noqa: E731
     lqg, base = design(lqg_spec), design(base_spec)
 

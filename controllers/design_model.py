@@ -332,7 +332,7 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
                  floor_drift_time_s: float = 100.0, force_disturbance_n: float = 0.0,
                  force_disturbance_time_s: float = 0.1, sensor_bias_mps2: float = 0.0,
                  sensor_bias_time_s: float = 1000.0, stroke_lowpass_hz: float = 0.0,
-                 force_highpass_hz: float = 0.0) -> DesignModel:
+                 force_highpass_hz: float = 0.0, floor_lead_s: float = 0.0) -> DesignModel:
     """Build the design model of a design context.
 
     Parameters
@@ -400,6 +400,18 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
         ``CostWeights.force_hf_weight``: loop gain rolled off above the
         corner, so an unmodelled actuator lag and delay (and the gain drop of
         a saturating actuator) keep the loop stable.
+    floor_lead_s : float
+        When > 0, the model's floor accelerometer reads the floor through a
+        first-order lag of this time constant (s): ``floor_acc`` the
+        controller reads is ``floor_acc / (1 + tau s)`` of the floor the plant
+        feels.  A filter designed on it inverts the lag, so it estimates the
+        floor about ``tau`` ahead of the reading: a ``(1 + tau s)`` lead on the
+        law's floor path alone, rolled off where the reading's noise takes
+        over.  Why: an actuator's unmodelled lag and delay make the force that
+        isolates the seat from a shock arrive late; the floor is exogenous (no
+        force of the seat moves it), so a lead on its path leaves the loop
+        broken at the force as it was (docs/controllers.md, "Shocks",
+        twenty-third pass).
 
     Returns
     -------
@@ -429,6 +441,7 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
                                  ("sensor_bias_mps2", sensor_bias_mps2, "m/s^2"),
                                  ("stroke_lowpass_hz", stroke_lowpass_hz, "Hz"),
                                  ("force_highpass_hz", force_highpass_hz, "Hz")))
+    floor_lead_s = positive_number("design model", "floor_lead_s", floor_lead_s, "s", allow_zero=True)
     if force_disturbance_n > 0:
         tau_d = positive_number("design model", "force_disturbance_time_s", force_disturbance_time_s, "s")
     if sensor_bias_mps2 > 0:
@@ -465,6 +478,12 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
         force_parts.append("force_disturbance")
         extra.append("force_disturbance")
     measured = {}
+    floor_read = "floor_acc"  # the floor signal the floor accelerometer reads (before its bias)
+    if floor_lead_s > 0:
+        # floor_read' = (floor_acc - floor_read) / tau: the reading lags the floor the plant feels
+        blocks.append(_block("floor_sensor", control.ss([[-1.0 / floor_lead_s]], [[1.0 / floor_lead_s]], [[1.0]],
+                                                        [[0.0]]), ["floor_acc"], ["floor_acc_read"]))
+        floor_read = measured["floor_acc"] = "floor_acc_read"
     if sensor_bias_mps2 > 0:
         # Measurement-only states: they enter the two accelerometer readings, never the plant, a filter
         # or the cost (which all take the true signals).
@@ -472,9 +491,9 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
         blocks.append(_gauss_markov("sensor_bias", biases, sensor_bias_mps2, tau_s))
         noise += ["xi_" + b for b in biases]
         extra += biases
-        for name in ("floor_acc", "seat_acc"):
+        for name, reading in (("floor_acc", floor_read), ("seat_acc", "seat_acc")):
             measured[name] = name + "_measured"
-            blocks.append(control.summing_junction([name, name + "_bias"], name + "_measured"))
+            blocks.append(control.summing_junction([reading, name + "_bias"], name + "_measured"))
     if stroke_lowpass_hz > 0:
         # stroke_lf' = wl (stroke - stroke_lf)
         wl = 2.0 * math.pi * stroke_lowpass_hz

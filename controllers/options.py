@@ -42,13 +42,13 @@ DEFAULTS = {"stroke_weight": 0.3, "force_weight": 10.0, "emphasis_weight": 100.0
             "sensor_bias_mps2": 0.05, "sensor_bias_time_s": 1000.0,
             "stroke_lowpass_hz": 0.3, "stroke_lf_weight": 3.0,
             "force_highpass_hz": 10.0, "force_hf_weight": 0.0,
-            "design_lag_hz": 0.0, "design_delay_s": 0.0, "seat_weight": 0.0}
+            "design_lag_hz": 0.0, "design_delay_s": 0.0, "seat_weight": 0.0, "floor_lead_s": 0.0}
 #: The defaults before the realism issue: the best design on the ideal linear model (SEAT 0.04 on EM1
 #: at 500 Hz) but a conditionally stable loop that a saturating actuator, end-stops or friction drive
 #: into a limit cycle (benchmarks/realism_acceptance.py).  For comparisons and the front.
 IDEAL_MODEL_OPTIONS = {"force_weight": 0.01, "emphasis_weight": 1000.0, "floor_drift_mps2": 0.002,
                        "floor_drift_time_s": 100.0, "force_disturbance_n": 0.0, "sensor_bias_mps2": 0.0,
-                       "stroke_lf_weight": 0.0, "force_hf_weight": 0.0, "seat_weight": 0.0}
+                       "stroke_lf_weight": 0.0, "force_hf_weight": 0.0, "seat_weight": 0.0, "floor_lead_s": 0.0}
 #: The force-commanding families' own defaults (lqg and the MPCs; the semi-active families and the
 #: full-information lqr keep DEFAULTS').  ``seat_weight = 100`` prices the Wk-weighted seat-frame
 #: acceleration beside the head's: with the head alone in the cost the LQG gives up the seat above
@@ -58,7 +58,12 @@ IDEAL_MODEL_OPTIONS = {"force_weight": 0.01, "emphasis_weight": 1000.0, "floor_d
 #: passive's 1.37 (ideal truth) and 2.68 against 1.62 (realistic).  With 100: 0.375 and 1.175;
 #: realistic EM1 SEAT 0.303 -> 0.229 (20 s), and on the robustness map (15 s) every cell stable
 #: with no stop contact, worst SEAT 0.623 -> 0.485 (docs/controllers.md, "Shocks").
-ACTIVE_DEFAULTS = {"seat_weight": 100.0}
+#: ``floor_lead_s = 0.005``: the filter reads the floor 5 ms ahead, a lead on the floor's path alone (the loop
+#: broken at the force keeps its 13.5 ms delay margin).  On the realistic truth's unmodelled 20 Hz, 5 ms actuator
+#: the isolating force on a shock comes late; with the lead the shocks study's 10 cm bump goes 0.719 -> 0.660 x
+#: passive's VDV and the default study's realistic EM1 SEAT 0.243 -> 0.237, with no shock case crossing passive's
+#: VDV or peak either way; the ideal EM1 SEAT 0.130 -> 0.133 (docs/controllers.md, "Shocks", twenty-third pass).
+ACTIVE_DEFAULTS = {"seat_weight": 100.0, "floor_lead_s": 0.005}
 #: Options of DEFAULTS that must be > 0 (the others >= 0; force_weight is checked by CostWeights).
 _POSITIVE = ("floor_drift_time_s", "force_disturbance_time_s", "sensor_bias_time_s")
 #: Names of the common options (:func:`pop_common_options`).
@@ -79,6 +84,7 @@ COMMON_OPTION_SPECS = {
     "sensor_bias_mps2": OptionSpec("float", 0.0, 1.0), "sensor_bias_time_s": OptionSpec("float", 1.0, 1.0e5, "log"),
     "stroke_lowpass_hz": OptionSpec("float", 0.0, 10.0), "force_highpass_hz": OptionSpec("float", 0.0, 100.0),
     "design_lag_hz": OptionSpec("float", 0.0, 1.0e3), "design_delay_s": OptionSpec("float", 0.0, 0.1),
+    "floor_lead_s": OptionSpec("float", 0.0, 0.05),
     "stroke_rms_target_m": OptionSpec("float", 1.0e-4, 0.3, "log"),
 }
 #: Type and search range of the sensor-noise options (standard deviations, > 0).
@@ -128,6 +134,12 @@ class CommonOptions:
     (and ``design_delay_s``) instead: a nominal actuator that buys delay margin (0: the context's)."""
     design_delay_s: float = DEFAULTS["design_delay_s"]
     """Delay of that nominal actuator, s (3rd-order Padé in the design model)."""
+    floor_lead_s: float = DEFAULTS["floor_lead_s"]
+    """The design model's floor accelerometer reads the floor through a first-order lag of this time
+    constant, s, so the filter estimates the floor that much ahead of its reading: a lead on the law's floor
+    path alone, for an actuator's unmodelled lag (:func:`controllers.design_model.design_model`; 0: none;
+    lqg and the MPCs default to :data:`ACTIVE_DEFAULTS`').  Only where the design's actuator is ideal
+    (:meth:`floor_lead_for`)."""
     seat_weight: float = DEFAULTS["seat_weight"]
     """Price of the Wk (Wd) weighted seat-frame acceleration squared against head_aw^2: the SEAT
     value's numerator (0: head only; lqg and the MPCs default to :data:`ACTIVE_DEFAULTS`' 100)."""
@@ -138,6 +150,12 @@ class CommonOptions:
         return CostWeights(self.stroke_weight, self.force_weight, self.emphasis_weight,
                            self.stroke_lf_weight if self.stroke_lowpass_hz > 0 else 0.0,
                            self.force_hf_weight if self.force_highpass_hz > 0 else 0.0, self.seat_weight)
+
+    def floor_lead_for(self, context) -> float:
+        """``floor_lead_s`` where the design's actuator is ideal, else 0: the lead stands in for an actuator lag
+        the design does not model, and one designed on a lagging actuator (``design_on``, ``design_lag_hz``)
+        has it already."""
+        return self.floor_lead_s if isinstance(self.design_context(context).actuator, IdealActuator) else 0.0
 
     def design_context(self, context):
         """The context the model is built on: the given one, or its nominal lagging actuator."""
@@ -157,6 +175,7 @@ class CommonOptions:
                             sensor_bias_mps2=self.sensor_bias_mps2, sensor_bias_time_s=self.sensor_bias_time_s,
                             stroke_lowpass_hz=self.stroke_lowpass_hz if self.stroke_lf_weight > 0 else 0.0,
                             force_highpass_hz=self.force_highpass_hz if self.force_hf_weight > 0 else 0.0,
+                            floor_lead_s=self.floor_lead_for(context),
                             **({"monitor": ("seat_acc",)} if self.seat_weight > 0 else {}), **kwargs)
 
 

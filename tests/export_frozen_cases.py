@@ -41,6 +41,8 @@ def _linear(family, rate_hz=500.0, **options):
     from workbench import plugins
     from workbench.seat.design_context import DesignContext
 
+    if family == "lqg":  # the frozen text's law: no lead on the floor's path (the default since issue 23's 23rd pass)
+        options = {"floor_lead_s": 0.0, **options}
     return plugins.controller_factory(family)(DesignContext(controller_rate_hz=rate_hz), **options)
 
 
@@ -50,7 +52,9 @@ def _mpc(**options):
 
     # The frozen text's design: the stroke rows on the model's forecast, the MPCs' default until issue 23's
     # sixth pass (floor-stops-plan since; the same arrays, other numbers in the rows' state matrix).
-    return design_mpc_osqp(DesignContext(controller_rate_hz=100.0), horizon=4, stroke_forecast="model", **options)
+    # And no lead on the floor's path (floor_lead_s, the default since issue 23's twenty-third pass: one state more).
+    return design_mpc_osqp(DesignContext(controller_rate_hz=100.0), horizon=4, stroke_forecast="model",
+                           floor_lead_s=0.0, **options)
 
 
 def cases():

@@ -131,7 +131,11 @@ def test_named_interconnection_builds_todays_matrices(label):
 
 
 def _check_against_legacy(context, kwargs):
+    # The floor accelerometer's lag (floor_lead_s) came after the frozen function: the rest of the model is
+    # checked against it without the lag, the lag in tests/test_floor_lead.py.
+    kwargs = {**kwargs, "floor_lead_s": 0.0}
     new = design_model(context, **kwargs)
+    kwargs.pop("floor_lead_s")
     old = legacy_design_model(context, **kwargs)
     _close(new.a, old["a"])
     _close(new.b_force, old["b_force"])

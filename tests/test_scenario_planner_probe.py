@@ -43,7 +43,7 @@ def made():
     setup = study_setup(spec)
     occ = next(o for o in resolve_occupants(spec.occupants, spec.axis, spec.folder, spec.path) if o.nominal)
     inp = spec.inputs[1]
-    cs = ControllerSpec(name="plan", family="mpc-osqp", options={})
+    cs = ControllerSpec(name="plan", family="mpc-osqp", options={"floor_lead_s": 0.0})  # as the probe designs it
     base, _ = design_controller(setup, Design((cs.name, occ.name, inp.name), cs, occ, inp))
     weighting, _ = setup.weighting()
 
@@ -54,7 +54,7 @@ def made():
                                      passive_vdv4=[1.0] * len(records), law=law)
 
     def lqg(**options):
-        ls = ControllerSpec(name="lqg", family="lqg", options=options)
+        ls = ControllerSpec(name="lqg", family="lqg", options={"floor_lead_s": 0.0, **options})
         return design_controller(setup, Design((ls.name, occ.name, inp.name), ls, occ, inp))[0]
     planner.lqg = lqg
     return probe, planner, base

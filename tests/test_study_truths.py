@@ -203,13 +203,17 @@ def test_an_lqg_designs_on_a_delay_only_truth(tmp_path):
     rate (25 kHz) with the delay's Pade; that fast mode overflowed the sampled cost's exponential and every LQG
     design failed ('combined cost weight not positive semidefinite, -1.7e+111').  Now it designs, runs stable
     and beats passive's seat aw on EM1 by far (measured 0.106 against passive's 0.950 m/s^2 over 4 s): held at
-    <= 0.2 x passive.  The linear laws compared without the stroke stiffening (which both add alike, and which
-    acts on this record: 0.1056 for both): designed on the truth, 0.059 against the default's 0.072."""
+    <= 0.2 x passive.  The linear laws compared without the stroke stiffening (which both add alike): designed on
+    the truth, 0.0883, against the nominal design's 0.0921 without the floor path's lead (``floor_lead_s = 0``)
+    and 0.0870 with the default 5 ms lead (issue 23's twenty-third pass), which stands in for the lag the
+    nominal design does not model; a design on the truth models it and takes no lead (0.0883 either way)."""
     extra = ('\n[[controllers]]\nname = "lqg-d"\nfamily = "lqg"\ndesign_on = "d"\n'
              '\n[[controllers]]\nname = "lqg-d-linear"\nfamily = "lqg"\ndesign_on = "d"\n'
              'options = { stiffening_stroke_lf_weight = 0.0 }\n'
              '\n[[controllers]]\nname = "lqg-linear"\nfamily = "lqg"\n'
-             'options = { stiffening_stroke_lf_weight = 0.0 }\n')
+             'options = { stiffening_stroke_lf_weight = 0.0 }\n'
+             '\n[[controllers]]\nname = "lqg-linear-nolead"\nfamily = "lqg"\n'
+             'options = { stiffening_stroke_lf_weight = 0.0, floor_lead_s = 0.0 }\n')
     path = _study(tmp_path, '[[truths]]\nname = "d"\neffects = ["actuator-lag:law=delay-only,delay_s=0.003"]\n',
                   controllers=("passive", "lqg"), extra=extra)
     _, metrics = _run(path)
@@ -217,7 +221,8 @@ def test_an_lqg_designs_on_a_delay_only_truth(tmp_path):
     assert {c["status"] for c in cases.values()} == {"ok"}
     aw = {name: c["seat"]["aw_mps2"] for name, c in cases.items()}
     assert aw["lqg-d"] <= 0.2 * aw["passive"]
-    assert aw["lqg-d-linear"] <= aw["lqg-linear"]
+    assert aw["lqg-d-linear"] <= aw["lqg-linear-nolead"]  # modelling the delay beats not modelling it
+    assert aw["lqg-linear"] <= aw["lqg-linear-nolead"]    # and so does the lead that stands in for it
 
 
 def test_design_on_naming_no_truth_is_refused(tmp_path, capsys):
