@@ -58,12 +58,14 @@ IDEAL_MODEL_OPTIONS = {"force_weight": 0.01, "emphasis_weight": 1000.0, "floor_d
 #: passive's 1.37 (ideal truth) and 2.68 against 1.62 (realistic).  With 100: 0.375 and 1.175;
 #: realistic EM1 SEAT 0.303 -> 0.229 (20 s), and on the robustness map (15 s) every cell stable
 #: with no stop contact, worst SEAT 0.623 -> 0.485 (docs/controllers.md, "Shocks").
-#: ``floor_lead_s = 0.005``: the filter reads the floor 5 ms ahead, a lead on the floor's path alone (the loop
+#: ``floor_lead_s = 0.003``: the filter reads the floor 3 ms ahead, a lead on the floor's path alone (the loop
 #: broken at the force keeps its 13.5 ms delay margin).  On the realistic truth's unmodelled 20 Hz, 5 ms actuator
-#: the isolating force on a shock comes late; with the lead the shocks study's 10 cm bump goes 0.719 -> 0.660 x
-#: passive's VDV and the default study's realistic EM1 SEAT 0.243 -> 0.237, with no shock case crossing passive's
-#: VDV or peak either way; the ideal EM1 SEAT 0.130 -> 0.133 (docs/controllers.md, "Shocks", twenty-third pass).
-ACTIVE_DEFAULTS = {"seat_weight": 100.0, "floor_lead_s": 0.005}
+#: the isolating force on a shock comes late; with the lead the shocks study's 10 cm bump goes 0.719 -> 0.681 x
+#: passive's VDV and the default study's realistic EM1 SEAT 0.243 -> 0.239, with no case of the shock benchmarks
+#: or the sixty-pulse grid crossing passive's VDV or peak either way; the ideal EM1 SEAT 0.130 -> 0.131.  5 ms
+#: does more (0.660) but puts two grid pulses' peaks above passive's (docs/controllers.md, "Shocks", twenty-third
+#: pass).
+ACTIVE_DEFAULTS = {"seat_weight": 100.0, "floor_lead_s": 0.003}
 #: Options of DEFAULTS that must be > 0 (the others >= 0; force_weight is checked by CostWeights).
 _POSITIVE = ("floor_drift_time_s", "force_disturbance_time_s", "sensor_bias_time_s")
 #: Names of the common options (:func:`pop_common_options`).

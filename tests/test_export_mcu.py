@@ -52,8 +52,8 @@ def mpc(ctx):
     # default until issue 23's sixth pass; no end-stop guard, which the mcu target does not carry yet): the
     # blocking, the sizes and the binding counts below are this design's.
     # No lead on the floor's path either (floor_lead_s, the MPCs' default since issue 23's twenty-third pass): with
-    # it the model's floor runs 5 ms ahead of the plant's and this run's stroke reached 48.3 mm, past the QP's
-    # 47.5 mm margin, which holds only where the model's floor is the plant's.
+    # the default 3 ms the model's floor runs ahead of the plant's and this run's stroke reached 47.96 mm (48.33 mm
+    # with 5 ms; 47.51 without), past the QP's 47.5 mm margin, which holds where the model's floor is the plant's.
     return design_mpc_osqp(ctx, horizon=63, stroke_forecast="model", endstop_guard=False, floor_lead_s=0.0)
 
 

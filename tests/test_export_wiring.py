@@ -75,9 +75,10 @@ def mpc(tmp_path_factory):
     # 18.5 % of the twin's r.m.s. in the 2 s window against <= 10 % (the guard's stroke-velocity filter sees
     # the held stroke during the fault, then a step when it returns); the guard's C is checked against the
     # Python in tests/test_controllers_endstop.py.
-    # And no lead on the floor's path (floor_lead_s, the default since issue 23's twenty-third pass): with the 5 ms
-    # lead the same recovery measured 19.0 % (4.3 % without): the filter reads the held floor sample's return as a
-    # steeper floor, and the kick decays with the floor states' seconds-long modes (docs/export.md).
+    # And no lead on the floor's path (floor_lead_s, the default since issue 23's twenty-third pass): with the 3 ms
+    # lead the same recovery measured 14.0 % (4.3 % without, 19.0 % with 5 ms): the filter reads the held floor
+    # sample's return as a steeper floor, and the kick decays with the floor states' seconds-long modes
+    # (docs/export.md).
     ctrl = plugins.controller_factory("mpc-osqp")(DesignContext(controller_rate_hz=100.0), endstop_guard=False,
                                                   floor_lead_s=0.0)
     lib = compile_mpc(mpc_c_sources(ctrl), tmp_path_factory.mktemp("mpc"))

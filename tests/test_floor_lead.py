@@ -84,7 +84,7 @@ def test_the_loop_at_the_force_keeps_its_margins():
     from workbench.study.occupants import _scaled
 
     plain = design_lqg(CTX, endstop_guard=False, floor_lead_s=0.0)
-    lead = design_lqg(CTX, endstop_guard=False)  # the default 5 ms
+    lead = design_lqg(CTX, endstop_guard=False)  # the default 3 ms
     assert lead.design.model.n_states == plain.design.model.n_states + 1
     plants = [CTX.plant()]
     for act in (DelayedActuator(bandwidth_hz=20.0, delay_s=0.005), DelayedActuator(bandwidth_hz=8.0, delay_s=0.03)):
@@ -111,16 +111,16 @@ def test_any_lead_keeps_the_nominal_loop_stable(tau):
 
 
 def test_the_active_families_default_to_5_ms_and_a_design_on_a_lag_takes_none():
-    """lqg and the MPCs default to 5 ms; where the design models the actuator's lag (``design_on`` a lagging
+    """lqg and the MPCs default to 3 ms; where the design models the actuator's lag (``design_on`` a lagging
     truth, ``design_lag_hz``) the lead it stands in for is not added."""
-    assert ACTIVE_DEFAULTS["floor_lead_s"] == 0.005
+    assert ACTIVE_DEFAULTS["floor_lead_s"] == 0.003
     assert "floor_sensor" in design_lqg(CTX, endstop_guard=False).design.model.blocks
     assert "floor_sensor" in design_mpc_osqp(CTX, endstop_guard=False).design.model.blocks
     lagging = dataclasses.replace(CTX, actuator=DelayedActuator(bandwidth_hz=20.0, delay_s=0.005))
     assert "floor_sensor" not in design_lqg(lagging, endstop_guard=False).design.model.blocks
     assert "floor_sensor" not in design_lqg(CTX, endstop_guard=False, design_lag_hz=25.0).design.model.blocks
     common = pop_common_options({}, "lqg", ACTIVE_DEFAULTS)
-    assert common.floor_lead_for(CTX) == 0.005 and common.floor_lead_for(lagging) == 0.0
+    assert common.floor_lead_for(CTX) == 0.003 and common.floor_lead_for(lagging) == 0.0
 
 
 def test_a_negative_lead_is_one_line_naming_the_option():

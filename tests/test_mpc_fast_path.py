@@ -31,7 +31,7 @@ RATE_HZ = 500.0
 RTOL = 1e-9
 #: The guard the numbers below were recorded with: before issue 23's ninth pass (onset / full 1 / 4 m/s^2, no
 #: floor credit, engaged at once, no shock fade), with no stroke stiffening (controllers.stiffening) and the brake's
-#: 1 mm distance floor (2 mm since issue 23's fifteenth shock pass), and no lead on the floor's path (the MPCs' 5 ms
+#: 1 mm distance floor (2 mm since issue 23's fifteenth shock pass), and no lead on the floor's path (the MPCs' 3 ms
 #: ``floor_lead_s`` since the twenty-third).
 _RECORDED_GUARD = {"endstop_onset_mps2": 1.0, "endstop_full_mps2": 4.0, "endstop_floor_credit": 0.0,
                    "endstop_engage_fraction": 0.0, "shock_fade": 0.0, "stiffening_stroke_lf_weight": 0.0,

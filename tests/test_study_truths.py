@@ -205,8 +205,8 @@ def test_an_lqg_designs_on_a_delay_only_truth(tmp_path):
     and beats passive's seat aw on EM1 by far (measured 0.106 against passive's 0.950 m/s^2 over 4 s): held at
     <= 0.2 x passive.  The linear laws compared without the stroke stiffening (which both add alike): designed on
     the truth, 0.0883, against the nominal design's 0.0921 without the floor path's lead (``floor_lead_s = 0``)
-    and 0.0870 with the default 5 ms lead (issue 23's twenty-third pass), which stands in for the lag the
-    nominal design does not model; a design on the truth models it and takes no lead (0.0883 either way)."""
+    and 0.0886 with the default 3 ms lead (issue 23's twenty-third pass; 0.0870 with 5 ms), which stands in for
+    the lag the nominal design does not model; a design on the truth models it and takes no lead."""
     extra = ('\n[[controllers]]\nname = "lqg-d"\nfamily = "lqg"\ndesign_on = "d"\n'
              '\n[[controllers]]\nname = "lqg-d-linear"\nfamily = "lqg"\ndesign_on = "d"\n'
              'options = { stiffening_stroke_lf_weight = 0.0 }\n'
