@@ -65,7 +65,7 @@ IDEAL_MODEL_OPTIONS = {"force_weight": 0.01, "emphasis_weight": 1000.0, "floor_d
 #: or the sixty-pulse grid crossing passive's VDV or peak either way; the ideal EM1 SEAT 0.130 -> 0.131.  5 ms
 #: does more (0.660) but puts two grid pulses' peaks above passive's (docs/controllers.md, "Shocks", twenty-third
 #: pass).
-ACTIVE_DEFAULTS = {"seat_weight": 100.0, "floor_lead_s": 0.003}
+ACTIVE_DEFAULTS = {"seat_weight": 100.0, "floor_lead_s": 0.003, "force_hf_weight": 5.0}
 #: Options of DEFAULTS that must be > 0 (the others >= 0; force_weight is checked by CostWeights).
 _POSITIVE = ("floor_drift_time_s", "force_disturbance_time_s", "sensor_bias_time_s")
 #: Names of the common options (:func:`pop_common_options`).

@@ -41,8 +41,8 @@ def _linear(family, rate_hz=500.0, **options):
     from workbench import plugins
     from workbench.seat.design_context import DesignContext
 
-    if family == "lqg":  # the frozen text's law: no lead on the floor's path (the default since issue 23's 23rd pass)
-        options = {"floor_lead_s": 0.0, **options}
+    if family == "lqg":  # the frozen text's law: no lead on the floor's path and no price on the high-passed force
+        options = {"floor_lead_s": 0.0, "force_hf_weight": 0.0, **options}  # (the defaults since issue 23's 23rd pass)
     return plugins.controller_factory(family)(DesignContext(controller_rate_hz=rate_hz), **options)
 
 
@@ -52,9 +52,10 @@ def _mpc(**options):
 
     # The frozen text's design: the stroke rows on the model's forecast, the MPCs' default until issue 23's
     # sixth pass (floor-stops-plan since; the same arrays, other numbers in the rows' state matrix).
-    # And no lead on the floor's path (floor_lead_s, the default since issue 23's twenty-third pass: one state more).
+    # And no lead on the floor's path nor price on the high-passed force (floor_lead_s, force_hf_weight: the
+    # defaults since issue 23's twenty-third pass, one state more each).
     return design_mpc_osqp(DesignContext(controller_rate_hz=100.0), horizon=4, stroke_forecast="model",
-                           floor_lead_s=0.0, **options)
+                           floor_lead_s=0.0, force_hf_weight=0.0, **options)
 
 
 def cases():

@@ -53,9 +53,17 @@ def _states(ctl, force_rms_n, count, seed):
     for name in ("force_disturbance", "sensor_bias", "stroke_lowpass", "force_lowpass", "monitor"):
         if name in blocks:
             keep[blocks[name]] = False
+    # The blocks the defaults gained in issue 23's twenty-third pass (the floor accelerometer's lag, the low-passed
+    # force) take no draw, so the other states get the draws they had before them.
+    new = np.zeros(k.size, dtype=bool)
+    for name in ("floor_sensor", "force_lowpass"):
+        if name in blocks:
+            new[blocks[name]] = True
     out = []
     for _ in range(count):
-        x = rng.normal(size=k.size) * keep
+        x = np.zeros(k.size)
+        x[~new] = rng.normal(size=int((~new).sum()))
+        x = x * keep
         out.append(x * force_rms_n / abs(k @ x))
     return out
 

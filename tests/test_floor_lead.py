@@ -1,4 +1,5 @@
-"""The lead on the law's floor path (``floor_lead_s``, issue 23's twenty-third pass).
+"""The lead on the law's floor path (``floor_lead_s``, issue 23's twenty-third pass), and the same pass's price on the
+high-passed force (``force_hf_weight = 5``).
 
 The design model's floor accelerometer reads the floor through a first-order lag ``1 / (1 + tau s)``; a filter
 designed on it inverts the lag, so the law acts on a floor ``tau`` ahead of the reading.  The floor is exogenous
@@ -128,3 +129,26 @@ def test_a_negative_lead_is_one_line_naming_the_option():
         design_lqg(CTX, floor_lead_s=-0.001)
     text = str(err.value)
     assert "floor_lead_s" in text and "\n" not in text
+
+
+def test_the_price_on_the_high_passed_force_keeps_or_adds_margin():
+    """``force_hf_weight = 5`` (the LQG's and the MPCs' default since the same pass) prices the force above 10 Hz:
+    the delay margin at the force is at least the unpriced law's on the nominal plant and with an unmodelled
+    20 Hz + 5 ms or 8 Hz + 30 ms actuator, 55 and 100 kg (measured 13.5 / 15.5 / 77.2 / 12.4 / 53.9 ms against
+    13.5 / 15.4 / 76.6 / 12.1 / 53.3)."""
+    from workbench.study.occupants import _scaled
+
+    assert ACTIVE_DEFAULTS["force_hf_weight"] == 5.0
+    plain = design_lqg(CTX, endstop_guard=False, force_hf_weight=0.0)
+    priced = design_lqg(CTX, endstop_guard=False)
+    assert "force_lowpass" in priced.design.model.blocks and "force_lowpass" not in plain.design.model.blocks
+    plants = [CTX.plant()]
+    for act in (DelayedActuator(bandwidth_hz=20.0, delay_s=0.005), DelayedActuator(bandwidth_hz=8.0, delay_s=0.03)):
+        for mass in (55.2, 100.0):
+            plants.append(dataclasses.replace(CTX, human=_scaled(CTX.human, mass / CTX.human.total_mass_kg, None),
+                                              actuator=act).plant())
+    for plant in plants:
+        a = loop_margins(plant, plain.linear_law(), plain.measurement_names, RATE_HZ, n_points=1500)
+        b = loop_margins(plant, priced.linear_law(), priced.measurement_names, RATE_HZ, n_points=1500)
+        assert a["stable"] and b["stable"]
+        assert b["delay_margin_s"] >= a["delay_margin_s"] - 5e-5

@@ -33,7 +33,8 @@ from workbench.study.setup import study_setup
 # the default LQG now prices the seat's acceleration (seat_weight = 100) and is stable on the notes'
 # 8 Hz + 30 ms truth (SEAT 0.157 against passive's 0.986, 20 s), so the issue's "show a truth on which
 # it does [oscillate], and that it is flagged": at 8 Hz + 50 ms its loop on the truth's linear part is
-# unstable (radius 1.00273), its record a limit cycle at 6.5 Hz at the force limit (SEAT 7.63, 20 s).
+# unstable (radius 1.00273; 1.00257 with issue 23's twenty-third pass's price on the high-passed force), its
+# record a limit cycle at 6.5 Hz at the force limit (SEAT 7.63, 20 s).
 SLOW = """\
 [study]
 name = "slowprobe"
@@ -83,7 +84,7 @@ def test_slow_truth_lqg_is_unstable_and_fail_on_gates_it(tmp_path, capsys, monke
     assert by["passive"]["status"] == by["skyhook"]["status"] == "ok"
     assert by["lqg"]["status"] == "unstable"
     # Every case on the truth has its radius: the LQG's loop on the truth's linear part is unstable.
-    assert by["lqg"]["closed_loop_spectral_radius"] == pytest.approx(1.00273, abs=5e-5)
+    assert by["lqg"]["closed_loop_spectral_radius"] == pytest.approx(1.00257, abs=5e-5)
     assert by["passive"]["closed_loop_spectral_radius"] < 1.0 and by["skyhook"]["closed_loop_spectral_radius"] < 1.0
     # Its record keeps its numbers (a saturated limit cycle), far worse than passive.
     assert by["lqg"]["seat_value"] > 3.0 * by["passive"]["seat_value"]
