@@ -44,8 +44,8 @@ def python_runs(ctx, loop):
     # 25-step horizon and no guard, the design before issue 23: this file checks the constrained QP's C (the
     # guard's C: tests/test_controllers_endstop.py); at ACTIVE_HORIZON_S (5 steps at 100 Hz) fewer guesses bind.
     # And no price on the high-passed force (force_hf_weight = 5 since issue 23's twenty-third pass): with it the
-    # DAQP-only build's first moves were 2e-3 N from the guessed active sets' (DAQP's tolerances, in kN, on that
-    # QP), against the 1e-9 N this file holds them to.
+    # C built without the guess (its DAQP alone) was 2.0e-3 N from both the guessed active sets and Python's DAQP,
+    # which agree to 6e-10 N, against the 1e-9 N this file holds them to (not explained yet: docs/export.md).
     old = dict(horizon=25, endstop_guard=False, force_hf_weight=0.0)
     qp, osqp = design_mpc_casadi(ctx, **old), design_mpc_osqp(ctx, **old)
     return {"qp": (qp, loop(qp)), "osqp": (osqp, loop(osqp))}
