@@ -481,8 +481,7 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
     floor_read = "floor_acc"  # the floor signal the floor accelerometer reads (before its bias)
     if floor_lead_s > 0:
         # floor_read' = (floor_acc - floor_read) / tau: the reading lags the floor the plant feels
-        blocks.append(_block("floor_sensor", control.ss([[-1.0 / floor_lead_s]], [[1.0 / floor_lead_s]], [[1.0]],
-                                                        [[0.0]]), ["floor_acc"], ["floor_acc_read"]))
+        blocks.append(_first_order("floor_sensor", 1.0 / floor_lead_s, "floor_acc", "floor_acc_read"))
         floor_read = measured["floor_acc"] = "floor_acc_read"
     if sensor_bias_mps2 > 0:
         # Measurement-only states: they enter the two accelerometer readings, never the plant, a filter
@@ -496,15 +495,12 @@ def design_model(context, *, shaping: control.StateSpace | None = None, human=No
             blocks.append(control.summing_junction([reading, name + "_bias"], name + "_measured"))
     if stroke_lowpass_hz > 0:
         # stroke_lf' = wl (stroke - stroke_lf)
-        wl = 2.0 * math.pi * stroke_lowpass_hz
-        blocks.append(_block("stroke_lowpass", control.ss([[-wl]], [[wl]], [[1.0]], [[0.0]]), ["stroke"],
-                             ["stroke_lf"]))
+        blocks.append(_first_order("stroke_lowpass", 2.0 * math.pi * stroke_lowpass_hz, "stroke", "stroke_lf"))
         extra.append("stroke_lf")
     if force_highpass_hz > 0:
         # x_h' = wh (u - x_h) is the force low-passed; force_hf = u - x_h.
-        wh = 2.0 * math.pi * force_highpass_hz
-        blocks.append(_block("force_lowpass", control.ss([[-wh]], [[wh]], [[-1.0]], [[1.0]]), ["force"],
-                             ["force_hf"]))
+        blocks.append(_first_order("force_lowpass", 2.0 * math.pi * force_highpass_hz, "force", "force_hf",
+                                   high_pass=True))
         extra.append("force_hf")
     blocks.append(control.summing_junction(floor_parts, "floor_acc"))
     blocks.append(control.summing_junction(force_parts, "plant_force"))
@@ -535,6 +531,15 @@ def _block(name: str, sys, inputs: list[str], outputs: list[str]) -> control.Sta
     """``sys`` (its realisation unchanged) as a block called ``name`` with named input and output signals."""
     return control.ss(*(np.asarray(m, float) for m in (sys.A, sys.B, sys.C, sys.D)), inputs=inputs,
                       outputs=outputs, name=name)
+
+
+def _first_order(name: str, corner_rad_s: float, signal: str, output: str, *,
+                 high_pass: bool = False) -> control.StateSpace:
+    """One state ``x' = w (u - x)`` on ``signal``, read as ``output``: ``x`` (the low-pass) or ``u - x``
+    (``high_pass``)."""
+    w = corner_rad_s
+    c, d = (-1.0, 1.0) if high_pass else (1.0, 0.0)
+    return _block(name, control.ss([[-w]], [[w]], [[c]], [[d]]), [signal], [output])
 
 
 def _gauss_markov(name: str, outputs: list[str], sigma: float, tau: float) -> control.StateSpace:

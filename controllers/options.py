@@ -64,7 +64,11 @@ IDEAL_MODEL_OPTIONS = {"force_weight": 0.01, "emphasis_weight": 1000.0, "floor_d
 #: passive's VDV and the default study's realistic EM1 SEAT 0.243 -> 0.239, with no case of the shock benchmarks
 #: or the sixty-pulse grid crossing passive's VDV or peak either way; the ideal EM1 SEAT 0.130 -> 0.131.  5 ms
 #: does more (0.660) but puts two grid pulses' peaks above passive's (docs/controllers.md, "Shocks", twenty-third
-#: pass).
+#: pass).  Those figures are the lead's alone.
+#: ``force_hf_weight = 5`` (on the 10 Hz high-passed force): less loop gain above 10 Hz, where the realistic truth's
+#: loop rang at about 14 Hz through its actuator's lag after a pothole; with it two road rides' peaks go below
+#: passive's (1.068 -> 0.990, 1.071 -> 0.967) and one grid pulse's, none the other way, and the EM1 SEAT moves
+#: 0.131 / 0.239 -> 0.132 / 0.241 (ideal / realistic; the same pass).
 ACTIVE_DEFAULTS = {"seat_weight": 100.0, "floor_lead_s": 0.003, "force_hf_weight": 5.0}
 #: Options of DEFAULTS that must be > 0 (the others >= 0; force_weight is checked by CostWeights).
 _POSITIVE = ("floor_drift_time_s", "force_disturbance_time_s", "sensor_bias_time_s")
