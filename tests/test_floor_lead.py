@@ -60,6 +60,25 @@ def _floor_response(ctl, f_hz):
     return complex((c @ np.linalg.solve(z * np.eye(a.shape[0]) - a, b[:, j]) + d[:, j])[0])
 
 
+def _delay_margins(first, second):
+    """(first's, second's) delay margin at the force, s, on the nominal plant and with an unmodelled 20 Hz + 5 ms or
+    8 Hz + 30 ms actuator on the 55 and 100 kg occupants; both loops stable on each."""
+    from workbench.study.occupants import _scaled
+
+    plants = [CTX.plant()]
+    for act in (DelayedActuator(bandwidth_hz=20.0, delay_s=0.005), DelayedActuator(bandwidth_hz=8.0, delay_s=0.03)):
+        for mass in (55.2, 100.0):
+            plants.append(dataclasses.replace(CTX, human=_scaled(CTX.human, mass / CTX.human.total_mass_kg, None),
+                                              actuator=act).plant())
+    out = []
+    for plant in plants:
+        a, b = (loop_margins(plant, c.linear_law(), c.measurement_names, RATE_HZ, n_points=1500)
+                for c in (first, second))
+        assert a["stable"] and b["stable"]
+        out.append((a["delay_margin_s"], b["delay_margin_s"]))
+    return out
+
+
 @pytest.mark.parametrize("tau", [0.005, 0.01])
 def test_the_law_leads_the_floor_by_tau_where_the_filter_trusts_the_reading(tau):
     """From 0.5 to 5 Hz the LQG's floor-to-force response with the lead is the one without it times
@@ -82,21 +101,11 @@ def test_the_loop_at_the_force_keeps_its_margins():
     delay margin on the nominal plant and with an unmodelled 20 Hz + 5 ms or 8 Hz + 30 ms actuator, on the
     55 kg and 100 kg occupants, within 0.3 ms of the law without it (measured 13.5, 15.3-15.4, 76.6-76.7,
     12.1, 53.3-53.4 ms both ways)."""
-    from workbench.study.occupants import _scaled
-
     plain = design_lqg(CTX, endstop_guard=False, floor_lead_s=0.0)
     lead = design_lqg(CTX, endstop_guard=False)  # the default 3 ms
     assert lead.design.model.n_states == plain.design.model.n_states + 1
-    plants = [CTX.plant()]
-    for act in (DelayedActuator(bandwidth_hz=20.0, delay_s=0.005), DelayedActuator(bandwidth_hz=8.0, delay_s=0.03)):
-        for mass in (55.2, 100.0):
-            plants.append(dataclasses.replace(CTX, human=_scaled(CTX.human, mass / CTX.human.total_mass_kg, None),
-                                              actuator=act).plant())
-    for plant in plants:
-        a = loop_margins(plant, plain.linear_law(), plain.measurement_names, RATE_HZ, n_points=1500)
-        b = loop_margins(plant, lead.linear_law(), lead.measurement_names, RATE_HZ, n_points=1500)
-        assert a["stable"] and b["stable"]
-        assert b["delay_margin_s"] == pytest.approx(a["delay_margin_s"], abs=3e-4)
+    for a, b in _delay_margins(plain, lead):
+        assert b == pytest.approx(a, abs=3e-4)
 
 
 @settings(max_examples=6, deadline=None)
@@ -111,7 +120,7 @@ def test_any_lead_keeps_the_nominal_loop_stable(tau):
     assert float(np.max(np.abs(lam))) < 1.0
 
 
-def test_the_active_families_default_to_5_ms_and_a_design_on_a_lag_takes_none():
+def test_the_active_families_default_to_3_ms_and_a_design_on_a_lag_takes_none():
     """lqg and the MPCs default to 3 ms; where the design models the actuator's lag (``design_on`` a lagging
     truth, ``design_lag_hz``) the lead it stands in for is not added."""
     assert ACTIVE_DEFAULTS["floor_lead_s"] == 0.003
@@ -136,19 +145,9 @@ def test_the_price_on_the_high_passed_force_keeps_or_adds_margin():
     the delay margin at the force is at least the unpriced law's on the nominal plant and with an unmodelled
     20 Hz + 5 ms or 8 Hz + 30 ms actuator, 55 and 100 kg (measured 13.5 / 15.5 / 77.2 / 12.4 / 53.9 ms against
     13.5 / 15.4 / 76.6 / 12.1 / 53.3)."""
-    from workbench.study.occupants import _scaled
-
     assert ACTIVE_DEFAULTS["force_hf_weight"] == 5.0
     plain = design_lqg(CTX, endstop_guard=False, force_hf_weight=0.0)
     priced = design_lqg(CTX, endstop_guard=False)
     assert "force_lowpass" in priced.design.model.blocks and "force_lowpass" not in plain.design.model.blocks
-    plants = [CTX.plant()]
-    for act in (DelayedActuator(bandwidth_hz=20.0, delay_s=0.005), DelayedActuator(bandwidth_hz=8.0, delay_s=0.03)):
-        for mass in (55.2, 100.0):
-            plants.append(dataclasses.replace(CTX, human=_scaled(CTX.human, mass / CTX.human.total_mass_kg, None),
-                                              actuator=act).plant())
-    for plant in plants:
-        a = loop_margins(plant, plain.linear_law(), plain.measurement_names, RATE_HZ, n_points=1500)
-        b = loop_margins(plant, priced.linear_law(), priced.measurement_names, RATE_HZ, n_points=1500)
-        assert a["stable"] and b["stable"]
-        assert b["delay_margin_s"] >= a["delay_margin_s"] - 5e-5
+    for a, b in _delay_margins(plain, priced):
+        assert b >= a - 5e-5
