@@ -16,6 +16,8 @@ from workbench.seat.design_context import DesignContext
 from workbench.simulation import SimulationSettings, simulate
 from workbench.simulation.interface import linear_law_of, small_signal_law_of
 
+from random_states import normal_state
+
 # horizon = 25 steps (0.25 s at 100 Hz), the default before issue 23 (now ACTIVE_HORIZON_S = 0.05 s, 5 steps):
 # this file checks the constrained QP, which needs a horizon long enough for the constraints to bind in it.
 OPTS = dict(stroke_weight=0.3, horizon=25)
@@ -53,17 +55,10 @@ def _states(ctl, force_rms_n, count, seed):
     for name in ("force_disturbance", "sensor_bias", "stroke_lowpass", "force_lowpass", "monitor"):
         if name in blocks:
             keep[blocks[name]] = False
-    # The blocks the defaults gained in issue 23's twenty-third pass (the floor accelerometer's lag, the low-passed
-    # force) take no draw, so the other states get the draws they had before them.
-    new = np.zeros(k.size, dtype=bool)
-    for name in ("floor_sensor", "force_lowpass"):
-        if name in blocks:
-            new[blocks[name]] = True
     out = []
     for _ in range(count):
-        x = np.zeros(k.size)
-        x[~new] = rng.normal(size=int((~new).sum()))
-        x = x * keep
+        # the blocks the defaults gained in issue 23's twenty-third pass take no draw (random_states)
+        x = normal_state(rng, ctl.design.model) * keep
         out.append(x * force_rms_n / abs(k @ x))
     return out
 

@@ -26,6 +26,8 @@ from workbench.iso.excitation import iso7096_excitation
 from workbench.seat.design_context import DesignContext
 from workbench.simulation import SimulationSettings, simulate
 
+from random_states import normal_state
+
 HORIZON = 40
 RATE_HZ = 500.0
 
@@ -173,18 +175,6 @@ def test_c_export_equals_python_with_floor_stops(tmp_path):
     assert ctl.fallback_count == 0 and ref.fallback_count == 0
 
 
-def _draw_without(rng, model, names):
-    """A normal draw over the model's states with ``names``' blocks 0 and not drawn: the others get, in order,
-    the draw they had before those blocks existed."""
-    skip = np.zeros(model.n_states, dtype=bool)
-    for name in names:
-        if name in model.blocks:
-            skip[model.blocks[name]] = True
-    x = np.zeros(model.n_states)
-    x[~skip] = rng.normal(size=int((~skip).sum()))
-    return x
-
-
 @pytest.mark.parametrize("forecast", ["floor-stops", "floor-stops-plan"])
 def test_nlp_predicts_strokes_on_the_same_still_floor(forecast):
     """mpc-casadi-nlp builds its own stroke path: with floor-stops it starts from the masked state (-plan: with
@@ -202,7 +192,7 @@ def test_nlp_predicts_strokes_on_the_same_still_floor(forecast):
         # The floor accelerometer's lag state (floor_lead_s) is a reading's and the low-passed force
         # (force_hf_weight) the cost's: 0, and not drawn, so the draws are the states they were before them (a
         # draw of its own moved one point to 0.36 N).
-        x = _draw_without(rng, model, ("floor_sensor", "force_lowpass"))
+        x = normal_state(rng, model)
         for name in ("force_disturbance", "sensor_bias", "stroke_lowpass", "monitor"):
             if name in model.blocks:
                 x[model.blocks[name]] = 0.0
