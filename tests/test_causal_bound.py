@@ -141,13 +141,9 @@ def test_bad_input_is_refused(pair, floors, kwargs, match):
 
 
 def _benchmark():
-    import importlib.util
-    from pathlib import Path
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "shared_prefix_bound.py"
-    spec = importlib.util.spec_from_file_location("shared_prefix_bound", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    from repo_scripts import script_module
+
+    return script_module("benchmarks/shared_prefix_bound.py")
 
 
 def test_the_benchmark_cuts_a_bump_after_its_first_lobe():

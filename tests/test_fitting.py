@@ -5,13 +5,11 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import io
-import importlib.util
 import os
 import subprocess
 import sys
 import time
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -32,6 +30,8 @@ from workbench.fitting.identification import (
 from workbench.fitting.targets import paper_targets
 from workbench.human.parameter_files import DEFAULT_PARAMETER_FILE, load_parameter_file
 from workbench.human.parameters import MASS_SYMBOLS
+
+from repo_scripts import ROOT, script_module
 
 # The two phase curves cannot both gain 3 points (test_goodness_of_fit's limit);
 # the fit reaches at least this much above the paper on each.
@@ -220,14 +220,11 @@ def test_default_settings_reference_the_paper():
     assert default_settings("fore-aft-extended").norm_order == 2.0
 
 
-STUDY = Path(__file__).resolve().parents[1] / "studies" / "fit_default_parameters.py"
+STUDY = ROOT / "studies" / "fit_default_parameters.py"
 
 
 def _load_study():
-    spec = importlib.util.spec_from_file_location("fit_default_parameters", STUDY)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return script_module("studies/fit_default_parameters.py")
 
 
 @pytest.fixture(scope="module")

@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from workbench.cli.main import main as workbench
 
-ROOT = Path(__file__).resolve().parents[1]
+from repo_scripts import script_module
+
 STUDY = """
 [study]
 name = "replay"
@@ -48,10 +46,7 @@ name = "lqg"
 
 
 def _replay_module():
-    spec = importlib.util.spec_from_file_location("guard_replay", ROOT / "benchmarks" / "guard_replay.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return script_module("benchmarks/guard_replay.py")
 
 
 @pytest.fixture(scope="module")

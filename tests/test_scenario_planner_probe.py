@@ -10,9 +10,6 @@ Checks:
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,16 +20,11 @@ from workbench.study.runner import design_controller
 from workbench.study.schema import ControllerSpec, load_study
 from workbench.study.setup import study_setup
 
-ROOT = Path(__file__).resolve().parents[1]
+from repo_scripts import ROOT, script_module
 
 
 def _probe():
-    spec = importlib.util.spec_from_file_location("scenario_planner_probe", ROOT / "benchmarks" /
-                                                  "scenario_planner_probe.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module      # its dataclass looks its module up there
-    spec.loader.exec_module(module)
-    return module
+    return script_module("benchmarks/scenario_planner_probe.py", register=True)  # its dataclass needs sys.modules
 
 
 @pytest.fixture(scope="module")

@@ -2,22 +2,16 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
 
 from workbench.errors import InputError
 from workbench.study import load_study
 
-ROOT = Path(__file__).resolve().parents[1]
+from repo_scripts import ROOT, script_module
 
 
 def _scoreboard():
-    spec = importlib.util.spec_from_file_location("shock_scoreboard", ROOT / "benchmarks" / "shock_scoreboard.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return script_module("benchmarks/shock_scoreboard.py")
 
 
 def test_an_option_reaches_every_controller_of_that_name_and_only_those():

@@ -2,23 +2,18 @@
 
 from __future__ import annotations
 
-import importlib.util
 import textwrap
-from pathlib import Path
 
 import pytest
 
 from workbench.study import load_study
 
-ROOT = Path(__file__).resolve().parents[1]
+from repo_scripts import ROOT, script_module
 
 
 @pytest.fixture(scope="module")
 def shock_seeds():
-    spec = importlib.util.spec_from_file_location("shock_seeds_under_test", ROOT / "benchmarks" / "shock_seeds.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return script_module("benchmarks/shock_seeds.py", "shock_seeds_under_test")
 
 
 @pytest.fixture(scope="module")
