@@ -72,6 +72,7 @@ __all__ = [
     "condense",
     "stacked_cost",
     "stacked_prediction",
+    "DAQP_PRIMAL_TOL",
     "conic_options",
     "MpcController",
     "MpcExportData",
@@ -185,11 +186,22 @@ def stroke_forecast_terms(model, stroke_forecast: str, h_uu: np.ndarray, f_ux: n
 CONIC_SOLVERS = ("daqp", "qpoases", "osqp", "qrqp", "hpipm", "proxqp", "highs")
 
 
+#: DAQP's primal tolerance here (its default, 1e-6, is on its normalised rows).  With the default, on the
+#: test's 2.5x EM1 run of a design with a price on the high-passed force, DAQP's answer stood 2.2e-7 outside a
+#: stroke row (in fractions of the stroke limit: 10 nm) that the exact solution holds, so its first move was
+#: 0.85 mN from the KKT point the guessed active set verifies, and the closed loops drifted 2.0e-3 N apart;
+#: at 1e-9 the Python and C builds, with and without the guess, agree to 1.6e-9 N on three such runs, with no
+#: fallback.  The single-precision C keeps DAQP's default (:mod:`controllers.export.c_mpc`).
+DAQP_PRIMAL_TOL = 1e-9
+
+
 def conic_options(solver: str) -> dict:
     """Options of a CasADi ``conic`` solver for a real-time MPC: quiet, and no exception on failure.
 
     A failed solve returns its iterate (the caller checks the solver's flag and falls back); OSQP
-    is asked for tight tolerances and polishing, hpipm for no warm start.
+    is asked for tight tolerances and polishing, hpipm for no warm start, and DAQP for a primal
+    tolerance of :data:`DAQP_PRIMAL_TOL` (its default 1e-6 acts on its internally normalised rows
+    and lets its answer stand just outside a row the exact solution holds: docs/export.md).
 
     Parameters
     ----------
@@ -205,6 +217,8 @@ def conic_options(solver: str) -> dict:
         opts.update(printLevel="none", sparse=False)
     elif solver == "osqp":
         opts["osqp"] = {"verbose": False, "eps_abs": 1e-9, "eps_rel": 1e-9, "polishing": True}
+    elif solver == "daqp":
+        opts["daqp"] = {"primal_tol": DAQP_PRIMAL_TOL}
     elif solver == "qrqp":
         opts.update(print_iter=False, print_header=False)
     elif solver == "hpipm":

@@ -12,6 +12,7 @@ import pytest
 
 from controllers.export.c_common import find_compiler
 from controllers.export.c_mpc import CompiledMpc, compile_mpc, mpc_c_sources
+from controllers.mpc import DAQP_PRIMAL_TOL
 from controllers.mpc_casadi import design_mpc_casadi, design_mpc_casadi_nlp
 from controllers.mpc_osqp import design_mpc_osqp
 from workbench.errors import InputError
@@ -43,10 +44,10 @@ def loop(ctx):
 def python_runs(ctx, loop):
     # 25-step horizon and no guard, the design before issue 23: this file checks the constrained QP's C (the
     # guard's C: tests/test_controllers_endstop.py); at ACTIVE_HORIZON_S (5 steps at 100 Hz) fewer guesses bind.
-    # And no price on the high-passed force (force_hf_weight = 5 since issue 23's twenty-third pass): with it the
-    # C built without the guess (its DAQP alone) was 2.0e-3 N from both the guessed active sets and Python's DAQP,
-    # which agree to 6e-10 N, against the 1e-9 N this file holds them to (not explained yet: docs/export.md).
-    old = dict(horizon=25, endstop_guard=False, force_hf_weight=0.0)
+    # With today's price on the high-passed force (force_hf_weight = 5): at DAQP's default primal tolerance its
+    # answer stood 2.2e-7 outside a stroke row the exact solution holds, 2.0e-3 N from the guessed active sets
+    # over the run; at controllers.mpc.DAQP_PRIMAL_TOL every double build agrees to 1e-9 N (docs/export.md).
+    old = dict(horizon=25, endstop_guard=False)
     qp, osqp = design_mpc_casadi(ctx, **old), design_mpc_osqp(ctx, **old)
     return {"qp": (qp, loop(qp)), "osqp": (osqp, loop(osqp))}
 
@@ -68,8 +69,8 @@ def compiled_runs(python_runs, loop, tmp_path_factory):
 @needs_cc
 def test_double_equals_python_mpcs(python_runs, compiled_runs, ctx):
     """Double precision: the C (guessed active sets, DAQP when none verifies) = DAQP in Python to 1e-6 N
-    (both exact KKT points of the same QP; measured 1.1e-10 N); OSQP's
-    continuation tolerance 1e-5 puts mpc-osqp within 1 N (measured 0.04 N).  No fallbacks, constraints active."""
+    (both exact KKT points of the same QP; measured 8.0e-10 N); OSQP's
+    continuation tolerance 1e-5 puts mpc-osqp within 1 N (measured 1.1e-9 N: its guessed active sets answer).  No fallbacks, constraints active."""
     qp, r_qp = python_runs["qp"]
     osqp, r_osqp = python_runs["osqp"]
     ctl, r_c = compiled_runs["double"]
@@ -87,9 +88,9 @@ def test_double_equals_python_mpcs(python_runs, compiled_runs, ctx):
 
 @needs_cc
 def test_guessed_active_set_is_exercised_and_exact(compiled_runs):
-    """The guess answers the constrained steps (measured: all 344 of them, DAQP never ran) and agrees with
-    the DAQP-only build of the same sources (-DSEAT_CTRL_GUESS=0) to 1e-9 N (measured 8e-11 N: both are the
-    QP's KKT point, so they differ by round-off amplified by cond(H) ~ 1e4, in N)."""
+    """The guess answers the constrained steps (measured: 398 of the 414, DAQP the other 16) and agrees with
+    the DAQP-only build of the same sources (-DSEAT_CTRL_GUESS=0) to 1e-9 N (measured 8e-10 N: both are the
+    QP's KKT point, DAQP's to its primal tolerance DAQP_PRIMAL_TOL; at DAQP's default 1e-6 it was 2.0e-3 N)."""
     ctl, r_c = compiled_runs["double"]
     only, r_only = compiled_runs["double-daqp-only"]
     constrained = only.qp_count
@@ -102,7 +103,7 @@ def test_guessed_active_set_is_exercised_and_exact(compiled_runs):
 
 @needs_cc
 def test_single_within_one_percent(compiled_runs):
-    """float arithmetic: force r.m.s. within 1 % of double's (measured 4e-6), first moves within 1 N (0.076 N)."""
+    """float arithmetic: force r.m.s. within 1 % of double's (measured 3.8e-5), first moves within 1 N (0.14 N)."""
     ctl_s, r_s = compiled_runs["single"]
     _, r_d = compiled_runs["double"]
     fs, fd = r_s.channel("force"), r_d.channel("force")
@@ -110,6 +111,15 @@ def test_single_within_one_percent(compiled_runs):
     assert abs(rms_s - rms_d) <= 0.01 * rms_d
     assert np.abs(fs - fd).max() <= 1.0
     assert ctl_s.fallback_count == 0
+
+
+def test_daqp_primal_tolerance_in_the_generated_qp(python_runs):
+    """The double C's DAQP runs at the Python conic's primal tolerance (DAQP_PRIMAL_TOL, so its DAQP-only build
+    lands on the guessed KKT point, test above); the single C keeps DAQP's own default (no settings line)."""
+    line = re.compile(r"p\.settings\.primal_tol = ([^;]+);")
+    double = line.findall(mpc_c_sources(python_runs["qp"][0], "double")["seat_mpc_qp.c"])
+    assert len(double) == 1 and float(double[0]) == pytest.approx(DAQP_PRIMAL_TOL, rel=1e-12)
+    assert not line.search(mpc_c_sources(python_runs["qp"][0], "single")["seat_mpc_qp.c"])
 
 
 @needs_cc

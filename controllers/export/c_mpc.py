@@ -140,6 +140,12 @@ def _generated_qp(function: ca.Function, precision: str, solver: str) -> dict[st
     if "<daqp/api.h>" not in c_text:
         raise RuntimeError("CasADi's DAQP code no longer includes <daqp/api.h>: check the export against it")
     c_text = c_text.replace("#include <daqp/api.h>", '#include "daqp_api.h"')
+    if precision == "single":
+        # The Python conic's primal tolerance (controllers.mpc.DAQP_PRIMAL_TOL, 1e-9) is below float's
+        # resolution of a row; in float DAQP keeps its own default, 1e-6.
+        c_text, count = re.subn(r"\n\s*p\.settings\.primal_tol = [^;]+;", "", c_text)
+        if count != 1:
+            raise RuntimeError("CasADi's DAQP code no longer sets primal_tol once: check the export against it")
     # CasADi writes its DAQP glue with `double` whatever casadi_real is; DAQP's c_float is casadi_real here.
     c_text = re.sub(r"\bconst double\*\* arg, double\*\* res, casadi_int\* iw, double\* w\)",
                     "const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w)", c_text)
