@@ -44,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench.fileio import read_text
 from workbench.report.metrics import case_metrics
 from workbench.study.runner import run_study
 from workbench.study.schema import load_study
@@ -117,11 +118,12 @@ def rows_from_report(folder: Path, study: str) -> tuple[list[dict], tuple[float,
     rows = []
     for m in doc["cases"]:
         if m.get("status") == "ok" and m["seat_kind"] == "semi-active":
-            with open(folder / m["timeseries"], newline="") as fh:
-                cols = {k: [] for k in ("damper_force_n", "stroke_vel_mps", "damper_coefficient_ns_per_m")}
-                for rec in csv.DictReader(line for line in fh if not line.startswith("#")):
-                    for k in cols:
-                        cols[k].append(float(rec[k]))
+            # the report's time series are gzip-compressed (.csv.gz): read_text reads either
+            text = read_text(folder / m["timeseries"])
+            cols = {k: [] for k in ("damper_force_n", "stroke_vel_mps", "damper_coefficient_ns_per_m")}
+            for rec in csv.DictReader(line for line in text.splitlines() if not line.startswith("#")):
+                for k in cols:
+                    cols[k].append(float(rec[k]))
             m["dissipation"] = dissipation({"damper_force": cols["damper_force_n"],
                                             "stroke_vel": cols["stroke_vel_mps"],
                                             "damper_coefficient": cols["damper_coefficient_ns_per_m"]}, *c_range)

@@ -66,3 +66,29 @@ def test_best_semi_active_beats_passive(rows):
 def test_semi_mpc_head_below_clipped_lqg(rows):
     by, _ = rows
     assert by["semi-mpc"]["head"]["aw_mps2"] <= 0.95 * by["semi-clipped-lqg"]["head"]["aw_mps2"]
+
+
+def test_report_reader_takes_the_gzipped_time_series(tmp_path):
+    """rows_from_report reads a report's time series as the report writes them (``.csv.gz``): a hand-made
+    semi-active case's dissipation from the file equals the one computed from its channels (the reader once
+    opened the compressed file as text and failed on its first byte)."""
+    import json
+
+    import numpy as np
+
+    from workbench.report.document import _csv_gz
+    from workbench.simulation.result import SimulationResult
+
+    channels = {"damper_force": np.array([-1.0, -2.0, 0.0, 3.0, -1.0]),
+                "stroke_vel": np.array([0.1, 0.2, 0.0, -0.1, 0.05]),
+                "damper_coefficient": np.array([150.0, 1000.0, 3000.0, 500.0, 200.0])}
+    units = {"damper_force": "N", "stroke_vel": "m/s", "damper_coefficient": "N*s/m"}
+    (tmp_path / "timeseries").mkdir()
+    (tmp_path / "timeseries" / "c.csv.gz").write_bytes(_csv_gz(SimulationResult(np.arange(5) * 0.01, channels,
+                                                                                  units)))
+    case = {"status": "ok", "seat_kind": "semi-active", "timeseries": "timeseries/c.csv.gz", "controller": "c"}
+    (tmp_path / "metrics.json").write_text(json.dumps({"cases": [case]}))
+    found, c_range = acc.rows_from_report(tmp_path, str(STUDY))
+    assert c_range == (150.0, 3000.0)
+    assert found[0]["dissipation"] == acc.dissipation(channels, *c_range)
+    assert found[0]["dissipation"]["delivering_samples"] == 0
