@@ -106,6 +106,9 @@ class PeakBound:
     """Size of the LP."""
     seconds: float
     """Wall time of the solve, s."""
+    certified_peak_mps2: float | None = None
+    """A lower bound on the peak from the LP's multipliers by weak duality, m/s^2: it holds whether or not the
+    solver converged (:func:`workbench.rig.onset_peak_bound.onset_peak_bound`; None where not computed)."""
 
 
 def floor_motion(floor_acc_mps2, fs_hz: float, velocity0_mps: float = 0.0, displacement0_m: float = 0.0):
