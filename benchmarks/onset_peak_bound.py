@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from workbench.errors import InputError, exit_status
+from workbench.fileio import atomic_write_text
 from workbench.rig.onset_peak_bound import onset_peak_bound, weighted_peak_mps2
 from workbench.rig.truth import run_truth
 from workbench.simulation.settings import controller_grid
@@ -82,6 +83,8 @@ def main(argv=None) -> int:
         raise InputError(f"{args.study}: no linear truth (the bound is a linear program: the ideal truth)")
     if not (args.window > 0) or args.workers < 1:
         raise InputError("--window must be positive and --workers at least 1")
+    if args.json is not None and not args.json.parent.is_dir():   # before minutes of solving, not after
+        raise InputError(f"--json {args.json}: no such folder {args.json.parent}")
     jobs = [(args.study, n, t, args.window) for n in names for t in truths]
     t0 = time.perf_counter()
     if args.workers > 1:
@@ -101,7 +104,8 @@ def main(argv=None) -> int:
     print(f"certified / passive: {min(ratios):.3f}-{max(ratios):.3f}; out of reach on "
           f"{sum(r['out_of_reach'] for r in rows)} of {len(rows)}")
     if args.json:
-        args.json.write_text(json.dumps({"study": args.study, "window_s": args.window, "rows": rows}, indent=1))
+        atomic_write_text(args.json, json.dumps({"study": args.study, "window_s": args.window, "rows": rows},
+                                                indent=1))
     return 0
 
 

@@ -131,3 +131,23 @@ def test_refusals():
             onset_peak_bound(ideal, [], w, FS, FS, LIMIT_N, **args)
     with pytest.raises(InputError, match="more than"):
         onset_peak_bound(ideal, [], np.zeros(7000), FS, FS, LIMIT_N, STROKE_M, onsets_s=[ONSET_S])
+
+
+@pytest.mark.parametrize("argv, text", [
+    (["--study", "no-such-study.toml"], "no-such-study.toml"),
+    (["--study", "studies/shocks.toml", "--inputs", "shock-ride"], "no shock input 'shock-ride'"),
+    (["--study", "benchmarks/shock_variety.toml", "--inputs", "pulse10", "--window", "0"], "--window"),
+    (["--study", "benchmarks/shock_variety.toml", "--inputs", "pulse10", "--json", "no/such/folder/b.json"],
+     "no such folder"),
+])
+def test_the_benchmark_refuses_bad_input_before_solving(argv, text, capsys, monkeypatch):
+    # benchmarks/onset_peak_bound.py: one line naming what is wrong, exit 2, before any program is solved
+    from repo_scripts import ROOT, script_module
+    from workbench.errors import exit_status
+
+    monkeypatch.chdir(ROOT)
+    script = script_module("benchmarks/onset_peak_bound.py")
+    monkeypatch.setattr(script, "bound_row", lambda *a: pytest.fail("solved despite bad input"))
+    assert exit_status(script.main, argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and text in err and "\n" not in err
