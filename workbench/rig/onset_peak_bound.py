@@ -48,7 +48,7 @@ import scipy.sparse
 from workbench.errors import InputError
 
 from .clairvoyant_active import active_sweep, free_periods
-from .peak_bound import MAX_WEIGHTED_SAMPLES, PeakBound, _weight
+from .peak_bound import MAX_WEIGHTED_SAMPLES, PeakBound, weighting_matrix
 
 __all__ = ["onset_peak_bound", "weighted_peak_mps2"]
 
@@ -164,7 +164,7 @@ def onset_peak_bound(model, nonlinear, floor_acc_mps2, fs: float, rate_hz: float
     G_stroke = np.zeros((K, cols))
     G_seat[start:] = _shifted((seat1 - seat0)[start:], cols, every)
     G_stroke[start:] = _shifted((stroke1 - stroke0)[start:], cols, every)
-    Wm = _weight(weighting, fs, np.eye(K))          # the FFT weighting of the record, as a matrix
+    Wm = weighting_matrix(weighting, fs, K)         # the FFT weighting of the record, as a matrix
     stop = K
     if window_s is not None:
         if not (math.isfinite(window_s) and window_s > 0):

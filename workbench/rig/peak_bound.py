@@ -76,7 +76,7 @@ import scipy.sparse as sp
 from workbench.errors import InputError
 
 __all__ = ["MAX_WEIGHTED_SAMPLES", "PeakBound", "floor_motion", "kinematic_peak_bound", "plant_peak_bound",
-           "replay_force"]
+           "replay_force", "weighting_matrix"]
 
 _WHO = "peak bound"
 
@@ -179,6 +179,30 @@ def _weight(weighting: str, fs_hz: float, columns: np.ndarray) -> np.ndarray:
         raise InputError(f"{_WHO}: a weighted bound takes at most {MAX_WEIGHTED_SAMPLES} samples (its weighting "
                          f"is a dense matrix), got {n}: bound the unweighted peak, or a shorter record")
     return apply_weighting(np.ascontiguousarray(columns.T), fs_hz, weighting, method="fft").T
+
+
+def weighting_matrix(weighting: str, fs_hz: float, samples: int) -> np.ndarray:
+    """The study's FFT weighting of a record of ``samples`` samples as a dense matrix ``W`` (``W a`` weights ``a``).
+
+    Parameters
+    ----------
+    weighting : str
+        The weighting (``"Wk"``).
+    fs_hz : float
+        Sample rate, Hz.
+    samples : int
+        Record length, at most :data:`MAX_WEIGHTED_SAMPLES`.
+
+    Returns
+    -------
+    ndarray, shape (samples, samples)
+
+    Raises
+    ------
+    InputError
+        A record longer than :data:`MAX_WEIGHTED_SAMPLES`.
+    """
+    return _weight(weighting, fs_hz, np.eye(int(samples)))
 
 
 def _solve_epigraph(n, phi, b0, b1, c_known, C, D, e_known, peak_row, stroke_row, L, x0, u_bounds, peak_u=None):
