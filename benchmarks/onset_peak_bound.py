@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import dataclasses
+import functools
 import json
 import sys
 import time
@@ -41,14 +42,21 @@ from workbench.study.setup import study_setup
 from workbench.study.truths import SUBSTEPS, truth_parts
 
 
+@functools.lru_cache(maxsize=4)
+def _study(study: str):
+    """``(spec, setup, nominal occupant, records)`` of a study, loaded once per process (the rows of one study
+    share them; a worker process loads them for itself)."""
+    spec = dataclasses.replace(load_study(study), front_points=0)
+    occupant = next(o for o in resolve_occupants(spec.occupants, spec.axis, spec.folder, spec.path) if o.nominal)
+    return spec, study_setup(spec), occupant, study_records(spec)
+
+
 def bound_row(study: str, input_name: str, truth_name: str, window_s: float) -> dict:
     """Passive's peak and the bound on one input and truth of ``study``."""
-    spec = dataclasses.replace(load_study(study), front_points=0)
-    setup = study_setup(spec)
-    occupant = next(o for o in resolve_occupants(spec.occupants, spec.axis, spec.folder, spec.path) if o.nominal)
+    spec, setup, occupant, records = _study(study)
     inp = next(i for i in spec.inputs if i.name == input_name)
     truth = next(t for t in spec.truths if t.name == truth_name)
-    record = study_records(spec)[input_name]
+    record = records[input_name]
     fs = setup.controller_rate_hz
     _, w, _ = controller_grid(record.time_s, record.acc_mps2, fs)
     rig, model, nonlinear = truth_parts(setup, occupant, truth, w)
@@ -72,8 +80,7 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--json", type=Path, help="write the rows here")
     args = ap.parse_args(argv)
-    spec = load_study(args.study)
-    records = study_records(dataclasses.replace(spec, front_points=0))
+    spec, _, _, records = _study(args.study)
     names = args.inputs or [i.name for i in spec.inputs if onsets_s(i, records[i.name]) is not None]
     for n in names:
         if n not in records or onsets_s(next(i for i in spec.inputs if i.name == n), records[n]) is None:

@@ -13,13 +13,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.errors import InputError
+from workbench.errors import InputError, exit_status
 from workbench.iso.excitation import half_sine_shock
 from workbench.rig.clairvoyant_active import ReplayForce
 from workbench.rig.effects import parse_effect
 from workbench.rig.onset_peak_bound import onset_peak_bound, weighted_peak_mps2
 from workbench.rig.truth import run_truth, truth_model
 
+from repo_scripts import ROOT, script_module
 from truth_reference import REALISTIC, default_rig
 
 FS = 500.0
@@ -142,9 +143,6 @@ def test_refusals():
 ])
 def test_the_benchmark_refuses_bad_input_before_solving(argv, text, capsys, monkeypatch):
     # benchmarks/onset_peak_bound.py: one line naming what is wrong, exit 2, before any program is solved
-    from repo_scripts import ROOT, script_module
-    from workbench.errors import exit_status
-
     monkeypatch.chdir(ROOT)
     script = script_module("benchmarks/onset_peak_bound.py")
     monkeypatch.setattr(script, "bound_row", lambda *a: pytest.fail("solved despite bad input"))

@@ -41,46 +41,21 @@ import math
 import time
 
 import numpy as np
-import scipy.linalg
 import scipy.optimize
 import scipy.sparse
 
 from workbench.errors import InputError
 
 from .clairvoyant_active import active_sweep, free_periods
-from .peak_bound import MAX_WEIGHTED_SAMPLES, PeakBound, weighting_matrix
+from .peak_bound import MAX_WEIGHTED_SAMPLES, PeakBound, weighted_peak_mps2, weighting_matrix
 
-__all__ = ["onset_peak_bound", "weighted_peak_mps2"]
+__all__ = ["onset_peak_bound", "weighted_peak_mps2"]   # the latter re-exported from .peak_bound
 
 _WHO = "from-onset peak bound"
 
 
-def weighted_peak_mps2(seat_acc_mps2, fs_hz: float, weighting: str = "Wk") -> float:
-    """The seat block's peak: the largest |FFT-weighted seat acceleration| of a record, m/s^2.
-
-    Parameters
-    ----------
-    seat_acc_mps2 : array_like
-        Seat-frame acceleration at the samples, m/s^2.
-    fs_hz : float
-        Sample rate, Hz.
-    weighting : str
-        The weighting (default Wk).
-
-    Returns
-    -------
-    float
-    """
-    from workbench.iso.weighting import apply_weighting
-
-    return float(np.max(np.abs(apply_weighting(np.asarray(seat_acc_mps2, dtype=float), fs_hz, weighting,
-                                               method="fft"))))
-
-
 def _shifted(column: np.ndarray, cols: int, every: int) -> np.ndarray:
     """Columns ``j = 0 .. cols - 1``: ``column`` delayed by ``j * every`` samples (lower-triangular Toeplitz)."""
-    if every == 1:
-        return scipy.linalg.toeplitz(column, np.zeros(cols))
     out = np.zeros((column.size, cols))
     for j in range(cols):
         out[j * every:, j] = column[:column.size - j * every]
@@ -170,19 +145,15 @@ def onset_peak_bound(model, nonlinear, floor_acc_mps2, fs: float, rate_hz: float
         if not (math.isfinite(window_s) and window_s > 0):
             raise InputError(f"{_WHO}: the window must be positive and finite, got {window_s!r} s")
         stop = min(K, start + int(math.ceil(window_s * fs)))
-    rows = slice(start, stop)   # the stroke and peak rows from the first free period (before it: passive's stroke)
-    H = Wm[rows] @ G_seat
+    # Peak rows on every sample up to `stop`: the FFT weighting is not causal, so the free forces move the
+    # weighted samples before `start` too.  Stroke rows from `start` (before it the stroke is passive's, checked).
+    H = Wm[:stop] @ G_seat
     p_all = Wm @ seat0
-    p = p_all[rows]
-    # The FFT weighting is not causal: the free forces move the weighted samples before `start` too, so those
-    # are peak rows as well.
-    pre_rows = slice(0, start)
-    H0, p0 = Wm[pre_rows] @ G_seat, p_all[pre_rows]
-    n = stop - start
-    one, zero = np.ones((n, 1)), np.zeros((n, 1))
-    one0 = np.ones((start, 1))
-    A = np.block([[H, -one], [-H, -one], [H0, -one0], [-H0, -one0], [G_stroke[rows], zero], [-G_stroke[rows], zero]])
-    b = np.concatenate([-p, p, -p0, p0, stroke_limit_m - stroke0[rows], stroke_limit_m + stroke0[rows]])
+    p = p_all[:stop]
+    rows = slice(start, stop)
+    one, zero = np.ones((stop, 1)), np.zeros((stop - start, 1))
+    A = np.block([[H, -one], [-H, -one], [G_stroke[rows], zero], [-G_stroke[rows], zero]])
+    b = np.concatenate([-p, p, stroke_limit_m - stroke0[rows], stroke_limit_m + stroke0[rows]])
     c = np.zeros(cols + 1)
     c[-1] = 1.0
     t_hi = 10.0 * float(np.max(np.abs(p_all))) + 1.0
@@ -205,7 +176,6 @@ def onset_peak_bound(model, nonlinear, floor_acc_mps2, fs: float, rate_hz: float
     force[first:] = force_limit_n * z
     acc = seat0 + G_seat @ z
     stroke = stroke0 + G_stroke @ z
-    return PeakBound(peak_mps2=float(np.max(np.abs(np.concatenate([p0 + H0 @ z, p + H @ z])))), acc_mps2=acc,
-                     stroke_m=stroke, force_n=force,
+    return PeakBound(peak_mps2=float(np.max(np.abs(p + H @ z))), acc_mps2=acc, stroke_m=stroke, force_n=force,
                      weighting=weighting, weighted_fft_peak_mps2=weighted_peak_mps2(acc, fs, weighting), start=0,
                      stop=stop, variables=cols + 1, seconds=time.perf_counter() - t0, certified_peak_mps2=certified)

@@ -76,7 +76,7 @@ import scipy.sparse as sp
 from workbench.errors import InputError
 
 __all__ = ["MAX_WEIGHTED_SAMPLES", "PeakBound", "floor_motion", "kinematic_peak_bound", "plant_peak_bound",
-           "replay_force", "weighting_matrix"]
+           "replay_force", "weighted_peak_mps2", "weighting_matrix"]
 
 _WHO = "peak bound"
 
@@ -260,12 +260,30 @@ def _solve_epigraph(n, phi, b0, b1, c_known, C, D, e_known, peak_row, stroke_row
     return float(res.x[-1]), X, U, Y, seconds, nvar
 
 
-def _fft_peak(acc, fs, weighting):
-    if weighting is None:
-        return None
+def weighted_peak_mps2(seat_acc_mps2, fs_hz: float, weighting: str = "Wk") -> float:
+    """The seat block's peak: the largest |FFT-weighted seat acceleration| of a record, m/s^2.
+
+    Parameters
+    ----------
+    seat_acc_mps2 : array_like
+        Seat-frame acceleration at the samples, m/s^2.
+    fs_hz : float
+        Sample rate, Hz.
+    weighting : str
+        The weighting (default Wk).
+
+    Returns
+    -------
+    float
+    """
     from workbench.iso.weighting import apply_weighting
 
-    return float(np.max(np.abs(apply_weighting(acc, fs, weighting, method="fft"))))
+    return float(np.max(np.abs(apply_weighting(np.asarray(seat_acc_mps2, dtype=float), fs_hz, weighting,
+                                               method="fft"))))
+
+
+def _fft_peak(acc, fs, weighting):
+    return None if weighting is None else weighted_peak_mps2(acc, fs, weighting)
 
 
 def kinematic_peak_bound(floor_acc_mps2, fs_hz: float, stroke_limit_m: float, *,
