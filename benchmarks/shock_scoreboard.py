@@ -8,8 +8,9 @@ Usage::
 Runs, as ``workbench study run`` does (no report written):
 
 * ``studies/shocks.toml`` on seeds 1-6 and ``benchmarks/shock_variety.toml`` on seeds 1-2 (the 72 shock cases
-  per controller of the closing notes), ``benchmarks/shock_road.toml`` and ``benchmarks/shock_pulse_map.toml``
-  on seeds 1-2 (``--only shocks variety road pulse_map`` picks some; each row is
+  per controller of the closing notes), ``benchmarks/shock_road.toml``, ``benchmarks/shock_pulse_map.toml``
+  and ``benchmarks/shock_rides.toml`` (nine rides beside the shipped one) on seeds 1-2 (``--only shocks variety
+  road pulse_map rides`` picks some; each row is
   :func:`shock_seeds.seed_rows`'s);
 * on request only (``--only pulse_grid``), ``benchmarks/shock_pulse_grid.toml`` on seed 1: sixty half-sine
   pulses of 30-120 ms at 5-30 m/s^2, up and down.  Its ``benchmarks/shock_pulse_grid_bounds.json`` holds the
@@ -47,9 +48,10 @@ BENCHMARKS = (("shocks", "studies/shocks.toml", (1, 2, 3, 4, 5, 6)),
               ("variety", "benchmarks/shock_variety.toml", (1, 2)),
               ("road", "benchmarks/shock_road.toml", (1, 2)),
               ("pulse_map", "benchmarks/shock_pulse_map.toml", (1, 2)),
+              ("rides", "benchmarks/shock_rides.toml", (1, 2)),
               ("pulse_grid", "benchmarks/shock_pulse_grid.toml", (1,)))
 #: Run without ``--only`` (the pulse grid's 400 cases only on request: ``--only pulse_grid``).
-DEFAULT_BENCHMARKS = ("shocks", "variety", "road", "pulse_map")
+DEFAULT_BENCHMARKS = ("shocks", "variety", "road", "pulse_map", "rides")
 #: Bounds documents (``workbench study bounds``) of a benchmark, relative to the checkout.
 BOUNDS = {"pulse_grid": "benchmarks/shock_pulse_grid_bounds.json"}
 DEFAULT_STUDY = "studies/passive_vs_active.toml"

@@ -3,6 +3,9 @@
 Checks, on the ideal truth (convex, so the optimiser's values are the optima up to its tolerance) and a
 15 m/s^2, 50 ms pulse at 0.3 s with a 30 mm stroke limit the passive seat exceeds:
 - the records' first difference and the periods shared are where the floor first differs;
+- a family that branches twice (a pulse, a bump that begins as it does, and the bump cut short) shares each
+  prefix with the records alike up to it, and its optimum is no lower than the problem without the third
+  record's sharing;
 - the forces are identical on the shared periods and zero before the onset;
 - identical records share every period and give the from-onset bound of the one record;
 - all the weight on one record gives that record's from-onset bound (the other's tail is free);
@@ -19,7 +22,8 @@ import pytest
 
 from workbench.errors import InputError
 from workbench.iso.evaluation import evaluate_acceleration
-from workbench.rig.causal_bound import divergence_sample, minimax_shared_prefix_bound, shared_prefix_bound
+from workbench.rig.causal_bound import (divergence_sample, minimax_shared_prefix_bound, shared_prefix_bound,
+                                       sharing_index)
 from workbench.rig.clairvoyant_active import active_bound
 
 from test_clairvoyant_active import FS, LIMIT_N, RATE, SUBSTEPS, _pulse, _replay, _setup
@@ -190,3 +194,64 @@ def test_the_certificate_is_below_the_weighted_optimum_and_near_it(joint):
     assert joint.certified_ratio4 <= joint.weighted_ratio4 * (1 + 1e-9)
     assert joint.worst_ratio_certified >= 0.95 * joint.worst_ratio_lower
     assert joint.worst_ratio_certified <= joint.worst_ratio_reached * (1 + 1e-9)
+
+
+@pytest.fixture(scope="module")
+def branching(pair):
+    # Three records: the pulse, the bump that begins as it does, and the bump cut short halfway through its
+    # reversal (a still floor after): p and b differ from the end of the pulse's lobe, b and c 25 ms later.
+    rig, model, nonlinear, p, b = pair
+    k_pb = divergence_sample([p, b])
+    k_bc = k_pb + int(round(0.025 * FS))
+    c = b.copy()
+    c[k_bc:] = 0.0
+    assert divergence_sample([b, c]) == k_bc and divergence_sample([p, c]) == k_pb
+    return p, b, c, k_pb, k_bc
+
+
+def test_the_sharing_index_splits_the_records_where_they_differ(branching):
+    p, b, c, k_pb, k_bc = branching
+    every = int(FS / RATE)
+    periods = -(-p.size // every)
+    index = sharing_index([p, b, c], every, periods)
+    starts = np.arange(periods) * every
+    assert index.shape == (3, periods)
+    for q, k in enumerate(starts):
+        if k < k_pb:      # all alike up to this period's start
+            assert index[0, q] == index[1, q] == index[2, q]
+        elif k < k_bc:    # the pulse on its own, the bump and its cut alike
+            assert index[0, q] != index[1, q] == index[2, q]
+        else:
+            assert len({index[0, q], index[1, q], index[2, q]}) == 3
+    # numbered in order, one variable per period and class
+    classes = [len(set(index[:, q])) for q in range(periods)]
+    assert index.max() + 1 == sum(classes)
+    assert np.all(np.diff(index.min(axis=0)) > 0)
+    # two records: the periods before they first differ, as divergence_sample says
+    two = sharing_index([p, b], every, periods)
+    assert np.sum(two[0] == two[1]) == -(-k_pb // every)
+
+
+def test_a_family_that_branches_twice_shares_each_prefix(pair, alone, branching):
+    rig, model, nonlinear, *_ = pair
+    p, b, c, k_pb, k_bc = branching
+    w = np.full(3, 1 / 3)
+    tree = shared_prefix_bound(model, nonlinear, [p, b, c], FS, RATE, LIMIT_N, STROKE_M, ONSET_S, weights=w, **KW)
+    every = int(FS / RATE)
+    starts = np.arange(tree.force_n[0].size) * every
+    f_p, f_b, f_c = tree.force_n
+    early, middle = starts < k_pb, (starts >= k_pb) & (starts < k_bc)
+    assert np.array_equal(f_p[early], f_b[early]) and np.array_equal(f_b[early], f_c[early])
+    assert np.array_equal(f_b[middle], f_c[middle])
+    assert np.any(f_p[middle] != f_b[middle])
+    assert np.any(f_b[starts >= k_bc] != f_c[starts >= k_bc])
+    assert tree.shared_periods == int(np.sum(early))
+    # Dropping the cut bump's sharing relaxes the problem into the pair (p, b) at 1/3 each and c alone;
+    # the family's optimum is no lower (0.5 % slack for the optimiser).
+    pair_opt = shared_prefix_bound(model, nonlinear, [p, b], FS, RATE, LIMIT_N, STROKE_M, ONSET_S,
+                                   weights=[0.5, 0.5], **KW)
+    c_alone = active_bound(model, nonlinear, c, FS, RATE, LIMIT_N, STROKE_M, onsets_s=[ONSET_S], **KW)
+    relaxed = (2 / 3) * pair_opt.weighted_ratio4 + (1 / 3) * (c_alone.vdv_iir_mps175 / tree.passive_vdv_iir_mps175[2]) ** 4
+    assert tree.weighted_ratio4 >= relaxed * (1 - 5e-3)
+    # and the certificate still bounds it from below
+    assert tree.certified_ratio4 <= tree.weighted_ratio4 * (1 + 1e-9)

@@ -147,3 +147,26 @@ def test_the_road_benchmark_is_the_shipped_ride_over_iso8608_roads():
     assert [t.name for t in road.truths] == [t.name for t in shipped.truths]
     assert road.duration_s == shipped.duration_s == 60.0
     assert road.seat.stroke_limit_m == shipped.seat.stroke_limit_m and road.seat.force_limit_n == shipped.seat.force_limit_n
+
+
+def test_the_rides_benchmark_changes_the_shipped_ride_a_few_settings_at_a_time():
+    """benchmarks/shock_rides.toml: nine shock rides, each the shipped ride with one to three of its settings
+    changed: another background alone (none, EM3, EM6), EM8 with 10 m/s^2 shocks, or the shocks' rate, size,
+    length or polarity over EM1, on the shipped seat, occupant and truths, 60 s; no input the shipped study has."""
+    rides = load_study(ROOT / "benchmarks" / "shock_rides.toml")
+    shipped = load_study(ROOT / "studies" / "shocks.toml")
+    ride = next(i for i in shipped.inputs if i.kind == "shocks")
+    keys = ("background", "rate_per_min", "peak_mps2", "peak_spread", "pulse_s", "polarity")
+    assert len(rides.inputs) == 9 and {i.kind for i in rides.inputs} == {"shocks"}
+    changed = {i.name: {k for k in keys if i.values[k] != ride.values[k]} for i in rides.inputs}
+    assert all(1 <= len(c) <= 3 for c in changed.values()), changed
+    assert sum(c == {"background"} for c in changed.values()) == 3
+    assert {i.values["background"] for i in rides.inputs} == {"none", "EM1", "EM3", "EM6", "EM8"}
+    assert {i.values["polarity"] for i in rides.inputs} == {"both", "up", "down"}
+    assert all(i.design_class == "EM1" for i in rides.inputs)
+    assert not {i.name for i in rides.inputs} & {i.name for i in shipped.inputs}
+    assert [c.name for c in rides.controllers] == ["passive", "skyhook", "lqg", "mpc"]
+    assert [t.name for t in rides.truths] == [t.name for t in shipped.truths]
+    assert rides.duration_s == shipped.duration_s == 60.0
+    assert rides.seat.stroke_limit_m == shipped.seat.stroke_limit_m
+    assert rides.seat.force_limit_n == shipped.seat.force_limit_n

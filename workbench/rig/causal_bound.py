@@ -8,9 +8,11 @@ first lobe and a pulse of the same shape are one such pair: the bump's floor the
 pulse's keeps its velocity, and the law cannot tell which it is riding until the floor does.
 
 :func:`shared_prefix_bound` optimises one force sequence per record, held at zero before the onset
-(as (b), and up to the first sample at which a floor moves) and **the same on every record for each period that starts before the records first
-differ** (:func:`divergence_sample`), free afterwards, with the stroke within its limit on every
-record.  It minimises ``sum_i w_i r_i^4``, with ``r_i`` record ``i``'s seat VDV over passive's (the
+(as (b), and up to the first sample at which a floor moves) and **the same on records that are alike up to
+the start of each period** (:func:`sharing_index`: for two records, every period that starts before they
+first differ, :func:`divergence_sample`), free afterwards, with the stroke within its limit on every
+record.  A family may branch more than once: pushes of several lengths that rise alike share the rise, and
+the longer ones share their hold up to where the shorter end.  It minimises ``sum_i w_i r_i^4``, with ``r_i`` record ``i``'s seat VDV over passive's (the
 causal IIR Wk, both on the truth's own recurrence) and weights ``w`` on the simplex.
 
 Why its value bounds the **worst ratio** any causal law (exact sensors, zero force on a still floor,
@@ -45,7 +47,8 @@ from workbench.rig.clairvoyant import command_period
 from workbench.rig.clairvoyant_active import (active_sweep, free_periods, jit_function, minimise_within_stroke,
                                               stroke_limit_certificate)
 
-__all__ = ["SharedPrefixBound", "divergence_sample", "first_lobe_end", "minimax_shared_prefix_bound", "shared_prefix_bound"]
+__all__ = ["SharedPrefixBound", "divergence_sample", "first_lobe_end", "minimax_shared_prefix_bound", "shared_prefix_bound",
+           "sharing_index"]
 
 _WHO = "shared-prefix bound"
 
@@ -63,7 +66,7 @@ class SharedPrefixBound:
     shared_periods: int
     """How many periods (from the record's start) are the same on every record."""
     divergence_s: float
-    """When the records first differ, s from the first sample."""
+    """When the records first differ (any two of them), s from the first sample."""
     vdv_iir_mps175: np.ndarray
     """Per record, the recurrence's VDV of the IIR-Wk-weighted seat acceleration at the best forces, m/s^1.75."""
     passive_vdv_iir_mps175: np.ndarray
@@ -154,6 +157,50 @@ def divergence_sample(floors) -> int:
     return int(where[0]) if where.size else int(rows.shape[1])
 
 
+def sharing_index(floors, every: int, periods: int) -> np.ndarray:
+    """Which force each record applies on each period: equal entries where records are alike up to then.
+
+    Period ``p`` starts at sample ``p * every``; a causal law's force there is a function of the floor up to
+    that sample, so records equal on samples ``0 .. p * every`` get the same force on period ``p``.  Being
+    equal up to a sample is an equivalence, so each period splits the records into classes; a family may
+    branch more than once (pushes of several lengths that begin alike: all share the rise, the longer ones
+    share more).
+
+    Parameters
+    ----------
+    floors : sequence of array_like
+        The records, all of one length.
+    every : int
+        Samples per period.
+    periods : int
+        Periods per record.
+
+    Returns
+    -------
+    ndarray of int, shape (records, periods)
+        ``index[i, p]``: the decision variable of record ``i``'s force on period ``p``; variables are numbered
+        0, 1, ... by period, then by the class's first record.
+    """
+    rows = _records(floors)
+    R, K = rows.shape
+    first = np.full((R, R), K)
+    for i in range(R):
+        for j in range(i + 1, R):
+            first[i, j] = first[j, i] = divergence_sample([rows[i], rows[j]])
+    starts = np.arange(periods) * int(every)
+    # class of record i on period p: the first record alike with it on samples 0..start
+    owner = np.array([[int(np.flatnonzero(first[i] > k)[0]) for k in starts] for i in range(R)])
+    index = np.empty((R, periods), dtype=int)
+    n = 0
+    for p in range(periods):
+        numbers = {}
+        for c in sorted(set(owner[:, p].tolist())):
+            numbers[c] = n
+            n += 1
+        index[:, p] = [numbers[c] for c in owner[:, p]]
+    return index
+
+
 def _records(floors) -> np.ndarray:
     rows = [np.asarray(f, dtype=float).ravel() for f in floors]
     if len(rows) < 1 or any(r.size != rows[0].size for r in rows):
@@ -168,7 +215,9 @@ def shared_prefix_bound(model, nonlinear, floors, fs: float, rate_hz: float, for
                         stroke_limit_m: float, onset_s: float, weights=None, substeps: int = 4,
                         max_iter: int = 300, rounds: int = 8, weighting: str = "Wk", margin: float = 1e-3,
                         starts=None, jit: bool = True) -> SharedPrefixBound:
-    """The forces, one sequence per record, of least ``sum_i w_i r_i^4`` with the shared prefix enforced.
+    """The forces, one sequence per record, of least ``sum_i w_i r_i^4`` with the shared prefixes enforced.
+
+    Records alike up to a period's start apply one force on it (:func:`sharing_index`).
 
     Parameters
     ----------
@@ -220,7 +269,6 @@ def shared_prefix_bound(model, nonlinear, floors, fs: float, rate_hz: float, for
     # A period's force may use the floor up to the sample it starts at: the periods starting before the
     # first differing sample see the same history on every record.
     n_shared = min(periods, -(-k_div // every))
-    n_tail = periods - n_shared
     # Free from the first sample at which some record's floor is not still: a law at rest that reads zero
     # there applies zero (the onset itself, where a half-sine starts at zero, is still).
     moving = np.flatnonzero(np.any(rows != 0.0, axis=0))
@@ -229,13 +277,17 @@ def shared_prefix_bound(model, nonlinear, floors, fs: float, rate_hz: float, for
     passive = np.array([float(s(np.zeros(periods))[0]) for s in sweeps])
     if np.any(passive <= 0):
         raise InputError(f"{_WHO}: a record leaves the passive seat still (zero VDV): no ratio to passive")
+    index = sharing_index(rows, every, periods)
+    n_var = int(index.max()) + 1
+    var_period = np.empty(n_var, dtype=int)
+    var_period[index] = np.arange(periods)[None, :]
 
     def record_shares(zz, i):
-        """Record ``i``'s force shares in the decision vector ``[shared, tail 0, tail 1, ...]`` (symbolic or numeric)."""
-        parts = (zz[:n_shared], zz[n_shared + i * n_tail:n_shared + (i + 1) * n_tail])
-        return ca.vertcat(*parts) if isinstance(zz, ca.MX) else np.concatenate(parts)
+        """Record ``i``'s force shares from the decision vector (one entry per period and class of records
+        alike up to that period's start; symbolic or numeric)."""
+        return zz[index[i].tolist()] if isinstance(zz, ca.MX) else np.asarray(zz)[index[i]]
 
-    z = ca.MX.sym("z", n_shared + R * n_tail)
+    z = ca.MX.sym("z", n_var)
     lam, rho, scale = ca.MX.sym("lam", R * K), ca.MX.sym("rho"), ca.MX.sym("scale")
     costs, strokes = [], []
     for i, sweep in enumerate(sweeps):
@@ -247,14 +299,18 @@ def shared_prefix_bound(model, nonlinear, floors, fs: float, rate_hz: float, for
     L = (1.0 - margin) * stroke_limit_m
     g = (stroke / L) ** 2 - 1.0
     al = cost / scale + ca.sumsqr(ca.fmax(0, lam + rho * g)) / (2 * rho) - ca.sumsqr(lam) / (2 * rho)
-    box = [(-1.0, 1.0) if f else (0.0, 0.0) for f in free]
-    bounds = box[:n_shared] + box[n_shared:] * R
+    bounds = [(-1.0, 1.0) if free[p] else (0.0, 0.0) for p in var_period]
 
     def pack(seqs):
         seqs = [np.clip(np.asarray(s, dtype=float).ravel()[:periods] / force_limit_n, -1, 1) * free for s in seqs]
         if len(seqs) != R or any(s.size != periods for s in seqs):
             raise InputError(f"{_WHO}: a start needs {R} force sequences of {periods} values")
-        return np.concatenate([np.mean(seqs, axis=0)[:n_shared]] + [s[n_shared:] for s in seqs])
+        # a shared entry starts at the mean of its records' values
+        total, count = np.zeros(n_var), np.zeros(n_var)
+        for i, seq in enumerate(seqs):
+            np.add.at(total, index[i], seq)
+            np.add.at(count, index[i], 1.0)
+        return total / count
 
     zs = [np.zeros(z.size1())] if not starts else [pack(s) for s in starts]
     t0 = time.perf_counter()
