@@ -3,14 +3,16 @@
 Usage::
 
     python3 benchmarks/push_family_bound.py [--study benchmarks/shock_variety.toml] [--peak 10] [--rise 0.025]
-        [--holds 0,0.025,0.05,0.075,0.1] [--kerb] [--truths ideal] [--duration 4] [--window 2]
+        [--holds 0,0.025,0.05,0.075,0.1] [--cuts 0.01,0.02] [--kerb] [--truths ideal] [--duration 4] [--window 2]
         [--iterations 6] [--max-iter 300] [--rounds 8] [--json PATH]
 
 A push rises over ``--rise`` s (a quarter sine) to ``--peak`` m/s^2, holds it for one of ``--holds`` s, and
 falls as it rose; a hold of 0 is a half-sine pulse of twice the rise, the study's ``shock`` kind.  The
 pushes are alike until the shortest one's fall starts, and each longer one is alike with the still longer
 ones until its own fall starts: a causal law riding one of them cannot tell, at any time, whether the
-floor will keep pushing.  ``--kerb`` adds the pulse followed at once by its negative (the floor's
+floor will keep pushing.  ``--cuts`` adds records that rise as the pushes do and stop at once at those
+times after the onset (the floor's acceleration back to zero in one sample: a push that ends early).
+``--kerb`` adds the pulse followed at once by its negative (the floor's
 velocity back to zero, a step up of the floor), alike with the pulse until the pulse ends.  The records
 start at 1 s.
 
@@ -28,7 +30,7 @@ keeping the stroke within the travel) is at or below passive's seat VDV on every
 number out of reach on that family.  On the ideal truth the problem is convex and the bound is the least
 worst ratio; on a truth with friction it is a local optimum (docs/controllers.md, "Shocks", twenty-fifth
 pass).  Bad input (a study or truth that does not exist, a peak, rise or window that is not positive, a
-negative hold, two equal holds, a record longer than ``--duration``) is one line on stderr and exit 2.
+negative hold or a cut that is not positive, a time twice, a record longer than ``--duration``) is one line on stderr and exit 2.
 """
 
 from __future__ import annotations
@@ -95,9 +97,18 @@ def kerb_record(time_s, peak_mps2: float, rise_s: float, onset_s: float = ONSET_
     return pulse - push_record(t, peak_mps2, rise_s, 0.0, onset_s + 2.0 * rise_s)
 
 
-def family(time_s, peak_mps2: float, rise_s: float, holds_s, kerb: bool = False) -> dict:
-    """The records by name (``h<ms>`` per hold, ``kerb``), in the order given, the kerb after the pulse."""
-    out = {}
+def cut_record(time_s, peak_mps2: float, rise_s: float, cut_s: float, onset_s: float = ONSET_S):
+    """The longest push's floor up to ``cut_s`` after the onset, then still: a push that stops at once, m/s^2."""
+    t = np.asarray(time_s, dtype=float)
+    x = push_record(t, peak_mps2, rise_s, max(cut_s, 0.0), onset_s)
+    x[t - onset_s >= cut_s] = 0.0
+    return x
+
+
+def family(time_s, peak_mps2: float, rise_s: float, holds_s, kerb: bool = False, cuts_s=()) -> dict:
+    """The records by name (``c<ms>`` per cut, ``h<ms>`` per hold, ``kerb``): the cuts first, then the holds in
+    the order given, the kerb after the pulse."""
+    out = {f"c{1e3 * c:g}": cut_record(time_s, peak_mps2, rise_s, c) for c in cuts_s}
     for h in holds_s:
         out[f"h{1e3 * h:g}"] = push_record(time_s, peak_mps2, rise_s, h)
         if kerb and h == 0:
@@ -107,16 +118,16 @@ def family(time_s, peak_mps2: float, rise_s: float, holds_s, kerb: bool = False)
     return out
 
 
-def _holds(text: str):
+def _times(option: str, text: str, positive: bool = False, empty: bool = False):
     try:
-        holds = [float(x) for x in text.split(",") if x.strip()]
+        times = [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
-        raise InputError(f"--holds: {text!r} is not a comma-separated list of seconds") from None
-    if not holds or any(not (math.isfinite(h) and h >= 0) for h in holds):
-        raise InputError(f"--holds: {text!r}: each hold must be a finite time >= 0 s")
-    if len(set(holds)) != len(holds):
-        raise InputError(f"--holds: {text!r} has a hold twice (two records alike throughout)")
-    return holds
+        raise InputError(f"{option}: {text!r} is not a comma-separated list of seconds") from None
+    if not (times or empty) or any(not (math.isfinite(h) and (h > 0 if positive else h >= 0)) for h in times):
+        raise InputError(f"{option}: {text!r}: each time must be a finite time {'>' if positive else '>='} 0 s")
+    if len(set(times)) != len(times):
+        raise InputError(f"{option}: {text!r} has a time twice (two records alike throughout)")
+    return times
 
 
 def main(argv=None) -> int:
@@ -130,6 +141,7 @@ def _main(argv) -> int:
     ap.add_argument("--peak", type=float, default=10.0, help="the pushes' floor acceleration, m/s^2")
     ap.add_argument("--rise", type=float, default=0.025, help="rise (and fall) time, s")
     ap.add_argument("--holds", default="0,0.025,0.05,0.075,0.1", help="hold times, s, comma-separated")
+    ap.add_argument("--cuts", default="", help="add pushes that stop at once at these times after the onset, s")
     ap.add_argument("--kerb", action="store_true", help="add the pulse followed by its negative")
     ap.add_argument("--truths", default="ideal", help="the study's truths (default: ideal, where the bound is exact)")
     ap.add_argument("--duration", type=float, default=4.0, help="record length, s")
@@ -139,12 +151,14 @@ def _main(argv) -> int:
     ap.add_argument("--rounds", type=int, default=8, help="augmented-Lagrangian rounds at most")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
-    holds = _holds(args.holds)
+    holds = _times("--holds", args.holds)
+    cuts = _times("--cuts", args.cuts, positive=True, empty=True)
     for name, value in (("--peak", args.peak), ("--rise", args.rise), ("--window", args.window),
                         ("--duration", args.duration)):
         if not (math.isfinite(value) and value > 0):
             raise InputError(f"{name}: {value!r} must be positive")
-    longest = ONSET_S + 2 * args.rise + max(holds) + (2 * args.rise if args.kerb else 0.0)
+    longest = max(ONSET_S + 2 * args.rise + max(holds) + (2 * args.rise if args.kerb else 0.0),
+                  ONSET_S + max(cuts, default=0.0))
     if longest > args.duration:
         raise InputError(f"--duration: {args.duration:g} s is shorter than the longest record "
                          f"({longest:g} s from the start)")
@@ -162,10 +176,10 @@ def _main(argv) -> int:
                                truths=tuple(by_truth[n] for n in truth_names))
     fs = spec.controller_rate_hz
     time_s = np.arange(int(round(args.duration * fs))) / fs
-    records_in = family(time_s, args.peak, args.rise, holds, args.kerb)
+    records_in = family(time_s, args.peak, args.rise, holds, args.kerb, cuts)
     names = list(records_in)
     write_csv = _shared_prefix_script()._write_csv
-    out = {"peak_mps2": args.peak, "rise_s": args.rise, "holds_s": holds, "kerb": args.kerb,
+    out = {"peak_mps2": args.peak, "rise_s": args.rise, "holds_s": holds, "cuts_s": cuts, "kerb": args.kerb,
            "velocity_change_mps": {n: float(np.sum(a) / fs) for n, a in records_in.items()}, "truths": {}}
     with tempfile.TemporaryDirectory(prefix="push-family-") as tmp:
         inputs = []
@@ -188,7 +202,8 @@ def _main(argv) -> int:
                   float(np.max(np.abs(c.result.channels["stroke"]))) for c in cases}
         ctrls = sorted({k[2] for k in vdv} - {"passive"})
         print(f"{args.study}: pushes of {args.peak:g} m/s^2, rise {1e3 * args.rise:g} ms, holds "
-              f"{', '.join(f'{1e3 * h:g}' for h in holds)} ms{' and the kerb' if args.kerb else ''}, "
+              f"{', '.join(f'{1e3 * h:g}' for h in holds)} ms{' and the kerb' if args.kerb else ''}"
+              f"{', cut at ' + ', '.join(f'{1e3 * c:g}' for c in cuts) + ' ms' if cuts else ''}, "
               f"{args.duration:g} s; forces at {rate:g} Hz within {setup.force_limit_n:g} N, stroke within "
               f"{1e3 * setup.stroke_limit_m:g} mm, optimised to the onset + {args.window:g} s", flush=True)
         print("  velocity change, m/s: " + "  ".join(f"{n} {out['velocity_change_mps'][n]:.3f}" for n in names))

@@ -269,17 +269,20 @@ def test_the_push_family_rises_alike_and_branches_at_each_fall():
     bench = _push_benchmark()
     fs, rise, peak = 500.0, 0.025, 10.0
     t = np.arange(int(2.0 * fs)) / fs
-    fam = bench.family(t, peak, rise, [0.0, 0.05, 0.1], kerb=True)
-    assert list(fam) == ["h0", "kerb", "h50", "h100"]
+    fam = bench.family(t, peak, rise, [0.0, 0.05, 0.1], kerb=True, cuts_s=[0.01])
+    assert list(fam) == ["c10", "h0", "kerb", "h50", "h100"]
+    # the cut: the rise up to 10 ms, then a still floor
+    k_on = int(bench.ONSET_S * fs)
+    np.testing.assert_array_equal(fam["c10"][:k_on + 5], fam["h100"][:k_on + 5])
+    assert np.all(fam["c10"][k_on + 5:] == 0.0) and fam["h100"][k_on + 5] > 0
     # no hold: the study's half-sine pulse of twice the rise, at the onset
     pulse = np.asarray(half_sine_shock(peak, 2 * rise, 2.0, fs, start_s=bench.ONSET_S).acc_mps2)
     np.testing.assert_allclose(fam["h0"], pulse, atol=1e-9)
-    # velocity change peak (4 rise / pi + hold); the kerb gives it back (trapezoid sums, 0.5 %)
+    # velocity change peak (4 rise / pi + hold); the kerb gives it back (sums, 0.5 %)
     for name, hold in (("h0", 0.0), ("h50", 0.05), ("h100", 0.1)):
         assert np.sum(fam[name]) / fs == pytest.approx(peak * (4 * rise / np.pi + hold), rel=5e-3)
     assert abs(np.sum(fam["kerb"]) / fs) < 1e-9
     # alike up to the shorter push's fall (the kerb up to the pulse's end), then each its own
-    k_on = int(bench.ONSET_S * fs)
 
     def within_a_sample_after(k, seconds):
         return 0 <= k / fs - (bench.ONSET_S + seconds) <= 1 / fs + 1e-12
@@ -288,10 +291,11 @@ def test_the_push_family_rises_alike_and_branches_at_each_fall():
     assert within_a_sample_after(divergence_sample([fam["h0"], fam["h50"]]), rise)
     assert within_a_sample_after(divergence_sample([fam["h0"], fam["kerb"]]), 2 * rise)
     index = sharing_index(list(fam.values()), 1, t.size)
-    assert [len(set(index[:, k_on + k])) for k in (5, 30, 40)] == [1, 3, 4]   # 10, 60 and 80 ms in
+    assert [len(set(index[:, k_on + k])) for k in (4, 5, 30, 40)] == [1, 2, 4, 5]   # 8, 10, 60 and 80 ms in
 
 
-@pytest.mark.parametrize("argv, match", [(["--holds", "0,0.05,0.05"], "a hold twice"),
+@pytest.mark.parametrize("argv, match", [(["--holds", "0,0.05,0.05"], "a time twice"),
+                                          (["--cuts", "0"], "> 0 s"),
                                           (["--holds", "0,-0.1"], ">= 0"),
                                           (["--holds", "x"], "comma-separated"),
                                           (["--peak", "0"], "--peak"),
