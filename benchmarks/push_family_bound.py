@@ -20,14 +20,17 @@ It prints, on each truth:
 
 - passive's seat VDV and stroke on every record, and every controller's ratio to passive (the study's
   controllers, run on the records as ``csv`` inputs, as ``workbench study run`` runs them);
+- each record's from-onset bound alone (the least ratio any force within the limits reaches on that record
+  knowing its future from the onset), with its certificate on the ideal truth;
 - :func:`workbench.rig.causal_bound.minimax_shared_prefix_bound` on the family, every record's force
   shared with the records alike up to each period's start (:func:`workbench.rig.causal_bound.sharing_index`):
   ``bound``, no causal law's worst ratio to passive over the family is below it (on the ideal truth a
   certified value too, whether or not the optimiser converged); ``reached``, forces that reach it.
 
-A bound above 1 shows that no causal law (exact sensors, at rest on a still floor, within the force limit,
+A family bound above 1 where every record's own bound is below 1 shows that no causal law (exact sensors, at rest on a still floor, within the force limit,
 keeping the stroke within the travel) is at or below passive's seat VDV on every record: issue 23's first
-number out of reach on that family.  On the ideal truth the problem is convex and the bound is the least
+number out of reach on that family, for want of knowing how the floor will go on, not of force or travel.
+On the ideal truth the problem is convex and the bound is the least
 worst ratio; on a truth with friction it is a local optimum (docs/controllers.md, "Shocks", twenty-fifth
 pass).  Bad input (a study or truth that does not exist, a peak, rise or window that is not positive, a
 negative hold or a cut that is not positive, a time twice, a record longer than ``--duration``) is one line on stderr and exit 2.
@@ -49,7 +52,7 @@ import numpy as np
 from workbench.errors import InputError, exit_status
 from workbench.fileio import atomic_write_text
 from workbench.iso.evaluation import evaluate_acceleration
-from workbench.rig.causal_bound import minimax_shared_prefix_bound
+from workbench.rig.causal_bound import minimax_shared_prefix_bound, shared_prefix_bound
 from workbench.simulation.settings import controller_grid
 from workbench.study.inputs import study_records
 from workbench.study.occupants import resolve_occupants
@@ -239,6 +242,18 @@ def _main(argv) -> int:
                         "iterates": [{"weights": h.weights.tolist(), "ratios": h.ratio.tolist(),
                                       "bound": h.worst_ratio_lower, "certified": h.worst_ratio_certified,
                                       "seconds": h.seconds} for h in hist]})
+            # each record alone: its from-onset bound (one record shares nothing), the yardstick that tells a
+            # family bound above 1 set by causality from one set by a record no force could meet anyway
+            alone = [shared_prefix_bound(model, nonlinear, [g[:n_win]], rate, rate, float(setup.force_limit_n),
+                                         float(setup.stroke_limit_m), ONSET_S, substeps=SUBSTEPS,
+                                         max_iter=args.max_iter, rounds=args.rounds, weighting=weighting)
+                     for g in grids]
+            row["alone_ratio"] = {n: float(a.ratio[0]) for n, a in zip(names, alone)}
+            row["alone_certified_ratio"] = {n: a.worst_ratio_certified for n, a in zip(names, alone)}
+            print("  each alone (from-onset bound, certified): "
+                  + "  ".join(f"{n} {a.ratio[0]:.3f}" + ("" if a.worst_ratio_certified is None
+                                                         else f" ({a.worst_ratio_certified:.3f})")
+                              for n, a in zip(names, alone)), flush=True)
             print(f"  one causal law's worst ratio >= {best.worst_ratio_lower:.3f}"
                   + ("" if certified is None else f" (certified >= {certified:.3f})")
                   + f", reached {reached:.3f}; at the bound "
