@@ -27,13 +27,14 @@ It prints, on each truth:
   ``bound``, no causal law's worst ratio to passive over the family is below it (on the ideal truth a
   certified value too, whether or not the optimiser converged); ``reached``, forces that reach it.
 
-A family bound above 1 where every record's own bound is below 1 shows that no causal law (exact sensors, at rest on a still floor, within the force limit,
-keeping the stroke within the travel) is at or below passive's seat VDV on every record: issue 23's first
-number out of reach on that family, for want of knowing how the floor will go on, not of force or travel.
-On the ideal truth the problem is convex and the bound is the least
-worst ratio; on a truth with friction it is a local optimum (docs/controllers.md, "Shocks", twenty-fifth
-pass).  Bad input (a study or truth that does not exist, a peak, rise or window that is not positive, a
-negative hold or a cut that is not positive, a time twice, a record longer than ``--duration``) is one line on stderr and exit 2.
+A family bound above 1 where every record's own bound is below 1 shows that no causal law (exact sensors,
+at rest on a still floor, within the force limit, keeping the stroke within the travel) is at or below
+passive's seat VDV on every record: issue 23's first number out of reach on that family, for want of knowing
+how the floor will go on, not of force or travel.  On the ideal truth the problem is convex and the bound is
+the least worst ratio; on a truth with friction it is a local optimum (docs/controllers.md, "Pushes that begin
+alike").  Bad input (a study or truth that does not exist, a peak, rise or window that is not positive, a
+negative hold or a cut that is not positive, a time twice, a record longer than ``--duration``, a ``--json``
+folder that does not exist) is one line on stderr and exit 2.
 """
 
 from __future__ import annotations
