@@ -4,8 +4,8 @@ Checks, on the ideal truth (convex, so the optimiser's values are the optima up 
 15 m/s^2, 50 ms pulse at 0.3 s with a 30 mm stroke limit the passive seat exceeds:
 - the records' first difference and the periods shared are where the floor first differs;
 - a family that branches twice (a pulse, a bump that begins as it does, and the bump cut short) shares each
-  prefix with the records alike up to it, and its optimum is no lower than the problem without the third
-  record's sharing;
+  prefix with the records alike up to it, its optimum is no lower than the problem without the third
+  record's sharing, and no causal forces on it that keep the travel are below its certificate;
 - the forces are identical on the shared periods and zero before the onset;
 - identical records share every period and give the from-onset bound of the one record;
 - all the weight on one record gives that record's from-onset bound (the other's tail is free);
@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from workbench.errors import InputError
 from workbench.iso.evaluation import evaluate_acceleration
@@ -232,11 +234,17 @@ def test_the_sharing_index_splits_the_records_where_they_differ(branching):
     assert np.sum(two[0] == two[1]) == -(-k_pb // every)
 
 
-def test_a_family_that_branches_twice_shares_each_prefix(pair, alone, branching):
+@pytest.fixture(scope="module")
+def tree(pair, branching):
+    rig, model, nonlinear, *_ = pair
+    p, b, c, *_ = branching
+    return shared_prefix_bound(model, nonlinear, [p, b, c], FS, RATE, LIMIT_N, STROKE_M, ONSET_S,
+                               weights=np.full(3, 1 / 3), **KW)
+
+
+def test_a_family_that_branches_twice_shares_each_prefix(pair, alone, branching, tree):
     rig, model, nonlinear, *_ = pair
     p, b, c, k_pb, k_bc = branching
-    w = np.full(3, 1 / 3)
-    tree = shared_prefix_bound(model, nonlinear, [p, b, c], FS, RATE, LIMIT_N, STROKE_M, ONSET_S, weights=w, **KW)
     every = int(FS / RATE)
     starts = np.arange(tree.force_n[0].size) * every
     f_p, f_b, f_c = tree.force_n
@@ -308,3 +316,36 @@ def test_the_push_benchmark_refuses_bad_input_with_one_line(argv, match, capsys)
     assert _push_benchmark().main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: ") and match in err and "\n" not in err
+
+
+@settings(max_examples=5, deadline=None)
+@given(seed=st.integers(0, 2 ** 31 - 1), size=st.floats(0.01, 0.3))
+def test_no_causal_forces_on_the_branching_family_are_below_its_certificate(pair, branching, tree, seed, size):
+    # Any forces a causal law could apply to the three records (equal where sharing_index says, zero until a
+    # floor moves, within the force limit) that keep every record's stroke within the limit on run_truth give
+    # a weighted sum of ratio^4 at or above the certificate: the optimum perturbed at random in the shared
+    # variables (shrunk toward the optimum until the strokes are within the limit) is such a set.
+    rig, model, nonlinear, *_ = pair
+    records = branching[:3]
+    every = int(FS / RATE)
+    periods = tree.force_n[0].size
+    index = sharing_index(list(records), every, periods)
+    first = min(int(np.flatnonzero(r)[0]) for r in records)
+    free = np.arange(periods) * every >= first
+    noise = np.random.default_rng(seed).standard_normal(int(index.max()) + 1)
+    forces = [np.clip(f + size * LIMIT_N * noise[index[i]], -LIMIT_N, LIMIT_N) * free
+              for i, f in enumerate(tree.force_n)]
+    for _ in range(40):
+        runs = [_replay(rig, model, nonlinear, f, r) for f, r in zip(forces, records)]
+        if all(np.max(np.abs(run.stroke)) <= STROKE_M for run in runs):
+            break
+        forces = [0.5 * (f + o) for f, o in zip(forces, tree.force_n)]   # toward the optimum, within the limit
+    else:
+        pytest.skip("no perturbation within the stroke limit")
+    for i in range(3):   # still a causal law's: equal where the records are alike
+        for j in range(3):
+            same = index[i] == index[j]
+            np.testing.assert_array_equal(forces[i][same], forces[j][same])
+    ratio = np.array([evaluate_acceleration(run.seat_acc, FS, "Wk", method="iir").vdv_mps175 for run in runs])
+    ratio = ratio / tree.passive_vdv_iir_mps175
+    assert np.dot(tree.weights, ratio ** 4) >= tree.certified_ratio4 * (1 - 1e-9)
