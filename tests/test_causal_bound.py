@@ -146,10 +146,10 @@ def test_bad_input_is_refused(pair, floors, kwargs, match):
         shared_prefix_bound(model, nonlinear, floors(p), FS, RATE, LIMIT_N, STROKE_M, ONSET_S, **kwargs)
 
 
-def _benchmark():
+def _benchmark(name="shared_prefix_bound"):
     from repo_scripts import script_module
 
-    return script_module("benchmarks/shared_prefix_bound.py")
+    return script_module(f"benchmarks/{name}.py")
 
 
 def test_the_benchmark_cuts_a_bump_after_its_first_lobe():
@@ -164,11 +164,22 @@ def test_the_benchmark_cuts_a_bump_after_its_first_lobe():
     assert bench.first_lobe_end(np.zeros(10)) == 10
 
 
-@pytest.mark.parametrize("argv, match", [(["--inputs", "pulse10"], "no bump or pothole input 'pulse10'"),
-                                          (["--truths", "rig"], "no truth 'rig'"),
-                                          (["--study", "/nonexistent/study.toml"], "study.toml")])
-def test_the_benchmark_refuses_bad_input_with_one_line(argv, match, capsys):
-    assert _benchmark().main(argv) == 2
+@pytest.mark.parametrize("name, argv, match", [
+    ("shared_prefix_bound", ["--inputs", "pulse10"], "no bump or pothole input 'pulse10'"),
+    ("shared_prefix_bound", ["--truths", "rig"], "no truth 'rig'"),
+    ("shared_prefix_bound", ["--study", "/nonexistent/study.toml"], "study.toml"),
+    ("push_family_bound", ["--holds", "0,0.05,0.05"], "a time twice"),
+    ("push_family_bound", ["--cuts", "0"], "> 0 s"),
+    ("push_family_bound", ["--holds", "0,-0.1"], ">= 0"),
+    ("push_family_bound", ["--holds", "x"], "comma-separated"),
+    ("push_family_bound", ["--peak", "0"], "--peak"),
+    ("push_family_bound", ["--rise", "-1"], "--rise"),
+    ("push_family_bound", ["--holds", "0,3.5"], "shorter than the longest record"),
+    ("push_family_bound", ["--truths", "rig"], "no truth 'rig'"),
+    ("push_family_bound", ["--json", "/nonexistent/folder/b.json"], "does not exist"),
+    ("push_family_bound", ["--study", "/nonexistent/study.toml"], "study.toml")])
+def test_the_benchmarks_refuse_bad_input_with_one_line(name, argv, match, capsys):
+    assert _benchmark(name).main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: ") and match in err and "\n" not in err
 
@@ -265,16 +276,10 @@ def test_a_family_that_branches_twice_shares_each_prefix(pair, alone, branching,
     assert tree.certified_ratio4 <= tree.weighted_ratio4 * (1 + 1e-9)
 
 
-def _push_benchmark():
-    from repo_scripts import script_module
-
-    return script_module("benchmarks/push_family_bound.py")
-
-
 def test_the_push_family_rises_alike_and_branches_at_each_fall():
     from workbench.iso.excitation import half_sine_shock
 
-    bench = _push_benchmark()
+    bench = _benchmark("push_family_bound")
     fs, rise, peak = 500.0, 0.025, 10.0
     t = np.arange(int(2.0 * fs)) / fs
     fam = bench.family(t, peak, rise, [0.0, 0.05, 0.1], kerb=True, cuts_s=[0.01])
@@ -300,22 +305,6 @@ def test_the_push_family_rises_alike_and_branches_at_each_fall():
     assert within_a_sample_after(divergence_sample([fam["h0"], fam["kerb"]]), 2 * rise)
     index = sharing_index(list(fam.values()), 1, t.size)
     assert [len(set(index[:, k_on + k])) for k in (4, 5, 30, 40)] == [1, 2, 4, 5]   # 8, 10, 60 and 80 ms in
-
-
-@pytest.mark.parametrize("argv, match", [(["--holds", "0,0.05,0.05"], "a time twice"),
-                                          (["--cuts", "0"], "> 0 s"),
-                                          (["--holds", "0,-0.1"], ">= 0"),
-                                          (["--holds", "x"], "comma-separated"),
-                                          (["--peak", "0"], "--peak"),
-                                          (["--rise", "-1"], "--rise"),
-                                          (["--holds", "0,3.5"], "shorter than the longest record"),
-                                          (["--truths", "rig"], "no truth 'rig'"),
-                                          (["--json", "/nonexistent/folder/b.json"], "does not exist"),
-                                          (["--study", "/nonexistent/study.toml"], "study.toml")])
-def test_the_push_benchmark_refuses_bad_input_with_one_line(argv, match, capsys):
-    assert _push_benchmark().main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("error: ") and match in err and "\n" not in err
 
 
 @settings(max_examples=5, deadline=None)

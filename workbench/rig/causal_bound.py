@@ -266,9 +266,6 @@ def shared_prefix_bound(model, nonlinear, floors, fs: float, rate_hz: float, for
     k_div = divergence_sample(rows)
     sweeps = [active_sweep(model, nonlinear, r, fs, rate_hz, force_limit_n, substeps, weighting) for r in rows]
     periods = sweeps[0].size1_in(0)
-    # A period's force may use the floor up to the sample it starts at: the periods starting before the
-    # first differing sample see the same history on every record.
-    n_shared = min(periods, -(-k_div // every))
     # Free from the first sample at which some record's floor is not still: a law at rest that reads zero
     # there applies zero (the onset itself, where a half-sine starts at zero, is still).
     moving = np.flatnonzero(np.any(rows != 0.0, axis=0))
@@ -277,7 +274,9 @@ def shared_prefix_bound(model, nonlinear, floors, fs: float, rate_hz: float, for
     passive = np.array([float(s(np.zeros(periods))[0]) for s in sweeps])
     if np.any(passive <= 0):
         raise InputError(f"{_WHO}: a record leaves the passive seat still (zero VDV): no ratio to passive")
+    # A period's force may use the floor up to the sample it starts at: records alike up to then share it.
     index = sharing_index(rows, every, periods)
+    n_shared = int(np.sum(np.all(index == index[0], axis=0)))   # the periods every record shares
     n_var = int(index.max()) + 1
     var_period = np.empty(n_var, dtype=int)
     var_period[index] = np.arange(periods)[None, :]
