@@ -37,11 +37,11 @@ reads the stroke sensor.  Per controller sample ``k`` (period ``T``):
 4. the force: the law's force (for the LQG and the force MPCs with their stroke stiffening added first,
    ``F_law + S(E; e1, e2) dF``, :mod:`controllers.stiffening`), faded while the floor's acceleration is a shock's (``D``, option ``shock_fade``;
    ``a1``, ``a2`` options ``shock_fade_onset_mps2``, ``shock_fade_full_mps2``;
-   :func:`workbench.physics.guard.faded_force_n`), plus an optional friction compensation, blended toward the force
+   :func:`workbench.physics.guard.faded_force_n`), blended toward the force
    that makes the suspension's net force ``m_eff a_req`` against the motion (with a return spring
    ``ks`` beyond the zone's start, so the seat leaves the zone), then clipped to the force limit::
 
-       F_law' = F_law (1 - D S(|a_floor|; a1, a2)) + F_c tanh(v / v_s)
+       F_law' = F_law (1 - D S(|a_floor|; a1, a2))
        F_brake = P - m_eff v |v| / (2 d) - sign(s) ks max(|s| - (travel - margin - zone), 0)
        F = clip(F_law' + w (F_brake - F_law'), -F_max, F_max)
 
@@ -56,9 +56,22 @@ reads the stroke sensor.  Per controller sample ``k`` (period ``T``):
    the zone, is taken at once (:func:`workbench.physics.guard.engaged_force_n`, the guard's one state besides
    the velocity filter).
 
+6. the friction compensation (``F_c``, option ``friction_compensation_n``; 0: none), added last and clipped
+   again: the force that cancels the frame's Coulomb friction while the stroke returns from a shock, flipped
+   with the friction at the predicted reversal (:func:`workbench.physics.guard.friction_compensation_n`)::
+
+       v_p = v - tau a_floor
+       F_fc = F_c sign(v_p) S(|v_p|; v_s, 2 v_s) (1 - S(|v_p|; v_f, 2 v_f)) S(|a_floor|; a_f1, a_f2)
+              S(-sign(v_p) s; 0, s_r)
+
+   (``tau``, ``v_s``, ``v_f``, ``a_f1``, ``a_f2``, ``s_r``: options ``friction_lead_s``,
+   ``friction_velocity_mps``, ``friction_fade_mps``, ``friction_onset_mps2``, ``friction_full_mps2``,
+   ``friction_return_m``).  The LQG's and the MPCs' default is ``F_c`` = 40 N, the realistic truth's friction;
+   the skyhook's is 0.
+
 ``travel`` is the design context's ``stroke_limit_m`` (the study's end-stops sit there).  While the
-seat is far from the stops (``a_req - a_law <= a_on`` and outside the zone) and ``F_c = 0`` the force
-is the law's exactly.  A
+seat is far from the stops (``a_req - a_law <= a_on`` and outside the zone) and the floor's acceleration is
+below the fade's and the friction compensation's onsets the force is the law's exactly.  A
 controller with the guard has no ``linear_law()`` (it is not linear), but its
 ``small_signal_law()`` is the law's: near the operating point the guard is inactive.  A linear law
 with the guard offers ``guarded_law()`` (:meth:`controllers.linear.LinearController.guarded_law`), so
@@ -77,7 +90,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.physics.guard import D_MIN_M, GUARD_ARGUMENTS, faded_force_n, guarded_force_n, smoothstep
+from workbench.physics.guard import (D_MIN_M, GUARD_ARGUMENTS, faded_force_n, friction_compensation_n, guarded_force_n,
+                                     smoothstep)
 from workbench.validation import positive_number
 
 from .base import OptionSpec
@@ -125,7 +139,10 @@ __all__ = [
 #: 0.127 / 0.231 -> 0.142 / 0.247 (docs/controllers.md, "Shocks", seventeenth pass).
 GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_onset_mps2": 0.3,
                   "endstop_full_mps2": 1.5, "endstop_velocity_hz": 20.0,
-                  "friction_compensation_n": 0.0, "friction_velocity_mps": 0.01, "endstop_floor_credit": 1.0,
+                  "friction_compensation_n": 40.0, "friction_velocity_mps": 0.03, "friction_lead_s": 0.021,
+                  "friction_onset_mps2": 3.0, "friction_full_mps2": 6.0, "friction_return_m": 0.002,
+                  "friction_fade_mps": 0.15,
+                  "endstop_floor_credit": 1.0,
                   "endstop_engage_fraction": 0.05, "shock_fade": 0.7, "shock_fade_onset_mps2": 4.0,
                   "shock_fade_full_mps2": 8.0, "endstop_min_distance_m": 0.002}
 #: The skyhook's own onset and full-authority decelerations: measured on the probe (docs/controllers.md,
@@ -141,7 +158,8 @@ GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_ons
 #: absolute velocity), and the fade took its realistic 15 m/s^2 pulse from 0.73-0.78 to 0.82 x passive (0.5 of
 #: the force at 4 / 8 m/s^2, twelfth pass).
 SKYHOOK_GUARD_DEFAULTS = {"endstop_onset_mps2": 0.7, "endstop_full_mps2": 3.5, "endstop_velocity_hz": 40.0,
-                          "endstop_floor_credit": 1.0, "shock_fade": 0.0, "endstop_min_distance_m": D_MIN_M}
+                          "endstop_floor_credit": 1.0, "shock_fade": 0.0, "endstop_min_distance_m": D_MIN_M,
+                          "friction_compensation_n": 0.0}
 #: Every option the guard takes (``endstop_mass_kg`` defaults to the frame and occupant mass).
 GUARD_OPTION_NAMES = (*GUARD_DEFAULTS, "endstop_mass_kg")
 #: Type and search range of the guard's options (the decelerations > 0 and full above onset, checked by
@@ -151,7 +169,12 @@ GUARD_OPTION_SPECS = {"endstop_guard": OptionSpec("bool"), "endstop_margin_m": O
                       "endstop_full_mps2": OptionSpec("float", 0.1, 100.0, "log"),
                       "endstop_velocity_hz": OptionSpec("float", 0.1, 250.0, "log"),
                       "friction_compensation_n": OptionSpec("float", 0.0, 500.0),
-                      "friction_velocity_mps": OptionSpec("float", 1e-4, 1.0, "log"),
+                      "friction_velocity_mps": OptionSpec("float", 1e-3, 0.5, "log"),
+                      "friction_lead_s": OptionSpec("float", 0.0, 0.1),
+                      "friction_onset_mps2": OptionSpec("float", 0.1, 50.0, "log"),
+                      "friction_full_mps2": OptionSpec("float", 0.2, 100.0, "log"),
+                      "friction_return_m": OptionSpec("float", 1e-4, 0.02, "log"),
+                      "friction_fade_mps": OptionSpec("float", 0.01, 2.0, "log"),
                       "endstop_floor_credit": OptionSpec("float", 0.0, 3.0),
                       "endstop_engage_fraction": OptionSpec("float", 0.0, 1.0),
                       "shock_fade": OptionSpec("float", 0.0, 1.0),
@@ -178,9 +201,9 @@ class GuardParameters:
     velocity_hz: float
     """f_v: corner of the stroke-velocity filter, Hz."""
     friction_n: float
-    """F_c of the friction compensation, N (0: none)."""
+    """F_c of the friction compensation, N (0: none; :func:`workbench.physics.guard.friction_compensation_n`)."""
     friction_velocity_mps: float
-    """v_s of the friction compensation's tanh, m/s."""
+    """v_s: the friction compensation is 0 below this predicted stroke speed and whole at twice it, m/s."""
     force_limit_n: float
     """The force is clipped to +-this, N."""
     sample_time_s: float
@@ -218,6 +241,16 @@ class GuardParameters:
     where it pushes along it, m/s (:func:`workbench.physics.guard.stiffened_force_n`; 0: both ways)."""
     min_distance_m: float = D_MIN_M
     """d_min: the smallest distance to the stop a_req and the brake use, m."""
+    friction_lead_s: float = 0.0
+    """tau: the friction compensation predicts the stroke velocity this far ahead, ``v - tau a_floor``, s."""
+    friction_onset_mps2: float = 3.0
+    """a_f1: the friction compensation starts at this |floor acceleration|, m/s^2."""
+    friction_full_mps2: float = 6.0
+    """a_f2: the friction compensation is whole at and above this |floor acceleration|, m/s^2."""
+    friction_return_m: float = 0.002
+    """s_r: the friction compensation is whole once the stroke returning toward centre is this far out, m."""
+    friction_fade_mps: float = 0.15
+    """v_f: the friction compensation fades out between this predicted stroke speed and twice it, m/s."""
 
     def arguments(self) -> tuple:
         """The parameters :func:`workbench.physics.guard.guarded_force_n` reads, in the order of
@@ -238,8 +271,9 @@ def blend_weight(a_req, onset_mps2: float, full_mps2: float):
 def guard_force(force_n, stroke_m, velocity_mps, p: GuardParameters, floor_acc_mps2=0.0):
     """The guarded force from the law's force, the stroke and the estimated stroke velocity (vectorised).
 
-    The arithmetic is :func:`workbench.physics.guard.faded_force_n` then
-    :func:`workbench.physics.guard.guarded_force_n`, the ones the compiled truth stepper runs.
+    The arithmetic is :func:`workbench.physics.guard.faded_force_n`, then
+    :func:`workbench.physics.guard.guarded_force_n` and :func:`workbench.physics.guard.friction_compensation_n`
+    (clipped), the ones the compiled truth stepper runs, without the engagement's ramp (its state).
 
     Parameters
     ----------
@@ -255,8 +289,11 @@ def guard_force(force_n, stroke_m, velocity_mps, p: GuardParameters, floor_acc_m
         F of the module docstring, N.
     """
     par, floor = p.arguments(), np.asarray(floor_acc_mps2, dtype=float)
+    s, v = np.asarray(stroke_m, dtype=float), np.asarray(velocity_mps, dtype=float)
     law = faded_force_n(np.asarray(force_n, dtype=float), floor, par)
-    out = guarded_force_n(law, np.asarray(stroke_m, dtype=float), np.asarray(velocity_mps, dtype=float), par, floor)
+    out = guarded_force_n(law, s, v, par, floor)
+    if p.friction_n > 0:
+        out = np.clip(out + friction_compensation_n(s, v, floor, par), -p.force_limit_n, p.force_limit_n)
     return float(out) if out.ndim == 0 else out
 
 
@@ -390,6 +427,7 @@ def pop_guard(opts: dict, owner: str, context, measurement_names, force_limit_n:
         raise InputError(f"{who}: option endstop_guard must be true or false, got {on!r}")
     for name, v in values.items():
         values[name] = positive_number(who, name, v, allow_zero=name in ("friction_compensation_n",
+                                                                         "friction_lead_s",
                                                                          "endstop_floor_credit",
                                                                          "endstop_engage_fraction", "shock_fade"),
                                        kind="option")
@@ -411,10 +449,17 @@ def pop_guard(opts: dict, owner: str, context, measurement_names, force_limit_n:
     names = tuple(measurement_names)
     if "stroke" not in names:
         raise InputError(f"{who}: the end-stop guard needs the stroke measurement")
+    if values["friction_compensation_n"] > 0 and values["friction_full_mps2"] <= values["friction_onset_mps2"]:
+        raise InputError(f"{who}: option friction_full_mps2 must be above friction_onset_mps2 "
+                         f"({values['friction_onset_mps2']:g} m/s^2)")
+    if values["friction_compensation_n"] > 0 and values["friction_fade_mps"] < 2.0 * values["friction_velocity_mps"]:
+        raise InputError(f"{who}: option friction_fade_mps = {values['friction_fade_mps']:g} m/s must be at least "
+                         f"twice friction_velocity_mps ({values['friction_velocity_mps']:g} m/s), where the "
+                         f"compensation is whole")
     if values["shock_fade"] > 0 and values["shock_fade_full_mps2"] <= values["shock_fade_onset_mps2"]:
         raise InputError(f"{who}: option shock_fade_full_mps2 must be above shock_fade_onset_mps2 "
                          f"({values['shock_fade_onset_mps2']:g} m/s^2)")
-    for name in ("shock_fade", "endstop_floor_credit"):  # the options that read the floor acceleration
+    for name in ("shock_fade", "endstop_floor_credit", "friction_compensation_n"):  # they read the floor
         if values[name] > 0 and "floor_acc" not in names:
             raise InputError(f"{who}: option {name} = {values[name]:g} needs the floor_acc measurement, which this "
                              f"controller does not read (set it to 0)")
@@ -431,7 +476,12 @@ def pop_guard(opts: dict, owner: str, context, measurement_names, force_limit_n:
                              engage_fraction=values["endstop_engage_fraction"], fade_depth=values["shock_fade"],
                              fade_onset_mps2=values["shock_fade_onset_mps2"],
                              fade_full_mps2=values["shock_fade_full_mps2"],
-                             min_distance_m=values["endstop_min_distance_m"])
+                             min_distance_m=values["endstop_min_distance_m"],
+                             friction_lead_s=values["friction_lead_s"],
+                             friction_onset_mps2=values["friction_onset_mps2"],
+                             friction_full_mps2=values["friction_full_mps2"],
+                             friction_return_m=values["friction_return_m"],
+                             friction_fade_mps=values["friction_fade_mps"])
     floor_index = names.index("floor_acc") if "floor_acc" in names else -1
     return EndstopGuard(params, names.index("stroke"), floor_index)
 

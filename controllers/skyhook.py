@@ -146,10 +146,11 @@ def design_skyhook(context, **options) -> Skyhook:
     fc = opts.pop("cutoff_hz", CUTOFF_HZ)
     on = guard.get("endstop_guard", True)
     def _positive(name):  # a guard option that reads the floor acceleration, above 0 (bad values: pop_guard's)
-        v = guard.get(name, SKYHOOK_GUARD_DEFAULTS[name])
+        v = guard.get(name, {**GUARD_DEFAULTS, **SKYHOOK_GUARD_DEFAULTS}[name])
         return isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
 
-    read_floor = on is True and (_positive("endstop_floor_credit") or _positive("shock_fade"))
+    read_floor = on is True and (_positive("endstop_floor_credit") or _positive("shock_fade")
+                                 or _positive("friction_compensation_n"))
     rate = STROKE_RATE_HZ if on is True and stiffening.damping_n_s_per_m > 0 else None
     controller = attach_guard(Skyhook(c, fc, 1.0 / context.controller_rate_hz, read_stroke=on is True,
                                       read_floor=read_floor, stroke_rate_hz=rate),

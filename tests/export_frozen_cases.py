@@ -16,6 +16,12 @@ acceleration, ``seat_endstop(f, s, a_floor)``, every guarded export's call passe
 credit), the LQG's and the MPC's guard credit it (``EG_FLOOR``), and every guard engages gradually far from the
 stop (``EG_ENGAGE``, ``eg_c``; docs/controllers.md, "Shocks").
 
+Rewritten for the skyhook-friction case at issue 23's twenty-sixth shock pass (a change of the C that is meant):
+the friction compensation is added after the engagement, predicts the stroke velocity ahead by the floor's
+acceleration and acts on a shock's return only (``EG_FLEAD``, ``EG_FON``, ``EG_FFULL``, ``EG_FRET``; no ``tanh``).
+The other guarded cases pin ``friction_compensation_n = 0`` (the default is 40 N since that pass), so their
+text is what it was.
+
 Per case and file, three things are frozen: the text with every floating-point constant written as ``#``
 (``<case>.<file>``, a list of them ``#, ...``: the C's structure, diffable, independent of the last digit a LAPACK build gives a
 design), the constants themselves (``numbers.json``, compared to a relative 1e-6: a multithreaded BLAS moves a design's
@@ -65,16 +71,16 @@ def cases():
     from controllers.export.c_mpc_mcu import mcu_c_sources
 
     return {
-        "lqg-double": lambda: c_sources(_linear("lqg", endstop_margin_m=0.005), "double"),
+        "lqg-double": lambda: c_sources(_linear("lqg", endstop_margin_m=0.005, friction_compensation_n=0.0), "double"),
         "lqg-single-noguard": lambda: c_sources(_linear("lqg", endstop_guard=False), "single"),
         "skyhook-friction": lambda: c_sources(_linear("skyhook", cutoff_hz=0.15, friction_compensation_n=40.0, endstop_margin_m=0.005, endstop_velocity_hz=20.0), "double"),
         "skyhook-unclipped": lambda: c_sources(_linear("skyhook", cutoff_hz=0.15, endstop_guard=False), "double"),
-        "skyhook-limit": lambda: c_sources(_linear("skyhook", cutoff_hz=0.15, endstop_margin_m=0.005, endstop_velocity_hz=20.0), "single", force_limit_n=800.0),
+        "skyhook-limit": lambda: c_sources(_linear("skyhook", cutoff_hz=0.15, endstop_margin_m=0.005, endstop_velocity_hz=20.0, friction_compensation_n=0.0), "single", force_limit_n=800.0),
         "passive": lambda: c_sources(_linear("passive"), "double", force_limit_n=1000.0),
-        "mpc-double": lambda: mpc_c_sources(_mpc(endstop_margin_m=0.005, stroke_margin=0.95), "double"),
+        "mpc-double": lambda: mpc_c_sources(_mpc(endstop_margin_m=0.005, stroke_margin=0.95, friction_compensation_n=0.0), "double"),
         "mpc-single-slew": lambda: mpc_c_sources(_mpc(endstop_guard=False, slew_limit_n_per_s=2e4), "single"),
         "mpc-qrqp": lambda: mpc_c_sources(_mpc(endstop_guard=False), "double", solver="qrqp"),
-        "mcu-single": lambda: mcu_c_sources(_mpc(endstop_margin_m=0.005, stroke_margin=0.95), "single"),
+        "mcu-single": lambda: mcu_c_sources(_mpc(endstop_margin_m=0.005, stroke_margin=0.95, friction_compensation_n=0.0), "single"),
         "mcu-double-slew": lambda: mcu_c_sources(_mpc(endstop_guard=False, slew_limit_n_per_s=2e4), "double"),
     }
 

@@ -39,9 +39,10 @@ def params(lqg):
 
 @pytest.fixture(scope="module")
 def credit_params(params):
-    """The LQG's guard without its shock fade: the floor credit's tests read the floor acceleration for the
-    credit alone (the fade, which also reads it, has its own tests below)."""
-    return dataclasses.replace(params, fade_depth=0.0)
+    """The LQG's guard without its shock fade and friction compensation: the floor credit's tests read the floor
+    acceleration for the credit alone (the fade and the compensation, which also read it, have their own tests
+    below)."""
+    return dataclasses.replace(params, fade_depth=0.0, friction_n=0.0)
 
 
 def test_defaults_come_from_the_context(context, params):
@@ -173,22 +174,34 @@ def _approach(n: int, ny: int, stroke_col: int, seed: int = 3) -> np.ndarray:
     return y
 
 
-@pytest.mark.parametrize("family", ["skyhook", "lqg"])
+@pytest.mark.parametrize("family", ["skyhook", "skyhook-friction", "lqg"])
 def test_c_export_of_the_guard_equals_python(tmp_path, context, family):
     """The compiled law + guard through ctypes against the Python controller on a constructed approach to the
-    stop (the guard active on most samples): within 1e-9 of the force scale, in double precision."""
+    stop (the guard active on most samples, the LQG's friction compensation on the return): within 1e-9 of
+    the force scale, in double precision."""
+    from workbench.physics.guard import friction_compensation_n
+
     if find_compiler() is None:
         pytest.skip("no C compiler")
-    ctrl = design_skyhook(context) if family == "skyhook" else design_lqg(context)
+    ctrl = {"skyhook": lambda: design_skyhook(context),
+            "skyhook-friction": lambda: design_skyhook(context, friction_compensation_n=40.0),
+            "lqg": lambda: design_lqg(context)}[family]()
     c_ctrl = CompiledController(compile_shared(c_sources(ctrl, "double", force_limit_n=context.force_limit_n),
                                                tmp_path))
     assert c_ctrl.measurement_names == ctrl.measurement_names
     y = _approach(400, len(ctrl.measurement_names), ctrl.guard.stroke_index)
     ctrl.reset()
     c_ctrl.reset()
-    ref = np.array([ctrl.step(row.copy()) for row in y])
+    ref, comp = [], []
+    for row in y:
+        ref.append(ctrl.step(row.copy()))
+        comp.append(friction_compensation_n(row[ctrl.guard.stroke_index], ctrl.guard.velocity_mps,
+                                            row[ctrl.guard.floor_index], ctrl.guard.params.arguments()))
+    ref = np.array(ref)
     got = np.array([c_ctrl.step(list(row)) for row in y])
     assert ctrl.guard.active_steps >= 50
+    if ctrl.guard.params.friction_n > 0:  # the compensation acts on the return
+        assert np.sum(np.abs(comp) > 1.0) >= 20
     if ctrl.guard.params.fade_depth > 0:  # the LQG: its shock fade acts on a fifth of the samples
         assert np.sum(np.abs(y[:, ctrl.guard.floor_index]) > ctrl.guard.params.fade_onset_mps2) >= 50
     scale = max(1.0, float(np.max(np.abs(ref))))
@@ -196,9 +209,44 @@ def test_c_export_of_the_guard_equals_python(tmp_path, context, family):
 
 
 def test_friction_compensation_term(params):
-    """F_c tanh(v / v_s) is added to the law's force (far from the stops, where the guard is otherwise off)."""
-    p = dataclasses.replace(params, friction_n=40.0)
-    assert guard_force(100.0, 0.0, 0.01, p) == pytest.approx(100.0 + 40.0 * np.tanh(1.0), rel=1e-12)
+    """Far from the stops: on a shock's return, fast, the whole F_c with the sign of the predicted velocity; 0
+    while the stroke moves outward, below v_s, or where the floor is calm; the lead moves the reversal."""
+    p = dataclasses.replace(params, friction_n=40.0, friction_velocity_mps=0.03, friction_lead_s=0.02,
+                            friction_onset_mps2=3.0, friction_full_mps2=6.0, friction_return_m=0.002,
+                            friction_fade_mps=1.0,  # no fade-out below 1 m/s (checked last)
+                            fade_depth=0.0)  # the law's force as it is (the shock fade reads the same floor)
+    # returning from +10 mm at 0.1 m/s (v_p = -0.1 - 0.02 * 8 = -0.26), the floor at 8 m/s^2: -F_c
+    assert guard_force(100.0, 0.01, -0.1, p, 8.0) == pytest.approx(60.0, rel=1e-12)
+    assert guard_force(100.0, -0.01, 0.1, p, -8.0) == pytest.approx(140.0, rel=1e-12)
+    assert guard_force(100.0, -0.01, 0.18, p, 8.0) == 100.0  # v_p = 0.02, below v_s: 0
+    assert guard_force(100.0, 0.01, 0.1, p, -8.0) == 100.0  # moving outward (v_p = 0.26, s > 0): 0
+    assert guard_force(100.0, 0.01, -0.1, p, 1.0) == 100.0  # a calm floor: 0
+    assert guard_force(100.0, 0.01, -0.01, p, 0.0) == 100.0  # below v_s: 0
+    # the lead: at v = +0.01 (still moving out) a floor at +8 m/s^2 predicts the return (v_p = -0.15)
+    assert guard_force(100.0, 0.01, 0.01, p, 8.0) == pytest.approx(60.0, rel=1e-12)
+    # half-way up its three smoothsteps: v_p = -1.5 v_s, |a_floor| = 4.5, -sign(v_p) s = s_r / 2
+    half = guard_force(0.0, 0.001, -0.045 - 0.02 * 4.5, p, -4.5)
+    assert half == pytest.approx(-40.0 * 0.5 ** 3, rel=1e-12)
+    # the fade-out: half at 1.5 v_f, none from 2 v_f (v_p = -0.225 and -0.3 with v_f = 0.15)
+    faded = dataclasses.replace(p, friction_fade_mps=0.15)
+    assert guard_force(0.0, 0.01, -0.065, faded, 8.0) == pytest.approx(-20.0, rel=1e-12)
+    assert guard_force(0.0, 0.01, -0.14, faded, 8.0) == 0.0
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(-0.03, 0.03), st.floats(-1.0, 1.0), st.floats(-30.0, 30.0), st.floats(1.0, 200.0))
+def test_friction_compensation_bounds(params, stroke_m, velocity_mps, floor_acc_mps2, friction_n):
+    """|F_fc| <= F_c; it pushes along the predicted motion (cancelling a friction that opposes it) and only
+    toward centre; odd in (s, v, a_floor)."""
+    from workbench.physics.guard import friction_compensation_n
+
+    p = dataclasses.replace(params, friction_n=friction_n, friction_lead_s=0.021, friction_fade_mps=0.15)
+    par = p.arguments()
+    f = friction_compensation_n(stroke_m, velocity_mps, floor_acc_mps2, par)
+    vp = velocity_mps - 0.021 * floor_acc_mps2
+    assert abs(f) <= friction_n * (1 + 1e-12)
+    assert f * vp >= 0.0 and f * stroke_m <= 0.0
+    assert friction_compensation_n(-stroke_m, -velocity_mps, -floor_acc_mps2, par) == pytest.approx(-f, abs=1e-12)
 
 
 def test_skyhook_guard_brakes_earlier(context):
@@ -326,8 +374,10 @@ def test_shock_fade_option_errors(context):
     with pytest.raises(InputError, match="option 'shock_fade_onset_mps2' must be a positive number, got 0"):
         design_lqg(context, shock_fade_onset_mps2=0.0)
     with pytest.raises(InputError, match="shock_fade = 0.7 needs the floor_acc measurement"):
-        pop_guard({"endstop_floor_credit": 0.0}, "mine", context, ("seat_acc", "stroke"))
-    guard = pop_guard({"endstop_floor_credit": 0.0, "shock_fade": 0.0}, "mine", context, ("seat_acc", "stroke"))
+        pop_guard({"endstop_floor_credit": 0.0, "friction_compensation_n": 0.0}, "mine", context,
+                  ("seat_acc", "stroke"))
+    guard = pop_guard({"endstop_floor_credit": 0.0, "shock_fade": 0.0, "friction_compensation_n": 0.0}, "mine",
+                      context, ("seat_acc", "stroke"))
     assert guard.floor_index == -1 and guard.params.fade_depth == 0.0
 
 
@@ -335,11 +385,29 @@ def test_floor_credit_needs_the_floor_measurement(context):
     from controllers.endstop import pop_guard
 
     with pytest.raises(InputError, match="endstop_floor_credit = 1 needs the floor_acc measurement"):
-        pop_guard({"endstop_floor_credit": 1.0, "shock_fade": 0.0}, "mine", context, ("seat_acc", "stroke"))
-    assert pop_guard({"endstop_floor_credit": 0.0, "shock_fade": 0.0}, "mine", context,
-                     ("seat_acc", "stroke")).floor_index == -1
+        pop_guard({"endstop_floor_credit": 1.0, "shock_fade": 0.0, "friction_compensation_n": 0.0}, "mine", context,
+                  ("seat_acc", "stroke"))
+    with pytest.raises(InputError, match="friction_compensation_n = 40 needs the floor_acc measurement"):
+        pop_guard({"endstop_floor_credit": 0.0, "shock_fade": 0.0}, "mine", context, ("seat_acc", "stroke"))
+    assert pop_guard({"endstop_floor_credit": 0.0, "shock_fade": 0.0, "friction_compensation_n": 0.0}, "mine",
+                     context, ("seat_acc", "stroke")).floor_index == -1
     with pytest.raises(InputError, match="endstop_floor_credit"):
         design_lqg(context, endstop_floor_credit=-0.5)
+
+
+def test_friction_option_errors(context):
+    """The friction compensation's window and gate must be ordered; its defaults (40 N on the LQG, 0 on the
+    skyhook) and a skyhook with it reads the floor."""
+    with pytest.raises(InputError, match="option friction_full_mps2 must be above friction_onset_mps2"):
+        design_lqg(context, friction_onset_mps2=6.0, friction_full_mps2=5.0)
+    with pytest.raises(InputError, match="friction_fade_mps = 0.05 m/s must be at least twice friction_velocity_mps"):
+        design_lqg(context, friction_fade_mps=0.05)
+    with pytest.raises(InputError, match="option 'friction_compensation_n' must be a non-negative number, got -1"):
+        design_lqg(context, friction_compensation_n=-1.0)
+    assert design_lqg(context).guard.params.friction_n == 40.0
+    assert design_skyhook(context).guard.params.friction_n == 0.0
+    sky = design_skyhook(context, endstop_floor_credit=0.0, friction_compensation_n=40.0)
+    assert sky.measurement_names == ("seat_acc", "stroke", "floor_acc") and sky.guard.params.friction_n == 40.0
 
 
 def test_engagement_closed_form(params):

@@ -15,7 +15,7 @@ import os
 import numpy as np
 import pytest
 
-from controllers.export.c_common import (ENDSTOP_DFLOOR_OPS, ENDSTOP_ENGAGE_OPS, ENDSTOP_FADE_OPS,
+from controllers.export.c_common import (ENDSTOP_DFLOOR_OPS, ENDSTOP_ENGAGE_OPS, ENDSTOP_FADE_OPS, ENDSTOP_FRICTION_OPS,
                                         ENDSTOP_FLOOR_OPS, ENDSTOP_OPS, ENDSTOP_STIFFEN_OPS,
                                         ENDSTOP_STIFFEN_VELOCITY_OPS)
 from hypothesis import HealthCheck, given, settings
@@ -276,7 +276,7 @@ def test_lqg_figures(lqg_sources):
     scalars, to alignment; operations counted from the law's shapes (plus the end-stop guard's ENDSTOP_OPS, on
     by default since issue 23, its floor credit's ENDSTOP_FLOOR_OPS, the LQG reading the floor acceleration, its gradual engagement's
     ENDSTOP_ENGAGE_OPS, its shock fade's ENDSTOP_FADE_OPS and its stroke stiffening's ENDSTOP_STIFFEN_OPS with the
-    stiffening force's 2 (nx + ny) and its velocity factor's ENDSTOP_STIFFEN_VELOCITY_OPS, and its speed-dependent distance floor's ENDSTOP_DFLOOR_OPS); the estimate within
+    stiffening force's 2 (nx + ny) and its velocity factor's ENDSTOP_STIFFEN_VELOCITY_OPS, its speed-dependent distance floor's ENDSTOP_DFLOOR_OPS and its friction compensation's ENDSTOP_FRICTION_OPS); the estimate within
     25 %."""
     src = lqg_sources["double"]
     d = c_defines(src)
@@ -289,7 +289,8 @@ def test_lqg_figures(lqg_sources):
     assert static <= fig["ram_bytes"] <= static + 128
     assert fig["ops_per_step"] == (4 * ny + 2 + 2 * (nx + ny) + 2 + 1 + nx * (2 * nx + 2 * ny + 2) + ENDSTOP_OPS
                                   + ENDSTOP_FLOOR_OPS + ENDSTOP_ENGAGE_OPS + ENDSTOP_FADE_OPS + ENDSTOP_STIFFEN_OPS
-                                  + ENDSTOP_STIFFEN_VELOCITY_OPS + 2 * (nx + ny) + ENDSTOP_DFLOOR_OPS)
+                                  + ENDSTOP_STIFFEN_VELOCITY_OPS + 2 * (nx + ny) + ENDSTOP_DFLOOR_OPS
+                                  + ENDSTOP_FRICTION_OPS)
     est = _estimated_footprint(src, ["seat_controller.c"])
     assert not est["measured"] and "estimated" in est["method"]
     assert abs(est["code_bytes"] / fig["code_bytes"] - 1) <= 0.25 and abs(est["ram_bytes"] / fig["ram_bytes"] - 1) <= 0.25

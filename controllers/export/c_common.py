@@ -592,9 +592,10 @@ class CompiledController:
 #: ops counts count (adds, multiplications, divisions, comparisons 1 each): the velocity filter 6 and its
 #: flag 1, sign 2, d 4, a_req 3, the spring and damper 3, a_law 5, the gap weight 10, |s| and |v| 4, the
 #: zone's start 2, its weight 10, the brake 5, the return spring 7, the blend 3, the clip 2: 67; a friction
-#: compensation adds 4 (tanh counted 1).
+#: compensation adds 59 (the predicted velocity 2, its sign 2, |v_p| and |a_floor| 2, 2 v_s and 2 v_f 2, four
+#: smoothsteps 40, 1 - the fade 1, -sign s 2, the five products 5, the sum 1, the clip 2).
 ENDSTOP_OPS = 67
-ENDSTOP_FRICTION_OPS = 4
+ENDSTOP_FRICTION_OPS = 59
 #: The floor credit adds 4 (the product, the test, the credit's product and the sum).
 ENDSTOP_FLOOR_OPS = 4
 #: The shock fade adds 15 (|a_floor| 2, its smoothstep 10 as the gap weight's is counted, the depth's product,
@@ -631,7 +632,7 @@ def endstop_ops(sources: dict[str, str]) -> int:
 def endstop_values(guard, stiffening_terms: int = 0) -> dict:
     """The values of an export template's end-stop fields: ``ENDSTOP`` (a guard is there), ``ENDSTOP_DEFS``
     (:func:`endstop_c`, or nothing), ``STROKE_INDEX`` (where the stroke is in ``y``), ``FLOOR`` with
-    ``FLOOR_INDEX`` (the floor acceleration the guard's floor credit and shock fade read; ``0.0`` is passed
+    ``FLOOR_INDEX`` (the floor acceleration the guard's floor credit, shock fade and friction compensation read; ``0.0`` is passed
     in its place without either), and ``STIFFEN`` (the caller passes the law's stiffening force, a sum of
     ``stiffening_terms`` products; :mod:`controllers.stiffening`).
 
@@ -688,8 +689,9 @@ def _floor_faded(guard) -> bool:
 
 
 def _reads_floor(guard) -> bool:
-    """The guard's C takes the floor acceleration (its credit or its fade uses it)."""
-    return _floor_credited(guard) or _floor_faded(guard)
+    """The guard's C takes the floor acceleration (its credit, its fade or its friction compensation uses it)."""
+    return (_floor_credited(guard) or _floor_faded(guard)
+            or (guard.params.friction_n > 0 and guard.floor_index >= 0))
 
 
 def endstop_c(guard, stiffening_terms: int = 0) -> str:
@@ -697,10 +699,9 @@ def endstop_c(guard, stiffening_terms: int = 0) -> str:
 
     Defines ``static void seat_endstop_reset(void)`` and ``static double seat_endstop(double f,
     double s, double a_floor)`` (the law's force ``f``, N, the stroke ``s``, m, and the floor acceleration
-    ``a_floor``, m/s^2, after the offsets; unused without a floor credit or a shock fade), which run
+    ``a_floor``, m/s^2, after the offsets; unused without a floor credit, a shock fade or a friction compensation), which run
     :meth:`controllers.endstop.EndstopGuard.apply`'s arithmetic: the filtered stroke difference,
-    the shock fade, ``a_req``, the gap and zone weights, the blend and the clip.  ``tanh`` (and ``<math.h>``) only
-    with a friction compensation.  With ``stiffening_terms > 0`` it is ``seat_endstop(f, df, s, a_floor)``: the
+    the shock fade, ``a_req``, the gap and zone weights, the blend, the clip and the friction compensation.  With ``stiffening_terms > 0`` it is ``seat_endstop(f, df, s, a_floor)``: the
     law's stiffening force ``df`` (N) comes second, and the stroke's slow mean square and ``sqrt`` are added
     (:func:`workbench.physics.guard.stiffened_force_n`).
 
@@ -717,7 +718,7 @@ def endstop_c(guard, stiffening_terms: int = 0) -> str:
     p = guard.params
     num = lambda v: c_number(float(v), "double")  # noqa: E731 - local shorthand
     stiffen = stiffening_terms > 0
-    return render("endstop.c.in", FRICTION=p.friction_n > 0, MATH=p.friction_n > 0 or stiffen, STIFFEN=stiffen,
+    return render("endstop.c.in", FRICTION=p.friction_n > 0, MATH=stiffen, STIFFEN=stiffen,
                   ST_TERMS=int(stiffening_terms), ST_POLE=num(math.exp(-p.sample_time_s / p.stiffen_time_s)),
                   ST_ATTACK_POLE=num(math.exp(-p.sample_time_s / p.stiffen_attack_s)),
                   STVEL=stiffen and p.stiffen_velocity_mps > 0, ST_VELOCITY_MPS=num(p.stiffen_velocity_mps),
@@ -726,6 +727,9 @@ def endstop_c(guard, stiffening_terms: int = 0) -> str:
                   ONSET_MPS2=num(p.onset_mps2), FULL_MPS2=num(p.full_mps2),
                   STIFFNESS_N_PER_M=num(p.stiffness_n_per_m), DAMPING_N_S_PER_M=num(p.damping_n_s_per_m),
                   FRICTION_N=num(p.friction_n), FRICTION_VELOCITY_MPS=num(p.friction_velocity_mps),
+                  FRICTION_LEAD_S=num(p.friction_lead_s), FRICTION_ONSET_MPS2=num(p.friction_onset_mps2),
+                  FRICTION_FULL_MPS2=num(p.friction_full_mps2), FRICTION_RETURN_M=num(p.friction_return_m),
+                  FRICTION_FADE_MPS=num(p.friction_fade_mps),
                   FORCE_LIMIT_N=num(p.force_limit_n), DMIN_M=num(p.min_distance_m), DFLOOR=p.min_distance_m != D_MIN_M,
                   DMIN_FAST_M=num(D_MIN_M), DFLOOR_V1_MPS=num(FLOOR_SPEEDS_MPS[0]), DFLOOR_V2_MPS=num(FLOOR_SPEEDS_MPS[1]), FLOOR=_reads_floor(guard),
                   CREDIT=_floor_credited(guard), FLOOR_CREDIT=num(p.floor_credit), ENGAGE=p.engage_fraction > 0,

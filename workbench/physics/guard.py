@@ -12,7 +12,9 @@ stepper (:mod:`workbench.physics.stepper`):
 * :func:`stroke_mean_square_m2` and :func:`stiffened_force_n`: the law's stiffening force
   (a stiffer design's force minus the law's, :mod:`controllers.stiffening`) added by a weight on the
   stroke's mean-square envelope;
-* :func:`guard_step`: one sample of the guard, in the order velocity filter, stiffening, fade, brake, engagement.
+* :func:`friction_compensation_n`: the force that cancels the frame's friction on a shock's return;
+* :func:`guard_step`: one sample of the guard, in the order velocity filter, stiffening, fade, brake, engagement,
+  friction compensation.
 
 :class:`controllers.endstop.EndstopGuard`, the truth stepper and the MPC kernel call :func:`guard_step`
 (compiled, :mod:`workbench.physics.stepper`), so the controller stepped from Python and the compiled loops
@@ -32,6 +34,7 @@ __all__ = [
     "distance_floor_m",
     "engaged_force_n",
     "faded_force_n",
+    "friction_compensation_n",
     "guard_step",
     "guarded_force_n",
     "smoothstep",
@@ -53,10 +56,12 @@ GUARD_ARGUMENTS = ("travel_m", "margin_m", "zone_m", "mass_kg", "onset_mps2", "f
                    "friction_velocity_mps", "stiffness_n_per_m", "damping_n_s_per_m", "force_limit_n",
                    "floor_credit", "engage_fraction", "fade_depth", "fade_onset_mps2", "fade_full_mps2",
                    "stiffen_from_m", "stiffen_to_m", "stiffen_time_s", "stiffen_attack_s", "stiffen_velocity_mps",
-                   "min_distance_m")
+                   "min_distance_m", "friction_lead_s", "friction_onset_mps2", "friction_full_mps2",
+                   "friction_return_m", "friction_fade_mps")
 (_TRAVEL, _MARGIN, _ZONE, _MASS, _ONSET, _FULL, _FRICTION, _FRICTION_V, _KS, _CS,
  _LIMIT, _FLOOR, _ENGAGE, _FADE, _FADE_ON, _FADE_FULL, _STIFF_FROM, _STIFF_TO, _STIFF_TIME, _STIFF_ATTACK,
- _STIFF_V, _DMIN) = range(len(GUARD_ARGUMENTS))
+ _STIFF_V, _DMIN, _FRICTION_LEAD, _FRICTION_ON, _FRICTION_FULL, _FRICTION_RETURN,
+ _FRICTION_FADE) = range(len(GUARD_ARGUMENTS))
 
 
 def smoothstep(x, lo, hi):
@@ -263,8 +268,6 @@ def guarded_force_n(force_n, stroke_m, velocity_mps, par, floor_acc_mps2=0.0):
     travel, margin, zone, mass = par[_TRAVEL], par[_MARGIN], par[_ZONE], par[_MASS]
     ks, cs = par[_KS], par[_CS]
     f = force_n
-    if par[_FRICTION] > 0:
-        f = f + par[_FRICTION] * np.tanh(velocity_mps / par[_FRICTION_V])
     s, v = stroke_m, velocity_mps
     sv = np.sign(v)
     d = stop_distance_m(s, v, par)
@@ -282,6 +285,67 @@ def guarded_force_n(force_n, stroke_m, velocity_mps, par, floor_acc_mps2=0.0):
     # the brake, and a return spring ks beyond the zone's start (so the seat leaves the zone)
     brake = passive - mass * v * np.abs(v) / (2.0 * d) - np.sign(s) * ks * np.maximum(np.abs(s) - start, 0.0)
     return np.minimum(np.maximum(f + w * (brake - f), -par[_LIMIT]), par[_LIMIT])
+
+
+def friction_compensation_n(stroke_m, velocity_mps, floor_acc_mps2, par):
+    """The friction compensation: the force that cancels the frame's friction on a shock's return, N.
+
+    ::
+
+        v_p = v - tau a_floor
+        F_fc = F_c sign(v_p) S(|v_p|; v_s, 2 v_s) (1 - S(|v_p|; v_f, 2 v_f)) S(|a_floor|; a_f1, a_f2)
+               S(-sign(v_p) s; 0, s_r)
+
+    ``F_c`` is ``friction_n`` (0: none), ``tau`` ``friction_lead_s``, ``v_s`` ``friction_velocity_mps``,
+    ``v_f`` ``friction_fade_mps``, ``a_f1``, ``a_f2`` ``friction_onset_mps2``, ``friction_full_mps2`` and
+    ``s_r`` ``friction_return_m``.
+
+    Why each factor (docs/controllers.md, "Shocks", twenty-sixth pass).  Coulomb friction on the seat frame
+    (the realistic truth's 40 N) flips by ``2 F_c`` where the stroke reverses.  On a pothole or a bump that
+    reversal comes while the floor still accelerates hard, and the step in the frame's force is what the
+    spine's response (ISO 2631-5) sees most: without friction the LQG's realistic pothole Dz is 0.41 x
+    passive's, with it 0.88 x.  The compensation must flip with the friction, not after it:
+
+    * ``v_p`` predicts the stroke velocity ``tau`` ahead, as far as the velocity filter and the actuator lag
+      behind (a 20 Hz filter about 8 ms, an actuator of 20 Hz and 5 ms about 13 ms).  The relative
+      acceleration is the seat's minus the floor's, and while the seat is isolated from a floor that
+      accelerates hard it is about ``-a_floor``;
+    * that prediction holds only while the floor accelerates hard, so the compensation is gated by
+      ``|a_floor|``; on a road's swell and on random vibration the reversals are slow, the prediction poor,
+      and a compensation there raised the road rides' VDV;
+    * it acts only while the stroke returns toward centre (``-sign(v_p) s > 0``).  Where the stroke moves
+      toward a stop the friction brakes it, and cancelling that ran the seat past the travel on the pulses
+      (the ideal truth's 15 m/s^2 pulse 35 samples past it);
+    * it fades out above ``v_f``: the friction's step is at the reversal, where the stroke is slow, and on a
+      fast return the friction damps the swing (one EM1 ride's recovery swung the stroke from +45 to -47 mm
+      in 0.25 s, and cancelling the friction there raised that ride's VDV by 8 %);
+    * below ``v_s`` it is 0: the stroke sensor's noise (0.1 mm at 500 Hz) leaves the filtered velocity about
+      0.025 m/s of noise, and a compensation that followed it chattered by +-F_c at rest (a limit cycle on a
+      truth without friction).
+
+    Parameters
+    ----------
+    stroke_m, velocity_mps, floor_acc_mps2 : float or ndarray
+        The measured stroke (m), the filtered stroke velocity (m/s) and the measured floor acceleration
+        (m/s^2; 0 when not measured).
+    par : sequence of float
+        The guard's parameters (:data:`GUARD_ARGUMENTS`).
+
+    Returns
+    -------
+    float or ndarray
+        ``F_fc``, N (0 with ``friction_n = 0``).
+    """
+    fc = par[_FRICTION]
+    if fc <= 0.0:
+        return 0.0 * velocity_mps
+    vp = velocity_mps - par[_FRICTION_LEAD] * floor_acc_mps2
+    sv = np.sign(vp)
+    vs = par[_FRICTION_V]
+    speed, fade = np.abs(vp), par[_FRICTION_FADE]
+    return (fc * sv * smoothstep(speed, vs, 2.0 * vs) * (1.0 - smoothstep(speed, fade, 2.0 * fade))
+            * smoothstep(np.abs(floor_acc_mps2), par[_FRICTION_ON], par[_FRICTION_FULL])
+            * smoothstep(-sv * stroke_m, 0.0, par[_FRICTION_RETURN]))
 
 
 def engaged_force_n(force_n, guarded_n, previous_correction_n, stroke_m, velocity_mps, par, sample_time_s):
@@ -330,7 +394,8 @@ def engaged_force_n(force_n, guarded_n, previous_correction_n, stroke_m, velocit
 def guard_step(force_n, stiffening_n, stroke_m, floor_acc_mps2, velocity_mps, previous_stroke_m, seen,
                correction_n, mean_square_m2, par, alpha, sample_time_s):
     """One sample of the guard: its velocity filter, :func:`stroke_mean_square_m2`, :func:`stiffened_force_n`,
-    :func:`faded_force_n`, :func:`guarded_force_n` and :func:`engaged_force_n`.
+    :func:`faded_force_n`, :func:`guarded_force_n`, :func:`engaged_force_n` and :func:`friction_compensation_n`
+    (added last and clipped again).
 
     Parameters
     ----------
@@ -365,4 +430,8 @@ def guard_step(force_n, stiffening_n, stroke_m, floor_acc_mps2, velocity_mps, pr
     force_n = faded_force_n(force_n, floor_acc_mps2, par)
     guarded = guarded_force_n(force_n, stroke_m, velocity_mps, par, floor_acc_mps2)
     out, correction = engaged_force_n(force_n, guarded, correction_n, stroke_m, velocity_mps, par, sample_time_s)
+    if par[_FRICTION] > 0.0:
+        # after the engagement, whose ramp is slowest where the stroke reverses (its fraction is ~ |v|)
+        out = out + friction_compensation_n(stroke_m, velocity_mps, floor_acc_mps2, par)
+        out = min(max(out, -par[_LIMIT]), par[_LIMIT])
     return out, velocity_mps, correction, mean_square_m2

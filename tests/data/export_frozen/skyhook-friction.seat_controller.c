@@ -129,8 +129,14 @@ static const double EG_ON = #;
 static const double EG_FULL = #;
 static const double EG_KS = #;
 static const double EG_CS = #;
+/* the friction compensation on a shock's return (workbench.physics.guard.friction_compensation_n) */
 static const double EG_FC = #;
 static const double EG_VS = #;
+static const double EG_FLEAD = #;
+static const double EG_FON = #;
+static const double EG_FFULL = #;
+static const double EG_FRET = #;
+static const double EG_FFADE = #;
 static const double EG_FLOOR = #;
 /* the stroke stiffening (controllers/stiffening.py): the law's stiffening force df, the caller's
  * EG_ST_TERMS products, added by S(stroke r.m.s. envelope; EG_ST_FROM, EG_ST_TO); the envelope's
@@ -171,6 +177,7 @@ static double seat_endstop(double f, double df, double s, double a_floor)
     double sv, d, a_req, passive, a_law, w, wp, start, brake, as, av, out, dmin;
     double f0, c_t, c, ac, ap, ve, frac;
     double sq, b, ws;
+    double vp, sp, avp, afl;
     if (eg_started) {
         eg_v = EG_ALPHA * eg_v + (# - EG_ALPHA) * (s - eg_s_prev) / EG_TS;
     }
@@ -184,7 +191,6 @@ static double seat_endstop(double f, double df, double s, double a_floor)
         f += ws * df;
     }
     f0 = f;
-    f += EG_FC * tanh(eg_v / EG_VS);
     sv = eg_v > 0 ? # : (eg_v < 0 ? # : #);
     av = eg_v < 0 ? -eg_v : eg_v;
     dmin = EG_DMIN;
@@ -218,6 +224,15 @@ static double seat_endstop(double f, double df, double s, double a_floor)
     }
     eg_c = c;
     out = f0 + c;
+    if (out > EG_LIMIT) out = EG_LIMIT;
+    if (out < -EG_LIMIT) out = -EG_LIMIT;
+    /* after the engagement, whose ramp is slowest where the stroke reverses */
+    vp = eg_v - EG_FLEAD * a_floor;  /* the stroke velocity EG_FLEAD ahead */
+    sp = vp > 0 ? # : (vp < 0 ? # : #);
+    avp = vp < 0 ? -vp : vp;
+    afl = a_floor < 0 ? -a_floor : a_floor;
+    out += EG_FC * sp * eg_smooth(avp, EG_VS, # * EG_VS) * (# - eg_smooth(avp, EG_FFADE, # * EG_FFADE))
+           * eg_smooth(afl, EG_FON, EG_FFULL) * eg_smooth(-sp * s, #, EG_FRET);
     if (out > EG_LIMIT) out = EG_LIMIT;
     if (out < -EG_LIMIT) out = -EG_LIMIT;
     return out;
