@@ -714,6 +714,7 @@ def shock_template(pulse_s: float, fs_hz: float) -> np.ndarray:
     pulse = np.where(t <= width, np.sin(np.pi * np.clip(t, 0.0, width) / width), 0.0)
     tau = t - width
     inside = (tau > 0) & (tau < recovery)
+    inside[-1] = False  # the last sample is the recovery's end, to within the 1e-9 of n (rounding put it inside)
     arg = np.pi * np.clip(tau, 0.0, recovery) / recovery
     basis = np.where(inside, np.vstack([-np.sin(arg), np.sin(2.0 * arg)]), 0.0)
     v_p, x_p = _piecewise_linear_end(pulse, 1.0 / fs)
