@@ -119,10 +119,16 @@ def test_noiseless_calibration_cancels_the_offsets_exactly(lqg):
     """Constant rows: the mean about the first row is that row exactly, so y - offsets = 0 and the command is 0.
     Uncalibrated, the law's -1 kN with the floor reading 1 g (above the shock fade's full 8 m/s^2): 1 - 0.7 of it,
     over 0.35 s: before the stroke's envelope (attack 0.5 s) of the 20 mm offset reaches the stiffening's 15 mm
-    (``0.02 sqrt(1 - exp(-0.35 / 0.5))`` = 14.2 mm), after which the stiffening adds its force too."""
+    (``0.02 sqrt(1 - exp(-0.35 / 0.5))`` = 14.2 mm), after which the stiffening adds its force too.  And the
+    friction compensation: the 1 g reads as a floor pushing the stroke back from its +20 mm at
+    ``tau a_floor`` = 0.021 x 9.81 m/s, in its fade-out band (0.15-0.3 m/s), so -40 N (1 - S(0.206; 0.15, 0.3))."""
+    from workbench.physics.guard import smoothstep
+
     c = lqg["double"]
     got = rest_command(c, OFFSETS, noise={}, calibrate_s=0.1, run_s=0.35)
-    assert got["command_max_n"] == 0.0 and got["uncalibrated_last_n"] == pytest.approx(-1000.0 * (1.0 - 0.7), rel=1e-12)
+    friction = -40.0 * (1.0 - smoothstep(0.021 * OFFSETS["floor_acc"], 0.15, 0.3))
+    assert got["command_max_n"] == 0.0
+    assert got["uncalibrated_last_n"] == pytest.approx(-1000.0 * (1.0 - 0.7) + friction, rel=1e-12)
 
 
 def test_set_offsets_and_reset(lqg):

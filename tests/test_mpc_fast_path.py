@@ -32,10 +32,12 @@ RTOL = 1e-9
 #: The guard the numbers below were recorded with: before issue 23's ninth pass (onset / full 1 / 4 m/s^2, no
 #: floor credit, engaged at once, no shock fade), with no stroke stiffening (controllers.stiffening) and the brake's
 #: 1 mm distance floor (2 mm since issue 23's fifteenth shock pass), and no lead on the floor's path nor price on the
-#: high-passed force (the MPCs' 3 ms ``floor_lead_s`` and ``force_hf_weight = 5`` since the twenty-third).
+#: high-passed force (the MPCs' 3 ms ``floor_lead_s`` and ``force_hf_weight = 5`` since the twenty-third), and no
+#: friction compensation (40 N since the twenty-sixth).
 _RECORDED_GUARD = {"endstop_onset_mps2": 1.0, "endstop_full_mps2": 4.0, "endstop_floor_credit": 0.0,
                    "endstop_engage_fraction": 0.0, "shock_fade": 0.0, "stiffening_stroke_lf_weight": 0.0,
-                   "endstop_min_distance_m": 0.001, "floor_lead_s": 0.0, "force_hf_weight": 0.0}
+                   "endstop_min_distance_m": 0.001, "floor_lead_s": 0.0, "force_hf_weight": 0.0,
+                   "friction_compensation_n": 0.0}
 #: The MPC the numbers below were recorded with: the defaults before issue 23's sixth pass (25 steps at 500 Hz,
 #: the model's stroke forecast) and that guard; "osqp-default" is today's default (42 steps, floor-stops-plan,
 #: the guard's floor credit), held to the Python step.  Their QP's stroke margin is 0.95, the default before

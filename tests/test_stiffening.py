@@ -54,8 +54,9 @@ def test_defaults_and_the_guard_carries_the_band(lqg):
             p.stiffen_velocity_mps) == pytest.approx((0.015, 0.025, 2.0, 0.5, 0.1), rel=1e-12)
     c_s, d_s = lqg.guard.stiffening_rows
     assert c_s.shape == (lqg.n_states,) and d_s.shape == (lqg.n_measurements,)
-    assert GUARD_ARGUMENTS[-6:-1] == ("stiffen_from_m", "stiffen_to_m", "stiffen_time_s", "stiffen_attack_s",
-                                      "stiffen_velocity_mps")
+    first = GUARD_ARGUMENTS.index("stiffen_from_m")
+    assert GUARD_ARGUMENTS[first:first + 5] == ("stiffen_from_m", "stiffen_to_m", "stiffen_time_s",
+                                                "stiffen_attack_s", "stiffen_velocity_mps")
 
 
 def test_the_band_scales_with_the_travel():
