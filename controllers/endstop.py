@@ -140,7 +140,7 @@ __all__ = [
 GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_onset_mps2": 0.3,
                   "endstop_full_mps2": 1.5, "endstop_velocity_hz": 20.0,
                   "friction_compensation_n": 40.0, "friction_velocity_mps": 0.03, "friction_lead_s": 0.021,
-                  "friction_onset_mps2": 3.0, "friction_full_mps2": 6.0, "friction_return_m": 0.002,
+                  "friction_onset_mps2": 3.0, "friction_full_mps2": 6.0, "friction_return_m": 0.01,
                   "friction_fade_mps": 0.15,
                   "endstop_floor_credit": 1.0,
                   "endstop_engage_fraction": 0.05, "shock_fade": 0.7, "shock_fade_onset_mps2": 4.0,
@@ -173,7 +173,7 @@ GUARD_OPTION_SPECS = {"endstop_guard": OptionSpec("bool"), "endstop_margin_m": O
                       "friction_lead_s": OptionSpec("float", 0.0, 0.1),
                       "friction_onset_mps2": OptionSpec("float", 0.1, 50.0, "log"),
                       "friction_full_mps2": OptionSpec("float", 0.2, 100.0, "log"),
-                      "friction_return_m": OptionSpec("float", 1e-4, 0.02, "log"),
+                      "friction_return_m": OptionSpec("float", 1e-4, 0.04, "log"),
                       "friction_fade_mps": OptionSpec("float", 0.01, 2.0, "log"),
                       "endstop_floor_credit": OptionSpec("float", 0.0, 3.0),
                       "endstop_engage_fraction": OptionSpec("float", 0.0, 1.0),
@@ -247,7 +247,7 @@ class GuardParameters:
     """a_f1: the friction compensation starts at this |floor acceleration|, m/s^2."""
     friction_full_mps2: float = 6.0
     """a_f2: the friction compensation is whole at and above this |floor acceleration|, m/s^2."""
-    friction_return_m: float = 0.002
+    friction_return_m: float = 0.01
     """s_r: the friction compensation is whole once the stroke returning toward centre is this far out, m."""
     friction_fade_mps: float = 0.15
     """v_f: the friction compensation fades out between this predicted stroke speed and twice it, m/s."""

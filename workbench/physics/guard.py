@@ -315,7 +315,9 @@ def friction_compensation_n(stroke_m, velocity_mps, floor_acc_mps2, par):
       and a compensation there raised the road rides' VDV;
     * it acts only while the stroke returns toward centre (``-sign(v_p) s > 0``).  Where the stroke moves
       toward a stop the friction brakes it, and cancelling that ran the seat past the travel on the pulses
-      (the ideal truth's 15 m/s^2 pulse 35 samples past it);
+      (the ideal truth's 15 m/s^2 pulse 35 samples past it).  It grows over the first ``s_r`` (10 mm) out
+      from centre, so it ends gently where a fast return crosses centre (with 2 mm that end was a 40 N step
+      in 7 ms, and one EM6 ride's peak went above passive's);
     * it fades out above ``v_f``: the friction's step is at the reversal, where the stroke is slow, and on a
       fast return the friction damps the swing (one EM1 ride's recovery swung the stroke from +45 to -47 mm
       in 0.25 s, and cancelling the friction there raised that ride's VDV by 8 %);
