@@ -90,8 +90,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.physics.guard import (D_MIN_M, GUARD_ARGUMENTS, faded_force_n, friction_compensation_n, guarded_force_n,
-                                     smoothstep)
+from workbench.physics.guard import (D_MIN_M, GUARD_ARGUMENTS, faded_force_n, friction_compensated_force_n,
+                                     guarded_force_n, smoothstep)
 from workbench.validation import positive_number
 
 from .base import OptionSpec
@@ -272,8 +272,8 @@ def guard_force(force_n, stroke_m, velocity_mps, p: GuardParameters, floor_acc_m
     """The guarded force from the law's force, the stroke and the estimated stroke velocity (vectorised).
 
     The arithmetic is :func:`workbench.physics.guard.faded_force_n`, then
-    :func:`workbench.physics.guard.guarded_force_n` and :func:`workbench.physics.guard.friction_compensation_n`
-    (clipped), the ones the compiled truth stepper runs, without the engagement's ramp (its state).
+    :func:`workbench.physics.guard.guarded_force_n` and :func:`workbench.physics.guard.friction_compensated_force_n`,
+    the ones the compiled truth stepper runs, without the engagement's ramp (its state).
 
     Parameters
     ----------
@@ -291,9 +291,7 @@ def guard_force(force_n, stroke_m, velocity_mps, p: GuardParameters, floor_acc_m
     par, floor = p.arguments(), np.asarray(floor_acc_mps2, dtype=float)
     s, v = np.asarray(stroke_m, dtype=float), np.asarray(velocity_mps, dtype=float)
     law = faded_force_n(np.asarray(force_n, dtype=float), floor, par)
-    out = guarded_force_n(law, s, v, par, floor)
-    if p.friction_n > 0:
-        out = np.clip(out + friction_compensation_n(s, v, floor, par), -p.force_limit_n, p.force_limit_n)
+    out = friction_compensated_force_n(guarded_force_n(law, s, v, par, floor), s, v, floor, par)
     return float(out) if out.ndim == 0 else out
 
 

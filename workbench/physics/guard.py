@@ -12,7 +12,8 @@ stepper (:mod:`workbench.physics.stepper`):
 * :func:`stroke_mean_square_m2` and :func:`stiffened_force_n`: the law's stiffening force
   (a stiffer design's force minus the law's, :mod:`controllers.stiffening`) added by a weight on the
   stroke's mean-square envelope;
-* :func:`friction_compensation_n`: the force that cancels the frame's friction on a shock's return;
+* :func:`friction_compensation_n`: the force that cancels the frame's friction on a shock's return, and
+  :func:`friction_compensated_force_n` that force added and clipped again;
 * :func:`guard_step`: one sample of the guard, in the order velocity filter, stiffening, fade, brake, engagement,
   friction compensation.
 
@@ -34,6 +35,7 @@ __all__ = [
     "distance_floor_m",
     "engaged_force_n",
     "faded_force_n",
+    "friction_compensated_force_n",
     "friction_compensation_n",
     "guard_step",
     "guarded_force_n",
@@ -339,8 +341,6 @@ def friction_compensation_n(stroke_m, velocity_mps, floor_acc_mps2, par):
         ``F_fc``, N (0 with ``friction_n = 0``).
     """
     fc = par[_FRICTION]
-    if fc <= 0.0:
-        return 0.0 * velocity_mps
     vp = velocity_mps - par[_FRICTION_LEAD] * floor_acc_mps2
     sv = np.sign(vp)
     vs = par[_FRICTION_V]
@@ -348,6 +348,28 @@ def friction_compensation_n(stroke_m, velocity_mps, floor_acc_mps2, par):
     return (fc * sv * smoothstep(speed, vs, 2.0 * vs) * (1.0 - smoothstep(speed, fade, 2.0 * fade))
             * smoothstep(np.abs(floor_acc_mps2), par[_FRICTION_ON], par[_FRICTION_FULL])
             * smoothstep(-sv * stroke_m, 0.0, par[_FRICTION_RETURN]))
+
+
+def friction_compensated_force_n(force_n, stroke_m, velocity_mps, floor_acc_mps2, par):
+    """``clip(F + F_fc)``: the guard's force with :func:`friction_compensation_n` added and clipped again to the
+    force limit, N (``force_n`` as it is with ``friction_n = 0``; scalar or array).
+
+    Parameters
+    ----------
+    force_n, stroke_m, velocity_mps, floor_acc_mps2 : float or ndarray
+        The guard's force so far (N), the measured stroke (m), the filtered stroke velocity (m/s) and the
+        measured floor acceleration (m/s^2).
+    par : sequence of float
+        The guard's parameters (:data:`GUARD_ARGUMENTS`).
+
+    Returns
+    -------
+    float or ndarray
+    """
+    if par[_FRICTION] <= 0.0:
+        return force_n
+    out = force_n + friction_compensation_n(stroke_m, velocity_mps, floor_acc_mps2, par)
+    return np.minimum(np.maximum(out, -par[_LIMIT]), par[_LIMIT])
 
 
 def engaged_force_n(force_n, guarded_n, previous_correction_n, stroke_m, velocity_mps, par, sample_time_s):
@@ -396,8 +418,8 @@ def engaged_force_n(force_n, guarded_n, previous_correction_n, stroke_m, velocit
 def guard_step(force_n, stiffening_n, stroke_m, floor_acc_mps2, velocity_mps, previous_stroke_m, seen,
                correction_n, mean_square_m2, par, alpha, sample_time_s):
     """One sample of the guard: its velocity filter, :func:`stroke_mean_square_m2`, :func:`stiffened_force_n`,
-    :func:`faded_force_n`, :func:`guarded_force_n`, :func:`engaged_force_n` and :func:`friction_compensation_n`
-    (added last and clipped again).
+    :func:`faded_force_n`, :func:`guarded_force_n`, :func:`engaged_force_n` and
+    :func:`friction_compensated_force_n`.
 
     Parameters
     ----------
@@ -432,8 +454,6 @@ def guard_step(force_n, stiffening_n, stroke_m, floor_acc_mps2, velocity_mps, pr
     force_n = faded_force_n(force_n, floor_acc_mps2, par)
     guarded = guarded_force_n(force_n, stroke_m, velocity_mps, par, floor_acc_mps2)
     out, correction = engaged_force_n(force_n, guarded, correction_n, stroke_m, velocity_mps, par, sample_time_s)
-    if par[_FRICTION] > 0.0:
-        # after the engagement, whose ramp is slowest where the stroke reverses (its fraction is ~ |v|)
-        out = out + friction_compensation_n(stroke_m, velocity_mps, floor_acc_mps2, par)
-        out = min(max(out, -par[_LIMIT]), par[_LIMIT])
+    # after the engagement, whose ramp is slowest where the stroke reverses (its fraction is ~ |v|)
+    out = friction_compensated_force_n(out, stroke_m, velocity_mps, floor_acc_mps2, par)
     return out, velocity_mps, correction, mean_square_m2

@@ -222,12 +222,13 @@ _engaged_force = _jit_calling(guard.engaged_force_n, stop_distance_m=_stop_dista
 _stroke_mean_square = jit(guard.stroke_mean_square_m2)
 _stiffened_force = _jit_calling(guard.stiffened_force_n, smoothstep=_smoothstep)
 _friction_compensation = _jit_calling(guard.friction_compensation_n, smoothstep=_smoothstep)
+_friction_compensated = _jit_calling(guard.friction_compensated_force_n, friction_compensation_n=_friction_compensation)
 #: :func:`workbench.physics.guard.guard_step` compiled: one sample of the guard, as the truth loops, the MPC kernel
 #: and :meth:`controllers.endstop.EndstopGuard.apply` run it.
 guard_step = _jit_calling(guard.guard_step, stroke_velocity_mps=_stroke_velocity, faded_force_n=_faded_force,
                           guarded_force_n=_guarded_force, engaged_force_n=_engaged_force,
                           stroke_mean_square_m2=_stroke_mean_square, stiffened_force_n=_stiffened_force,
-                          friction_compensation_n=_friction_compensation)
+                          friction_compensated_force_n=_friction_compensated)
 
 
 @jit
