@@ -22,6 +22,7 @@ from workbench.defaults import CONTROLLER_RATE_HZ
 from workbench.errors import InputError
 from workbench.fileio import read_text
 from workbench.iso.spine import ShockExposure, check_shock_exposure
+from workbench.iso.weighting import minimum_sample_rate_hz
 from workbench.plausibility import study_warnings
 from workbench.rig.description import load_rig
 from workbench.seat.semi_active import SemiActiveDamper
@@ -39,6 +40,7 @@ __all__ = [
     "SeatSpec",
     "StudySpec",
     "check_controllers",
+    "check_study_rates",
     "load_study",
     "parse_study",
 ]
@@ -381,6 +383,44 @@ def _shock_ride_values(path: Path, where: str, values: dict, floor_rate_hz: floa
                          f"its recovery ({span:g} s = {1 + RECOVERY_PULSES:g} x pulse_s)")
 
 
+def check_study_rates(path, controller_rate_hz: float, floor_rate_hz: float, axis: str, input_kinds) -> None:
+    """Refuse a study rate its records cannot be judged or simulated at (InputError naming the file and key).
+
+    The study's ``controller_rate_hz`` is also the rate its records are simulated and sampled at (a
+    controller runs slower with its own ``[[controllers]] controller_rate_hz``), so it must be at least the
+    ISO 2631-1 weighting's lowest rate (Wk and Wd: 200 Hz, twice their 100 Hz band limit); below it every
+    case's metrics would fail.  A generated floor record (every kind but ``csv``, which keeps its file's
+    rate) is sampled at ``floor_rate_hz`` and held over whole simulation steps, so the study's rate must
+    be a whole multiple of it; otherwise every case would fail at run time.
+
+    Parameters
+    ----------
+    path : path-like
+        The study file, for the message.
+    controller_rate_hz, floor_rate_hz : float
+        ``[study] controller_rate_hz`` and ``[study] floor_rate_hz``, Hz.
+    axis : str
+        ``"vertical"`` (Wk) or ``"fore-aft"`` (Wd).
+    input_kinds : iterable of str
+        The kinds of the study's inputs.
+
+    Raises
+    ------
+    InputError
+    """
+    weighting = "Wk" if axis == "vertical" else "Wd"
+    need = minimum_sample_rate_hz(weighting)
+    if controller_rate_hz < need:
+        raise InputError(f"{path}: [study] 'controller_rate_hz' = {controller_rate_hz:g} Hz is below {need:g} Hz: "
+                         f"the records are simulated at the study's rate and ISO 2631-1's {weighting} needs at least "
+                         f"{need:g} Hz (a slower controller: its [[controllers]] 'controller_rate_hz')")
+    ratio = controller_rate_hz / floor_rate_hz
+    if any(kind != "csv" for kind in input_kinds) and (round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio):
+        raise InputError(f"{path}: [study] 'controller_rate_hz' = {controller_rate_hz:g} Hz is not a whole multiple "
+                         f"of 'floor_rate_hz' = {floor_rate_hz:g} Hz: the generated floor records are sampled at "
+                         f"floor_rate_hz and held over whole simulation steps")
+
+
 def _controllers(path: Path, raw: list) -> tuple[ControllerSpec, ...]:
     out = []
     for i, item in enumerate(raw):
@@ -507,6 +547,7 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
     tune = parse_tune(path, top.pop_table("tune") if top.has("tune") else None, controllers, seat,
                       [i.name for i in inputs], [t.name for t in truths] or ["ideal"])
     study_rate = common["controller_rate_hz"]
+    check_study_rates(path, study_rate, common["floor_rate_hz"], axis, [i.kind for i in inputs])
     for c in controllers:
         if c.controller_rate_hz is not None:
             ratio = study_rate / c.controller_rate_hz
