@@ -17,6 +17,9 @@ Runs, as ``workbench study run`` does (no report written):
   from-onset bound's certificate on the ideal truth; a case on an input where that certificate is at or above
   passive's VDV is marked ``BOUND``: no force within the seat's limits keeps the stroke within the travel and
   is at or below passive there (:func:`certified_ratios`);
+* on request only (``--only compact``), ``benchmarks/shock_compact_seat.toml`` on seeds 1-2: the shipped
+  study's inputs and an 8 cm bump on a seat with 30 mm of travel each way (docs/controllers.md, "Shocks",
+  "What is left");
 * ``studies/passive_vs_active.toml`` cut to its EM1 input, the ideal and realistic truths (no ablation, no
   front), for the random-vibration bound (``--no-em1`` skips it).
 
@@ -49,8 +52,10 @@ BENCHMARKS = (("shocks", "studies/shocks.toml", (1, 2, 3, 4, 5, 6)),
               ("road", "benchmarks/shock_road.toml", (1, 2)),
               ("pulse_map", "benchmarks/shock_pulse_map.toml", (1, 2)),
               ("rides", "benchmarks/shock_rides.toml", (1, 2)),
-              ("pulse_grid", "benchmarks/shock_pulse_grid.toml", (1,)))
-#: Run without ``--only`` (the pulse grid's 400 cases only on request: ``--only pulse_grid``).
+              ("pulse_grid", "benchmarks/shock_pulse_grid.toml", (1,)),
+              ("compact", "benchmarks/shock_compact_seat.toml", (1, 2)))
+#: Run without ``--only`` (the pulse grid's 400 cases and the compact seat only on request: ``--only pulse_grid``,
+#: ``--only compact``).
 DEFAULT_BENCHMARKS = ("shocks", "variety", "road", "pulse_map", "rides")
 #: Bounds documents (``workbench study bounds``) of a benchmark, relative to the checkout.
 BOUNDS = {"pulse_grid": "benchmarks/shock_pulse_grid_bounds.json"}

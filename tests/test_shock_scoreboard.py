@@ -95,3 +95,15 @@ def test_the_certified_bound_marks_the_rows_of_its_own_study_and_seed(tmp_path):
     table = "\n".join(sb.scoreboard({"pulse_grid": [dict(r, controller="lqg", vdv_ratio=1.2, peak_ratio=1.3, dz_ratio=1.1)
                                                      for r in rows]}, None))
     assert "VDV>P beyond the certified bound: 1" in table and "p100a25 ideal 1.100" in table
+
+
+def test_every_benchmark_loads_and_the_compact_seat_is_on_request_only():
+    """Each benchmark the scoreboard names is a valid study with shock inputs; the compact seat (30 mm of travel,
+    the shipped seat's 50 mm otherwise) runs only with ``--only compact``, so the default tallies stay comparable."""
+    sb = _scoreboard()
+    names = [b[0] for b in sb.BENCHMARKS]
+    assert set(sb.DEFAULT_BENCHMARKS) < set(names) and "compact" not in sb.DEFAULT_BENCHMARKS
+    for name, rel, seeds in sb.BENCHMARKS:
+        spec = load_study(ROOT / rel)
+        assert seeds and any(i.kind in ("shocks", "bump", "pothole", "shock") for i in spec.inputs), name
+        assert spec.seat.stroke_limit_m == (0.03 if name == "compact" else 0.05), name
