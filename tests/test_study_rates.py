@@ -10,6 +10,8 @@ from __future__ import annotations
 import json
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import study_fakes
 from workbench.cli.main import main
@@ -17,7 +19,7 @@ from workbench.errors import InputError
 from workbench.iso.weighting import minimum_sample_rate_hz
 from workbench.report import report_metrics
 from workbench.study import load_study, run_study
-from workbench.study.schema import parse_study
+from workbench.study.schema import check_study_rates, parse_study
 
 
 def _text(tmp_path, rate: float, floor: float, axis: str = "vertical", inputs=None) -> str:
@@ -90,3 +92,22 @@ def test_at_the_lowest_rate_every_case_has_its_metrics(tmp_path):
     assert case["status"] == "ok"
     assert case["seat"]["vdv_mps175"] > 0.0 and case["seat"]["dz_mps2"] >= 0.0
     json.dumps(case)  # the entry is plain JSON
+
+
+@given(floor_hz=st.sampled_from([100.0, 125.0, 200.0, 250.0, 400.0, 500.0]), multiple=st.integers(1, 8),
+       offset=st.floats(0.01, 0.99))
+@settings(max_examples=60, deadline=None)
+def test_a_whole_multiple_of_the_floor_rate_at_or_above_200_hz_is_what_is_accepted(floor_hz, multiple, offset):
+    """Property: with generated inputs, a study rate is accepted exactly when it is at least 200 Hz and a whole
+    multiple of the floor rate; a rate a fraction of the floor rate off a multiple is refused."""
+    rate = floor_hz * multiple
+    if rate >= 200.0:
+        check_study_rates("s.toml", rate, floor_hz, "vertical", ["bump"])
+    else:
+        with pytest.raises(InputError, match="is below 200 Hz"):
+            check_study_rates("s.toml", rate, floor_hz, "vertical", ["bump"])
+    off = floor_hz * (multiple + offset)
+    if off >= 200.0:
+        with pytest.raises(InputError, match="is not a whole multiple of 'floor_rate_hz'"):
+            check_study_rates("s.toml", off, floor_hz, "vertical", ["shocks"])
+        check_study_rates("s.toml", off, floor_hz, "vertical", ["csv"])  # a CSV keeps its own rate
