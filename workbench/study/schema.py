@@ -28,6 +28,7 @@ from workbench.rig.description import load_rig
 from workbench.seat.semi_active import SemiActiveDamper
 from workbench.simulation.interface import COMMAND_DAMPER, COMMAND_FORCE, check_command_fits
 from workbench.study.occupants import OCCUPANT_NAMES, SEXES
+from workbench.study.setup import axis_weighting
 from workbench.study.truths import TruthSpec, design_on_warnings, parse_truths
 from workbench.validation import Table
 
@@ -383,6 +384,12 @@ def _shock_ride_values(path: Path, where: str, values: dict, floor_rate_hz: floa
                          f"its recovery ({span:g} s = {1 + RECOVERY_PULSES:g} x pulse_s)")
 
 
+def _whole_multiple(rate_hz: float, of_hz: float) -> bool:
+    """``rate_hz`` is ``n x of_hz`` for a whole ``n >= 1`` (to 1e-9 relative)."""
+    ratio = rate_hz / of_hz
+    return round(ratio) >= 1 and abs(ratio - round(ratio)) <= 1e-9 * ratio
+
+
 def check_study_rates(path, controller_rate_hz: float, floor_rate_hz: float, axis: str, input_kinds) -> None:
     """Refuse a study rate its records cannot be judged or simulated at (InputError naming the file and key).
 
@@ -408,14 +415,13 @@ def check_study_rates(path, controller_rate_hz: float, floor_rate_hz: float, axi
     ------
     InputError
     """
-    weighting = "Wk" if axis == "vertical" else "Wd"
+    weighting, _ = axis_weighting(axis)
     need = minimum_sample_rate_hz(weighting)
     if controller_rate_hz < need:
         raise InputError(f"{path}: [study] 'controller_rate_hz' = {controller_rate_hz:g} Hz is below {need:g} Hz: "
                          f"the records are simulated at the study's rate and ISO 2631-1's {weighting} needs at least "
                          f"{need:g} Hz (a slower controller: its [[controllers]] 'controller_rate_hz')")
-    ratio = controller_rate_hz / floor_rate_hz
-    if any(kind != "csv" for kind in input_kinds) and (round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio):
+    if any(kind != "csv" for kind in input_kinds) and not _whole_multiple(controller_rate_hz, floor_rate_hz):
         raise InputError(f"{path}: [study] 'controller_rate_hz' = {controller_rate_hz:g} Hz is not a whole multiple "
                          f"of 'floor_rate_hz' = {floor_rate_hz:g} Hz: the generated floor records are sampled at "
                          f"floor_rate_hz and held over whole simulation steps")
@@ -550,8 +556,7 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
     check_study_rates(path, study_rate, common["floor_rate_hz"], axis, [i.kind for i in inputs])
     for c in controllers:
         if c.controller_rate_hz is not None:
-            ratio = study_rate / c.controller_rate_hz
-            if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+            if not _whole_multiple(study_rate, c.controller_rate_hz):
                 raise InputError(f"{path}: controller '{c.name}': 'controller_rate_hz' = {c.controller_rate_hz:g} Hz "
                                  f"is not a whole fraction of the study's {study_rate:g} Hz")
     truth_names = [t.name for t in truths]

@@ -108,7 +108,22 @@ class StudySetup:
 
     def weighting(self) -> tuple[str, str]:
         """ISO 2631-1 weighting and axis letter: ``("Wk", "z")`` or ``("Wd", "x")``."""
-        return ("Wk", "z") if self.axis == "vertical" else ("Wd", "x")
+        return axis_weighting(self.axis)
+
+
+def axis_weighting(axis: str) -> tuple[str, str]:
+    """A study axis's ISO 2631-1 weighting and axis letter: ``("Wk", "z")`` (vertical) or ``("Wd", "x")``.
+
+    Parameters
+    ----------
+    axis : str
+        ``"vertical"`` or ``"fore-aft"``.
+
+    Returns
+    -------
+    tuple of str
+    """
+    return ("Wk", "z") if axis == "vertical" else ("Wd", "x")
 
 
 def _build(where: str, cls, values: dict):
