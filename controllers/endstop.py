@@ -99,6 +99,7 @@ from .base import OptionSpec
 __all__ = [
     "GUARD_DEFAULTS",
     "SKYHOOK_GUARD_DEFAULTS",
+    "FLOOR_READING_OPTIONS",
     "GUARD_OPTION_NAMES",
     "GUARD_OPTION_SPECS",
     "EndstopGuard",
@@ -160,6 +161,8 @@ GUARD_DEFAULTS = {"endstop_guard": True, "endstop_margin_m": 0.002, "endstop_ons
 SKYHOOK_GUARD_DEFAULTS = {"endstop_onset_mps2": 0.7, "endstop_full_mps2": 3.5, "endstop_velocity_hz": 40.0,
                           "endstop_floor_credit": 1.0, "shock_fade": 0.0, "endstop_min_distance_m": D_MIN_M,
                           "friction_compensation_n": 0.0}
+#: The guard's options that read the floor acceleration when above 0 (the controller must measure ``floor_acc``).
+FLOOR_READING_OPTIONS = ("shock_fade", "endstop_floor_credit", "friction_compensation_n")
 #: Every option the guard takes (``endstop_mass_kg`` defaults to the frame and occupant mass).
 GUARD_OPTION_NAMES = (*GUARD_DEFAULTS, "endstop_mass_kg")
 #: Type and search range of the guard's options (the decelerations > 0 and full above onset, checked by
@@ -457,7 +460,7 @@ def pop_guard(opts: dict, owner: str, context, measurement_names, force_limit_n:
     if values["shock_fade"] > 0 and values["shock_fade_full_mps2"] <= values["shock_fade_onset_mps2"]:
         raise InputError(f"{who}: option shock_fade_full_mps2 must be above shock_fade_onset_mps2 "
                          f"({values['shock_fade_onset_mps2']:g} m/s^2)")
-    for name in ("shock_fade", "endstop_floor_credit", "friction_compensation_n"):  # they read the floor
+    for name in FLOOR_READING_OPTIONS:
         if values[name] > 0 and "floor_acc" not in names:
             raise InputError(f"{who}: option {name} = {values[name]:g} needs the floor_acc measurement, which this "
                              f"controller does not read (set it to 0)")

@@ -23,8 +23,8 @@ from workbench.errors import InputError
 from workbench.validation import positive_number
 
 from .base import OptionSpec, declare_options
-from .endstop import (GUARD_DEFAULTS, GUARD_OPTION_NAMES, GUARD_OPTION_SPECS, SKYHOOK_GUARD_DEFAULTS, attach_guard,
-                      split_guard_options)
+from .endstop import (FLOOR_READING_OPTIONS, GUARD_DEFAULTS, GUARD_OPTION_NAMES, GUARD_OPTION_SPECS,
+                      SKYHOOK_GUARD_DEFAULTS, attach_guard, split_guard_options)
 from .linear import LinearController
 from .stiffening import (DAMPING_STIFFENING_DEFAULTS, DAMPING_STIFFENING_OPTION_SPECS, attach_damping_stiffening,
                          pop_damping_stiffening_options)
@@ -145,12 +145,13 @@ def design_skyhook(context, **options) -> Skyhook:
     c = opts.pop("damping_n_s_per_m", 1500.0)
     fc = opts.pop("cutoff_hz", CUTOFF_HZ)
     on = guard.get("endstop_guard", True)
+    defaults = {**GUARD_DEFAULTS, **SKYHOOK_GUARD_DEFAULTS}
+
     def _positive(name):  # a guard option that reads the floor acceleration, above 0 (bad values: pop_guard's)
-        v = guard.get(name, {**GUARD_DEFAULTS, **SKYHOOK_GUARD_DEFAULTS}[name])
+        v = guard.get(name, defaults[name])
         return isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
 
-    read_floor = on is True and (_positive("endstop_floor_credit") or _positive("shock_fade")
-                                 or _positive("friction_compensation_n"))
+    read_floor = on is True and any(_positive(name) for name in FLOOR_READING_OPTIONS)
     rate = STROKE_RATE_HZ if on is True and stiffening.damping_n_s_per_m > 0 else None
     controller = attach_guard(Skyhook(c, fc, 1.0 / context.controller_rate_hz, read_stroke=on is True,
                                       read_floor=read_floor, stroke_rate_hz=rate),
