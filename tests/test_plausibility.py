@@ -61,7 +61,8 @@ def test_each_kind_of_value_is_checked(tmp_path, seat, occupant, truths, expecte
 def test_rates_are_checked(tmp_path):
     """An implausible study rate is a warning (above 20 kHz: the study's rate must be at least Wk's 200 Hz,
     below which it is an error, tests/test_study_rates.py); a floor rate written in kHz is one too."""
-    text = study_fakes.write_study(tmp_path / "x.toml", controllers=("passive",)).replace(
+    # 8 s: at 0.25 Hz a 4 s record is one sample, refused (tests/test_study_records_checks.py)
+    text = study_fakes.write_study(tmp_path / "x.toml", controllers=("passive",), duration_s=8.0).replace(
         "controller_rate_hz = 500.0", "controller_rate_hz = 25000.0").replace("floor_rate_hz = 250.0",
                                                                           "floor_rate_hz = 0.25")
     spec = parse_study(text, tmp_path / "x.toml")

@@ -246,7 +246,7 @@ def test_timeseries_none_writes_no_csv_and_null_paths(tmp_path, monkeypatch):
     study_fakes.install(monkeypatch)
     # The time series' files, not the figures (built, not drawn: the module's report draws them) or a front.
     study_fakes.skip_drawing(monkeypatch)
-    study_fakes.write_study(tmp_path / "s.toml", duration_s=1.0, extra='\n[report]\ntimeseries = "none"\n',
+    study_fakes.write_study(tmp_path / "s.toml", duration_s=1.5, extra='\n[report]\ntimeseries = "none"\n',
                             front_points=0)
     spec = load_study(tmp_path / "s.toml")
     assert spec.report_timeseries == "none"
@@ -333,9 +333,9 @@ def test_progress_bar_counts_cases_and_advances_inline(tmp_path, monkeypatch):
 
     monkeypatch.setattr(tqdm, "tqdm", Recording)
     study_fakes.install(monkeypatch)
-    study_fakes.write_study(tmp_path / "s.toml", duration_s=1.0, controllers=("passive", "damper"),
+    study_fakes.write_study(tmp_path / "s.toml", duration_s=1.5, controllers=("passive", "damper"),
                             inputs=['name = "EM1"\nkind = "iso7096"\nclass = "EM1"',
-                                    'name = "bump"\nkind = "bump"\nduration_s = 1.0'])
+                                    'name = "bump"\nkind = "bump"\nduration_s = 1.5'])
     run = run_study(load_study(tmp_path / "s.toml"), workers=1, progress=True)
     (bar,) = bars
     assert bar.total == len(run.cases) == 4 and bar.unit == "case"
@@ -345,7 +345,7 @@ def test_progress_bar_counts_cases_and_advances_inline(tmp_path, monkeypatch):
 def test_no_front_line_when_the_study_asks_for_none(tmp_path, capsys, monkeypatch):
     study_fakes.install(monkeypatch)
     study_fakes.skip_drawing(monkeypatch)  # what the command says, not its figures (drawn in the module's report)
-    study_fakes.write_study(tmp_path / "s.toml", duration_s=1.0)
+    study_fakes.write_study(tmp_path / "s.toml", duration_s=1.5)
     text = (tmp_path / "s.toml").read_text().replace("front_points = 5", "front_points = 0")
     (tmp_path / "s.toml").write_text(text)
     status = main(["study", "run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "out"), "--workers", "1",

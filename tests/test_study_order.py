@@ -29,7 +29,7 @@ seed = 5
 #: Two records of different lengths and two truths: cases of four estimated costs.
 INPUTS = ['name = "EM1"\nkind = "iso7096"\nclass = "EM1"',
           'name = "bump"\nkind = "bump"\nheight_m = 0.05\nlength_m = 0.5\nspeed_mps = 5.0\nstart_s = 0.2\n'
-          'duration_s = 1.0\ndesign_class = "EM1"']
+          'duration_s = 1.5\ndesign_class = "EM1"']
 TRUTHS = """
 [[truths]]
 name = "ideal"

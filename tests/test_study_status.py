@@ -13,8 +13,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from workbench.cli.main import main
-from workbench.report.metrics import (GROWTH_RATIO, OSCILLATION_BAND_HZ, SATURATION_SHARE,
-                                      record_instability, worse_than_passive)
+from workbench.report.metrics import (GROWTH_FROM_QUARTERS, GROWTH_RATIO, OSCILLATION_BAND_HZ, SATURATION_SHARE,
+                                      _quarter_ratio, record_instability, worse_than_passive)
 from workbench.simulation.frequency import SmallSignal, closed_loop_frequency_response
 from workbench.simulation.interface import LinearLaw
 from workbench.simulation.multirate import (HeldController, held_closed_loop, held_frequency_response,
@@ -391,10 +391,60 @@ def test_the_growth_test_leaves_the_fade_in_out():
     floor = ramp * rng.standard_normal(t.size)
     reference = _record(floor)
     stiff = _record(np.abs(floor) * floor)
-    assert record_instability(stiff, reference, 1000.0)["test"] == "growth"
+    # with the fade counted, its first quarter (the fade's quiet start) to its last is over GROWTH_RATIO and
+    # over GROWTH_RATIO x the reference's, which alone flagged it; but its second quarter is already near the
+    # full level (the fade is over by the half), so the growth from the second quarter clears it; leaving the
+    # fade out clears it as well
+    seat, ref = stiff.channels["seat_acc"], reference.channels["seat_acc"]
+    g, g_ref = _quarter_ratio(seat, fs), _quarter_ratio(ref, fs)
+    assert g >= GROWTH_RATIO and g >= GROWTH_RATIO * g_ref
+    assert _quarter_ratio(seat, fs, 1) < GROWTH_FROM_QUARTERS[1]
+    assert record_instability(stiff, reference, 1000.0) is None
     assert record_instability(stiff, reference, 1000.0, fade_in_s=1.0) is None
     grow = _record(ramp * np.exp(np.log(10.0) * np.clip(t - 1.0, 0.0, None)) * rng.standard_normal(t.size))
     assert record_instability(grow, reference, 1000.0, fade_in_s=1.0)["test"] == "growth"
+
+
+def test_a_level_that_steps_up_once_is_not_growth():
+    """An 8 s record (each quarter four 0.5 s windows) of a stable seat whose transmission steps up once and
+    stays (0.05 m/s^2 before 2.3 s, 0.4 after: an active seat isolating EM1 until a shock brings the stroke
+    stiffening in) rises 8x from the first quarter to the last against a flat reference, but not from the
+    second: not flagged.  Before GROWTH_FROM_QUARTERS it was (the LQG on an 8 s shock ride over EM1,
+    "unstable", 6.4x against passive's 2x).  A record that grows exponentially by the same first-to-last
+    ratio is flagged."""
+    fs = 500.0
+    t = np.arange(int(8 * fs)) / fs
+    rng = np.random.default_rng(11)
+    reference = _record(rng.standard_normal(t.size))
+    step = _record(np.where(t >= 2.3, 0.4, 0.05) * rng.standard_normal(t.size))
+    seat = step.channels["seat_acc"]
+    assert _quarter_ratio(seat, fs) == pytest.approx(8.0, rel=0.15)  # alone over GROWTH_RATIO (and x reference)
+    assert _quarter_ratio(seat, fs, 1) == pytest.approx(1.0, rel=0.15)
+    assert record_instability(step, reference, 1000.0) is None
+    # the lower quartile of the last quarter sits near 6.625 s and the first quarter's median near 1 s: a
+    # rate r per second with r^5.625 = 8 (each 0.5 s window's r.m.s. is within about 10 %)
+    rate = np.log(8.0) / 5.625
+    grow = _record(0.05 * np.exp(rate * t) * rng.standard_normal(t.size))
+    found = record_instability(grow, reference, 1000.0)
+    assert found["test"] == "growth" and found["growth_ratio"] == pytest.approx(8.0, rel=0.15)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(0.5, 3.9), st.floats(3.5, 30.0), st.integers(0, 2**32 - 1))
+def test_growth_flags_exponential_growth_and_not_a_single_step(step_s, factor, seed):
+    """Property: over an 8 s record against a flat reference, a level growing exponentially by ``factor``
+    over the record is flagged as growth once its first-to-last quarter ratio (about ``factor^(5.625/8)``)
+    clears GROWTH_RATIO by the windows' scatter (30 %), and a level that steps up once by ``factor`` anywhere
+    in the record's first half never is (a step in the last half is not told from growth by quarters)."""
+    fs = 500.0
+    t = np.arange(int(8 * fs)) / fs
+    rng = np.random.default_rng(seed)
+    reference = _record(rng.standard_normal(t.size))
+    step = _record(np.where(t >= step_s, factor, 1.0) * 0.05 * rng.standard_normal(t.size))
+    assert record_instability(step, reference, 1000.0) is None
+    grow = _record(0.05 * np.exp(np.log(factor) * t / t[-1]) * rng.standard_normal(t.size))
+    if factor ** (5.625 / 8.0) >= 1.3 * GROWTH_RATIO:
+        assert record_instability(grow, reference, 1000.0)["test"] == "growth"
 
 
 def _entry(status="ok", vdv=1.0, seat=0.5):
@@ -414,7 +464,7 @@ def test_worse_than_passive_on_constructed_cases():
 
 
 def test_bad_fail_on_value_is_one_line_and_writes_nothing(tmp_path, capsys):
-    path = _study(tmp_path, duration=1.0)
+    path = _study(tmp_path, duration=1.5)
     with pytest.raises(SystemExit) as exit_:
         _cli(capsys, path, "--out", tmp_path / "out", "--fail-on", "worse")
     out, err = capsys.readouterr()
@@ -497,7 +547,7 @@ _SETUP_CACHE = {}
 
 def _design_setup(folder):
     if "s" not in _SETUP_CACHE:
-        spec = load_study(_study(folder, duration=1.0, controllers='[[controllers]]\nname = "passive"\n'))
+        spec = load_study(_study(folder, duration=2.0, controllers='[[controllers]]\nname = "passive"\n'))
         occupants = resolve_occupants(spec.occupants, spec.axis, spec.folder, spec.path)
         _SETUP_CACHE["s"] = study_setup(spec), expand_cases(spec, occupants)[1][0]
     return _SETUP_CACHE["s"]

@@ -282,7 +282,7 @@ def test_design_on_a_truth_with_only_nonlinear_effects_warns_it_is_the_nominal_d
              '\n[[controllers]]\nname = "sky-on-lag"\nfamily = "skyhook"\ndesign_on = "lag"\n')
     truths = ('[[truths]]\nname = "rough"\neffects = ["suspension-friction:force_n=40", "end-stop:travel_m=0.05"]\n'
               f'\n[[truths]]\nname = "lag"\neffects = ["{SAME_ACT}"]\n')
-    path = _study(tmp_path, truths, controllers=(), duration_s=1.0, extra=extra)
+    path = _study(tmp_path, truths, controllers=(), duration_s=1.5, extra=extra)
     (line,) = load_study(path).design_warnings   # the lagging truth designs on its actuator: no warning
     assert "controller 'sky-on-rough'" in line and "design_on = 'rough'" in line and "nominal design" in line
     assert str(path) in line

@@ -55,6 +55,7 @@ __all__ = [
     "EXPOSURE_LIMIT_A8_MPS2",
     "EXPOSURE_ACTION_VDV_MPS175",
     "EXPOSURE_LIMIT_VDV_MPS175",
+    "RUNNING_RMS_WINDOW_S",
     "COMFORT_RANGES_MPS2",
     "VibrationEvaluation",
     "SeatTransmissibility",
@@ -93,6 +94,8 @@ EXPOSURE_LIMIT_VDV_MPS175 = 21.0
 """Directive 2002/44/EC limit value as a vibration dose value."""
 REFERENCE_DURATION_S = 8.0 * 3600.0
 """A(8) reference duration, 8 h."""
+RUNNING_RMS_WINDOW_S = 1.0
+"""ISO 2631-1 6.3.3: the running r.m.s.'s integration time for the MTVV, s (``tau``; a record must hold it)."""
 
 COMFORT_RANGES_MPS2: tuple[tuple[str, float, float], ...] = (
     ("not uncomfortable", 0.0, 0.315),
@@ -234,7 +237,7 @@ def _crest(a: np.ndarray, r: np.ndarray) -> np.ndarray:
         return np.where(r > 0, peak / np.where(r > 0, r, 1.0), np.nan)
 
 
-def running_rms(weighted_mps2, fs_hz: float, tau_s: float = 1.0, method: str = "linear") -> np.ndarray:
+def running_rms(weighted_mps2, fs_hz: float, tau_s: float = RUNNING_RMS_WINDOW_S, method: str = "linear") -> np.ndarray:
     """Running r.m.s. of a weighted signal (ISO 2631-1 eq. 2 / ISO 8041).
 
     Parameters
@@ -288,7 +291,7 @@ def _running_rms(a: np.ndarray, fs: float, tau_s: float, method: str) -> np.ndar
     raise InputError(f"running r.m.s.: unknown method {method!r} (valid: linear, exponential)")
 
 
-def mtvv(weighted_mps2, fs_hz: float, tau_s: float = 1.0, method: str = "linear"):
+def mtvv(weighted_mps2, fs_hz: float, tau_s: float = RUNNING_RMS_WINDOW_S, method: str = "linear"):
     """Maximum transient vibration value: max of the running r.m.s.
 
     Parameters
@@ -479,7 +482,7 @@ def exposure_status(value: float, action: float, limit: float) -> str:
 # ---------------------------------------------------------------------------
 
 def evaluate_weighted(weighted_mps2, fs_hz: float, weighting: str = "Wk", axis: str = "z",
-                      exposure_duration_s: float | None = None, tau_s: float = 1.0):
+                      exposure_duration_s: float | None = None, tau_s: float = RUNNING_RMS_WINDOW_S):
     """Evaluate an already frequency-weighted signal (see :func:`evaluate_acceleration`)."""
     aw_sig = _as_signal(weighted_mps2)
     fs = _check_rate(fs_hz)
@@ -535,7 +538,7 @@ def evaluate_weighted(weighted_mps2, fs_hz: float, weighting: str = "Wk", axis: 
 
 
 def evaluate_acceleration(signal_mps2, fs_hz: float, weighting: str = "Wk", axis: str = "z",
-                          exposure_duration_s: float | None = None, tau_s: float = 1.0,
+                          exposure_duration_s: float | None = None, tau_s: float = RUNNING_RMS_WINDOW_S,
                           method: str = "fft"):
     """Weight and evaluate a sampled acceleration signal after ISO 2631-1.
 
@@ -591,7 +594,7 @@ def evaluate_acceleration(signal_mps2, fs_hz: float, weighting: str = "Wk", axis
 
 def seat_effective_amplitude_transmissibility(seat_mps2, floor_mps2, fs_hz: float,
                                               weighting: str = "Wk", axis: str = "z",
-                                              tau_s: float = 1.0,
+                                              tau_s: float = RUNNING_RMS_WINDOW_S,
                                               method: str = "fft") -> SeatTransmissibility:
     """SEAT after ISO 10326-1: weighted seat-pan over weighted floor vibration.
 

@@ -601,6 +601,10 @@ def _road_event(height_m: float, length_m: float, speed_mps: float, duration_s: 
     n, fs = _n_samples(duration_s, fs_hz)
     veh = vehicle or QuarterCarParameters()
     t = np.arange(n) / fs
+    end_s = start_s + length / v
+    if start_s < 0 or end_s > t[-1] + 1.0 / fs:  # as half_sine_shock's pulse: the event whole, or refused
+        raise InputError(f"{name}: the road event [{start_s:g}, {end_s:g}] s (length_m / speed_mps from start_s) "
+                         f"is outside the record")
     x = v * (t - start_s)                        # distance past the start of the event
     inside = (x >= 0) & (x <= length)
     road = np.where(inside, 0.5 * height_m * (1.0 - np.cos(2 * np.pi * np.clip(x, 0, length) / length)), 0.0)

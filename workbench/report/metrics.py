@@ -49,6 +49,7 @@ from workbench.study.truths import endstop_travel_m
 __all__ = [
     "BAND_HZ",
     "EVALUATION_KEYS",
+    "GROWTH_FROM_QUARTERS",
     "GROWTH_RATIO",
     "OSCILLATION_BAND_HZ",
     "OSCILLATION_OVER_REFERENCE",
@@ -256,6 +257,16 @@ OSCILLATION_OVER_REFERENCE = 10.0
 SATURATION_SHARE = 0.01
 #: Growth: seat r.m.s. of the record's last quarter over its first, at least this and this times the reference's.
 GROWTH_RATIO = 3.0
+#: Growth: what the last quarter's level must be over the first, second and third quarter's (each also times the
+#: reference's).  Why three: a stable seat whose transmission steps up once and stays was flagged by the first
+#: ratio alone (the LQG on an 8 s shock ride over EM1, ideal truth: 0.5 s levels of 0.02-0.09 m/s^2 before the
+#: shock and the stroke stiffening it brought, 0.2-0.8 after; 6.4x from the first quarter to the last against
+#: passive's 2x, but 1.3x from the second).  A level growing exponentially by GROWTH_RATIO from the first
+#: quarter's median to the last quarter's lower quartile (5.6 of 8 quarter-eighths apart) grows by about its
+#: 0.64 power from the second (3.6 apart: 2.0x) and its 0.29 power from the third (1.6 apart: 1.37x); a single
+#: step in the first two quarters or early in the third leaves one of the later ratios near 1.  Asked: its
+#: square root and sixth root (1.73x and 1.20x), below those with a margin for the windows' scatter.
+GROWTH_FROM_QUARTERS = (GROWTH_RATIO, GROWTH_RATIO ** 0.5, GROWTH_RATIO ** (1.0 / 6.0))
 
 
 def _welch(x, fs):
@@ -274,10 +285,10 @@ def _quarter_level(x: np.ndarray, window: int, percentile: float = 50.0) -> floa
 GROWTH_LAST_PERCENTILE = 25.0
 
 
-def _quarter_ratio(x, fs: float) -> float:
-    """The seat's level over the record's last quarter over its first: the lower quartile of the last quarter's
-    1 s r.m.s. values over the median of the first's (windows of a quarter of the quarter in a record shorter
-    than 16 s).
+def _quarter_ratio(x, fs: float, first: int = 0) -> float:
+    """The seat's level over the record's last quarter over its first (``first = 1``: over its second): the
+    lower quartile of the last quarter's 1 s r.m.s. values over the median of the first's (windows of a
+    quarter of the quarter in a record shorter than 16 s).
 
     Window levels, not the quarter's r.m.s.: a growing response raises every window of the last quarter, where a
     few shocks (a shock ride's: studies/shocks.toml on seed 4 has all four in its second half) raise only their
@@ -293,8 +304,9 @@ def _quarter_ratio(x, fs: float) -> float:
     if q < 1:
         return float("nan")
     window = max(1, min(int(round(fs)), q // 4))
-    first, last = _quarter_level(x[:q], window), _quarter_level(x[-q:], window, GROWTH_LAST_PERCENTILE)
-    return float(last / first) if first > 0 else (float("inf") if last > 0 else 1.0)
+    start = _quarter_level(x[first * q:(first + 1) * q], window)
+    last = _quarter_level(x[-q:], window, GROWTH_LAST_PERCENTILE)
+    return float(last / start) if start > 0 else (float("inf") if last > 0 else 1.0)
 
 
 def record_instability(result, reference, force_limit_n: float, fade_in_s: float = 0.0) -> dict | None:
@@ -327,7 +339,8 @@ def record_instability(result, reference, force_limit_n: float, fade_in_s: float
           quarter (of the record after ``fade_in_s``; the lower quartile of its 1 s r.m.s. values) is at
           least :data:`GROWTH_RATIO` times that over its first quarter (their median, :func:`_quarter_ratio`),
           and that ratio is at least :data:`GROWTH_RATIO` times the
-          reference's (the input's own changes cancel);
+          reference's (the input's own changes cancel), and the level still grows from the second and the
+          third quarter to the last (:data:`GROWTH_FROM_QUARTERS`, each also times the reference's);
         * **oscillation**: the commanded force is narrow-band (the
           +-:data:`OSCILLATION_BAND_HZ` band around its Welch spectrum's highest
           peak, 4 s Hann segments, holds at least :data:`OSCILLATION_SHARE` of
@@ -347,8 +360,12 @@ def record_instability(result, reference, force_limit_n: float, fade_in_s: float
     if found is not None:
         return found
     skip = min(max(int(round(fade_in_s * fs)), 0), seat.size)
-    g, g_ref = _quarter_ratio(seat[skip:], fs), _quarter_ratio(ref_seat[skip:], fs)
-    if math.isfinite(g) and g >= GROWTH_RATIO and g >= GROWTH_RATIO * g_ref:
+    # from each of the first three quarters to the last (GROWTH_FROM_QUARTERS: a response that grows keeps
+    # growing; a stable seat whose transmission steps up once, as the stroke stiffening after a shock, does not)
+    ratios = [(_quarter_ratio(seat[skip:], fs, k), _quarter_ratio(ref_seat[skip:], fs, k), need)
+              for k, need in enumerate(GROWTH_FROM_QUARTERS)]
+    (g, g_ref, _) = ratios[0]
+    if math.isfinite(g) and all(r >= need and r >= need * r_ref for r, r_ref, need in ratios):
         return {"reason": f"growth: the seat acceleration's level (1 s r.m.s.) rises {g:.3g}x from the record's first quarter "
                           f"to its last ({ref_name}: {g_ref:.3g}x)", "test": "growth",
                 "growth_ratio": g, "reference_growth_ratio": g_ref}

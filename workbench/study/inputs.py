@@ -24,12 +24,14 @@ import numpy as np
 
 from workbench.errors import InputError
 from workbench.fileio import read_numeric_csv
+from workbench.iso.evaluation import RUNNING_RMS_WINDOW_S
 from workbench.iso.excitation import (ShockEvent, bump_excitation, half_sine_shock, iso7096_excitation,
                                       iso8608_excitation, pothole_excitation, shock_ride_excitation, sine_excitation)
 
 __all__ = [
     "FADED_KINDS",
     "FloorRecord",
+    "check_record_moves",
     "fade_in",
     "floor_record",
     "study_records",
@@ -165,6 +167,48 @@ def study_records(spec) -> dict:
         ``input name -> FloorRecord`` (:func:`floor_record` at the study's duration, floor rate,
         seed, folder and fade-in; each record's seed follows its input's place in the study).
     """
-    return {inp.name: floor_record(inp, i, duration_s=spec.duration_s, fs_hz=spec.floor_rate_hz, seed=spec.seed,
-                                   folder=spec.folder, fade_in_s=spec.fade_in_s)
-            for i, inp in enumerate(spec.inputs)}
+    records = {}
+    for i, inp in enumerate(spec.inputs):
+        where = f"{spec.path}: [inputs #{i + 1}] '{inp.name}'"
+        try:
+            record = floor_record(inp, i, duration_s=spec.duration_s, fs_hz=spec.floor_rate_hz, seed=spec.seed,
+                                  folder=spec.folder, fade_in_s=spec.fade_in_s)
+        except InputError as exc:  # a generator's message names its argument; the file and input go first
+            raise InputError(f"{where}: {exc}") from None
+        check_record_moves(where, inp, record)
+        records[inp.name] = record
+    return records
+
+
+def check_record_moves(where: str, spec, record: FloorRecord) -> None:
+    """Refuse a record whose floor never moves, or a recorded one too short to judge (InputError).
+
+    A still floor has no seat transmissibility (SEAT is the seat's weighted r.m.s. over the floor's) and
+    nothing for a seat to be judged on; before this check a ``shocks`` input with ``background = "none"``
+    whose record was too short for its first shock crashed the report (a division by the floor's zero aw).
+    A ``csv`` record is checked for the 1 s running r.m.s. window here, as the study's ``duration_s`` is at
+    load (:func:`workbench.study.schema.check_record_duration`).
+
+    Parameters
+    ----------
+    where : str
+        The file and input, for the message.
+    spec : InputSpec
+    record : FloorRecord
+
+    Raises
+    ------
+    InputError
+    """
+    acc = np.asarray(record.acc_mps2)
+    if not np.any(acc):
+        if spec.kind == "shocks":
+            hint = (f"no shock falls within the record and background = \"none\" (a shock needs its pulse and "
+                    f"recovery inside it: raise duration_s or rate_per_min)")
+        else:
+            hint = "its acceleration is zero throughout"
+        raise InputError(f"{where}: the floor never moves: {hint}")
+    t = np.asarray(record.time_s)
+    if spec.kind == "csv" and t.size >= 2 and t[-1] - t[0] < RUNNING_RMS_WINDOW_S:
+        raise InputError(f"{where}: the record spans {t[-1] - t[0]:g} s, shorter than ISO 2631-1's "
+                         f"{RUNNING_RMS_WINDOW_S:g} s running r.m.s. window (MTVV)")

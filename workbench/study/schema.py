@@ -21,6 +21,7 @@ from workbench import plugins
 from workbench.defaults import CONTROLLER_RATE_HZ
 from workbench.errors import InputError
 from workbench.fileio import read_text
+from workbench.iso.evaluation import RUNNING_RMS_WINDOW_S
 from workbench.iso.spine import ShockExposure, check_shock_exposure
 from workbench.iso.weighting import minimum_sample_rate_hz
 from workbench.plausibility import study_warnings
@@ -390,6 +391,32 @@ def _whole_multiple(rate_hz: float, of_hz: float) -> bool:
     return round(ratio) >= 1 and abs(ratio - round(ratio)) <= 1e-9 * ratio
 
 
+def check_record_duration(where: str, duration_s: float, floor_rate_hz: float) -> None:
+    """Refuse a record too short for ISO 2631-1's MTVV (InputError: ``where`` names the file and key).
+
+    A generated record of ``duration_s`` at ``floor_rate_hz`` spans ``duration_s - 1 / floor_rate_hz`` (its
+    first sample is at 0), and its metrics need the 1 s running r.m.s. window
+    (:data:`workbench.iso.evaluation.RUNNING_RMS_WINDOW_S`) within it.  Before this check, a 0.5 s study ran
+    and called every case, passive's included, "unstable: simulation diverged" (its MTVV not finite).
+
+    Parameters
+    ----------
+    where : str
+        The file and key, for the message (``"study.toml: [study] 'duration_s'"``).
+    duration_s, floor_rate_hz : float
+        The record's duration (s) and the rate it is generated at (Hz).
+
+    Raises
+    ------
+    InputError
+    """
+    need = RUNNING_RMS_WINDOW_S + 1.0 / floor_rate_hz
+    if duration_s < need * (1.0 - 1e-12):
+        raise InputError(f"{where} = {duration_s:g} s is too short: the record must hold ISO 2631-1's "
+                         f"{RUNNING_RMS_WINDOW_S:g} s running r.m.s. window (MTVV) after its first sample, "
+                         f"so at least {need:g} s at floor_rate_hz = {floor_rate_hz:g} Hz")
+
+
 def check_study_rates(path, controller_rate_hz: float, floor_rate_hz: float, axis: str, input_kinds) -> None:
     """Refuse a study rate its records cannot be judged or simulated at (InputError naming the file and key).
 
@@ -552,6 +579,11 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
     from workbench.study.tune_spec import parse_tune  # [tune]: workbench study tune (docs/tuning.md)
     tune = parse_tune(path, top.pop_table("tune") if top.has("tune") else None, controllers, seat,
                       [i.name for i in inputs], [t.name for t in truths] or ["ideal"])
+    check_record_duration(f"{path}: [study] 'duration_s'", common["duration_s"], common["floor_rate_hz"])
+    for i, inp in enumerate(inputs):
+        if inp.duration_s is not None:
+            check_record_duration(f"{path}: [inputs #{i + 1}] '{inp.name}': 'duration_s'", inp.duration_s,
+                                  common["floor_rate_hz"])
     study_rate = common["controller_rate_hz"]
     check_study_rates(path, study_rate, common["floor_rate_hz"], axis, [i.kind for i in inputs])
     for c in controllers:
