@@ -20,6 +20,9 @@ Runs, as ``workbench study run`` does (no report written):
 * on request only (``--only compact``), ``benchmarks/shock_compact_seat.toml`` on seeds 1-2: the shipped
   study's inputs and an 8 cm bump on a seat with 30 mm of travel each way (docs/controllers.md, "Shocks",
   "What is left");
+* on request only (``--only slow_bumps``), ``benchmarks/shock_slow_bumps.toml`` on seed 1: bumps and potholes
+  of 8 and 12 cm over 1 m at 3 and 6 m/s and of 12 cm over 0.3 m at 3 m/s (docs/controllers.md, "Shocks",
+  "What is left");
 * ``studies/passive_vs_active.toml`` cut to its EM1 input, the ideal and realistic truths (no ablation, no
   front), for the random-vibration bound (``--no-em1`` skips it).
 
@@ -53,9 +56,10 @@ BENCHMARKS = (("shocks", "studies/shocks.toml", (1, 2, 3, 4, 5, 6)),
               ("pulse_map", "benchmarks/shock_pulse_map.toml", (1, 2)),
               ("rides", "benchmarks/shock_rides.toml", (1, 2)),
               ("pulse_grid", "benchmarks/shock_pulse_grid.toml", (1,)),
-              ("compact", "benchmarks/shock_compact_seat.toml", (1, 2)))
-#: Run without ``--only`` (the pulse grid's 400 cases and the compact seat only on request: ``--only pulse_grid``,
-#: ``--only compact``).
+              ("compact", "benchmarks/shock_compact_seat.toml", (1, 2)),
+              ("slow_bumps", "benchmarks/shock_slow_bumps.toml", (1,)))
+#: Run without ``--only`` (the pulse grid's 400 cases, the compact seat and the slow bumps only on request:
+#: ``--only pulse_grid``, ``--only compact``, ``--only slow_bumps``).
 DEFAULT_BENCHMARKS = ("shocks", "variety", "road", "pulse_map", "rides")
 #: Bounds documents (``workbench study bounds``) of a benchmark, relative to the checkout.
 BOUNDS = {"pulse_grid": "benchmarks/shock_pulse_grid_bounds.json"}

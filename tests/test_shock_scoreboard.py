@@ -102,7 +102,8 @@ def test_every_benchmark_loads_and_the_compact_seat_is_on_request_only():
     the shipped seat's 50 mm otherwise) runs only with ``--only compact``, so the default tallies stay comparable."""
     sb = _scoreboard()
     names = [b[0] for b in sb.BENCHMARKS]
-    assert set(sb.DEFAULT_BENCHMARKS) < set(names) and "compact" not in sb.DEFAULT_BENCHMARKS
+    assert set(sb.DEFAULT_BENCHMARKS) < set(names)
+    assert "compact" not in sb.DEFAULT_BENCHMARKS and "slow_bumps" not in sb.DEFAULT_BENCHMARKS
     for name, rel, seeds in sb.BENCHMARKS:
         spec = load_study(ROOT / rel)
         assert seeds and any(i.kind in ("shocks", "bump", "pothole", "shock") for i in spec.inputs), name
