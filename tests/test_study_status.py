@@ -429,6 +429,53 @@ def test_a_level_that_steps_up_once_is_not_growth():
     assert found["test"] == "growth" and found["growth_ratio"] == pytest.approx(8.0, rel=0.15)
 
 
+def test_the_growth_test_leaves_the_records_shocks_out():
+    """A 12 s record of a stable seat that isolates its background (0.05 m/s^2) and takes one shock at 10.3 s,
+    its response at 1.2 m/s^2 decaying over 0.7 s (the LQG on a 12 s shock ride over EM1, ideal truth: 8.1x
+    from the first quarter to the last against passive's 1.8x, "unstable"): flagged by the quarters alone, not
+    once the shock's span and SHOCK_SETTLE_S after it are left out.  A seat that grows 20x over the record is
+    still flagged with the same span left out."""
+    fs = 500.0
+    t = np.arange(int(12 * fs)) / fs
+    rng = np.random.default_rng(3)
+    reference = _record(rng.standard_normal(t.size))
+    late = 0.05 + 1.2 * np.exp(-np.clip(t - 10.3, 0.0, None) / 0.7) * (t >= 10.3)
+    shocked = _record(late * rng.standard_normal(t.size))
+    spans = ((10.3, 10.96),)  # a 60 ms pulse with its recovery
+    assert record_instability(shocked, reference, 1000.0)["test"] == "growth"
+    assert record_instability(shocked, reference, 1000.0, shock_spans_s=spans) is None
+    grow = _record(np.exp(np.log(20.0) * t / t[-1]) * rng.standard_normal(t.size))
+    assert record_instability(grow, reference, 1000.0, shock_spans_s=spans)["test"] == "growth"
+    # a quarter left with no whole window outside the spans has no level: no verdict from it (not flagged)
+    assert record_instability(grow, reference, 1000.0, shock_spans_s=((8.9, 12.0),)) is None
+
+
+def test_shock_spans_are_each_events_floor_motion(tmp_path):
+    """A shocks ride's shock spans its pulse and recovery (11 pulse lengths); a bump's runs from its start to the
+    last sample where the floor moves by more than 1 % of its peak (the quarter-car's ringing); an EM1 record has
+    none."""
+    import study_fakes
+    from workbench.iso.excitation import RECOVERY_PULSES
+    from workbench.study.inputs import shock_spans_s, study_records
+
+    ride = ('name = "ride"\nkind = "shocks"\nbackground = "EM1"\nrate_per_min = 12.0\npeak_mps2 = 10.0\n'
+            'pulse_s = 0.05')
+    bump = 'name = "bump"\nkind = "bump"\nheight_m = 0.1\nlength_m = 0.5\nspeed_mps = 5.0\nstart_s = 1.0'
+    study_fakes.write_study(tmp_path / "s.toml", controllers=("passive",), duration_s=20.0, front_points=0,
+                            inputs=[ride, bump, 'name = "EM1"\nkind = "iso7096"\nclass = "EM1"'])
+    spec = load_study(tmp_path / "s.toml")
+    records = study_records(spec)
+    spans = {i.name: shock_spans_s(i, records[i.name]) for i in spec.inputs}
+    assert len(spans["ride"]) == len(records["ride"].shocks) >= 1
+    for (a, b), e in zip(spans["ride"], records["ride"].shocks):
+        assert a == e.time_s and b - a == pytest.approx(0.05 * (1.0 + RECOVERY_PULSES))
+    ((a, b),) = spans["bump"]
+    acc, tb = np.abs(records["bump"].acc_mps2), records["bump"].time_s
+    assert a == 1.0 and b > 1.0 + 0.5 / 5.0  # the road event (0.1 s) and its ringing after
+    assert np.all(acc[tb > b] <= 0.01 * acc.max()) and acc[tb == b] > 0.01 * acc.max()
+    assert spans["EM1"] == ()
+
+
 @settings(max_examples=25, deadline=None)
 @given(st.floats(0.5, 3.9), st.floats(3.5, 30.0), st.integers(0, 2**32 - 1))
 def test_growth_flags_exponential_growth_and_not_a_single_step(step_s, factor, seed):

@@ -226,7 +226,10 @@ def case_entries(run, timeseries: bool = True, prep=None) -> list:
     cases = [made[c.case.case_id] if c.case.case_id in made else
              case_metrics(c, run.setup, run.frequency_hz, spec.daily_exposure_h,
                           timeseries_path(spec, c) if timeseries else None, spec.shock_exposure) for c in run.cases]
-    return assess_cases(run.cases, cases, run.setup, fade_in_s=spec.fade_in_s)
+    from workbench.study.inputs import shock_spans_s
+
+    spans = {inp.name: shock_spans_s(inp, run.records[inp.name]) for inp in spec.inputs if inp.name in run.records}
+    return assess_cases(run.cases, cases, run.setup, fade_in_s=spec.fade_in_s, shock_spans_s=spans)
 
 
 #: Input kinds whose metrics.json entry lists shocks (workbench.study.inputs: what each lists).

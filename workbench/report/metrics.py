@@ -51,6 +51,7 @@ __all__ = [
     "EVALUATION_KEYS",
     "GROWTH_FROM_QUARTERS",
     "GROWTH_RATIO",
+    "SHOCK_SETTLE_S",
     "OSCILLATION_BAND_HZ",
     "OSCILLATION_OVER_REFERENCE",
     "OSCILLATION_SHARE",
@@ -260,13 +261,17 @@ GROWTH_RATIO = 3.0
 #: Growth: what the last quarter's level must be over the first, second and third quarter's (each also times the
 #: reference's).  Why three: a stable seat whose transmission steps up once and stays was flagged by the first
 #: ratio alone (the LQG on an 8 s shock ride over EM1, ideal truth: 0.5 s levels of 0.02-0.09 m/s^2 before the
-#: shock and the stroke stiffening it brought, 0.2-0.8 after; 6.4x from the first quarter to the last against
+#: shock, 0.2-0.8 after with its stroke larger and the stroke stiffening in; 6.4x from the first quarter to the last against
 #: passive's 2x, but 1.3x from the second).  A level growing exponentially by GROWTH_RATIO from the first
 #: quarter's median to the last quarter's lower quartile (5.6 of 8 quarter-eighths apart) grows by about its
 #: 0.64 power from the second (3.6 apart: 2.0x) and its 0.29 power from the third (1.6 apart: 1.37x); a single
 #: step in the first two quarters or early in the third leaves one of the later ratios near 1.  Asked: its
 #: square root and sixth root (1.73x and 1.20x), below those with a margin for the windows' scatter.
 GROWTH_FROM_QUARTERS = (GROWTH_RATIO, GROWTH_RATIO ** 0.5, GROWTH_RATIO ** (1.0 / 6.0))
+#: Growth: how long after each shock's floor event the seat's response is left out of the test, s.  Why 2 s: the
+#: stroke stiffening's envelope falls over 2 s (controllers.stiffening, ``stiffening_time_s``), the slowest way a
+#: shock's aftermath lingers in a stable seat's level.
+SHOCK_SETTLE_S = 2.0
 
 
 def _welch(x, fs):
@@ -275,17 +280,21 @@ def _welch(x, fs):
     return sg.welch(x, fs=fs, nperseg=nper)
 
 
-def _quarter_level(x: np.ndarray, window: int, percentile: float = 50.0) -> float:
-    """A percentile (the median by default) of the r.m.s. values over consecutive windows of ``window`` samples."""
+def _quarter_level(x: np.ndarray, window: int, percentile: float = 50.0, quiet=None) -> float:
+    """A percentile (the median by default) of the r.m.s. values over consecutive windows of ``window`` samples;
+    with ``quiet`` (a mask of ``x``'s samples), of the windows all of whose samples are quiet only (NaN: none)."""
     n = x.size // window
-    return float(np.percentile(np.sqrt(np.mean(x[:n * window].reshape(n, window) ** 2, axis=1)), percentile))
+    levels = np.sqrt(np.mean(x[:n * window].reshape(n, window) ** 2, axis=1))
+    if quiet is not None:
+        levels = levels[np.all(np.asarray(quiet)[:n * window].reshape(n, window), axis=1)]
+    return float(np.percentile(levels, percentile)) if levels.size else float("nan")
 
 
 #: The percentile of the last quarter's window levels the growth test reads (the first quarter's: the median).
 GROWTH_LAST_PERCENTILE = 25.0
 
 
-def _quarter_ratio(x, fs: float, first: int = 0) -> float:
+def _quarter_ratio(x, fs: float, first: int = 0, quiet=None) -> float:
     """The seat's level over the record's last quarter over its first (``first = 1``: over its second): the
     lower quartile of the last quarter's 1 s r.m.s. values over the median of the first's (windows of a
     quarter of the quarter in a record shorter than 16 s).
@@ -304,12 +313,16 @@ def _quarter_ratio(x, fs: float, first: int = 0) -> float:
     if q < 1:
         return float("nan")
     window = max(1, min(int(round(fs)), q // 4))
-    start = _quarter_level(x[first * q:(first + 1) * q], window)
-    last = _quarter_level(x[-q:], window, GROWTH_LAST_PERCENTILE)
+    part = (lambda lo, hi: None) if quiet is None else (lambda lo, hi: np.asarray(quiet)[lo:hi])
+    start = _quarter_level(x[first * q:(first + 1) * q], window, quiet=part(first * q, (first + 1) * q))
+    last = _quarter_level(x[x.size - q:], window, GROWTH_LAST_PERCENTILE, quiet=part(x.size - q, x.size))
+    if not (math.isfinite(start) and math.isfinite(last)):
+        return float("nan")  # a quarter all within shocks' spans: no level to compare
     return float(last / start) if start > 0 else (float("inf") if last > 0 else 1.0)
 
 
-def record_instability(result, reference, force_limit_n: float, fade_in_s: float = 0.0) -> dict | None:
+def record_instability(result, reference, force_limit_n: float, fade_in_s: float = 0.0,
+                       shock_spans_s=()) -> dict | None:
     """The record tests of a sustained oscillation or growth that the reference does not show.
 
     Parameters
@@ -329,6 +342,14 @@ def record_instability(result, reference, force_limit_n: float, fade_in_s: float
         with the stroke (the stroke stiffening) rises from the fade's quiet
         start faster than the floor does: a 2 s EM1 record faded in over 1 s
         had the LQG "growing" 409x against the floor's 89.5x, a stable loop.
+    shock_spans_s : sequence of (float, float), optional
+        The record's shocks, ``(start, end)`` s of each floor event
+        (:func:`workbench.study.inputs.shock_spans_s`): the growth test
+        leaves each out with the :data:`SHOCK_SETTLE_S` after it.  Why: a
+        seat that isolates its background and takes a shock late in a short
+        record (a 12 s shock ride over EM1, its one shock at 10.3 s) rises
+        from the first quarter to the last as growth would (8.1x against
+        passive's 1.8x); the shock is the input's, not the loop's.
 
     Returns
     -------
@@ -360,9 +381,14 @@ def record_instability(result, reference, force_limit_n: float, fade_in_s: float
     if found is not None:
         return found
     skip = min(max(int(round(fade_in_s * fs)), 0), seat.size)
+    t = np.arange(seat.size) / fs  # the record's first sample is at 0
+    quiet = np.ones(seat.size, dtype=bool)
+    for start, end in shock_spans_s:
+        quiet &= ~((t >= start) & (t < end + SHOCK_SETTLE_S))
+    quiet = None if quiet.all() else quiet[skip:]
     # from each of the first three quarters to the last (GROWTH_FROM_QUARTERS: a response that grows keeps
     # growing; a stable seat whose transmission steps up once, as the stroke stiffening after a shock, does not)
-    ratios = [(_quarter_ratio(seat[skip:], fs, k), _quarter_ratio(ref_seat[skip:], fs, k), need)
+    ratios = [(_quarter_ratio(seat[skip:], fs, k, quiet), _quarter_ratio(ref_seat[skip:], fs, k, quiet), need)
               for k, need in enumerate(GROWTH_FROM_QUARTERS)]
     (g, g_ref, _) = ratios[0]
     if math.isfinite(g) and all(r >= need and r >= need * r_ref for r, r_ref, need in ratios):
@@ -466,7 +492,7 @@ def ratio_to_passive(entry: dict, passive: dict | None, key: str) -> float | Non
     return float(x / xp)
 
 
-def assess_cases(case_runs, entries: list, setup, fade_in_s: float = 0.0) -> list:
+def assess_cases(case_runs, entries: list, setup, fade_in_s: float = 0.0, shock_spans_s=None) -> list:
     """The cross-case steps on metrics.json's cases: the record tests, then ``worse_than_passive``.
 
     Parameters
@@ -478,6 +504,9 @@ def assess_cases(case_runs, entries: list, setup, fade_in_s: float = 0.0) -> lis
     setup : StudySetup
     fade_in_s : float, optional
         The study's fade-in, s: the growth test leaves it out (:func:`record_instability`).
+    shock_spans_s : dict, optional
+        ``input name -> ((start, end), ...)``, its record's shocks (:func:`workbench.study.inputs.shock_spans_s`):
+        the growth test leaves them out as well.
 
     Returns
     -------
@@ -505,7 +534,8 @@ def assess_cases(case_runs, entries: list, setup, fade_in_s: float = 0.0) -> lis
             limit = min(setup.force_limit_n, math.inf if truth is None or truth.force_limit_n is None
                         else truth.force_limit_n)
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                found = record_instability(run.result, passive_runs.get(key(e)), limit, fade_in_s)
+                found = record_instability(run.result, passive_runs.get(key(e)), limit, fade_in_s,
+                                           (shock_spans_s or {}).get(e["input"], ()))
             if found is not None:
                 e["status"] = "unstable"
                 e["unstable"] = found

@@ -25,8 +25,9 @@ import numpy as np
 from workbench.errors import InputError
 from workbench.fileio import read_numeric_csv
 from workbench.iso.evaluation import RUNNING_RMS_WINDOW_S
-from workbench.iso.excitation import (ShockEvent, bump_excitation, half_sine_shock, iso7096_excitation,
-                                      iso8608_excitation, pothole_excitation, shock_ride_excitation, sine_excitation)
+from workbench.iso.excitation import (RECOVERY_PULSES, ShockEvent, bump_excitation, half_sine_shock,
+                                      iso7096_excitation, iso8608_excitation, pothole_excitation,
+                                      shock_ride_excitation, sine_excitation)
 
 __all__ = [
     "FADED_KINDS",
@@ -34,6 +35,7 @@ __all__ = [
     "check_record_moves",
     "fade_in",
     "floor_record",
+    "shock_spans_s",
     "study_records",
 ]
 
@@ -152,6 +154,33 @@ def _shocks(kind: str, spec, ex, acc: np.ndarray) -> tuple[ShockEvent, ...]:
         k = int(np.argmax(np.abs(acc)))
         return (ShockEvent(float(v.get("start_s", 1.0)), float(acc[k])),)
     return ()
+
+
+def shock_spans_s(spec, record: FloorRecord) -> tuple[tuple[float, float], ...]:
+    """Each shock's floor event in the record, ``(start, end)`` in s.
+
+    A ``shocks`` ride's shock lasts its pulse and recovery (``pulse_s x (1 + RECOVERY_PULSES)``, the module
+    docstring of :mod:`workbench.iso.excitation`).  A ``shock``, ``bump`` or ``pothole`` has a still floor around
+    its event, so its span runs from its start to the last sample where the floor's acceleration is above 1 %
+    of its largest (a bump's quarter-car ringing included).  Other kinds have none.
+
+    Parameters
+    ----------
+    spec : InputSpec
+    record : FloorRecord
+
+    Returns
+    -------
+    tuple of (float, float)
+    """
+    if not record.shocks:
+        return ()
+    if spec.kind == "shocks":
+        width = float(spec.values["pulse_s"]) * (1.0 + RECOVERY_PULSES)
+        return tuple((e.time_s, e.time_s + width) for e in record.shocks)
+    acc, t = np.abs(np.asarray(record.acc_mps2)), np.asarray(record.time_s)
+    end = float(t[np.nonzero(acc > 0.01 * acc.max())[0][-1]]) if acc.max() > 0 else float(t[-1])
+    return tuple((e.time_s, max(end, e.time_s)) for e in record.shocks)
 
 
 def study_records(spec) -> dict:
