@@ -70,6 +70,19 @@ def test_axis_x_defaults_to_wd_and_health_factor(tmp_path, capsys):
     assert data["a8_mps2"] == pytest.approx(1.4 * data["aw_mps2"], rel=1e-12)
 
 
+def test_off_the_z_axis_the_text_says_iso_2631_5_does_not_apply(tmp_path, capsys):
+    """ISO 2631-5:2018 is vertical only: on x the text says so (``--sex`` and the history are accepted on any
+    axis, and were dropped without a word), and on z it gives its lines."""
+    src = _sine_csv(tmp_path)
+    assert main(["iso", "evaluate", str(src), "--column", "acc_z", "--axis", "x", "--sex", "female"]) == 0
+    out = capsys.readouterr().out
+    assert "  ISO 2631-5         n/a  (vertical axis z only; axis x)" in out.splitlines()
+    assert "Dz" not in out
+    assert main(["iso", "evaluate", str(src), "--column", "acc_z"]) == 0
+    out = capsys.readouterr().out
+    assert "ISO 2631-5 Dz" in out and "n/a  (vertical axis z only" not in out
+
+
 def _assert_bad(capsys, argv, out_path, *fragments):
     rc = main(argv)
     err = capsys.readouterr().err

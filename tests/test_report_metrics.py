@@ -201,24 +201,32 @@ def test_finite_but_diverged_record_is_an_unstable_case(report):
 
 
 def test_a_run_stopped_at_its_bound_is_unstable_with_where_and_no_metric(report):
-    """A record the simulator stopped at its divergence bound: status, time, quantity and bound, no number."""
+    """A record the simulator stopped at its divergence bound: status, time, quantity and bound, no number.  An
+    active seat's is ``unstable``; a passive seat's is ``failed`` (it only dissipates: its floor drove it there)."""
     from workbench.report import case_metrics
+    from workbench.report.metrics import seat_kind
     from workbench.simulation.result import Divergence
     from workbench.study.runner import CaseRun
 
     _, _, _, run, _ = report
-    good = run.cases[0]
-    res = good.result
-    n = 100
-    div = Divergence(float(res.time_s[n]), n, "stroke", 1.25, 1.0)
-    stopped = SimulationResult(res.time_s[:n], {k: v[:n] for k, v in res.channels.items()}, res.channel_units,
-                               sample_time_s=res.sample_time_s, divergence=div)
-    entry = case_metrics(CaseRun(good.case, result=stopped, response=good.response, response_source="linear law"),
-                         run.setup, run.frequency_hz, 8.0, "timeseries/x.csv")
-    assert entry["status"] == "unstable"
-    assert {k: entry["unstable"][k] for k in ("time_s", "sample", "quantity", "value", "bound")} == \
-        {"time_s": float(res.time_s[n]), "sample": n, "quantity": "stroke", "value": 1.25, "bound": 1.0}
-    assert "seat_value" not in entry and "head" not in entry and "stroke_rms_m" not in entry
+    for good in (next(c for c in run.cases if seat_kind(c) == "active"),
+                 next(c for c in run.cases if seat_kind(c) == "passive")):
+        res = good.result
+        n = 100
+        div = Divergence(float(res.time_s[n]), n, "stroke", 1.25, 1.0)
+        stopped = SimulationResult(res.time_s[:n], {k: v[:n] for k, v in res.channels.items()}, res.channel_units,
+                                   sample_time_s=res.sample_time_s, divergence=div)
+        entry = case_metrics(CaseRun(good.case, result=stopped, response=good.response,
+                                     response_source="linear law"), run.setup, run.frequency_hz, 8.0,
+                             "timeseries/x.csv")
+        where = {"time_s": float(res.time_s[n]), "sample": n, "quantity": "stroke", "value": 1.25, "bound": 1.0}
+        if seat_kind(good) == "active":
+            assert entry["status"] == "unstable"
+            assert {k: entry["unstable"][k] for k in where} == where
+        else:
+            assert entry["status"] == "failed" and entry["divergence"] == where
+            assert entry["error"].startswith("the floor drove the seat past the simulator's bound (diverged: ")
+        assert "seat_value" not in entry and "head" not in entry and "stroke_rms_m" not in entry
 
 
 def test_fallback_count_in_metrics_json(tmp_path, monkeypatch):

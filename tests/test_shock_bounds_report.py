@@ -191,6 +191,9 @@ def test_bounds_cli_bad_input_writes_nothing(tmp_path, capsys):
         (["--truths", "nope"], "no truth 'nope'"),
         (["--window", "0"], "window must be positive"),
         (["--rounds", "0"], "--rounds"),
+        (["--rate", "100"], "the bound's force rate (--rate) 100 Hz must be the study's controller_rate_hz = 250 Hz "
+                            "divided by a whole number"),
+        (["--rate", "500"], "(--rate) 500 Hz must be"),
     ):
         assert main(["study", "bounds", str(path), "--out", str(out), *argv]) == 2
         err = capsys.readouterr().err.strip()
@@ -204,3 +207,38 @@ def test_loader_reads_what_the_cli_writes(tmp_path, bounds_doc):
     (tmp_path / "b.json").write_text(json.dumps(bounds_doc))
     got = load_shock_bounds(tmp_path / "b.json", "here")
     assert math.isfinite(got["pulse"]["ideal"]["clairvoyant_vdv_mps175"])
+
+
+def test_a_bound_that_is_not_a_finite_vdv_is_one_line_exit_2(tmp_path, capsys, bounds_doc):
+    """Python's json reads NaN and Infinity: a bounds file holding one was read, and the report's table then
+    crashed with a traceback after every case had run."""
+    for bad, shown in ((float("nan"), "nan"), (float("inf"), "inf"), (-1.0, "-1.0")):
+        doc = json.loads(json.dumps(bounds_doc))
+        doc["bounds"]["pulse"]["ideal"]["from_onset_vdv_mps175"] = bad
+        (tmp_path / "b.json").write_text(json.dumps(doc))
+        path = _write(tmp_path, '[report]\nshock_bounds = "b.json"')
+        assert main(["study", "run", str(path), "--out", str(tmp_path / "out"), "--workers", "1",
+                     "--no-progress"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err == (f"error: {path}: [report] shock_bounds: '{tmp_path / 'b.json'}': bounds.pulse.ideal."
+                       f"from_onset_vdv_mps175 must be a finite VDV >= 0, got {shown}")
+        assert not (tmp_path / "out").exists()
+
+
+def test_stale_bounds_are_a_warning_at_load_and_an_error_with_strict(tmp_path, capsys, bounds_doc):
+    """The bounds' warnings are known from the study and the file alone: they are the study's warnings from load
+    time on, printed before the cases run, and ``--strict`` refuses them (before, they reached metrics.json
+    only, after the run, and ``--strict`` let them through)."""
+    doc = json.loads(json.dumps(bounds_doc))
+    doc["bounds"]["pulse"]["ideal"]["fingerprint"] = "0" * 64
+    (tmp_path / "b.json").write_text(json.dumps(doc))
+    path = _write(tmp_path, '[report]\nshock_bounds = "b.json"')
+    line = (f"{path}: [report] shock_bounds: the bounds of input 'pulse' on truth 'ideal' were computed for "
+            f"another record, seat, truth or occupant; not shown (rerun 'workbench study bounds')")
+    assert load_study(path).warnings == (line,)
+    assert main(["study", "run", str(path), "--out", str(tmp_path / "out"), "--strict", "--workers", "1",
+                 "--no-progress"]) == 2
+    assert capsys.readouterr().err.strip() == f"error: {line} (--strict)"
+    assert not (tmp_path / "out").exists()
+    (tmp_path / "b.json").write_text(json.dumps(bounds_doc))
+    assert load_study(path).warnings == ()

@@ -115,7 +115,8 @@ def test_a_still_recorded_floor_and_a_short_one_are_refused(tmp_path):
     path = _write(tmp_path, 4.0, inputs=['name = "rec"\nkind = "csv"\npath = "zero.csv"'])
     with pytest.raises(InputError) as err:
         study_records(load_study(path))
-    assert str(err.value) == f"{path}: [inputs #1] 'rec': the floor never moves: its acceleration is zero throughout"
+    assert str(err.value) == (f"{path}: [inputs #1] 'rec': the floor never moves: its acceleration is below "
+                              f"1e-06 m/s^2 throughout")
     short = t[:400]
     (tmp_path / "short.csv").write_text("time_s,floor_acc_mps2\n"
                                         + "".join(f"{x:.6f},{np.sin(30 * x):.6f}\n" for x in short))
@@ -154,3 +155,87 @@ def test_a_road_event_must_fit_in_the_record(tmp_path):
     with pytest.raises(InputError) as err:
         study_records(load_study(path))
     assert str(err.value) == f"{path}: [inputs #1] 'p': half-sine shock: pulse [9, 9.05] s is outside the record"
+
+
+def test_a_shock_pulse_of_fewer_than_four_floor_samples_is_refused(tmp_path):
+    """A `shock` of 4 ms at 250 Hz fell between the floor samples: its record was round-off (4e-12 m/s^2), every
+    case "ok", SEAT values of 1e10 (the realistic sensor noise over a still floor), as a `shocks` ride's pulse
+    already was refused."""
+    path = _write(tmp_path, 4.0, inputs=['name = "p"\nkind = "shock"\npeak_mps2 = 12.0\npulse_s = 0.004'])
+    with pytest.raises(InputError) as err:
+        load_study(path)
+    assert str(err.value) == (f"{path}: [inputs #1] 'pulse_s' = 0.004 s is shorter than 4 samples of the study's "
+                              f"floor_rate_hz = 250 Hz")
+
+
+def test_a_floor_of_round_off_is_still(tmp_path):
+    t = np.arange(1000) / 500.0
+    (tmp_path / "tiny.csv").write_text("time_s,floor_acc_mps2\n" + "".join(f"{x:.6f},1e-9\n" for x in t))
+    path = _write(tmp_path, 4.0, inputs=['name = "rec"\nkind = "csv"\npath = "tiny.csv"'])
+    with pytest.raises(InputError, match=r"'rec': the floor never moves: its acceleration is below 1e-06 m/s\^2"):
+        study_records(load_study(path))
+
+
+@pytest.mark.parametrize("times, message", [
+    (np.r_[np.arange(100) * 0.004, 0.401 + np.arange(900) * 0.004],
+     "'rec': floor signal: time_s: non-uniform time step at sample 100"),
+    (np.arange(2000) * 0.001, "'rec': controller rate 500 Hz is not an integer multiple of the floor signal rate "
+                              "1000 Hz"),
+    (np.arange(1000)[::-1] * 0.004, "'rec': floor signal: time_s: time is not increasing at sample 1"),
+])
+def test_a_recorded_floor_the_simulation_cannot_take_is_bad_input(tmp_path, capsys, times, message):
+    """A csv record with a non-uniform step, at a rate the study's does not divide, or running backwards: every
+    case "failed", exit 1 and a report written; now one line when the study runs, exit 2, nothing written."""
+    (tmp_path / "rec.csv").write_text("time_s,floor_acc_mps2\n"
+                                      + "".join(f"{x:.6f},{np.sin(20.0 * x):.6f}\n" for x in times))
+    path = _write(tmp_path, 4.0, inputs=['name = "rec"\nkind = "csv"\npath = "rec.csv"'])
+    out = tmp_path / "out"
+    assert main(["study", "run", str(path), "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {path}: [inputs #1] ") and message in err[0], err
+    assert not out.exists()
+
+
+def test_a_fade_in_as_long_as_a_faded_record_is_refused(tmp_path):
+    path = _write(tmp_path, 4.0)  # EM1, faded in over fade_in_s
+    path.write_text(path.read_text().replace("front_points = 0", "front_points = 0\nfade_in_s = 4.0"))
+    with pytest.raises(InputError) as err:
+        load_study(path)
+    assert str(err.value) == (f"{path}: [study] 'fade_in_s' = 4 s is not shorter than the record of input "
+                              f"'EM1' (4 s): a iso7096 record is faded in over fade_in_s, and all of it would "
+                              f"be the fade")
+    # a shock has no fade, and neither does a shocks ride without a background
+    pulse = 'name = "p"\nkind = "shock"\npeak_mps2 = 12.0\npulse_s = 0.05'
+    path = _write(tmp_path, 4.0, inputs=[pulse, STILL_RIDE.replace("rate_per_min = 0.5", "rate_per_min = 30")],
+                  name="y.toml")
+    path.write_text(path.read_text().replace("front_points = 0", "front_points = 0\nfade_in_s = 5.0"))
+    assert load_study(path).fade_in_s == 5.0
+
+
+def test_a_shock_beyond_any_seat_is_warned_and_a_passive_seat_it_drives_off_is_failed_not_unstable(tmp_path):
+    """A 100 m/s^2, 300 ms pulse (a 19 m/s velocity step) ran the passive seat past the simulator's 1 m stroke
+    bound on the ideal truth: it was called "unstable" and "worse than passive" (a stable seat, worse than
+    itself).  A passive seat only dissipates, so it is "failed" with why, and the pulse is warned of at load."""
+    from workbench.report import report_metrics
+
+    path = _write(tmp_path, 3.0, inputs=['name = "big"\nkind = "shock"\npeak_mps2 = 100.0\npulse_s = 0.3\n'
+                                         'start_s = 0.5'])
+    spec = load_study(path)
+    assert spec.warnings == (f"{path}: [inputs #1] 'big' velocity change 2 |peak_mps2| pulse_s / pi = 19.0986: a cab "
+                             f"floor shock's velocity change 2 A T / pi is 0-10 m/s",)
+    (case,) = report_metrics(run_study(spec, workers=1, progress=False))["cases"]
+    assert case["status"] == "failed" and case["worse_than_passive"] is None
+    assert case["error"].startswith("the floor drove the seat past the simulator's bound (diverged: |stroke| = ")
+    assert case["error"].endswith("): a passive seat cannot go unstable, the input is beyond what the simulation "
+                                  "takes on this truth")
+    assert case["divergence"]["quantity"] == "stroke" and case["divergence"]["bound"] == 1.0
+    assert case["seat_vdv_ratio_to_passive"] is None and case["head_transmissibility_4_6hz_db_below_passive"] is None
+
+
+def test_a_daily_exposure_shorter_than_the_record_is_warned(tmp_path):
+    """A day's exposure of 3.6 s against an 8 s record: the daily VDV came out below the record's own VDV, with
+    no word (daily_exposure_h is the A(8), daily VDV and Dzd td)."""
+    path = _write(tmp_path, 8.0)
+    path.write_text(path.read_text().replace("front_points = 0", "front_points = 0\ndaily_exposure_h = 0.001"))
+    assert load_study(path).warnings == (f"{path}: [study] daily_exposure_h = 0.001: a day's exposure shorter than "
+                                         f"the 8 s record puts the daily VDV and Dzd below the record's own",)

@@ -111,6 +111,9 @@ RANGES: dict[str, Range] = {
                                   "MR and valve dampers answer in 1-50 ms", (_MS,)),
     "damper_yield_force": Range("a Bingham damper's yield force", 0.0, 2.0e3, "N",
                                 "as a seat's force limit: beyond 2 kN the seat is locked", (("kN", _K),)),
+    "shock_velocity_change": Range("a cab floor shock's velocity change 2 A T / pi", 0.0, 10.0, "m/s",
+                                   "a boat's wave slam (10 g for 100 ms) is about 6 m/s, a road's pothole or kerb "
+                                   "well under 1; beyond 10 m/s the floor outruns any seat's travel"),
 }
 
 #: Effect name -> parameter -> kind of value (a parameter not listed is not checked).
@@ -203,6 +206,14 @@ def study_warnings(spec, rig=None) -> tuple[str, ...]:
         if c.controller_rate_hz is not None:
             out.append(check_value(f, f"controller '{c.name}' controller_rate_hz", c.controller_rate_hz,
                                    "controller_rate"))
+    if spec.daily_exposure_h * 3600.0 < spec.duration_s:
+        out.append(f"{f}: [study] daily_exposure_h = {spec.daily_exposure_h:g}: a day's exposure shorter than the "
+                   f"{spec.duration_s:g} s record puts the daily VDV and Dzd below the record's own")
+    for i, inp in enumerate(spec.inputs):
+        if inp.kind in ("shock", "shocks"):  # a shocks ride: its median shock's
+            dv = 2.0 * abs(float(inp.values["peak_mps2"])) * float(inp.values["pulse_s"]) / math.pi
+            out.append(check_value(f, f"[inputs #{i + 1}] '{inp.name}' velocity change 2 |peak_mps2| pulse_s / pi",
+                                   dv, "shock_velocity_change"))
     for t in spec.truths:
         for eff in t.effects:
             for key, kind in _EFFECT_KINDS.get(eff.name, {}).items():

@@ -197,6 +197,8 @@ def format_table(r: dict) -> str:
         f"{_fmt(r['health_aw_mps2'] / r['aw_mps2'] if r['aw_mps2'] else None, '.2g')})",
         f"  daily VDV          {_fmt(r['vdv_exposure_mps175'])} m/s^1.75  {r['vdv_status']}",
     ]
+    if "dz_mps2" not in r:  # said, not left out silently (--sex and the history are accepted on any axis)
+        lines.append(f"  ISO 2631-5         n/a  (vertical axis z only; axis {r.get('axis', '?')})")
     if "dz_mps2" in r:
         e = r["shock_exposure"]
         lines += [

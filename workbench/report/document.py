@@ -179,26 +179,18 @@ def _shock_bounds_block(run, cases: list) -> tuple[dict | None, list]:
     spec = run.spec
     if getattr(spec, "report_shock_bounds", None) is None:
         return None, []
-    from workbench.study.bounds import bound_entries, load_shock_bounds
+    from workbench.study.bounds import bound_entries, load_shock_bounds, shock_bounds_warnings
 
     where = f"{spec.path}: [report] shock_bounds"
     stored = load_shock_bounds(spec.shock_bounds_path, where)
     nominal = next(o for o in run.occupants if o.nominal)
-    out, warnings = {}, []
+    # the same warnings as the study's own (StudySpec.warnings, from load time), for a spec built in code
+    warnings = [w for w in shock_bounds_warnings(spec, stored, run.setup, nominal) if w not in spec.warnings]
+    out = {}
     for name, tname, entry, status in bound_entries(stored, spec, run.setup, nominal):
-        if status == "unknown":
-            warnings.append(f"{where}: the bounds of input '{name}' on truth '{tname}' name no input and "
-                            f"truth of this study; not shown")
-            continue
-        if status == "stale":
-            warnings.append(f"{where}: the bounds of input '{name}' on truth '{tname}' were computed for another "
-                            f"record, seat, truth or occupant; not shown (rerun 'workbench study bounds')")
+        if status != "ok":
             continue
         row = {k: entry[k] for k in BOUND_KEYS if k in entry}
-        for key in ("from_onset", "clairvoyant"):
-            if entry.get(f"{key}_within_stroke_limit") is False:
-                warnings.append(f"{where}: the {key.replace('_', '-')} bound of input '{name}' on truth '{tname}' "
-                                f"runs past the stroke limit (not converged: more --rounds): it bounds nothing")
         mine = [m for m in cases if m["input"] == name and m["truth"] == tname and m["nominal_occupant"]
                 and m.get("status") in ("ok", "unstable") and m.get("seat", {}).get("vdv_mps175") is not None]
         passive = next((m["seat"]["vdv_mps175"] for m in mine if m["controller"] == "passive"), None)

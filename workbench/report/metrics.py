@@ -178,6 +178,17 @@ def case_metrics(run, setup, frequency_hz, daily_exposure_h: float, timeseries: 
     travel = setup.stroke_limit_m if c.truth is None else endstop_travel_m(c.truth, setup.stroke_limit_m)
     entry["endstop_contact_samples"] = int(np.count_nonzero(np.abs(run.result.channels["stroke"]) > travel))
     div = run.result.divergence
+    if div is not None and entry["seat_kind"] != "active":
+        # A passive or semi-active seat only dissipates: its loop cannot grow, so a run stopped at the bound was
+        # driven there by its floor (a 100 m/s^2, 300 ms pulse ran a passive seat past 1 m of stroke on a truth
+        # without end stops), and calling it unstable, and worse than passive, was not the truth.
+        entry["status"] = "failed"
+        entry["error"] = (f"the floor drove the seat past the simulator's bound ({div.describe()}): a "
+                          f"{entry['seat_kind']} seat cannot go unstable, the input is beyond what the "
+                          f"simulation takes on this truth")
+        entry["divergence"] = div.to_dict()
+        entry["timeseries"] = timeseries
+        return entry
     if div is not None:
         # Stopped at the bound: the record up to there is kept (its CSV), no metric is computed.
         return _unstable(entry, div.describe(), timeseries, div.to_dict())
@@ -447,16 +458,16 @@ def db_below_passive(entry: dict, passive: dict | None) -> float | None:
     """How far a case's 4-6 Hz head transmissibility is below the passive seat's on the same case, dB.
 
     ``20 log10(T_passive / T_case)`` of ``head_transmissibility_4_6hz_max``
-    (positive: below passive); 0 for the passive case itself.  ``None`` when
+    (positive: below passive); 0 for the passive case itself (when it has the value).  ``None`` when
     either value is missing, not finite or not positive, or there is no
     passive case.
     """
     key = "head_transmissibility_4_6hz_max"
     if passive is None:
         return None
-    if entry is passive:
-        return 0.0
     t, tp = entry.get(key), passive.get(key)
+    if entry is passive:
+        return 0.0 if isinstance(t, (int, float)) and not isinstance(t, bool) and math.isfinite(t) else None
     if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0
                for v in (t, tp)):
         return None
@@ -478,14 +489,14 @@ def ratio_to_passive(entry: dict, passive: dict | None, key: str) -> float | Non
     -------
     float or None
         ``entry["seat"][key] / passive["seat"][key]`` (below 1: better than passive; 1 for the passive case
-        itself); ``None`` when either value is missing or not finite, the passive one is not positive, or
-        there is no passive case.
+        itself, when it has the value); ``None`` when either value is missing or not finite, the passive one
+        is not positive, or there is no passive case.
     """
     if passive is None:
         return None
-    if entry is passive:
-        return 1.0
     x, xp = (e.get("seat", {}).get(key) if isinstance(e.get("seat"), dict) else None for e in (entry, passive))
+    if entry is passive:  # 1 for the passive case itself, if it has the number (a failed one has none)
+        return 1.0 if isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) else None
     if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in (x, xp)) \
             or xp <= 0:
         return None

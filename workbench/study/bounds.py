@@ -38,7 +38,7 @@ import numpy as np
 from workbench.errors import InputError
 
 __all__ = ["BOUNDS_FORMAT", "SINGLE_EVENT_KINDS", "bound_entries", "bound_fingerprint", "load_shock_bounds", "onsets_s",
-           "shock_bounds"]
+           "shock_bounds", "shock_bounds_warnings"]
 
 #: The ``format`` of a bounds document.
 BOUNDS_FORMAT = "seat-workbench-shock-bounds"
@@ -149,6 +149,55 @@ def bound_entries(stored: dict, spec, setup, occupant) -> list:
     return out
 
 
+def shock_bounds_warnings(spec, stored: dict | None = None, setup=None, occupant=None) -> list:
+    """The warnings of a study's ``[report] shock_bounds`` file: entries the report leaves out, and bounds that
+    bound nothing, one line each naming the file and the entry.
+
+    Known from the study and the file alone, so they are :attr:`StudySpec.warnings` from load time on (printed
+    before the cases run, and errors with ``--strict``), as the other warnings are.
+
+    Parameters
+    ----------
+    spec : workbench.study.schema.StudySpec
+    stored : dict, optional
+        :func:`load_shock_bounds`'s document (default: read from ``spec.shock_bounds_path``).
+    setup, occupant : optional
+        The study's setup and nominal occupant (default: built from ``spec``).
+
+    Returns
+    -------
+    list of str
+        Empty without ``[report] shock_bounds``.
+    """
+    if getattr(spec, "report_shock_bounds", None) is None:
+        return []
+    where = f"{spec.path}: [report] shock_bounds"
+    if stored is None:
+        stored = load_shock_bounds(spec.shock_bounds_path, where)
+    if setup is None:
+        from workbench.study.setup import study_setup
+        setup = study_setup(spec)
+    if occupant is None:
+        from workbench.study.occupants import resolve_occupants
+        occupant = next(o for o in resolve_occupants(spec.occupants, spec.axis, spec.folder, spec.path)
+                        if o.nominal)
+    warnings = []
+    for name, tname, entry, status in bound_entries(stored, spec, setup, occupant):
+        if status == "unknown":
+            warnings.append(f"{where}: the bounds of input '{name}' on truth '{tname}' name no input and "
+                            f"truth of this study; not shown")
+        elif status == "stale":
+            warnings.append(f"{where}: the bounds of input '{name}' on truth '{tname}' were computed for another "
+                            f"record, seat, truth or occupant; not shown (rerun 'workbench study bounds')")
+        else:
+            for key in ("from_onset", "clairvoyant"):
+                if entry.get(f"{key}_within_stroke_limit") is False:
+                    warnings.append(f"{where}: the {key.replace('_', '-')} bound of input '{name}' on truth "
+                                    f"'{tname}' runs past the stroke limit (not converged: more --rounds): it bounds "
+                                    f"nothing")
+    return warnings
+
+
 def shock_bounds(spec, *, inputs=None, truths=None, rate_hz: float | None = None, window_s: float = 4.0,
                  max_iter: int = 300, rounds: int = 8, log=None) -> dict:
     """Bounds (a) and (b) on each shock input and truth of a study, as a JSON-ready document.
@@ -221,6 +270,10 @@ def shock_bounds(spec, *, inputs=None, truths=None, rate_hz: float | None = None
     if not (math.isfinite(rate) and rate > 0):
         raise InputError(f"{spec.path}: the bound's force rate must be positive, got {rate_hz!r} Hz")
     every = max(1, int(round(fs / rate)))
+    if rate > fs * (1.0 + 1e-9) or abs(fs / rate - every) > 1e-9 * every:
+        raise InputError(f"{spec.path}: the bound's force rate (--rate) {rate:g} Hz must be the study's "
+                         f"controller_rate_hz = {fs:g} Hz divided by a whole number (the force is held over whole "
+                         f"simulation steps)")
     limit_n, stroke_m = float(setup.force_limit_n), float(setup.stroke_limit_m)
     out: dict = {}
     for name in inputs:
@@ -320,4 +373,11 @@ def load_shock_bounds(path, where: str) -> dict:
     if not ok:
         raise InputError(f"{where}: '{path}': 'bounds' must map input -> truth -> an entry with fingerprint, "
                          f"from_onset_vdv_mps175 and clairvoyant_vdv_mps175")
+    for name, truths in bounds.items():  # a VDV is finite and not negative (Python's json reads NaN and Infinity)
+        for truth, e in truths.items():
+            for key in ("from_onset_vdv_mps175", "clairvoyant_vdv_mps175"):
+                value = e[key]
+                if isinstance(value, bool) or not (math.isfinite(value) and value >= 0.0):
+                    raise InputError(f"{where}: '{path}': bounds.{name}.{truth}.{key} must be a finite VDV >= 0, "
+                                     f"got {value!r}")
     return bounds

@@ -25,6 +25,7 @@ import numpy as np
 from workbench.errors import InputError
 from workbench.fileio import read_numeric_csv
 from workbench.iso.evaluation import RUNNING_RMS_WINDOW_S
+from workbench.simulation.settings import controller_grid
 from workbench.iso.excitation import (RECOVERY_PULSES, ShockEvent, bump_excitation, half_sine_shock,
                                       iso7096_excitation, iso8608_excitation, pothole_excitation,
                                       shock_ride_excitation, sine_excitation)
@@ -32,6 +33,7 @@ from workbench.iso.excitation import (RECOVERY_PULSES, ShockEvent, bump_excitati
 __all__ = [
     "FADED_KINDS",
     "FloorRecord",
+    "STILL_FLOOR_MPS2",
     "check_record_moves",
     "fade_in",
     "floor_record",
@@ -204,9 +206,19 @@ def study_records(spec) -> dict:
                                   folder=spec.folder, fade_in_s=spec.fade_in_s)
         except InputError as exc:  # a generator's message names its argument; the file and input go first
             raise InputError(f"{where}: {exc}") from None
+        if inp.kind == "csv":  # a generated record is on the floor rate by construction; a file's is checked here
+            try:
+                controller_grid(record.time_s, record.acc_mps2, spec.controller_rate_hz)
+            except InputError as exc:
+                raise InputError(f"{where}: {exc}") from None
         check_record_moves(where, inp, record)
         records[inp.name] = record
     return records
+
+
+#: Below this largest floor acceleration a record is a still floor, m/s^2 (a micro-g is 1e-5: below any cab
+#: accelerometer; round-off of a generator stays far below it).
+STILL_FLOOR_MPS2 = 1.0e-6
 
 
 def check_record_moves(where: str, spec, record: FloorRecord) -> None:
@@ -230,12 +242,12 @@ def check_record_moves(where: str, spec, record: FloorRecord) -> None:
     InputError
     """
     acc = np.asarray(record.acc_mps2)
-    if not np.any(acc):
+    if not np.max(np.abs(acc), initial=0.0) > STILL_FLOOR_MPS2:
         if spec.kind == "shocks":
             hint = (f"no shock falls within the record and background = \"none\" (a shock needs its pulse and "
                     f"recovery inside it: raise duration_s or rate_per_min)")
         else:
-            hint = "its acceleration is zero throughout"
+            hint = f"its acceleration is below {STILL_FLOOR_MPS2:g} m/s^2 throughout"
         raise InputError(f"{where}: the floor never moves: {hint}")
     t = np.asarray(record.time_s)
     if spec.kind == "csv" and t.size >= 2 and t[-1] - t[0] < RUNNING_RMS_WINDOW_S:

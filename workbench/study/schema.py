@@ -28,6 +28,7 @@ from workbench.plausibility import study_warnings
 from workbench.rig.description import load_rig
 from workbench.seat.semi_active import SemiActiveDamper
 from workbench.simulation.interface import COMMAND_DAMPER, COMMAND_FORCE, check_command_fits
+from workbench.study.inputs import FADED_KINDS
 from workbench.study.occupants import OCCUPANT_NAMES, SEXES
 from workbench.study.setup import axis_weighting
 from workbench.study.truths import TruthSpec, design_on_warnings, parse_truths
@@ -340,6 +341,8 @@ def _inputs(path: Path, raw: list, floor_rate_hz: float | None = None) -> tuple[
                 values[key] = v
         if kind == "shocks":
             _shock_ride_values(path, where, values, floor_rate_hz)
+        if kind == "shock":
+            _pulse_samples(path, where, values["pulse_s"], floor_rate_hz)
         if kind == "iso7096":
             values["class"] = values["class"].strip().upper()
         default_name = values.get("class") if kind == "iso7096" else f"{kind}-{i + 1}"
@@ -350,6 +353,17 @@ def _inputs(path: Path, raw: list, floor_rate_hz: float | None = None) -> tuple[
         t.finish(_INPUT_COMMON + INPUT_KINDS[kind])
         out.append(spec)
     return tuple(out)
+
+
+def _pulse_samples(path: Path, where: str, pulse_s: float, floor_rate_hz: float | None) -> None:
+    """Refuse a half-sine pulse shorter than ``MIN_PULSE_SAMPLES`` floor samples (a ``shocks`` ride's or a
+    ``shock``'s): sampled, it is a few values or none (a ``shock`` of 4 ms at 250 Hz fell between the samples and
+    left a floor of 4e-12 m/s^2 that the cases were judged on)."""
+    from workbench.iso.excitation import MIN_PULSE_SAMPLES
+
+    if floor_rate_hz is not None and pulse_s * floor_rate_hz < MIN_PULSE_SAMPLES:
+        raise InputError(f"{path}: [{where}] 'pulse_s' = {pulse_s:g} s is shorter than {MIN_PULSE_SAMPLES} "
+                         f"samples of the study's floor_rate_hz = {floor_rate_hz:g} Hz")
 
 
 def _shock_ride_values(path: Path, where: str, values: dict, floor_rate_hz: float | None) -> None:
@@ -375,9 +389,7 @@ def _shock_ride_values(path: Path, where: str, values: dict, floor_rate_hz: floa
         raise InputError(f"{path}: [{where}] 'polarity' must be one of {', '.join(SHOCK_POLARITIES)}, "
                          f"got {polarity!r}")
     values.setdefault("peak_spread", 0.3)
-    if floor_rate_hz is not None and values["pulse_s"] * floor_rate_hz < MIN_PULSE_SAMPLES:
-        raise InputError(f"{path}: [{where}] 'pulse_s' = {values['pulse_s']:g} s is shorter than {MIN_PULSE_SAMPLES} "
-                         f"samples of the study's floor_rate_hz = {floor_rate_hz:g} Hz")
+    _pulse_samples(path, where, values["pulse_s"], floor_rate_hz)
     span = values["pulse_s"] * (1.0 + RECOVERY_PULSES)
     if 60.0 / values["rate_per_min"] <= span:
         raise InputError(f"{path}: [{where}] 'rate_per_min' = {values['rate_per_min']:g} leaves no time between "
@@ -584,6 +596,12 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
         if inp.duration_s is not None:
             check_record_duration(f"{path}: [inputs #{i + 1}] '{inp.name}': 'duration_s'", inp.duration_s,
                                   common["floor_rate_hz"])
+        length = inp.duration_s or common["duration_s"]
+        faded = inp.kind in FADED_KINDS and not (inp.kind == "shocks" and inp.values["background"].lower() == "none")
+        if faded and common["fade_in_s"] >= length:
+            raise InputError(f"{path}: [study] 'fade_in_s' = {common['fade_in_s']:g} s is not shorter than the "
+                             f"record of input '{inp.name}' ({length:g} s): a {inp.kind} record is faded in over "
+                             f"fade_in_s, and all of it would be the fade")
     study_rate = common["controller_rate_hz"]
     check_study_rates(path, study_rate, common["floor_rate_hz"], axis, [i.kind for i in inputs])
     for c in controllers:
@@ -609,12 +627,14 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
                      occupants=occupants, monte_carlo=mc, seat=seat, inputs=inputs, controllers=controllers,
                      truths=truths, ablation=ablation, report_timeseries=report_timeseries,
                      report_shock_bounds=report_shock_bounds, shock_exposure=shock_exposure, tune=tune, **common)
-    if report_shock_bounds is not None:   # refused now, not after the cases ran
-        from workbench.study.bounds import load_shock_bounds
-        load_shock_bounds(spec.shock_bounds_path, f"{path}: [report] shock_bounds")
-    # One list of warnings: the plausibility checks, then the design_on check of the truths.
+    bound_warnings = ()
+    if report_shock_bounds is not None:   # refused now, not after the cases ran; its warnings known now too
+        from workbench.study.bounds import load_shock_bounds, shock_bounds_warnings
+        stored = load_shock_bounds(spec.shock_bounds_path, f"{path}: [report] shock_bounds")
+        bound_warnings = tuple(shock_bounds_warnings(spec, stored))
+    # One list of warnings: the plausibility checks, the design_on check of the truths, the shock bounds file's.
     return dataclasses.replace(spec, warnings=spec.warnings + study_warnings(spec, _study_rig(spec))
-                               + spec.design_warnings)
+                               + spec.design_warnings + bound_warnings)
 
 
 def load_study(path: str | os.PathLike) -> StudySpec:
