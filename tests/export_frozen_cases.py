@@ -22,6 +22,10 @@ acceleration and acts on a shock's return only (``EG_FLEAD``, ``EG_FON``, ``EG_F
 The other guarded cases pin ``friction_compensation_n = 0`` (the default is 40 N since that pass), so their
 text is what it was.
 
+Rewritten at issue 23's twenty-eighth shock pass (a change of the C that is meant): a guarded law with no force
+limit of its own (the skyhook) is no longer clipped before its guard, as in Python (the guard clips its output;
+the ``skyhook-limit`` case lost ``force_limit_n`` and its clip), and the no-limit line's comment says so.
+
 Per case and file, three things are frozen: the text with every floating-point constant written as ``#``
 (``<case>.<file>``, a list of them ``#, ...``: the C's structure, diffable, independent of the last digit a LAPACK build gives a
 design), the constants themselves (``numbers.json``, compared to a relative 1e-6: a multithreaded BLAS moves a design's

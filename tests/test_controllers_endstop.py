@@ -174,22 +174,32 @@ def _approach(n: int, ny: int, stroke_col: int, seed: int = 3) -> np.ndarray:
     return y
 
 
-@pytest.mark.parametrize("family", ["skyhook", "skyhook-friction", "lqg"])
+@pytest.mark.parametrize("family", ["skyhook", "skyhook-friction", "lqg", "skyhook-300n", "lqg-300n"])
 def test_c_export_of_the_guard_equals_python(tmp_path, context, family):
     """The compiled law + guard through ctypes against the Python controller on a constructed approach to the
     stop (the guard active on most samples, the LQG's friction compensation on the return): within 1e-9 of
-    the force scale, in double precision."""
+    the force scale, in double precision.  Also with a 300 N force limit, where the skyhook's own force passes
+    the limit: its C clipped that force before the guard, where the Python guard blends it unclipped, and the
+    two differed by up to 57 N on a pulse (the C now leaves a guarded law with no limit of its own unclipped:
+    the guard's output is clipped)."""
     from workbench.physics.guard import friction_compensation_n
 
     if find_compiler() is None:
         pytest.skip("no C compiler")
+    if family.endswith("-300n"):
+        context = DesignContext(controller_rate_hz=RATE_HZ, force_limit_n=300.0)
     ctrl = {"skyhook": lambda: design_skyhook(context),
             "skyhook-friction": lambda: design_skyhook(context, friction_compensation_n=40.0),
-            "lqg": lambda: design_lqg(context)}[family]()
+            "lqg": lambda: design_lqg(context),
+            "skyhook-300n": lambda: design_skyhook(context),
+            "lqg-300n": lambda: design_lqg(context)}[family]()
     c_ctrl = CompiledController(compile_shared(c_sources(ctrl, "double", force_limit_n=context.force_limit_n),
                                                tmp_path))
     assert c_ctrl.measurement_names == ctrl.measurement_names
     y = _approach(400, len(ctrl.measurement_names), ctrl.guard.stroke_index)
+    if family.endswith("-300n"):  # the seat pushed hard while the stroke runs to the stop: the law's force > 300 N
+        t = np.arange(len(y)) / RATE_HZ
+        y[:, ctrl.measurement_names.index("seat_acc")] += np.where((t > 0.02) & (t < 0.2), -12.0, 0.0)
     ctrl.reset()
     c_ctrl.reset()
     ref, comp = [], []
@@ -206,6 +216,8 @@ def test_c_export_of_the_guard_equals_python(tmp_path, context, family):
         assert np.sum(np.abs(y[:, ctrl.guard.floor_index]) > ctrl.guard.params.fade_onset_mps2) >= 50
     scale = max(1.0, float(np.max(np.abs(ref))))
     assert np.max(np.abs(got - ref)) <= 1e-9 * scale
+    if family.endswith("-300n"):
+        assert np.max(np.abs(ref)) <= 300.0 + 1e-9 and np.sum(np.abs(ref) >= 300.0 - 1e-9) >= 5  # at the limit
 
 
 def test_friction_compensation_term(params):

@@ -97,8 +97,11 @@ def linear_c_sources(controller, precision: str = "double", *, force_limit_n: fl
     ts = controller.sample_time_s
     if ts is None:
         raise InputError(f"controller '{name}' has no sample time; the C export needs one")
-    # The law's limit, else the context's; a law with neither is written unclipped.
-    limit = None if not math.isfinite(law.force_limit_n) and force_limit_n is None else \
+    # The law's limit, else the context's; a law with neither is written unclipped.  A guarded law with no limit
+    # of its own (the skyhook) is not clipped before its guard either, as in Python: the guard blends the law's
+    # force as it is and clips its own output to the limit (clipping first made a 300 N seat's C differ from
+    # its Python by up to 57 N on a pulse).
+    limit = None if not math.isfinite(law.force_limit_n) and (force_limit_n is None or guard is not None) else \
         export_limit_n(law, force_limit_n, name)
     m = law_arrays(law)
     names = tuple(controller.measurement_names)

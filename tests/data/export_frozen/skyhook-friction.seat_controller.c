@@ -286,7 +286,7 @@ double seat_ctrl_step(const double y[SEAT_CTRL_NY])
     for (i = 0; i < SEAT_CTRL_NY; ++i) {
         u += ctrl_d[i] * yr[i];
     }
-    cmd = u;  /* no force limit: the law's command as it is */
+    cmd = u;  /* no force limit of the law's own: its command as it is (a guard clips its output) */
     for (i = 0; i < NX; ++i) {
         df += ctrl_cs[i] * ctrl_x[i];
     }

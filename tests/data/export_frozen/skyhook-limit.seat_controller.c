@@ -235,7 +235,6 @@ static const real_t ctrl_d[SEAT_CTRL_NY] = {#, ...};
 static const real_t ctrl_e[NX] = {#, ...};
 static const real_t ctrl_cs[NX] = {#, ...};  /* the stiffening force's rows (controllers/stiffening.py) */
 static const real_t ctrl_ds[SEAT_CTRL_NY] = {#, ...};
-static const real_t force_limit_n = #;
 
 static real_t ctrl_x[NX];
 
@@ -269,7 +268,7 @@ double seat_ctrl_step(const double y[SEAT_CTRL_NY])
     for (i = 0; i < SEAT_CTRL_NY; ++i) {
         u += ctrl_d[i] * yr[i];
     }
-    cmd = u > force_limit_n ? force_limit_n : (u < -force_limit_n ? -force_limit_n : u);
+    cmd = u;  /* no force limit of the law's own: its command as it is (a guard clips its output) */
     for (i = 0; i < NX; ++i) {
         df += ctrl_cs[i] * ctrl_x[i];
     }

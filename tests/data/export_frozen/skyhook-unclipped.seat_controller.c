@@ -159,7 +159,7 @@ double seat_ctrl_step(const double y[SEAT_CTRL_NY])
     for (i = 0; i < SEAT_CTRL_NY; ++i) {
         u += ctrl_d[i] * yr[i];
     }
-    cmd = u;  /* no force limit: the law's command as it is */
+    cmd = u;  /* no force limit of the law's own: its command as it is (a guard clips its output) */
     /* on a faulted step the last sound command, held then decaying; the state is told it */
     cmd = (real_t)seat_guard_output(faulted, (double)cmd);
     w = cmd - u;
