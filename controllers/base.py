@@ -109,7 +109,7 @@ class OptionSpec:
 
 def declare_options(family: str, names: Sequence[str], *, command: str = COMMAND_FORCE,
                     default_rate_hz: float | None = None,
-                    specs: Mapping[str, OptionSpec] | None = None) -> Callable:
+                    specs: Mapping[str, OptionSpec] | None = None, falls_back: bool = False) -> Callable:
     """Declare the design options a controller family's factory takes, what its controllers command, and the
     rate they are meant to run at.
 
@@ -138,6 +138,10 @@ def declare_options(family: str, names: Sequence[str], *, command: str = COMMAND
     specs : mapping of str to OptionSpec, optional
         The type and range of options of ``names`` (any subset); an option
         without one has no declared type, and a tuner refuses it.
+    falls_back : bool, optional
+        The family's controllers keep a ``fallback_count`` (an MPC whose
+        solver can fail); a tune refuses ``fallback_count`` for one that does
+        not (the metric is ``null`` on every case there).
 
     Returns
     -------
@@ -172,6 +176,7 @@ def declare_options(family: str, names: Sequence[str], *, command: str = COMMAND
         checked.option_specs = types.MappingProxyType(specs)
         checked.command = command
         checked.default_rate_hz = None if default_rate_hz is None else float(default_rate_hz)
+        checked.falls_back = bool(falls_back)
         return checked
 
     return decorate

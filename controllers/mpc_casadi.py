@@ -226,7 +226,7 @@ class CasadiNlpMpc(MpcController):
 
 
 @declare_options("mpc-casadi", MPC_OPTION_NAMES + ("solver",), default_rate_hz=DEFAULT_RATE_HZ,
-                 specs={**MPC_OPTION_SPECS, "solver": OptionSpec("str")})
+                 specs={**MPC_OPTION_SPECS, "solver": OptionSpec("str")}, falls_back=True)
 def design_mpc_casadi(context, **options) -> CasadiQpMpc:
     """Factory of the ``mpc-casadi`` entry point.
 
@@ -248,7 +248,7 @@ def design_mpc_casadi(context, **options) -> CasadiQpMpc:
 @declare_options("mpc-casadi-nlp", MPC_OPTION_NAMES + ("end_stop_stiffness_n_per_m", "end_stop_smoothing_m"),
                  default_rate_hz=DEFAULT_RATE_HZ,
                  specs={**MPC_OPTION_SPECS, "end_stop_stiffness_n_per_m": OptionSpec("float", 1e3, 1e8, "log"),
-                        "end_stop_smoothing_m": OptionSpec("float", 1e-5, 1e-2, "log")})
+                        "end_stop_smoothing_m": OptionSpec("float", 1e-5, 1e-2, "log")}, falls_back=True)
 def design_mpc_casadi_nlp(context, **options) -> CasadiNlpMpc:
     """Factory of the ``mpc-casadi-nlp`` entry point (offline studies).
 

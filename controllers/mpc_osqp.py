@@ -229,7 +229,7 @@ class OsqpMpc(ActiveSetMpc):
 
 @declare_options("mpc-osqp", MPC_OPTION_NAMES + ("eps", "eps_refine"), default_rate_hz=DEFAULT_RATE_HZ,
                  specs={**MPC_OPTION_SPECS, "eps": OptionSpec("float", 1e-8, 1e-1, "log"),
-                        "eps_refine": OptionSpec("float", 1e-10, 1e-2, "log")})
+                        "eps_refine": OptionSpec("float", 1e-10, 1e-2, "log")}, falls_back=True)
 def design_mpc_osqp(context, **options) -> OsqpMpc:
     """Factory of the ``mpc-osqp`` entry point.
 

@@ -374,7 +374,8 @@ class SemiMpc(SemiActiveController):
 @declare_options("semi-mpc", SEMI_MPC_OPTION_NAMES, command="damper_coefficient",
                  specs={**COMMON_OPTION_SPECS, **NOISE_OPTION_SPECS, "horizon": OptionSpec("int", 1, 500),
                         "blocks": OptionSpec("int", 1, 500), "iterations": OptionSpec("int", 1, 5),
-                        "solver": OptionSpec("str"), "forecast_sigma": OptionSpec("float", 0.5, 1.0e3, "log")})
+                        "solver": OptionSpec("str"), "forecast_sigma": OptionSpec("float", 0.5, 1.0e3, "log")},
+                 falls_back=True)
 def design_semi_mpc(context, **options) -> SemiMpc:
     """Factory of the ``semi-mpc`` entry point.
 

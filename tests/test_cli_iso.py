@@ -221,3 +221,13 @@ def test_bom_and_duplicate_columns_on_the_cli(tmp_path, capsys):
     o = tmp_path / "o.json"
     _assert_bad(capsys, ["iso", "evaluate", str(dup), "--column", "acc_z", "--json", str(o)], o,
                 "column 'acc_z' appears twice", str(dup))
+
+
+def test_a_usage_error_is_one_line_starting_error(tmp_path, capsys):
+    """argparse's own errors (a missing option) read as every other bad input's: one line starting ``error:``,
+    exit 2 (they began with the command's name before)."""
+    with pytest.raises(SystemExit) as exit_:
+        main(["iso", "evaluate", str(tmp_path / "x.csv")])
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err.splitlines() == [
+        "error: workbench iso evaluate: the following arguments are required: --column"]

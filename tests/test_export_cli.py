@@ -247,6 +247,11 @@ BAD = {
                             "not a whole fraction of the study's 500 Hz"),
     "mpc-json": (["mpc-osqp", "--study", "{studies}/passive_vs_active.toml", "--controller", "mpc",
                   "--format", "json", "--out", "{d}/x.json"], "use --format c"),
+    # said as what it is: before, "no linear law to export as JSON (an MPC ...: use --format c)" to a C export
+    "semi-active-c": (["semi-mpc", "--study", "{studies}/shocks.toml", "--controller", "semi-mpc", "--input",
+                       "pulse", "--format", "c", "--out", "{d}/c"],
+                      "controller 'semi-mpc' commands a damper coefficient (a semi-active family): the export writes "
+                      "force laws only, as JSON or C"),
 }
 
 

@@ -122,3 +122,36 @@ def test_recorded_command_is_the_law_on_the_recorded_sensors(name):
     expected = _law_output(ctrl.small_signal_law(), np.column_stack([logged[m] for m in ctrl.measurement_names]))
     np.testing.assert_allclose(u, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
     assert np.abs(expected).max() > 1.0
+
+
+def test_a_rigs_controller_is_designed_for_its_force_limit(tmp_path):
+    """`[virtual] force_limit_n` reaches the design: a 300 N rig's LQG was designed for 1000 N, commanded up to
+    1000 N on a run the rig delivered 300 N of, and ran a 30 mm seat's stroke to 81 mm (the diagnosis then
+    called the gap "unexplained"); its guard and law are clipped at 300 N now."""
+    from workbench.cli.rig import resolve_controller
+    from workbench.rig.virtual import load_virtual_rig
+
+    config = tmp_path / "rig.toml"
+    config.write_text('[rig]\nname = "vr"\naxis = "vertical"\nhuman = "default"\ncontroller_rate_hz = 500\n'
+                      '[seat]\nms = 20.0\nks = 6662.0\ncs = 424.1\nstroke_limit_m = 0.03\n[actuator]\nmodel = "ideal"\n'
+                      '[virtual]\nduration_s = 2.0\nforce_limit_n = 300.0\n'
+                      '[[virtual.run]]\nname = "a"\nexcitation = "EM1"\nlevel = 3.0\ncontroller = "lqg"\n')
+    cfg = load_virtual_rig(config, controller_resolver=resolve_controller)
+    ctrl = cfg.runs[0].controller
+    assert cfg.force_limit_n == 300.0
+    assert ctrl.guard.params.force_limit_n == 300.0 and ctrl.force_limit_n == 300.0
+    cols = simulate_run(cfg.rig, (), cfg.runs[0], cfg.duration_s, force_limit_n=cfg.force_limit_n)
+    assert np.max(np.abs(cols["force_cmd_n"])) <= 300.0 + 1e-9
+
+
+def test_a_negative_seed_on_the_command_line_is_one_line(tmp_path, capsys):
+    """`--seed -1` reached numpy and printed its traceback (exit 1); as `seed = -5` in the file already was, it is
+    one line now, exit 2, nothing written."""
+    from workbench.cli.main import main
+
+    config = tmp_path / "v.toml"
+    config.write_text('[rig]\nhuman = "default"\n[seat]\nms = 20.0\n[virtual]\nduration_s = 1.0\n'
+                      '[[virtual.run]]\nname = "ok"\n')
+    assert main(["rig", "simulate", str(config), "--out", str(tmp_path / "case"), "--seed", "-1"]) == 2
+    assert capsys.readouterr().err.strip().splitlines() == ["error: --seed: must be a whole number >= 0, got -1"]
+    assert not (tmp_path / "case").exists()

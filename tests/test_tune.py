@@ -202,6 +202,12 @@ BAD = [
     ("integer with a fraction", dict(controller="mpc", parameters="[tune.parameters]\nhorizon = { low = 10.5, high = 40 }\n"),
      ["[tune.parameters] 'horizon'", "integer"]),
     ("unknown key", dict(replace=[("seed = 1\n", "seed = 1\nbudjet = 3\n")]), ["[tune] unknown key 'budjet'"]),
+    # fallback_count is null on every case of a family that cannot fall back: every trial scored 1e6, "failed"
+    ("fallback objective, no MPC", dict(controller="lqg", parameters=LQG_PARAMS,
+                                        replace=[('objective = "seat_value"', 'objective = "fallback_count"')]),
+     ["[tune] 'objective' names fallback_count, which 'lqg' (family 'lqg') does not keep"]),
+    ("fallback constraint, passive", dict(replace=[('"status == \'ok\'"', '"fallback_count <= 0"')]),
+     ["[tune] 'constraints' #2 names fallback_count, which 'passive' (family 'passive') does not keep"]),
 ]
 
 

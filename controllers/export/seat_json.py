@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workbench.errors import InputError
-from workbench.simulation.interface import LinearLaw, controller_name, linear_law_of
+from workbench.simulation.interface import COMMAND_DAMPER, LinearLaw, command_of, controller_name, linear_law_of
 from workbench.rig.truth import SEAT_MEASUREMENTS
 
 from controllers.base import guard_of
@@ -126,6 +126,9 @@ def exportable_law(controller, allow_guard: bool = False) -> LinearLaw:
         from ``x = 0``).
     """
     name = _name(controller)
+    if command_of(controller) == COMMAND_DAMPER:  # said as what it is, not as a JSON-or-MPC matter
+        raise InputError(f"controller '{name}' commands a damper coefficient (a semi-active family): the export "
+                         f"writes force laws only, as JSON or C (docs/export.md)")
     names = check_seat_measurements(controller)
     if guard_of(controller) is not None:
         if not allow_guard:
@@ -135,6 +138,9 @@ def exportable_law(controller, allow_guard: bool = False) -> LinearLaw:
     else:
         law = linear_law_of(controller)
     if law is None:
+        if allow_guard:  # the C export's call: an MPC does not come here
+            raise InputError(f"controller '{name}' has no linear law and is not an MPC: the C export writes "
+                             f"linear laws (with their end-stop guard) and MPCs")
         raise InputError(f"controller '{name}' has no linear law to export as JSON (an MPC solves a QP "
                          f"every step: use --format c)")
     if law.n_measurements != len(names):

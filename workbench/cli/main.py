@@ -32,10 +32,11 @@ SUBCOMMANDS = {
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse exits with status 2 on usage errors already; keep it one line."""
+    """argparse exits with status 2 on usage errors already; keep it one line, starting ``error:`` as every other
+    bad input's line does (the command it is about after it)."""
 
     def error(self, message: str):  # noqa: D401 - argparse API
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(2, f"error: {self.prog}: {message}\n")
 
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:

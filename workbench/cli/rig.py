@@ -38,8 +38,10 @@ def add_parser(subparsers) -> None:
     s.set_defaults(run=run_simulate)
 
 
-def resolve_controller(name: str, rig):
-    """A controller for ``rig`` from the entry point ``name``, designed on the nominal rig."""
+def resolve_controller(name: str, rig, force_limit_n: float = 1000.0):
+    """A controller for ``rig`` from the entry point ``name``, designed on the nominal rig and its actuator's
+    force limit (``[virtual] force_limit_n``: a controller designed for 1000 N on a 300 N rig commanded 1000 N,
+    and its guard braked with force the rig did not deliver)."""
     from workbench.plugins import controller_factory
     from workbench.seat.design_context import DesignContext
 
@@ -51,7 +53,7 @@ def resolve_controller(name: str, rig):
     check_command_fits(name, command, rig.semi_active is not None)
     semi = rig.semi_active if command == COMMAND_DAMPER else None
     context = DesignContext(axis=rig.axis, human=rig.human, seat=rig.seat, actuator=rig.actuator,
-                            controller_rate_hz=rig.controller_rate_hz, semi_active=semi)
+                            controller_rate_hz=rig.controller_rate_hz, semi_active=semi, force_limit_n=force_limit_n)
     return factory(context)
 
 
@@ -63,6 +65,10 @@ def run_simulate(args: argparse.Namespace) -> int:
     from workbench.rig.effects import parse_effect
     from workbench.rig.virtual import load_virtual_rig, simulate_case, write_case
 
+    from workbench.errors import InputError
+
+    if args.seed is not None and args.seed < 0:  # numpy's generators take no negative seed (a traceback before)
+        raise InputError(f"--seed: must be a whole number >= 0, got {args.seed}")
     effects = [parse_effect(text) for text in args.effect]
     config = load_virtual_rig(args.config, extra_effects=effects, controller_resolver=resolve_controller)
     if args.seed is not None:

@@ -223,8 +223,8 @@ def load_virtual_rig(path: str | os.PathLike, extra_effects=(), controller_resol
     extra_effects : sequence of Effect
         Effects added to the config's own (the CLI's ``--effect``).
     controller_resolver : callable, optional
-        ``resolver(name, rig) -> controller`` for runs naming a controller other than
-        ``passive``; without one such runs are refused.
+        ``resolver(name, rig, force_limit_n) -> controller`` for runs naming a controller other than
+        ``passive`` (designed for ``[virtual] force_limit_n``); without one such runs are refused.
 
     Raises
     ------
@@ -271,7 +271,7 @@ def load_virtual_rig(path: str | os.PathLike, extra_effects=(), controller_resol
             if controller_resolver is None:
                 raise InputError(f"{path}: run '{name}': controller '{cname}' needs a controller resolver")
             try:
-                ctrl = controller_resolver(cname, rig)
+                ctrl = controller_resolver(cname, rig, force_limit)
             except InputError as exc:
                 raise InputError(f"{path}: run '{name}': {exc}") from None
             check_command_fits(cname, command_of(ctrl), rig.semi_active is not None, f"{path}: run '{name}'")

@@ -413,6 +413,16 @@ def parse_tune(path, raw: dict | None, controllers, seat, inputs=None, truths=No
         factory = plugins.controller_factory(family)
         declared = dict(getattr(factory, "option_specs", {}) or {})
         known = getattr(factory, "option_names", ())
+    falls_back = family != "passive" and getattr(factory, "falls_back", False)
+    if not falls_back:
+        # null on every case of a family that cannot fall back: the tune scored every trial as failed (1e6)
+        named = [("'objective'", objective)] + [(f"'constraints' #{i + 1}", c.metric)
+                                                for i, c in enumerate(constraints)]
+        for where, metric in named:
+            if metric == "fallback_count":
+                raise InputError(f"{path}: [tune] {where} names fallback_count, which {label!r} (family "
+                                 f"'{family}') does not keep: only a family that can fall back (an MPC) counts "
+                                 f"its fallbacks")
         if not params_raw:
             raise InputError(f"{path}: [tune] 'parameters' is missing: name the options of {label!r} to tune")
     parameters = []
