@@ -155,3 +155,18 @@ def test_a_negative_seed_on_the_command_line_is_one_line(tmp_path, capsys):
     assert main(["rig", "simulate", str(config), "--out", str(tmp_path / "case"), "--seed", "-1"]) == 2
     assert capsys.readouterr().err.strip().splitlines() == ["error: --seed: must be a whole number >= 0, got -1"]
     assert not (tmp_path / "case").exists()
+
+
+def test_a_controller_reading_what_the_rig_does_not_measure_is_refused_at_load(tmp_path):
+    """The full-information LQR reads the plant state: refused when the config is read, naming the file and the
+    run (the simulation raised "controller measurement 'state' is not available", naming neither)."""
+    from workbench.cli.rig import resolve_controller
+    from workbench.rig.virtual import load_virtual_rig
+
+    config = tmp_path / "rig.toml"
+    config.write_text('[rig]\nname = "vr"\nhuman = "default"\ncontroller_rate_hz = 500\n[seat]\nms = 20.0\n'
+                      '[virtual]\nduration_s = 2.0\n[[virtual.run]]\nname = "full"\ncontroller = "lqr"\n')
+    with pytest.raises(InputError) as err:
+        load_virtual_rig(config, controller_resolver=resolve_controller)
+    assert str(err.value) == (f"{config}: run 'full': controller 'lqr' reads state, which the rig does not measure "
+                              f"(it records floor_acc, seat_acc, stroke, stroke_vel)")
