@@ -62,6 +62,17 @@ def add_parser(subparsers) -> None:
     _add_export_parser(sub)
 
 
+
+def _input_class(text: str) -> str:
+    """``--input``'s ISO 7096 class, upper-cased; an unknown one is one line naming the option (the generator's
+    message named only the class)."""
+    from workbench.iso.excitation import ISO7096_CLASSES  # lazy: the CLI's start stays light
+
+    cls = text.strip().upper()
+    if cls not in ISO7096_CLASSES:
+        raise InputError(f"--input: unknown ISO 7096 class {text!r} (valid: {', '.join(ISO7096_CLASSES)})")
+    return cls
+
 def run_front(args) -> int:
     """Compute the front and write/print it.
 
@@ -77,7 +88,8 @@ def run_front(args) -> int:
 
     if args.axis not in AXES:
         raise InputError(f"--axis: must be one of {', '.join(AXES)}, got {args.axis!r}")
-    ctx = DesignContext(axis=args.axis, human=args.human, input_name=args.input, input_level=args.input_level,
+    ctx = DesignContext(axis=args.axis, human=args.human, input_name=_input_class(args.input),
+                        input_level=args.input_level,
                         force_limit_n=args.force_limit_n)
     points = front(ctx, n_points=args.n_points)
     doc = {"input": args.input, "axis": args.axis, "points": points}
@@ -184,7 +196,7 @@ def _cli_study(args, options: dict):
     rate = _rate_hz(args)
     if rate is None:
         rate = default_rate_hz(args.family)
-    cls = args.input.strip().upper()
+    cls = _input_class(args.input)
     spec = StudySpec(name="export", path="<command line>", text="", sha256="", axis=axis,
                      controller_rate_hz=rate, inputs=(InputSpec(cls, "iso7096", {"class": cls}, cls),),
                      controllers=(ControllerSpec(args.family, args.family, options),))

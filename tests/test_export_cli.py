@@ -237,7 +237,8 @@ BAD = {
                          "--format", "json", "--out", "{d}/x.json"], "is a 'lqg', not 'skyhook'"),
     "unknown-input": (["lqg", "--study", "{studies}/passive_vs_active.toml", "--controller", "lqg",
                        "--input", "EM6", "--format", "json", "--out", "{d}/x.json"], "no input named 'EM6'"),
-    "bad-class": (["lqg", "--input", "EM12", "--format", "json", "--out", "{d}/x.json"], "EM12"),
+    "bad-class": (["lqg", "--input", "EM12", "--format", "json", "--out", "{d}/x.json"],
+                  "--input: unknown ISO 7096 class 'EM12' (valid: EM1, "),
     "rate-zero": (["lqg", "--controller-rate-hz", "0", "--format", "json", "--out", "{d}/x.json"],
                   "--controller-rate-hz must be a positive number of Hz"),
     "rate-nan": (["lqg", "--controller-rate-hz", "nan", "--format", "json", "--out", "{d}/x.json"],
@@ -261,3 +262,13 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, case):
     argv, fragment = BAD[case]
     argv = [a.replace("{d}", str(tmp_path)).replace("{studies}", str(STUDIES)) for a in argv]
     _refused(tmp_path, capsys, ["control", "export", *argv], fragment)
+
+
+def test_an_unknown_input_class_names_the_option(tmp_path, capsys):
+    """`control export` and `control front` take an ISO 7096 class as --input: an unknown one is named as the
+    option (the generator's own message, "ISO 7096 class: unknown class 'EM99'", named neither command nor
+    option)."""
+    for argv in (["control", "export", "lqg", "--input", "EM99", "--format", "c", "--out", str(tmp_path / "c")],
+                 ["control", "front", "--input", "em99", "--json", "-"]):
+        err = _refused(tmp_path, capsys, argv)
+        assert err.startswith("error: --input: unknown ISO 7096 class ") and "(valid: EM1, EM2" in err
