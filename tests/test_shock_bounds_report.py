@@ -15,6 +15,7 @@ import pytest
 
 import study_fakes
 from workbench.cli.main import main
+from workbench.errors import InputError
 from workbench.report import write_report
 from workbench.report.document import report_metrics
 from workbench.report.html import format_number
@@ -242,3 +243,44 @@ def test_stale_bounds_are_a_warning_at_load_and_an_error_with_strict(tmp_path, c
     assert not (tmp_path / "out").exists()
     (tmp_path / "b.json").write_text(json.dumps(bounds_doc))
     assert load_study(path).warnings == ()
+
+
+def test_bounds_compare_the_bounds_own_occupant_with_the_passive_seat_by_family(tmp_path, bounds_doc):
+    """With a second occupant the rows mixed occupants (passive's VDV the first's, the controllers the last's),
+    and a skyhook labelled "passive" was taken for the reference while the real passive seat, labelled
+    "baseline", was listed as an active one.  Now the rows are the bound's own occupant's (the first nominal
+    one) and the reference is the passive family's, named in ``passive_controller``."""
+    (tmp_path / "b.json").write_text(json.dumps(bounds_doc))
+    text = STUDY.format(report='[report]\nshock_bounds = "b.json"')
+    text = text.replace('[[controllers]]\nname = "passive"\n\n[[controllers]]\nname = "skyhook"',
+                        '[[controllers]]\nname = "baseline"\nfamily = "passive"\n\n'
+                        '[[controllers]]\nname = "passive"\nfamily = "skyhook"')
+    text = text.replace('[[occupants]]\nname = "fitted"\nparameters = "default"\n',
+                        '[[occupants]]\nname = "fitted"\nparameters = "default"\n\n'
+                        '[[occupants]]\nname = "heavy"\nparameters = "default"\nmass_kg = 110.0\nsex = "female"\n')
+    (tmp_path / "s.toml").write_text(text)
+    spec = dataclasses.replace(load_study(tmp_path / "s.toml"), front_points=0, inputs=load_study(
+        tmp_path / "s.toml").inputs[:1])
+    metrics = report_metrics(run_study(spec, progress=False))
+    row = metrics["shock_bounds"]["pulse"]["ideal"]
+    mine = {c["controller"]: c["seat"]["vdv_mps175"] for c in metrics["cases"]
+            if c["input"] == "pulse" and c["truth"] == "ideal" and c["occupant"] == "fitted"}
+    assert row["passive_controller"] == "baseline"
+    assert row["passive_vdv_mps175"] == mine["baseline"]
+    assert {k: v["vdv_mps175"] for k, v in row["controllers"].items()} == mine
+    assert row["controllers"]["baseline"]["to_passive"] == 1.0
+    assert row["controllers"]["passive"]["to_passive"] == pytest.approx(mine["passive"] / mine["baseline"])
+
+
+def test_the_bounds_command_reads_a_study_whose_bounds_file_it_has_not_written_yet(tmp_path, capsys):
+    """`workbench study bounds` writes the file `[report] shock_bounds` names: a study naming it before it exists
+    was refused ("cannot read"), so the first bounds needed the [report] entry taken out."""
+    path = _write(tmp_path, '[report]\nshock_bounds = "b.json"')
+    with pytest.raises(InputError, match="cannot read"):
+        load_study(path)
+    assert load_study(path, read_shock_bounds=False).report_shock_bounds is not None
+    assert main(["study", "bounds", str(path), "--out", str(tmp_path / "b.json"), "--window", "0.6",
+                 "--max-iter", "60", "--rounds", "5"]) == 0  # FAST
+    assert load_shock_bounds(tmp_path / "b.json", "here")["pulse"]["ideal"]["fingerprint"]
+    capsys.readouterr()
+    assert load_study(path).warnings == ()  # and the study reads it now, its own

@@ -327,3 +327,20 @@ def test_shock_figure_says_why_without_the_spine_module(monkeypatch):
     assert "Dz: not in metrics.json" in " ".join(t.get_text() for t in fig.axes[6].texts)
     assert worst_event([{"time_s": 1.0, "peak_mps2": 3.0}, {"time_s": 2.0, "peak_mps2": -4.0}])["time_s"] == 2.0
     assert worst_event([]) is None
+
+
+def test_shock_figure_draws_each_truths_stops_and_no_spine_off_the_vertical():
+    """The stops of each column are its truth's end-stops (a truth whose end-stop effect is at 30 mm on a 60 mm
+    seat had its stroke drawn against +-60 mm lines, under a title counting its contacts at 30 mm); off the
+    vertical no spinal response is drawn (ISO 2631-5 is vertical only), and the panel says so."""
+    cases = _fake_cases()
+    fig = shock_figure({"tight": cases, "loose": cases}, {"time_s": 1.0, "peak_mps2": 12.0},
+                       {"tight": 0.03, "loose": 0.06})
+    stroke_tight, stroke_loose = fig.axes[4], fig.axes[5]  # row 3, columns 1 and 2 (axes run row by row)
+    assert sorted(ln.get_ydata()[0] for ln in stroke_tight.lines[2:]) == [-30.0, 30.0]
+    assert sorted(ln.get_ydata()[0] for ln in stroke_loose.lines[2:]) == [-60.0, 60.0]
+    fig = shock_figure({"ideal": cases}, {"time_s": 1.0, "peak_mps2": 12.0}, 0.05, axis="fore-aft")
+    spine_ax = fig.axes[1]
+    assert not spine_ax.lines
+    assert "ISO 2631-5 is for the vertical axis only (this study's is fore-aft)" in " ".join(
+        t.get_text() for t in spine_ax.texts)

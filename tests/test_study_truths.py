@@ -19,6 +19,7 @@ from workbench.cli.main import main
 from workbench.report.document import report_metrics
 from workbench.simulation.result import SimulationResult
 from workbench.study.runner import run_study
+from workbench.errors import InputError
 from workbench.study.schema import load_study
 
 SEAT = "[seat]\nforce_limit_n = 1000.0\nstroke_limit_m = 0.05\n"
@@ -136,6 +137,23 @@ def test_realistic_truth_is_simulated_as_declared(tmp_path):
         err = ch[meas] - ch[true]
         assert np.mean(err) == pytest.approx(bias, abs=4 * noise / math.sqrt(n)), meas
         assert np.std(err) == pytest.approx(noise, rel=0.05), meas
+
+
+def test_an_ablation_truth_that_takes_a_studys_truth_name_is_refused(tmp_path):
+    """A realistic truth named "ideal" with ``ablation = true``: the ablation added its own "ideal" (the
+    waterfall's start), two truths of one name, and the passive case on the real ideal truth was judged
+    against the realistic one's passive (worse than passive)."""
+    path = _study(tmp_path, '[[truths]]\nname = "ideal"\npreset = "realistic"\n', controllers=("passive",),
+                  extra_study="ablation = true")
+    with pytest.raises(InputError) as err:
+        load_study(path)
+    assert str(err.value) == (f"{path}: [study] ablation adds a truth named 'ideal' (the waterfall's start), and a "
+                              f"[[truths]] entry that is not it has that name: rename the entry")
+    path = _study(tmp_path, '[[truths]]\nname = "r"\npreset = "realistic"\n\n'
+                  '[[truths]]\nname = "r: sensors only"\npreset = "realistic"\n', controllers=("passive",),
+                  extra_study="ablation = true")
+    with pytest.raises(InputError, match=r"ablation adds a truth named 'r: sensors only' \(a part of 'r'\)"):
+        load_study(path)
 
 
 def test_ablation_runs_each_part_alone_and_records_every_truth(tmp_path):
@@ -307,3 +325,15 @@ def test_the_realistic_presets_stops_sit_at_the_seats_stroke_limit(tmp_path):
     assert [e for e in truth.effects if e.name == "end-stop"][0].parameters["travel_m"] == 0.06
     (truth,) = load_study(_study(tmp_path, truths)).truths
     assert "end-stop:travel_m=0.05" in truth.effect_texts
+
+
+def test_an_occupant_named_as_a_monte_carlo_draw_is_refused(tmp_path):
+    """An occupant called "fitted-mc000" beside `[monte_carlo] base = "fitted"`: two occupants of one name, and
+    the draw was judged against the other one's passive seat (worse than passive)."""
+    path = _study(tmp_path, "", controllers=("passive",),
+                  extra='\n[[occupants]]\nname = "fitted-mc000"\nmass_kg = 110.0\n'
+                        '\n[monte_carlo]\nbase = "fitted"\ncount = 2\n')
+    with pytest.raises(InputError) as err:
+        load_study(path)
+    assert str(err.value) == (f"{path}: [monte_carlo] its draws are named fitted-mc000 to fitted-mc001, and "
+                              f"occupant 'fitted-mc000' has one of those names: rename the occupant")

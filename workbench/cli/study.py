@@ -203,7 +203,7 @@ def run_bounds_command(args: argparse.Namespace) -> int:
     from workbench.study.schema import load_study
     from workbench.study.shipped import resolve_study_path
 
-    spec = load_study(resolve_study_path(args.file))
+    spec = load_study(resolve_study_path(args.file), read_shock_bounds=False)  # it writes that file
     out = Path(args.out)
     folder = out.parent if str(out.parent) else Path(".")
     if out.is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK):

@@ -172,7 +172,7 @@ BOUND_KEYS = ("onsets_s", "window_end_s", "from_onset_vdv_mps175", "clairvoyant_
 def _shock_bounds_block(run, cases: list) -> tuple[dict | None, list]:
     """metrics.json ``shock_bounds`` from the study's ``[report] shock_bounds`` file, and its warnings.
 
-    ``{INPUT: {TRUTH: {bound keys..., "passive_vdv_mps175", "controllers": {LABEL: {"vdv_mps175",
+    ``{INPUT: {TRUTH: {bound keys..., "passive_vdv_mps175", "passive_controller", "controllers": {LABEL: {"vdv_mps175",
     "to_passive", "to_from_onset_bound"}}}}}`` over the nominal occupant's cases; an entry whose
     fingerprint is not this study's (another seat, record, truth, ...) is left out with a warning.
     """
@@ -191,10 +191,14 @@ def _shock_bounds_block(run, cases: list) -> tuple[dict | None, list]:
         if status != "ok":
             continue
         row = {k: entry[k] for k in BOUND_KEYS if k in entry}
-        mine = [m for m in cases if m["input"] == name and m["truth"] == tname and m["nominal_occupant"]
+        # the bound's own occupant (its fingerprint's), and the passive seat by what it is, not by its label: two
+        # nominal occupants mixed before, and a label "passive" on a skyhook was taken for the reference
+        mine = [m for m in cases if m["input"] == name and m["truth"] == tname and m["occupant"] == nominal.name
                 and m.get("status") in ("ok", "unstable") and m.get("seat", {}).get("vdv_mps175") is not None]
-        passive = next((m["seat"]["vdv_mps175"] for m in mine if m["controller"] == "passive"), None)
+        reference = next((m for m in mine if m["family"] == "passive" and m["seat_kind"] == "passive"), None)
+        passive = reference["seat"]["vdv_mps175"] if reference is not None else None
         row["passive_vdv_mps175"] = passive
+        row["passive_controller"] = reference["controller"] if reference is not None else None
         b = entry["from_onset_vdv_mps175"]
         row["controllers"] = {
             m["controller"]: {"vdv_mps175": m["seat"]["vdv_mps175"],
@@ -564,9 +568,16 @@ def _shock_figures(run, metrics: dict, ok: dict, inp_slug: dict, styles: dict | 
                     and c.result is not None and c.case.case_id in ok):
                 columns.setdefault(truth, {})[c.case.controller.name] = (c.result, ok[c.case.case_id])
         if columns:
+            from workbench.study.truths import endstop_travel_m
+
+            # each truth's stops where its end-stop effect puts them (the contact count's travel), not the seat's
+            # stroke limit for every column
+            by_truth = {t.name: t for t in run.spec.truths}
+            stops = {name: endstop_travel_m(by_truth[name], run.setup.stroke_limit_m) if name in by_truth
+                     else run.setup.stroke_limit_m for name in columns}
             figs[f"shock_{inp_slug[inp.name]}"] = (
-                shock_figure(columns, event, run.setup.stroke_limit_m, f"{inp.name}, occupant {occupant}: worst event",
-                             styles),
+                shock_figure(columns, event, stops, f"{inp.name}, occupant {occupant}: worst event", styles,
+                             axis=run.setup.axis),
                 f"Shock input {inp.name}: its largest shock ({event['peak_mps2']:.3g} m/s² at {event['time_s']:g} s), "
                 f"seat acceleration, ISO 2631-5 spinal response and stroke against the stops per controller; "
                 f"Dz and injury probability per controller (each truth a column)")

@@ -294,7 +294,7 @@ def _bounds_table(bounds: dict | None) -> str:
     rows = []
     for name, per_truth in bounds.items():
         for truth, row in per_truth.items():
-            active = {k: v for k, v in row["controllers"].items() if k != "passive"}
+            active = {k: v for k, v in row["controllers"].items() if k != row.get("passive_controller")}
             best = min(active, key=lambda k: active[k]["vdv_mps175"]) if active else None
             b = row["from_onset_vdv_mps175"]
             cells = [name, truth, format_number(row.get("passive_vdv_mps175")),

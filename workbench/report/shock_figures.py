@@ -85,8 +85,8 @@ def _bars(ax, labels, values, what: str, unit: str, colours=None) -> None:
     ax.grid(True, axis="y", alpha=0.3)
 
 
-def shock_figure(columns: dict, event: dict, stroke_limit_m: float, title: str = "",
-                 styles: dict | None = None) -> Figure:
+def shock_figure(columns: dict, event: dict, stroke_limit_m, title: str = "",
+                 styles: dict | None = None, axis: str = "vertical") -> Figure:
     """Seat acceleration, spinal response and stroke around the worst event; Dz and injury probability bars.
 
     Parameters
@@ -96,12 +96,15 @@ def shock_figure(columns: dict, event: dict, stroke_limit_m: float, title: str =
         of panels per truth.
     event : dict
         ``{"time_s", "peak_mps2"}`` of the drawn event (:func:`worst_event`).
-    stroke_limit_m : float
-        The stops, drawn at ``±stroke_limit_m``.
+    stroke_limit_m : float or dict
+        The stops, drawn at ``±stroke_limit_m``; a dict: each column's (truth name -> its end-stops' travel, m).
     title : str
     styles : dict, optional
         The report's controller styles (:func:`workbench.report.figures.controller_styles`): each
         controller in the colour and line style it has in every other figure.
+    axis : str, optional
+        The study's axis: off the vertical no spinal response is drawn (ISO 2631-5 is vertical only; the
+        panel says so), as metrics.json has no ISO 2631-5 values there.
 
     Returns
     -------
@@ -125,7 +128,8 @@ def shock_figure(columns: dict, event: dict, stroke_limit_m: float, title: str =
             acc_ax.plot(t[keep], seat[keep], lw=0.9, label=label, **look)
             stroke_ax.plot(t[keep], 1e3 * np.asarray(res.channels["stroke"])[keep], lw=0.9, **look)
             fs = 1.0 / float(t[1] - t[0]) if len(t) > 1 else 1.0
-            az, fs_az, why = spinal_response_or_reason(seat, fs)
+            az, fs_az, why = spinal_response_or_reason(seat, fs) if axis == "vertical" else \
+                (None, 0.0, f"ISO 2631-5 is for the vertical axis only (this study's is {axis})")
             if az is None:
                 reasons.add(why)
             else:
@@ -139,8 +143,10 @@ def shock_figure(columns: dict, event: dict, stroke_limit_m: float, title: str =
         if reasons:
             spine_ax.text(0.5, 0.5, "spinal response not drawn: " + "; ".join(sorted(reasons)), ha="center",
                           va="center", transform=spine_ax.transAxes, fontsize=7, wrap=True)
+        stops = stroke_limit_m.get(truth, max(stroke_limit_m.values())) if isinstance(stroke_limit_m, dict) \
+            else stroke_limit_m
         for sign in (1.0, -1.0):
-            stroke_ax.axhline(sign * 1e3 * stroke_limit_m, color="r", ls="--", lw=1,
+            stroke_ax.axhline(sign * 1e3 * stops, color="r", ls="--", lw=1,
                               label="stops" if sign > 0 else None)
         contacts = ", ".join(f"{label}: {m.get('endstop_contact_samples', 0)}" for label, (_, m) in cases.items())
         stroke_ax.set_ylabel("stroke (mm)", fontsize=8)
@@ -184,8 +190,9 @@ def shock_bounds_figure(bounds: dict, styles: dict | None = None) -> Figure:
     axes = np.atleast_1d(fig.subplots(max(1, len(names)), 1, squeeze=False)[:, 0])
     for ax, name in zip(axes, names):
         per_truth = bounds[name]
+        references = {row.get("passive_controller") for row in per_truth.values()}  # the passive seat first
         labels = sorted({c for row in per_truth.values() for c in row["controllers"]},
-                        key=lambda c: (c != "passive", c))
+                        key=lambda c: (c not in references, c))
         width = 0.8 / max(1, len(labels))
         ticks = []
         for g, (truth, row) in enumerate(per_truth.items()):

@@ -55,6 +55,7 @@ __all__ = [
     "body_mass_kg",
     "draw_population",
     "model_mass_kg",
+    "monte_carlo_names",
     "resolve_occupants",
     "scale_to_body_mass",
 ]
@@ -244,6 +245,22 @@ def _scaled(params, factor: float, scatter: np.ndarray | None):
     return type(params)(**out)
 
 
+def monte_carlo_names(base_name: str, count: int) -> list[str]:
+    """The names of a ``[monte_carlo]`` population's draws: ``<base>-mc000`` ... (three digits at least).
+
+    Parameters
+    ----------
+    base_name : str
+    count : int
+
+    Returns
+    -------
+    list of str
+    """
+    width = max(3, len(str(count - 1)))
+    return [f"{base_name}-mc{i:0{width}d}" for i in range(count)]
+
+
 def draw_population(base: Occupant, spec) -> list[Occupant]:
     """The Monte Carlo occupants around ``base`` (method in the module docstring).
 
@@ -265,11 +282,11 @@ def draw_population(base: Occupant, spec) -> list[Occupant]:
     masses = rng.uniform(lo, hi, spec.count)
     n_kc = sum(1 for k in base.parameters.as_dict() if k[0] in "kc")
     factors = np.exp(rng.normal(0.0, spec.scatter, (spec.count, n_kc))) if spec.scatter > 0 else None
-    width = max(3, len(str(spec.count - 1)))
+    names = monte_carlo_names(base.name, spec.count)
     out = []
     for i, mass in enumerate(masses):
         params = scale_to_body_mass(base.parameters, float(mass), None if factors is None else factors[i])
-        out.append(Occupant(f"{base.name}-mc{i:0{width}d}", "gan", params, base.name,
+        out.append(Occupant(names[i], "gan", params, base.name,
                             f"Monte Carlo draw {i} around '{base.name}' (body mass {mass:.2f} kg, "
                             f"scatter {spec.scatter:g}, seed {spec.seed})", "", nominal=False, sex=base.sex))
     return out

@@ -282,6 +282,12 @@ def _monte_carlo(path: Path, raw: dict | None, occupants) -> MonteCarloSpec | No
     t.finish(("base", "count", "mass_range_kg", "scatter", "seed"))
     if base not in {o.name for o in occupants}:
         raise InputError(f"{path}: [monte_carlo] 'base' names no occupant: {base!r}")
+    from workbench.study.occupants import monte_carlo_names
+    draws = monte_carlo_names(base, count)
+    taken = [o.name for o in occupants if o.name in set(draws)]
+    if taken:  # two occupants of one name: the draw was judged against the other's passive seat
+        raise InputError(f"{path}: [monte_carlo] its draws are named {draws[0]} to {draws[-1]}, and occupant "
+                         f"{taken[0]!r} has one of those names: rename the occupant")
     return spec
 
 
@@ -522,7 +528,7 @@ _STUDY_KEYS = ("name", "title", "description", "axis", "duration_s", "seed", "co
                "floor_rate_hz", "daily_exposure_h", "fade_in_s", "front_points", "ablation", "shock_exposure")
 
 
-def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
+def parse_study(text: str, path: str | os.PathLike = "<study>", read_shock_bounds: bool = True) -> StudySpec:
     """Validate the TOML text of a study file.
 
     Parameters
@@ -531,6 +537,10 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
         The file's text.
     path : path-like
         Where it came from (for messages, and relative paths in it).
+    read_shock_bounds : bool, optional
+        Read ``[report] shock_bounds``'s file now (refusing a missing or bad one, and adding its warnings);
+        ``False`` for ``workbench study bounds``, which writes that file (a study naming a file not written
+        yet was refused by the command that writes it).
 
     Returns
     -------
@@ -587,6 +597,15 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
     inputs = _inputs(path, top.pop_tables("inputs"), common["floor_rate_hz"])
     controllers = _controllers(path, top.pop_tables("controllers"))
     truths = parse_truths(path, top.pop_tables("truths"), axis, seat.force_limit_n, seat.stroke_limit_m)
+    if ablation:  # its truths join the study's: a name of theirs on one of the study's made two truths of one name
+        from workbench.study.truths import ablation_truths
+        own = {t.name for t in truths}
+        for t in ablation_truths(truths):
+            if t.name in own:
+                what = ("the waterfall's start" if t.ablation_of == "(waterfall start)"
+                        else f"a part of {t.ablation_of!r}")
+                raise InputError(f"{path}: [study] ablation adds a truth named {t.name!r} ({what}), and a "
+                                 f"[[truths]] entry that is not it has that name: rename the entry")
     report_timeseries, report_shock_bounds = _report(path, top.pop_table("report"))
     from workbench.study.tune_spec import parse_tune  # [tune]: workbench study tune (docs/tuning.md)
     tune = parse_tune(path, top.pop_table("tune") if top.has("tune") else None, controllers, seat,
@@ -628,7 +647,7 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
                      truths=truths, ablation=ablation, report_timeseries=report_timeseries,
                      report_shock_bounds=report_shock_bounds, shock_exposure=shock_exposure, tune=tune, **common)
     bound_warnings = ()
-    if report_shock_bounds is not None:   # refused now, not after the cases ran; its warnings known now too
+    if report_shock_bounds is not None and read_shock_bounds:   # refused now, not after the cases ran; its warnings too
         from workbench.study.bounds import load_shock_bounds, shock_bounds_warnings
         stored = load_shock_bounds(spec.shock_bounds_path, f"{path}: [report] shock_bounds")
         bound_warnings = tuple(shock_bounds_warnings(spec, stored))
@@ -637,13 +656,15 @@ def parse_study(text: str, path: str | os.PathLike = "<study>") -> StudySpec:
                                + spec.design_warnings + bound_warnings)
 
 
-def load_study(path: str | os.PathLike) -> StudySpec:
+def load_study(path: str | os.PathLike, read_shock_bounds: bool = True) -> StudySpec:
     """Read and validate a study file.
 
     Parameters
     ----------
     path : path-like
         A TOML study file.
+    read_shock_bounds : bool, optional
+        :func:`parse_study`'s.
 
     Returns
     -------
@@ -656,7 +677,7 @@ def load_study(path: str | os.PathLike) -> StudySpec:
         or a controller family or option that no installed factory knows
         (:func:`check_controllers`).
     """
-    spec = parse_study(read_text(path), path)
+    spec = parse_study(read_text(path), path, read_shock_bounds)
     check_controllers(spec)
     return spec
 
