@@ -136,6 +136,28 @@ def test_failed_cases_are_reported_and_the_rest_written(tmp_path, capsys, monkey
     assert "failed: " in page and "unstable: " in page and f"2 unstable, {worse} worse than passive, 3 failed" in page
 
 
+@pytest.mark.parametrize("family, option, value, kind", [
+    ("skyhook", "damping_n_s_per_m", '"lots"', "float"),
+    ("lqg", "endstop_guard", "1.0", "bool"),
+    ("mpc-osqp", "horizon", "25.5", "int"),
+    ("lqg", "stroke_weight", "true", "float"),
+])
+def test_a_controller_option_of_the_wrong_type_is_refused_when_the_study_is_loaded(tmp_path, capsys, family,
+                                                                                  option, value, kind):
+    """A value of the wrong type for its family's declared option (a string where a number is declared): one
+    line at load, exit 2, nothing written.  Before, the design failed, its cases "failed", exit 1, a report."""
+    path = tmp_path / "s.toml"
+    text = study_fakes.write_study(path, controllers=("passive",))
+    text += f'\n[[controllers]]\nname = "c"\nfamily = "{family}"\noptions = {{ {option} = {value} }}\n'
+    path.write_text(text)
+    status, out, err = _run(capsys, path, "--out", tmp_path / "out")
+    assert status == 2 and out == "" and not (tmp_path / "out").exists()
+    got = "True" if value == "true" else value.strip('"') if value.startswith('"') else value
+    want = f"error: {path}: controller 'c' ({family}): option '{option}' must be a {kind}, got "
+    assert err.strip().startswith(want) and "\n" not in err.strip(), err
+    assert got in err
+
+
 def test_unknown_controller_option_is_refused_when_the_study_is_loaded(tmp_path, capsys):
     """A misspelt option of a registered family: one line naming file, controller and option; nothing runs."""
     path = tmp_path / "s.toml"

@@ -698,11 +698,30 @@ def check_controllers(spec: StudySpec) -> None:
     for c in spec.controllers:
         owner = f"{spec.path}: controller '{c.name}'"
         plugins.check_controller_options(c.family, c.options, owner)
+        _check_option_types(c, owner)
         if controller_command(c.family) == COMMAND_DAMPER:
             # A semi-active family needs the damper; active and passive families run the fixed damper.
             check_command_fits(c.family, COMMAND_DAMPER, has_damper, owner)
             if spec.axis != "vertical":
                 raise InputError(f"{owner}: a semi-active seat is modelled on the vertical axis only")
+
+
+#: What a declared option's type takes from TOML (``controllers.base.OptionSpec.type``); a bool is no number.
+_OPTION_TYPE_CHECKS = {"float": lambda v: isinstance(v, (int, float)) and not isinstance(v, bool),
+                       "int": lambda v: isinstance(v, int) and not isinstance(v, bool),
+                       "bool": lambda v: isinstance(v, bool), "str": lambda v: isinstance(v, str)}
+
+
+def _check_option_types(controller, owner: str) -> None:
+    """Refuse an option value of the wrong type for its family's declared ``OptionSpec`` (a string where a number
+    is declared): before, it failed at design time, its cases ``failed``, exit 1 and a report written.  Only the
+    type: an option's declared range is the tuner's, and a value's own validity is its factory's to judge."""
+    specs = getattr(plugins.controller_factory(controller.family), "option_specs", None) or {}
+    for key, value in controller.options.items():
+        spec = specs.get(key)
+        check = _OPTION_TYPE_CHECKS.get(getattr(spec, "type", None))
+        if check is not None and not check(value):
+            raise InputError(f"{owner} ({controller.family}): option {key!r} must be a {spec.type}, got {value!r}")
 
 
 def controller_command(family: str) -> str:
