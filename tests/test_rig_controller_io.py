@@ -168,5 +168,6 @@ def test_a_controller_reading_what_the_rig_does_not_measure_is_refused_at_load(t
                       '[virtual]\nduration_s = 2.0\n[[virtual.run]]\nname = "full"\ncontroller = "lqr"\n')
     with pytest.raises(InputError) as err:
         load_virtual_rig(config, controller_resolver=resolve_controller)
-    assert str(err.value) == (f"{config}: run 'full': controller 'lqr' reads state, which the rig does not measure "
-                              f"(it records floor_acc, seat_acc, stroke, stroke_vel)")
+    assert str(err.value) == (f"{config}: run 'full': controller 'lqr' cannot run on the rig: it reads the plant "
+                              f"state, which a seat cannot measure (the rig records floor_acc, seat_acc, stroke, "
+                              f"stroke_vel)")

@@ -31,6 +31,7 @@ no module under ``workbench/`` imports them:
 from __future__ import annotations
 
 import functools
+from collections.abc import Mapping
 from importlib import metadata
 
 from workbench.errors import InputError
@@ -142,16 +143,18 @@ def check_controller_options(family: str, options, owner: str) -> None:
     ----------
     family : str
         A controller family's name.
-    options : iterable of str
-        The option names given.
+    options : mapping or iterable of str
+        The options given (a mapping: their values' types are checked against the family's declared
+        ``option_specs`` too), or their names.
     owner : str
         Prefix of the message (e.g. ``"study.toml: controller 'lqg-a'"``).
 
     Raises
     ------
     InputError
-        For an unknown family, or an option outside the factory's
-        ``option_names`` (the message lists the known ones).  A factory that
+        For an unknown family, an option outside the factory's
+        ``option_names`` (the message lists the known ones), or a value of
+        the wrong type for its declared option.  A factory that
         declares no ``option_names`` is not checked here.
     """
     try:
@@ -165,6 +168,22 @@ def check_controller_options(family: str, options, owner: str) -> None:
     if unknown:
         raise InputError(f"{owner} ({family}): unknown option{'s' if len(unknown) > 1 else ''} "
                          f"{', '.join(repr(u) for u in unknown)} (known: {', '.join(known) or 'none'})")
+    if not isinstance(options, Mapping):
+        return  # names only: no values to check
+    specs = getattr(factory, "option_specs", None) or {}
+    for key, value in options.items():
+        # the declared type only: a value of the wrong type failed at design time, its cases "failed"; a declared
+        # range is the tuner's, and a value's own validity its factory's to judge
+        spec = specs.get(key)
+        check = _OPTION_TYPE_CHECKS.get(getattr(spec, "type", None))
+        if check is not None and not check(value):
+            raise InputError(f"{owner} ({family}): option {key!r} must be a {spec.type}, got {value!r}")
+
+
+#: What a declared option's type takes (``controllers.base.OptionSpec.type``); a bool is no number.
+_OPTION_TYPE_CHECKS = {"float": lambda v: isinstance(v, (int, float)) and not isinstance(v, bool),
+                       "int": lambda v: isinstance(v, int) and not isinstance(v, bool),
+                       "bool": lambda v: isinstance(v, bool), "str": lambda v: isinstance(v, str)}
 
 
 def analysis(name: str):

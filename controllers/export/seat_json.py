@@ -31,7 +31,7 @@ import numpy as np
 
 from workbench.errors import InputError
 from workbench.simulation.interface import COMMAND_DAMPER, LinearLaw, command_of, controller_name, linear_law_of
-from workbench.rig.truth import SEAT_MEASUREMENTS
+from workbench.rig.truth import SEAT_MEASUREMENTS, unmeasured_reading
 
 from controllers.base import guard_of
 
@@ -91,11 +91,8 @@ def check_seat_measurements(controller) -> tuple[str, ...]:
         saying why and listing what a seat measures.
     """
     names = tuple(controller.measurement_names)
-    bad = [m for m in names if m not in SEAT_MEASUREMENTS]
-    if bad:
-        why = {"state": "the plant state, which a seat cannot measure",
-               "head_acc": "'head_acc', the occupant's head acceleration: a seat has no head accelerometer"}
-        what = why.get(bad[0], f"'{bad[0]}', which a seat does not measure")
+    what = unmeasured_reading(names)
+    if what is not None:
         raise InputError(f"controller '{_name(controller)}' cannot be exported to a seat: it reads {what} "
                          f"(a seat measures {', '.join(SEAT_MEASUREMENTS)})")
     return names

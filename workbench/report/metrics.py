@@ -324,9 +324,10 @@ def _quarter_ratio(x, fs: float, first: int = 0, quiet=None) -> float:
     if q < 1:
         return float("nan")
     window = max(1, min(int(round(fs)), q // 4))
-    part = (lambda lo, hi: None) if quiet is None else (lambda lo, hi: np.asarray(quiet)[lo:hi])
-    start = _quarter_level(x[first * q:(first + 1) * q], window, quiet=part(first * q, (first + 1) * q))
-    last = _quarter_level(x[x.size - q:], window, GROWTH_LAST_PERCENTILE, quiet=part(x.size - q, x.size))
+    lo, hi = first * q, (first + 1) * q
+    quiet = None if quiet is None else np.asarray(quiet)
+    start = _quarter_level(x[lo:hi], window, quiet=None if quiet is None else quiet[lo:hi])
+    last = _quarter_level(x[-q:], window, GROWTH_LAST_PERCENTILE, quiet=None if quiet is None else quiet[-q:])
     if not (math.isfinite(start) and math.isfinite(last)):
         return float("nan")  # a quarter all within shocks' spans: no level to compare
     return float(last / start) if start > 0 else (float("inf") if last > 0 else 1.0)
@@ -454,6 +455,11 @@ def worse_than_passive(entry: dict, passive: dict | None) -> bool | None:
                 or entry["seat_value"] > passive["seat_value"])
 
 
+def _finite_number(value) -> bool:
+    """A finite int or float of a metrics.json entry (a bool, ``None`` or NaN is none)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
 def db_below_passive(entry: dict, passive: dict | None) -> float | None:
     """How far a case's 4-6 Hz head transmissibility is below the passive seat's on the same case, dB.
 
@@ -467,9 +473,8 @@ def db_below_passive(entry: dict, passive: dict | None) -> float | None:
         return None
     t, tp = entry.get(key), passive.get(key)
     if entry is passive:
-        return 0.0 if isinstance(t, (int, float)) and not isinstance(t, bool) and math.isfinite(t) else None
-    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0
-               for v in (t, tp)):
+        return 0.0 if _finite_number(t) else None
+    if not all(_finite_number(v) and v > 0 for v in (t, tp)):
         return None
     return float(20.0 * math.log10(tp / t))
 
@@ -496,9 +501,8 @@ def ratio_to_passive(entry: dict, passive: dict | None, key: str) -> float | Non
         return None
     x, xp = (e.get("seat", {}).get(key) if isinstance(e.get("seat"), dict) else None for e in (entry, passive))
     if entry is passive:  # 1 for the passive case itself, if it has the number (a failed one has none)
-        return 1.0 if isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) else None
-    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in (x, xp)) \
-            or xp <= 0:
+        return 1.0 if _finite_number(x) else None
+    if not all(_finite_number(v) for v in (x, xp)) or xp <= 0:
         return None
     return float(x / xp)
 

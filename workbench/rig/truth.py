@@ -56,6 +56,7 @@ __all__ = [
     "run_truth",
     "substep_map",
     "truth_model",
+    "unmeasured_reading",
 ]
 
 #: What a controller on a truth may read.
@@ -63,9 +64,31 @@ MEASURABLE = ("floor_acc", "seat_acc", "head_acc", "stroke", "stroke_vel")
 #: What a seat's own controller board can read: MEASURABLE without the head accelerometer a rig
 #: puts on its occupant (a seat carries none); what the exports and the semi-active families may name.
 SEAT_MEASUREMENTS = ("floor_acc", "seat_acc", "stroke", "stroke_vel")
+
 # Channels a sensor offset is drawn for, in the order the draws are made (kept
 # fixed so a seed gives the same record as before the sensors had biases).
 _SENSOR_CHANNELS = ("floor_acc", "seat_acc", "head_acc", "stroke", "force", "stroke_vel")
+
+
+def unmeasured_reading(measurement_names) -> str | None:
+    """What the first of ``measurement_names`` outside :data:`SEAT_MEASUREMENTS` is, said for a message
+    ("the plant state, which a seat cannot measure"), or ``None`` when a seat measures every one.  The one
+    check the exports (``controllers.export.seat_json.check_seat_measurements``) and the virtual rig make.
+
+    Parameters
+    ----------
+    measurement_names : iterable of str
+
+    Returns
+    -------
+    str or None
+    """
+    bad = [m for m in measurement_names if m not in SEAT_MEASUREMENTS]
+    if not bad:
+        return None
+    why = {"state": "the plant state, which a seat cannot measure",
+           "head_acc": "'head_acc', the occupant's head acceleration: a seat has no head accelerometer"}
+    return why.get(bad[0], f"'{bad[0]}', which a seat does not measure")
 
 
 @dataclass(frozen=True)

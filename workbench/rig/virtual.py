@@ -59,7 +59,8 @@ from workbench.naming import file_stem
 from workbench.rig.description import RigDescription, description_from_document
 from workbench.rig.effects import Effect, parse_effect
 from workbench.rig.log import sidecar, write_run
-from workbench.rig.truth import SEAT_MEASUREMENTS, Sensors, occupant_for_run, run_truth, truth_model
+from workbench.rig.truth import (SEAT_MEASUREMENTS, Sensors, occupant_for_run, run_truth, truth_model,
+                                 unmeasured_reading)
 from workbench.simulation.interface import check_command_fits, command_of, linear_law_of
 from workbench.validation import Table
 
@@ -275,10 +276,10 @@ def load_virtual_rig(path: str | os.PathLike, extra_effects=(), controller_resol
             except InputError as exc:
                 raise InputError(f"{path}: run '{name}': {exc}") from None
             check_command_fits(cname, command_of(ctrl), rig.semi_active is not None, f"{path}: run '{name}'")
-            unmeasured = [m for m in getattr(ctrl, "measurement_names", ()) if m not in SEAT_MEASUREMENTS]
-            if unmeasured:  # refused here, naming the file and the run (the simulation raised it unnamed before)
-                raise InputError(f"{path}: run '{name}': controller '{cname}' reads {', '.join(unmeasured)}, which "
-                                 f"the rig does not measure (it records {', '.join(SEAT_MEASUREMENTS)})")
+            what = unmeasured_reading(getattr(ctrl, "measurement_names", ()))
+            if what is not None:  # refused here, naming the file and the run (the simulation raised it unnamed)
+                raise InputError(f"{path}: run '{name}': controller '{cname}' cannot run on the rig: it reads {what} "
+                                 f"(the rig records {', '.join(SEAT_MEASUREMENTS)})")
         level = tab.pop_number("level", 1.0)
         exc = str(tab.pop("excitation", "EM1"))
         iso7096_excitation(exc, 1.0, 100.0)  # names an unknown class

@@ -269,8 +269,10 @@ def shock_bounds(spec, *, inputs=None, truths=None, rate_hz: float | None = None
     rate = fs if rate_hz is None else float(rate_hz)
     if not (math.isfinite(rate) and rate > 0):
         raise InputError(f"{spec.path}: the bound's force rate must be positive, got {rate_hz!r} Hz")
+    from workbench.study.schema import whole_multiple
+
     every = max(1, int(round(fs / rate)))
-    if rate > fs * (1.0 + 1e-9) or abs(fs / rate - every) > 1e-9 * every:
+    if not whole_multiple(fs, rate):
         raise InputError(f"{spec.path}: the bound's force rate (--rate) {rate:g} Hz must be the study's "
                          f"controller_rate_hz = {fs:g} Hz divided by a whole number (the force is held over whole "
                          f"simulation steps)")

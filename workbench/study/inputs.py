@@ -25,10 +25,10 @@ import numpy as np
 from workbench.errors import InputError
 from workbench.fileio import read_numeric_csv
 from workbench.iso.evaluation import RUNNING_RMS_WINDOW_S
-from workbench.simulation.settings import controller_grid
 from workbench.iso.excitation import (RECOVERY_PULSES, ShockEvent, bump_excitation, half_sine_shock,
                                       iso7096_excitation, iso8608_excitation, pothole_excitation,
                                       shock_ride_excitation, sine_excitation)
+from workbench.simulation.settings import controller_grid
 
 __all__ = [
     "FADED_KINDS",
@@ -201,16 +201,13 @@ def study_records(spec) -> dict:
     records = {}
     for i, inp in enumerate(spec.inputs):
         where = f"{spec.path}: [inputs #{i + 1}] '{inp.name}'"
-        try:
+        try:  # a generator's or the grid's message names its argument; the file and input go first
             record = floor_record(inp, i, duration_s=spec.duration_s, fs_hz=spec.floor_rate_hz, seed=spec.seed,
                                   folder=spec.folder, fade_in_s=spec.fade_in_s)
-        except InputError as exc:  # a generator's message names its argument; the file and input go first
-            raise InputError(f"{where}: {exc}") from None
-        if inp.kind == "csv":  # a generated record is on the floor rate by construction; a file's is checked here
-            try:
+            if inp.kind == "csv":  # a generated record is on the floor rate by construction; a file's is not
                 controller_grid(record.time_s, record.acc_mps2, spec.controller_rate_hz)
-            except InputError as exc:
-                raise InputError(f"{where}: {exc}") from None
+        except InputError as exc:
+            raise InputError(f"{where}: {exc}") from None
         check_record_moves(where, inp, record)
         records[inp.name] = record
     return records

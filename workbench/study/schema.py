@@ -46,6 +46,7 @@ __all__ = [
     "check_study_rates",
     "load_study",
     "parse_study",
+    "whole_multiple",
 ]
 
 #: Input kinds and the keys each takes (besides ``name``, ``kind``, ``design_class``, ``level``).
@@ -374,8 +375,7 @@ def _pulse_samples(path: Path, where: str, pulse_s: float, floor_rate_hz: float 
 
 def _shock_ride_values(path: Path, where: str, values: dict, floor_rate_hz: float | None) -> None:
     """Check a ``shocks`` input's background, polarity, rate and pulse (the numbers are positive already)."""
-    from workbench.iso.excitation import (ISO7096_CLASSES, ISO8608_CLASSES_M3, MIN_PULSE_SAMPLES, RECOVERY_PULSES,
-                                          SHOCK_POLARITIES)
+    from workbench.iso.excitation import ISO7096_CLASSES, ISO8608_CLASSES_M3, RECOVERY_PULSES, SHOCK_POLARITIES
 
     bg = values["background"].strip()
     road = bg.upper() in ISO8608_CLASSES_M3
@@ -403,7 +403,7 @@ def _shock_ride_values(path: Path, where: str, values: dict, floor_rate_hz: floa
                          f"its recovery ({span:g} s = {1 + RECOVERY_PULSES:g} x pulse_s)")
 
 
-def _whole_multiple(rate_hz: float, of_hz: float) -> bool:
+def whole_multiple(rate_hz: float, of_hz: float) -> bool:
     """``rate_hz`` is ``n x of_hz`` for a whole ``n >= 1`` (to 1e-9 relative)."""
     ratio = rate_hz / of_hz
     return round(ratio) >= 1 and abs(ratio - round(ratio)) <= 1e-9 * ratio
@@ -466,7 +466,7 @@ def check_study_rates(path, controller_rate_hz: float, floor_rate_hz: float, axi
         raise InputError(f"{path}: [study] 'controller_rate_hz' = {controller_rate_hz:g} Hz is below {need:g} Hz: "
                          f"the records are simulated at the study's rate and ISO 2631-1's {weighting} needs at least "
                          f"{need:g} Hz (a slower controller: its [[controllers]] 'controller_rate_hz')")
-    if any(kind != "csv" for kind in input_kinds) and not _whole_multiple(controller_rate_hz, floor_rate_hz):
+    if any(kind != "csv" for kind in input_kinds) and not whole_multiple(controller_rate_hz, floor_rate_hz):
         raise InputError(f"{path}: [study] 'controller_rate_hz' = {controller_rate_hz:g} Hz is not a whole multiple "
                          f"of 'floor_rate_hz' = {floor_rate_hz:g} Hz: the generated floor records are sampled at "
                          f"floor_rate_hz and held over whole simulation steps")
@@ -625,7 +625,7 @@ def parse_study(text: str, path: str | os.PathLike = "<study>", read_shock_bound
     check_study_rates(path, study_rate, common["floor_rate_hz"], axis, [i.kind for i in inputs])
     for c in controllers:
         if c.controller_rate_hz is not None:
-            if not _whole_multiple(study_rate, c.controller_rate_hz):
+            if not whole_multiple(study_rate, c.controller_rate_hz):
                 raise InputError(f"{path}: controller '{c.name}': 'controller_rate_hz' = {c.controller_rate_hz:g} Hz "
                                  f"is not a whole fraction of the study's {study_rate:g} Hz")
     truth_names = [t.name for t in truths]
@@ -698,30 +698,11 @@ def check_controllers(spec: StudySpec) -> None:
     for c in spec.controllers:
         owner = f"{spec.path}: controller '{c.name}'"
         plugins.check_controller_options(c.family, c.options, owner)
-        _check_option_types(c, owner)
         if controller_command(c.family) == COMMAND_DAMPER:
             # A semi-active family needs the damper; active and passive families run the fixed damper.
             check_command_fits(c.family, COMMAND_DAMPER, has_damper, owner)
             if spec.axis != "vertical":
                 raise InputError(f"{owner}: a semi-active seat is modelled on the vertical axis only")
-
-
-#: What a declared option's type takes from TOML (``controllers.base.OptionSpec.type``); a bool is no number.
-_OPTION_TYPE_CHECKS = {"float": lambda v: isinstance(v, (int, float)) and not isinstance(v, bool),
-                       "int": lambda v: isinstance(v, int) and not isinstance(v, bool),
-                       "bool": lambda v: isinstance(v, bool), "str": lambda v: isinstance(v, str)}
-
-
-def _check_option_types(controller, owner: str) -> None:
-    """Refuse an option value of the wrong type for its family's declared ``OptionSpec`` (a string where a number
-    is declared): before, it failed at design time, its cases ``failed``, exit 1 and a report written.  Only the
-    type: an option's declared range is the tuner's, and a value's own validity is its factory's to judge."""
-    specs = getattr(plugins.controller_factory(controller.family), "option_specs", None) or {}
-    for key, value in controller.options.items():
-        spec = specs.get(key)
-        check = _OPTION_TYPE_CHECKS.get(getattr(spec, "type", None))
-        if check is not None and not check(value):
-            raise InputError(f"{owner} ({controller.family}): option {key!r} must be a {spec.type}, got {value!r}")
 
 
 def controller_command(family: str) -> str:
